@@ -1,0 +1,98 @@
+"""The dispatcher protocol and registry."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import numpy as np
+
+from ..costs import CostParams
+from ..model import DispatchResult, Snapshot
+from ..network import RoadNetwork
+
+
+@dataclass
+class DispatchContext:
+    """Everything static a dispatcher may use.
+
+    Attributes
+    ----------
+    net
+        Road network with the travel-time matrix.
+    costs
+        Cost parameters.
+    omega_w, omega_d
+        Maximum waiting time and maximum total delay (s).
+    delta_s
+        Epoch length (s).
+    seed
+        Seed for any random choice of the dispatcher.
+    pickup_slack_s
+        Margin kept on every time window (SUMO drives a little slower than the matrix).
+    params
+        Dispatcher-specific settings (the scenario's ``[dispatcher]`` table minus ``name``).
+    """
+
+    net: RoadNetwork
+    costs: CostParams
+    omega_w: float
+    omega_d: float
+    delta_s: float
+    seed: int = 0
+    pickup_slack_s: float = 0.0
+    params: dict[str, Any] = field(default_factory=dict)
+
+    def rng(self, salt: int = 0) -> np.random.Generator:
+        """A generator seeded from the run seed and ``salt``."""
+        return np.random.default_rng([self.seed, salt])
+
+
+class Dispatcher(Protocol):
+    """Decides every epoch which vehicle serves which request, in which order."""
+
+    name: str
+
+    def dispatch(self, snapshot: Snapshot) -> DispatchResult:
+        """Return the plans for ``snapshot``."""
+        ...
+
+
+# name -> "module:factory"; factories take a DispatchContext
+_REGISTRY: dict[str, str | Callable[[DispatchContext], Dispatcher]] = {
+    "greedy": "sumo_ridepool.dispatch.greedy:GreedyInsertion",
+    "rtv": "sumo_ridepool.dispatch.rtv:RTVDispatcher",
+}
+
+
+def register(name: str, factory: str | Callable[[DispatchContext], Dispatcher]) -> None:
+    """Register a dispatcher factory under ``name``."""
+    _REGISTRY[name] = factory
+
+
+def available() -> list[str]:
+    """Registered dispatcher names."""
+    return sorted(_REGISTRY)
+
+
+def make_dispatcher(name: str, ctx: DispatchContext) -> Dispatcher:
+    """Instantiate the dispatcher ``name``.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is unknown or its module cannot be imported.
+    """
+    if name not in _REGISTRY:
+        msg = f"unknown dispatcher {name!r}; choose one of {', '.join(available())}"
+        raise ValueError(msg)
+    factory = _REGISTRY[name]
+    if isinstance(factory, str):
+        mod, _, attr = factory.partition(":")
+        try:
+            factory = getattr(importlib.import_module(mod), attr)
+        except (ImportError, AttributeError) as exc:
+            msg = f"dispatcher {name!r} is not available ({exc})"
+            raise ValueError(msg) from exc
+    return factory(ctx)

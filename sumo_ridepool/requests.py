@@ -1,0 +1,261 @@
+"""Request tables: loading, validation, snapping to the network, refused rows.
+
+Format (CSV or Parquet, one row per request)
+--------------------------------------------
+=====================  ========  ===========================================================
+column                 required  meaning
+=====================  ========  ===========================================================
+``id``                 yes       unique request id (text or integer)
+``time_s``             yes       request time, seconds from the scenario start (float)
+``origin_edge``        one of    SUMO edge id of the origin ...
+``origin_lon/_lat``    the two   ... or WGS84 coordinates snapped to the nearest usable edge
+``destination_edge``   one of    likewise for the destination
+``destination_lon/_lat``
+``passengers``         no        seats needed (default 1)
+=====================  ========  ===========================================================
+
+When both an edge and coordinates are given, the edge wins. Rows that cannot become a request
+are *refused* with one of :data:`REFUSAL_REASONS` and written to ``refused.parquet`` of the run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .network import RoadNetwork
+
+REFUSAL_REASONS = (
+    "unparseable",
+    "missing_field",
+    "duplicate_id",
+    "unknown_edge",
+    "outside_net",
+    "too_far_to_snap",
+    "same_origin_destination",
+    "unreachable",
+    "outside_horizon",
+    "too_many_passengers",
+)
+
+
+@dataclass
+class RequestTable:
+    """Accepted requests (sorted by time) and refused rows with reasons.
+
+    Attributes
+    ----------
+    accepted
+        Columns ``id, time_s, origin, destination, passengers, direct_s, row`` (origin and
+        destination are edge numbers, ``row`` the 0-based input row).
+    refused
+        Columns ``row, id, reason, detail``.
+    source
+        The file read.
+    """
+
+    accepted: pd.DataFrame
+    refused: pd.DataFrame
+    source: str
+
+    def refused_counts(self) -> dict[str, int]:
+        """Number of refused rows per reason."""
+        return {k: int(v) for k, v in self.refused["reason"].value_counts().items()}
+
+
+def read_table(path: str | Path) -> pd.DataFrame:
+    """Read a CSV or Parquet request table as text-preserving columns.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file is missing.
+    ValueError
+        If the file cannot be parsed or lacks required columns.
+    """
+    path = Path(path)
+    if not path.is_file():
+        msg = f"request file not found: {path}"
+        raise FileNotFoundError(msg)
+    try:
+        if path.suffix.lower() in (".parquet", ".pq"):
+            df = pd.read_parquet(path)
+        else:
+            df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except Exception as exc:  # pandas raises many types for broken files
+        msg = f"{path}: cannot read request table ({exc})"
+        raise ValueError(msg) from exc
+    missing = [c for c in ("id", "time_s") if c not in df.columns]
+    for end in ("origin", "destination"):
+        if f"{end}_edge" not in df.columns and not {f"{end}_lon", f"{end}_lat"} <= set(df.columns):
+            missing.append(f"{end}_edge or {end}_lon/{end}_lat")
+    if missing:
+        msg = f"{path}: missing column(s) {', '.join(missing)}; see sumo_ridepool.requests"
+        raise ValueError(msg)
+    return df
+
+
+def snap_points(
+    net: RoadNetwork, lon: np.ndarray, lat: np.ndarray, max_dist_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Snap WGS84 points to the nearest usable edge.
+
+    Parameters
+    ----------
+    net
+        Network with a geo-referenced ``.net.xml``.
+    lon, lat
+        Coordinates (degrees).
+    max_dist_m
+        Search radius.
+
+    Returns
+    -------
+    edge, dist, reason
+        Edge number (-1 if refused), distance in m (nan if refused) and the reason code
+        (``""``, ``"outside_net"`` or ``"too_far_to_snap"``) per point.
+    """
+    sumo_net = net.sumo_net()
+    if not sumo_net.hasGeoProj():
+        msg = f"{net.net_file}: has no geo projection, so lon/lat cannot be snapped; use edge ids"
+        raise ValueError(msg)
+    xmin, ymin, xmax, ymax = sumo_net.getBoundary()
+    n = len(lon)
+    edge = np.full(n, -1, dtype=np.int64)
+    dist = np.full(n, np.nan)
+    reason = np.full(n, "", dtype=object)
+    for i in range(n):
+        x, y = sumo_net.convertLonLat2XY(float(lon[i]), float(lat[i]))
+        if not (xmin - max_dist_m <= x <= xmax + max_dist_m and ymin - max_dist_m <= y <= ymax + max_dist_m):
+            reason[i] = "outside_net"
+            continue
+        cands = sumo_net.getNeighboringEdges(x, y, max_dist_m, includeJunctions=False)
+        best = None
+        for e, d in cands:
+            if net.has_edge(e.getID()) and (best is None or d < best[1]):
+                best = (e.getID(), d)
+        if best is None:
+            reason[i] = "too_far_to_snap"
+            continue
+        edge[i] = net.edge_index(best[0])
+        dist[i] = best[1]
+    return edge, dist, reason
+
+
+def _to_float(col: pd.Series) -> np.ndarray:
+    return pd.to_numeric(col.astype(str).str.strip(), errors="coerce").to_numpy(dtype=float)
+
+
+def load_requests(
+    path: str | Path,
+    net: RoadNetwork,
+    *,
+    horizon_s: float,
+    snap_max_m: float = 200.0,
+    max_passengers: int | None = None,
+) -> RequestTable:
+    """Load, validate and snap a request table.
+
+    Parameters
+    ----------
+    path
+        CSV or Parquet file in the format of this module.
+    net
+        The network.
+    horizon_s
+        Requests must have ``0 <= time_s < horizon_s``.
+    snap_max_m
+        Maximum snapping distance for coordinates.
+    max_passengers
+        Rows needing more seats than this (the vehicle capacity) are refused.
+
+    Returns
+    -------
+    RequestTable
+    """
+    df = read_table(path)
+    n = len(df)
+    reason = np.full(n, "", dtype=object)
+    detail = np.full(n, "", dtype=object)
+
+    def refuse(mask: np.ndarray, why: str, what: str) -> None:
+        m = mask & (reason == "")
+        reason[m] = why
+        detail[m] = what
+
+    ids = df["id"].astype(str).str.strip().to_numpy()
+    refuse(ids == "", "missing_field", "id")
+    dup = pd.Series(ids).duplicated(keep="first").to_numpy()
+    refuse(dup, "duplicate_id", "id")
+    t = _to_float(df["time_s"])
+    refuse(np.isnan(t), "unparseable", "time_s")
+    refuse(~np.isnan(t) & ((t < 0) | (t >= horizon_s)), "outside_horizon", "time_s")
+    if "passengers" in df.columns:
+        pax = _to_float(df["passengers"])
+        bad = np.isnan(pax) | (pax < 1) | (pax != np.round(pax))
+        refuse(bad, "unparseable", "passengers")
+        pax = np.where(bad, 1, pax).astype(int)
+    else:
+        pax = np.ones(n, dtype=int)
+    if max_passengers is not None:
+        refuse(pax > max_passengers, "too_many_passengers", "passengers")
+
+    ends = {}
+    for end in ("origin", "destination"):
+        e = np.full(n, -1, dtype=np.int64)
+        has_edge = np.zeros(n, dtype=bool)
+        if f"{end}_edge" in df.columns:
+            col = df[f"{end}_edge"].astype(str).str.strip().to_numpy()
+            has_edge = (col != "") & (col != "nan")
+            for i in np.flatnonzero(has_edge):
+                if net.has_edge(col[i]):
+                    e[i] = net.edge_index(col[i])
+                else:
+                    refuse(np.arange(n) == i, "unknown_edge", f"{end}_edge={col[i]}")
+        need = ~has_edge & (reason == "")
+        if need.any():
+            if f"{end}_lon" not in df.columns:
+                refuse(need, "missing_field", f"{end}_edge")
+            else:
+                lon = _to_float(df[f"{end}_lon"])
+                lat = _to_float(df[f"{end}_lat"])
+                bad = need & (np.isnan(lon) | np.isnan(lat))
+                refuse(bad, "unparseable", f"{end}_lon/{end}_lat")
+                zero = need & ~bad & ((lon == 0) | (lat == 0))
+                refuse(zero, "outside_net", f"{end} at zero coordinates")
+                idx = np.flatnonzero(need & (reason == ""))
+                if len(idx):
+                    se, _, sr = snap_points(net, lon[idx], lat[idx], snap_max_m)
+                    e[idx] = se
+                    for k, i in enumerate(idx):
+                        if sr[k]:
+                            reason[i] = sr[k]
+                            detail[i] = f"{end} ({lon[i]:.6f}, {lat[i]:.6f})"
+        ends[end] = e
+    o, d = ends["origin"], ends["destination"]
+    ok = reason == ""
+    refuse(ok & (o == d), "same_origin_destination", "origin_edge == destination_edge")
+    ok = reason == ""
+    direct = np.full(n, np.nan)
+    if ok.any():
+        direct[ok] = net.loc_times(o[ok], d[ok])
+    refuse(ok & ~np.isfinite(direct), "unreachable", "no path origin -> destination")
+    ok = reason == ""
+    accepted = pd.DataFrame(
+        {
+            "id": ids[ok],
+            "time_s": t[ok],
+            "origin": o[ok],
+            "destination": d[ok],
+            "passengers": pax[ok],
+            "direct_s": direct[ok],
+            "row": np.flatnonzero(ok),
+        }
+    ).sort_values(["time_s", "row"], kind="stable", ignore_index=True)
+    refused = pd.DataFrame(
+        {"row": np.flatnonzero(~ok), "id": ids[~ok], "reason": reason[~ok], "detail": detail[~ok]}
+    )
+    return RequestTable(accepted=accepted, refused=refused, source=str(path))
