@@ -1,0 +1,153 @@
+"""Helpers shared by the city builders: data location, input hashing, running SUMO tools.
+
+Nothing here holds state: every function takes what it needs and returns a value.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+#: Mean Earth radius (m) used for haversine lengths (IUGG).
+EARTH_RADIUS_M = 6_371_008.8
+
+#: Environment variable naming the shared data folder.
+DATA_ENV = "SUMO_RIDEPOOL_DATA"
+
+
+def repo_root() -> Path:
+    """Folder that holds the ``sumo_ridepool`` package (the repository root in a checkout)."""
+    return Path(__file__).resolve().parents[2]
+
+
+def default_data_root(data_root: str | Path | None = None) -> Path:
+    """Resolve the shared data folder.
+
+    Parameters
+    ----------
+    data_root
+        Explicit folder; ``None`` or ``""`` means ``$SUMO_RIDEPOOL_DATA`` if set, else
+        ``../shared/data`` relative to the repository root.
+
+    Returns
+    -------
+    Path
+        The folder (it may not exist; callers check and name the missing sub-folder).
+    """
+    if data_root:
+        return Path(data_root).expanduser()
+    env = os.environ.get(DATA_ENV)
+    if env:
+        return Path(env).expanduser()
+    return (repo_root() / ".." / "shared" / "data").resolve()
+
+
+def say(progress: bool, msg: str) -> None:
+    """Print a progress line (flushed) when ``progress`` is true."""
+    if progress:
+        print(msg, flush=True)
+
+
+def hash_inputs(files: Iterable[str | Path], params: dict[str, Any]) -> str:
+    """SHA-256 (hex, 16 characters) over the bytes of ``files`` and the JSON of ``params``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If one of the files is missing.
+    """
+    h = hashlib.sha256()
+    for f in files:
+        f = Path(f)
+        if not f.is_file():
+            msg = f"input file not found: {f}"
+            raise FileNotFoundError(msg)
+        h.update(f.name.encode())
+        with open(f, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+    h.update(json.dumps(params, sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
+
+
+def read_stamp(path: Path) -> dict[str, Any] | None:
+    """Read a build report JSON; ``None`` if missing or unreadable."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write JSON atomically (temporary file + rename)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(data, fh, indent=1, sort_keys=False, default=str)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def sumo_binary(name: str) -> str:
+    """Path of a SUMO binary (``netconvert``, ``netgenerate``, ``sumo``) via sumolib."""
+    import sumolib
+
+    return sumolib.checkBinary(name)
+
+
+def sumo_version(binary: str) -> str:
+    """First line of ``BINARY --version`` (e.g. ``Eclipse SUMO netconvert Version 1.28.0``)."""
+    out = subprocess.run([binary, "--version"], capture_output=True, text=True, check=False)
+    return (out.stdout or out.stderr).splitlines()[0].strip() if (out.stdout or out.stderr) else ""
+
+
+def run_tool(args: list[str], log_file: Path, *, what: str) -> float:
+    """Run a SUMO command line tool, write its output to ``log_file``, return seconds taken.
+
+    Raises
+    ------
+    RuntimeError
+        If the tool exits non-zero (the message holds the log's last lines).
+    """
+    t0 = time.perf_counter()
+    proc = subprocess.run(args, capture_output=True, text=True, check=False)
+    dt = time.perf_counter() - t0
+    log_file.write_text(
+        "$ " + " ".join(args) + "\n" + proc.stdout + proc.stderr, encoding="utf-8"
+    )
+    if proc.returncode != 0:
+        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
+        msg = f"{what} failed (exit {proc.returncode}); log {log_file}:\n{tail}"
+        raise RuntimeError(msg)
+    return dt
+
+
+def count_warnings(log_file: Path) -> int:
+    """Number of ``Warning:`` lines in a tool log."""
+    try:
+        return sum(1 for line in log_file.read_text(encoding="utf-8").splitlines()
+                   if line.startswith("Warning"))
+    except OSError:
+        return 0
+
+
+def haversine_m(
+    lon1: np.ndarray, lat1: np.ndarray, lon2: np.ndarray, lat2: np.ndarray
+) -> np.ndarray:
+    """Great-circle distance (m) between WGS84 points (degrees), vectorised."""
+    la1, lo1, la2, lo2 = (np.radians(np.asarray(a, dtype=float)) for a in (lat1, lon1, lat2, lon2))
+    a = np.sin((la2 - la1) / 2) ** 2 + np.cos(la1) * np.cos(la2) * np.sin((lo2 - lo1) / 2) ** 2
+    return 2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0)))
+
+
+def python_exe() -> str:
+    """The running interpreter (for helper subprocesses)."""
+    return sys.executable
