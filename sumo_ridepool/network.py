@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 
 log = logging.getLogger(__name__)
 
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 
 
 def cache_dir() -> Path:
@@ -84,8 +84,10 @@ class RoadNetwork:
     times: np.ndarray
     predecessors: np.ndarray
     net_file: Path | None = None
+    missing_turns: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int32))
     _edge_index: dict[str, int] = field(default_factory=dict, repr=False)
     _best_edge: dict[tuple[int, int], int] = field(default_factory=dict, repr=False)
+    _missing: set = field(default_factory=set, repr=False)
     _sumo_net: object = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -96,6 +98,15 @@ class RoadNetwork:
             if k not in best or self.edge_time[i] < self.edge_time[best[k]]:
                 best[k] = i
         self._best_edge = best
+        self._missing = set(map(tuple, self.missing_turns.tolist()))
+
+    def turn_allowed(self, a: int, b: int) -> bool:
+        """Whether SUMO has a connection from edge ``a`` to edge ``b`` (``to(a) == from(b)``).
+
+        The node matrix assumes every turn at a node is allowed; pairs SUMO does not connect
+        are listed in ``missing_turns`` (the adapter routes around them with SUMO's router).
+        """
+        return (a, b) not in self._missing
 
     # ------------------------------------------------------------------ sizes and lookups
     @property
@@ -305,6 +316,7 @@ def load_network(
                 times=z["times"],
                 predecessors=z["predecessors"],
                 net_file=net_file,
+                missing_turns=z["missing_turns"],
             )
             log.info("network %s loaded from cache %s", net_file.name, cache_file)
             return net
@@ -337,9 +349,26 @@ def load_network(
     if not edge_ids:
         msg = f"{net_file}: no edge allows vehicle class {vclass!r}"
         raise ValueError(msg)
+    index = {e: i for i, e in enumerate(edge_ids)}
+    missing = []
+    for edge in sumo_net.getEdges(withInternal=False):
+        a = index.get(edge.getID())
+        if a is None:
+            continue
+        outs = {o.getID() for o in edge.getOutgoing()}
+        for o in edge.getToNode().getOutgoing():
+            b = index.get(o.getID())
+            if b is not None and o.getID() not in outs:
+                missing.append((a, b))
     net = from_arrays(node_ids, np.array(node_xy), edge_ids, ef, et, tt, ln)
     net.net_file = net_file
     net._sumo_net = sumo_net
+    net.missing_turns = np.array(missing, dtype=np.int32).reshape(-1, 2)
+    net._missing = set(missing)
+    if missing:
+        log.warning("%s: %d turns between edges of one node are not connected in SUMO; "
+                    "matrix times ignore them, the SUMO adapter routes around them",
+                    net_file.name, len(missing))
     if use_cache:
         tmp = cache_file.with_suffix(".tmp.npz")
         np.savez(
@@ -353,6 +382,7 @@ def load_network(
             edge_length=net.edge_length,
             times=net.times,
             predecessors=net.predecessors,
+            missing_turns=net.missing_turns,
         )
         os.replace(tmp, cache_file)
     return net

@@ -1,0 +1,7 @@
+"""``python -m sumo_ridepool``: see :mod:`sumo_ridepool.cli`."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

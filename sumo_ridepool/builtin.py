@@ -1,0 +1,136 @@
+"""The built-in default scenario: a small grid city with a demand hot spot.
+
+``python -m sumo_ridepool`` with no argument writes this scenario once into the cache
+(``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``), builds its network with SUMO's
+netgenerate and its requests with a seeded generator, then runs it. ``scenarios/default``
+in the repository is the same scenario with ``build.recipe = "builtin"``.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .config import Scenario, load_scenario
+from .network import cache_dir, load_network
+
+BUILTIN_VERSION = 2
+
+SUMOCFG = """<?xml version="1.0" encoding="UTF-8"?>
+<configuration>
+    <input>
+        <net-file value="{net}"/>
+    </input>
+    <time>
+        <step-length value="1"/>
+    </time>
+</configuration>
+"""
+
+SIDECAR = """# Built-in default scenario: a 12 x 12 grid city (200 m blocks) with a demand hot spot.
+[scenario]
+name = "default"
+seed = 1
+horizon_s = 1800
+drain_s = 600
+mover = "sumo"
+
+[build]
+recipe = "builtin"
+grid = 12
+grid_length_m = 200
+n_requests = 500
+hotspot_share = 0.5
+
+[network]
+# calibrated with benchmarks/calibrate_sumo.py on this net: SUMO ≈ 1.074 x matrix + 7.6 s per leg
+time_factor = 1.075
+
+[fleet]
+size = 25
+capacity = 3
+
+[requests]
+file = "{requests}"
+
+[constraints]
+delta_s = 60
+omega_w_s = 300
+omega_d_s = 600
+pickup_slack_s = 8
+
+[dispatcher]
+name = "{dispatcher}"
+"""
+
+
+def write_builtin(folder: Path, dispatcher: str = "greedy") -> Path:
+    """Write the default scenario's ``.sumocfg`` and ``.toml`` into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    cfg = folder / "default.sumocfg"
+    cfg.write_text(SUMOCFG.format(net="default.net.xml"))
+    (folder / "default.toml").write_text(
+        SIDECAR.format(requests="default.requests.csv", dispatcher=dispatcher))
+    return cfg
+
+
+def builtin_scenario(overrides: list[str] | None = None) -> Scenario:
+    """Load (writing it first if needed) the built-in scenario from the cache."""
+    folder = cache_dir() / f"builtin-v{BUILTIN_VERSION}"
+    cfg = folder / "default.sumocfg"
+    if not cfg.is_file():
+        write_builtin(folder)
+    return load_scenario(cfg, overrides)
+
+
+def generate_grid(net_file: Path, n: int, length: float) -> None:
+    """Build an ``n x n`` grid with netgenerate (no internal links, turnarounds kept)."""
+    import sumolib
+
+    net_file.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [sumolib.checkBinary("netgenerate"), "--grid", "--grid.number", str(n),
+           "--grid.length", str(length), "--no-internal-links", "true",
+           "--default.speed", "13.89", "--no-turnarounds.geometry", "false", "--tls.guess", "false", "-o", str(net_file)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        msg = f"netgenerate failed for {net_file}: {proc.stderr.strip()}"
+        raise RuntimeError(msg)
+
+
+def generate_requests(scn: Scenario, out: Path) -> None:
+    """Seeded requests: ``hotspot_share`` of origins near one corner, the rest uniform."""
+    b = scn.settings["build"]
+    net = load_network(scn.net_file)
+    rng = np.random.default_rng([scn.settings["scenario"]["seed"], 7])
+    edges = net.largest_scc_edges()
+    mid = (net.node_xy[net.edge_from[edges]] + net.node_xy[net.edge_to[edges]]) / 2
+    span = net.node_xy.max(axis=0)
+    hot_center = span * np.array([0.75, 0.7])
+    near = edges[np.linalg.norm(mid - hot_center, axis=1) < 0.2 * span.max()]
+    n = int(b["n_requests"])
+    horizon = float(scn.settings["scenario"]["horizon_s"])
+    hot = rng.random(n) < b["hotspot_share"]
+    orig = np.where(hot, rng.choice(near, n), rng.choice(edges, n))
+    dest = rng.choice(edges, n)
+    same = orig == dest
+    dest[same] = rng.choice(edges, int(same.sum()))
+    times = np.sort(rng.uniform(0, horizon, n)).round(1)
+    pd.DataFrame({
+        "id": [f"r{k}" for k in range(n)], "time_s": times,
+        "origin_edge": [net.edge_ids[e] for e in orig],
+        "destination_edge": [net.edge_ids[e] for e in dest],
+        "passengers": 1,
+    }).to_csv(out, index=False)
+
+
+def ensure_builtin(scn: Scenario) -> None:
+    """Build the network and the request table of a ``recipe = "builtin"`` scenario if missing."""
+    b = scn.settings["build"]
+    if not scn.net_file.is_file():
+        generate_grid(scn.net_file, int(b["grid"]), float(b["grid_length_m"]))
+    req = scn.path(scn.settings["requests"]["file"])
+    if not req.is_file():
+        generate_requests(scn, req)

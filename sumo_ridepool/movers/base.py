@@ -1,0 +1,102 @@
+"""The mover protocol shared by the SUMO adapter and the pure-Python mover."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from ..model import Stop
+
+
+class VehicleColor(IntEnum):
+    """Vehicle states (drawn as colours in sumo-gui)."""
+
+    IDLE = 0
+    TO_PICKUP = 1
+    OCCUPIED = 2
+    REPOSITIONING = 3
+
+
+COLORS = {
+    VehicleColor.IDLE: (160, 160, 160, 255),
+    VehicleColor.TO_PICKUP: (255, 200, 0, 255),
+    VehicleColor.OCCUPIED: (0, 160, 255, 255),
+    VehicleColor.REPOSITIONING: (200, 0, 200, 255),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class StopEvent:
+    """A vehicle reached its next stop group (``kind='stop'``) or its repositioning target.
+
+    Attributes
+    ----------
+    time
+        Arrival time (s).
+    vehicle
+        Vehicle number.
+    kind
+        ``"stop"`` or ``"reposition"``.
+    edge
+        Edge where the vehicle stopped.
+    """
+
+    time: float
+    vehicle: int
+    kind: str
+    edge: int
+
+
+def group_stops(stops: Sequence[Stop]) -> list[tuple[int, int]]:
+    """Merge consecutive stops on the same edge: ``[(edge, n_stops), ...]``.
+
+    A mover makes one physical stop per group and reports one :class:`StopEvent` for it.
+    """
+    groups: list[tuple[int, int]] = []
+    for s in stops:
+        if groups and groups[-1][0] == s.edge:
+            groups[-1] = (s.edge, groups[-1][1] + 1)
+        else:
+            groups.append((s.edge, 1))
+    return groups
+
+
+class Mover(Protocol):
+    """Moves vehicles; knows nothing about requests."""
+
+    time: float
+
+    def start(self, start_edges: Sequence[int]) -> None:
+        """Place vehicle ``i`` parked at the end of ``start_edges[i]`` at time 0."""
+        ...
+
+    def advance(self, until: float) -> list[StopEvent]:
+        """Advance to time ``until``; return the stop arrivals in time order."""
+        ...
+
+    def positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(edge, offset_s, stop_here_ok)`` per vehicle (see ``VehicleState``)."""
+        ...
+
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+        """Replace the vehicle's stops with ``groups`` (or send it idle to ``reposition``)."""
+        ...
+
+    def set_color(self, vehicle: int, state: VehicleColor) -> None:
+        """Show the vehicle's state (no-op where nothing is drawn)."""
+        ...
+
+    def mark_request(self, request: int, edge: int, show: bool) -> None:
+        """Draw (``show``) or remove a waiting request's marker."""
+        ...
+
+    def distance_m(self) -> np.ndarray:
+        """Distance driven per vehicle so far (m)."""
+        ...
+
+    def close(self) -> None:
+        """End the simulation and flush outputs."""
+        ...

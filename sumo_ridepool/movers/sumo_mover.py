@@ -1,0 +1,347 @@
+"""The SUMO adapter: the only module that talks to libsumo / traci.
+
+Vehicles are plain SUMO vehicles under full dispatcher control (SPEC §8): every new plan is
+applied with ``vehicle.setRoute`` (the dispatcher's path) and one ``vehicle.setStop`` per
+stop group, the last one a parking stop that keeps the vehicle idle until the next plan.
+Handled cases: a stop behind the vehicle or inside its braking distance on its current edge
+(the route loops back to it), a re-plan while on a junction (the route starts at the next
+edge), several stops on one edge (merged into one SUMO stop by :func:`group_stops`).
+Pickup/drop-off times are read back from SUMO's own stop arrival times.
+
+Every state-changing call is appended to ``commands.jsonl`` (time, call, arguments) so a run
+can be replayed exactly, e.g. in sumo-gui.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..network import RoadNetwork
+from .base import COLORS, StopEvent, VehicleColor
+
+log = logging.getLogger(__name__)
+
+PARK_S = 1.0e7  # duration of the idle parking stop
+VTYPE = "rp_taxi"
+
+
+class SumoError(RuntimeError):
+    """SUMO could not be started or refused a command the adapter cannot recover from."""
+
+
+class SumoMover:
+    """Drive the fleet in SUMO.
+
+    Parameters
+    ----------
+    net
+        The dispatcher's network (edge ids must match the SUMO net).
+    sumocfg
+        The scenario's SUMO configuration.
+    out_dir
+        Run directory (tripinfo, stop output, SUMO log and command log go there).
+    dwell_s
+        Stop duration at pickups and drop-offs.
+    gui
+        Use sumo-gui through traci instead of libsumo.
+    extra_args
+        More SUMO options.
+    log_commands
+        Write ``commands.jsonl``.
+    """
+
+    def __init__(
+        self,
+        net: RoadNetwork,
+        sumocfg: Path,
+        out_dir: Path,
+        *,
+        dwell_s: float = 0.0,
+        gui: bool = False,
+        extra_args: Sequence[str] = (),
+        log_commands: bool = True,
+    ) -> None:
+        self.net = net
+        self.sumocfg = Path(sumocfg)
+        self.out_dir = Path(out_dir)
+        self.dwell_s = float(dwell_s)
+        self.gui = gui
+        self.extra_args = list(extra_args)
+        self.time = 0.0
+        self.errors = 0
+        self.router_fallbacks = 0
+        self.teleports = 0
+        self._ids: list[str] = []
+        self._index: dict[str, int] = {}
+        self._pending: list[int] = []  # stop groups not yet reached, per vehicle
+        self._repos: list[bool] = []
+        self._legs: list[list[int]] = []  # stop groups after the one SUMO knows, per vehicle
+        self._last_road: list[int] = []
+        self._lane: dict[int, int] = {}
+        self._pois: set[int] = set()
+        self._log_file = (self.out_dir / "commands.jsonl").open("w") if log_commands else None
+        self.sumo_seconds = 0.0
+        if gui:
+            import traci as tc
+        else:
+            import libsumo as tc
+        self.tc = tc
+
+    # ------------------------------------------------------------------ logging
+    def _call(self, domain: str, method: str, *args: Any) -> Any:
+        if self._log_file is not None:
+            self._log_file.write(json.dumps([self.time, domain, method, list(args)]) + "\n")
+        return getattr(getattr(self.tc, domain), method)(*args)
+
+    # ------------------------------------------------------------------ start / stop
+    def command(self) -> list[str]:
+        """The SUMO command line used."""
+        import sumolib
+
+        binary = sumolib.checkBinary("sumo-gui" if self.gui else "sumo")
+        out = self.out_dir
+        cmd = [
+            binary, "-c", str(self.sumocfg),
+            "--step-length", "1",
+            "--tripinfo-output", str(out / "tripinfo.xml"),
+            "--tripinfo-output.write-unfinished", "true",
+            "--stop-output", str(out / "stops.xml"),
+            "--log", str(out / "sumo.log"),
+            "--no-step-log", "true",
+            "--duration-log.disable", "true",
+            "--seed", "42",
+        ]
+        if self.gui:
+            cmd += ["--start", "--quit-on-end"]
+        return cmd + self.extra_args
+
+    def start(self, start_edges: Sequence[int]) -> None:
+        """Start SUMO and park one vehicle at the end of each start edge."""
+        import time
+
+        tc = self.tc
+        try:
+            tc.start(self.command())
+        except Exception as exc:  # libsumo raises its own exception types
+            msg = f"SUMO failed to start with {self.sumocfg} ({exc}); see {self.out_dir / 'sumo.log'}"
+            raise SumoError(msg) from exc
+        t0 = time.perf_counter()
+        self._call("vehicletype", "copy", "DEFAULT_VEHTYPE", VTYPE)
+        self._call("vehicletype", "setSpeedDeviation", VTYPE, 0.0)
+        self._call("vehicletype", "setImperfection", VTYPE, 0.0)
+        n = len(start_edges)
+        self._ids = [f"rp{i}" for i in range(n)]
+        self._index = {v: i for i, v in enumerate(self._ids)}
+        self._pending = [0] * n
+        self._repos = [False] * n
+        self._legs = [[] for _ in range(n)]
+        self._last_road = [int(e) for e in start_edges]
+        for i, e in enumerate(start_edges):
+            eid = self.net.edge_ids[int(e)]
+            self._call("route", "add", f"rp_start{i}", [eid])
+            self._call("vehicle", "add", self._ids[i], f"rp_start{i}", VTYPE, "0", "best", "stop", "0")
+            self._park(i, int(e))
+            self._call("vehicle", "setColor", self._ids[i], COLORS[VehicleColor.IDLE])
+        self.sumo_seconds += time.perf_counter() - t0
+
+    def close(self) -> None:
+        """Close SUMO (writes tripinfo/stop outputs) and the command log."""
+        try:
+            self.tc.close()
+        except Exception as exc:  # already closed or crashed: outputs as far as they got
+            log.warning("closing SUMO: %s", exc)
+        if self._log_file is not None:
+            self._log_file.close()
+            self._log_file = None
+
+    # ------------------------------------------------------------------ helpers
+    def lane_index(self, edge: int) -> int:
+        """Rightmost lane of ``edge`` that allows the fleet's class."""
+        if edge not in self._lane:
+            lanes = self.net.sumo_net().getEdge(self.net.edge_ids[edge]).getLanes()
+            idx = next((k for k, ln in enumerate(lanes) if ln.allows("passenger")), 0)
+            self._lane[edge] = idx
+        return self._lane[edge]
+
+    def _stop_pos(self, edge: int) -> float:
+        return float(self.tc.lane.getLength(f"{self.net.edge_ids[edge]}_{self.lane_index(edge)}"))
+
+    def _park(self, i: int, edge: int) -> None:
+        eid = self.net.edge_ids[edge]
+        self._call("vehicle", "setStop", self._ids[i], eid, self._stop_pos(edge),
+                   self.lane_index(edge), PARK_S, 1)
+
+    def _where(self, i: int) -> tuple[int, float, bool]:
+        """(edge, offset_s, stop_here_ok) of vehicle ``i``."""
+        tc, vid, net = self.tc, self._ids[i], self.net
+        road = tc.vehicle.getRoadID(vid)
+        if road.startswith(":") or not road:
+            route = tc.vehicle.getRoute(vid)
+            k = tc.vehicle.getRouteIndex(vid)
+            road = route[min(k + 1, len(route) - 1)] if road.startswith(":") else route[k]
+            e = net.edge_index(road)
+            return e, float(net.edge_time[e]), True
+        if not net.has_edge(road):
+            return self._last_road[i], 0.0, True
+        e = net.edge_index(road)
+        self._last_road[i] = e
+        length = float(net.edge_length[e]) or 1.0
+        remaining = max(length - tc.vehicle.getLanePosition(vid), 0.0)
+        speed = tc.vehicle.getSpeed(vid)
+        brake = speed * speed / (2.0 * max(tc.vehicle.getDecel(vid), 0.1)) + 1.0
+        ok = remaining >= brake or tc.vehicle.isStopped(vid)
+        return e, float(net.edge_time[e]) * remaining / length, ok
+
+    # ------------------------------------------------------------------ protocol
+    def advance(self, until: float) -> list[StopEvent]:
+        """Step SUMO (1 s steps) up to ``until``; return the stop arrivals."""
+        import time
+
+        tc = self.tc
+        events: list[StopEvent] = []
+        t0 = time.perf_counter()
+        while self.time < until - 1e-9:
+            tc.simulationStep()
+            self.time = tc.simulation.getTime()
+            self.teleports += tc.simulation.getStartingTeleportNumber()
+            for vid in tc.simulation.getStopStartingVehiclesIDList():
+                i = self._index.get(vid)
+                if i is None:
+                    continue
+                if self._pending[i] > 0:
+                    kind = "stop"
+                    self._pending[i] -= 1
+                elif self._repos[i]:
+                    kind = "reposition"
+                    self._repos[i] = False
+                else:
+                    continue  # the initial parking stop
+                cur = tc.vehicle.getStops(vid, 1)
+                t_arr = cur[0].arrival if cur and cur[0].arrival >= 0 else self.time
+                road = cur[0].lane.rsplit("_", 1)[0] if cur else tc.vehicle.getRoadID(vid)
+                e = self.net.edge_index(road) if self.net.has_edge(road) else self._last_road[i]
+                events.append(StopEvent(float(t_arr), i, kind, e))
+                if kind == "stop" and self._legs[i]:
+                    nxt = self._legs[i].pop(0)
+                    try:
+                        self._send(i, e, nxt, loop=False, last=not self._legs[i])
+                    except (self.tc.TraCIException, ValueError) as exc:
+                        self.errors += 1
+                        log.warning("t=%s: next leg of %s refused (%s)", self.time, vid, exc)
+        self.sumo_seconds += time.perf_counter() - t0
+        events.sort(key=lambda ev: (ev.time, ev.vehicle))
+        return events
+
+    def positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Current (edge, offset_s, stop_here_ok) of every vehicle."""
+        n = len(self._ids)
+        edge = np.empty(n, dtype=np.int64)
+        off = np.empty(n)
+        ok = np.empty(n, dtype=bool)
+        for i in range(n):
+            edge[i], off[i], ok[i] = self._where(i)
+        return edge, off, ok
+
+    def _leg(self, a: int, b: int, loop: bool) -> list[int]:
+        """Edges after ``a`` up to and including ``b`` (a loop back to ``a`` if ``loop``)."""
+        net = self.net
+        if a == b and not loop:
+            return []
+        if a == b:
+            nodes = net.node_path(int(net.edge_to[a]), int(net.edge_from[a]))
+            leg = [net._best_edge[(u, w)] for u, w in zip(nodes[:-1], nodes[1:])] + [a]
+        else:
+            leg = net.path_edges(a, b)
+        prev = a
+        for e in leg:
+            if not net.turn_allowed(prev, e):
+                self.router_fallbacks += 1
+                found = self.tc.simulation.findRoute(net.edge_ids[a], net.edge_ids[b]).edges
+                if len(found) < 2 and not (a == b):
+                    msg = f"SUMO finds no route {net.edge_ids[a]} -> {net.edge_ids[b]}"
+                    raise self.tc.TraCIException(msg)
+                return [net.edge_index(x) for x in found[1:]]
+            prev = e
+        return leg
+
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+        """Apply a new plan: a route to the first stop group; the rest follow leg by leg.
+
+        SUMO binds a stop to the first occurrence of its edge on the remaining route, even
+        one before the previous stop, so only the next stop group is ever given to SUMO; the
+        adapter sends the next leg when the vehicle arrives (see :meth:`advance`).
+        """
+        import time
+
+        t0 = time.perf_counter()
+        tc, vid = self.tc, self._ids[vehicle]
+        cur, _, ok = self._where(vehicle)
+        targets = [e for e, _ in groups]
+        if not targets:
+            targets = [int(reposition)] if reposition is not None else [cur]
+        try:
+            if tc.vehicle.isStopped(vid):
+                self._call("vehicle", "resume", vid)
+            for _ in range(len(tc.vehicle.getStops(vid))):
+                self._call("vehicle", "replaceStop", vid, 0, "")
+            self._send(vehicle, cur, targets[0], loop=not ok and targets[0] == cur,
+                       last=len(targets) == 1)
+            self._legs[vehicle] = targets[1:]
+        except (self.tc.TraCIException, ValueError) as exc:
+            self.errors += 1
+            log.warning("t=%s: could not apply plan to %s (%s); parking it", self.time, vid, exc)
+            self._recover(vehicle)
+            groups, reposition = (), None
+            self._legs[vehicle] = []
+        self._pending[vehicle] = len(groups)
+        self._repos[vehicle] = not groups and reposition is not None
+        self.sumo_seconds += time.perf_counter() - t0
+
+    def _send(self, vehicle: int, cur: int, target: int, *, loop: bool, last: bool) -> None:
+        """Route ``vehicle`` from edge ``cur`` to a stop at the end of ``target``."""
+        net, vid = self.net, self._ids[vehicle]
+        edges = [cur] + self._leg(cur, target, loop)
+        self._call("vehicle", "setRoute", vid, [net.edge_ids[e] for e in edges])
+        self._call("vehicle", "setStop", vid, net.edge_ids[target], self._stop_pos(target),
+                   self.lane_index(target), PARK_S if last else self.dwell_s, 1 if last else 0)
+
+    def _recover(self, vehicle: int) -> None:
+        """After a refused plan, park the vehicle where it is so it never leaves the net."""
+        tc, vid = self.tc, self._ids[vehicle]
+        try:
+            for _ in range(len(tc.vehicle.getStops(vid))):
+                self._call("vehicle", "replaceStop", vid, 0, "")
+            route = tc.vehicle.getRoute(vid)
+            last = self.net.edge_index(route[-1])
+            self._park(vehicle, last)
+        except (self.tc.TraCIException, KeyError) as exc:
+            log.warning("t=%s: could not park %s (%s)", self.time, vid, exc)
+
+    def set_color(self, vehicle: int, state: VehicleColor) -> None:
+        """Colour the vehicle by state."""
+        self._call("vehicle", "setColor", self._ids[vehicle], COLORS[state])
+
+    def mark_request(self, request: int, edge: int, show: bool) -> None:
+        """Add or remove a POI at a waiting request's origin."""
+        pid = f"req{request}"
+        if show and request not in self._pois:
+            lane = f"{self.net.edge_ids[edge]}_{self.lane_index(edge)}"
+            x, y = self.tc.simulation.convert2D(self.net.edge_ids[edge], self._stop_pos(edge),
+                                                self.lane_index(edge))
+            del lane
+            self._call("poi", "add", pid, x, y, (255, 0, 0, 255), "request", 5)
+            self._pois.add(request)
+        elif not show and request in self._pois:
+            self._call("poi", "remove", pid)
+            self._pois.discard(request)
+
+    def distance_m(self) -> np.ndarray:
+        """Odometer of every vehicle (m)."""
+        known = set(self.tc.vehicle.getIDList())
+        return np.array([max(self.tc.vehicle.getDistance(v), 0.0) if v in known else 0.0
+                         for v in self._ids])

@@ -1,0 +1,496 @@
+"""The simulation loop: requests' lifecycle, epochs, dispatching, outputs.
+
+The simulation owns the requests (who serves them, when they are picked up and dropped
+off); a :class:`~sumo_ridepool.movers.base.Mover` moves the vehicles; a dispatcher decides
+every δ from a plain :class:`~sumo_ridepool.model.Snapshot`. Every request ends served,
+rejected, or open at the end of the run, and every input row is either a request or a
+counted refused row.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import pandas as pd
+
+from .config import Scenario, check_files
+from .costs import CostParams
+from .dispatch import DispatchContext, make_dispatcher
+from .model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleState
+from .movers.base import Mover, StopEvent, VehicleColor, group_stops
+from .network import RoadNetwork, load_network
+from .outputs import EpochWriter, summarize, write_json, write_table
+from .requests import RequestTable, load_requests
+
+log = logging.getLogger(__name__)
+
+FUTURE, WAITING, ASSIGNED, ONBOARD, SERVED, REJECTED, OPEN = range(7)
+STATUS = {FUTURE: "open", WAITING: "open", ASSIGNED: "open", ONBOARD: "open",
+          SERVED: "served", REJECTED: "rejected", OPEN: "open"}
+TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
+
+
+class DispatchError(RuntimeError):
+    """A dispatcher returned plans that break the contract of ``DispatchResult``."""
+
+
+@dataclass
+class _Vehicle:
+    capacity: int
+    plan: list[Stop] = field(default_factory=list)
+    onboard: list[int] = field(default_factory=list)
+    load: int = 0
+    repositioning: bool = False
+    state: VehicleColor = VehicleColor.IDLE
+    since: float = 0.0
+    acc: np.ndarray = field(default_factory=lambda: np.zeros(4))
+
+
+def prepare(scn: Scenario, progress: bool = True) -> None:
+    """Build a scenario's derived files (network, requests) if its recipe says how."""
+    recipe = scn.settings["build"]["recipe"]
+    if recipe == "builtin":
+        from .builtin import ensure_builtin
+
+        ensure_builtin(scn)
+    elif recipe:
+        try:
+            from .cities.build import ensure_built
+        except ImportError as exc:  # pragma: no cover - cities ship with the package
+            msg = f"{scn.sidecar}: build.recipe {recipe!r} needs sumo_ridepool.cities ({exc})"
+            raise ValueError(msg) from exc
+        ensure_built(scn.settings, scn.sidecar.parent, progress=progress)
+    check_files(scn)
+
+
+def place_vehicles(scn: Scenario, net: RoadNetwork, rng: np.random.Generator) -> np.ndarray:
+    """Start edge of every vehicle: seeded random over the largest SCC, or from a file."""
+    fleet = scn.settings["fleet"]
+    if fleet["placement"] == "file":
+        path = scn.path(fleet["placement_file"])
+        df = pd.read_csv(path, dtype=str)
+        if not {"vehicle", "edge"} <= set(df.columns):
+            msg = f"{path}: placement file needs columns vehicle, edge"
+            raise ValueError(msg)
+        if len(df) != fleet["size"]:
+            msg = f"{path}: {len(df)} rows but fleet.size = {fleet['size']}"
+            raise ValueError(msg)
+        out = []
+        for k, e in enumerate(df["edge"]):
+            if not net.has_edge(str(e)):
+                msg = f"{path}: row {k + 1}: edge {e!r} is not a drivable edge of the network"
+                raise ValueError(msg)
+            out.append(net.edge_index(str(e)))
+        return np.array(out, dtype=np.int64)
+    return rng.choice(net.largest_scc_edges(), size=fleet["size"], replace=True)
+
+
+class Simulation:
+    """One run of a scenario.
+
+    Parameters
+    ----------
+    scn
+        The loaded scenario.
+    out_dir
+        Run directory (created).
+    progress
+        Show a progress bar.
+    mover_factory
+        Override the mover (tests); default from ``scenario.mover``.
+    hooks_factory
+        Builds anticipation hooks for the dispatcher (set by the anticipation package).
+    """
+
+    def __init__(
+        self,
+        scn: Scenario,
+        out_dir: Path,
+        *,
+        progress: bool = True,
+        mover_factory: Callable[..., Mover] | None = None,
+    ) -> None:
+        self.t_wall0 = time.perf_counter()
+        self.scn = scn
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.progress = progress
+        s = scn.settings
+        prepare(scn, progress)
+        netcfg = s["network"]
+        self.net = load_network(scn.net_file, vclass=netcfg["vclass"],
+                                time_factor=netcfg["time_factor"],
+                                edge_penalty_s=netcfg["edge_penalty_s"])
+        c = s["constraints"]
+        self.delta = float(c["delta_s"])
+        self.omega_w = float(c["omega_w_s"])
+        self.omega_d = float(c["omega_d_s"])
+        self.horizon = float(s["scenario"]["horizon_s"])
+        self.t_end = self.horizon + float(s["scenario"]["drain_s"])
+        self.costs = CostParams(**s["costs"])
+        self.table: RequestTable = load_requests(
+            scn.path(s["requests"]["file"]), self.net, horizon_s=self.horizon,
+            snap_max_m=s["requests"]["snap_max_m"], max_passengers=s["fleet"]["capacity"])
+        write_table(self.table.refused, self.out / "refused.parquet")
+        seed = int(s["scenario"]["seed"])
+        self.rng = np.random.default_rng(seed)
+        self.start_edges = place_vehicles(scn, self.net, self.rng)
+        params = {k: v for k, v in s["dispatcher"].items() if k != "name"}
+        self.ctx = DispatchContext(self.net, self.costs, self.omega_w, self.omega_d, self.delta,
+                                   seed=seed, pickup_slack_s=float(c["pickup_slack_s"]),
+                                   params=params)
+        self.anticipation = None
+        technique = s["anticipation"].get("technique", "none")
+        if technique != "none":
+            from .anticipation import make_anticipation
+
+            self.anticipation = make_anticipation(s["anticipation"], s["rates"], self.ctx, scn)
+            self.ctx.params["hooks"] = self.anticipation
+        self.dispatcher = make_dispatcher(s["dispatcher"]["name"], self.ctx)
+        if mover_factory is not None:
+            self.mover = mover_factory(self)
+        elif s["scenario"]["mover"] == "python":
+            from .movers.python_mover import PythonMover
+
+            self.mover = PythonMover(self.net, dwell_s=c["dwell_s"])
+        else:
+            from .movers.sumo_mover import SumoMover
+
+            self.mover = SumoMover(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
+                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"])
+        self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
+        self._init_records()
+        self.setup_s = time.perf_counter() - self.t_wall0
+
+    # ------------------------------------------------------------------ records
+    def _init_records(self) -> None:
+        acc = self.table.accepted
+        n = len(acc)
+        self.n_req = n
+        self.r_time = acc["time_s"].to_numpy(float)
+        self.r_orig = acc["origin"].to_numpy(np.int64)
+        self.r_dest = acc["destination"].to_numpy(np.int64)
+        self.r_pax = acc["passengers"].to_numpy(np.int64)
+        self.r_direct = acc["direct_s"].to_numpy(float)
+        self.r_status = np.full(n, FUTURE, dtype=np.int8)
+        self.r_assigned = np.full(n, np.nan)
+        self.r_pickup = np.full(n, np.nan)
+        self.r_dropoff = np.full(n, np.nan)
+        self.r_vehicle = np.full(n, -1, dtype=np.int64)
+        self.r_reason = np.full(n, "", dtype=object)
+        self.requests: dict[int, Request] = {}
+        self.next_release = 0
+        cap = int(self.scn.settings["fleet"]["capacity"])
+        self.veh = [_Vehicle(cap) for _ in range(len(self.start_edges))]
+        self.counters = {"capacity_violations": 0, "dropped_by_dispatcher": 0,
+                         "stop_edge_mismatch": 0, "double_assignment": 0}
+        self.epochs = EpochWriter(self.out / "epochs.parquet")
+        self.positions_rows: list[pd.DataFrame] = []
+        self.dispatch_s = 0.0
+        self.cum_rejected = 0
+
+    def _request(self, i: int) -> Request:
+        r = self.requests.get(i)
+        if r is None:
+            t = float(self.r_time[i])
+            r = Request(i, t, int(self.r_orig[i]), int(self.r_dest[i]), int(self.r_pax[i]),
+                        float(self.r_direct[i]), t + self.omega_w,
+                        t + float(self.r_direct[i]) + self.omega_d, self.costs.p_ko)
+            self.requests[i] = r
+        return r
+
+    def _touch(self, v: int, t: float) -> None:
+        """Account time in the vehicle's current state up to ``t`` and refresh the state."""
+        veh = self.veh[v]
+        veh.acc[int(veh.state)] += max(t - veh.since, 0.0)
+        veh.since = t
+        if veh.repositioning:
+            state = VehicleColor.REPOSITIONING
+        elif veh.load > 0:
+            state = VehicleColor.OCCUPIED
+        elif veh.plan:
+            state = VehicleColor.TO_PICKUP
+        else:
+            state = VehicleColor.IDLE
+        if state != veh.state:
+            veh.state = state
+            self.mover.set_color(v, state)
+
+    # ------------------------------------------------------------------ events
+    def _on_event(self, ev: StopEvent) -> None:
+        veh = self.veh[ev.vehicle]
+        if ev.kind == "reposition":
+            self._touch(ev.vehicle, ev.time)
+            veh.repositioning = False
+            self._touch(ev.vehicle, ev.time)
+            return
+        groups = group_stops(veh.plan)
+        if not groups:
+            log.warning("t=%s: vehicle %s reported a stop with no plan", ev.time, ev.vehicle)
+            return
+        edge, count = groups[0]
+        if edge != ev.edge:
+            self.counters["stop_edge_mismatch"] += 1
+        self._touch(ev.vehicle, ev.time)
+        done, veh.plan = veh.plan[:count], veh.plan[count:]
+        for s in done:
+            i = s.request
+            if s.kind == StopKind.PICKUP:
+                self.r_status[i] = ONBOARD
+                self.r_pickup[i] = ev.time
+                veh.onboard.append(i)
+                veh.load += int(self.r_pax[i])
+                if veh.load > veh.capacity:
+                    self.counters["capacity_violations"] += 1
+                if self.draw:
+                    self.mover.mark_request(i, int(self.r_orig[i]), False)
+            else:
+                self.r_status[i] = SERVED
+                self.r_dropoff[i] = ev.time
+                veh.onboard.remove(i)
+                veh.load -= int(self.r_pax[i])
+                self.requests.pop(i, None)
+        self._touch(ev.vehicle, ev.time)
+
+    # ------------------------------------------------------------------ epoch
+    def _release(self, t: float) -> list[int]:
+        new = []
+        while self.next_release < self.n_req and self.r_time[self.next_release] < t:
+            i = self.next_release
+            self.r_status[i] = WAITING
+            new.append(i)
+            if self.draw:
+                self.mover.mark_request(i, int(self.r_orig[i]), True)
+            self.next_release += 1
+        return new
+
+    def snapshot(self, t: float, new: list[int]) -> Snapshot:
+        """The plain state handed to the dispatcher."""
+        edge, off, ok = self.mover.positions()
+        eto = self.net.edge_to
+        vehicles = [
+            VehicleState(v, veh.capacity, int(edge[v]), float(off[v]), bool(ok[v]),
+                         int(eto[edge[v]]), tuple(veh.onboard), tuple(veh.plan), veh.load)
+            for v, veh in enumerate(self.veh)
+        ]
+        live = np.flatnonzero((self.r_status == WAITING) | (self.r_status == ASSIGNED)
+                              | (self.r_status == ONBOARD))
+        requests = {int(i): self._request(int(i)) for i in live}
+        assigned = {int(i): int(self.r_vehicle[i]) for i in live if self.r_status[i] == ASSIGNED}
+        pickup = {int(i): float(self.r_pickup[i]) for i in live if self.r_status[i] == ONBOARD}
+        return Snapshot(t, vehicles, requests, list(new), assigned, pickup)
+
+    def _validate(self, snap: Snapshot, res: DispatchResult) -> dict[int, list[Stop]]:
+        plans = {v: list(veh.plan) for v, veh in enumerate(self.veh)}
+        for v, stops in res.routes.items():
+            if not 0 <= v < len(self.veh):
+                msg = f"t={snap.time}: route for unknown vehicle {v}"
+                raise DispatchError(msg)
+            plans[v] = list(stops)
+        owner: dict[int, int] = {}
+        for v, stops in plans.items():
+            seen_pickup: set[int] = set()
+            for s in stops:
+                if s.request not in snap.requests:
+                    msg = f"t={snap.time}: vehicle {v} plans request {s.request} that is not live"
+                    raise DispatchError(msg)
+                if owner.setdefault(s.request, v) != v:
+                    self.counters["double_assignment"] += 1
+                    msg = f"t={snap.time}: request {s.request} planned in vehicles {owner[s.request]} and {v}"
+                    raise DispatchError(msg)
+                if s.kind == StopKind.PICKUP:
+                    if self.r_status[s.request] == ONBOARD:
+                        msg = f"t={snap.time}: vehicle {v} picks up on-board request {s.request}"
+                        raise DispatchError(msg)
+                    seen_pickup.add(s.request)
+                elif self.r_status[s.request] != ONBOARD and s.request not in seen_pickup:
+                    msg = f"t={snap.time}: vehicle {v} drops off {s.request} before picking it up"
+                    raise DispatchError(msg)
+            for i in self.veh[v].onboard:
+                if not any(s.request == i and s.kind == StopKind.DROPOFF for s in stops):
+                    msg = f"t={snap.time}: vehicle {v} plan drops on-board request {i}"
+                    raise DispatchError(msg)
+        for i in res.rejected:
+            if i in owner:
+                msg = f"t={snap.time}: request {i} both rejected and planned in vehicle {owner[i]}"
+                raise DispatchError(msg)
+        return plans
+
+    def _apply(self, snap: Snapshot, res: DispatchResult) -> None:
+        t = snap.time
+        plans = self._validate(snap, res)
+        owner = {s.request: v for v, stops in plans.items() for s in stops}
+        rejected = set(res.rejected)
+        n_rej = 0
+        for i in snap.requests:
+            st = self.r_status[i]
+            if st not in (WAITING, ASSIGNED):
+                continue
+            if i in owner:
+                self.r_status[i] = ASSIGNED
+                self.r_vehicle[i] = owner[i]
+                if np.isnan(self.r_assigned[i]):
+                    self.r_assigned[i] = t
+                continue
+            if i in rejected:
+                self.r_reason[i] = "no_feasible_assignment" if st == WAITING else "rejected_on_reassignment"
+            else:
+                self.counters["dropped_by_dispatcher"] += 1
+                self.r_reason[i] = "dropped_by_dispatcher"
+                log.warning("t=%s: request %s neither planned nor rejected: rejected", t, i)
+            self.r_status[i] = REJECTED
+            self.r_vehicle[i] = -1
+            self.requests.pop(i, None)
+            n_rej += 1
+            if self.draw:
+                self.mover.mark_request(i, int(self.r_orig[i]), False)
+        self.cum_rejected += n_rej
+        for v, stops in plans.items():
+            veh = self.veh[v]
+            repos = res.reposition.get(v)
+            if stops != veh.plan or (repos is not None and not stops):
+                self._touch(v, t)
+                veh.plan = stops
+                veh.repositioning = repos is not None and not stops
+                self.mover.set_plan(v, group_stops(stops), repos if veh.repositioning else None)
+                self._touch(v, t)
+        return n_rej
+
+    # ------------------------------------------------------------------ run
+    def run(self) -> dict[str, Any]:
+        """Run to the end; write every output; return the summary."""
+        from tqdm import tqdm
+
+        self.mover.start([int(e) for e in self.start_edges])
+        n_epochs = int(np.floor(self.t_end / self.delta + 1e-9))
+        bar = tqdm(total=n_epochs, unit="epoch", disable=not self.progress,
+                   desc=f"{self.scn.name} [{self.dispatcher.name}]")
+        t = 0.0
+        try:
+            for k in range(1, n_epochs + 1):
+                t = k * self.delta
+                for ev in self.mover.advance(t):
+                    self._on_event(ev)
+                new = self._release(t)
+                snap = self.snapshot(t, new)
+                t0 = time.perf_counter()
+                res = self.dispatcher.dispatch(snap)
+                dt = time.perf_counter() - t0
+                self.dispatch_s += dt
+                n_rej = self._apply(snap, res)
+                self._epoch_row(k, t, snap, res, dt, n_rej)
+                bar.update(1)
+                bar.set_postfix(served=int((self.r_status == SERVED).sum()),
+                                rejected=self.cum_rejected, refresh=False)
+                if k % 10 == 0:
+                    self.flush(complete=False)
+            for ev in self.mover.advance(self.t_end):
+                self._on_event(ev)
+        finally:
+            bar.close()
+            for v in range(len(self.veh)):
+                self._touch(v, min(max(t, self.mover.time), self.t_end))
+            dist = self.mover.distance_m()
+            self.mover.close()
+            self._dist = dist
+        return self.flush(complete=True)
+
+    def _epoch_row(self, k, t, snap, res, dt, n_rej) -> None:
+        st = self.r_status
+        row = {"epoch": k, "time_s": t, "new": len(snap.new),
+               "waiting_or_assigned": int(((st == WAITING) | (st == ASSIGNED)).sum()),
+               "onboard": int((st == ONBOARD).sum()), "served_cum": int((st == SERVED).sum()),
+               "rejected": n_rej, "rejected_cum": self.cum_rejected,
+               "routes_changed": len(res.routes), "repositioned": len(res.reposition),
+               "idle_vehicles": sum(1 for v in self.veh if not v.plan and not v.onboard),
+               "dispatch_s": dt, "sumo_s": getattr(self.mover, "sumo_seconds", 0.0)}
+        for key, val in res.stats.items():
+            row[f"d_{key}"] = val
+        self.epochs.add(row)
+        edge, _, _ = self.mover.positions() if k % 5 == 0 else (None, None, None)
+        if edge is not None:
+            self.positions_rows.append(pd.DataFrame({"epoch": k, "time_s": t,
+                                                     "vehicle": np.arange(len(edge)),
+                                                     "edge": [self.net.edge_ids[e] for e in edge],
+                                                     "state": [int(v.state) for v in self.veh]}))
+
+    # ------------------------------------------------------------------ outputs
+    def request_frame(self, final: bool) -> pd.DataFrame:
+        """The ``requests.parquet`` table."""
+        acc = self.table.accepted
+        status = np.array([STATUS[int(s)] for s in self.r_status], dtype=object)
+        reason = self.r_reason.copy()
+        if final:
+            openm = status == "open"
+            reason[openm & (reason == "")] = "not_finished_at_end"
+        wait = self.r_pickup - self.r_time
+        inveh = self.r_dropoff - self.r_pickup
+        detour = inveh - self.r_direct
+        ids = self.net.edge_ids
+        return pd.DataFrame({
+            "id": acc["id"].astype(str), "request": np.arange(self.n_req), "row": acc["row"],
+            "time_s": self.r_time, "origin_edge": [ids[e] for e in self.r_orig],
+            "destination_edge": [ids[e] for e in self.r_dest], "passengers": self.r_pax,
+            "direct_s": self.r_direct, "t_assigned": self.r_assigned, "t_pickup": self.r_pickup,
+            "t_dropoff": self.r_dropoff, "vehicle": self.r_vehicle, "wait_s": wait,
+            "in_vehicle_s": inveh, "detour_s": detour, "delay_s": wait + detour,
+            "status": status, "reason": reason})
+
+    def vehicle_frame(self) -> pd.DataFrame:
+        """The ``vehicles.parquet`` table."""
+        acc = np.array([v.acc for v in self.veh]).reshape(-1, 4)
+        dist = getattr(self, "_dist", np.zeros(len(self.veh)))
+        edge = [self.net.edge_ids[int(e)] for e in self.start_edges]
+        return pd.DataFrame({
+            "vehicle": np.arange(len(self.veh)), "start_edge": edge,
+            "vht_h": acc[:, 1:].sum(axis=1) / 3600.0, "distance_m": dist,
+            "idle_s": acc[:, 0], "to_pickup_s": acc[:, 1], "occupied_s": acc[:, 2],
+            "repositioning_s": acc[:, 3]})
+
+    def flush(self, complete: bool) -> dict[str, Any]:
+        """Write every table and ``summary.json``; return the summary."""
+        req = self.request_frame(final=complete)
+        veh = self.vehicle_frame()
+        write_table(req, self.out / "requests.parquet")
+        write_table(veh, self.out / "vehicles.parquet")
+        self.epochs.flush()
+        if self.positions_rows:
+            write_table(pd.concat(self.positions_rows, ignore_index=True),
+                        self.out / "positions.parquet")
+        s = self.scn.settings
+        summary = summarize(req, veh, self.costs, refused_rows=len(self.table.refused),
+                            omega_w=self.omega_w, omega_d=self.omega_d)
+        summary.update({
+            "complete": complete, "scenario": self.scn.name, "sumocfg": str(self.scn.sumocfg),
+            "dispatcher": s["dispatcher"]["name"], "mover": s["scenario"]["mover"],
+            "anticipation": s["anticipation"].get("technique", "none"),
+            "seed": s["scenario"]["seed"], "fleet": len(self.veh),
+            "capacity": s["fleet"]["capacity"], "input_rows": len(self.table.accepted) + len(self.table.refused),
+            "refused_by_reason": self.table.refused_counts(), **self.counters,
+            "adapter_errors": getattr(self.mover, "errors", 0),
+            "teleports": getattr(self.mover, "teleports", 0),
+            "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
+            "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),
+            "wall_s": time.perf_counter() - self.t_wall0, "settings": s,
+        })
+        write_json(summary, self.out / "summary.json")
+        return summary
+
+
+def default_out_dir(scn: Scenario) -> Path:
+    """``runs/<scenario>-<timestamp>`` in the current folder."""
+    return Path("runs") / f"{scn.name}-{datetime.now():%Y%m%d-%H%M%S}"
+
+
+def run_scenario(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,
+                 mover_factory: Callable[..., Mover] | None = None) -> dict[str, Any]:
+    """Load, run and write one scenario; return its summary."""
+    sim = Simulation(scn, out_dir or default_out_dir(scn), progress=progress,
+                     mover_factory=mover_factory)
+    return sim.run()
