@@ -1,0 +1,136 @@
+"""Zones ILP (Wallar et al. 2018) on the paper's Manhattan graph.
+
+Builds a :class:`~sumo_ridepool.network.RoadNetwork` straight from the CSVs of
+``data/manhattan-network-wallar`` (4,091 nodes / 9,452 edges) with the **weekday hour-13**
+travel times (``week.csv`` column of hour 13, seconds) and solves the zones ILP with
+``t_M`` = 150 s. The paper reports M = 167 zones.
+
+Usage::
+
+    python benchmarks/zones_manhattan.py [--data DIR] [--t-max 150] [--time-limit 300]
+        [--out zones.csv] [--no-cache] [--plot zones.png]
+
+This is a small benchmark loader only; the Manhattan -> SUMO converter lives elsewhere.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from sumo_ridepool.network import RoadNetwork, from_arrays
+from sumo_ridepool.rates.zones import compute_zones, write_zones_csv
+
+DEFAULT_DATA = Path("/work/shared/data/manhattan-network-wallar")
+EARTH_RADIUS_M = 6_371_000.0
+
+
+def load_manhattan(data_dir: str | Path = DEFAULT_DATA, *, hour: int = 13) -> RoadNetwork:
+    """Manhattan graph from ``points.csv``, ``edges.csv`` and ``week.csv``.
+
+    Parameters
+    ----------
+    data_dir
+        Folder with the three CSVs (no header rows).
+    hour
+        Hour of the weekday (0..23) whose travel times are used; ``week.csv`` holds
+        ``edge_id`` then hours 0..23, so hour ``h`` is column ``h + 1``.
+
+    Returns
+    -------
+    RoadNetwork
+        Node ids are the CSV's 1-based ids as text; ``node_xy`` is an equirectangular
+        projection (m) around the mean latitude.
+    """
+    if not 0 <= hour <= 23:
+        msg = f"hour must be in 0..23, got {hour}"
+        raise ValueError(msg)
+    data_dir = Path(data_dir)
+    pts = pd.read_csv(data_dir / "points.csv", header=None, names=["id", "lat", "lon"])
+    edges = pd.read_csv(data_dir / "edges.csv", header=None, names=["id", "src", "dst"])
+    week = pd.read_csv(data_dir / "week.csv", header=None)
+    week = week.rename(columns={0: "id"}).set_index("id")
+    tt = week.loc[edges["id"], hour + 1].to_numpy(dtype=np.float64)
+    index = {int(v): i for i, v in enumerate(pts["id"])}
+    ef = np.array([index[int(v)] for v in edges["src"]], dtype=np.int32)
+    et = np.array([index[int(v)] for v in edges["dst"]], dtype=np.int32)
+    lat0 = np.deg2rad(pts["lat"].mean())
+    x = np.deg2rad(pts["lon"].to_numpy()) * np.cos(lat0) * EARTH_RADIUS_M
+    y = np.deg2rad(pts["lat"].to_numpy()) * EARTH_RADIUS_M
+    xy = np.column_stack([x - x.min(), y - y.min()])
+    length = np.hypot(*(xy[et] - xy[ef]).T)
+    return from_arrays(
+        [str(v) for v in pts["id"]],
+        xy,
+        [str(v) for v in edges["id"]],
+        ef,
+        et,
+        tt,
+        length,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark and print the zone count, ILP status, gap and seconds."""
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    p.add_argument("--hour", type=int, default=13)
+    p.add_argument("--t-max", type=float, default=150.0)
+    p.add_argument("--time-limit", type=float, default=300.0)
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--out", type=Path, default=None, help="write node,zone,center CSV")
+    p.add_argument("--plot", type=Path, default=None, help="write a PNG of the zones")
+    p.add_argument("--no-cache", action="store_true")
+    args = p.parse_args(argv)
+
+    t0 = time.perf_counter()
+    net = load_manhattan(args.data, hour=args.hour)
+    t_load = time.perf_counter() - t0
+    finite = np.isfinite(net.times)
+    print(
+        f"network: {net.n_nodes} nodes, {net.n_edges} edges, all-pairs {t_load:.1f} s, "
+        f"reachable pairs {finite.mean():.4f}"
+    )
+    cover = (net.times <= args.t_max).sum(axis=0)
+    print(
+        f"coverage within t_M={args.t_max:g} s: nonzeros {int(cover.sum())}, "
+        f"per node min {cover.min()} median {np.median(cover):.0f} max {cover.max()}"
+    )
+    z = compute_zones(
+        net,
+        t_max=args.t_max,
+        time_limit=args.time_limit,
+        threads=args.threads,
+        use_cache=not args.no_cache,
+    )
+    print(
+        f"zones: {z.n_zones} (paper: 167) status={z.status} objective={z.objective:g} "
+        f"bound={z.bound:g} gap={z.gap:.4%} greedy={z.greedy_zones} "
+        f"seconds={z.seconds:.1f} cached={z.cached}"
+    )
+    sizes = np.bincount(z.node_zone, minlength=z.n_zones)
+    d = net.times[z.centers[z.node_zone], np.arange(net.n_nodes)]
+    print(
+        f"zone sizes: min {sizes.min()} median {np.median(sizes):.0f} max {sizes.max()}; "
+        f"centre->node time max {d.max():.1f} s mean {d.mean():.1f} s"
+    )
+    if args.out is not None:
+        write_zones_csv(net, z, args.out)
+        print(f"wrote {args.out}")
+    if args.plot is not None:
+        from sumo_ridepool.rates.record import plot_rate_map
+
+        rng = np.random.default_rng(0)
+        colour = rng.permutation(z.n_zones)[z.node_zone].astype(float)
+        plot_rate_map(net, colour, args.plot, title=f"{z.n_zones} zones, t_M={args.t_max:g} s",
+                      cmap="tab20")
+        print(f"wrote {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,126 @@
+"""Factory of the seven rate variants by name."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..network import RoadNetwork
+from .base import RATE_NAMES, RateModel, merge_params, positive_float, positive_int
+from .basic import BasicRate
+from .historical import HistoricalRate
+from .particle import ParticleFilterRate
+from .smooth import SmoothRate
+from .zones import Zones, compute_zones
+
+_ZONE_DEFAULTS: dict[str, Any] = {"t_max": 150.0, "time_limit": 300.0}
+
+DEFAULT_PARAMS: dict[str, dict[str, Any]] = {
+    "gen_b": {},
+    "rej_b": {},
+    "gen_s": {"psi": 1.0, "time_unit_s": 1.0},
+    "rej_s": {"psi": 1.0, "time_unit_s": 1.0},
+    "gen_pf": {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS},
+    "rej_pf": {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS},
+    "gen_h": {"days": 9, "start_time": None, **_ZONE_DEFAULTS},
+}
+"""Parameters accepted by each rate and their defaults (paper glossary values).
+
+``t_max`` / ``time_limit`` configure the zones ILP when ``zones`` is not passed to
+:func:`make_rate`.
+"""
+
+
+def _zones_for(
+    name: str, net: RoadNetwork, p: dict[str, Any], zones: Zones | None
+) -> Zones:
+    if zones is not None:
+        if len(zones.node_zone) != net.n_nodes:
+            msg = (
+                f"rate {name!r}: zones cover {len(zones.node_zone)} nodes but the network "
+                f"has {net.n_nodes}"
+            )
+            raise ValueError(msg)
+        return zones
+    return compute_zones(
+        net,
+        t_max=positive_float(name, "t_max", p["t_max"]),
+        time_limit=positive_float(name, "time_limit", p["time_limit"]),
+    )
+
+
+def make_rate(
+    name: str,
+    net: RoadNetwork,
+    *,
+    seed: int,
+    params: Mapping[str, Any] | None = None,
+    history: Sequence[Any] | None = None,
+    zones: Zones | None = None,
+) -> RateModel:
+    """Build a rate model by name.
+
+    Parameters
+    ----------
+    name
+        One of ``gen_b, rej_b, gen_s, rej_s, gen_pf, rej_pf, gen_h`` (case-insensitive).
+    net
+        The road network (``times`` for the smooth rates and the zones).
+    seed
+        Seed of every random choice (only the particle filters draw random numbers).
+    params
+        Overrides of :data:`DEFAULT_PARAMS` for that rate; unknown keys are an error.
+    history
+        Past days for ``gen_h`` (see :mod:`sumo_ridepool.rates.historical`); required there.
+    zones
+        Precomputed zones for ``gen_pf``/``rej_pf``/``gen_h`` (default: :func:`compute_zones`
+        with ``params["t_max"]`` and ``params["time_limit"]``, cached on disk).
+
+    Returns
+    -------
+    RateModel
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, unknown or invalid parameters, a bad seed, or missing history.
+    """
+    key = str(name).lower()
+    if key not in DEFAULT_PARAMS:
+        msg = f"unknown rate {name!r}; choose one of {', '.join(RATE_NAMES)}"
+        raise ValueError(msg)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        msg = f"rate {key!r}: seed must be a non-negative integer, got {seed!r}"
+        raise ValueError(msg)
+    p = merge_params(key, DEFAULT_PARAMS[key], params)
+    kind, variant = key.split("_")
+    if variant == "b":
+        return BasicRate(net.n_nodes, kind)
+    if variant == "s":
+        return SmoothRate(
+            net.times,
+            kind,
+            psi=positive_float(key, "psi", p["psi"]),
+            time_unit_s=positive_float(key, "time_unit_s", p["time_unit_s"]),
+        )
+    if variant == "pf":
+        return ParticleFilterRate(
+            _zones_for(key, net, p, zones),
+            kind,
+            seed=int(seed),
+            eta=positive_int(key, "eta", p["eta"]),
+            sigma2=positive_float(key, "sigma2", p["sigma2"], allow_zero=True),
+            floor=positive_float(key, "floor", p["floor"]),
+            init_high=positive_float(key, "init_high", p["init_high"]),
+        )
+    # gen_h
+    days = positive_int(key, "days", p["days"])
+    if history is None:
+        msg = "rate 'gen_h' needs history: a list of past days of (time_s, origin_node)"
+        raise ValueError(msg)
+    start = p["start_time"]
+    if start is not None:
+        start = positive_float(key, "start_time", start, allow_zero=True)
+    return HistoricalRate(_zones_for(key, net, p, zones), history, days=days, start_time=start)

@@ -1,0 +1,60 @@
+"""The ``zones`` command on a tiny SUMO grid built with netgenerate."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import subprocess
+
+import numpy as np
+import pytest
+
+from sumo_ridepool.rates.cli import add_zones_arguments, run_zones
+
+
+@pytest.fixture(scope="module")
+def grid_net(tmp_path_factory):
+    sumolib = pytest.importorskip("sumolib")
+    binary = sumolib.checkBinary("netgenerate")
+    path = tmp_path_factory.mktemp("net") / "grid.net.xml"
+    subprocess.run(
+        [binary, "--grid", "--grid.number", "4", "--grid.length", "100",
+         "--no-internal-links", "-o", str(path)],
+        check=True, capture_output=True,
+    )
+    return path
+
+
+def parse(argv):
+    p = argparse.ArgumentParser()
+    add_zones_arguments(p)
+    return p.parse_args(argv)
+
+
+def test_run_zones_writes_table(grid_net, tmp_path, capsys):
+    out = tmp_path / "zones.csv"
+    rc = run_zones(parse([str(grid_net), "--t-max", "20", "--time-limit", "10", "--out", str(out)]))
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "zones:" in text and "status=Optimal" in text
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 16 and set(rows[0]) == {"node_id", "zone", "center_node_id"}
+    from sumo_ridepool.network import load_network
+
+    net = load_network(grid_net)
+    index = {nid: i for i, nid in enumerate(net.node_ids)}
+    t = np.array([net.times[index[r["center_node_id"]], index[r["node_id"]]] for r in rows])
+    assert np.all(t <= 20.0)
+    n_zones = len({r["zone"] for r in rows})
+    assert f"zones: {n_zones} " in text
+
+
+def test_run_zones_default_out_and_missing(grid_net, capsys, tmp_path):
+    rc = run_zones(parse([str(grid_net), "--t-max", "1000"]))
+    assert rc == 0
+    default = grid_net.with_name("grid.zones.csv")
+    assert default.is_file()
+    assert "zones: 1 " in capsys.readouterr().out
+    assert run_zones(parse([str(tmp_path / "missing.net.xml")])) == 2
+    assert "not found" in capsys.readouterr().err
+    assert run_zones(parse([str(grid_net), "--t-max", "-5"])) == 2

@@ -1,0 +1,126 @@
+"""Zones ILP: coverage, optimality against brute force, cache, fallbacks."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from sumo_ridepool.network import from_arrays
+from sumo_ridepool.rates.zones import (
+    Zones,
+    assign_to_centers,
+    compute_zones,
+    coverage,
+    greedy_cover,
+    write_zones_csv,
+)
+
+
+def brute_min_centres(times: np.ndarray, t_max: float) -> int:
+    n = times.shape[0]
+    cover = times <= t_max
+    np.fill_diagonal(cover, True)
+    for k in range(1, n + 1):
+        for subset in itertools.combinations(range(n), k):
+            if cover[list(subset)].any(axis=0).all():
+                return k
+    raise AssertionError("unreachable")
+
+
+def random_digraph(n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    ef, et = [], []
+    for u in range(n):  # a ring keeps it strongly connected, plus random chords
+        ef.append(u)
+        et.append((u + 1) % n)
+    for _ in range(n):
+        u, w = rng.integers(0, n, size=2)
+        if u != w:
+            ef.append(int(u))
+            et.append(int(w))
+    tt = rng.uniform(20, 120, size=len(ef)).round(0)
+    xy = rng.uniform(0, 1000, size=(n, 2))
+    return from_arrays([f"v{i}" for i in range(n)], xy, [f"e{i}" for i in range(len(ef))],
+                       ef, et, tt)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_ilp_optimum_equals_brute_force(seed):
+    net = random_digraph(11, seed)
+    z = compute_zones(net, t_max=100.0, time_limit=20.0, use_cache=False)
+    assert z.status == "Optimal"
+    assert z.gap == 0.0
+    assert z.n_zones == brute_min_centres(net.times, 100.0)
+    assert z.n_zones <= z.greedy_zones
+    assert z.seconds >= 0
+
+
+def test_every_node_within_t_max_of_its_closest_centre(grid):
+    z = compute_zones(grid, t_max=40.0, time_limit=20.0, use_cache=False)
+    d = grid.times[z.centers[z.node_zone], np.arange(grid.n_nodes)]
+    assert np.all(d <= 40.0)
+    # the node's centre is its closest one (direction centre -> node)
+    np.testing.assert_array_equal(d, grid.times[z.centers].min(axis=0))
+    assert np.all(z.node_zone[z.centers] == np.arange(z.n_zones))
+    assert np.all(np.diff(z.centers) > 0)
+    assert set(np.unique(z.node_zone)) == set(range(z.n_zones))
+
+
+def test_direction_is_centre_to_node():
+    # a -> b 10 s, b -> a 500 s. With t_M = 100, a covers b but b does not cover a.
+    net = from_arrays(["a", "b"], np.zeros((2, 2)), ["ab", "ba"], [0, 1], [1, 0], [10.0, 500.0])
+    z = compute_zones(net, t_max=100.0, use_cache=False)
+    assert z.n_zones == 1 and z.centers.tolist() == [0]
+    np.testing.assert_array_equal(z.node_zone, [0, 0])
+
+
+def test_unreachable_nodes_are_their_own_centre(grid_unreachable):
+    z = compute_zones(grid_unreachable, t_max=60.0, use_cache=False)
+    assert 15 in z.centers.tolist()
+    d = grid_unreachable.times[z.centers[z.node_zone], np.arange(16)]
+    assert np.all(d <= 60.0)
+
+
+def test_greedy_is_a_cover_and_assign():
+    net = random_digraph(30, 7)
+    cov = coverage(net.times, 90.0)
+    g = greedy_cover(cov)
+    assert cov[g].toarray().any(axis=0).all()
+    nz = assign_to_centers(net.times, g)
+    assert np.all(net.times[g[nz], np.arange(30)] <= 90.0)
+
+
+def test_cache_roundtrip(grid):
+    a = compute_zones(grid, t_max=50.0)
+    b = compute_zones(grid, t_max=50.0)
+    assert not a.cached and b.cached
+    np.testing.assert_array_equal(a.centers, b.centers)
+    np.testing.assert_array_equal(a.node_zone, b.node_zone)
+    assert b.status == a.status and b.seconds == a.seconds
+    c = compute_zones(grid, t_max=60.0)
+    assert not c.cached
+
+
+def test_bad_arguments(grid):
+    with pytest.raises(ValueError, match="t_max"):
+        compute_zones(grid, t_max=0)
+    with pytest.raises(ValueError, match="time_limit"):
+        compute_zones(grid, time_limit=-1)
+    with pytest.raises(ValueError, match="square"):
+        compute_zones(np.zeros((2, 3)))
+
+
+def test_from_node_zone_and_csv(grid, tmp_path):
+    z = Zones.from_node_zone(np.arange(16) // 4, n_zones=5)
+    assert z.n_zones == 5 and z.status == "given"
+    np.testing.assert_array_equal(z.zone_counts(np.array([0, 1, 15, 15])), [2, 0, 0, 2, 0])
+    with pytest.raises(ValueError):
+        Zones.from_node_zone(np.array([0, 3]), n_zones=2)
+    real = compute_zones(grid, t_max=45.0, use_cache=False)
+    out = write_zones_csv(grid, real, tmp_path / "z.csv")
+    lines = out.read_text().splitlines()
+    assert lines[0] == "node_id,zone,center_node_id" and len(lines) == 17
+    node_id, zone, centre = lines[1].split(",")
+    assert node_id == "n0_0" and centre == grid.node_ids[real.centers[int(zone)]]
