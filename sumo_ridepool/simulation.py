@@ -392,14 +392,22 @@ class Simulation:
                     self.flush(complete=False)
             for ev in self.mover.advance(self.t_end):
                 self._on_event(ev)
+        except BaseException:
+            self._finish(t)
+            self.flush(complete=False)  # a failed or interrupted run keeps what it computed
+            raise
         finally:
             bar.close()
-            for v in range(len(self.veh)):
-                self._touch(v, min(max(t, self.mover.time), self.t_end))
-            dist = self.mover.distance_m()
-            self.mover.close()
-            self._dist = dist
+        self._finish(t)
         return self.flush(complete=True)
+
+    def _finish(self, t: float) -> None:
+        if getattr(self, "_dist", None) is not None:
+            return
+        for v in range(len(self.veh)):
+            self._touch(v, min(max(t, self.mover.time), self.t_end))
+        self._dist = self.mover.distance_m()
+        self.mover.close()
 
     def _epoch_row(self, k, t, snap, res, dt, n_rej) -> None:
         st = self.r_status

@@ -1,0 +1,49 @@
+"""Shared fixtures: tiny real scenarios built with SUMO's netgenerate."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from sumo_ridepool.builtin import write_builtin
+from sumo_ridepool.config import load_scenario
+
+SHARED_DATA = Path(os.environ.get("SUMO_RIDEPOOL_DATA", Path(__file__).resolve().parents[1] / ".." / "shared" / "data"))
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _cache(tmp_path_factory):
+    """Keep the matrix cache of the test session out of the user's home."""
+    old = os.environ.get("SUMO_RIDEPOOL_CACHE")
+    os.environ["SUMO_RIDEPOOL_CACHE"] = str(tmp_path_factory.mktemp("cache"))
+    yield
+    if old is None:
+        os.environ.pop("SUMO_RIDEPOOL_CACHE", None)
+    else:
+        os.environ["SUMO_RIDEPOOL_CACHE"] = old
+
+
+TINY = [
+    "build.grid=5", "build.n_requests=60", "build.hotspot_share=0.5",
+    "scenario.horizon_s=900", "scenario.drain_s=600", "fleet.size=4",
+]
+
+
+@pytest.fixture(scope="session")
+def tiny_dir(tmp_path_factory) -> Path:
+    """A folder holding the tiny scenario (5 x 5 grid, 4 vehicles, 60 requests)."""
+    folder = tmp_path_factory.mktemp("tiny")
+    write_builtin(folder)
+    return folder
+
+
+@pytest.fixture
+def tiny(tiny_dir):
+    """Factory: ``tiny(*overrides)`` loads the tiny scenario with extra ``--set`` overrides."""
+
+    def load(*overrides: str):
+        return load_scenario(tiny_dir / "default.sumocfg", TINY + list(overrides))
+
+    return load

@@ -1,0 +1,128 @@
+"""End-to-end runs of the tiny scenario: lifecycle, capacity, single service, constraints."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from sumo_ridepool.model import DispatchResult, Stop, StopKind
+from sumo_ridepool.simulation import TIMING_KEYS, DispatchError, Simulation, run_scenario
+
+
+def _max_load(req: pd.DataFrame) -> dict[int, int]:
+    """Max simultaneous passengers per vehicle, rebuilt from pickup/drop-off times."""
+    out = {}
+    rows = req[req["t_pickup"].notna()]
+    for v, g in rows.groupby("vehicle"):
+        ev = [(t, +p) for t, p in zip(g["t_pickup"], g["passengers"])]
+        ev += [(t, -p) for t, p in zip(g["t_dropoff"].fillna(np.inf), g["passengers"])]
+        load = peak = 0
+        for _, d in sorted(ev, key=lambda x: (x[0], x[1])):  # drop-offs first at equal times
+            load += d
+            peak = max(peak, load)
+        out[int(v)] = peak
+    return out
+
+
+@pytest.mark.parametrize("mover", ["python", "sumo"])
+@pytest.mark.parametrize("dispatcher", ["greedy"])
+def test_lifecycle_capacity_and_single_service(tiny, tmp_path, mover, dispatcher):
+    scn = tiny(f"scenario.mover={mover}", f"dispatcher.name={dispatcher}")
+    s = run_scenario(scn, tmp_path / "run", progress=False)
+    assert s["complete"]
+    assert s["requests"] == s["served"] + s["rejected"] + s["open"]
+    assert s["input_rows"] == s["requests"] + s["refused_rows"] == 60
+    assert s["served"] > 20  # the fleet really serves people
+    req = pd.read_parquet(tmp_path / "run" / "requests.parquet")
+    assert len(req) == s["requests"]
+    assert req["id"].is_unique
+    served = req[req["status"] == "served"]
+    assert (served["vehicle"] >= 0).all()
+    assert (served["t_pickup"] >= served["time_s"]).all()
+    assert (served["t_dropoff"] > served["t_pickup"]).all()
+    assert all(peak <= scn.settings["fleet"]["capacity"] for peak in _max_load(req).values())
+    assert s["capacity_violations"] == 0 and s["double_assignment"] == 0
+    # violations are reported, and equal what the request table shows
+    wv = int((served["wait_s"] > scn.settings["constraints"]["omega_w_s"] + 1e-6).sum())
+    assert s["wait_violations"] == wv
+    if mover == "python":  # the matrix is the truth here: no constraint is ever broken
+        assert s["wait_violations"] == 0 and s["delay_violations"] == 0
+        assert (served["detour_s"] >= -1e-3).all()
+    for f in ("vehicles.parquet", "epochs.parquet", "refused.parquet", "summary.json"):
+        assert (tmp_path / "run" / f).is_file()
+    if mover == "sumo":
+        assert (tmp_path / "run" / "tripinfo.xml").stat().st_size > 0
+        assert (tmp_path / "run" / "commands.jsonl").stat().st_size > 0
+        assert s["stop_edge_mismatch"] == 0 and s["adapter_errors"] == 0
+    veh = pd.read_parquet(tmp_path / "run" / "vehicles.parquet")
+    assert len(veh) == 4 and veh["vht_h"].sum() > 0
+    ep = pd.read_parquet(tmp_path / "run" / "epochs.parquet")
+    assert ep["rejected_cum"].iloc[-1] == s["rejected"]
+
+
+def test_same_seed_same_kpis(tiny, tmp_path):
+    a = run_scenario(tiny(), tmp_path / "a", progress=False)
+    b = run_scenario(tiny(), tmp_path / "b", progress=False)
+    strip = lambda s: {k: v for k, v in s.items() if k not in TIMING_KEYS}  # noqa: E731
+    assert strip(a) == strip(b)
+    c = run_scenario(tiny("scenario.seed=2"), tmp_path / "c", progress=False)
+    assert strip(c) != strip(a)
+
+
+def test_sumo_and_python_movers_agree_on_one_vehicle(tiny_dir, tmp_path):
+    """One vehicle, one request: SUMO's times match the matrix within 15 % + 10 s."""
+    from sumo_ridepool.config import load_scenario
+    from sumo_ridepool.network import load_network
+
+    net = load_network(tiny_dir / "default.net.xml")
+    edges = net.largest_scc_edges()
+    o, d, start = (net.edge_ids[e] for e in (edges[3], edges[40], edges[20]))
+    req = tmp_path / "one.csv"
+    req.write_text(f"id,time_s,origin_edge,destination_edge\nr1,10,{o},{d}\n")
+    place = tmp_path / "place.csv"
+    place.write_text(f"vehicle,edge\n0,{start}\n")
+    res = {}
+    for mover in ("python", "sumo"):
+        scn = load_scenario(tiny_dir / "default.sumocfg", [
+            "build.grid=5", "fleet.size=1", "fleet.placement=file",
+            f'fleet.placement_file="{place}"', f'requests.file="{req}"',
+            "scenario.horizon_s=60", "scenario.drain_s=900", f"scenario.mover={mover}",
+            "network.time_factor=1.0", "constraints.pickup_slack_s=0"])
+        run_scenario(scn, tmp_path / mover, progress=False)
+        res[mover] = pd.read_parquet(tmp_path / mover / "requests.parquet").iloc[0]
+    py, su = res["python"], res["sumo"]
+    assert py["status"] == su["status"] == "served"
+    for col in ("t_pickup", "t_dropoff"):
+        leg_py = py[col] - 60.0  # both are dispatched at the first epoch, t = 60 s
+        leg_su = su[col] - 60.0
+        assert leg_su >= leg_py - 1.0
+        assert leg_su <= 1.15 * leg_py + 10.0, (col, leg_py, leg_su)
+
+
+class _DoubleBooker:
+    """A broken dispatcher: plans every new request in two vehicles."""
+
+    name = "broken"
+
+    def dispatch(self, snap):
+        res = DispatchResult()
+        for rid in snap.new[:1]:
+            r = snap.requests[rid]
+            stops = (Stop(rid, StopKind.PICKUP, r.origin), Stop(rid, StopKind.DROPOFF, r.destination))
+            res.routes = {0: stops, 1: stops}
+        res.rejected = snap.new[1:]
+        return res
+
+
+def test_broken_dispatcher_is_caught(tiny, tmp_path):
+    sim = Simulation(tiny("scenario.mover=python"), tmp_path / "x", progress=False)
+    sim.dispatcher = _DoubleBooker()
+    with pytest.raises(DispatchError, match="planned in vehicles"):
+        sim.run()
+    # what was computed before the error is on disk
+    partial = json.loads((tmp_path / "x" / "summary.json").read_text())
+    assert partial["complete"] is False
+    assert partial["requests"] == partial["served"] + partial["rejected"] + partial["open"]
