@@ -35,7 +35,10 @@ def test_bad_settings_name_key_and_file(tiny, override, pattern):
     assert "default.toml" in str(err.value)
 
 
-def test_missing_files(tiny_dir, tmp_path, capsys):
+def test_missing_files(tiny, tiny_dir, tmp_path, capsys):
+    from sumo_ridepool.simulation import prepare
+
+    prepare(tiny(), progress=False)  # the network exists; the request file will not
     with pytest.raises(ConfigError, match="scenario not found"):
         load_scenario(tmp_path / "nope.sumocfg")
     lonely = tmp_path / "lonely.sumocfg"
