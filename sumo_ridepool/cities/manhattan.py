@@ -42,8 +42,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .common import (
     count_warnings,
@@ -56,6 +54,7 @@ from .common import (
     sumo_version,
     write_json,
 )
+from .scc import largest_scc_mask, sumo_edge_scc
 
 #: Bump when the conversion changes so cached nets are rebuilt.
 BUILD_VERSION = 1
@@ -190,16 +189,6 @@ def read_wallar_graph(data_dir: str | Path, day: str = "week", hour: int = 13) -
     )
 
 
-def largest_scc_mask(n_nodes: int, edge_from: np.ndarray, edge_to: np.ndarray) -> np.ndarray:
-    """Boolean mask of the nodes (``0..n_nodes-1``) in the largest strongly connected component."""
-    adj = csr_matrix(
-        (np.ones(len(edge_from)), (np.asarray(edge_from), np.asarray(edge_to))),
-        shape=(n_nodes, n_nodes),
-    )
-    _, labels = connected_components(adj, directed=True, connection="strong")
-    return labels == np.bincount(labels).argmax()
-
-
 def effective_times(
     graph: WallarGraph, max_speed_ms: float = 25.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -275,24 +264,6 @@ def netconvert_args(
     if not internal_links:
         args.append("--no-internal-links")
     return args
-
-
-def sumo_edge_scc(net_file: Path) -> tuple[set[str], set[str]]:
-    """Edges of a SUMO net in / outside the largest SCC of its edge-to-edge connections."""
-    import sumolib
-
-    net = sumolib.net.readNet(str(net_file), withInternal=False)
-    edges = [e for e in net.getEdges(withInternal=False) if e.getFunction() != "internal"]
-    index = {e.getID(): i for i, e in enumerate(edges)}
-    rows, cols = [], []
-    for e in edges:
-        for succ in e.getOutgoing():
-            if succ.getID() in index:
-                rows.append(index[e.getID()])
-                cols.append(index[succ.getID()])
-    mask = largest_scc_mask(len(edges), np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
-    ids = [e.getID() for e in edges]
-    return {i for i, m in zip(ids, mask) if m}, {i for i, m in zip(ids, mask) if not m}
 
 
 def build_manhattan_net(

@@ -46,7 +46,7 @@ import time
 from pathlib import Path
 
 from .common import count_warnings, run_tool, say, sumo_binary
-from .manhattan import sumo_edge_scc
+from .scc import prune_net_to_scc
 
 
 def osm_netconvert_args(
@@ -175,25 +175,8 @@ def build_osm_net(
         args = osm_netconvert_args(src, tmp_net, internal_links=internal_links, tls=tls)
         run_tool(args + list(extra_args or []), log_file, what="netconvert")
         if keep_scc:
-            for _ in range(5):
-                inside, outside = sumo_edge_scc(tmp_net)
-                if not inside:
-                    msg = f"{osm_file}: no passenger road left after netconvert (log {log_file})"
-                    raise RuntimeError(msg)
-                if not outside:
-                    break
-                say(progress, f"[osm] removing {len(outside)} edges outside the largest SCC")
-                keep_file = out_file.with_name(f".{stem}.{os.getpid()}.keep.txt")
-                keep_file.write_text("\n".join(sorted(inside)) + "\n", encoding="utf-8")
-                again = [
-                    sumo_binary("netconvert"), "--sumo-net-file", str(tmp_net),
-                    "--keep-edges.input-file", str(keep_file), "--output-file", str(tmp_net),
-                    "--remove-edges.isolated",
-                ]
-                if not internal_links:
-                    again.append("--no-internal-links")
-                run_tool(again, log_file.with_suffix(".scc.log"), what="netconvert (SCC pass)")
-                keep_file.unlink(missing_ok=True)
+            prune_net_to_scc(tmp_net, log_file.with_suffix(".scc.log"),
+                             internal_links=internal_links, progress=progress, tag="osm")
         os.replace(tmp_net, out_file)
     finally:
         tmp_net.unlink(missing_ok=True)
