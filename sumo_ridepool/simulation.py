@@ -151,7 +151,7 @@ class Simulation:
             from .anticipation import make_anticipation
 
             self.anticipation = make_anticipation(s["anticipation"], s["rates"], self.ctx, scn)
-            self.ctx.params["hooks"] = self.anticipation
+            self.ctx.hooks = self.anticipation
         self.dispatcher = make_dispatcher(s["dispatcher"]["name"], self.ctx)
         if mover_factory is not None:
             self.mover = mover_factory(self)

@@ -33,6 +33,9 @@ class DispatchContext:
         Margin kept on every time window (SUMO drives a little slower than the matrix).
     params
         Dispatcher-specific settings (the scenario's ``[dispatcher]`` table minus ``name``).
+    hooks
+        Anticipation plug-in (rewards / artificial requests) for dispatchers that accept one
+        (the RTV); ``None`` for the plain procedure.
     """
 
     net: RoadNetwork
@@ -43,6 +46,7 @@ class DispatchContext:
     seed: int = 0
     pickup_slack_s: float = 0.0
     params: dict[str, Any] = field(default_factory=dict)
+    hooks: Any = None
 
     def rng(self, salt: int = 0) -> np.random.Generator:
         """A generator seeded from the run seed and ``salt``."""

@@ -183,6 +183,8 @@ class SumoMover:
         if road.startswith(":") or not road:
             route = tc.vehicle.getRoute(vid)
             k = tc.vehicle.getRouteIndex(vid)
+            if k < 0 or not route:  # not inserted yet (or parked off the lane): where it waits
+                return self._last_road[i], 0.0, True
             road = route[min(k + 1, len(route) - 1)] if road.startswith(":") else route[k]
             e = net.edge_index(road)
             return e, float(net.edge_time[e]), True
