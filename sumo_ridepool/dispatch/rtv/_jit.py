@@ -1,0 +1,32 @@
+"""Optional numba: ``njit`` compiles with numba when it is importable, else returns the function.
+
+The kernels are written in the subset of Python that numba compiles, so the pure-Python
+fallback runs the very same source and gives identical results (only slower). A compiled
+function keeps its Python source as ``.py_func``; :func:`pure` returns it.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, TypeVar
+
+F = TypeVar("F", bound=Callable)
+
+try:  # pragma: no cover - depends on the environment
+    import numba as _numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover
+    _numba = None
+    HAVE_NUMBA = False
+
+
+def njit(func: F) -> F:
+    """Compile ``func`` with ``numba.njit(cache=True)`` if numba is available."""
+    if _numba is None:
+        return func
+    return _numba.njit(cache=True, nogil=True)(func)
+
+
+def pure(func: Callable) -> Callable:
+    """The pure-Python version of a (possibly compiled) kernel."""
+    return getattr(func, "py_func", func)

@@ -1,0 +1,265 @@
+"""The RTV dispatcher: Alonso-Mora et al. (2017) as used in the paper (§6.1, SPEC §2).
+
+Per epoch: pool (new + reassignable + hook extras, fixed next pickups excluded) -> RV graph
+and RR graph -> trips by size with their best routes -> ILP (at most one trip per vehicle,
+every request in at most one trip, rejection penalties) -> plans; unassigned pool requests
+are rejected and leave the system -> rebalancing of idle vehicles to rejected origins.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from ...model import DispatchResult, Snapshot, Stop, StopKind
+from ..base import DispatchContext
+from .epoch import Epoch, build_epoch
+from .hooks import AssignmentHooks, NodeAdjustment
+from .ilp import Columns, greedy, objective, solve
+from .params import RTVParams
+from .rebalance import rebalance
+from .routing import Router, Routed
+from .rv import rv_edges, shareable
+from .trips import build_trips
+
+log = logging.getLogger(__name__)
+
+
+class RTVDispatcher:
+    """Request-trip-vehicle assignment with an ILP, reassignment and rebalancing.
+
+    Parameters
+    ----------
+    ctx
+        The run's context; ``ctx.params`` are :class:`RTVParams` fields.
+    hooks
+        Optional :class:`~sumo_ridepool.dispatch.rtv.hooks.AssignmentHooks` (rewards,
+        artificial requests). ``None``: the plain procedure.
+
+    Raises
+    ------
+    ValueError
+        On an unknown or invalid parameter.
+    """
+
+    name = "rtv"
+
+    def __init__(self, ctx: DispatchContext, hooks: AssignmentHooks | None = None) -> None:
+        self.ctx = ctx
+        self.params = RTVParams.from_mapping(ctx.params)
+        self.hooks = hooks
+        self.epochs = 0
+
+    # ------------------------------------------------------------------ main entry
+    def dispatch(self, snapshot: Snapshot) -> DispatchResult:
+        """Assign, route, reject and rebalance for ``snapshot``."""
+        t_start = time.perf_counter()
+        p = self.params
+        ctx = self.ctx
+        hooks = self.hooks
+        extra = list(_call(hooks, "extra_requests", snapshot) or ())
+        node_adj: NodeAdjustment | None = _call(hooks, "node_adjustment", snapshot)
+        adjust = getattr(hooks, "adjust", None) if hooks is not None else None
+
+        t0 = time.perf_counter()
+        ep = build_epoch(snapshot, ctx.net, ctx.costs, pickup_slack_s=ctx.pickup_slack_s,
+                         extra=extra)
+        router = Router(ep, p.exhaustive_max_stops, use_numba=p.use_numba, node_adj=node_adj,
+                        adjust=adjust)
+        t_epoch = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        level1, rv_stats = rv_edges(ep, router, p.k_vehicles)
+        share = shareable(ep)
+        t_rv = time.perf_counter() - t0
+        t_rv_routes = router.seconds
+
+        t0 = time.perf_counter()
+        levels, trip_stats = build_trips(ep, router, level1, share, int(p.max_trip_size),
+                                         p.trip_cap)
+        t_trips = time.perf_counter() - t0 - (router.seconds - t_rv_routes)
+
+        t0 = time.perf_counter()
+        cols, origin = self._columns(ep, router, levels)
+        t_cols = time.perf_counter() - t0
+        nq = ep.n_pool
+        nv = ep.n_vehicles
+        x_greedy = greedy(cols, nv, nq)
+        x_keep = self._keep_current(ep, cols, origin)
+        x0 = x_keep if objective(cols, x_keep) < objective(cols, x_greedy) else x_greedy
+        sol = solve(cols, nv, nq, x0, solver=p.solver, time_limit_s=p.time_limit_s,
+                    mip_rel_gap=p.mip_rel_gap, seed=ctx.seed)
+
+        t0 = time.perf_counter()
+        result = self._result(ep, router, levels, cols, origin, sol.chosen)
+        t_result = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        n_idle = 0
+        if p.rebalance:
+            chosen_veh = set(cols.veh[sol.chosen].tolist())
+            idle = [v.id for v in snapshot.vehicles
+                    if v.idle and v.id not in chosen_veh and v.id not in result.reposition]
+            n_idle = len(idle)
+            origins = [ep.requests[r].origin for r in result.rejected]
+            result.reposition.update(rebalance(ep, idle, origins))
+        t_reb = time.perf_counter() - t0
+
+        self.epochs += 1
+        stats: dict[str, Any] = {
+            "n_new": len(snapshot.new),
+            "n_pool": nq,
+            "n_reassignable": int((ep.kind == 1).sum()),
+            "n_fixed": len(ep.fixed),
+            "n_artificial": int(ep.q_art.sum()),
+            **rv_stats,
+            "n_rr_edges": int(share.sum()) // 2,
+            **trip_stats,
+            "n_trips": int(sum(len(lv) for lv in levels)),
+            "n_route_tasks": router.n_tasks,
+            "n_routes_enumerated": router.n_routes_enumerated,
+            **sol.stats,
+            "ilp_greedy_objective": objective(cols, x_greedy),
+            "n_assigned": int(sum(1 for q in range(nq) if not ep.q_art[q]) - len(result.rejected)),
+            "n_rejected": len(result.rejected),
+            "n_idle_rebalanceable": n_idle,
+            "n_reposition": len(result.reposition),
+            "t_setup_s": t_epoch,
+            "t_rv_s": t_rv - t_rv_routes,
+            "t_trips_s": t_trips,
+            "t_routes_s": router.seconds,
+            "t_columns_s": t_cols,
+            "t_ilp_s": float(sol.stats.get("t_ilp_build_s", 0.0))
+            + float(sol.stats.get("t_ilp_solve_s", 0.0)),
+            "t_result_s": t_result,
+            "t_rebalance_s": t_reb,
+        }
+        stats.update(result.stats)
+        stats["t_dispatch_s"] = time.perf_counter() - t_start
+        result.stats = stats
+        return result
+
+    # ------------------------------------------------------------------ ILP columns
+    def _columns(self, ep: Epoch, router: Router, levels: list[Routed]
+                 ) -> tuple[Columns, list[tuple[int, int]]]:
+        """Every feasible trip with a negative reduced cost, plus the current plans.
+
+        ``origin[j] = (level, task)`` or ``(-1, vehicle)`` for a current plan.
+        """
+        veh_l, ptr_l, req_l, cost_l, orig_l = [], [], [], [], []
+        cur_done: set[int] = set()  # vehicles whose current trip was also generated (and won)
+        pen = ep.q_pen
+        for li, lv in enumerate(levels):
+            if not len(lv):
+                continue
+            size = li + 1
+            c = lv.tot - router.base_tot[lv.veh]
+            pens = pen[lv.req].reshape(-1, size).sum(axis=1)
+            red = c - pens
+            # a generated trip equal to a vehicle's current trip competes with the current plan
+            with_cur = [v for v, t in enumerate(ep.cur_trip) if len(t) == size]
+            if with_cur:
+                for k in np.flatnonzero(np.isin(lv.veh, with_cur)).tolist():
+                    v = int(lv.veh[k])
+                    if lv.trip(k) == ep.cur_trip[v]:
+                        cur_red = router.cur_tot[v] - router.base_tot[v] - pens[k]
+                        if cur_red < red[k]:
+                            red[k] = math.inf  # the current plan (added below) is cheaper
+                        else:
+                            cur_done.add(v)
+            keep = np.flatnonzero(red < 0)
+            veh_l.append(lv.veh[keep])
+            ptr_l.append(np.full(len(keep), size, dtype=np.int64))
+            req_l.append(lv.req.reshape(-1, size)[keep].ravel())
+            cost_l.append(red[keep])
+            orig_l.extend((li, int(k)) for k in keep.tolist())
+        for v, t in enumerate(ep.cur_trip):
+            if not t or v in cur_done or not math.isfinite(router.cur_tot[v]):
+                continue
+            red = router.cur_tot[v] - router.base_tot[v] - float(pen[list(t)].sum())
+            if red < 0:
+                veh_l.append(np.array([v], dtype=np.int64))
+                ptr_l.append(np.array([len(t)], dtype=np.int64))
+                req_l.append(np.array(t, dtype=np.int64))
+                cost_l.append(np.array([red]))
+                orig_l.append((-1, v))
+        if veh_l:
+            veh = np.concatenate(veh_l)
+            sizes = np.concatenate(ptr_l)
+            req = np.concatenate(req_l)
+            cost = np.concatenate(cost_l)
+        else:
+            veh = np.zeros(0, dtype=np.int64)
+            sizes = np.zeros(0, dtype=np.int64)
+            req = np.zeros(0, dtype=np.int64)
+            cost = np.zeros(0)
+        ptr = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
+        return Columns(veh, ptr, req, cost), orig_l
+
+    @staticmethod
+    def _keep_current(ep: Epoch, cols: Columns, origin: list[tuple[int, int]]) -> np.ndarray:
+        """The 0/1 vector that keeps every vehicle's current trip (where it is a column)."""
+        x = np.zeros(len(cols), dtype=bool)
+        for j, (li, k) in enumerate(origin):
+            v = int(cols.veh[j])
+            t = tuple(cols.req[cols.ptr[j] : cols.ptr[j + 1]].tolist())
+            if li == -1 or t == ep.cur_trip[v]:
+                x[j] = True
+        return x
+
+    # ------------------------------------------------------------------ result
+    def _result(self, ep: Epoch, router: Router, levels: list[Routed], cols: Columns,
+                origin: list[tuple[int, int]], chosen: np.ndarray) -> DispatchResult:
+        """Plans, rejections and artificial-only repositions of the chosen columns."""
+        snapshot = ep.snapshot
+        result = DispatchResult()
+        served = np.zeros(ep.n_pool, dtype=bool)
+        new_plan: dict[int, tuple[Stop, ...]] = {}
+        n_art_assigned = 0
+        for j in np.flatnonzero(chosen).tolist():
+            li, k = origin[j]
+            v = int(cols.veh[j])
+            trip = tuple(cols.req[cols.ptr[j] : cols.ptr[j + 1]].tolist())
+            served[list(trip)] = True
+            if li == -1:
+                free = ep.cur_free[v]
+            else:
+                free = ep.decode(v, trip, levels[li].stops(k))
+            new_plan[v] = ep.prefix[v] + free
+        art_ids = {ep.pool[q] for q in np.flatnonzero(ep.q_art).tolist()}
+        n_art_assigned = int((served & ep.q_art).sum())
+        for v in range(ep.n_vehicles):
+            plan = new_plan.get(v, ep.prefix[v] + ep.base_free[v])
+            if art_ids:
+                real = tuple(s for s in plan if s.request not in art_ids)
+                if not real and len(plan) > 0:
+                    first = next(s for s in plan if s.kind == StopKind.PICKUP)
+                    result.reposition[v] = first.edge
+                plan = real
+            if plan != snapshot.vehicles[v].stops:
+                result.routes[v] = plan
+        result.rejected = [ep.pool[q] for q in range(ep.n_pool)
+                           if not served[q] and not ep.q_art[q]]
+        where = {s.request: v for v, plan in new_plan.items() for s in plan}
+        n_reassigned = sum(1 for q in np.flatnonzero((ep.kind == 1) & served).tolist()
+                           if where.get(ep.pool[q], -1) != ep.q_cur[q])
+        result.stats = {
+            "n_artificial_assigned": n_art_assigned,
+            "n_reassigned": n_reassigned,
+            "n_rejected_reassignable": int(((ep.kind == 1) & ~served).sum()),
+            "n_routes_changed": len(result.routes),
+            "n_artificial_reposition": sum(1 for v in result.reposition),
+        }
+        return result
+
+
+def _call(hooks: Any, name: str, *args: Any) -> Any:
+    """``hooks.name(*args)`` if it exists, else ``None``."""
+    if hooks is None:
+        return None
+    fn = getattr(hooks, name, None)
+    return fn(*args) if fn is not None else None

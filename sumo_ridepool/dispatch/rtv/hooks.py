@@ -1,0 +1,96 @@
+"""The one seam through which the anticipatory techniques (SPEC §3, §4) plug into the RTV.
+
+Pass an object to ``RTVDispatcher(ctx, hooks=...)``. Every method is optional: the dispatcher
+looks each one up with ``getattr`` and skips those that are missing. With ``hooks=None`` (or
+an object with none of them, or all returning "nothing") the result is exactly that of the
+plain procedure.
+
+``extra_requests(snapshot) -> Sequence[Request]``
+    Called once per epoch, first. The returned requests join the pool of the epoch: they take
+    part in the RV graph, the trips, the routes and the ILP exactly like real ones, with their
+    own ``penalty`` as the ILP's rejection cost (artificial requests: ``Request(...,
+    artificial=True, penalty=Gamma * p_KO)``). Their ``id`` must not clash with any id in
+    ``snapshot.requests``; ``t_request`` may lie in the future: a vehicle arriving early waits
+    (the waiting cost is then 0), ``latest_pickup`` / ``latest_dropoff`` are enforced as for
+    real requests. Whatever the ILP decides, requests with ``artificial=True`` are stripped
+    from every returned route and never listed in ``rejected``; ``stats["n_artificial"]`` and
+    ``stats["n_artificial_assigned"]`` count them. A vehicle whose chosen route serves only
+    artificial requests is sent (``reposition``) to the first artificial pickup of that route
+    and is not rebalanced. (Non-artificial extra requests would be treated as real.)
+
+``node_adjustment(snapshot) -> NodeAdjustment | None``
+    Fast path for an adjustment that depends on one node of the route only (the rewards
+    ``-Theta * R(LN)`` / ``-Theta * R(IN)``). Return ``NodeAdjustment(values, at)`` with
+    ``values[node]`` (float, $, one per network node) and ``at`` = ``"last"`` (``LN``: node of
+    the route's last stop) or ``"idle"`` (``IN``: node of the first stop after which the
+    vehicle has idle capacity and never gets full again; the first stop if it is never full).
+    For a route with no stop the node is the one the vehicle reaches next. It is evaluated
+    inside the compiled route search (exact, with branch-and-bound using ``values.min()``),
+    so it costs nothing measurable. When it returns a value, ``adjust`` is not called.
+
+``adjust(vehicle, stops, route_eval) -> float``
+    Generic adjustment, in $, added to the cost of a candidate route: ``vehicle`` is the
+    :class:`~sumo_ridepool.model.VehicleState`, ``stops`` the whole candidate plan (fixed
+    prefix included, artificial stops included), ``route_eval`` its
+    :class:`~sumo_ridepool.costs.RouteEval` (``cost`` = F(pi), ``duration``, ``arrivals``:
+    departure time at each stop, i.e. the pickup time for pickups). Exact but slow: every
+    feasible stop order of every (vehicle, trip) is enumerated and passed through Python
+    (trips routed by the insertion heuristic contribute their single route).
+
+How the adjustment enters
+    For a vehicle ``v`` and a trip ``T`` with route ``pi``, the ILP cost is
+    ``[F(pi) + a(pi)] - [F(pi_base) + a(pi_base)]`` where ``pi_base`` is the vehicle's plan
+    restricted to its on-board requests and fixed next pickup (the "empty trip", cost 0) and
+    ``a`` the adjustment. So the adjustment drives both the choice of ``pi`` within
+    ``(v, T)`` (argmin of ``F + a``) and the ILP. A vehicle's current plan, always offered
+    as a choice, gets ``F(pi_v) + a(pi_v)`` likewise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from ...costs import RouteEval
+from ...model import Request, Snapshot, Stop, VehicleState
+
+ADJUST_AT = ("last", "idle")
+
+
+@dataclass(frozen=True)
+class NodeAdjustment:
+    """A per-node cost adjustment taken at the route's last node or idle node.
+
+    Attributes
+    ----------
+    values
+        ``(n_nodes,)`` $ added to a route's cost, by node (negative = reward).
+    at
+        ``"last"`` or ``"idle"``.
+    """
+
+    values: np.ndarray
+    at: str = "last"
+
+    def __post_init__(self) -> None:
+        if self.at not in ADJUST_AT:
+            msg = f"NodeAdjustment.at must be one of {ADJUST_AT}, got {self.at!r}"
+            raise ValueError(msg)
+
+
+class AssignmentHooks(Protocol):
+    """Typing aid for the hook object (every method optional, see the module docstring)."""
+
+    def extra_requests(self, snapshot: Snapshot) -> Sequence[Request]:
+        """Requests added to this epoch's pool (artificial ones are stripped afterwards)."""
+        ...
+
+    def node_adjustment(self, snapshot: Snapshot) -> NodeAdjustment | None:
+        """Per-node adjustment at LN/IN for this epoch, or ``None``."""
+        ...
+
+    def adjust(self, vehicle: VehicleState, stops: tuple[Stop, ...], route_eval: RouteEval) -> float:
+        """$ added to the cost of the candidate plan ``stops`` of ``vehicle``."""
+        ...

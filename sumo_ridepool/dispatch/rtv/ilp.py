@@ -1,0 +1,242 @@
+"""The assignment ILP: at most one trip per vehicle, every request in at most one chosen trip.
+
+With ``x_j`` the binary of candidate ``j`` (vehicle ``v_j``, trip ``T_j``, cost ``c_j``) and
+``p_r`` the rejection penalty of request ``r``, the paper's objective
+``sum_j c_j x_j + sum_r p_r (1 - sum_{j: r in T_j} x_j)`` equals, up to the constant
+``sum_r p_r``, ``sum_j (c_j - sum_{r in T_j} p_r) x_j``: the model needs no rejection variables.
+Not choosing any trip of a vehicle is its empty trip (cost 0), so ``x = 0`` is feasible and
+the model is never infeasible. Candidates with a reduced cost ``>= 0`` can never lower the
+objective and are left out by the caller.
+
+Solvers: ``"highs"`` builds the model directly with highspy's API (numpy arrays, no Python
+loop per variable) and warm-starts it with ``setSolution``; ``"pulp-highs"`` uses
+``pulp.HiGHS`` (no warm start in pulp); ``"cbc"`` uses ``pulp.PULP_CBC_CMD`` with
+``warmStart``. On a time-out the incumbent is used; with no incumbent (or any solver error) the
+caller's fallback (the greedy assignment) is returned. Nothing here raises.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Columns:
+    """ILP columns: candidate ``j`` = vehicle ``veh[j]``, requests ``req[ptr[j]:ptr[j+1]]``."""
+
+    veh: np.ndarray
+    ptr: np.ndarray
+    req: np.ndarray
+    cost: np.ndarray  # reduced cost: trip cost - penalties of its requests
+
+    def __len__(self) -> int:
+        return len(self.veh)
+
+
+@dataclass
+class Solution:
+    """Chosen columns and what happened."""
+
+    chosen: np.ndarray
+    objective: float
+    stats: dict[str, float | int | str] = field(default_factory=dict)
+
+
+def objective(cols: Columns, x: np.ndarray) -> float:
+    """Reduced objective of a 0/1 vector."""
+    return float(np.dot(cols.cost, x))
+
+
+def greedy(cols: Columns, n_veh: int, n_req: int) -> np.ndarray:
+    """Greedy packing: cheapest reduced cost first (ties by column index)."""
+    x = np.zeros(len(cols), dtype=bool)
+    vfree = np.ones(n_veh, dtype=bool)
+    rfree = np.ones(n_req, dtype=bool)
+    ptr, req = cols.ptr, cols.req
+    for j in np.lexsort((np.arange(len(cols)), cols.cost)).tolist():
+        if cols.cost[j] >= 0:
+            break
+        v = cols.veh[j]
+        if not vfree[v]:
+            continue
+        rs = req[ptr[j] : ptr[j + 1]]
+        if not rfree[rs].all():
+            continue
+        x[j] = True
+        vfree[v] = False
+        rfree[rs] = False
+    return x
+
+
+def _matrix(cols: Columns, n_veh: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """CSC start/index over rows ``[vehicles..., requests...]`` (only rows that are used)."""
+    used_v, vrow = np.unique(cols.veh, return_inverse=True)
+    used_r, rrow = np.unique(cols.req, return_inverse=True)
+    nv = len(used_v)
+    sizes = cols.ptr[1:] - cols.ptr[:-1]
+    start = np.concatenate(([0], np.cumsum(sizes + 1))).astype(np.int32)
+    index = np.empty(int(start[-1]), dtype=np.int32)
+    is_v = np.zeros(len(index), dtype=bool)
+    is_v[start[:-1]] = True
+    index[is_v] = vrow
+    index[~is_v] = nv + rrow
+    return start, index, nv + len(used_r)
+
+
+def solve(
+    cols: Columns,
+    n_veh: int,
+    n_req: int,
+    x0: np.ndarray,
+    *,
+    solver: str = "highs",
+    time_limit_s: float = 2.0,
+    mip_rel_gap: float = 1e-4,
+    seed: int = 0,
+) -> Solution:
+    """Solve the ILP; ``x0`` (feasible) is the warm start and the fallback.
+
+    Returns
+    -------
+    Solution
+        ``stats`` has ``ilp_solver``, ``ilp_status``, ``ilp_gap``, ``ilp_objective``,
+        ``ilp_fallback`` (1 if ``x0`` was returned without an incumbent), ``ilp_vars``,
+        ``ilp_rows``, ``ilp_nnz``, ``t_ilp_build_s``, ``t_ilp_solve_s``.
+    """
+    n = len(cols)
+    obj0 = objective(cols, x0)
+    stats: dict[str, float | int | str] = {
+        "ilp_solver": solver, "ilp_vars": n, "ilp_rows": 0, "ilp_nnz": 0,
+        "ilp_status": "empty", "ilp_gap": 0.0, "ilp_objective": obj0, "ilp_fallback": 0,
+        "t_ilp_build_s": 0.0, "t_ilp_solve_s": 0.0, "ilp_warm_objective": obj0,
+    }
+    if n == 0:
+        return Solution(x0.astype(bool), obj0, stats)
+    try:
+        if solver == "highs":
+            x, obj = _solve_highs(cols, n_veh, x0, time_limit_s, mip_rel_gap, seed, stats)
+        else:
+            x, obj = _solve_pulp(cols, x0, solver, time_limit_s, mip_rel_gap, stats)
+    except Exception as exc:  # never abort the run
+        log.warning("ILP solver %s failed (%s); using the greedy assignment", solver, exc)
+        stats["ilp_status"] = f"error: {type(exc).__name__}"
+        x, obj = None, None
+    if x is None:
+        stats["ilp_fallback"] = 1
+        stats["ilp_objective"] = obj0
+        return Solution(x0.astype(bool), obj0, stats)
+    # the solver's answer must be a valid packing no worse than the warm start
+    if not _valid(cols, x, n_veh, n_req):
+        log.warning("ILP solution is not a valid packing; using the fallback")
+        stats["ilp_fallback"] = 1
+        x, obj = x0.astype(bool), obj0
+    elif obj > obj0 + 1e-9:
+        x, obj = x0.astype(bool), obj0
+    stats["ilp_objective"] = obj
+    return Solution(x, obj, stats)
+
+
+def _valid(cols: Columns, x: np.ndarray, n_veh: int, n_req: int) -> bool:
+    sel = np.flatnonzero(x)
+    if np.bincount(cols.veh[sel], minlength=n_veh).max(initial=0) > 1:
+        return False
+    sizes = cols.ptr[sel + 1] - cols.ptr[sel]
+    from .routing import _gather
+
+    rs = _gather(cols.req, cols.ptr[sel], sizes)
+    return np.bincount(rs, minlength=n_req).max(initial=0) <= 1
+
+
+def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, stats):
+    import highspy
+
+    t0 = time.perf_counter()
+    start, index, nrows = _matrix(cols, n_veh)
+    n = len(cols)
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("time_limit", float(time_limit_s))
+    h.setOptionValue("mip_rel_gap", float(gap))
+    h.setOptionValue("random_seed", int(seed) % (2**31 - 1))
+    h.setOptionValue("threads", 1)
+    lp = highspy.HighsLp()
+    lp.num_col_ = n
+    lp.num_row_ = nrows
+    lp.col_cost_ = np.ascontiguousarray(cols.cost, dtype=np.float64)
+    lp.col_lower_ = np.zeros(n)
+    lp.col_upper_ = np.ones(n)
+    lp.row_lower_ = np.full(nrows, -highspy.kHighsInf)
+    lp.row_upper_ = np.ones(nrows)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = start
+    lp.a_matrix_.index_ = index
+    lp.a_matrix_.value_ = np.ones(len(index))
+    lp.integrality_ = [highspy.HighsVarType.kInteger] * n
+    h.passModel(lp)
+    sol = highspy.HighsSolution()
+    sol.col_value = x0.astype(np.float64).tolist()
+    sol.value_valid = True
+    h.setSolution(sol)
+    t1 = time.perf_counter()
+    h.run()
+    t2 = time.perf_counter()
+    status = h.modelStatusToString(h.getModelStatus())
+    info = h.getInfo()
+    stats.update(ilp_rows=nrows, ilp_nnz=len(index), ilp_status=status,
+                 ilp_gap=float(info.mip_gap), t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1)
+    if info.primal_solution_status != 2:  # no feasible incumbent
+        return None, None
+    x = np.asarray(h.getSolution().col_value) > 0.5
+    return x, objective(cols, x)
+
+
+def _solve_pulp(cols, x0, solver, time_limit_s, gap, stats):
+    import pulp
+
+    t0 = time.perf_counter()
+    n = len(cols)
+    prob = pulp.LpProblem("rtv", pulp.LpMinimize)
+    xs = [pulp.LpVariable(f"x{j}", cat=pulp.LpBinary) for j in range(n)]
+    prob += pulp.LpAffineExpression(zip(xs, cols.cost.tolist()))
+    by_v: dict[int, list] = {}
+    by_r: dict[int, list] = {}
+    ptr, req = cols.ptr.tolist(), cols.req.tolist()
+    for j, v in enumerate(cols.veh.tolist()):
+        by_v.setdefault(v, []).append(xs[j])
+        for r in req[ptr[j] : ptr[j + 1]]:
+            by_r.setdefault(r, []).append(xs[j])
+    nnz = 0
+    for key in sorted(by_v):
+        terms = by_v[key]
+        nnz += len(terms)
+        prob += pulp.lpSum(terms) <= 1, f"v{key}"
+    for key in sorted(by_r):
+        terms = by_r[key]
+        nnz += len(terms)
+        prob += pulp.lpSum(terms) <= 1, f"r{key}"
+    if solver == "cbc":
+        for j, xv in enumerate(x0.tolist()):
+            xs[j].setInitialValue(1 if xv else 0)
+        cmd = pulp.PULP_CBC_CMD(msg=False, timeLimit=max(float(time_limit_s), 0.01),
+                                gapRel=float(gap), warmStart=True, threads=1)
+    else:
+        cmd = pulp.HiGHS(msg=False, timeLimit=float(time_limit_s), gapRel=float(gap))
+    t1 = time.perf_counter()
+    prob.solve(cmd)
+    t2 = time.perf_counter()
+    stats.update(ilp_rows=len(by_v) + len(by_r), ilp_nnz=nnz,
+                 ilp_status=pulp.LpStatus.get(prob.status, str(prob.status)),
+                 t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1)
+    vals = [xv.varValue for xv in xs]
+    if any(val is None for val in vals):
+        return None, None
+    x = np.array(vals, dtype=np.float64) > 0.5
+    # pulp reports no MIP bound: the gap is unknown unless the status says optimal
+    stats["ilp_gap"] = 0.0 if prob.status == pulp.LpStatusOptimal else float("nan")
+    return x, objective(cols, x)

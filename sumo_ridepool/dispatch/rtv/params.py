@@ -1,0 +1,115 @@
+"""Settings of the RTV dispatcher (the scenario's ``[dispatcher]`` table)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, Mapping
+
+SOLVERS = ("highs", "pulp-highs", "cbc")
+
+
+@dataclass(frozen=True)
+class RTVParams:
+    """Parameters of :class:`~sumo_ridepool.dispatch.rtv.RTVDispatcher`.
+
+    Attributes
+    ----------
+    max_vehicles_per_request
+        RV pruning: keep for every request only the ``k`` feasible vehicles with the cheapest
+        single-request trip (its current vehicle is always kept). ``0`` or ``None``: exact.
+    max_trip_size
+        Largest trip; trips are also limited by each vehicle's capacity.
+    exhaustive_max_stops
+        Tasks with at most this many free stops (base drop-offs + 2 per trip request) are
+        routed by exhaustive search, larger ones by cheapest insertion.
+    max_trips_per_vehicle
+        Optional cap (``0``/``None``: none) on a vehicle's trips: once reached, no larger
+        trips are built for it and the level that crossed it keeps its cheapest trips.
+    solver
+        ``"highs"`` (highspy's API directly, default), ``"pulp-highs"`` (``pulp.HiGHS``) or
+        ``"cbc"`` (``pulp.PULP_CBC_CMD``).
+    time_limit_s
+        Wall-clock limit of the ILP solver per epoch.
+    mip_rel_gap
+        Relative MIP gap at which the solver stops.
+    rebalance
+        Send vehicles idle before and after the assignment to the rejected origins.
+    use_numba
+        Use the compiled route-search kernels when numba is importable (results are identical
+        without; only slower).
+    """
+
+    max_vehicles_per_request: int | None = 30
+    max_trip_size: int = 3
+    exhaustive_max_stops: int = 10
+    max_trips_per_vehicle: int | None = None
+    solver: str = "highs"
+    time_limit_s: float = 2.0
+    mip_rel_gap: float = 1e-4
+    rebalance: bool = True
+    use_numba: bool = True
+
+    @classmethod
+    def from_mapping(cls, params: Mapping[str, Any]) -> RTVParams:
+        """Build from the ``[dispatcher]`` table (``name`` ignored).
+
+        Raises
+        ------
+        ValueError
+            On an unknown key or an invalid value.
+        """
+        known = {f.name for f in fields(cls)}
+        kwargs = {}
+        for key in sorted(params):
+            if key == "name":
+                continue
+            if key not in known:
+                msg = (
+                    f"dispatcher 'rtv' has no parameter {key!r}; "
+                    f"known: {', '.join(sorted(known))}"
+                )
+                raise ValueError(msg)
+            kwargs[key] = params[key]
+        p = cls(**kwargs)
+        p.validate()
+        return p
+
+    def validate(self) -> None:
+        """Check the values.
+
+        Raises
+        ------
+        ValueError
+            If a value is out of range.
+        """
+        if self.max_vehicles_per_request is not None and int(self.max_vehicles_per_request) < 0:
+            msg = f"max_vehicles_per_request must be >= 0, got {self.max_vehicles_per_request}"
+            raise ValueError(msg)
+        if int(self.max_trip_size) < 1:
+            msg = f"max_trip_size must be >= 1, got {self.max_trip_size}"
+            raise ValueError(msg)
+        if int(self.exhaustive_max_stops) < 0:
+            msg = f"exhaustive_max_stops must be >= 0, got {self.exhaustive_max_stops}"
+            raise ValueError(msg)
+        if self.max_trips_per_vehicle is not None and int(self.max_trips_per_vehicle) < 0:
+            msg = f"max_trips_per_vehicle must be >= 0, got {self.max_trips_per_vehicle}"
+            raise ValueError(msg)
+        if self.solver not in SOLVERS:
+            msg = f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}"
+            raise ValueError(msg)
+        if not float(self.time_limit_s) >= 0:
+            msg = f"time_limit_s must be >= 0, got {self.time_limit_s}"
+            raise ValueError(msg)
+        if not 0 <= float(self.mip_rel_gap) < 1:
+            msg = f"mip_rel_gap must be in [0, 1), got {self.mip_rel_gap}"
+            raise ValueError(msg)
+
+    @property
+    def k_vehicles(self) -> int:
+        """RV pruning size, 0 = exact."""
+        return int(self.max_vehicles_per_request or 0)
+
+    @property
+    def trip_cap(self) -> int:
+        """Trips-per-vehicle cap, 0 = none."""
+        return int(self.max_trips_per_vehicle or 0)

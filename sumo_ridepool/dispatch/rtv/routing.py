@@ -1,0 +1,257 @@
+"""Routing of (vehicle, trip) pairs: batches of tasks through the kernels, the hook adjustment.
+
+A :class:`Router` is built once per epoch. :meth:`Router.route` takes tasks as arrays
+(``veh``, CSR ``req_ptr``/``req`` of pool indices, every trip sorted) and returns a
+:class:`Routed` with, per task, ``tot = F(pi) + a(pi)`` of its best route (``inf`` when no
+feasible route exists), ``F``, the duration and the order of its free stops.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ...costs import RouteEval
+from ...model import Stop, StopKind
+from ._jit import HAVE_NUMBA, pure
+from .epoch import Epoch
+from .hooks import NodeAdjustment
+from .kernels import enumerate_batch, search_batch
+
+AdjustFn = Callable[..., float]
+
+
+@dataclass
+class Routed:
+    """Routed tasks (one row per task)."""
+
+    veh: np.ndarray
+    req_ptr: np.ndarray
+    req: np.ndarray
+    tot: np.ndarray
+    f: np.ndarray
+    dur: np.ndarray
+    ord_ptr: np.ndarray
+    order: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.veh)
+
+    def trip(self, k: int) -> tuple[int, ...]:
+        """Pool indices of task ``k``."""
+        return tuple(self.req[self.req_ptr[k] : self.req_ptr[k + 1]].tolist())
+
+    def stops(self, k: int) -> np.ndarray:
+        """Free-stop order of task ``k``."""
+        return self.order[self.ord_ptr[k] : self.ord_ptr[k + 1]]
+
+    def take(self, idx: np.ndarray) -> Routed:
+        """The tasks ``idx`` (in that order)."""
+        idx = np.asarray(idx, dtype=np.int64)
+        sizes = self.req_ptr[idx + 1] - self.req_ptr[idx]
+        osz = self.ord_ptr[idx + 1] - self.ord_ptr[idx]
+        return Routed(
+            veh=self.veh[idx],
+            req_ptr=np.concatenate(([0], np.cumsum(sizes))).astype(np.int64),
+            req=_gather(self.req, self.req_ptr[idx], sizes),
+            tot=self.tot[idx],
+            f=self.f[idx],
+            dur=self.dur[idx],
+            ord_ptr=np.concatenate(([0], np.cumsum(osz))).astype(np.int64),
+            order=_gather(self.order, self.ord_ptr[idx], osz),
+        )
+
+
+def _gather(arr: np.ndarray, starts: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Concatenate ``arr[s:s+n]`` for every ``(s, n)``."""
+    total = int(sizes.sum())
+    if total == 0:
+        return np.zeros(0, dtype=arr.dtype)
+    offs = np.repeat(starts - np.concatenate(([0], np.cumsum(sizes)[:-1])), sizes)
+    return arr[np.arange(total) + offs]
+
+
+def empty_routed() -> Routed:
+    """A :class:`Routed` with no task."""
+    z = np.zeros(0, dtype=np.int64)
+    f = np.zeros(0)
+    return Routed(z, np.zeros(1, dtype=np.int64), z, f, f, f, np.zeros(1, dtype=np.int64), z)
+
+
+class Router:
+    """Routes tasks of one epoch.
+
+    Parameters
+    ----------
+    ep
+        The epoch.
+    max_exh
+        ``exhaustive_max_stops``.
+    use_numba
+        Use the compiled kernels (if numba is importable).
+    node_adj
+        Fast-path adjustment (or ``None``).
+    adjust
+        Generic adjustment callback (or ``None``); ignored when ``node_adj`` is given.
+    """
+
+    def __init__(
+        self,
+        ep: Epoch,
+        max_exh: int,
+        *,
+        use_numba: bool = True,
+        node_adj: NodeAdjustment | None = None,
+        adjust: AdjustFn | None = None,
+    ) -> None:
+        self.ep = ep
+        self.max_exh = int(max_exh)
+        compiled = use_numba and HAVE_NUMBA
+        self._search = search_batch if compiled else pure(search_batch)
+        self._enumerate = enumerate_batch if compiled else pure(enumerate_batch)
+        self.node_adj = node_adj
+        self.adjust = adjust if node_adj is None else None
+        if node_adj is not None:
+            vals = np.ascontiguousarray(node_adj.values, dtype=np.float64)
+            if vals.shape != (ep.net.n_nodes,):
+                msg = f"NodeAdjustment.values must have shape ({ep.net.n_nodes},), got {vals.shape}"
+                raise ValueError(msg)
+            self._adj = vals
+            self._adj_mode = 1 if node_adj.at == "last" else 2
+            self._adj_min = float(vals.min()) if len(vals) else 0.0
+        else:
+            self._adj = np.zeros(1)
+            self._adj_mode = 0
+            self._adj_min = 0.0
+        self.seconds = 0.0
+        self.n_tasks = 0
+        self.n_routes_enumerated = 0
+        # reference costs: the empty trip (pi_base) and the current plan, both F + a
+        nv = ep.n_vehicles
+        self.base_tot = np.array(ep.f_base, dtype=np.float64)
+        self.cur_tot = np.array(ep.f_cur, dtype=np.float64)
+        if self._adj_mode or self.adjust is not None:
+            for v in range(nv):
+                self.base_tot[v] += self.plan_adjust(v, ep.base_free[v])
+                if math.isfinite(self.cur_tot[v]):
+                    self.cur_tot[v] += self.plan_adjust(v, ep.cur_free[v])
+
+    # ------------------------------------------------------------------ adjustments
+    def plan_adjust(self, v: int, free: tuple[Stop, ...]) -> float:
+        """Adjustment ``a`` of the plan ``prefix[v] + free``."""
+        ep = self.ep
+        full = ep.prefix[v] + tuple(free)
+        if self._adj_mode:
+            return float(self._adj[self._node_of(v, full)])
+        if self.adjust is None:
+            return 0.0
+        ev = ep.eval_free(v, free)
+        deps = ep.prefix_deps[v] + ev[2]
+        return float(self.adjust(ep.snapshot.vehicles[v], full, RouteEval(ev[0], ev[1], deps)))
+
+    def _node_of(self, v: int, full: tuple[Stop, ...]) -> int:
+        """LN or IN of a full plan (mirrors :func:`kernels.route_adjust`)."""
+        ep = self.ep
+        if not full:
+            return int(ep.v_in[v]) if self._adj_mode == 2 and ep.v_in[v] >= 0 else int(ep.v_ln[v])
+        if self._adj_mode == 1:
+            return int(ep.eto[full[-1].edge])
+        veh = ep.snapshot.vehicles[v]
+        load = veh.load
+        lastfull = -1
+        for j, s in enumerate(full):
+            pax = ep.requests[s.request].passengers
+            load += pax if s.kind == StopKind.PICKUP else -pax
+            if load >= veh.capacity:
+                lastfull = j
+        if lastfull >= 0:
+            return int(ep.eto[full[min(lastfull + 1, len(full) - 1)].edge])
+        return int(ep.eto[full[0].edge])
+
+    # ------------------------------------------------------------------ routing
+    def route(self, veh: np.ndarray, req_ptr: np.ndarray, req: np.ndarray) -> Routed:
+        """Best route of every task."""
+        ep = self.ep
+        veh = np.ascontiguousarray(veh, dtype=np.int64)
+        req_ptr = np.ascontiguousarray(req_ptr, dtype=np.int64)
+        req = np.ascontiguousarray(req, dtype=np.int64)
+        k = len(veh)
+        if k == 0:
+            return empty_routed()
+        t0 = time.perf_counter()
+        nstops = (ep.vb_ptr[veh + 1] - ep.vb_ptr[veh]) + 2 * (req_ptr[1:] - req_ptr[:-1])
+        ord_ptr = np.concatenate(([0], np.cumsum(nstops))).astype(np.int64)
+        tot = np.empty(k)
+        f = np.empty(k)
+        dur = np.empty(k)
+        order = np.empty(int(ord_ptr[-1]), dtype=np.int64)
+        if self.adjust is not None:
+            self._route_generic(veh, req_ptr, req, ord_ptr, tot, f, dur, order)
+        else:
+            self._search(
+                veh, req_ptr, req, ord_ptr, self.max_exh,
+                ep.v_t0, ep.v_tempty, ep.v_sn, ep.v_se, ep.v_sok, ep.v_load, ep.v_cap,
+                ep.v_cost0, ep.v_ln, ep.v_in,
+                ep.vb_ptr, ep.vb_edge, ep.vb_pax, ep.vb_pu, ep.vb_dir, ep.vb_dead,
+                ep.q_o, ep.q_d, ep.q_pax, ep.q_treq, ep.q_dir, ep.q_lp, ep.q_ld, ep.q_dmin,
+                ep.times, ep.efrom, ep.eto, ep.etime, ep.now,
+                ep.costs.w_s, ep.costs.v_s, ep.costs.o_s,
+                self._adj, self._adj_mode, self._adj_min,
+                tot, f, dur, order,
+            )
+        self.seconds += time.perf_counter() - t0
+        self.n_tasks += k
+        return Routed(veh, req_ptr, req, tot, f, dur, ord_ptr, order)
+
+    def _route_generic(self, veh, req_ptr, req, ord_ptr, tot, f, dur, order) -> None:
+        """Enumerate every feasible order and pick the argmin of ``F + adjust``."""
+        ep = self.ep
+        k = len(veh)
+        args_v = (ep.v_t0, ep.v_tempty, ep.v_sn, ep.v_se, ep.v_sok, ep.v_load, ep.v_cap,
+                  ep.v_cost0, ep.v_ln, ep.v_in,
+                  ep.vb_ptr, ep.vb_edge, ep.vb_pax, ep.vb_pu, ep.vb_dir, ep.vb_dead,
+                  ep.q_o, ep.q_d, ep.q_pax, ep.q_treq, ep.q_dir, ep.q_lp, ep.q_ld, ep.q_dmin,
+                  ep.times, ep.efrom, ep.eto, ep.etime, ep.now,
+                  ep.costs.w_s, ep.costs.v_s, ep.costs.o_s)
+        count = np.zeros(k, dtype=np.int64)
+        zi = np.zeros(1, dtype=np.int64)
+        zf = np.zeros(1)
+        self._enumerate(veh, req_ptr, req, ord_ptr, self.max_exh, False, zi, zi, *args_v,
+                        count, zi, zf, zf)
+        nst = ord_ptr[1:] - ord_ptr[:-1]
+        route_ptr = np.concatenate(([0], np.cumsum(count))).astype(np.int64)
+        blk_ptr = np.concatenate(([0], np.cumsum(count * nst))).astype(np.int64)
+        e_orders = np.zeros(max(int(blk_ptr[-1]), 1), dtype=np.int64)
+        e_f = np.zeros(max(int(route_ptr[-1]), 1))
+        e_dur = np.zeros_like(e_f)
+        self._enumerate(veh, req_ptr, req, ord_ptr, self.max_exh, True, route_ptr, blk_ptr,
+                        *args_v, count, e_orders, e_f, e_dur)
+        self.n_routes_enumerated += int(route_ptr[-1])
+        vehicles = ep.snapshot.vehicles
+        for j in range(k):
+            v = int(veh[j])
+            trip = tuple(req[req_ptr[j] : req_ptr[j + 1]].tolist())
+            n = int(nst[j])
+            best = math.inf
+            tot[j] = f[j] = dur[j] = math.inf
+            order[ord_ptr[j] : ord_ptr[j + 1]] = -1
+            for i in range(int(count[j])):
+                r = int(route_ptr[j]) + i
+                seq = e_orders[blk_ptr[j] + i * n : blk_ptr[j] + (i + 1) * n]
+                free = ep.decode(v, trip, seq)
+                ev = ep.eval_free(v, free)
+                full = ep.prefix[v] + free
+                deps = ep.prefix_deps[v] + ev[2]
+                a = float(self.adjust(vehicles[v], full, RouteEval(float(e_f[r]),
+                                                                   float(e_dur[r]), deps)))
+                val = float(e_f[r]) + a
+                if val < best:
+                    best = val
+                    tot[j] = val
+                    f[j] = e_f[r]
+                    dur[j] = e_dur[r]
+                    order[ord_ptr[j] : ord_ptr[j + 1]] = seq

@@ -1,0 +1,109 @@
+"""RV graph: request-vehicle feasibility, request-request shareability, optional pruning.
+
+* Prefilter (numpy, all requests x all vehicles at once): the vehicle must reach the origin
+  (after its fixed prefix) by the request's latest pickup and have the seats.
+* Request-vehicle edge ``(r, v)``: the trip ``{r}`` has a feasible route for ``v`` (on-board
+  and fixed requests included), found by the route search; its cost is the Eq. 6 cost of that
+  trip. With ``max_vehicles_per_request = k > 0`` only the ``k`` cheapest vehicles of every
+  request are kept (plus the request's current vehicle, for stability of reassignment).
+* Request-request edge ``(a, b)``: a vehicle appearing at the first origin at ``now`` could
+  serve both (any of the 6 orders of the two pickups and drop-offs, windows only). It is a
+  necessary condition for any vehicle to serve the pair, so using it to filter pairs is exact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .epoch import Epoch
+from .routing import Router, Routed
+
+
+def prefilter(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate pairs ``(veh, q)`` (sorted by ``q`` then ``veh``)."""
+    nq = ep.n_pool
+    if nq == 0 or ep.n_vehicles == 0:
+        z = np.zeros(0, dtype=np.int64)
+        return z, z
+    o = ep.q_o
+    leg = (ep.times[ep.v_sn[None, :], ep.efrom[o][:, None]].astype(np.float64)
+           + ep.etime[o][:, None])
+    here = (ep.v_se[None, :] == o[:, None]) & ep.v_sok[None, :]
+    leg[here] = 0.0
+    reach = ep.v_t0[None, :] + leg
+    reach = np.maximum(reach, ep.q_treq[:, None])
+    ok = reach <= ep.q_lp[:, None]
+    ok &= reach + (ep.q_dmin + ep.q_dir)[:, None] <= ep.q_ld[:, None]
+    ok &= ep.q_pax[:, None] <= ep.v_cap[None, :]
+    q, v = np.nonzero(ok)
+    return v.astype(np.int64), q.astype(np.int64)
+
+
+def rv_edges(ep: Epoch, router: Router, k_keep: int) -> tuple[Routed, dict[str, float]]:
+    """Feasible single-request trips, pruned to the ``k_keep`` cheapest vehicles per request.
+
+    Returns
+    -------
+    routed, stats
+        The kept size-1 trips (sorted by vehicle, then request) and counts.
+    """
+    veh, q = prefilter(ep)
+    n_cand = len(veh)
+    routed = router.route(veh, np.arange(n_cand + 1, dtype=np.int64), q)
+    feas = np.flatnonzero(np.isfinite(routed.tot))
+    n_feas = len(feas)
+    if k_keep > 0 and n_feas:
+        fv = routed.veh[feas]
+        fq = routed.req[feas]
+        cost = routed.tot[feas] - router.base_tot[fv]
+        # rank within each request by (cost, vehicle)
+        order = np.lexsort((fv, cost, fq))
+        fq_s = fq[order]
+        starts = np.flatnonzero(np.r_[True, fq_s[1:] != fq_s[:-1]])
+        rank = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))
+        keep = rank < k_keep
+        keep |= fv[order] == ep.q_cur[fq_s]
+        feas = feas[order[keep]]
+    feas = feas[np.lexsort((routed.req[feas], routed.veh[feas]))]
+    kept = routed.take(feas)
+    stats = {"n_rv_candidates": n_cand, "n_rv_feasible": n_feas, "n_rv_edges": len(kept)}
+    return kept, stats
+
+
+def shareable(ep: Epoch) -> np.ndarray:
+    """``(nq, nq)`` bool: pairs some vehicle could serve together (symmetric, diagonal False)."""
+    nq = ep.n_pool
+    if nq < 2:
+        return np.zeros((nq, nq), dtype=bool)
+    net = ep.net
+    o, d = ep.q_o, ep.q_d
+    l_oo = net.loc_times(o[:, None], o[None, :]).astype(np.float64)
+    l_od = net.loc_times(o[:, None], d[None, :]).astype(np.float64)
+    l_do = net.loc_times(d[:, None], o[None, :]).astype(np.float64)
+    l_dd = net.loc_times(d[:, None], d[None, :]).astype(np.float64)
+    treq, lp, ld = ep.q_treq, ep.q_lp, ep.q_ld
+    direct = np.diag(l_od)
+    col = slice(None), None  # a along rows
+    row = None, slice(None)  # b along columns
+    # a first: pickup a at max(now, treq_a)
+    ta = np.maximum(ep.now, treq)[col]
+    ok_a = ta <= lp[col]
+    # o_a -> o_b
+    tb = np.maximum(ta + l_oo, treq[row])
+    ok_b = tb <= lp[row]
+    # order 1: oa ob da db ; order 2: oa ob db da
+    t_da1 = tb + l_od.T  # o_b -> d_a: l_od[b, a]
+    t_db1 = t_da1 + l_dd  # d_a -> d_b
+    o1 = (t_da1 <= ld[col]) & (t_db1 <= ld[row])
+    t_db2 = tb + direct[row]
+    t_da2 = t_db2 + l_dd.T  # d_b -> d_a
+    o2 = (t_db2 <= ld[row]) & (t_da2 <= ld[col])
+    # order 3: oa da ob db (sequential)
+    t_da3 = ta + direct[col]
+    t_ob3 = np.maximum(t_da3 + l_do, treq[row])
+    t_db3 = t_ob3 + direct[row]
+    o3 = (t_da3 <= ld[col]) & (t_ob3 <= lp[row]) & (t_db3 <= ld[row])
+    a_first = ok_a & ((ok_b & (o1 | o2)) | o3)
+    share = a_first | a_first.T
+    np.fill_diagonal(share, False)
+    return share
