@@ -269,6 +269,7 @@ def import_trips(
     snap_max_m: float = 150.0,
     chunksize: int = 500_000,
     progress: bool = True,
+    extra_counts: dict[str, Any] | None = None,
 ) -> ImportResult:
     """Import one TLC trip file into a request table.
 
@@ -292,6 +293,8 @@ def import_trips(
         Rows read at a time (memory bound for multi-GB files).
     progress
         Print what is done and the counts.
+    extra_counts
+        More entries for the counts JSON (e.g. a cache key).
 
     Returns
     -------
@@ -456,6 +459,7 @@ def import_trips(
         "passengers_clipped_to_1": pax_clipped,
         "snap_distance_m": snap_stats,
         "seconds": round(time.perf_counter() - t_start, 3),
+        **(extra_counts or {}),
     }
     write_json(counts_file, counts)
     say(progress, format_counts(counts))

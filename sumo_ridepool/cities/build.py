@@ -1,0 +1,257 @@
+"""Build what a scenario's sidecar names: ``ensure_built`` (used by the run loader) and ``build_main``.
+
+Recipes (``[build] recipe``)
+----------------------------
+``"manhattan"``
+    The SUMO net named by the ``.sumocfg`` (``manhattan-<day>-h<hour>.net.xml``, converted
+    from ``<data_root>/manhattan-network-wallar`` by :func:`~.manhattan.build_manhattan_net`)
+    and the request table ``[requests] file`` (imported from ``<data_root>/<taxi_file>`` by
+    :func:`~.nyc_taxi.import_trips`: pickups in ``[window_start, window_start + horizon_s)``,
+    both ends inside ``manhattan-network-wallar/nyc_poly.kml``, snapped within
+    ``[requests] snap_max_m``).
+``"small_city"``
+    The seeded stand-in of :mod:`.small_city` (net named by the ``.sumocfg``, requests
+    ``[requests] file``, ``[build] n_requests`` requests over ``[scenario] horizon_s``, seed
+    ``[scenario] seed``).
+``""`` (absent)
+    Nothing to build.
+
+Both recipes are cached (input hashes in ``*.build.json`` / ``*.counts.json``): a second
+call only checks. Relative paths in the sidecar are relative to the scenario folder;
+``data_root = ""`` means ``$SUMO_RIDEPOOL_DATA`` or ``../shared/data`` relative to the repo.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .common import default_data_root, read_stamp, say
+from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
+from .manhattan import build_manhattan_net, net_name
+from .nyc_taxi import import_inputs_hash, import_trips
+from .small_city import build_small_city
+
+RECIPES = ("manhattan", "small_city")
+
+#: Bump when the request import changes so cached tables are rebuilt.
+IMPORT_VERSION = 1
+
+DOWNLOAD_HINT = (
+    "get the data with `python tools/download_data.py --dest DATA_ROOT` (needs internet) or "
+    "point [build] data_root / $SUMO_RIDEPOOL_DATA at a folder that has it"
+)
+
+
+def _get(sidecar: dict[str, Any], section: str, key: str, default: Any) -> Any:
+    value = (sidecar.get(section) or {}).get(key, default)
+    return default if value is None else value
+
+
+def sumocfg_net_file(sumocfg: Path) -> Path:
+    """The ``<net-file>`` of a ``.sumocfg``, resolved against its folder.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be parsed or names no net file.
+    """
+    try:
+        root = ET.parse(sumocfg).getroot()
+    except (ET.ParseError, OSError) as exc:
+        msg = f"{sumocfg}: not a readable SUMO configuration ({exc})"
+        raise ValueError(msg) from exc
+    for el in root.iter("net-file"):
+        value = (el.get("value") or "").split(",")[0].strip()
+        if value:
+            p = Path(value)
+            return p if p.is_absolute() else (sumocfg.parent / p).resolve()
+    msg = f"{sumocfg}: no <net-file> in the configuration"
+    raise ValueError(msg)
+
+
+def _resolve(scenario_dir: Path, value: str) -> Path:
+    p = Path(value).expanduser()
+    return p if p.is_absolute() else (scenario_dir / p).resolve()
+
+
+def _find_sumocfg(sidecar: dict[str, Any], scenario_dir: Path) -> Path | None:
+    name = _get(sidecar, "scenario", "name", "")
+    if name and (scenario_dir / f"{name}.sumocfg").is_file():
+        return scenario_dir / f"{name}.sumocfg"
+    return None
+
+
+def _data_root(sidecar: dict[str, Any], scenario_dir: Path) -> Path:
+    value = _get(sidecar, "build", "data_root", "")
+    if value:
+        return _resolve(scenario_dir, value)
+    return default_data_root()
+
+
+def _need_folder(folder: Path, what: str) -> None:
+    if not folder.is_dir():
+        msg = f"{what}: data folder {folder} not found; {DOWNLOAD_HINT}"
+        raise FileNotFoundError(msg)
+
+
+def _ensure_manhattan(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None,
+                      *, force: bool, progress: bool) -> None:
+    day = str(_get(sidecar, "build", "day", "week"))
+    hour = int(_get(sidecar, "build", "hour", 13))
+    root = _data_root(sidecar, scenario_dir)
+    wallar = root / MANHATTAN_FOLDER
+    _need_folder(wallar, "recipe 'manhattan' (network)")
+    taxi_rel = _get(sidecar, "build", "taxi_file", "")
+    if not taxi_rel:
+        msg = "recipe 'manhattan': [build] taxi_file is empty; name the trip file under data_root"
+        raise ValueError(msg)
+    taxi_file = root / taxi_rel
+    _need_folder(taxi_file.parent, "recipe 'manhattan' (taxi trips)")
+    if not taxi_file.is_file():
+        msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {DOWNLOAD_HINT}"
+        raise FileNotFoundError(msg)
+    req_rel = _get(sidecar, "requests", "file", "")
+    if not req_rel:
+        msg = "recipe 'manhattan': [requests] file is empty; name the request table to build"
+        raise ValueError(msg)
+    requests_file = _resolve(scenario_dir, req_rel)
+
+    expected = f"{net_name(day, hour)}.net.xml"
+    if sumocfg is not None:
+        net_file = sumocfg_net_file(sumocfg)
+        if net_file.name != expected:
+            msg = (f"{sumocfg}: <net-file> is {net_file.name} but [build] day={day!r} hour={hour} "
+                   f"build {expected}; make them agree")
+            raise ValueError(msg)
+    else:
+        net_file = requests_file.parent / expected
+
+    t0 = time.perf_counter()
+    say(progress, f"[build] network {net_file}")
+    built = build_manhattan_net(wallar, net_file.parent, day, hour, force=force, progress=progress)
+    say(progress, f"[build] network ready ({time.perf_counter() - t0:.1f} s)")
+
+    start = pd.Timestamp(_get(sidecar, "build", "window_start", ""))
+    if pd.isna(start):
+        msg = "recipe 'manhattan': [build] window_start is empty or not a time stamp"
+        raise ValueError(msg)
+    horizon = float(_get(sidecar, "scenario", "horizon_s", 3600))
+    snap = float(_get(sidecar, "requests", "snap_max_m", 150))
+    polygon = wallar / "nyc_poly.kml"
+    params = {"import_version": IMPORT_VERSION, "window_start": str(start),
+              "horizon_s": horizon, "snap_max_m": snap}
+    key = import_inputs_hash(taxi_file, built, polygon, params)
+    counts_file = requests_file.with_suffix(".counts.json")
+    stamp = read_stamp(counts_file)
+    if not force and requests_file.is_file() and stamp and stamp.get("inputs_hash") == key:
+        say(progress, f"[build] requests {requests_file} are up to date ({stamp.get('written')} requests)")
+        return
+    t1 = time.perf_counter()
+    say(progress, f"[build] requests {requests_file} from {taxi_file.name}")
+    import_trips(
+        taxi_file, built, requests_file, window_start=start,
+        window_end=start + pd.Timedelta(seconds=horizon), polygon=polygon, snap_max_m=snap,
+        progress=progress, extra_counts={"inputs_hash": key},
+    )
+    say(progress, f"[build] requests ready ({time.perf_counter() - t1:.1f} s)")
+
+
+def _ensure_small_city(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None,
+                       *, force: bool, progress: bool) -> None:
+    req_rel = _get(sidecar, "requests", "file", "")
+    if not req_rel:
+        msg = "recipe 'small_city': [requests] file is empty; name the request table to build"
+        raise ValueError(msg)
+    requests_file = _resolve(scenario_dir, req_rel)
+    net_file = sumocfg_net_file(sumocfg) if sumocfg is not None else (
+        requests_file.parent / "small-city.net.xml")
+    t0 = time.perf_counter()
+    say(progress, f"[build] small city {net_file.name} + {requests_file.name}")
+    build_small_city(
+        net_file, requests_file,
+        seed=int(_get(sidecar, "scenario", "seed", 1)),
+        n_requests=int(_get(sidecar, "build", "n_requests", 311)),
+        horizon_s=float(_get(sidecar, "scenario", "horizon_s", 43_200)),
+        force=force, progress=progress,
+    )
+    say(progress, f"[build] small city ready ({time.perf_counter() - t0:.1f} s)")
+
+
+def ensure_built(
+    sidecar: dict,
+    scenario_dir: Path,
+    *,
+    progress: bool = True,
+    sumocfg: Path | None = None,
+    force: bool = False,
+) -> None:
+    """Build (once, cached) the net and request table a scenario's sidecar names.
+
+    Parameters
+    ----------
+    sidecar
+        The parsed ``.toml`` (raw or validated; missing keys take the documented defaults).
+    scenario_dir
+        Folder of the sidecar: relative paths are resolved against it.
+    progress
+        Print what is built and how long it took.
+    sumocfg
+        The scenario's ``.sumocfg`` (its ``<net-file>`` is the net to build). Default:
+        ``scenario_dir/<[scenario] name>.sumocfg`` if it exists, else the recipe's standard
+        name in the request table's folder.
+    force
+        Rebuild even if the cached files are up to date.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the shared data (folder named in the message) is missing.
+    ValueError
+        For an unknown recipe or inconsistent settings.
+    RuntimeError
+        If a SUMO tool fails.
+    """
+    scenario_dir = Path(scenario_dir).resolve()
+    recipe = _get(sidecar, "build", "recipe", "")
+    if not recipe:
+        return
+    if recipe not in RECIPES:
+        msg = f"{scenario_dir}: unknown [build] recipe {recipe!r} (cities know {', '.join(RECIPES)})"
+        raise ValueError(msg)
+    if sumocfg is None:
+        sumocfg = _find_sumocfg(sidecar, scenario_dir)
+    if recipe == "manhattan":
+        _ensure_manhattan(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
+    else:
+        _ensure_small_city(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
+
+
+def build_main(argv: list[str] | None = None) -> int:
+    """``python -m sumo_ridepool build SCENARIO.sumocfg [--force] [--set k=v]``; returns an exit code."""
+    p = argparse.ArgumentParser(prog="python -m sumo_ridepool build",
+                                description="build a scenario's network and request table")
+    p.add_argument("scenario", type=Path, help="SUMO .sumocfg with a .toml sidecar next to it")
+    p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a sidecar setting, e.g. --set build.hour=8")
+    p.add_argument("--quiet", action="store_true")
+    a = p.parse_args(argv)
+    from ..config import ConfigError, load_scenario
+
+    try:
+        scn = load_scenario(a.scenario, a.overrides)
+        t0 = time.perf_counter()
+        ensure_built(scn.settings, scn.sidecar.parent, progress=not a.quiet, sumocfg=scn.sumocfg,
+                     force=a.force)
+    except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{scn.name}: built in {time.perf_counter() - t0:.1f} s")
+    return 0
