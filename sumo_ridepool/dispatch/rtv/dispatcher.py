@@ -38,7 +38,7 @@ class RTVDispatcher:
         The run's context; ``ctx.params`` are :class:`RTVParams` fields.
     hooks
         Optional :class:`~sumo_ridepool.dispatch.rtv.hooks.AssignmentHooks` (rewards,
-        artificial requests). ``None``: the plain procedure.
+        artificial requests). ``None``: ``ctx.hooks`` if set, else the plain procedure.
 
     Raises
     ------
@@ -51,7 +51,7 @@ class RTVDispatcher:
     def __init__(self, ctx: DispatchContext, hooks: AssignmentHooks | None = None) -> None:
         self.ctx = ctx
         self.params = RTVParams.from_mapping(ctx.params)
-        self.hooks = hooks
+        self.hooks = hooks if hooks is not None else getattr(ctx, "hooks", None)
         self.epochs = 0
 
     # ------------------------------------------------------------------ main entry
@@ -73,7 +73,8 @@ class RTVDispatcher:
         t_epoch = time.perf_counter() - t0
 
         t0 = time.perf_counter()
-        level1, rv_stats = rv_edges(ep, router, p.k_vehicles)
+        k_keep = int(getattr(hooks, "max_vehicles_per_request", 0) or 0) if hooks else 0
+        level1, rv_stats = rv_edges(ep, router, k_keep or p.k_vehicles)
         share = shareable(ep)
         t_rv = time.perf_counter() - t0
         t_rv_routes = router.seconds

@@ -37,6 +37,13 @@ plain procedure.
     feasible stop order of every (vehicle, trip) is enumerated and passed through Python
     (trips routed by the insertion heuristic contribute their single route).
 
+``max_vehicles_per_request`` (attribute, int)
+    When > 0, replaces the dispatcher's RV pruning ``k`` (the paper tightens it with
+    artificial requests, §6.3.3). 0 or missing: the dispatcher's own setting.
+
+The dispatcher takes its hooks from ``RTVDispatcher(ctx, hooks=...)`` or, when that is
+``None``, from ``ctx.hooks`` (what :func:`~sumo_ridepool.dispatch.make_dispatcher` passes).
+
 How the adjustment enters
     For a vehicle ``v`` and a trip ``T`` with route ``pi``, the ILP cost is
     ``[F(pi) + a(pi)] - [F(pi_base) + a(pi_base)]`` where ``pi_base`` is the vehicle's plan

@@ -202,7 +202,10 @@ def _solve_pulp(cols, x0, solver, time_limit_s, gap, stats):
     t0 = time.perf_counter()
     n = len(cols)
     prob = pulp.LpProblem("rtv", pulp.LpMinimize)
-    xs = [pulp.LpVariable(f"x{j}", cat=pulp.LpBinary) for j in range(n)]
+    if hasattr(prob, "add_variable"):  # PuLP >= 3.3
+        xs = [prob.add_variable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
+    else:  # pragma: no cover
+        xs = [pulp.LpVariable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
     prob += pulp.LpAffineExpression(zip(xs, cols.cost.tolist()))
     by_v: dict[int, list] = {}
     by_r: dict[int, list] = {}

@@ -469,12 +469,15 @@ def enumerate_batch(k_veh, k_ptr, k_req, n_ptr, max_exh, fill, e_route_ptr, e_bl
             vo = e_orders
             vf = e_f
             vd = e_dur
+        mode = 1
+        if fill:
+            mode = 2
         if n <= max_exh:
             tot, f, dur, cnt = dfs(
                 n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmin,
                 v_t0[v], v_tempty[v], v_sn[v], v_se[v], v_sok[v], v_load[v], v_cap[v],
                 v_cost0[v], now, w_s, v_s, o_s, times, efrom, eto, etime, no_adj, 0,
-                0.0, v_ln[v], v_in[v], 2 if fill else 1, order, vo, vf, vd, 0)
+                0.0, v_ln[v], v_in[v], mode, order, vo, vf, vd, 0)
         else:
             tot, f, dur, cnt = insertion(
                 n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner,

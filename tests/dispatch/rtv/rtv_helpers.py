@@ -109,10 +109,24 @@ def advance(net: RoadNetwork, snap: Snapshot, result, delta: float, new_reqs) ->
                 pickup_time.pop(s.request, None)
                 load -= r.passengers
             k += 1
-        if prev is not None:
+        if k < len(plan):
+            # en route to the next stop: place the vehicle on that stop's edge, arriving when
+            # planned (so plans never become late)
+            s = plan[k]
+            if prev is None:
+                leg = off if (s.edge == edge and ok) else off + float(
+                    net.times[int(net.edge_to[edge]), int(net.edge_from[s.edge])]
+                    + net.edge_time[s.edge])
+            else:
+                leg = net.loc_time(prev, s.edge)
+            edge, off, ok = s.edge, max(0.0, t + leg - t_next), True
+        elif prev is not None:
             edge, off, ok = prev, 0.0, True
         else:
-            off = max(0.0, off - delta) if plan else off
+            off = max(0.0, off - delta)
+        reposition = getattr(result, "reposition", {}).get(v.id)
+        if not plan[k:] and reposition is not None:
+            edge, off, ok = reposition, 0.0, True  # teleported to its rebalancing target
         rest = tuple(plan[k:])
         for s in rest:
             if s.kind == StopKind.PICKUP:
@@ -123,3 +137,193 @@ def advance(net: RoadNetwork, snap: Snapshot, result, delta: float, new_reqs) ->
     requests = {k: r for k, r in requests.items() if k in live}
     requests.update(new_reqs)
     return Snapshot(t_next, vehicles, requests, sorted(new_reqs), assigned, pickup_time)
+
+
+# ---------------------------------------------------------------------- brute force oracles
+def orders(prefix, free):
+    """Every order of ``free`` with pickups before their drop-offs, after ``prefix``."""
+    import itertools
+
+    for perm in itertools.permutations(free):
+        seen = set()
+        ok = True
+        for s in perm:
+            if s.kind == StopKind.PICKUP:
+                seen.add(s.request)
+            elif any(f.request == s.request and f.kind == StopKind.PICKUP for f in free) and \
+                    s.request not in seen:
+                ok = False
+                break
+        if ok:
+            yield tuple(prefix) + perm
+
+
+def split_plan(v: VehicleState, reassignable: set[int]):
+    """``(prefix, base_free)`` of a vehicle's plan (see rtv.epoch)."""
+    k = next((j for j, s in enumerate(v.stops) if s.kind == StopKind.PICKUP), -1)
+    prefix = v.stops[: k + 1] if k >= 0 else ()
+    rest = v.stops[k + 1:] if k >= 0 else v.stops
+    return tuple(prefix), tuple(s for s in rest if s.request not in reassignable)
+
+
+def best_route_bf(net, v, prefix, free, snap, costs, slack=0.0):
+    """Cheapest feasible order by brute force with ``costs.evaluate_route``."""
+    from sumo_ridepool.costs import evaluate_route
+
+    best = None
+    for route in orders(prefix, free):
+        ev = evaluate_route(net, v, route, snap.time, snap.requests, snap.pickup_time, costs,
+                            pickup_slack_s=slack)
+        if ev is not None and (best is None or ev.cost < best[0] - 1e-12):
+            best = (ev.cost, route)
+    return best
+
+
+def brute_force_assignment(net, snap: Snapshot, costs, max_size: int = 3):
+    """Optimal objective over every assignment of the pool to vehicles (or rejection).
+
+    Objective = sum_v [F(best route of v) - F(pi_base_v)] + sum of penalties of rejected.
+    """
+    import itertools
+
+    from sumo_ridepool.costs import evaluate_route
+
+    fixed = set()
+    for v in snap.vehicles:
+        for s in v.stops:
+            if s.kind == StopKind.PICKUP:
+                fixed.add(s.request)
+                break
+    pool = sorted(set(snap.new) | (set(snap.assigned) - fixed))
+    reas = set(pool)
+    parts = [split_plan(v, reas) for v in snap.vehicles]
+    base = []
+    for v, (pre, free) in zip(snap.vehicles, parts):
+        ev = evaluate_route(net, v, pre + free, snap.time, snap.requests, snap.pickup_time, costs,
+                            check_windows=False)
+        base.append(ev.cost)
+    memo = {}
+
+    def vcost(i, subset):
+        key = (i, subset)
+        if key not in memo:
+            if not subset:
+                memo[key] = 0.0
+            elif len(subset) > min(max_size, snap.vehicles[i].capacity):
+                memo[key] = None
+            else:
+                pre, free = parts[i]
+                extra = []
+                for rid in subset:
+                    r = snap.requests[rid]
+                    extra += [Stop(rid, StopKind.PICKUP, r.origin),
+                              Stop(rid, StopKind.DROPOFF, r.destination)]
+                b = best_route_bf(net, snap.vehicles[i], pre, free + tuple(extra), snap, costs)
+                memo[key] = None if b is None else b[0] - base[i]
+        return memo[key]
+
+    nv = len(snap.vehicles)
+    best = None
+    for choice in itertools.product(range(-1, nv), repeat=len(pool)):
+        total = 0.0
+        ok = True
+        for i in range(nv):
+            subset = tuple(r for r, c in zip(pool, choice) if c == i)
+            c = vcost(i, subset)
+            if c is None:
+                ok = False
+                break
+            total += c
+        if not ok:
+            continue
+        total += sum(snap.requests[r].penalty for r, c in zip(pool, choice) if c == -1)
+        if best is None or total < best:
+            best = total
+    return best
+
+
+def result_objective(net, snap: Snapshot, result, costs):
+    """The objective of a dispatcher's result, evaluated like the brute force."""
+    from sumo_ridepool.costs import evaluate_route
+
+    fixed = set()
+    for v in snap.vehicles:
+        for s in v.stops:
+            if s.kind == StopKind.PICKUP:
+                fixed.add(s.request)
+                break
+    pool = set(snap.new) | (set(snap.assigned) - fixed)
+    total = 0.0
+    for v in snap.vehicles:
+        pre, free = split_plan(v, pool)
+        b = evaluate_route(net, v, pre + free, snap.time, snap.requests, snap.pickup_time, costs,
+                           check_windows=False)
+        plan = result.routes.get(v.id, v.stops)
+        ev = evaluate_route(net, v, plan, snap.time, snap.requests, snap.pickup_time, costs,
+                            check_windows=False)
+        total += ev.cost - b.cost
+    total += sum(snap.requests[r].penalty for r in result.rejected)
+    return total
+
+
+def check_contract(snap: Snapshot, result, *, artificial=()):
+    """Assert the DispatchResult contract (see the model docstring)."""
+    fixed = {}
+    for v in snap.vehicles:
+        for s in v.stops:
+            if s.kind == StopKind.PICKUP:
+                fixed[s.request] = v.id
+                break
+    pool = set(snap.new) | (set(snap.assigned) - set(fixed))
+    seen: dict[int, int] = {}
+    for v in snap.vehicles:
+        plan = result.routes.get(v.id, v.stops)
+        drops = {s.request for s in plan if s.kind == StopKind.DROPOFF}
+        assert set(v.onboard) <= drops, f"vehicle {v.id} lost an on-board drop-off"
+        picks = [s.request for s in plan if s.kind == StopKind.PICKUP]
+        for rid in picks:
+            assert rid not in seen, f"request {rid} in two routes"
+            seen[rid] = v.id
+            assert rid in drops
+            i_p = next(i for i, s in enumerate(plan) if s.request == rid and s.kind == 0)
+            i_d = next(i for i, s in enumerate(plan) if s.request == rid and s.kind == 1)
+            assert i_p < i_d
+        # the fixed next pickup stays first, with the prefix unchanged
+        k = next((j for j, s in enumerate(v.stops) if s.kind == StopKind.PICKUP), -1)
+        if k >= 0:
+            assert tuple(plan[: k + 1]) == tuple(v.stops[: k + 1]), f"prefix of {v.id} moved"
+        for s in plan:
+            assert s.request not in artificial
+    rejected = set(result.rejected)
+    assert len(rejected) == len(result.rejected)
+    assert not rejected & set(seen)
+    assert not rejected & set(artificial)
+    for rid in pool:
+        assert (rid in seen) != (rid in rejected), f"request {rid}: routed xor rejected"
+    for rid, vid in fixed.items():
+        assert seen.get(rid) == vid, f"fixed request {rid} left vehicle {vid}"
+
+
+def simulate(net, dispatcher, *, n_veh=4, n_new=4, n_epochs=4, seed=0, delta=60.0, cap=3):
+    """Run ``dispatcher`` for ``n_epochs`` on random demand; yield ``(snapshot, result)``."""
+    rng = np.random.default_rng(seed)
+    ne = net.n_edges
+    now = 600.0
+    vehicles = [vehicle(i, int(rng.integers(ne)), cap=cap, net=net) for i in range(n_veh)]
+    next_id = 0
+
+    def new_requests(t):
+        nonlocal next_id
+        out = {}
+        for _ in range(n_new):
+            o, d = rng.choice(ne, 2, replace=False)
+            out[next_id] = request(net, next_id, t - float(rng.uniform(0, delta)), int(o), int(d))
+            next_id += 1
+        return out
+
+    reqs = new_requests(now)
+    snap = Snapshot(now, vehicles, dict(reqs), sorted(reqs))
+    for _ in range(n_epochs):
+        res = dispatcher.dispatch(snap)
+        yield snap, res
+        snap = advance(net, snap, res, delta, new_requests(snap.time + delta))

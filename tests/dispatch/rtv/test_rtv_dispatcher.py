@@ -1,0 +1,278 @@
+"""RTV + ILP against brute force, reassignment rules, time-out fallback, the hook seam."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from rtv_helpers import (brute_force_assignment, check_contract, context, grid, request,
+                         result_objective, simulate)
+
+from sumo_ridepool.dispatch import make_dispatcher
+from sumo_ridepool.dispatch.rtv import NodeAdjustment, RTVDispatcher
+from sumo_ridepool.dispatch.rtv import ilp as ilp_mod
+from sumo_ridepool.dispatch.rtv.epoch import build_epoch
+from sumo_ridepool.dispatch.rtv.routing import Router
+from sumo_ridepool.dispatch.rtv.rv import rv_edges, shareable
+from sumo_ridepool.dispatch.rtv.trips import build_trips
+from sumo_ridepool.model import StopKind
+
+EXACT = {"max_vehicles_per_request": 0, "exhaustive_max_stops": 12, "mip_rel_gap": 0.0,
+         "rebalance": False}
+
+
+def _runs(seed, params=None, n_veh=3, n_new=3, n_epochs=4, hooks=None):
+    net = grid(4, seed=seed)
+    d = RTVDispatcher(context(net, **(params or EXACT)), hooks=hooks)
+    return net, list(simulate(net, d, n_veh=n_veh, n_new=n_new, n_epochs=n_epochs, seed=seed))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_rtv_ilp_matches_brute_force(seed):
+    net, runs = _runs(seed)
+    ctx = context(net)
+    n_with_plans = 0
+    for snap, res in runs:
+        if sum(len(set(snap.new) | set(snap.assigned)) for _ in [0]) > 6:
+            continue
+        best = brute_force_assignment(net, snap, ctx.costs)
+        got = result_objective(net, snap, res, ctx.costs)
+        assert got == pytest.approx(best, abs=1e-6), (seed, snap.time)
+        n_with_plans += bool(snap.assigned)
+    assert n_with_plans >= 1
+
+
+@pytest.mark.parametrize("solver", ["highs", "pulp-highs", "cbc"])
+def test_solvers_agree(solver):
+    net, runs = _runs(4, {**EXACT, "solver": solver}, n_veh=4, n_new=4, n_epochs=3)
+    _, ref = _runs(4, EXACT, n_veh=4, n_new=4, n_epochs=3)
+    for (_, a), (_, b) in zip(runs, ref):
+        assert a.stats["ilp_objective"] == pytest.approx(b.stats["ilp_objective"], abs=1e-7)
+        assert a.stats["ilp_solver"] == solver
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_contract_fixed_pickup_and_rejection(seed):
+    net, runs = _runs(seed, {"rebalance": True}, n_veh=5, n_new=6, n_epochs=6)
+    n_fixed = n_reassignable = 0
+    for snap, res in runs:
+        check_contract(snap, res)
+        n_fixed += res.stats["n_fixed"]
+        n_reassignable += res.stats["n_reassignable"]
+        for vid, edge in res.reposition.items():
+            v = snap.vehicles[vid]
+            assert v.idle and not res.routes.get(vid)
+            assert edge in {snap.requests[r].origin for r in res.rejected}
+    assert n_fixed > 0 and n_reassignable > 0
+
+
+def test_subset_property_of_trips():
+    net, runs = _runs(5, EXACT, n_veh=3, n_new=6, n_epochs=3)
+    ctx = context(net)
+    for snap, _ in runs:
+        ep = build_epoch(snap, net, ctx.costs)
+        router = Router(ep, 12)
+        level1, _ = rv_edges(ep, router, 0)
+        levels, _ = build_trips(ep, router, level1, shareable(ep), 3)
+        feas = [{(int(lv.veh[k]), lv.trip(k)) for k in range(len(lv))} for lv in levels]
+        for j in range(1, len(levels)):
+            for v, t in feas[j]:
+                for sub in itertools.combinations(t, j):
+                    assert (v, sub) in feas[j - 1]
+        # completeness: every feasible pair of the brute-force candidate set is found
+        if len(levels) > 1:
+            all_pairs = [(v, t) for v in range(ep.n_vehicles)
+                         for t in itertools.combinations(range(ep.n_pool), 2)]
+            routed = router.route(np.array([v for v, _ in all_pairs]),
+                                  np.arange(0, 2 * len(all_pairs) + 1, 2),
+                                  np.array([q for _, t in all_pairs for q in t]))
+            truth = {all_pairs[k] for k in np.flatnonzero(np.isfinite(routed.tot))}
+            assert truth == feas[1]
+
+
+def test_forced_timeout_falls_back_and_stays_valid(monkeypatch):
+    net, runs = _runs(6, {"time_limit_s": 0.0}, n_veh=4, n_new=5, n_epochs=3)
+    for snap, res in runs:
+        check_contract(snap, res)
+        assert res.stats["ilp_status"] in ("Time limit reached", "Optimal", "empty")
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("solver exploded")
+
+    monkeypatch.setattr(ilp_mod, "_solve_highs", broken)
+    net, runs = _runs(6, {}, n_veh=4, n_new=5, n_epochs=3)
+    for snap, res in runs:
+        check_contract(snap, res)
+        assert res.stats["ilp_fallback"] == 1
+        assert res.stats["ilp_objective"] == pytest.approx(res.stats["ilp_warm_objective"])
+
+
+class _NoOp:
+    """A hook that changes nothing."""
+
+    def extra_requests(self, snapshot):
+        return []
+
+    def node_adjustment(self, snapshot):
+        return None
+
+
+def _signature(runs):
+    return [(sorted((k, tuple(v)) for k, v in r.routes.items()), sorted(r.rejected),
+             sorted(r.reposition.items())) for _, r in runs]
+
+
+def test_no_hook_is_identity():
+    _, a = _runs(7, {}, n_veh=4, n_new=5, n_epochs=4)
+    _, b = _runs(7, {}, n_veh=4, n_new=5, n_epochs=4, hooks=_NoOp())
+    net = grid(4, seed=7)
+    zero = NodeAdjustment(np.zeros(net.n_nodes), "last")
+
+    class Zero(_NoOp):
+        def node_adjustment(self, snapshot):
+            return zero
+
+    class ZeroGeneric:
+        def adjust(self, vehicle, stops, route_eval):
+            return 0.0
+
+    _, c = _runs(7, {}, n_veh=4, n_new=5, n_epochs=4, hooks=Zero())
+    _, d = _runs(7, {}, n_veh=4, n_new=5, n_epochs=4, hooks=ZeroGeneric())
+    assert _signature(a) == _signature(b) == _signature(c) == _signature(d)
+
+
+def test_node_adjustment_fast_path_equals_generic_adjust():
+    net = grid(4, seed=8)
+    vals = np.random.default_rng(0).uniform(-0.5, 0.0, net.n_nodes)
+    for at in ("last", "idle"):
+        adj = NodeAdjustment(vals, at)
+
+        class Fast:
+            def node_adjustment(self, snapshot):
+                return adj
+
+        class Slow:
+            def __init__(self):
+                self.d = None
+
+            def adjust(self, vehicle, stops, route_eval):
+                load, lastfull = vehicle.load, -1
+                for j, s in enumerate(stops):
+                    pax = 1  # every test request has one passenger
+                    load += pax if s.kind == StopKind.PICKUP else -pax
+                    if load >= vehicle.capacity:
+                        lastfull = j
+                if not stops:
+                    node = vehicle.next_node
+                elif at == "last":
+                    node = int(net.edge_to[stops[-1].edge])
+                elif lastfull >= 0:
+                    node = int(net.edge_to[stops[min(lastfull + 1, len(stops) - 1)].edge])
+                else:
+                    node = int(net.edge_to[stops[0].edge])
+                return float(vals[node])
+
+        _, a = _runs(8, {}, n_veh=3, n_new=4, n_epochs=3, hooks=Fast())
+        _, b = _runs(8, {}, n_veh=3, n_new=4, n_epochs=3, hooks=Slow())
+        assert _signature(a) == _signature(b)
+        for (_, ra), (_, rb) in zip(a, b):
+            assert ra.stats["ilp_objective"] == pytest.approx(rb.stats["ilp_objective"])
+
+
+def test_adjustment_changes_route_choice():
+    """A big reward at a request's destination node pulls a route's end there."""
+    changed = 0
+    for seed in range(9, 15):
+        net = grid(4, seed=seed)
+        _, plain = _runs(seed, {}, n_veh=2, n_new=5, n_epochs=1)
+        snap0, res0 = plain[0]
+        ends0 = {int(net.edge_to[p[-1].edge]) for p in res0.routes.values() if p}
+        served = {s.request for p in res0.routes.values() for s in p}
+        nodes = [int(net.edge_to[snap0.requests[r].destination]) for r in sorted(served)]
+        cand = [n for n in nodes if n not in ends0]
+        if not cand:
+            continue
+        vals = np.zeros(net.n_nodes)
+        vals[cand[0]] = -100.0
+
+        class Pull:
+            def node_adjustment(self, snapshot):
+                return NodeAdjustment(vals, "last")
+
+        _, runs = _runs(seed, {}, n_veh=2, n_new=5, n_epochs=1, hooks=Pull())
+        ends = [int(net.edge_to[p[-1].edge]) for p in runs[0][1].routes.values() if p]
+        assert cand[0] in ends
+        assert runs[0][1].stats["ilp_objective"] < res0.stats["ilp_objective"] - 50
+        changed += 1
+    assert changed >= 1
+
+
+class _Artificial:
+    """Adds two artificial requests every epoch (cheap to serve: penalty 3.09)."""
+
+    def __init__(self, net):
+        self.net = net
+        self.ids: set[int] = set()
+        self.k = 10**6
+
+    def extra_requests(self, snapshot):
+        out = []
+        ne = self.net.n_edges
+        for j in range(2):
+            self.k += 1
+            o, d = (7 * self.k) % ne, (11 * self.k + 3) % ne
+            if o == d:
+                d = (d + 1) % ne
+            r = request(self.net, self.k, snapshot.time + 60.0 * (j + 1), o, d,
+                        penalty=3.09, artificial=True)
+            out.append(r)
+            self.ids.add(r.id)
+        return out
+
+
+def test_artificial_requests_never_returned():
+    net = grid(4, seed=10)
+    hook = _Artificial(net)
+    d = RTVDispatcher(context(net), hooks=hook)
+    n_assigned = 0
+    for snap, res in simulate(net, d, n_veh=4, n_new=3, n_epochs=5, seed=10):
+        check_contract(snap, res, artificial=hook.ids)
+        assert res.stats["n_artificial"] == 2
+        n_assigned += res.stats["n_artificial_assigned"]
+        assert not set(res.rejected) & hook.ids
+    assert n_assigned > 0
+
+
+def test_hooks_from_context_and_registry():
+    net = grid(4, seed=11)
+    ctx = context(net)
+    ctx.hooks = _Artificial(net)
+    d = make_dispatcher("rtv", ctx)
+    assert isinstance(d, RTVDispatcher) and d.hooks is ctx.hooks
+
+
+def test_unknown_and_invalid_parameters():
+    net = grid(3)
+    with pytest.raises(ValueError, match="max_trip_sise"):
+        RTVDispatcher(context(net, max_trip_sise=2))
+    with pytest.raises(ValueError, match="solver"):
+        RTVDispatcher(context(net, solver="gurobi"))
+
+
+def test_deterministic():
+    _, a = _runs(12, {}, n_veh=5, n_new=6, n_epochs=4)
+    _, b = _runs(12, {}, n_veh=5, n_new=6, n_epochs=4)
+    assert _signature(a) == _signature(b)
+
+
+def test_late_vehicle_keeps_current_plan_as_choice():
+    """A plan made late by the simulator stays feasible to keep (windows not checked)."""
+    net, runs = _runs(13, {}, n_veh=3, n_new=4, n_epochs=2)
+    snap, _ = runs[-1]
+    # delay every vehicle by 400 s: every plan now misses its windows
+    late = replace(snap, vehicles=[replace(v, offset_s=v.offset_s + 400.0)
+                                   for v in snap.vehicles])
+    res = RTVDispatcher(context(net)).dispatch(late)
+    check_contract(late, res)

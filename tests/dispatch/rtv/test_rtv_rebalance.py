@@ -1,0 +1,53 @@
+"""Rebalancer: optimal against brute force; only idle vehicles, one per rejected origin."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from rtv_helpers import context, grid, random_snapshot
+
+from sumo_ridepool.costs import first_leg
+from sumo_ridepool.dispatch.rtv.epoch import build_epoch
+from sumo_ridepool.dispatch.rtv.rebalance import rebalance
+
+
+def test_rebalance_optimal_vs_brute_force():
+    net = grid(4, seed=1)
+    ctx = context(net)
+    rng = np.random.default_rng(0)
+    for trial in range(6):
+        snap = random_snapshot(net, 5, 0, seed=trial)
+        ep = build_epoch(snap, net, ctx.costs)
+        n_v, n_o = int(rng.integers(1, 5)), int(rng.integers(1, 5))
+        idle = sorted(rng.choice(5, n_v, replace=False).tolist())
+        origins = rng.choice(net.n_edges, n_o, replace=True).tolist()
+        got = rebalance(ep, idle, origins)
+        edges = sorted(set(origins))
+        assert len(got) == min(len(idle), len(edges))
+        assert len(set(got.values())) == len(got)
+        assert set(got) <= set(idle) and set(got.values()) <= set(edges)
+
+        def t(v, e):
+            return first_leg(net, snap.vehicles[v], e)
+
+        # brute force over every injective matching of size min(n_v, n_e)
+        k = min(len(idle), len(edges))
+        best = min(sum(t(v, e) for v, e in zip(vs, es))
+                   for vs in itertools.permutations(idle, k)
+                   for es in itertools.combinations(edges, k))
+        assert sum(t(v, e) for v, e in got.items()) == np_approx(best)
+
+
+def np_approx(x):
+    import pytest
+
+    return pytest.approx(x, rel=1e-9, abs=1e-6)
+
+
+def test_rebalance_nothing_to_do():
+    net = grid(3)
+    snap = random_snapshot(net, 2, 0)
+    ep = build_epoch(snap, net, context(net).costs)
+    assert rebalance(ep, [], [1, 2]) == {}
+    assert rebalance(ep, [0, 1], []) == {}

@@ -1,0 +1,131 @@
+"""Route search: exhaustive search == brute force over stop orders; numba == pure Python."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rtv_helpers import best_route_bf, context, grid, simulate
+
+from sumo_ridepool.dispatch.rtv import RTVDispatcher
+from sumo_ridepool.dispatch.rtv.epoch import build_epoch
+from sumo_ridepool.dispatch.rtv.routing import Router
+from sumo_ridepool.model import Stop, StopKind
+
+
+def _states(seed=0, n_epochs=4):
+    net = grid(4, seed=seed)
+    d = RTVDispatcher(context(net))
+    snaps = [s for s, _ in simulate(net, d, n_veh=3, n_new=4, n_epochs=n_epochs, seed=seed)]
+    return net, snaps
+
+
+def _tasks(ep, max_size=2):
+    veh, ptr, req = [], [0], []
+    for v in range(ep.n_vehicles):
+        for size in range(1, max_size + 1):
+            for t in itertools.combinations(range(ep.n_pool), size):
+                veh.append(v)
+                req.extend(t)
+                ptr.append(len(req))
+    return np.array(veh), np.array(ptr), np.array(req)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_exhaustive_equals_brute_force(seed):
+    net, snaps = _states(seed)
+    ctx = context(net)
+    checked = with_base = 0
+    for snap in snaps[1:]:
+        ep = build_epoch(snap, net, ctx.costs)
+        router = Router(ep, max_exh=12)
+        veh, ptr, req = _tasks(ep)
+        routed = router.route(veh, ptr, req)
+        for k in range(len(veh)):
+            v = int(veh[k])
+            trip = routed.trip(k)
+            extra = []
+            for q in trip:
+                r = ep.requests[ep.pool[q]]
+                extra += [Stop(r.id, StopKind.PICKUP, r.origin),
+                          Stop(r.id, StopKind.DROPOFF, r.destination)]
+            bf = best_route_bf(net, snap.vehicles[v], ep.prefix[v],
+                               ep.base_free[v] + tuple(extra), snap, ctx.costs)
+            if bf is None:
+                assert not np.isfinite(routed.tot[k])
+            else:
+                assert np.isfinite(routed.tot[k]), (v, trip)
+                assert routed.f[k] == pytest.approx(bf[0], rel=1e-6, abs=1e-6)
+                # the route found costs what it claims
+                free = ep.decode(v, trip, routed.stops(k))
+                assert ep.eval_free(v, free, check_windows=True)[0] == pytest.approx(
+                    routed.f[k], abs=1e-9)
+            checked += 1
+            with_base += bool(ep.base_free[v])
+    assert checked > 50 and with_base > 10
+
+
+def test_insertion_heuristic_feasible_and_not_better_than_exhaustive():
+    net, snaps = _states(2)
+    ctx = context(net)
+    n_cmp = 0
+    for snap in snaps[1:]:
+        ep = build_epoch(snap, net, ctx.costs)
+        veh, ptr, req = _tasks(ep)
+        exact = Router(ep, max_exh=12).route(veh, ptr, req)
+        heur = Router(ep, max_exh=0).route(veh, ptr, req)
+        for k in range(len(veh)):
+            if np.isfinite(heur.tot[k]):
+                assert np.isfinite(exact.tot[k])
+                assert heur.tot[k] >= exact.tot[k] - 1e-9
+                free = ep.decode(int(veh[k]), heur.trip(k), heur.stops(k))
+                ev = ep.eval_free(int(veh[k]), free, check_windows=True)
+                assert ev is not None and ev[0] == pytest.approx(heur.f[k], abs=1e-9)
+                n_cmp += 1
+    assert n_cmp > 20
+
+
+def test_numba_and_python_kernels_identical():
+    net, snaps = _states(3, n_epochs=3)
+    ctx = context(net)
+    snap = snaps[-1]
+    ep = build_epoch(snap, net, ctx.costs)
+    veh, ptr, req = _tasks(ep, 2)
+    a = Router(ep, 12, use_numba=True).route(veh, ptr, req)
+    b = Router(ep, 12, use_numba=False).route(veh, ptr, req)
+    np.testing.assert_array_equal(a.tot, b.tot)
+    np.testing.assert_array_equal(a.order, b.order)
+
+
+SCRIPT = """
+import sys, json
+sys.path.insert(0, {helpers!r})
+import numpy as np
+from rtv_helpers import context, grid, simulate
+from sumo_ridepool.dispatch.rtv import RTVDispatcher
+net = grid(4, seed=5)
+d = RTVDispatcher(context(net))
+out = []
+for snap, res in simulate(net, d, n_veh=3, n_new=3, n_epochs=2, seed=5):
+    out.append([sorted((k, [(s.request, int(s.kind), s.edge) for s in v])
+                       for k, v in res.routes.items()), sorted(res.rejected),
+                round(res.stats["ilp_objective"], 9)])
+print(json.dumps(out))
+"""
+
+
+def test_pure_python_fallback_gives_identical_dispatch():
+    """Whole dispatch with numba disabled (NUMBA_DISABLE_JIT) == with numba."""
+    helpers = os.path.dirname(__file__)
+    code = SCRIPT.format(helpers=helpers)
+    outs = []
+    for disable in ("0", "1"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disable)
+        p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                           timeout=120, check=True)
+        outs.append(p.stdout.strip().splitlines()[-1])
+    assert outs[0] == outs[1]
