@@ -42,7 +42,7 @@ def test_rebalance_optimal_vs_brute_force():
 def np_approx(x):
     import pytest
 
-    return pytest.approx(x, rel=1e-9, abs=1e-6)
+    return pytest.approx(x, abs=1e-3)  # first_leg rounds to float32
 
 
 def test_rebalance_nothing_to_do():
