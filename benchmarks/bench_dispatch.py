@@ -1,0 +1,186 @@
+"""Benchmark of the RTV dispatcher on a Manhattan-scale synthetic run (not a test).
+
+Network: the real Manhattan graph (``shared/data/manhattan-network-wallar``, weekday hour-13
+travel times; 4,091 nodes / 9,452 edges) or a synthetic ``--grid N`` x N grid. Fleet: 1,000
+vehicles of capacity 3 placed at random. Demand: ``--requests`` new requests per epoch
+(default 130 ≈ 7,800 per hour), origins drawn with a mild hotspot, destinations at a direct
+time of 2-20 min. Epochs of δ = 60 s; between epochs vehicles advance along their plans
+(``tests/dispatch/rtv/rtv_helpers.advance``: stops reached are served, a vehicle en route is
+placed so that it reaches its next stop when planned). The first ``--warmup`` epochs fill
+the plans and are not counted.
+
+Usage::
+
+    python benchmarks/bench_dispatch.py                    # Manhattan, 16 epochs
+    python benchmarks/bench_dispatch.py --grid 64          # 64 x 64 grid
+    python benchmarks/bench_dispatch.py --param max_vehicles_per_request=0 --compare-pulp
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "dispatch" / "rtv"))
+
+from rtv_helpers import advance, request, vehicle  # noqa: E402
+
+from sumo_ridepool.costs import CostParams  # noqa: E402
+from sumo_ridepool.dispatch.base import DispatchContext  # noqa: E402
+from sumo_ridepool.dispatch.rtv import RTVDispatcher  # noqa: E402
+from sumo_ridepool.model import Snapshot  # noqa: E402
+from sumo_ridepool.network import RoadNetwork, from_arrays  # noqa: E402
+
+DATA = ROOT.parent / "shared" / "data" / "manhattan-network-wallar"
+STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",
+          "t_ilp_solve_s", "t_result_s", "t_rebalance_s", "t_dispatch_s")
+
+
+def manhattan(hour: int = 13) -> RoadNetwork:
+    """The Manhattan graph with weekday travel times (s) of ``hour``."""
+    pts = np.loadtxt(DATA / "points.csv", delimiter=",")
+    edges = np.loadtxt(DATA / "edges.csv", delimiter=",", dtype=np.int64)
+    week = np.loadtxt(DATA / "week.csv", delimiter=",")
+    node_index = {int(k): i for i, k in enumerate(pts[:, 0])}
+    times = dict(zip(week[:, 0].astype(int).tolist(), week[:, 1 + hour].tolist()))
+    ef = np.array([node_index[int(u)] for u in edges[:, 1]])
+    et = np.array([node_index[int(w)] for w in edges[:, 2]])
+    tt = np.maximum(np.array([times[int(e)] for e in edges[:, 0]]), 0.5)
+    return from_arrays([str(int(i)) for i in pts[:, 0]], pts[:, [2, 1]],
+                       [str(int(i)) for i in edges[:, 0]], ef, et, tt)
+
+
+def grid(n: int, seed: int = 0) -> RoadNetwork:
+    """``n x n`` grid with 10-40 s edges."""
+    from rtv_helpers import grid as g
+
+    return g(n, seed=seed, lo=10.0, hi=40.0)
+
+
+class Demand:
+    """Random requests with a hotspot and 2-20 min direct times."""
+
+    def __init__(self, net: RoadNetwork, seed: int) -> None:
+        self.net = net
+        self.rng = np.random.default_rng(seed)
+        self.edges = net.largest_scc_edges()
+        xy = net.node_xy[net.edge_to[self.edges]]
+        c = xy.mean(axis=0)
+        d = np.linalg.norm(xy - c, axis=1)
+        w = np.exp(-d / (d.std() + 1e-9))
+        self.p = w / w.sum()
+        self.next_id = 0
+
+    def draw(self, t: float, n: int, delta: float) -> dict:
+        out = {}
+        net = self.net
+        while len(out) < n:
+            o = int(self.rng.choice(self.edges, p=self.p))
+            cand = self.rng.choice(self.edges, 20)
+            tt = net.loc_times(np.full(len(cand), o), cand)
+            ok = np.flatnonzero((tt >= 120) & (tt <= 1200))
+            if not len(ok):
+                continue
+            d = int(cand[ok[0]])
+            rid = self.next_id
+            self.next_id += 1
+            out[rid] = request(net, rid, t - float(self.rng.uniform(0, delta)), o, d)
+        return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--grid", type=int, default=0, help="N x N grid instead of Manhattan")
+    ap.add_argument("--vehicles", type=int, default=1000)
+    ap.add_argument("--capacity", type=int, default=3)
+    ap.add_argument("--requests", type=int, default=130, help="new requests per epoch")
+    ap.add_argument("--epochs", type=int, default=16)
+    ap.add_argument("--warmup", type=int, default=6)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--param", action="append", default=[], help="dispatcher key=value")
+    ap.add_argument("--compare-pulp", action="store_true",
+                    help="also time building the last epoch's ILP with pulp")
+    ap.add_argument("--json", type=Path, help="write per-epoch stats here")
+    args = ap.parse_args(argv)
+
+    t0 = time.perf_counter()
+    net = grid(args.grid, args.seed) if args.grid else manhattan()
+    print(f"network: {net.n_nodes} nodes, {net.n_edges} edges ({time.perf_counter() - t0:.1f} s)")
+    params = {}
+    for kv in args.param:
+        k, _, v = kv.partition("=")
+        params[k] = json.loads(v) if v not in ("highs", "cbc", "pulp-highs") else v
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=args.seed, params=params)
+    disp = RTVDispatcher(ctx)
+    print("params:", disp.params)
+    demand = Demand(net, args.seed)
+    rng = np.random.default_rng(args.seed + 1)
+    starts = rng.choice(demand.edges, args.vehicles)
+    now = 3600.0
+    vehicles = [vehicle(i, int(e), cap=args.capacity, net=net) for i, e in enumerate(starts)]
+    new = demand.draw(now, args.requests, 60.0)
+    snap = Snapshot(now, vehicles, dict(new), sorted(new))
+    rows = []
+    for ep in range(args.epochs):
+        res = disp.dispatch(snap)
+        st = dict(res.stats)
+        st["epoch"] = ep
+        st["n_onboard"] = sum(len(v.onboard) for v in snap.vehicles)
+        st["n_busy"] = sum(not v.idle for v in snap.vehicles)
+        rows.append(st)
+        print(f"epoch {ep:2d}{'*' if ep < args.warmup else ' '} "
+              f"pool {st['n_pool']:4d} (new {st['n_new']}, reas {st['n_reassignable']}) "
+              f"busy {st['n_busy']:4d} rv {st['n_rv_edges']:6d} trips {st['n_trips']:6d} "
+              f"ilp {st['ilp_vars']:6d}x{st['ilp_rows']:5d} {st['ilp_status'][:12]:12s} "
+              f"rej {st['n_rejected']:3d} | rv {st['t_rv_s']:.2f} trips {st['t_trips_s']:.2f} "
+              f"routes {st['t_routes_s']:.2f} ilp {st['t_ilp_build_s']:.2f}+"
+              f"{st['t_ilp_solve_s']:.2f} reb {st['t_rebalance_s']:.3f} "
+              f"total {st['t_dispatch_s']:.2f} s", flush=True)
+        snap = advance(net, snap, res, 60.0, demand.draw(snap.time + 60.0, args.requests, 60.0))
+    meas = rows[args.warmup:] or rows
+    tot = np.array([r["t_dispatch_s"] for r in meas])
+    print(f"\ndispatch seconds over {len(meas)} epochs: p50 {np.percentile(tot, 50):.2f}  "
+          f"p95 {np.percentile(tot, 95):.2f}  max {tot.max():.2f}")
+    for k in STAGES:
+        vals = np.array([float(r.get(k, 0.0)) for r in meas])
+        print(f"  {k:16s} mean {vals.mean():6.3f}  p95 {np.percentile(vals, 95):6.3f}")
+    for k in ("n_pool", "n_rv_edges", "n_rr_edges", "n_trips_1", "n_trips_2", "n_trips_3",
+              "n_route_tasks", "ilp_vars", "ilp_rows", "ilp_nnz", "n_rejected", "n_reassigned",
+              "n_reposition"):
+        vals = np.array([float(r.get(k, 0)) for r in meas])
+        print(f"  {k:16s} mean {vals.mean():9.1f}  max {vals.max():9.0f}")
+    statuses = sorted({r["ilp_status"] for r in meas})
+    gaps = [r["ilp_gap"] for r in meas]
+    print(f"  ilp statuses {statuses}, max gap {max(gaps):.2e}, "
+          f"fallbacks {sum(r['ilp_fallback'] for r in meas)}")
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak RSS {rss:.0f} MiB")
+    if args.compare_pulp:
+        _compare_pulp(disp, snap)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1, default=float))
+    return 0
+
+
+def _compare_pulp(disp: RTVDispatcher, snap: Snapshot) -> None:
+    """Time the ILP of one more epoch with each solver."""
+    base = dict(disp.ctx.params)
+    for solver in ("highs", "pulp-highs", "cbc"):
+        ctx = DispatchContext(disp.ctx.net, disp.ctx.costs, 300.0, 600.0, 60.0,
+                              params={**base, "solver": solver})
+        st = RTVDispatcher(ctx).dispatch(snap).stats
+        print(f"  {solver:10s} vars {st['ilp_vars']:6d} build {st['t_ilp_build_s']:.2f} s "
+              f"solve {st['t_ilp_solve_s']:.2f} s status {st['ilp_status']} "
+              f"obj {st['ilp_objective']:.4f}")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
