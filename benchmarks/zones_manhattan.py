@@ -85,6 +85,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="write node,zone,center CSV")
     p.add_argument("--plot", type=Path, default=None, help="write a PNG of the zones")
     p.add_argument("--no-cache", action="store_true")
+    p.add_argument("--msg", action="store_true", help="show the HiGHS log")
+    p.add_argument(
+        "--rates-timing",
+        type=int,
+        default=0,
+        metavar="EPOCHS",
+        help="also time every rate's update over EPOCHS epochs of synthetic demand",
+    )
     args = p.parse_args(argv)
 
     t0 = time.perf_counter()
@@ -106,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         time_limit=args.time_limit,
         threads=args.threads,
         use_cache=not args.no_cache,
+        msg=args.msg,
     )
     print(
         f"zones: {z.n_zones} (paper: 167) status={z.status} objective={z.objective:g} "
@@ -129,7 +138,43 @@ def main(argv: list[str] | None = None) -> int:
         plot_rate_map(net, colour, args.plot, title=f"{z.n_zones} zones, t_M={args.t_max:g} s",
                       cmap="tab20")
         print(f"wrote {args.plot}")
+    if args.rates_timing:
+        time_rates(net, z, args.rates_timing)
     return 0
+
+
+def time_rates(net: RoadNetwork, zones, epochs: int, *, per_epoch: float = 130.0) -> None:
+    """Time ``update`` of the seven rates on synthetic demand (Poisson, 130 requests/min).
+
+    Origins are drawn with node weights from a seeded gamma field (a rough hot-spot pattern);
+    30 % of them are "rejected". History for Gen_H: nine synthetic days of the same process.
+    """
+    from sumo_ridepool.rates import RATE_NAMES, make_rate
+
+    rng = np.random.default_rng(0)
+    weight = rng.gamma(0.5, size=net.n_nodes)
+    weight /= weight.sum()
+    history = []
+    for _ in range(9):
+        k = rng.poisson(per_epoch * epochs)
+        t = rng.uniform(0, 60.0 * epochs, k)
+        history.append(np.column_stack([t, rng.choice(net.n_nodes, k, p=weight)]))
+    gens = [rng.choice(net.n_nodes, rng.poisson(per_epoch), p=weight) for _ in range(epochs)]
+    rejs = [g[rng.random(len(g)) < 0.3] for g in gens]
+    for name in RATE_NAMES:
+        t0 = time.perf_counter()
+        model = make_rate(name, net, seed=0, history=history, zones=zones)
+        t_make = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        prev = np.zeros(0, dtype=np.int64)
+        for i in range(epochs):
+            out = model.update(60.0 * (i + 1), gens[i], prev)
+            prev = rejs[i]
+        per = (time.perf_counter() - t0) / epochs
+        print(
+            f"rate {name:7s}: build {t_make * 1e3:7.1f} ms, update {per * 1e3:7.2f} ms/epoch, "
+            f"last epoch mean {out.mean():.4f} max {out.max():.3f}"
+        )
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -15,17 +16,22 @@ from .particle import ParticleFilterRate
 from .smooth import SmoothRate
 from .zones import Zones, compute_zones
 
-_ZONE_DEFAULTS: dict[str, Any] = {"t_max": 150.0, "time_limit": 300.0}
+_ZONE_DEFAULTS: Mapping[str, Any] = MappingProxyType({"t_max": 150.0, "time_limit": 300.0})
+_PF_DEFAULTS: Mapping[str, Any] = MappingProxyType(
+    {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS}
+)
 
-DEFAULT_PARAMS: dict[str, dict[str, Any]] = {
-    "gen_b": {},
-    "rej_b": {},
-    "gen_s": {"psi": 1.0, "time_unit_s": 1.0},
-    "rej_s": {"psi": 1.0, "time_unit_s": 1.0},
-    "gen_pf": {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS},
-    "rej_pf": {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS},
-    "gen_h": {"days": 9, "start_time": None, **_ZONE_DEFAULTS},
-}
+DEFAULT_PARAMS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {
+        "gen_b": MappingProxyType({}),
+        "rej_b": MappingProxyType({}),
+        "gen_s": MappingProxyType({"psi": 1.0, "time_unit_s": 1.0}),
+        "rej_s": MappingProxyType({"psi": 1.0, "time_unit_s": 1.0}),
+        "gen_pf": _PF_DEFAULTS,
+        "rej_pf": _PF_DEFAULTS,
+        "gen_h": MappingProxyType({"days": 9, "start_time": None, **_ZONE_DEFAULTS}),
+    }
+)
 """Parameters accepted by each rate and their defaults (paper glossary values).
 
 ``t_max`` / ``time_limit`` configure the zones ILP when ``zones`` is not passed to

@@ -5,7 +5,8 @@ ILP (set cover)
 .. math::
 
     \\min \\sum_{c \\in V} x_c \\quad \\text{s.t.} \\quad
-    \\sum_{c \\,:\\, t_V(c, u) \\le t_M} x_c \\ge 1 \\;\\; \\forall u \\in V, \\qquad x_c \\in \\{0, 1\\}.
+    \\sum_{c \\,:\\, t_V(c, u) \\le t_M} x_c \\ge 1 \\;\\; \\forall u \\in V,
+    \\qquad x_c \\in \\{0, 1\\}.
 
 Direction: the paper asks that "each node in the network can be reached **from** at least one
 center in a time lower than t_M", so a centre ``c`` covers ``u`` when

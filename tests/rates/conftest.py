@@ -8,7 +8,9 @@ import pytest
 from sumo_ridepool.network import RoadNetwork, from_arrays
 
 
-def grid_network(rows: int = 4, cols: int = 4, *, seed: int = 0, one_way: bool = False) -> RoadNetwork:
+def grid_network(
+    rows: int = 4, cols: int = 4, *, seed: int = 0, one_way: bool = False
+) -> RoadNetwork:
     """A ``rows x cols`` grid, 100 m apart, edges of random 10-40 s (seeded).
 
     ``one_way=True`` drops every edge into the last node, so no other node can reach it.
