@@ -96,6 +96,47 @@ class Demand:
         return out
 
 
+class TaxiDemand(Demand):
+    """Origins/destinations resampled from the real NYC taxi trips of the shared sample
+    (2013-01-01 00:00-00:56, both ends snapped within 150 m of a Manhattan node)."""
+
+    def __init__(self, net: RoadNetwork, seed: int) -> None:
+        from scipy.spatial import cKDTree
+
+        super().__init__(net, seed)
+        f = ROOT.parent / "shared" / "data" / "nyc-taxi-2013-01-samples" / \
+            "debs2015_sorted_data_2013-01-01_first10004.csv"
+        raw = np.genfromtxt(f, delimiter=",", usecols=(6, 7, 8, 9))
+        raw = raw[np.all(np.isfinite(raw), axis=1) & np.all(raw != 0, axis=1)]
+        lat0 = np.deg2rad(40.75)
+        scale = np.array([111320.0 * np.cos(lat0), 110540.0])
+        tree = cKDTree(net.node_xy * scale)  # node_xy = (lon, lat)
+        do, io = tree.query(raw[:, [0, 1]] * scale)
+        dd, idd = tree.query(raw[:, [2, 3]] * scale)
+        in_edge = {}
+        scc = set(self.edges.tolist())
+        for e in range(net.n_edges):
+            if e in scc:
+                in_edge.setdefault(int(net.edge_to[e]), e)
+        od = []
+        for a, b, da, db in zip(io.tolist(), idd.tolist(), do.tolist(), dd.tolist()):
+            if da < 150 and db < 150 and a != b and a in in_edge and b in in_edge:
+                o, d = in_edge[a], in_edge[b]
+                if net.loc_time(o, d) >= 60:
+                    od.append((o, d))
+        self.od = np.array(od, dtype=np.int64)
+        print(f"taxi demand: {len(self.od)} usable OD pairs")
+
+    def draw(self, t: float, n: int, delta: float) -> dict:
+        out = {}
+        for k in self.rng.choice(len(self.od), n).tolist():
+            o, d = (int(x) for x in self.od[k])
+            rid = self.next_id
+            self.next_id += 1
+            out[rid] = request(self.net, rid, t - float(self.rng.uniform(0, delta)), o, d)
+        return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid", type=int, default=0, help="N x N grid instead of Manhattan")
@@ -105,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--epochs", type=int, default=16)
     ap.add_argument("--warmup", type=int, default=6)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--demand", choices=("taxi", "synthetic"), default="taxi",
+                    help="taxi: real NYC OD pairs (Manhattan only); synthetic: hotspot + 2-20 min")
     ap.add_argument("--param", action="append", default=[], help="dispatcher key=value")
     ap.add_argument("--compare-pulp", action="store_true",
                     help="also time building the last epoch's ILP with pulp")
@@ -121,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=args.seed, params=params)
     disp = RTVDispatcher(ctx)
     print("params:", disp.params)
-    demand = Demand(net, args.seed)
+    demand = (TaxiDemand(net, args.seed) if args.demand == "taxi" and not args.grid
+              else Demand(net, args.seed))
     rng = np.random.default_rng(args.seed + 1)
     starts = rng.choice(demand.edges, args.vehicles)
     now = 3600.0
