@@ -146,9 +146,16 @@ class Simulation:
                                    seed=seed, pickup_slack_s=float(c["pickup_slack_s"]),
                                    params=params)
         self.anticipation = None
-        technique = s["anticipation"].get("technique", "none")
+        from .anticipation.settings import AnticipationSettings
+
+        technique = AnticipationSettings.from_mapping(s["anticipation"], str(scn.sidecar)).technique
         if technique != "none":
             from .anticipation import make_anticipation
+
+            if s["dispatcher"]["name"] != "rtv":
+                msg = (f"{scn.sidecar}: anticipation.technique = {technique!r} needs "
+                       f"dispatcher.name = 'rtv' (got {s['dispatcher']['name']!r})")
+                raise ValueError(msg)
 
             self.anticipation = make_anticipation(s["anticipation"], s["rates"], self.ctx, scn)
             self.ctx.hooks = self.anticipation
@@ -380,7 +387,11 @@ class Simulation:
                 new = self._release(t)
                 snap = self.snapshot(t, new)
                 t0 = time.perf_counter()
+                if self.anticipation is not None:
+                    self.anticipation.begin_epoch(snap)
                 res = self.dispatcher.dispatch(snap)
+                if self.anticipation is not None:
+                    self.anticipation.end_epoch(snap, res)
                 dt = time.perf_counter() - t0
                 self.dispatch_s += dt
                 n_rej = self._apply(snap, res)
@@ -468,6 +479,8 @@ class Simulation:
         write_table(req, self.out / "requests.parquet")
         write_table(veh, self.out / "vehicles.parquet")
         self.epochs.flush()
+        if self.anticipation is not None:
+            self.anticipation.write(self.out)
         if self.positions_rows:
             write_table(pd.concat(self.positions_rows, ignore_index=True),
                         self.out / "positions.parquet")

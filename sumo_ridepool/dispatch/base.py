@@ -99,4 +99,10 @@ def make_dispatcher(name: str, ctx: DispatchContext) -> Dispatcher:
         except (ImportError, AttributeError) as exc:
             msg = f"dispatcher {name!r} is not available ({exc})"
             raise ValueError(msg) from exc
-    return factory(ctx)
+    if ctx.hooks is None:
+        return factory(ctx)
+    try:
+        return factory(ctx, hooks=ctx.hooks)
+    except TypeError as exc:
+        msg = f"dispatcher {name!r} takes no anticipation hooks; use dispatcher.name = 'rtv' ({exc})"
+        raise ValueError(msg) from exc
