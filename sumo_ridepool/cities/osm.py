@@ -72,7 +72,7 @@ def osm_netconvert_args(
         args += ["--tls.guess-signals", "--tls.discard-simple", "--tls.join",
                  "--tls.default-type", "actuated"]
     else:
-        args += ["--tls.discard-loaded", "--tls.discard-simple"]
+        args += ["--tls.discard-loaded"]  # (with --tls.discard-simple netconvert 1.28 keeps one)
     if not internal_links:
         args.append("--no-internal-links")
     return args
