@@ -93,7 +93,7 @@ class RTVDispatcher:
         x_keep = self._keep_current(ep, cols, origin)
         x0 = x_keep if objective(cols, x_keep) < objective(cols, x_greedy) else x_greedy
         sol = solve(cols, nv, nq, x0, solver=p.solver, time_limit_s=p.time_limit_s,
-                    mip_rel_gap=p.mip_rel_gap, seed=ctx.seed)
+                    mip_rel_gap=p.mip_rel_gap, seed=ctx.seed, presolve=p.ilp_presolve)
 
         t0 = time.perf_counter()
         result = self._result(ep, router, levels, cols, origin, sol.chosen)

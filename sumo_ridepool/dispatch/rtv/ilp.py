@@ -99,6 +99,7 @@ def solve(
     time_limit_s: float = 2.0,
     mip_rel_gap: float = 1e-4,
     seed: int = 0,
+    presolve: bool = False,
 ) -> Solution:
     """Solve the ILP; ``x0`` (feasible) is the warm start and the fallback.
 
@@ -120,7 +121,8 @@ def solve(
         return Solution(x0.astype(bool), obj0, stats)
     try:
         if solver == "highs":
-            x, obj = _solve_highs(cols, n_veh, x0, time_limit_s, mip_rel_gap, seed, stats)
+            x, obj = _solve_highs(cols, n_veh, x0, time_limit_s, mip_rel_gap, seed, presolve,
+                                  stats)
         else:
             x, obj = _solve_pulp(cols, x0, solver, time_limit_s, mip_rel_gap, stats)
     except Exception as exc:  # never abort the run
@@ -153,7 +155,7 @@ def _valid(cols: Columns, x: np.ndarray, n_veh: int, n_req: int) -> bool:
     return np.bincount(rs, minlength=n_req).max(initial=0) <= 1
 
 
-def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, stats):
+def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, stats):
     import highspy
 
     t0 = time.perf_counter()
@@ -165,6 +167,7 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, stats):
     h.setOptionValue("mip_rel_gap", float(gap))
     h.setOptionValue("random_seed", int(seed) % (2**31 - 1))
     h.setOptionValue("threads", 1)
+    h.setOptionValue("presolve", "on" if presolve else "off")
     lp = highspy.HighsLp()
     lp.num_col_ = n
     lp.num_row_ = nrows

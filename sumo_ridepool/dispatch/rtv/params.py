@@ -32,6 +32,10 @@ class RTVParams:
         Wall-clock limit of the ILP solver per epoch.
     mip_rel_gap
         Relative MIP gap at which the solver stops.
+    ilp_presolve
+        HiGHS presolve (``"highs"`` solver only). Off by default: on these set-packing models
+        (many columns, few rows) it costs more than it saves (measured 1.76 s vs 0.39 s for
+        10k columns, same optimum) and HiGHS does not interrupt it at the time limit.
     rebalance
         Send vehicles idle before and after the assignment to the rejected origins.
     use_numba
@@ -42,10 +46,11 @@ class RTVParams:
     max_vehicles_per_request: int | None = 30
     max_trip_size: int = 3
     exhaustive_max_stops: int = 10
-    max_trips_per_vehicle: int | None = None
+    max_trips_per_vehicle: int | None = 1000
     solver: str = "highs"
     time_limit_s: float = 2.0
     mip_rel_gap: float = 1e-4
+    ilp_presolve: bool = False
     rebalance: bool = True
     use_numba: bool = True
 

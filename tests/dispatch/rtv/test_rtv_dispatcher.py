@@ -19,7 +19,8 @@ from sumo_ridepool.dispatch.rtv.rv import rv_edges, shareable
 from sumo_ridepool.dispatch.rtv.trips import build_trips
 from sumo_ridepool.model import StopKind
 
-EXACT = {"max_vehicles_per_request": 0, "exhaustive_max_stops": 12, "mip_rel_gap": 0.0,
+EXACT = {"max_vehicles_per_request": 0, "max_trips_per_vehicle": 0, "exhaustive_max_stops": 12,
+         "mip_rel_gap": 0.0,
          "rebalance": False}
 
 
