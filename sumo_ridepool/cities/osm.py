@@ -18,7 +18,8 @@ snapping works).
     Traffic lights from OSM ``highway=traffic_signals`` nodes around an intersection, dropping
     lights at simple (non-intersection) nodes, joined per intersection.
 ``--tls.default-type actuated``
-    Gap-actuated signal plans (closer to real control than fixed time).
+    Gap-actuated signal plans (closer to real control than fixed time). ``tls=False`` uses
+    ``--tls.discard-loaded`` instead: no traffic lights at all.
 ``--osm.turn-lanes``, ``--osm.lane-access``
     Use the OSM turn-lane and lane-access tags where present.
 ``--edges.join``

@@ -6,12 +6,12 @@ zones. This module generates a comparable case:
 
 Network
     ``netgenerate --rand`` (seeded) with 2,201 random nodes, 150-400 m edges, node degree
-    weights chosen to give ≈2.5 directed arcs per node (≈5,600 edges, ≈15 x 16 km), all
+    weights chosen to give ≈2.5 directed arcs per node (5,618 edges for seed 1, ≈15 x 17 km), all
     roads two-way, 1 lane, 40 km/h, ``priority`` junctions, no traffic lights, turnarounds
     everywhere, ``--no-internal-links``; pruned to the largest connection-level SCC.
 Demand
     ``n_requests`` (311) request times uniform on ``[0, horizon_s)`` (12 h). Origins come from
-    two Gaussian clusters (centres at 35 %/35 % and 65 %/65 % of the bounding box, ≈6 km
+    two Gaussian clusters (centres at 35 %/35 % and 65 %/65 % of the bounding box, ≈6.7 km
     apart; standard deviation 6 % of its shorter side ≈ 0.9 km; 55 % / 45 % of the requests),
     snapped to the nearest edge (by edge mid-point). Destinations: 80 % in the origin's
     cluster, 20 % in the other one, at least ``min_trip_m`` (500 m) straight-line from the origin. One passenger each.
