@@ -1,0 +1,585 @@
+"""Sweeps: many runs of one scenario on Dask distributed, one table of settings and KPIs.
+
+``python -m sumo_ridepool sweep SCENARIO.sumocfg --grid theta=0,2,4,6 --grid rate=gen_b,rej_pf
+--seeds 3 --out DIR`` runs the product of the axes (see :mod:`sumo_ridepool.batch.grid` for
+axes, aliases, variants and the day axis), or ``--file sweep.toml`` holding the same
+(see ``docs/batch.md``).
+
+Execution
+---------
+- Default: a Dask ``LocalCluster`` with ``processes=True``, ``threads_per_worker=1`` and
+  ``--workers`` processes (default 2). libsumo holds one simulation per process, so a worker
+  runs one simulation at a time; every run closes SUMO when it ends (also when it fails), and
+  consecutive runs in one worker process are independent (checked by the tests). A worker
+  that crashes (e.g. a segfault in SUMO) fails its run only: the cluster does not retry it.
+- ``--scheduler ADDRESS``: an existing cluster. Its workers may run several threads, so by
+  default each run is then a fresh ``python -m sumo_ridepool`` subprocess inside the task
+  (``--isolate process``; also available on the local cluster). The workers must see the same
+  file system paths and have this package installed.
+
+Before anything is submitted every run's settings are validated in this process, and each
+distinct scenario build (network, request table, travel-time matrix and zone caches) is made
+once here, so parallel runs never race to build the same files. A run whose settings are
+invalid or whose build fails is recorded as failed without being submitted.
+
+Run directories are ``DIR/runs/<run_id>``; a run whose ``summary.json`` says
+``complete: true`` and whose ``run.json`` holds the same overrides is skipped on restart.
+A failed run writes ``error.txt`` and gets ``status = failed`` and its ``error`` in the table;
+the others go on. The table ``DIR/sweep.parquet`` (+ ``sweep.csv``) has one row per run:
+``run_id, status, error, run_dir``, one column per axis, every summary KPI and every setting
+flattened as ``section.key``. ``DIR/sweep.json`` records the sweep itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .grid import DAY, SEED_KEY, VARIANT, DayTemplate, Grid, RunSpec, Variant, resolve_key
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+log = logging.getLogger(__name__)
+
+ZONE_RATES = ("gen_pf", "rej_pf", "gen_h")
+FIRST_COLUMNS = ("run_id", "status", "ran", "error", "run_dir")
+
+
+@dataclass
+class SweepConfig:
+    """A sweep to run.
+
+    Attributes
+    ----------
+    scenario
+        The scenario's ``.sumocfg``.
+    out
+        Sweep directory.
+    grid
+        Axes and base overrides.
+    workers
+        Worker processes of the local cluster.
+    scheduler
+        Address of an existing Dask scheduler (``None``: local cluster).
+    isolate
+        ``auto`` (in the worker on the local cluster, a subprocess per run on an external
+        one), ``worker`` or ``process``.
+    progress
+        Show a progress bar.
+    """
+
+    scenario: Path
+    out: Path
+    grid: Grid
+    workers: int = 2
+    scheduler: str | None = None
+    isolate: str = "auto"
+    progress: bool = True
+
+    def isolation(self) -> str:
+        """The isolation actually used."""
+        if self.isolate not in ("auto", "worker", "process"):
+            msg = f"isolate must be auto, worker or process, got {self.isolate!r}"
+            raise ValueError(msg)
+        if self.isolate == "auto":
+            return "process" if self.scheduler else "worker"
+        return self.isolate
+
+
+@dataclass
+class SweepResult:
+    """Outcome of :func:`run_sweep`.
+
+    Attributes
+    ----------
+    table
+        One row per run (also written to ``sweep.parquet`` / ``sweep.csv``).
+    ran, skipped, failed
+        Run ids executed now, skipped as already finished, and failed.
+    wall_s
+        Wall-clock seconds of the sweep.
+    """
+
+    table: pd.DataFrame
+    ran: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: dict[str, str] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+# ---------------------------------------------------------------------- the task
+def execute_run(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one grid point (in a Dask worker); never raises.
+
+    Parameters
+    ----------
+    task
+        ``run_id``, ``scenario`` (absolute sumocfg), ``overrides``, ``run_dir`` (absolute),
+        ``isolate`` (``worker`` | ``process``).
+
+    Returns
+    -------
+    dict
+        ``run_id``, ``status`` (``done`` | ``failed``), ``error``, ``seconds``, ``pid``.
+    """
+    t0 = time.perf_counter()
+    run_dir = Path(task["run_dir"])
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "error.txt").unlink(missing_ok=True)
+    try:
+        if task.get("isolate") == "process":
+            _run_subprocess(task)
+        else:
+            from ..config import load_scenario
+            from ..simulation import run_scenario
+
+            scn = load_scenario(task["scenario"], task["overrides"])
+            run_scenario(scn, run_dir, progress=False)
+        status, error = "done", ""
+    except Exception as exc:  # a failing run is reported, the sweep goes on
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+        (run_dir / "error.txt").write_text(f"{error}\n\n{traceback.format_exc()}")
+    return {"run_id": task["run_id"], "status": status, "error": error,
+            "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+
+
+def _run_subprocess(task: dict[str, Any]) -> None:
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(task["scenario"]), "--out",
+           str(task["run_dir"]), "--quiet"]
+    for o in task["overrides"]:
+        cmd += ["--set", o]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    (Path(task["run_dir"]) / "run.log").write_text(proc.stdout + proc.stderr)
+    if proc.returncode != 0:
+        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
+        last = lines[-1] if lines else f"exit code {proc.returncode}"
+        msg = f"python -m sumo_ridepool exited with {proc.returncode}: {last}"
+        raise RuntimeError(msg)
+
+
+# ---------------------------------------------------------------------- helpers
+def read_json(path: Path) -> dict[str, Any] | None:
+    """A JSON file, or ``None`` if missing or unreadable (e.g. being written)."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def is_finished(run_dir: Path, overrides: list[str]) -> bool:
+    """Whether a run directory holds a complete run made with exactly these overrides."""
+    summary = read_json(run_dir / "summary.json")
+    meta = read_json(run_dir / "run.json")
+    return bool(summary and summary.get("complete") is True and meta
+                and meta.get("overrides") == list(overrides))
+
+
+def flatten_settings(settings: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """``{section: {key: v}}`` → ``{"section.key": v}`` (lists and tables as JSON text)."""
+    out: dict[str, Any] = {}
+    for section, keys in settings.items():
+        if not isinstance(keys, dict):
+            continue
+        for key, value in keys.items():
+            out[f"{section}.{key}"] = (json.dumps(value, sort_keys=True)
+                                       if isinstance(value, (list, dict)) else value)
+    return out
+
+
+def kpis(summary: dict[str, Any]) -> dict[str, Any]:
+    """The summary's scalar entries (tables as JSON text, ``settings`` left out)."""
+    return {k: (json.dumps(v, sort_keys=True) if isinstance(v, (list, dict)) else v)
+            for k, v in summary.items() if k != "settings"}
+
+
+def _build_key(settings: dict[str, dict[str, Any]], sumocfg: Path) -> str:
+    s = settings
+    return json.dumps([str(sumocfg), s["build"], s["requests"], s["network"],
+                       s["scenario"]["horizon_s"],
+                       s["scenario"]["seed"] if s["build"].get("recipe") == "small_city" else 0],
+                      sort_keys=True, default=str)
+
+
+def _zone_key(settings: dict[str, dict[str, Any]]) -> tuple[float, float] | None:
+    a = settings.get("anticipation", {})
+    if a.get("technique", "none") == "none" or str(a.get("rate", "gen_b")).lower() not in ZONE_RATES:
+        return None
+    r = settings.get("rates", {})
+    return float(r.get("t_max", 150.0)), float(r.get("time_limit", 300.0))
+
+
+def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict[str, str]:
+    """Validate every run's settings and build each distinct scenario once (in this process).
+
+    Returns
+    -------
+    dict
+        ``{run_id: error}`` of the runs that cannot start.
+    """
+    from ..config import load_scenario
+    from ..network import load_network
+    from ..simulation import prepare
+
+    errors: dict[str, str] = {}
+    built: dict[str, str] = {}
+    zones_done: set[tuple[str, tuple[float, float]]] = set()
+    for spec in specs:
+        try:
+            scn = load_scenario(scenario, spec.overrides)
+        except Exception as exc:  # ConfigError and friends: this run is invalid
+            errors[spec.run_id] = f"{type(exc).__name__}: {exc}"
+            continue
+        key = _build_key(scn.settings, scn.sumocfg)
+        if key not in built:
+            try:
+                prepare(scn, progress=progress)
+                nc = scn.settings["network"]
+                net = load_network(scn.net_file, vclass=nc["vclass"], time_factor=nc["time_factor"],
+                                   edge_penalty_s=nc["edge_penalty_s"])
+                built[key] = ""
+            except Exception as exc:
+                built[key] = f"{type(exc).__name__}: {exc}"
+                net = None
+            zk = _zone_key(scn.settings)
+            if net is not None and zk is not None and (key, zk) not in zones_done:
+                from ..rates.zones import compute_zones
+
+                try:
+                    compute_zones(net, t_max=zk[0], time_limit=zk[1])
+                except Exception as exc:  # the run itself will report it
+                    log.warning("zones for %s could not be precomputed: %s", spec.run_id, exc)
+                zones_done.add((key, zk))
+        if built[key]:
+            errors[spec.run_id] = f"build failed: {built[key]}"
+    return errors
+
+
+def _clean(df: pd.DataFrame) -> pd.DataFrame:
+    """Make object columns with mixed types Parquet-safe (non-null values as text)."""
+    for c in df.columns:
+        if df[c].dtype == object:
+            types = {type(v) for v in df[c] if v is not None and not (isinstance(v, float) and math.isnan(v))}
+            if len(types) > 1 or (types and not types <= {str}):
+                df[c] = [None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
+                         for v in df[c]]
+    return df
+
+
+def build_table(out: Path, specs: list[RunSpec], status: dict[str, dict[str, Any]],
+                axes: list[str]) -> pd.DataFrame:
+    """The sweep table from the run directories and the statuses of this invocation."""
+    rows = []
+    for spec in specs:
+        run_dir = out / "runs" / spec.run_id
+        st = status.get(spec.run_id, {})
+        summary = read_json(run_dir / "summary.json") or {}
+        row: dict[str, Any] = {"run_id": spec.run_id, "status": st.get("status", "pending"),
+                               "ran": bool(st.get("ran", False)), "error": st.get("error", ""),
+                               "run_dir": str(Path("runs") / spec.run_id)}
+        if st.get("status") == "failed":
+            summary = {}
+        row.update(flatten_settings(summary.get("settings", {})) if summary else {})
+        row.update(spec.values)
+        row.update({k: v for k, v in kpis(summary).items() if k not in row})
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    front = [c for c in FIRST_COLUMNS if c in df.columns] + [a for a in axes if a in df.columns]
+    df = df[front + [c for c in df.columns if c not in front]]
+    return _clean(df)
+
+
+def write_sweep_table(df: pd.DataFrame, out: Path) -> None:
+    """Write ``sweep.parquet`` and ``sweep.csv`` atomically."""
+    from ..outputs import write_table
+
+    write_table(df, out / "sweep.parquet")
+    tmp = out / "sweep.csv.tmp"
+    df.to_csv(tmp, index=False)
+    tmp.replace(out / "sweep.csv")
+
+
+# ---------------------------------------------------------------------- the sweep
+def _client(cfg: SweepConfig):
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    if cfg.scheduler:
+        return Client(cfg.scheduler), None
+    if cfg.workers < 1:
+        msg = f"--workers must be >= 1, got {cfg.workers}"
+        raise ValueError(msg)
+    # a crashed worker fails its run; it is not re-run on another worker
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = LocalCluster(n_workers=cfg.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def run_sweep(cfg: SweepConfig) -> SweepResult:
+    """Run (or resume) a sweep; write its table.
+
+    Parameters
+    ----------
+    cfg
+        The sweep.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ValueError
+        On an invalid grid (repeated axes, conflicting variants, ...).
+    """
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    scenario = Path(cfg.scenario).resolve()
+    out = Path(cfg.out).resolve()
+    isolate = cfg.isolation()
+    specs = cfg.grid.runs()
+    axes = list(cfg.grid.axes)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "runs").mkdir(exist_ok=True)
+    meta = {
+        "scenario": str(scenario), "axes": axes,
+        "grid": {k: v for k, v in cfg.grid.axes.items()},
+        "variants": {v.name: dict(v.settings) for v in cfg.grid.variants},
+        "day": vars(cfg.grid.day) if cfg.grid.day else None,
+        "base_overrides": cfg.grid.base, "runs": len(specs), "isolate": isolate,
+        "scheduler": cfg.scheduler, "workers": None if cfg.scheduler else cfg.workers,
+        "started": datetime.now().isoformat(timespec="seconds"),
+    }
+    (out / "sweep.json").write_text(json.dumps(meta, indent=2, default=str))
+
+    status: dict[str, dict[str, Any]] = {}
+    result = SweepResult(table=pd.DataFrame())
+    todo = []
+    for spec in specs:
+        if is_finished(out / "runs" / spec.run_id, spec.overrides):
+            status[spec.run_id] = {"status": "done", "ran": False}
+            result.skipped.append(spec.run_id)
+        else:
+            todo.append(spec)
+    if cfg.progress and result.skipped:
+        print(f"sweep: {len(result.skipped)} of {len(specs)} runs already finished, skipped",
+              file=sys.stderr)
+    invalid = prepare_builds(todo, scenario, cfg.progress) if todo else {}
+    for rid, err in invalid.items():
+        status[rid] = {"status": "failed", "ran": False, "error": err}
+        result.failed[rid] = err
+        log.info("run %s cannot start: %s", rid, err)
+    submit = [s for s in todo if s.run_id not in invalid]
+    for spec in submit:
+        run_dir = out / "runs" / spec.run_id
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "run.json").write_text(json.dumps(
+            {"run_id": spec.run_id, "values": spec.values, "overrides": spec.overrides,
+             "scenario": str(scenario)}, indent=2, default=str))
+
+    def flush() -> None:
+        result.table = build_table(out, specs, status, axes)
+        write_sweep_table(result.table, out)
+
+    if submit:
+        from dask.distributed import as_completed
+
+        client, cluster = _client(cfg)
+        bar = tqdm(total=len(submit), unit="run", desc="sweep", disable=not cfg.progress)
+        futures = []
+        try:
+            token = f"{os.getpid()}-{time.time_ns()}"
+            for spec in submit:
+                task = {"run_id": spec.run_id, "scenario": str(scenario),
+                        "overrides": spec.overrides, "run_dir": str(out / "runs" / spec.run_id),
+                        "isolate": isolate}
+                futures.append(client.submit(execute_run, task, key=f"run-{spec.run_id}-{token}",
+                                             pure=False, retries=0))
+            rid_of = {f.key: s.run_id for f, s in zip(futures, submit)}
+            last_flush = time.monotonic()
+            for fut in as_completed(futures):
+                rid = rid_of[fut.key]
+                try:
+                    res = fut.result()
+                except Exception as exc:  # the worker died (KilledWorker) or was lost
+                    res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+                    err_file = out / "runs" / rid / "error.txt"
+                    err_file.write_text(res["error"] + "\n")
+                status[rid] = {"status": res["status"], "ran": True, "error": res.get("error", "")}
+                if res["status"] == "failed":
+                    result.failed[rid] = res["error"]
+                    bar.write(f"run {rid} failed: {res['error']}")
+                    log.info("run %s failed: %s", rid, res["error"])
+                else:
+                    result.ran.append(rid)
+                bar.update(1)
+                bar.set_postfix(failed=len(result.failed), refresh=False)
+                if time.monotonic() - last_flush > 10.0:
+                    flush()
+                    last_flush = time.monotonic()
+        finally:
+            bar.close()
+            for f in futures:
+                if not f.done():
+                    f.cancel()
+            client.close()
+            if cluster is not None:
+                cluster.close()
+            flush()
+    else:
+        flush()
+    result.wall_s = time.perf_counter() - t0
+    meta["finished"] = datetime.now().isoformat(timespec="seconds")
+    meta["wall_s"] = result.wall_s
+    meta["counts"] = {"ran": len(result.ran), "skipped": len(result.skipped),
+                      "failed": len(result.failed)}
+    (out / "sweep.json").write_text(json.dumps(meta, indent=2, default=str))
+    return result
+
+
+# ---------------------------------------------------------------------- sweep files / CLI
+def load_sweep_file(path: str | Path) -> dict[str, Any]:
+    """Read a sweep file (TOML; see ``docs/batch.md``); paths are made relative to it.
+
+    Raises
+    ------
+    ValueError
+        On invalid TOML or unknown keys.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        msg = f"{path}: cannot read the sweep file ({exc})"
+        raise ValueError(msg) from exc
+    known = {"scenario", "out", "seeds", "workers", "scheduler", "isolate", "set", "grid",
+             "variant", "day"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        msg = f"{path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}"
+        raise ValueError(msg)
+    for key in ("scenario", "out"):
+        if key in data:
+            p = Path(str(data[key]))
+            data[key] = p if p.is_absolute() else (path.parent / p)
+    if isinstance(data.get("set"), dict):
+        data["set"] = [f"{k}={_toml(v)}" for k, v in data["set"].items()]
+    return data
+
+
+def _toml(v: Any) -> str:
+    from .grid import toml_value
+
+    return toml_value(v)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``python -m sumo_ridepool sweep``."""
+    p.add_argument("scenario", nargs="?", type=Path, help="SUMO .sumocfg with a .toml sidecar")
+    p.add_argument("--file", type=Path, help="sweep file (TOML) holding the same options")
+    p.add_argument("--grid", action="append", default=[], metavar="NAME=V1,V2,...",
+                   help="an axis: section.key or alias (theta, gamma, rate, node, technique, m, "
+                   "phi, fleet, capacity, seed, dispatcher, mover, day)")
+    p.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=V,...",
+                   help="a named bundle of settings (the 'variant' axis)")
+    p.add_argument("--seeds", type=int, help="add scenario.seed = base seed + 0..N-1")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override for every run (as in the run command)")
+    p.add_argument("--day-start", default="", help="template of build.window_start for the day "
+                   "axis, e.g. '{day} 13:00:00'")
+    p.add_argument("--day-file", default="", help="template of requests.file for the day axis")
+    p.add_argument("--workers", type=int, help="local worker processes (default 2)")
+    p.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    p.add_argument("--isolate", choices=("auto", "worker", "process"),
+                   help="run in the worker process or in a subprocess per run (default auto)")
+    p.add_argument("--out", type=Path, help="sweep directory (default sweeps/<scenario>-<time>)")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def config_from_args(args: argparse.Namespace) -> SweepConfig:
+    """Build a :class:`SweepConfig` from the command line (and ``--file``).
+
+    Command-line options override the file; ``--grid``/``--variant``/``--set`` add to it.
+
+    Raises
+    ------
+    ValueError
+        On missing scenario or invalid grid.
+    """
+    from ..config import load_scenario
+
+    data = load_sweep_file(args.file) if args.file else {}
+    scenario = args.scenario or data.get("scenario")
+    if scenario is None:
+        msg = "no scenario: give SCENARIO.sumocfg or 'scenario' in the sweep file"
+        raise ValueError(msg)
+    base = list(data.get("set", [])) + list(args.overrides)
+    base_scn = load_scenario(scenario, base)
+    grid = Grid(base=base)
+    for name, values in (data.get("grid") or {}).items():
+        grid.add_axis(name, values if isinstance(values, list) else [values])
+    for text in args.grid:
+        grid.add_grid_text(text)
+    for v in data.get("variant", []) or []:
+        v = dict(v)
+        name = v.pop("name", "")
+        grid.add_variant(Variant.make(name, v))
+    for text in args.variant:
+        grid.add_variant(Variant.parse(text))
+    seeds = args.seeds if args.seeds is not None else data.get("seeds")
+    if seeds:
+        grid.add_seeds(int(seeds), int(base_scn.settings["scenario"]["seed"]))
+    if DAY in grid.axes:
+        day = data.get("day") or {}
+        grid.day = DayTemplate.default(base_scn.settings, args.day_start or day.get("start", ""),
+                                       args.day_file or day.get("file", ""))
+    out = args.out or data.get("out") or Path("sweeps") / (
+        f"{base_scn.name}-{datetime.now():%Y%m%d-%H%M%S}")
+    workers = args.workers or int(data.get("workers", 2))
+    scheduler = args.scheduler or data.get("scheduler") or None
+    isolate = args.isolate or data.get("isolate", "auto")
+    return SweepConfig(Path(scenario), Path(out), grid, workers=workers, scheduler=scheduler,
+                       isolate=isolate, progress=not args.quiet)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``sweep``; exit code 0 when every run finished, 1 when some failed."""
+    cfg = config_from_args(args)
+    specs = cfg.grid.runs()
+    if args.dry_run:
+        for s in specs:
+            print(s.run_id, " ".join(s.overrides[len(cfg.grid.base):]))
+        print(f"{len(specs)} runs")
+        return 0
+    import distributed  # noqa: F401  (configures its loggers on import; quiet them after)
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    res = run_sweep(cfg)
+    print(f"sweep {cfg.out}: {len(specs)} runs, {len(res.ran)} ran, {len(res.skipped)} skipped "
+          f"(finished before), {len(res.failed)} failed; {res.wall_s:.1f} s")
+    for rid, err in res.failed.items():
+        print(f"  failed {rid}: {err}")
+    print(f"table: {Path(cfg.out) / 'sweep.parquet'} (+ sweep.csv)")
+    return 1 if res.failed else 0
+
+
+__all__ = ["SweepConfig", "SweepResult", "add_arguments", "config_from_args", "execute_run",
+           "load_sweep_file", "resolve_key", "run", "run_sweep", "SEED_KEY", "VARIANT"]

@@ -1,0 +1,531 @@
+"""Replay a saved run from its log of state-changing SUMO calls (SPEC §8).
+
+``python -m sumo_ridepool replay RUN_DIR`` starts SUMO with the run's own command line (the
+sumocfg and ``sumo.extra_args`` read from ``summary.json``, built by
+:meth:`~sumo_ridepool.movers.sumo_mover.SumoMover.command`) and applies every call of
+``commands.jsonl`` at the simulation time it was logged with: step until the simulation time
+equals the call's time, apply it, and after the last call step to the run's end
+(``scenario.horizon_s + scenario.drain_s``). The dispatcher is not involved: the log alone
+reproduces the run, so a headless replay writes the same ``tripinfo.xml`` and ``stops.xml``
+(:func:`compare_outputs` checks that).
+
+Modes
+-----
+- default: sumo-gui through traci, vehicles coloured by state (the logged ``setColor`` calls:
+  idle grey, to pickup yellow, occupied blue, repositioning magenta), waiting requests as POIs
+  when the run had ``sumo.draw_requests = true``. A view settings file with a named scheme
+  (``sumo_ridepool``: colour by the given vehicle colour, ``vehicle_exaggeration`` on a constant
+  on-screen size so a fleet is visible at any zoom) is written next to the outputs and passed with ``-g``.
+- ``--headless``: libsumo (plain ``sumo``), outputs into ``--out``.
+- ``--screenshot FILE --at T``: sumo-gui under Xvfb (started on a free display with
+  ``-displayfd``), ``gui.screenshot`` at time ``T``, then exit. Needs the ``Xvfb`` binary
+  (Debian: ``apt-get install -y xvfb``) unless ``--display`` names a running X display.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import shutil
+import subprocess
+import time
+import xml.etree.ElementTree as ET
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+log = logging.getLogger(__name__)
+
+VIEW_ID = "View #0"
+SCHEME = "sumo_ridepool"
+
+# (domain, method) -> positions of arguments that are colours (JSON lists -> tuples)
+_COLOR_ARGS = {("vehicle", "setColor"): (1,), ("poi", "add"): (3,), ("poi", "setColor"): (1,),
+               ("vehicletype", "setColor"): (1,), ("polygon", "add"): (2,)}
+
+
+@dataclass(frozen=True)
+class Command:
+    """One logged state-changing SUMO call.
+
+    Attributes
+    ----------
+    time
+        Simulation time at which the call was made (after the step that reached it).
+    domain
+        TraCI domain (``vehicle``, ``route``, ``poi``, ...).
+    method
+        Method name (``setRoute``, ``setStop``, ...).
+    args
+        Positional arguments.
+    line
+        Line number in ``commands.jsonl`` (1-based).
+    """
+
+    time: float
+    domain: str
+    method: str
+    args: tuple[Any, ...]
+    line: int = 0
+
+
+@dataclass
+class ReplayResult:
+    """What a replay did.
+
+    Attributes
+    ----------
+    out_dir
+        Folder of the replay's own SUMO outputs.
+    commands
+        Number of calls applied.
+    refused
+        Calls SUMO refused (``(line, message)``); the original run got the same refusals.
+    end_time
+        Simulation time reached.
+    screenshot
+        PNG written (``--screenshot``), else ``None``.
+    wall_s
+        Wall-clock seconds.
+    command_line
+        The SUMO command used.
+    """
+
+    out_dir: Path
+    commands: int = 0
+    refused: list[tuple[int, str]] = field(default_factory=list)
+    end_time: float = 0.0
+    screenshot: Path | None = None
+    wall_s: float = 0.0
+    command_line: list[str] = field(default_factory=list)
+
+
+# ---------------------------------------------------------------------- reading a run
+def read_summary(run_dir: str | Path) -> dict[str, Any]:
+    """The run's ``summary.json``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the run directory has no ``summary.json``.
+    """
+    path = Path(run_dir) / "summary.json"
+    if not path.is_file():
+        msg = f"{run_dir}: not a run directory (no summary.json)"
+        raise FileNotFoundError(msg)
+    return json.loads(path.read_text())
+
+
+def read_commands(path: str | Path) -> list[Command]:
+    """Parse ``commands.jsonl`` (one ``[time, domain, method, args]`` array per line).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        On a malformed line or times that go backwards.
+    """
+    path = Path(path)
+    if not path.is_file():
+        msg = f"{path} does not exist (was the run made with scenario.mover = 'sumo'?)"
+        raise FileNotFoundError(msg)
+    out: list[Command] = []
+    last = -math.inf
+    with path.open() as fh:
+        for k, text in enumerate(fh, start=1):
+            if not text.strip():
+                continue
+            try:
+                t, domain, method, args = json.loads(text)
+                cmd = Command(float(t), str(domain), str(method), tuple(args), k)
+            except (ValueError, TypeError) as exc:
+                msg = f"{path}:{k}: not a [time, domain, method, args] array ({exc})"
+                raise ValueError(msg) from exc
+            if cmd.time < last - 1e-9:
+                msg = f"{path}:{k}: time {cmd.time} before the previous call's {last}"
+                raise ValueError(msg)
+            last = cmd.time
+            out.append(cmd)
+    return out
+
+
+def end_time(summary: dict[str, Any], commands: Sequence[Command]) -> float:
+    """Where the original run stopped: ``horizon_s + drain_s`` (or the last call if incomplete)."""
+    sc = summary.get("settings", {}).get("scenario", {})
+    t_end = float(sc.get("horizon_s", 0.0)) + float(sc.get("drain_s", 0.0))
+    last = commands[-1].time if commands else 0.0
+    if not summary.get("complete", False) or t_end <= 0:
+        return last
+    return max(t_end, last)
+
+
+def sumo_command(summary: dict[str, Any], out_dir: Path, *, gui: bool) -> list[str]:
+    """The run's SUMO command line with its outputs redirected to ``out_dir``.
+
+    Built by the same :meth:`SumoMover.command` as the original run, from the run's sumocfg
+    and ``sumo.extra_args``.
+    """
+    from .movers.sumo_mover import SumoMover
+
+    sumocfg = summary.get("sumocfg") or ""
+    if not sumocfg or not Path(sumocfg).is_file():
+        msg = f"the run's SUMO configuration {sumocfg!r} does not exist any more"
+        raise FileNotFoundError(msg)
+    extra = list(summary.get("settings", {}).get("sumo", {}).get("extra_args", []))
+    mover = SumoMover(None, Path(sumocfg), out_dir, gui=gui, extra_args=extra,  # type: ignore[arg-type]
+                      log_commands=False)
+    return mover.command()
+
+
+def write_view_settings(path: Path, *, exaggeration: float = 1.0, delay_ms: float = 0.0) -> Path:
+    """Write a sumo-gui view settings file with the named scheme :data:`SCHEME`.
+
+    Vehicles are coloured by their given colour (the logged state colours) and drawn at a
+    constant on-screen size times ``exaggeration`` (``vehicle_constantSize``), so a fleet is
+    visible at any zoom, from the tiny grid to Manhattan; request POIs likewise.
+    """
+    ex = float(exaggeration)
+    if not ex > 0:
+        msg = f"exaggeration must be > 0, got {exaggeration!r}"
+        raise ValueError(msg)
+    text = f"""<viewsettings>
+    <scheme name="{SCHEME}">
+        <background backgroundColor="white" showGrid="0"/>
+        <vehicles vehicleMode="0" vehicleQuality="2" vehicle_minSize="1.00"
+                  vehicle_exaggeration="{ex:.2f}" vehicle_constantSize="1" showBlinker="0"/>
+        <pois poi_exaggeration="{ex:.2f}" poi_constantSize="1"/>
+    </scheme>
+    <delay value="{delay_ms:.0f}"/>
+</viewsettings>
+"""
+    path.write_text(text)
+    return path
+
+
+# ---------------------------------------------------------------------- X display
+def xvfb_available() -> bool:
+    """Whether the ``Xvfb`` binary is on the PATH."""
+    return shutil.which("Xvfb") is not None
+
+
+@contextmanager
+def virtual_display(size: tuple[int, int] = (1280, 800), timeout_s: float = 20.0) -> Iterator[str]:
+    """Run Xvfb on a free display for the duration of the block; yield ``":N"``.
+
+    Raises
+    ------
+    RuntimeError
+        If Xvfb is not installed or does not come up.
+    """
+    binary = shutil.which("Xvfb")
+    if binary is None:
+        msg = "Xvfb is not installed (Debian: apt-get install -y xvfb); it is needed for headless screenshots"
+        raise RuntimeError(msg)
+    r, w = os.pipe()
+    proc = subprocess.Popen(
+        [binary, "-displayfd", str(w), "-screen", "0", f"{size[0]}x{size[1]}x24", "-nolisten", "tcp"],
+        pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(w)
+    try:
+        deadline = time.monotonic() + timeout_s
+        data = b""
+        import select
+
+        while not data.endswith(b"\n") and time.monotonic() < deadline:
+            ready, _, _ = select.select([r], [], [], 0.2)
+            if ready:
+                chunk = os.read(r, 64)
+                if not chunk:
+                    break
+                data += chunk
+            if proc.poll() is not None:
+                break
+        if not data.strip():
+            msg = f"Xvfb did not start (exit code {proc.poll()})"
+            raise RuntimeError(msg)
+        yield f":{data.decode().strip()}"
+    finally:
+        os.close(r)
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+@contextmanager
+def _env(key: str, value: str | None) -> Iterator[None]:
+    old = os.environ.get(key)
+    if value is not None:
+        os.environ[key] = value
+    try:
+        yield
+    finally:
+        if value is not None:
+            if old is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = old
+
+
+# ---------------------------------------------------------------------- replay
+def _args(cmd: Command) -> list[Any]:
+    args = list(cmd.args)
+    for k in _COLOR_ARGS.get((cmd.domain, cmd.method), ()):
+        if k < len(args) and isinstance(args[k], list):
+            args[k] = tuple(args[k])
+    return args
+
+
+def _drive(tc: Any, commands: Sequence[Command], t_stop: float, result: ReplayResult,
+           progress: bool, start_index: int = 0) -> int:
+    """Apply ``commands[start_index:]`` with time <= ``t_stop`` and step to ``t_stop``.
+
+    Returns the index of the first command not applied.
+    """
+    from tqdm import tqdm
+
+    k = start_index
+    bar = tqdm(total=max(int(t_stop), 1), unit="s", disable=not progress, desc="replay")
+    now = float(tc.simulation.getTime())
+    bar.update(int(now))
+    while True:
+        if k < len(commands) and commands[k].time <= t_stop + 1e-9:
+            target = commands[k].time
+        else:
+            target = t_stop
+        while now < target - 1e-9:
+            tc.simulationStep()
+            t = float(tc.simulation.getTime())
+            bar.update(int(t) - int(now))
+            now = t
+        if k >= len(commands) or commands[k].time > t_stop + 1e-9:
+            break
+        cmd = commands[k]
+        try:
+            getattr(getattr(tc, cmd.domain), cmd.method)(*_args(cmd))
+        except tc.TraCIException as exc:  # the original run got the same refusal
+            result.refused.append((cmd.line, str(exc)))
+        except AttributeError as exc:
+            msg = f"commands.jsonl:{cmd.line}: unknown call {cmd.domain}.{cmd.method} ({exc})"
+            raise ValueError(msg) from exc
+        result.commands += 1
+        k += 1
+    bar.close()
+    result.end_time = now
+    return k
+
+
+def replay(
+    run_dir: str | Path,
+    out_dir: str | Path | None = None,
+    *,
+    gui: bool = True,
+    screenshot: str | Path | None = None,
+    at: float | None = None,
+    display: str | None = None,
+    window_size: tuple[int, int] = (1280, 800),
+    exaggeration: float = 1.0,
+    delay_ms: float = 0.0,
+    progress: bool = True,
+) -> ReplayResult:
+    """Replay a run directory.
+
+    Parameters
+    ----------
+    run_dir
+        A run directory made with the SUMO mover (``summary.json`` + ``commands.jsonl``).
+    out_dir
+        Where the replay's SUMO outputs go (default ``RUN_DIR/replay``).
+    gui
+        sumo-gui through traci (``True``) or libsumo headless (``False``).
+    screenshot, at
+        Write a PNG of the view at simulation time ``at`` (default: the end) and stop there.
+        Implies ``gui``; runs under Xvfb unless ``display`` is given.
+    display
+        An existing X display to use for the screenshot instead of Xvfb.
+    window_size
+        sumo-gui window size (pixels) for screenshots.
+    exaggeration
+        Vehicle (and POI) exaggeration of the view scheme, on top of a constant on-screen size.
+    delay_ms
+        sumo-gui delay per step (interactive replay).
+    progress
+        Show a progress bar over simulated time.
+
+    Returns
+    -------
+    ReplayResult
+
+    Raises
+    ------
+    FileNotFoundError
+        If the run directory, its command log or its sumocfg is missing.
+    ValueError
+        On a malformed log or an ``at`` outside the run.
+    RuntimeError
+        If SUMO does not start or Xvfb is needed and missing.
+    """
+    t0 = time.perf_counter()
+    run_dir = Path(run_dir)
+    summary = read_summary(run_dir)
+    commands = read_commands(run_dir / "commands.jsonl")
+    out = Path(out_dir) if out_dir is not None else run_dir / "replay"
+    out.mkdir(parents=True, exist_ok=True)
+    if out.resolve() == run_dir.resolve():
+        msg = "--out must differ from the run directory (the replay would overwrite its outputs)"
+        raise ValueError(msg)
+    t_end = end_time(summary, commands)
+    if screenshot is not None:
+        gui = True
+        at = t_end if at is None else float(at)
+        if not 0 <= at <= t_end:
+            msg = f"--at {at} is outside the run (0 .. {t_end})"
+            raise ValueError(msg)
+    cmd = sumo_command(summary, out, gui=gui)
+    if gui:
+        view = write_view_settings(out / "view.xml", exaggeration=exaggeration,
+                                   delay_ms=delay_ms)
+        cmd += ["-g", str(view)]
+        if screenshot is not None:
+            cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
+    result = ReplayResult(out_dir=out, command_line=cmd)
+    if gui and screenshot is not None and display is None:
+        with virtual_display(window_size) as disp:
+            _run(cmd, commands, t_end, result, gui=True, screenshot=screenshot, at=at,
+                 display=disp, window_size=window_size, progress=progress)
+    else:
+        _run(cmd, commands, t_end, result, gui=gui, screenshot=screenshot, at=at,
+             display=display, window_size=window_size, progress=progress)
+    result.wall_s = time.perf_counter() - t0
+    return result
+
+
+def _run(cmd: list[str], commands: Sequence[Command], t_end: float, result: ReplayResult, *,
+         gui: bool, screenshot: str | Path | None, at: float | None, display: str | None,
+         window_size: tuple[int, int], progress: bool) -> None:
+    if gui:
+        import traci as tc
+    else:
+        import libsumo as tc
+    with _env("DISPLAY", display):
+        try:
+            tc.start(cmd)
+        except Exception as exc:  # libsumo/traci raise their own types
+            msg = f"SUMO failed to start ({exc}); command: {' '.join(cmd)}"
+            raise RuntimeError(msg) from exc
+    try:
+        if screenshot is not None:
+            shot = Path(screenshot).resolve()
+            shot.parent.mkdir(parents=True, exist_ok=True)
+            shot.unlink(missing_ok=True)
+            _drive(tc, commands, float(at), result, progress)
+            try:
+                tc.gui.setSchema(VIEW_ID, SCHEME)
+            except tc.TraCIException as exc:
+                log.warning("view scheme %s not available (%s)", SCHEME, exc)
+            tc.gui.screenshot(VIEW_ID, str(shot), window_size[0], window_size[1])
+            tc.simulationStep()  # the screenshot is taken when the next step is drawn
+            result.screenshot = shot
+        else:
+            _drive(tc, commands, t_end, result, progress)
+    finally:
+        try:
+            tc.close()
+        except Exception as exc:  # already closed (e.g. the GUI window was closed)
+            log.warning("closing SUMO: %s", exc)
+    if result.screenshot is not None:
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not (result.screenshot.is_file()
+                                                   and result.screenshot.stat().st_size > 0):
+            time.sleep(0.1)
+        if not result.screenshot.is_file():
+            msg = f"sumo-gui did not write the screenshot {result.screenshot}"
+            raise RuntimeError(msg)
+
+
+# ---------------------------------------------------------------------- comparison
+def _records(path: Path, tag: str) -> list[dict[str, str]]:
+    if not path.is_file():
+        msg = f"{path} does not exist"
+        raise FileNotFoundError(msg)
+    return [dict(el.attrib) for el in ET.parse(path).getroot().iter(tag)]
+
+
+def compare_outputs(a: str | Path, b: str | Path) -> dict[str, int]:
+    """Compare the SUMO outputs of two folders record by record.
+
+    Parameters
+    ----------
+    a, b
+        Folders holding ``tripinfo.xml`` and ``stops.xml`` (headers/comments are ignored).
+
+    Returns
+    -------
+    dict
+        ``{"tripinfo": n, "stops": n, "tripinfo_differ": k, "stops_differ": k}``: record counts
+        of ``a`` and the number of records that differ (a record missing on one side counts).
+    """
+    out: dict[str, int] = {}
+    for name, tag in (("tripinfo", "tripinfo"), ("stops", "stopinfo")):
+        ra = _records(Path(a) / f"{name}.xml", tag)
+        rb = _records(Path(b) / f"{name}.xml", tag)
+        differ = sum(x != y for x, y in zip(ra, rb)) + abs(len(ra) - len(rb))
+        out[name] = len(ra)
+        out[f"{name}_differ"] = differ
+    return out
+
+
+# ---------------------------------------------------------------------- CLI
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``python -m sumo_ridepool replay``."""
+    p.add_argument("run_dir", type=Path, help="run directory (summary.json + commands.jsonl)")
+    p.add_argument("--headless", action="store_true",
+                   help="replay with libsumo (no GUI); writes tripinfo/stops into --out and "
+                   "compares them with the run's")
+    p.add_argument("--screenshot", type=Path, metavar="FILE",
+                   help="write a PNG of sumo-gui (under Xvfb) and exit")
+    p.add_argument("--at", type=float, metavar="T", help="simulation time of the screenshot "
+                   "(default: the end of the run)")
+    p.add_argument("--out", type=Path, help="folder of the replay's outputs (default RUN_DIR/replay)")
+    p.add_argument("--display", help="use this X display for --screenshot instead of Xvfb")
+    p.add_argument("--window-size", default="1280,800", help="screenshot size W,H (pixels)")
+    p.add_argument("--exaggeration", type=float, default=1.0,
+                   help="vehicle/POI size in the view (constant on-screen size times this)")
+    p.add_argument("--delay", type=float, default=0.0, help="sumo-gui delay per step (ms)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``replay``; return the exit code (1 if a headless replay differs from the run)."""
+    if args.headless and args.screenshot is not None:
+        msg = "--screenshot needs sumo-gui; drop --headless"
+        raise ValueError(msg)
+    if args.at is not None and args.screenshot is None:
+        msg = "--at only applies with --screenshot"
+        raise ValueError(msg)
+    try:
+        w, h = (int(v) for v in str(args.window_size).split(","))
+    except ValueError as exc:
+        msg = f"--window-size {args.window_size!r}: expected W,H"
+        raise ValueError(msg) from exc
+    res = replay(args.run_dir, args.out, gui=not args.headless, screenshot=args.screenshot,
+                 at=args.at, display=args.display, window_size=(w, h),
+                 exaggeration=args.exaggeration, delay_ms=args.delay, progress=not args.quiet)
+    print(f"replayed {res.commands} calls to t={res.end_time:g} in {res.wall_s:.1f} s "
+          f"({len(res.refused)} refused, as in the run); outputs in {res.out_dir}")
+    if res.screenshot is not None:
+        print(f"screenshot: {res.screenshot}")
+        return 0
+    if args.headless:
+        cmp = compare_outputs(args.run_dir, res.out_dir)
+        print(f"tripinfo: {cmp['tripinfo_differ']} of {cmp['tripinfo']} records differ; "
+              f"stops: {cmp['stops_differ']} of {cmp['stops']} differ")
+        return 0 if cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0 else 1
+    return 0

@@ -1,0 +1,113 @@
+"""``python -m sumo_ridepool report DIR``: the paper's figures of a run or a sweep."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .data import ReportData, ReportOptions
+from .figures import FIGURES, FigureResult, build_figure
+from .page import write_index
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Report:
+    """A written report.
+
+    Attributes
+    ----------
+    out
+        Folder of the PNGs, ``index.md`` and ``tab_Mismatch.*``.
+    figures
+        One result per figure of :data:`~sumo_ridepool.report.figures.FIGURES`.
+    index
+        The summary page.
+    seconds
+        Wall-clock seconds.
+    """
+
+    out: Path
+    figures: list[FigureResult] = field(default_factory=list)
+    index: Path | None = None
+    seconds: float = 0.0
+
+
+def make_report(path: str | Path, out: str | Path | None = None,
+                options: ReportOptions | None = None, only: list[str] | None = None,
+                progress: bool = False) -> Report:
+    """Build every figure (or those in ``only``) of a run or sweep directory.
+
+    Parameters
+    ----------
+    path
+        Run directory (``summary.json``) or sweep directory (``sweep.parquet``).
+    out
+        Output folder (default ``DIR/report``).
+    options
+        Report options.
+    only
+        Labels to build (``Img:Mismatch``...); default all.
+    progress
+        Print one line per figure.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        If ``path`` holds no finished run; an unknown label in ``only``.
+    """
+    t0 = time.perf_counter()
+    data = ReportData.load(path, options)
+    folder = Path(out) if out is not None else data.root / "report"
+    folder.mkdir(parents=True, exist_ok=True)
+    labels = [lab for lab, _ in FIGURES]
+    if only:
+        bad = [o for o in only if o not in labels]
+        if bad:
+            msg = f"unknown figure(s) {', '.join(bad)}; known: {', '.join(labels)}"
+            raise ValueError(msg)
+    rep = Report(folder)
+    for label, fn in FIGURES:
+        if only and label not in only:
+            continue
+        t1 = time.perf_counter()
+        res = build_figure(label, fn, data, folder)
+        rep.figures.append(res)
+        if progress:
+            what = res.file.name if res.file else f"skipped: {res.skipped}"
+            print(f"  {label:<24} {what} ({time.perf_counter() - t1:.1f} s)", flush=True)
+    rep.index = write_index(data, rep.figures, folder)
+    rep.seconds = time.perf_counter() - t0
+    return rep
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``python -m sumo_ridepool report``."""
+    p.add_argument("dir", type=Path, help="run directory or sweep directory")
+    p.add_argument("--out", type=Path, help="output folder (default DIR/report)")
+    p.add_argument("--only", action="append", metavar="LABEL",
+                   help="build only this figure (repeatable), e.g. Img:Mismatch")
+    p.add_argument("--strict", action="store_true",
+                   help="never draw against a substitute axis (skip instead)")
+    p.add_argument("--t-max", type=float, help="t_M of the zones in s (default the runs' "
+                   "rates.t_max, else 150)")
+    p.add_argument("--mismatch-window", type=float, help="r_z counts requests of this many "
+                   "seconds before the snapshot (default 10 epochs)")
+    p.add_argument("--dpi", type=int, default=110)
+    p.add_argument("--quiet", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``report``."""
+    opts = ReportOptions(strict=args.strict, t_max=args.t_max,
+                         mismatch_window_s=args.mismatch_window, dpi=args.dpi)
+    if not args.quiet:
+        print(f"report of {args.dir}:", flush=True)
+    rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet)
+    n = sum(r.file is not None for r in rep.figures)
+    print(f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}")
+    return 0

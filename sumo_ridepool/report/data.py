@@ -1,0 +1,384 @@
+"""What a report is built from: the runs of a sweep (or one run), their axes and roles.
+
+A *sweep directory* holds ``sweep.parquet`` (see :mod:`sumo_ridepool.batch.sweep`); a *run
+directory* holds ``summary.json``. Only finished runs (``status = done``) are used.
+
+Roles
+-----
+The paper's figures need particular axes; each role is found among the table's columns:
+
+=========  ============================================================
+theta      ``anticipation.theta`` (Θ of the rewards)
+gamma      ``anticipation.gamma`` (Γ of the artificial requests)
+rate       ``anticipation.rate`` (one of the seven rates)
+node       ``anticipation.node`` (``ln`` last node / ``in`` idle node)
+technique  ``anticipation.technique``
+variant    ``variant`` (named bundles, ``--variant``)
+day        ``day``, else ``build.window_start``, else ``requests.file``
+seed       ``scenario.seed`` (replicates: averaged over)
+=========  ============================================================
+
+A role counts when its column varies over the finished runs (an *axis*). A sweep with any of
+the anticipation roles (theta, gamma, rate, node, technique, variant, day) is an *anticipation
+sweep*: a figure whose axis is missing is skipped with the reason. A sweep with none of them
+(e.g. ``fleet.size`` × ``scenario.seed``) is *generic*: unless ``strict``, a figure draws its
+KPIs against the first other axis instead (Θ → e.g. ``fleet.size``, days → seeds), and its
+page entry says so.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+ROLE_COLUMNS: dict[str, tuple[str, ...]] = {
+    "theta": ("anticipation.theta",),
+    "gamma": ("anticipation.gamma",),
+    "rate": ("anticipation.rate",),
+    "node": ("anticipation.node",),
+    "technique": ("anticipation.technique",),
+    "variant": ("variant",),
+    "day": ("day", "build.window_start", "requests.file"),
+    "seed": ("scenario.seed",),
+}
+ANTICIPATION_ROLES = ("theta", "gamma", "rate", "node", "technique", "variant", "day")
+
+RATE_LABELS = {"gen_b": "Gen_B", "rej_b": "Rej_B", "gen_s": "Gen_S", "rej_s": "Rej_S",
+               "gen_pf": "Gen_PF", "rej_pf": "Rej_PF", "gen_h": "Gen_H"}
+NODE_LABELS = {"ln": "LN (last node)", "in": "IN (idle node)"}
+SHORT = {"anticipation.theta": "Θ", "anticipation.gamma": "Γ", "anticipation.rate": "rate",
+         "anticipation.node": "node", "anticipation.technique": "technique",
+         "scenario.seed": "seed", "fleet.size": "fleet", "fleet.capacity": "capacity"}
+
+# columns that are bookkeeping, never axes
+NOT_AXES = {"run_id", "status", "ran", "error", "run_dir", "sumocfg", "scenario.name",
+            "sumo.gui", "sumo.draw_requests"}
+
+
+@dataclass
+class ReportOptions:
+    """Options of a report.
+
+    Attributes
+    ----------
+    strict
+        Never substitute another axis for a missing one (skip instead).
+    t_max
+        ``t_M`` (s) of the zones (default: the runs' ``rates.t_max``, else 150 s as the paper).
+    zones_time_limit
+        Time limit (s) of the zones ILP.
+    mismatch_window_s
+        ``r_z`` counts the requests that emerged in this window before the snapshot
+        (default 10 epochs, 10·δ).
+    dpi
+        Resolution of the PNGs.
+    """
+
+    strict: bool = False
+    t_max: float | None = None
+    zones_time_limit: float = 300.0
+    mismatch_window_s: float | None = None
+    dpi: int = 110
+
+
+def label_value(col: str, value: Any) -> str:
+    """Human label of one axis value (``Gen_B``, ``LN (last node)``, ``Θ=2``...)."""
+    if col == "anticipation.rate":
+        return RATE_LABELS.get(str(value).lower(), str(value))
+    if col == "anticipation.node":
+        return NODE_LABELS.get(str(value), str(value))
+    if col in ("variant", "anticipation.technique", "day"):
+        return str(value)
+    name = SHORT.get(col, col)
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, str) and "/" in value:
+        value = Path(value).name
+    return f"{name}={value}"
+
+
+def axis_label(col: str) -> str:
+    """Axis title of a column."""
+    return {"anticipation.theta": "Θ", "anticipation.gamma": "Γ", "scenario.seed": "seed",
+            "day": "day"}.get(col, col)
+
+
+def _unflatten(settings: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for section, keys in settings.items():
+        if isinstance(keys, dict):
+            for k, v in keys.items():
+                out[f"{section}.{k}"] = json.dumps(v, sort_keys=True) if isinstance(v, (list, dict)) else v
+    return out
+
+
+@dataclass
+class ReportData:
+    """The runs of a report and everything read from their directories (cached per report).
+
+    Attributes
+    ----------
+    root
+        The run or sweep directory.
+    kind
+        ``"run"`` or ``"sweep"``.
+    table
+        Finished runs, one row each (settings flattened as ``section.key``, KPIs, ``run_dir``
+        absolute).
+    axes
+        Columns that vary over the finished runs (deduplicated: a column that is a relabelling
+        of an earlier one is dropped).
+    n_rows, n_failed
+        Rows of the sweep table and failed runs in it.
+    options
+        Report options.
+    """
+
+    root: Path
+    kind: str
+    table: pd.DataFrame
+    axes: list[str]
+    n_rows: int = 0
+    n_failed: int = 0
+    options: ReportOptions = field(default_factory=ReportOptions)
+    _cache: dict[tuple, Any] = field(default_factory=dict, repr=False)
+
+    # ------------------------------------------------------------------ loading
+    @classmethod
+    def load(cls, path: str | Path, options: ReportOptions | None = None) -> ReportData:
+        """Read a sweep directory (``sweep.parquet``) or a run directory (``summary.json``).
+
+        Raises
+        ------
+        FileNotFoundError
+            If ``path`` is neither.
+        ValueError
+            If no run in it finished.
+        """
+        root = Path(path).resolve()
+        options = options or ReportOptions()
+        if (root / "sweep.parquet").is_file():
+            raw = pd.read_parquet(root / "sweep.parquet")
+            kind = "sweep"
+            meta_axes: list[str] = []
+            meta = root / "sweep.json"
+            if meta.is_file():
+                meta_axes = list(json.loads(meta.read_text()).get("axes", []))
+        elif (root / "summary.json").is_file():
+            summary = json.loads((root / "summary.json").read_text())
+            row = {"run_id": root.name, "status": "done" if summary.get("complete") else "incomplete",
+                   "run_dir": str(root), **_unflatten(summary.get("settings", {})),
+                   **{k: v for k, v in summary.items() if k != "settings" and not isinstance(v, (dict, list))}}
+            raw = pd.DataFrame([row])
+            kind, meta_axes = "run", []
+        else:
+            msg = f"{root}: neither a sweep directory (sweep.parquet) nor a run directory (summary.json)"
+            raise FileNotFoundError(msg)
+        n_rows = len(raw)
+        status = raw["status"] if "status" in raw.columns else pd.Series("done", index=raw.index)
+        n_failed = int((status == "failed").sum())
+        ok = raw[status.isin(["done", "incomplete"]) if kind == "run" else status == "done"].copy()
+        if ok.empty:
+            msg = f"{root}: no finished run to report on ({n_rows} rows, {n_failed} failed)"
+            raise ValueError(msg)
+        if "run_dir" in ok.columns:
+            ok["run_dir"] = [str(p if Path(p).is_absolute() else (root / p).resolve())
+                             for p in ok["run_dir"].astype(str)]
+        else:
+            ok["run_dir"] = ""
+        ok = ok.reset_index(drop=True)
+        _fill_defaults(ok)
+        axes = infer_axes(ok, meta_axes)
+        return cls(root, kind, ok, axes, n_rows, n_failed, options)
+
+    # ------------------------------------------------------------------ roles
+    def col(self, role: str) -> str | None:
+        """The column playing ``role`` if it is an axis (varies over the runs)."""
+        for c in ROLE_COLUMNS[role]:
+            if c in self.axes:
+                return c
+        return None
+
+    def column(self, role: str) -> str | None:
+        """The column of ``role`` if present at all (axis or constant)."""
+        for c in ROLE_COLUMNS[role]:
+            if c in self.table.columns:
+                return c
+        return None
+
+    @property
+    def anticipation_sweep(self) -> bool:
+        """Whether any anticipation role is an axis."""
+        return any(self.col(r) for r in ANTICIPATION_ROLES)
+
+    @property
+    def seed_col(self) -> str | None:
+        """The replicate column (averaged over)."""
+        return self.col("seed")
+
+    def other_axes(self, *exclude: str | None) -> list[str]:
+        """Axes except the seed and ``exclude``."""
+        skip = {c for c in exclude if c} | {self.seed_col}
+        return [a for a in self.axes if a not in skip]
+
+    def fallback_x(self, numeric: bool = True) -> str | None:
+        """The axis used in place of a missing one in a generic sweep (``None`` if not allowed)."""
+        if self.options.strict or self.anticipation_sweep:
+            return None
+        for a in self.other_axes():
+            if not numeric or pd.api.types.is_numeric_dtype(self.table[a]):
+                return a
+        return None
+
+    # ------------------------------------------------------------------ per-run files
+    def _read(self, run_dir: str, name: str) -> pd.DataFrame:
+        key = ("table", run_dir, name)
+        if key not in self._cache:
+            path = Path(run_dir) / name
+            if not path.is_file():
+                msg = f"{path} does not exist"
+                raise FileNotFoundError(msg)
+            self._cache[key] = pd.read_parquet(path)
+        return self._cache[key]
+
+    def requests(self, run_dir: str) -> pd.DataFrame:
+        """``requests.parquet`` of a run."""
+        return self._read(run_dir, "requests.parquet")
+
+    def epochs(self, run_dir: str) -> pd.DataFrame:
+        """``epochs.parquet`` of a run."""
+        return self._read(run_dir, "epochs.parquet")
+
+    def positions(self, run_dir: str) -> pd.DataFrame:
+        """``positions.parquet`` of a run."""
+        return self._read(run_dir, "positions.parquet")
+
+    def summary(self, run_dir: str) -> dict[str, Any]:
+        """``summary.json`` of a run."""
+        key = ("summary", run_dir)
+        if key not in self._cache:
+            self._cache[key] = json.loads((Path(run_dir) / "summary.json").read_text())
+        return self._cache[key]
+
+    def network(self, run_dir: str):
+        """The run's road network (same file and network settings as the run)."""
+        from ..config import read_sumocfg
+        from ..network import load_network
+
+        s = self.summary(run_dir)
+        nc = s.get("settings", {}).get("network", {})
+        net_file, _, _, _ = read_sumocfg(Path(s["sumocfg"]))
+        key = ("net", str(net_file), json.dumps(nc, sort_keys=True))
+        if key not in self._cache:
+            self._cache[key] = load_network(net_file, vclass=nc.get("vclass", "passenger"),
+                                            time_factor=nc.get("time_factor", 1.0),
+                                            edge_penalty_s=nc.get("edge_penalty_s", 0.0))
+        return self._cache[key]
+
+    def zones(self, run_dir: str):
+        """Zones of the particle filter on the run's network (``t_M`` per :class:`ReportOptions`)."""
+        from ..rates.zones import compute_zones
+
+        net = self.network(run_dir)
+        t_max = self.options.t_max
+        if t_max is None:
+            t_max = float(self.summary(run_dir).get("settings", {}).get("rates", {}).get("t_max", 150.0))
+        key = ("zones", id(net), t_max)
+        if key not in self._cache:
+            self._cache[key] = compute_zones(net, t_max=t_max, time_limit=self.options.zones_time_limit)
+        return self._cache[key]
+
+    def horizon(self, run_dir: str) -> float:
+        """``scenario.horizon_s`` of a run."""
+        return float(self.summary(run_dir).get("settings", {}).get("scenario", {}).get("horizon_s", 3600))
+
+    def delta(self, run_dir: str) -> float:
+        """``constraints.delta_s`` of a run."""
+        return float(self.summary(run_dir).get("settings", {}).get("constraints", {}).get("delta_s", 60))
+
+
+def _anticipation_defaults() -> dict[str, Any]:
+    try:
+        from ..anticipation.settings import AnticipationSettings
+    except ImportError:  # pragma: no cover - the package ships with it
+        return {"theta": 0.0, "gamma": 1.0 / 60.0, "rate": "gen_b", "node": "ln"}
+    d = AnticipationSettings()
+    return {"theta": d.theta, "gamma": d.gamma, "rate": d.rate, "node": d.node}
+
+
+def _fill_defaults(df: pd.DataFrame) -> None:
+    """Missing anticipation settings take their defaults; Θ, Γ are 0 where the technique is off."""
+    if not any(c.startswith("anticipation.") for c in df.columns):
+        return
+    d = _anticipation_defaults()
+    tech = (df["anticipation.technique"].fillna("none") if "anticipation.technique" in df.columns
+            else pd.Series("none", index=df.index))
+    for key, on in (("theta", ("rewards", "both")), ("gamma", ("artificial", "both"))):
+        col = f"anticipation.{key}"
+        if col not in df.columns:
+            continue
+        vals = pd.to_numeric(df[col], errors="coerce")
+        active = tech.isin(on)
+        vals = vals.where(vals.notna() | ~active, d[key]).where(vals.notna() | active, 0.0)
+        df[col] = vals
+    for key in ("rate", "node"):
+        col = f"anticipation.{key}"
+        if col in df.columns:
+            df[col] = df[col].where(df[col].notna(), d[key])
+
+
+def _groups(s: pd.Series) -> np.ndarray:
+    return pd.factorize(s.astype(str))[0]
+
+
+def infer_axes(df: pd.DataFrame, preferred: list[str] | None = None) -> list[str]:
+    """Columns that vary over the runs: the sweep's own axes first, then settings columns.
+
+    A column whose grouping equals that of an already chosen axis (``requests.file`` varying
+    with ``day``) is left out; so are KPI columns (those without a dot, except ``day`` and
+    ``variant``).
+    """
+    cands = [c for c in (preferred or []) if c in df.columns]
+    cands += [c for c in df.columns if c not in cands and ("." in c or c in ("day", "variant"))
+              and c not in NOT_AXES and not c.startswith("d_")]
+    axes: list[str] = []
+    chosen: list[np.ndarray] = []
+    for c in cands:
+        if c in NOT_AXES or df[c].astype(str).nunique() < 2:
+            continue
+        g = _groups(df[c])
+        if any(len(set(zip(g, h))) == len(set(g)) == len(set(h)) for h in chosen):
+            continue
+        axes.append(c)
+        chosen.append(g)
+    return axes
+
+
+def aggregate(df: pd.DataFrame, keys: list[str], metric: str, factor: float = 1.0) -> pd.DataFrame:
+    """Mean, standard deviation and count of ``metric`` per ``keys`` (over replicates)."""
+    vals = pd.to_numeric(df[metric], errors="coerce") * factor
+    g = df.assign(_v=vals).groupby(keys, dropna=False, sort=True)["_v"]
+    out = g.agg(["mean", "std", "count"]).reset_index()
+    out["std"] = out["std"].fillna(0.0)
+    return out
+
+
+def series_label(cols: list[str], values: tuple) -> str:
+    """Legend label of a series."""
+    if not cols:
+        return "all runs"
+    return ", ".join(label_value(c, v) for c, v in zip(cols, values))
+
+
+def finite(x: float) -> bool:
+    """Whether ``x`` is a finite number."""
+    try:
+        return math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
