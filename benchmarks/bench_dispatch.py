@@ -31,13 +31,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "dispatch" / "rtv"))
 
-from rtv_helpers import advance, request, vehicle  # noqa: E402
+from rtv_helpers import advance, request, vehicle
 
-from sumo_ridepool.costs import CostParams  # noqa: E402
-from sumo_ridepool.dispatch.base import DispatchContext  # noqa: E402
-from sumo_ridepool.dispatch.rtv import RTVDispatcher  # noqa: E402
-from sumo_ridepool.model import Snapshot  # noqa: E402
-from sumo_ridepool.network import RoadNetwork, from_arrays  # noqa: E402
+from sumo_ridepool.costs import CostParams
+from sumo_ridepool.dispatch.base import DispatchContext
+from sumo_ridepool.dispatch.rtv import RTVDispatcher
+from sumo_ridepool.model import Snapshot
+from sumo_ridepool.network import RoadNetwork, from_arrays
 
 DATA = ROOT.parent / "shared" / "data" / "manhattan-network-wallar"
 STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",

@@ -7,7 +7,8 @@ function keeps its Python source as ``.py_func``; :func:`pure` returns it.
 
 from __future__ import annotations
 
-from typing import Callable, TypeVar
+from collections.abc import Callable
+from typing import TypeVar
 
 F = TypeVar("F", bound=Callable)
 

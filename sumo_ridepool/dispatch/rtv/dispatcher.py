@@ -22,7 +22,7 @@ from .hooks import AssignmentHooks, NodeAdjustment
 from .ilp import Columns, greedy, objective, solve
 from .params import RTVParams
 from .rebalance import rebalance
-from .routing import Router, Routed
+from .routing import Routed, Router
 from .rv import rv_edges, shareable
 from .trips import build_trips
 

@@ -26,8 +26,8 @@ Late base requests
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -158,7 +158,7 @@ class Epoch:
                 load += r.passengers
                 if check_windows and load > cap:
                     return None
-                dep = a if a > r.t_request else r.t_request
+                dep = max(r.t_request, a)
                 cost += w_s * (dep - r.t_request)
                 pu[s.request] = dep
             else:
@@ -308,7 +308,7 @@ def build_epoch(
                          bool(v.stop_here_ok))
             r = requests[s.request]
             if s.kind == StopKind.PICKUP:
-                dep = a if a > r.t_request else r.t_request
+                dep = max(r.t_request, a)
                 cost += w_s * (dep - r.t_request)
                 load += r.passengers
                 pu_fix[s.request] = dep

@@ -125,7 +125,7 @@ def solve(
                                   stats)
         else:
             x, obj = _solve_pulp(cols, x0, solver, time_limit_s, mip_rel_gap, stats)
-    except Exception as exc:  # never abort the run
+    except Exception as exc:  # noqa: BLE001 - never abort the run
         log.warning("ILP solver %s failed (%s); using the greedy assignment", solver, exc)
         stats["ilp_status"] = f"error: {type(exc).__name__}"
         x, obj = None, None

@@ -138,7 +138,7 @@ def eval_seq(seq, m, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_part
             load += s_pax[c]
             if load > cap:
                 return inf, inf, inf
-            dep = a if a > s_treq[c] else s_treq[c]
+            dep = max(s_treq[c], a)
             cost += w_s * (dep - s_treq[c])
             pu[c] = dep
         else:
@@ -213,7 +213,7 @@ def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmi
                             if newload > cap:
                                 ok = False
                             else:
-                                dep = a if a > s_treq[c] else s_treq[c]
+                                dep = max(s_treq[c], a)
                                 cost = cc[d] + w_s * (dep - s_treq[c])
                         else:
                             newload = ll[d] - s_pax[c]
@@ -241,7 +241,7 @@ def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmi
                                         lb += v_s * s_dmin[i]
                                     elif used[pi]:
                                         x = dep - pu[pi] - s_dir[i]
-                                        lb += v_s * (x if x > s_dmin[i] else s_dmin[i])
+                                        lb += v_s * (max(s_dmin[i], x))
                                     else:
                                         lb += v_s * s_dmin[i]
                         if ok and mode == 0 and lb > best + BOUND_EPS:
@@ -280,8 +280,7 @@ def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmi
                         e_orders[(e_start + count) * n + i] = choice[i]
                     e_f[e_start + count] = f
                     e_dur[e_start + count] = dep - now
-                    if tot < best:
-                        best = tot
+                    best = min(best, tot)
                 count += 1
             used[c] = False
         else:
@@ -384,8 +383,7 @@ def search_batch(k_veh, k_ptr, k_req, out_ptr, max_exh,
     ntask = len(k_veh)
     maxs = 1
     for k in range(ntask):
-        if out_ptr[k + 1] - out_ptr[k] > maxs:
-            maxs = out_ptr[k + 1] - out_ptr[k]
+        maxs = max(maxs, out_ptr[k + 1] - out_ptr[k])
     s_edge = np.empty(maxs, dtype=np.int64)
     s_pick = np.empty(maxs, dtype=np.bool_)
     s_pax = np.empty(maxs, dtype=np.int64)
@@ -442,8 +440,7 @@ def enumerate_batch(k_veh, k_ptr, k_req, n_ptr, max_exh, fill, e_route_ptr, e_bl
     ntask = len(k_veh)
     maxs = 1
     for k in range(ntask):
-        if n_ptr[k + 1] - n_ptr[k] > maxs:
-            maxs = n_ptr[k + 1] - n_ptr[k]
+        maxs = max(maxs, n_ptr[k + 1] - n_ptr[k])
     s_edge = np.empty(maxs, dtype=np.int64)
     s_pick = np.empty(maxs, dtype=np.bool_)
     s_pax = np.empty(maxs, dtype=np.int64)

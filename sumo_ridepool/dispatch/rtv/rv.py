@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .epoch import Epoch
-from .routing import Router, Routed
+from .routing import Routed, Router
 
 
 def prefilter(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:

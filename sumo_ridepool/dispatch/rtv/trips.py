@@ -14,7 +14,7 @@ from collections import defaultdict
 import numpy as np
 
 from .epoch import Epoch
-from .routing import Router, Routed
+from .routing import Routed, Router
 
 
 def _by_vehicle(level: Routed) -> dict[int, list[int]]:

@@ -7,8 +7,15 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from rtv_helpers import (brute_force_assignment, check_contract, context, grid, request,
-                         result_objective, simulate)
+from rtv_helpers import (
+    brute_force_assignment,
+    check_contract,
+    context,
+    grid,
+    request,
+    result_objective,
+    simulate,
+)
 
 from sumo_ridepool.dispatch import make_dispatcher
 from sumo_ridepool.dispatch.rtv import NodeAdjustment, RTVDispatcher
