@@ -39,9 +39,10 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
-WALLAR = "https://raw.githubusercontent.com/wallarelvo/nyc-taxi-analysis/6d166f2b6cc22a8ded20ab0930db4ee9c2f54db7"
-DEBS = "https://raw.githubusercontent.com/mangalaman93/debs2015/0cf99de2ef6a1fa58269a51daff81acf7c376ac8"
-SAMZRAT = "https://raw.githubusercontent.com/samzrat/debs2015/ea9c28c2eaf9a567d3d54b5d9e4dab0dbff274f3"
+RAW = "https://raw.githubusercontent.com"
+WALLAR = f"{RAW}/wallarelvo/nyc-taxi-analysis/6d166f2b6cc22a8ded20ab0930db4ee9c2f54db7"
+DEBS = f"{RAW}/mangalaman93/debs2015/0cf99de2ef6a1fa58269a51daff81acf7c376ac8"
+SAMZRAT = f"{RAW}/samzrat/debs2015/ea9c28c2eaf9a567d3d54b5d9e4dab0dbff274f3"
 TLC = "https://s3.amazonaws.com/nyc-tlc/trip+data/yellow_tripdata_{month}.csv"
 
 
@@ -96,12 +97,26 @@ def fetch(url: str, dest: Path, *, timeout: float) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Parse arguments and download; returns the exit code (1 on any failed download)."""
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--dest", type=Path, required=True, help="data root to fill (e.g. ../shared/data)")
-    p.add_argument("--only", action="append", choices=sorted(datasets()), default=None,
-                   help="download only this data set (repeatable)")
-    p.add_argument("--tlc", action="append", default=[], metavar="YYYY-MM",
-                   help="also download this month of TLC yellow-taxi CSV (large)")
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "--dest", type=Path, required=True, help="data root to fill (e.g. ../shared/data)"
+    )
+    p.add_argument(
+        "--only",
+        action="append",
+        choices=sorted(datasets()),
+        default=None,
+        help="download only this data set (repeatable)",
+    )
+    p.add_argument(
+        "--tlc",
+        action="append",
+        default=[],
+        metavar="YYYY-MM",
+        help="also download this month of TLC yellow-taxi CSV (large)",
+    )
     p.add_argument("--force", action="store_true", help="download files that already exist")
     p.add_argument("--timeout", type=float, default=30.0, help="seconds per connection attempt")
     p.add_argument("--mirror", default=None, help="replace https://host of every URL with this")
@@ -116,8 +131,12 @@ def main(argv: list[str] | None = None) -> int:
         if len(month) != 7 or month[4] != "-" or not (month[:4] + month[5:]).isdigit():
             print(f"error: --tlc {month!r}: expected YYYY-MM, e.g. 2013-01", file=sys.stderr)
             return 2
-        jobs.append((with_mirror(TLC.format(month=month), a.mirror),
-                     a.dest / "nyc-tlc" / f"yellow_tripdata_{month}.csv"))
+        jobs.append(
+            (
+                with_mirror(TLC.format(month=month), a.mirror),
+                a.dest / "nyc-tlc" / f"yellow_tripdata_{month}.csv",
+            )
+        )
     failed = 0
     for url, dest in jobs:
         if dest.is_file() and not a.force:
@@ -131,11 +150,16 @@ def main(argv: list[str] | None = None) -> int:
             failed += 1
             reason = getattr(exc, "reason", exc)
             print(f"error: cannot download {url}: {reason}", file=sys.stderr)
-            if failed == 1 and isinstance(exc, urllib.error.URLError) and not isinstance(
-                exc, urllib.error.HTTPError
+            if (
+                failed == 1
+                and isinstance(exc, urllib.error.URLError)
+                and not isinstance(exc, urllib.error.HTTPError)
             ):
-                print("error: no internet connection (or the host is unreachable); copy the "
-                      "data folders from a machine that has them, or use --mirror", file=sys.stderr)
+                print(
+                    "error: no internet connection (or the host is unreachable); copy the "
+                    "data folders from a machine that has them, or use --mirror",
+                    file=sys.stderr,
+                )
                 return 1
             continue
         print(f"     -> {dest} ({size / 1e6:.1f} MB, {time.perf_counter() - t0:.1f} s)")

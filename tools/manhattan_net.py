@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Convert the wallar Manhattan graph into a SUMO net (thin CLI over sumo_ridepool.cities.manhattan).
+"""Convert the wallar Manhattan graph into a SUMO net (CLI over sumo_ridepool.cities.manhattan).
 
 Examples
 --------
@@ -17,8 +17,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sumo_ridepool.cities.common import default_data_root, repo_root  # noqa: E402
-from sumo_ridepool.cities.manhattan import (  # noqa: E402
+from sumo_ridepool.cities.common import default_data_root, repo_root
+from sumo_ridepool.cities.manhattan import (
     DATA_FOLDER,
     DAYS,
     JUNCTION_TYPES,
@@ -29,10 +29,16 @@ from sumo_ridepool.cities.manhattan import (  # noqa: E402
 
 def main(argv: list[str] | None = None) -> int:
     """Parse arguments, build (and optionally check) the net; return the exit code."""
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data-dir", type=Path, default=None,
-                   help=f"the {DATA_FOLDER} folder (default: <data root>/{DATA_FOLDER}; data root = "
-                        "$SUMO_RIDEPOOL_DATA or ../shared/data)")
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "--data-dir",
+        type=Path,
+        default=None,
+        help=f"the {DATA_FOLDER} folder (default: <data root>/{DATA_FOLDER}; data root = "
+        "$SUMO_RIDEPOOL_DATA or ../shared/data)",
+    )
     p.add_argument("--out-dir", type=Path, default=repo_root() / "networks" / "generated")
     p.add_argument("--day", choices=DAYS, default="week")
     p.add_argument("--hour", type=int, default=13)
@@ -41,19 +47,38 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-speed", type=float, default=25.0, help="speed cap in m/s (default 25)")
     p.add_argument("--lanes", type=int, default=1)
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    p.add_argument("--check", type=int, default=0, metavar="N",
-                   help="drive N random routes with libsumo and compare with the data's times")
-    p.add_argument("--sigma", type=float, default=0.0,
-                   help="Krauss imperfection of the check's probe vehicles (SUMO default 0.5)")
+    p.add_argument(
+        "--check",
+        type=int,
+        default=0,
+        metavar="N",
+        help="drive N random routes with libsumo and compare with the data's times",
+    )
+    p.add_argument(
+        "--sigma",
+        type=float,
+        default=0.0,
+        help="Krauss imperfection of the check's probe vehicles (SUMO default 0.5)",
+    )
     p.add_argument("--seed", type=int, default=1)
     a = p.parse_args(argv)
     data_dir = a.data_dir or default_data_root() / DATA_FOLDER
     if not data_dir.is_dir():
-        print(f"error: data folder not found: {data_dir} (see tools/download_data.py)", file=sys.stderr)
+        print(
+            f"error: data folder not found: {data_dir} (see tools/download_data.py)",
+            file=sys.stderr,
+        )
         return 2
     net = build_manhattan_net(
-        data_dir, a.out_dir, a.day, a.hour, internal_links=a.internal_links,
-        junction_type=a.junction_type, max_speed_ms=a.max_speed, lanes=a.lanes, force=a.force,
+        data_dir,
+        a.out_dir,
+        a.day,
+        a.hour,
+        internal_links=a.internal_links,
+        junction_type=a.junction_type,
+        max_speed_ms=a.max_speed,
+        lanes=a.lanes,
+        force=a.force,
     )
     if a.check > 0:
         from sumo_ridepool.cities.drive_check import measure_driven_times, summarize

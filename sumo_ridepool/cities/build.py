@@ -1,4 +1,4 @@
-"""Build what a scenario's sidecar names: ``ensure_built`` (used by the run loader) and ``build_main``.
+"""Build what a scenario's sidecar names: ``ensure_built`` (run loader) and ``build_main`` (CLI).
 
 Recipes (``[build] recipe``)
 ----------------------------
@@ -101,8 +101,14 @@ def _need_folder(folder: Path, what: str) -> None:
         raise FileNotFoundError(msg)
 
 
-def _ensure_manhattan(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None,
-                      *, force: bool, progress: bool) -> None:
+def _ensure_manhattan(
+    sidecar: dict[str, Any],
+    scenario_dir: Path,
+    sumocfg: Path | None,
+    *,
+    force: bool,
+    progress: bool,
+) -> None:
     day = str(_get(sidecar, "build", "day", "week"))
     hour = int(_get(sidecar, "build", "hour", 13))
     root = _data_root(sidecar, scenario_dir)
@@ -127,8 +133,10 @@ def _ensure_manhattan(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path
     if sumocfg is not None:
         net_file = sumocfg_net_file(sumocfg)
         if net_file.name != expected:
-            msg = (f"{sumocfg}: <net-file> is {net_file.name} but [build] day={day!r} hour={hour} "
-                   f"build {expected}; make them agree")
+            msg = (
+                f"{sumocfg}: <net-file> is {net_file.name} but [build] day={day!r} hour={hour} "
+                f"build {expected}; make them agree"
+            )
             raise ValueError(msg)
     else:
         net_file = requests_file.parent / expected
@@ -145,41 +153,65 @@ def _ensure_manhattan(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path
     horizon = float(_get(sidecar, "scenario", "horizon_s", 3600))
     snap = float(_get(sidecar, "requests", "snap_max_m", 150))
     polygon = wallar / "nyc_poly.kml"
-    params = {"import_version": IMPORT_VERSION, "window_start": str(start),
-              "horizon_s": horizon, "snap_max_m": snap}
+    params = {
+        "import_version": IMPORT_VERSION,
+        "window_start": str(start),
+        "horizon_s": horizon,
+        "snap_max_m": snap,
+    }
     key = import_inputs_hash(taxi_file, built, polygon, params)
     counts_file = requests_file.with_suffix(".counts.json")
     stamp = read_stamp(counts_file)
     if not force and requests_file.is_file() and stamp and stamp.get("inputs_hash") == key:
-        say(progress, f"[build] requests {requests_file} are up to date ({stamp.get('written')} requests)")
+        say(
+            progress,
+            f"[build] requests {requests_file} are up to date ({stamp.get('written')} requests)",
+        )
         return
     t1 = time.perf_counter()
     say(progress, f"[build] requests {requests_file} from {taxi_file.name}")
     import_trips(
-        taxi_file, built, requests_file, window_start=start,
-        window_end=start + pd.Timedelta(seconds=horizon), polygon=polygon, snap_max_m=snap,
-        progress=progress, extra_counts={"inputs_hash": key},
+        taxi_file,
+        built,
+        requests_file,
+        window_start=start,
+        window_end=start + pd.Timedelta(seconds=horizon),
+        polygon=polygon,
+        snap_max_m=snap,
+        progress=progress,
+        extra_counts={"inputs_hash": key},
     )
     say(progress, f"[build] requests ready ({time.perf_counter() - t1:.1f} s)")
 
 
-def _ensure_small_city(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None,
-                       *, force: bool, progress: bool) -> None:
+def _ensure_small_city(
+    sidecar: dict[str, Any],
+    scenario_dir: Path,
+    sumocfg: Path | None,
+    *,
+    force: bool,
+    progress: bool,
+) -> None:
     req_rel = _get(sidecar, "requests", "file", "")
     if not req_rel:
         msg = "recipe 'small_city': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
     requests_file = _resolve(scenario_dir, req_rel)
-    net_file = sumocfg_net_file(sumocfg) if sumocfg is not None else (
-        requests_file.parent / "small-city.net.xml")
+    net_file = (
+        sumocfg_net_file(sumocfg)
+        if sumocfg is not None
+        else (requests_file.parent / "small-city.net.xml")
+    )
     t0 = time.perf_counter()
     say(progress, f"[build] small city {net_file.name} + {requests_file.name}")
     build_small_city(
-        net_file, requests_file,
+        net_file,
+        requests_file,
         seed=int(_get(sidecar, "scenario", "seed", 1)),
         n_requests=int(_get(sidecar, "build", "n_requests", 311)),
         horizon_s=float(_get(sidecar, "scenario", "horizon_s", 43_200)),
-        force=force, progress=progress,
+        force=force,
+        progress=progress,
     )
     say(progress, f"[build] small city ready ({time.perf_counter() - t0:.1f} s)")
 
@@ -223,7 +255,9 @@ def ensure_built(
     if not recipe:
         return
     if recipe not in RECIPES:
-        msg = f"{scenario_dir}: unknown [build] recipe {recipe!r} (cities know {', '.join(RECIPES)})"
+        msg = (
+            f"{scenario_dir}: unknown [build] recipe {recipe!r} (cities know {', '.join(RECIPES)})"
+        )
         raise ValueError(msg)
     if sumocfg is None:
         sumocfg = _find_sumocfg(sidecar, scenario_dir)
@@ -234,13 +268,27 @@ def ensure_built(
 
 
 def build_main(argv: list[str] | None = None) -> int:
-    """``python -m sumo_ridepool build SCENARIO.sumocfg [--force] [--set k=v]``; returns an exit code."""
-    p = argparse.ArgumentParser(prog="python -m sumo_ridepool build",
-                                description="build a scenario's network and request table")
+    """CLI ``python -m sumo_ridepool build SCENARIO.sumocfg [--force] [--set k=v]``.
+
+    Returns
+    -------
+    int
+        Exit code (0 built or up to date, 2 on a user error, printed to stderr).
+    """
+    p = argparse.ArgumentParser(
+        prog="python -m sumo_ridepool build",
+        description="build a scenario's network and request table",
+    )
     p.add_argument("scenario", type=Path, help="SUMO .sumocfg with a .toml sidecar next to it")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a sidecar setting, e.g. --set build.hour=8")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a sidecar setting, e.g. --set build.hour=8",
+    )
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     from ..config import ConfigError, load_scenario
@@ -248,8 +296,13 @@ def build_main(argv: list[str] | None = None) -> int:
     try:
         scn = load_scenario(a.scenario, a.overrides)
         t0 = time.perf_counter()
-        ensure_built(scn.settings, scn.sidecar.parent, progress=not a.quiet, sumocfg=scn.sumocfg,
-                     force=a.force)
+        ensure_built(
+            scn.settings,
+            scn.sidecar.parent,
+            progress=not a.quiet,
+            sumocfg=scn.sumocfg,
+            force=a.force,
+        )
     except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

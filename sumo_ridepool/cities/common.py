@@ -9,10 +9,10 @@ import hashlib
 import json
 import os
 import subprocess
-import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -120,9 +120,7 @@ def run_tool(args: list[str], log_file: Path, *, what: str) -> float:
     t0 = time.perf_counter()
     proc = subprocess.run(args, capture_output=True, text=True, check=False)
     dt = time.perf_counter() - t0
-    log_file.write_text(
-        "$ " + " ".join(args) + "\n" + proc.stdout + proc.stderr, encoding="utf-8"
-    )
+    log_file.write_text("$ " + " ".join(args) + "\n" + proc.stdout + proc.stderr, encoding="utf-8")
     if proc.returncode != 0:
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
         msg = f"{what} failed (exit {proc.returncode}); log {log_file}:\n{tail}"
@@ -133,8 +131,11 @@ def run_tool(args: list[str], log_file: Path, *, what: str) -> float:
 def count_warnings(log_file: Path) -> int:
     """Number of ``Warning:`` lines in a tool log."""
     try:
-        return sum(1 for line in log_file.read_text(encoding="utf-8").splitlines()
-                   if line.startswith("Warning"))
+        return sum(
+            1
+            for line in log_file.read_text(encoding="utf-8").splitlines()
+            if line.startswith("Warning")
+        )
     except OSError:
         return 0
 
@@ -146,8 +147,3 @@ def haversine_m(
     la1, lo1, la2, lo2 = (np.radians(np.asarray(a, dtype=float)) for a in (lat1, lon1, lat2, lon2))
     a = np.sin((la2 - la1) / 2) ** 2 + np.cos(la1) * np.cos(la2) * np.sin((lo2 - lo1) / 2) ** 2
     return 2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0)))
-
-
-def python_exe() -> str:
-    """The running interpreter (for helper subprocesses)."""
-    return sys.executable

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 import pandas as pd
@@ -76,15 +76,27 @@ def measure_driven_times(
         tripinfo = Path(tmp) / "tripinfo.xml"
         libsumo.start(
             [
-                sumo_binary("sumo"), "-n", str(net_file), "--step-length", "1",
-                "--tripinfo-output", str(tripinfo), "--no-step-log", "true",
-                "--duration-log.disable", "true", "--no-warnings", "true",
-                "--seed", str(seed),
+                sumo_binary("sumo"),
+                "-n",
+                str(net_file),
+                "--step-length",
+                "1",
+                "--tripinfo-output",
+                str(tripinfo),
+                "--no-step-log",
+                "true",
+                "--duration-log.disable",
+                "true",
+                "--no-warnings",
+                "true",
+                "--seed",
+                str(seed),
             ]
         )
         try:
-            edges = [e for e in libsumo.edge.getIDList()
-                     if not e.startswith(":") and e in ref_edge_time]
+            edges = [
+                e for e in libsumo.edge.getIDList() if not e.startswith(":") and e in ref_edge_time
+            ]
             if len(edges) < 2:
                 msg = f"{net_file}: fewer than two edges have reference times"
                 raise ValueError(msg)
@@ -102,8 +114,13 @@ def measure_driven_times(
                 vid = f"probe{len(rows)}"
                 libsumo.route.add(f"r_{vid}", list(route.edges))
                 libsumo.vehicle.add(
-                    vid, f"r_{vid}", typeID="probe", depart=str(len(rows) * depart_gap_s),
-                    departPos="0", departSpeed="0", arrivalPos="max",
+                    vid,
+                    f"r_{vid}",
+                    typeID="probe",
+                    depart=str(len(rows) * depart_gap_s),
+                    departPos="0",
+                    departSpeed="0",
+                    arrivalPos="max",
                 )
                 rows.append(
                     {
@@ -123,7 +140,8 @@ def measure_driven_times(
         finally:
             libsumo.close()
         durations = {
-            t.get("id"): float(t.get("duration")) for t in ET.parse(tripinfo).getroot().iter("tripinfo")
+            t.get("id"): float(t.get("duration"))
+            for t in ET.parse(tripinfo).getroot().iter("tripinfo")
         }
     df = pd.DataFrame(rows)
     df["sumo_s"] = df["vehicle"].map(durations).astype(float)
@@ -136,8 +154,8 @@ def summarize(df: pd.DataFrame) -> dict[str, float]:
     """Summary of :func:`measure_driven_times`: counts, mean/median/p90 errors, total ratio."""
     ok = df[np.isfinite(df["sumo_s"])]
     return {
-        "pairs": int(len(df)),
-        "arrived": int(len(ok)),
+        "pairs": len(df),
+        "arrived": len(ok),
         "mean_ref_s": float(ok["ref_s"].mean()),
         "mean_sumo_s": float(ok["sumo_s"].mean()),
         "mean_diff_s": float(ok["diff_s"].mean()),

@@ -162,7 +162,9 @@ def read_wallar_graph(data_dir: str | Path, day: str = "week", hour: int = 13) -
     missing = ~edges["id"].isin(tt.index)
     if missing.any():
         row = int(np.flatnonzero(missing.to_numpy())[0]) + 1
-        msg = f"{times_f}: no travel times for edge {edges['id'].iloc[row - 1]} ({edges_f} row {row})"
+        msg = (
+            f"{times_f}: no travel times for edge {edges['id'].iloc[row - 1]} ({edges_f} row {row})"
+        )
         raise ValueError(msg)
     known = set(pts["id"].tolist())
     for col in ("u", "v"):
@@ -229,21 +231,23 @@ def _write_plain(
     used = np.unique(np.concatenate([graph.edge_from[keep], graph.edge_to[keep]]))
     used_set = set(used.tolist())
     with open(nod_file, "w", encoding="utf-8") as fh:
-        fh.write(f'<nodes>  <!-- wallar Manhattan graph, x=lon y=lat (WGS84) -->\n')
+        fh.write("<nodes>  <!-- wallar Manhattan graph, x=lon y=lat (WGS84) -->\n")
         for nid, lon, lat in zip(graph.node_id.tolist(), graph.lon.tolist(), graph.lat.tolist()):
             if nid in used_set:
-                fh.write(f'    <node id="{nid}" x="{lon:.6f}" y="{lat:.6f}" type="{junction_type}"/>\n')
+                fh.write(
+                    f'    <node id="{nid}" x="{lon:.6f}" y="{lat:.6f}" type="{junction_type}"/>\n'
+                )
         fh.write("</nodes>\n")
     with open(edg_file, "w", encoding="utf-8") as fh:
         fh.write(
             f"<edges>  <!-- day={graph.day} hour={graph.hour}: speed = length / travel time -->\n"
         )
-        for k in np.flatnonzero(keep):
-            fh.write(
-                f'    <edge id="{graph.edge_id[k]}" from="{graph.edge_from[k]}" '
-                f'to="{graph.edge_to[k]}" numLanes="{lanes}" priority="1" '
-                f'speed="{speed[k]:.6f}" length="{max(length[k], 0.1):.4f}"/>\n'
-            )
+        fh.writelines(
+            f'    <edge id="{graph.edge_id[k]}" from="{graph.edge_from[k]}" '
+            f'to="{graph.edge_to[k]}" numLanes="{lanes}" priority="1" '
+            f'speed="{speed[k]:.6f}" length="{max(length[k], 0.1):.4f}"/>\n'
+            for k in np.flatnonzero(keep)
+        )
         fh.write("</edges>\n")
 
 
@@ -253,17 +257,66 @@ def netconvert_args(
     """The netconvert command line of the conversion."""
     args = [
         sumo_binary("netconvert"),
-        "--node-files", str(nod_file),
-        "--edge-files", str(edg_file),
-        "--output-file", str(out_file),
+        "--node-files",
+        str(nod_file),
+        "--edge-files",
+        str(edg_file),
+        "--output-file",
+        str(out_file),
         "--proj.utm",
-        "--precision", "4",
-        "--no-turnarounds", "false",
-        "--no-turnarounds.geometry", "false",
+        "--precision",
+        "4",
+        "--no-turnarounds",
+        "false",
+        "--no-turnarounds.geometry",
+        "false",
     ]
     if not internal_links:
         args.append("--no-internal-links")
     return args
+
+
+def _convert(
+    g: WallarGraph,
+    keep: np.ndarray,
+    fi: np.ndarray,
+    ti: np.ndarray,
+    length: np.ndarray,
+    speed: np.ndarray,
+    nod_file: Path,
+    edg_file: Path,
+    log_file: Path,
+    tmp_net: Path,
+    *,
+    junction_type: str,
+    lanes: int,
+    internal_links: bool,
+    progress: bool,
+) -> tuple[np.ndarray, float]:
+    """Write plain files and run netconvert until the SCC is stable; return kept edges, seconds."""
+    t_netconvert = 0.0
+    for round_no in range(1, 6):
+        # largest SCC of the node graph of the edges still kept
+        node_ok = largest_scc_mask(len(g.node_id), fi[keep], ti[keep])
+        keep &= node_ok[fi] & node_ok[ti]
+        _write_plain(
+            g, keep, length, speed, nod_file, edg_file, junction_type=junction_type, lanes=lanes
+        )
+        say(progress, f"[manhattan] netconvert round {round_no}: {int(keep.sum())} edges")
+        t_netconvert += run_tool(
+            netconvert_args(nod_file, edg_file, tmp_net, internal_links=internal_links),
+            log_file,
+            what="netconvert",
+        )
+        _, outside = sumo_edge_scc(tmp_net)
+        if not outside:
+            break
+        say(progress, f"[manhattan] {len(outside)} edges outside the SUMO-level SCC; rebuilding")
+        keep &= ~np.isin(g.edge_id.astype(str), sorted(outside))
+    else:
+        msg = f"{tmp_net}: the strongly connected component did not stabilise in 5 rounds"
+        raise RuntimeError(msg)
+    return keep, t_netconvert
 
 
 def build_manhattan_net(
@@ -357,32 +410,41 @@ def build_manhattan_net(
     pos = pd.Series(np.arange(len(g.node_id)), index=g.node_id)
     fi, ti = pos[g.edge_from].to_numpy(), pos[g.edge_to].to_numpy()
     keep = np.ones(len(g.edge_id), dtype=bool)
-    nod_file = out_dir / f"{stem}.nod.xml"
-    edg_file = out_dir / f"{stem}.edg.xml"
-    log_file = out_dir / f"{stem}.netconvert.log"
-    tmp_net = out_dir / f".{stem}.{os.getpid()}.net.xml"
-    t_netconvert = 0.0
-    for round_no in range(1, 6):
-        # largest SCC of the node graph of the edges still kept
-        node_ok = largest_scc_mask(len(g.node_id), fi[keep], ti[keep])
-        keep &= node_ok[fi] & node_ok[ti]
-        _write_plain(g, keep, length, speed, nod_file, edg_file,
-                     junction_type=junction_type, lanes=lanes)
-        say(progress, f"[manhattan] netconvert round {round_no}: {int(keep.sum())} edges")
-        t_netconvert += run_tool(
-            netconvert_args(nod_file, edg_file, tmp_net, internal_links=internal_links),
+    # work files are private to this process (parallel runs may build at the same time);
+    # the finished files are renamed into place
+    pid = os.getpid()
+    nod_file = out_dir / f".{stem}.{pid}.nod.xml"
+    edg_file = out_dir / f".{stem}.{pid}.edg.xml"
+    log_file = out_dir / f".{stem}.{pid}.netconvert.log"
+    tmp_net = out_dir / f".{stem}.{pid}.net.xml"
+    try:
+        keep, t_netconvert = _convert(
+            g,
+            keep,
+            fi,
+            ti,
+            length,
+            speed,
+            nod_file,
+            edg_file,
             log_file,
-            what="netconvert",
+            tmp_net,
+            junction_type=junction_type,
+            lanes=lanes,
+            internal_links=internal_links,
+            progress=progress,
         )
-        _, outside = sumo_edge_scc(tmp_net)
-        if not outside:
-            break
-        say(progress, f"[manhattan] {len(outside)} edges outside the SUMO-level SCC; rebuilding")
-        keep &= ~np.isin(g.edge_id.astype(str), sorted(outside))
-    else:
-        msg = f"{net_file}: the strongly connected component did not stabilise in 5 rounds"
-        raise RuntimeError(msg)
-    os.replace(tmp_net, net_file)
+        warnings = count_warnings(log_file)
+        for tmp, final in (
+            (nod_file, f"{stem}.nod.xml"),
+            (edg_file, f"{stem}.edg.xml"),
+            (log_file, f"{stem}.netconvert.log"),
+            (tmp_net, f"{stem}.net.xml"),
+        ):
+            os.replace(tmp, out_dir / final)
+    finally:
+        for tmp in (nod_file, edg_file, log_file, tmp_net):
+            tmp.unlink(missing_ok=True)
 
     used = np.zeros(len(g.node_id), dtype=bool)
     used[fi[keep]] = True
@@ -395,8 +457,8 @@ def build_manhattan_net(
         "params": params,
         "data_dir": str(data_dir.resolve()),
         "net_file": net_file.name,
-        "nodes_in": int(len(g.node_id)),
-        "edges_in": int(len(g.edge_id)),
+        "nodes_in": len(g.node_id),
+        "edges_in": len(g.edge_id),
         "nodes_kept": int(used.sum()),
         "edges_kept": int(keep.sum()),
         "dropped_nodes": dropped_nodes,
@@ -405,17 +467,18 @@ def build_manhattan_net(
         "zero_time_edges": int(((g.travel_time == 0) & keep).sum()),
         "total_time_data_s": float(g.travel_time[keep].sum()),
         "total_time_sumo_s": float(tt[keep].sum()),
-        "netconvert_warnings": count_warnings(log_file),
+        "netconvert_warnings": warnings,
         "netconvert_s": round(t_netconvert, 3),
         "build_s": round(seconds, 3),
         "built_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }
     write_json(report_file, report)
+    listed = ", ".join(map(str, dropped_nodes[:20])) + (" ..." if len(dropped_nodes) > 20 else "")
     say(
         progress,
         f"[manhattan] wrote {net_file}: {report['nodes_kept']} nodes, {report['edges_kept']} edges "
-        f"(dropped {len(dropped_nodes)} nodes {dropped_nodes[:20]}{' ...' if len(dropped_nodes) > 20 else ''}, "
-        f"{len(dropped_edges)} edges); {report['clamped_edges']} edge times raised to the "
-        f"{max_speed_ms} m/s cap; {seconds:.1f} s",
+        f"(dropped {len(dropped_nodes)} nodes [{listed}], {len(dropped_edges)} edges); "
+        f"{report['clamped_edges']} edge times raised to the {max_speed_ms} m/s cap; "
+        f"{seconds:.1f} s",
     )
     return net_file

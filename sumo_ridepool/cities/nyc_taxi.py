@@ -56,9 +56,13 @@ missing -> 1), sorted by ``time_s`` then ``id``.
 from __future__ import annotations
 
 import gzip
+import importlib.util
+import os
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -93,24 +97,47 @@ OUTPUT_COLUMNS = (
 
 #: Column names of the header-less DEBS 2015 file.
 DEBS_COLUMNS = (
-    "medallion", "hack_license", "pickup_datetime", "dropoff_datetime", "trip_time_in_secs",
-    "trip_distance", "pickup_longitude", "pickup_latitude", "dropoff_longitude",
-    "dropoff_latitude", "payment_type", "fare_amount", "surcharge", "mta_tax", "tip_amount",
-    "tolls_amount", "total_amount",
+    "medallion",
+    "hack_license",
+    "pickup_datetime",
+    "dropoff_datetime",
+    "trip_time_in_secs",
+    "trip_distance",
+    "pickup_longitude",
+    "pickup_latitude",
+    "dropoff_longitude",
+    "dropoff_latitude",
+    "payment_type",
+    "fare_amount",
+    "surcharge",
+    "mta_tax",
+    "tip_amount",
+    "tolls_amount",
+    "total_amount",
 )
 
-#: Field -> accepted (stripped, lower-case) column names.
-ALIASES: dict[str, tuple[str, ...]] = {
-    "pickup": ("pickup_datetime", "tpep_pickup_datetime", "lpep_pickup_datetime",
-               "trip_pickup_datetime"),
-    "dropoff": ("dropoff_datetime", "tpep_dropoff_datetime", "lpep_dropoff_datetime",
-                "trip_dropoff_datetime"),
-    "passengers": ("passenger_count",),
-    "o_lon": ("pickup_longitude", "start_lon"),
-    "o_lat": ("pickup_latitude", "start_lat"),
-    "d_lon": ("dropoff_longitude", "end_lon"),
-    "d_lat": ("dropoff_latitude", "end_lat"),
-}
+#: Field -> accepted (stripped, lower-case) column names (read-only).
+ALIASES: Mapping[str, tuple[str, ...]] = MappingProxyType(
+    {
+        "pickup": (
+            "pickup_datetime",
+            "tpep_pickup_datetime",
+            "lpep_pickup_datetime",
+            "trip_pickup_datetime",
+        ),
+        "dropoff": (
+            "dropoff_datetime",
+            "tpep_dropoff_datetime",
+            "lpep_dropoff_datetime",
+            "trip_dropoff_datetime",
+        ),
+        "passengers": ("passenger_count",),
+        "o_lon": ("pickup_longitude", "start_lon"),
+        "o_lat": ("pickup_latitude", "start_lat"),
+        "d_lon": ("dropoff_longitude", "end_lon"),
+        "d_lat": ("dropoff_latitude", "end_lat"),
+    }
+)
 
 TIME_FORMATS = ("%Y-%m-%d %H:%M:%S", "%m/%d/%Y %H:%M", "%m/%d/%Y %H:%M:%S", "%Y-%m-%d %H:%M")
 
@@ -206,7 +233,9 @@ def detect_format(path: str | Path) -> TaxiFormat:
     if cols:
         missing = [f for f in ALIASES if f != "passengers" and f not in cols]
         if missing:
-            msg = f"{path}: header lacks column(s) for {', '.join(missing)}; header: {first[:200]!r}"
+            msg = (
+                f"{path}: header lacks column(s) for {', '.join(missing)}; header: {first[:200]!r}"
+            )
             raise ValueError(msg)
         if "tpep_pickup_datetime" in names:
             name = "yellow2015"
@@ -218,8 +247,11 @@ def detect_format(path: str | Path) -> TaxiFormat:
             name = "foil2013"
         return TaxiFormat(name, True, cols, len(fields))
     if len(fields) == len(DEBS_COLUMNS):
-        t = pd.to_datetime(pd.Series([fields[2].strip(), fields[3].strip()]),
-                           format="%Y-%m-%d %H:%M:%S", errors="coerce")
+        t = pd.to_datetime(
+            pd.Series([fields[2].strip(), fields[3].strip()]),
+            format="%Y-%m-%d %H:%M:%S",
+            errors="coerce",
+        )
         if t.notna().all():
             cols = {f: DEBS_COLUMNS.index(a[0]) for f, a in ALIASES.items() if a[0] in DEBS_COLUMNS}
             return TaxiFormat("debs2015", False, cols, len(fields))
@@ -256,6 +288,42 @@ def parse_times(s: pd.Series) -> pd.Series:
 
 def _num(s: pd.Series) -> np.ndarray:
     return pd.to_numeric(s.astype(str).str.strip(), errors="coerce").to_numpy(dtype=float)
+
+
+def check_geo_support(net: RoadNetwork, *, progress: bool = True) -> None:
+    """Fail early (clear message) if lon/lat cannot be snapped to ``net``.
+
+    Raises
+    ------
+    RuntimeError
+        If ``pyproj`` (needed by sumolib's geo projection) is not installed.
+    ValueError
+        If the net has no geo projection.
+    """
+    if importlib.util.find_spec("pyproj") is None:
+        msg = (
+            "lon/lat snapping needs the Python package pyproj (sumolib's geo projection); "
+            "install it with `pip install pyproj`"
+        )
+        raise RuntimeError(msg)
+    if not net.sumo_net().hasGeoProj():
+        msg = f"{net.net_file}: the net has no geo projection, so lon/lat cannot be snapped"
+        raise ValueError(msg)
+    if importlib.util.find_spec("rtree") is None:
+        say(
+            progress,
+            "[taxi] warning: the Python package rtree is missing; sumolib snaps by "
+            "brute force (about 1000x slower); `pip install rtree`",
+        )
+
+
+def _dropper(reason: np.ndarray):
+    """``drop(mask, why)``: mark the rows of ``mask`` not yet dropped with reason ``why``."""
+
+    def drop(mask: np.ndarray, why: str) -> None:
+        reason[mask & (reason == "")] = why
+
+    return drop
 
 
 def import_trips(
@@ -303,7 +371,9 @@ def import_trips(
     Raises
     ------
     FileNotFoundError, ValueError
-        Missing/unrecognised input, a bad window or output suffix.
+        Missing/unrecognised input, a bad window or output suffix, a net without geo projection.
+    RuntimeError
+        If pyproj is not installed (see :func:`check_geo_support`).
     """
     t_start = time.perf_counter()
     trip_file = Path(trip_file)
@@ -318,6 +388,7 @@ def import_trips(
     fmt = detect_format(trip_file)
     if isinstance(net, (str, Path)):
         net = load_network(net)
+    check_geo_support(net, progress=progress)
     polys = read_polygons(polygon) if polygon is not None else None
     say(progress, f"[taxi] {trip_file.name}: format {fmt.name}, counting lines")
     rows_in = count_data_lines(trip_file, fmt.header)
@@ -329,8 +400,15 @@ def import_trips(
     pax_clipped = 0
     use = sorted(set(fmt.columns.values()))
     reader = pd.read_csv(
-        trip_file, header=None, skiprows=1 if fmt.header else 0, usecols=use, dtype=str,
-        keep_default_na=False, chunksize=chunksize, on_bad_lines="skip", engine="c",
+        trip_file,
+        header=None,
+        skiprows=1 if fmt.header else 0,
+        usecols=use,
+        dtype=str,
+        keep_default_na=False,
+        chunksize=chunksize,
+        on_bad_lines="skip",
+        engine="c",
         skip_blank_lines=True,
     )
     for chunk in reader:
@@ -342,9 +420,7 @@ def import_trips(
         do = parse_times(c["dropoff"])
         coords = {f: _num(c[f]) for f in ("o_lon", "o_lat", "d_lon", "d_lat")}
         reason = np.full(n, "", dtype=object)
-
-        def drop(mask: np.ndarray, why: str) -> None:
-            reason[mask & (reason == "")] = why
+        drop = _dropper(reason)
 
         bad_coord = np.zeros(n, dtype=bool)
         for v in coords.values():
@@ -361,9 +437,9 @@ def import_trips(
             inside = np.zeros(n, dtype=bool)
             if todo.any():
                 idx = np.flatnonzero(todo)
-                inside[idx] = contains(polys, coords["o_lon"][idx], coords["o_lat"][idx]) & contains(
-                    polys, coords["d_lon"][idx], coords["d_lat"][idx]
-                )
+                inside[idx] = contains(
+                    polys, coords["o_lon"][idx], coords["o_lat"][idx]
+                ) & contains(polys, coords["d_lon"][idx], coords["d_lat"][idx])
             drop(~inside, "outside_polygon")
         for r, k in pd.Series(reason[reason != ""]).value_counts().items():
             dropped[r] += int(k)
@@ -390,24 +466,41 @@ def import_trips(
                     }
                 )
             )
-        say(progress, f"[taxi] read {rows_read}/{rows_in} rows, {sum(len(k) for k in kept)} in window/area")
+        say(
+            progress,
+            f"[taxi] read {rows_read}/{rows_in} rows, {sum(len(k) for k in kept)} in window/area",
+        )
     bad_lines = rows_in - rows_read
     if bad_lines < 0:
         msg = f"{trip_file}: pandas read {rows_read} rows but the file has {rows_in} data lines"
         raise ValueError(msg)
     dropped["unparseable"] += bad_lines
 
-    cand = pd.concat(kept, ignore_index=True) if kept else pd.DataFrame(
-        columns=["id", "time_s", "origin_lon", "origin_lat", "destination_lon",
-                 "destination_lat", "passengers"]
+    cand = (
+        pd.concat(kept, ignore_index=True)
+        if kept
+        else pd.DataFrame(
+            columns=[
+                "id",
+                "time_s",
+                "origin_lon",
+                "origin_lat",
+                "destination_lon",
+                "destination_lat",
+                "passengers",
+            ]
+        )
     )
     snap_stats: dict[str, float] = {}
     if len(cand):
         say(progress, f"[taxi] snapping {2 * len(cand)} trip ends (max {snap_max_m} m)")
         t_snap = time.perf_counter()
-        oe, od, _ = snap_points(net, cand["origin_lon"].to_numpy(), cand["origin_lat"].to_numpy(), snap_max_m)
-        de, dd, _ = snap_points(net, cand["destination_lon"].to_numpy(),
-                                cand["destination_lat"].to_numpy(), snap_max_m)
+        oe, od, _ = snap_points(
+            net, cand["origin_lon"].to_numpy(), cand["origin_lat"].to_numpy(), snap_max_m
+        )
+        de, dd, _ = snap_points(
+            net, cand["destination_lon"].to_numpy(), cand["destination_lat"].to_numpy(), snap_max_m
+        )
         far = (oe < 0) | (de < 0)
         same = ~far & (oe == de)
         dropped["too_far_to_snap"] += int(far.sum())
@@ -416,8 +509,10 @@ def import_trips(
         dist = np.concatenate([od[ok], dd[ok]])
         if len(dist):
             snap_stats = {
-                "mean": float(np.mean(dist)), "p50": float(np.median(dist)),
-                "p95": float(np.percentile(dist, 95)), "max": float(np.max(dist)),
+                "mean": float(np.mean(dist)),
+                "p50": float(np.median(dist)),
+                "p95": float(np.percentile(dist, 95)),
+                "max": float(np.max(dist)),
             }
         cand = cand[ok].copy()
         cand["origin_edge"] = [net.edge_ids[i] for i in oe[ok]]
@@ -426,22 +521,33 @@ def import_trips(
     else:
         cand["origin_edge"] = pd.Series(dtype=str)
         cand["destination_edge"] = pd.Series(dtype=str)
-    table = cand.sort_values(["time_s", "id"], kind="stable", ignore_index=True)[list(OUTPUT_COLUMNS)]
-    table = table.astype({"id": np.int64, "time_s": float, "passengers": np.int64,
-                          "origin_edge": str, "destination_edge": str})
+    table = cand.sort_values(["time_s", "id"], kind="stable", ignore_index=True)[
+        list(OUTPUT_COLUMNS)
+    ]
+    table = table.astype(
+        {
+            "id": np.int64,
+            "time_s": float,
+            "passengers": np.int64,
+            "origin_edge": str,
+            "destination_edge": str,
+        }
+    )
 
     written = len(table)
     if rows_in != written + sum(dropped.values()):
-        msg = (f"{trip_file}: row accounting failed: rows_in {rows_in} != written {written} + "
-               f"dropped {sum(dropped.values())}")
+        msg = (
+            f"{trip_file}: row accounting failed: rows_in {rows_in} != written {written} + "
+            f"dropped {sum(dropped.values())}"
+        )
         raise RuntimeError(msg)
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_file.with_name(f".{out_file.name}.tmp{out_file.suffix}")
+    tmp = out_file.with_name(f".{out_file.name}.{os.getpid()}.tmp{out_file.suffix}")
     if out_file.suffix.lower() == ".parquet":
         table.to_parquet(tmp, index=False)
     else:
         table.to_csv(tmp, index=False)
-    tmp.replace(out_file)
+    os.replace(tmp, out_file)
     counts_file = out_file.with_suffix(".counts.json")
     counts: dict[str, Any] = {
         "source": str(trip_file),
@@ -468,16 +574,19 @@ def import_trips(
 
 def format_counts(counts: dict[str, Any]) -> str:
     """One human-readable block of an import's counts."""
-    lines = [
+    head = (
         f"[taxi] {Path(counts['source']).name} ({counts['format']}): rows in {counts['rows_in']}, "
         f"written {counts['written']}, dropped {counts['dropped_total']}"
-    ]
+    )
+    lines = [head]
     for r, k in counts["dropped"].items():
         lines.append(f"[taxi]   {r:<17} {k}")
     return "\n".join(lines)
 
 
-def import_inputs_hash(trip_file: Path, net_file: Path, polygon: Path | None, params: dict[str, Any]) -> str:
+def import_inputs_hash(
+    trip_file: Path, net_file: Path, polygon: Path | None, params: dict[str, Any]
+) -> str:
     """Hash of an import's inputs (trip file, net, polygon, parameters) for caching."""
     files = [trip_file, net_file] + ([polygon] if polygon is not None else [])
     return hash_inputs(files, params)

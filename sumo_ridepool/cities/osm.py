@@ -56,10 +56,13 @@ def osm_netconvert_args(
     """The netconvert command line for an OSM XML file (see the module docstring)."""
     args = [
         sumo_binary("netconvert"),
-        "--osm-files", str(osm_file),
-        "--output-file", str(out_file),
+        "--osm-files",
+        str(osm_file),
+        "--output-file",
+        str(out_file),
         "--proj.utm",
-        "--keep-edges.by-vclass", "passenger",
+        "--keep-edges.by-vclass",
+        "passenger",
         "--remove-edges.isolated",
         "--geometry.remove",
         "--ramps.guess",
@@ -70,8 +73,13 @@ def osm_netconvert_args(
         "--output.street-names",
     ]
     if tls:
-        args += ["--tls.guess-signals", "--tls.discard-simple", "--tls.join",
-                 "--tls.default-type", "actuated"]
+        args += [
+            "--tls.guess-signals",
+            "--tls.discard-simple",
+            "--tls.join",
+            "--tls.default-type",
+            "actuated",
+        ]
     else:
         args += ["--tls.discard-loaded"]  # (with --tls.discard-simple netconvert 1.28 keeps one)
     if not internal_links:
@@ -90,8 +98,12 @@ def pbf_to_osm(pbf_file: Path, osm_file: Path) -> None:
     """
     exe = shutil.which("osmium")
     if exe:
-        proc = subprocess.run([exe, "cat", str(pbf_file), "-o", str(osm_file), "--overwrite"],
-                              capture_output=True, text=True, check=False)
+        proc = subprocess.run(
+            [exe, "cat", str(pbf_file), "-o", str(osm_file), "--overwrite"],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
         if proc.returncode != 0:
             msg = f"osmium cat {pbf_file} failed: {proc.stderr.strip()}"
             raise RuntimeError(msg)
@@ -176,13 +188,21 @@ def build_osm_net(
         args = osm_netconvert_args(src, tmp_net, internal_links=internal_links, tls=tls)
         run_tool(args + list(extra_args or []), log_file, what="netconvert")
         if keep_scc:
-            prune_net_to_scc(tmp_net, log_file.with_suffix(".scc.log"),
-                             internal_links=internal_links, progress=progress, tag="osm")
+            prune_net_to_scc(
+                tmp_net,
+                log_file.with_suffix(".scc.log"),
+                internal_links=internal_links,
+                progress=progress,
+                tag="osm",
+            )
         os.replace(tmp_net, out_file)
     finally:
         tmp_net.unlink(missing_ok=True)
         if tmp_osm is not None:
             tmp_osm.unlink(missing_ok=True)
-    say(progress, f"[osm] wrote {out_file} ({count_warnings(log_file)} netconvert warnings, "
-                  f"{time.perf_counter() - t0:.1f} s)")
+    say(
+        progress,
+        f"[osm] wrote {out_file} ({count_warnings(log_file)} netconvert warnings, "
+        f"{time.perf_counter() - t0:.1f} s)",
+    )
     return out_file

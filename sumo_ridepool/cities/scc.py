@@ -19,8 +19,10 @@ from .common import run_tool, say, sumo_binary
 def largest_scc_mask(n_nodes: int, edge_from: np.ndarray, edge_to: np.ndarray) -> np.ndarray:
     """Boolean mask of the vertices ``0..n_nodes-1`` in the largest strongly connected component."""
     adj = csr_matrix(
-        (np.ones(len(edge_from)), (np.asarray(edge_from, dtype=np.int64),
-                                   np.asarray(edge_to, dtype=np.int64))),
+        (
+            np.ones(len(edge_from)),
+            (np.asarray(edge_from, dtype=np.int64), np.asarray(edge_to, dtype=np.int64)),
+        ),
         shape=(n_nodes, n_nodes),
     )
     _, labels = connected_components(adj, directed=True, connection="strong")
@@ -46,7 +48,9 @@ def sumo_edge_scc(net_file: str | Path) -> tuple[set[str], set[str]]:
                 cols.append(j)
     if not edges:
         return set(), set()
-    mask = largest_scc_mask(len(edges), np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
+    mask = largest_scc_mask(
+        len(edges), np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64)
+    )
     ids = [e.getID() for e in edges]
     return {i for i, m in zip(ids, mask) if m}, {i for i, m in zip(ids, mask) if not m}
 
@@ -89,8 +93,13 @@ def prune_net_to_scc(
         keep_file = net_file.with_name(f".{net_file.name}.{os.getpid()}.keep.txt")
         keep_file.write_text("\n".join(sorted(inside)) + "\n", encoding="utf-8")
         args = [
-            sumo_binary("netconvert"), "--sumo-net-file", str(net_file),
-            "--keep-edges.input-file", str(keep_file), "--output-file", str(net_file),
+            sumo_binary("netconvert"),
+            "--sumo-net-file",
+            str(net_file),
+            "--keep-edges.input-file",
+            str(keep_file),
+            "--output-file",
+            str(net_file),
             "--remove-edges.isolated",
         ]
         if not internal_links:

@@ -6,15 +6,16 @@ zones. This module generates a comparable case:
 
 Network
     ``netgenerate --rand`` (seeded) with 2,201 random nodes, 150-400 m edges, node degree
-    weights chosen to give ≈2.5 directed arcs per node (5,618 edges for seed 1, ≈15 x 17 km), all
-    roads two-way, 1 lane, 40 km/h, ``priority`` junctions, no traffic lights, turnarounds
+    weights chosen to give ≈2.5 directed arcs per node (5,618 edges for seed 1, ≈15 x 17 km),
+    all roads two-way, 1 lane, 40 km/h, ``priority`` junctions, no traffic lights, turnarounds
     everywhere, ``--no-internal-links``; pruned to the largest connection-level SCC.
 Demand
     ``n_requests`` (311) request times uniform on ``[0, horizon_s)`` (12 h). Origins come from
     two Gaussian clusters (centres at 35 %/35 % and 65 %/65 % of the bounding box, ≈6.7 km
     apart; standard deviation 6 % of its shorter side ≈ 0.9 km; 55 % / 45 % of the requests),
     snapped to the nearest edge (by edge mid-point). Destinations: 80 % in the origin's
-    cluster, 20 % in the other one, at least ``min_trip_m`` (500 m) straight-line from the origin. One passenger each.
+    cluster, 20 % in the other one, at least ``min_trip_m`` (500 m) straight-line from the
+    origin. One passenger each.
     Columns: ``id, time_s, origin_edge, destination_edge, passengers, origin_cluster,
     destination_cluster``.
 
@@ -50,24 +51,41 @@ def netgenerate_args(net_file: Path, *, seed: int, nodes: int) -> list[str]:
     return [
         sumo_binary("netgenerate"),
         "--rand",
-        "--rand.iterations", str(nodes),
-        "--rand.min-distance", "150",
-        "--rand.max-distance", "400",
-        "--rand.connectivity", "0.95",
-        "--rand.neighbor-dist1", "0",
-        "--rand.neighbor-dist2", "6",
-        "--rand.neighbor-dist3", "10",
-        "--rand.neighbor-dist4", "3",
-        "--rand.neighbor-dist5", "0",
-        "--rand.neighbor-dist6", "0",
-        "--seed", str(seed),
-        "--default.speed", "11.11",
-        "--default.lanenumber", "1",
-        "--default-junction-type", "priority",
-        "--no-turnarounds", "false",
-        "--no-turnarounds.geometry", "false",
+        "--rand.iterations",
+        str(nodes),
+        "--rand.min-distance",
+        "150",
+        "--rand.max-distance",
+        "400",
+        "--rand.connectivity",
+        "0.95",
+        "--rand.neighbor-dist1",
+        "0",
+        "--rand.neighbor-dist2",
+        "6",
+        "--rand.neighbor-dist3",
+        "10",
+        "--rand.neighbor-dist4",
+        "3",
+        "--rand.neighbor-dist5",
+        "0",
+        "--rand.neighbor-dist6",
+        "0",
+        "--seed",
+        str(seed),
+        "--default.speed",
+        "11.11",
+        "--default.lanenumber",
+        "1",
+        "--default-junction-type",
+        "priority",
+        "--no-turnarounds",
+        "false",
+        "--no-turnarounds.geometry",
+        "false",
         "--no-internal-links",
-        "--output-file", str(net_file),
+        "--output-file",
+        str(net_file),
     ]
 
 
@@ -163,10 +181,20 @@ def generate_small_city_requests(
             msg = f"cannot draw a destination {min_trip_m} m from edge {ids[o]} in cluster {dc}"
             raise ValueError(msg)
         rows.append((i, round(float(times[i]), 1), ids[o], ids[d], 1, int(oc[i]), dc))
-    df = pd.DataFrame(rows, columns=["id", "time_s", "origin_edge", "destination_edge",
-                                     "passengers", "origin_cluster", "destination_cluster"])
+    df = pd.DataFrame(
+        rows,
+        columns=[
+            "id",
+            "time_s",
+            "origin_edge",
+            "destination_edge",
+            "passengers",
+            "origin_cluster",
+            "destination_cluster",
+        ],
+    )
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_file.with_name(f".{out_file.name}.tmp{out_file.suffix}")
+    tmp = out_file.with_name(f".{out_file.name}.{os.getpid()}.tmp{out_file.suffix}")
     if out_file.suffix.lower() == ".parquet":
         df.to_parquet(tmp, index=False)
     else:
@@ -198,35 +226,54 @@ def build_small_city(
     net_file, requests_file = Path(net_file), Path(requests_file)
     report_file = net_file.with_name(net_file.name.replace(".net.xml", "") + ".build.json")
     params: dict[str, Any] = {
-        "build_version": BUILD_VERSION, "seed": int(seed), "n_requests": int(n_requests),
-        "horizon_s": float(horizon_s), "nodes": int(nodes),
+        "build_version": BUILD_VERSION,
+        "seed": int(seed),
+        "n_requests": int(n_requests),
+        "horizon_s": float(horizon_s),
+        "nodes": int(nodes),
         "requests_file": requests_file.name,
-        "clusters": CLUSTERS, "cluster_share": CLUSTER_SHARE, "sigma_frac": CLUSTER_SIGMA_FRAC,
+        "clusters": CLUSTERS,
+        "cluster_share": CLUSTER_SHARE,
+        "sigma_frac": CLUSTER_SIGMA_FRAC,
         "intra_share": INTRA_CLUSTER_SHARE,
         "netgenerate": sumo_version(sumo_binary("netgenerate")),
     }
     key = hash_inputs([], params)
     stamp = read_stamp(report_file)
-    if (not force and net_file.is_file() and requests_file.is_file() and stamp
-            and stamp.get("inputs_hash") == key):
+    if (
+        not force
+        and net_file.is_file()
+        and requests_file.is_file()
+        and stamp
+        and stamp.get("inputs_hash") == key
+    ):
         say(progress, f"[small_city] {net_file.name} and {requests_file.name} are up to date")
         return net_file, requests_file
     t0 = time.perf_counter()
     generate_small_city_net(net_file, seed=seed, nodes=nodes, progress=progress)
     t_net = time.perf_counter() - t0
-    df = generate_small_city_requests(net_file, requests_file, seed=seed, n_requests=n_requests,
-                                      horizon_s=horizon_s)
+    df = generate_small_city_requests(
+        net_file, requests_file, seed=seed, n_requests=n_requests, horizon_s=horizon_s
+    )
     import sumolib
 
     net = sumolib.net.readNet(str(net_file), withInternal=False)
     report = {
-        "inputs_hash": key, "params": params,
-        "nodes": len(net.getNodes()), "edges": len(net.getEdges(withInternal=False)),
-        "requests": int(len(df)),
-        "requests_per_cluster": {str(k): int(v) for k, v in df["origin_cluster"].value_counts().sort_index().items()},
-        "net_s": round(t_net, 3), "build_s": round(time.perf_counter() - t0, 3),
+        "inputs_hash": key,
+        "params": params,
+        "nodes": len(net.getNodes()),
+        "edges": len(net.getEdges(withInternal=False)),
+        "requests": len(df),
+        "requests_per_cluster": {
+            str(k): int(v) for k, v in df["origin_cluster"].value_counts().sort_index().items()
+        },
+        "net_s": round(t_net, 3),
+        "build_s": round(time.perf_counter() - t0, 3),
     }
     write_json(report_file, report)
-    say(progress, f"[small_city] wrote {net_file} ({report['nodes']} nodes, {report['edges']} edges) and "
-                  f"{requests_file} ({len(df)} requests) in {report['build_s']:.1f} s")
+    say(
+        progress,
+        f"[small_city] wrote {net_file} ({report['nodes']} nodes, {report['edges']} edges) and "
+        f"{requests_file} ({len(df)} requests) in {report['build_s']:.1f} s",
+    )
     return net_file, requests_file

@@ -21,8 +21,10 @@ def need_geo() -> None:
     """Skip unless lon/lat snapping can work (sumolib needs pyproj, and rtree to be fast)."""
     missing = [m for m in ("pyproj", "rtree") if importlib.util.find_spec(m) is None]
     if missing:
-        pytest.skip(f"lon/lat snapping needs {' and '.join(missing)} (sumolib geo projection / "
-                    "spatial index); not installed")
+        pytest.skip(
+            f"lon/lat snapping needs {' and '.join(missing)} (sumolib geo projection / "
+            "spatial index); not installed"
+        )
 
 
 @pytest.fixture(scope="session")
@@ -30,8 +32,10 @@ def data() -> Path:
     """The shared data folder (skips when absent)."""
     root = data_root()
     if not (root / "manhattan-network-wallar").is_dir():
-        pytest.skip(f"shared data not found at {root} (set SUMO_RIDEPOOL_DATA or see "
-                    "tools/download_data.py)")
+        pytest.skip(
+            f"shared data not found at {root} (set SUMO_RIDEPOOL_DATA or see "
+            "tools/download_data.py)"
+        )
     return root
 
 

@@ -27,7 +27,8 @@ def test_scenarios_validate(name):
         assert scn.net_file.name == "manhattan-week-h13.net.xml"
         assert s["build"]["recipe"] == "manhattan"
         assert (s["fleet"]["size"], s["fleet"]["capacity"]) == (
-            (1000, 3) if name == "manhattan" else (2000, 4))
+            (1000, 3) if name == "manhattan" else (2000, 4)
+        )
     else:
         assert s["build"]["recipe"] == "small_city" and s["scenario"]["horizon_s"] == 43_200
         assert (s["fleet"]["size"], s["fleet"]["capacity"]) == (10, 5)
@@ -102,9 +103,20 @@ def test_small_city_recipe(tmp_path):
 def test_download_fails_clearly_without_network(tmp_path):
     # a closed local port stands in for "no internet" (no traffic leaves the machine)
     proc = subprocess.run(
-        [sys.executable, str(REPO / "tools" / "download_data.py"), "--dest", str(tmp_path),
-         "--mirror", "http://127.0.0.1:9", "--timeout", "5"],
-        capture_output=True, text=True, timeout=60,
+        [
+            sys.executable,
+            str(REPO / "tools" / "download_data.py"),
+            "--dest",
+            str(tmp_path),
+            "--mirror",
+            "http://127.0.0.1:9",
+            "--timeout",
+            "5",
+        ],
+        capture_output=True,
+        check=False,
+        text=True,
+        timeout=60,
     )
     assert proc.returncode == 1
     assert "cannot download" in proc.stderr and "no internet" in proc.stderr

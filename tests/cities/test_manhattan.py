@@ -31,8 +31,11 @@ def test_net_is_large_and_strongly_connected(manhattan_net):
 
     net = sumolib.net.readNet(str(manhattan_net), withInternal=False)
     inside, outside = sumo_edge_scc(manhattan_net)
-    nodes = {n for e in inside for n in (net.getEdge(e).getFromNode().getID(),
-                                         net.getEdge(e).getToNode().getID())}
+    nodes = {
+        n
+        for e in inside
+        for n in (net.getEdge(e).getFromNode().getID(), net.getEdge(e).getToNode().getID())
+    }
     assert len(nodes) >= 4000
     assert len(inside) >= 9000
     assert not outside
@@ -107,10 +110,12 @@ def test_sumo_drives_the_data_times(data, manhattan_net):
         "from sumo_ridepool.cities.drive_check import measure_driven_times,summarize;"
         f"g=read_wallar_graph(r'{data / 'manhattan-network-wallar'}');"
         "ref=dict(zip(g.edge_id.astype(str).tolist(),g.travel_time.tolist()));"
-        f"print(json.dumps(summarize(measure_driven_times(r'{manhattan_net}',ref,n_pairs=20,sigma=0.0))))"
+        f"df=measure_driven_times(r'{manhattan_net}',ref,n_pairs=20,sigma=0.0);"
+        "print(json.dumps(summarize(df)))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO,
-                         check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, check=True
+    )
     s = json.loads(out.stdout.strip().splitlines()[-1])
     assert s["arrived"] == 20
     assert abs(s["mean_rel_err"]) < 0.03

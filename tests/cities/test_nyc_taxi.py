@@ -51,9 +51,16 @@ def test_detect_formats(data):
 def test_debs_counts_add_up(data, manhattan_road, tmp_path):
     need_geo()
     out = tmp_path / "debs.requests.parquet"
-    res = import_trips(data / SAMPLES / DEBS, manhattan_road, out,
-                       window_start="2013-01-01 00:00:00", window_end="2013-01-01 00:30:00",
-                       polygon=_poly(data), snap_max_m=150, progress=False)
+    res = import_trips(
+        data / SAMPLES / DEBS,
+        manhattan_road,
+        out,
+        window_start="2013-01-01 00:00:00",
+        window_end="2013-01-01 00:30:00",
+        polygon=_poly(data),
+        snap_max_m=150,
+        progress=False,
+    )
     _check_counts(res, 10004)
     c = res.counts
     assert c["dropped"]["outside_window"] > 3000
@@ -70,9 +77,15 @@ def test_debs_counts_add_up(data, manhattan_road, tmp_path):
 
 def test_foil_counts_add_up(data, manhattan_road, tmp_path):
     need_geo()
-    res = import_trips(data / SAMPLES / FOIL, manhattan_road, tmp_path / "foil.requests.csv",
-                       window_start="2013-01-01", window_end="2013-02-01", polygon=_poly(data),
-                       progress=False)
+    res = import_trips(
+        data / SAMPLES / FOIL,
+        manhattan_road,
+        tmp_path / "foil.requests.csv",
+        window_start="2013-01-01",
+        window_end="2013-02-01",
+        polygon=_poly(data),
+        progress=False,
+    )
     _check_counts(res, 999)
     assert res.counts["dropped"]["outside_window"] == 0
     assert res.counts["written"] > 600
@@ -84,9 +97,15 @@ def test_table_loads_with_the_project_loader(data, manhattan_road, tmp_path):
     need_geo()
     from sumo_ridepool.requests import load_requests
 
-    res = import_trips(data / SAMPLES / FOIL, manhattan_road, tmp_path / "r.csv",
-                       window_start="2013-01-13", window_end="2013-01-14", polygon=_poly(data),
-                       progress=False)
+    res = import_trips(
+        data / SAMPLES / FOIL,
+        manhattan_road,
+        tmp_path / "r.csv",
+        window_start="2013-01-13",
+        window_end="2013-01-14",
+        polygon=_poly(data),
+        progress=False,
+    )
     tab = load_requests(res.out_file, manhattan_road, horizon_s=86400)
     assert len(tab.accepted) == res.counts["written"] and len(tab.refused) == 0
 
@@ -95,44 +114,53 @@ def _rows(kind):
     """(header, rows) of a synthetic file in one of the later TLC layouts."""
     good = [("2013-01-15 13:00:10", "2013-01-15 13:10:00", "2", *A, *B)]
     if kind == "yellow2009":
-        header = ("vendor_name,Trip_Pickup_DateTime,Trip_Dropoff_DateTime,Passenger_Count,"
-                  "Trip_Distance,Start_Lon,Start_Lat,Rate_Code,store_and_forward,End_Lon,End_Lat,"
-                  "Payment_Type,Fare_Amt,surcharge,mta_tax,Tip_Amt,Tolls_Amt,Total_Amt")
+        header = (
+            "vendor_name,Trip_Pickup_DateTime,Trip_Dropoff_DateTime,Passenger_Count,"
+            "Trip_Distance,Start_Lon,Start_Lat,Rate_Code,store_and_forward,End_Lon,End_Lat,"
+            "Payment_Type,Fare_Amt,surcharge,mta_tax,Tip_Amt,Tolls_Amt,Total_Amt"
+        )
 
         def fmt(pu, do, pax, olon, olat, dlon, dlat):
             return f"VTS,{pu},{do},{pax},1.0,{olon},{olat},,,{dlon},{dlat},CASH,5,0,0.5,0,0,5.5"
     elif kind == "yellow2015":
-        header = ("VendorID,tpep_pickup_datetime,tpep_dropoff_datetime,passenger_count,"
-                  "trip_distance,pickup_longitude,pickup_latitude,RatecodeID,store_and_fwd_flag,"
-                  "dropoff_longitude,dropoff_latitude,payment_type,fare_amount")
+        header = (
+            "VendorID,tpep_pickup_datetime,tpep_dropoff_datetime,passenger_count,"
+            "trip_distance,pickup_longitude,pickup_latitude,RatecodeID,store_and_fwd_flag,"
+            "dropoff_longitude,dropoff_latitude,payment_type,fare_amount"
+        )
 
         def fmt(pu, do, pax, olon, olat, dlon, dlat):
             return f"2,{pu},{do},{pax},1.0,{olon},{olat},1,N,{dlon},{dlat},1,5"
     elif kind == "green":
-        header = ("VendorID,lpep_pickup_datetime,Lpep_dropoff_datetime,Store_and_fwd_flag,"
-                  "RateCodeID,Pickup_longitude,Pickup_latitude,Dropoff_longitude,"
-                  "Dropoff_latitude,Passenger_count,Trip_distance")
+        header = (
+            "VendorID,lpep_pickup_datetime,Lpep_dropoff_datetime,Store_and_fwd_flag,"
+            "RateCodeID,Pickup_longitude,Pickup_latitude,Dropoff_longitude,"
+            "Dropoff_latitude,Passenger_count,Trip_distance"
+        )
 
         def fmt(pu, do, pax, olon, olat, dlon, dlat):
             return f"2,{pu},{do},N,1,{olon},{olat},{dlon},{dlat},{pax},1.0"
     else:  # 2013 FOIL with the original leading spaces in the header
-        header = ("medallion, hack_license, vendor_id, rate_code, store_and_fwd_flag, "
-                  "pickup_datetime, dropoff_datetime, passenger_count, trip_time_in_secs, "
-                  "trip_distance, pickup_longitude, pickup_latitude, dropoff_longitude, "
-                  "dropoff_latitude")
+        header = (
+            "medallion, hack_license, vendor_id, rate_code, store_and_fwd_flag, "
+            "pickup_datetime, dropoff_datetime, passenger_count, trip_time_in_secs, "
+            "trip_distance, pickup_longitude, pickup_latitude, dropoff_longitude, "
+            "dropoff_latitude"
+        )
 
         def fmt(pu, do, pax, olon, olat, dlon, dlat):
             return f"M,H,CMT,1,N,{pu},{do},{pax},590,1.0,{olon},{olat},{dlon},{dlat}"
+
     rows = [
-        fmt(*good[0]),                                                          # written
-        fmt("2013-01-15 13:20:00", "2013-01-15 13:30:00", "0", *B, *A),        # written, pax 0->1
-        fmt("not a time", "2013-01-15 13:10:00", "1", *A, *B),                  # unparseable
-        fmt("2013-01-15 13:00:00", "2013-01-15 12:00:00", "1", *A, *B),        # bad_time
-        fmt("2013-01-15 14:00:00", "2013-01-15 14:10:00", "1", *A, *B),        # outside_window
-        fmt("2013-01-15 13:05:00", "2013-01-15 13:10:00", "1", 0, 0, *B),      # zero_coordinates
+        fmt(*good[0]),  # written
+        fmt("2013-01-15 13:20:00", "2013-01-15 13:30:00", "0", *B, *A),  # written, pax 0->1
+        fmt("not a time", "2013-01-15 13:10:00", "1", *A, *B),  # unparseable
+        fmt("2013-01-15 13:00:00", "2013-01-15 12:00:00", "1", *A, *B),  # bad_time
+        fmt("2013-01-15 14:00:00", "2013-01-15 14:10:00", "1", *A, *B),  # outside_window
+        fmt("2013-01-15 13:05:00", "2013-01-15 13:10:00", "1", 0, 0, *B),  # zero_coordinates
         fmt("2013-01-15 13:05:00", "2013-01-15 13:10:00", "1", -73.80, 40.65, *B),  # JFK: polygon
-        fmt("2013-01-15 13:05:00", "2013-01-15 13:10:00", "1", *A, *A),        # same_edge
-        "this,line,has,too,many,fields," + ",".join(["x"] * 30),               # malformed
+        fmt("2013-01-15 13:05:00", "2013-01-15 13:10:00", "1", *A, *A),  # same_edge
+        "this,line,has,too,many,fields," + ",".join(["x"] * 30),  # malformed
     ]
     return header, rows
 
@@ -145,9 +173,15 @@ def test_later_formats_and_every_reason(kind, data, manhattan_road, tmp_path):
     with gzip.open(src, "wt") as fh:
         fh.write(header + "\n" + "\n".join(rows) + "\n\n")
     assert detect_format(src).name == kind
-    res = import_trips(src, manhattan_road, tmp_path / f"{kind}.parquet",
-                       window_start="2013-01-15 13:00:00", window_end="2013-01-15 14:00:00",
-                       polygon=_poly(data), progress=False)
+    res = import_trips(
+        src,
+        manhattan_road,
+        tmp_path / f"{kind}.parquet",
+        window_start="2013-01-15 13:00:00",
+        window_end="2013-01-15 14:00:00",
+        polygon=_poly(data),
+        progress=False,
+    )
     _check_counts(res, len(rows))
     d = res.counts["dropped"]
     assert res.counts["written"] == 2
@@ -164,16 +198,24 @@ def test_too_far_to_snap(data, manhattan_road, tmp_path):
     header, rows = _rows("yellow2015")
     src = tmp_path / "far.csv"
     src.write_text(header + "\n" + rows[0] + "\n")
-    res = import_trips(src, manhattan_road, tmp_path / "far.requests.csv",
-                       window_start="2013-01-15 13:00", window_end="2013-01-15 14:00",
-                       snap_max_m=0.01, progress=False)
+    res = import_trips(
+        src,
+        manhattan_road,
+        tmp_path / "far.requests.csv",
+        window_start="2013-01-15 13:00",
+        window_end="2013-01-15 14:00",
+        snap_max_m=0.01,
+        progress=False,
+    )
     assert res.counts["dropped"]["too_far_to_snap"] == 1 and res.counts["written"] == 0
 
 
 def test_refuses_zone_id_files_and_garbage(tmp_path):
     z = tmp_path / "zones.csv"
-    z.write_text("VendorID,tpep_pickup_datetime,tpep_dropoff_datetime,passenger_count,"
-                 "trip_distance,RatecodeID,store_and_fwd_flag,PULocationID,DOLocationID\n")
+    z.write_text(
+        "VendorID,tpep_pickup_datetime,tpep_dropoff_datetime,passenger_count,"
+        "trip_distance,RatecodeID,store_and_fwd_flag,PULocationID,DOLocationID\n"
+    )
     with pytest.raises(ValueError, match="taxi-zone ids"):
         detect_format(z)
     g = tmp_path / "garbage.csv"
@@ -186,11 +228,21 @@ def test_refuses_zone_id_files_and_garbage(tmp_path):
 
 def test_bad_window_and_suffix(data, manhattan_road, tmp_path):
     with pytest.raises(ValueError, match="before"):
-        import_trips(data / SAMPLES / FOIL, manhattan_road, tmp_path / "x.csv",
-                     window_start="2013-01-02", window_end="2013-01-01")
+        import_trips(
+            data / SAMPLES / FOIL,
+            manhattan_road,
+            tmp_path / "x.csv",
+            window_start="2013-01-02",
+            window_end="2013-01-01",
+        )
     with pytest.raises(ValueError, match=".csv or .parquet"):
-        import_trips(data / SAMPLES / FOIL, manhattan_road, tmp_path / "x.json",
-                     window_start="2013-01-01", window_end="2013-01-02")
+        import_trips(
+            data / SAMPLES / FOIL,
+            manhattan_road,
+            tmp_path / "x.json",
+            window_start="2013-01-01",
+            window_end="2013-01-02",
+        )
 
 
 def test_pickup_completeness():
@@ -199,7 +251,7 @@ def test_pickup_completeness():
     dur = rng.uniform(0, 1200, 20000)
     keep = pickup + dur < 3000  # a file cut by drop-off time at 3000 s
     df = pickup_completeness(pickup[keep], dur[keep], 3000.0, [1200, 1800, 2400])
-    assert df["missing_frac"].iloc[0] == 0.0   # 1200 + 1200 <= 3000: complete
+    assert df["missing_frac"].iloc[0] == 0.0  # 1200 + 1200 <= 3000: complete
     assert df["missing_frac"].iloc[1] == pytest.approx(0.0, abs=1e-3)
     # [0, 2400): trips picked up at t > 1800 lose durations >= 3000 - t: 1/8 on average
     assert df["missing_frac"].iloc[2] == pytest.approx(600 / 2400 * 0.25, abs=0.01)

@@ -15,10 +15,17 @@ from .conftest import REPO
 # 3 x 3 street grid (~420 m x 670 m) in midtown Manhattan, a signal at the centre, a footway
 # (not for cars) and a one-way dead end (no way back: outside the strongly connected part).
 NODES = {
-    1: (40.7500, -73.9900), 2: (40.7500, -73.9850), 3: (40.7500, -73.9800),
-    4: (40.7530, -73.9900), 5: (40.7530, -73.9850), 6: (40.7530, -73.9800),
-    7: (40.7560, -73.9900), 8: (40.7560, -73.9850), 9: (40.7560, -73.9800),
-    10: (40.7545, -73.9825), 11: (40.7580, -73.9800),
+    1: (40.7500, -73.9900),
+    2: (40.7500, -73.9850),
+    3: (40.7500, -73.9800),
+    4: (40.7530, -73.9900),
+    5: (40.7530, -73.9850),
+    6: (40.7530, -73.9800),
+    7: (40.7560, -73.9900),
+    8: (40.7560, -73.9850),
+    9: (40.7560, -73.9800),
+    10: (40.7545, -73.9825),
+    11: (40.7580, -73.9800),
 }
 WAYS = [
     (100, [1, 2, 3], {"highway": "primary", "name": "South St"}),
@@ -33,8 +40,11 @@ WAYS = [
 
 
 def write_osm(path):
-    lines = ['<?xml version="1.0" encoding="UTF-8"?>', '<osm version="0.6" generator="test">',
-             '  <bounds minlat="40.7490" minlon="-73.9910" maxlat="40.7590" maxlon="-73.9790"/>']
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        '<osm version="0.6" generator="test">',
+        '  <bounds minlat="40.7490" minlon="-73.9910" maxlat="40.7590" maxlon="-73.9790"/>',
+    ]
     for nid, (lat, lon) in NODES.items():
         tag = '<tag k="highway" v="traffic_signals"/>' if nid == 5 else ""
         lines.append(f'  <node id="{nid}" lat="{lat}" lon="{lon}" version="1">{tag}</node>')
@@ -70,8 +80,14 @@ def test_options_and_errors(tmp_path):
     import sumolib
 
     osm = write_osm(tmp_path / "tiny.osm")
-    net_file = build_osm_net(osm, tmp_path / "all.net.xml", tls=False, keep_scc=False,
-                             internal_links=True, progress=False)
+    net_file = build_osm_net(
+        osm,
+        tmp_path / "all.net.xml",
+        tls=False,
+        keep_scc=False,
+        internal_links=True,
+        progress=False,
+    )
     net = sumolib.net.readNet(str(net_file), withInternal=True)
     assert not net.getTrafficLights()
     assert any(e.getID().startswith("107") for e in net.getEdges())  # kept without the SCC pass
@@ -87,10 +103,18 @@ def test_options_and_errors(tmp_path):
 def test_cli(tmp_path):
     osm = write_osm(tmp_path / "tiny.osm")
     out = tmp_path / "cli.net.xml"
-    proc = subprocess.run([sys.executable, str(REPO / "tools" / "osm_net.py"), str(osm), str(out)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "tools" / "osm_net.py"), str(osm), str(out)],
+        capture_output=True,
+        check=False,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     assert out.is_file()
-    proc = subprocess.run([sys.executable, str(REPO / "tools" / "osm_net.py"),
-                           str(tmp_path / "nope.osm"), str(out)], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "tools" / "osm_net.py"), str(tmp_path / "nope.osm"), str(out)],
+        capture_output=True,
+        check=False,
+        text=True,
+    )
     assert proc.returncode == 1 and "not found" in proc.stderr

@@ -14,7 +14,8 @@ KML = """<?xml version="1.0" encoding="UTF-8"?>
 <outerBoundaryIs><LinearRing><coordinates>
  0,0,0 10,0,0 10,10,0 0,10,0 0,0,0
 </coordinates></LinearRing></outerBoundaryIs>
-<innerBoundaryIs><LinearRing><coordinates>4,4 6,4 6,6 4,6 4,4</coordinates></LinearRing></innerBoundaryIs>
+<innerBoundaryIs><LinearRing><coordinates>4,4 6,4 6,6 4,6 4,4</coordinates>
+</LinearRing></innerBoundaryIs>
 </Polygon></Placemark></Document></kml>
 """
 
@@ -30,12 +31,32 @@ def test_kml_with_hole(tmp_path):
 
 def test_geojson(tmp_path):
     f = tmp_path / "a.geojson"
-    f.write_text(json.dumps({"type": "FeatureCollection", "features": [{"type": "Feature",
-                 "geometry": {"type": "MultiPolygon", "coordinates": [[[[0, 0], [1, 0], [1, 1], [0, 0]]],
-                                                                       [[[5, 5], [6, 5], [6, 6], [5, 5]]]]}}]}))
+    f.write_text(
+        json.dumps(
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {
+                        "type": "Feature",
+                        "geometry": {
+                            "type": "MultiPolygon",
+                            "coordinates": [
+                                [[[0, 0], [1, 0], [1, 1], [0, 0]]],
+                                [[[5, 5], [6, 5], [6, 6], [5, 5]]],
+                            ],
+                        },
+                    }
+                ],
+            }
+        )
+    )
     polys = read_polygons(f)
     assert len(polys) == 2
-    assert contains(polys, np.array([0.8, 5.8, 3]), np.array([0.2, 5.2, 3])).tolist() == [True, True, False]
+    assert contains(polys, np.array([0.8, 5.8, 3]), np.array([0.2, 5.2, 3])).tolist() == [
+        True,
+        True,
+        False,
+    ]
 
 
 def test_bad_files(tmp_path):
@@ -44,8 +65,10 @@ def test_bad_files(tmp_path):
     with pytest.raises(ValueError, match="no <Polygon>"):
         read_polygons(f)
     g = tmp_path / "c.kml"
-    g.write_text("<kml><Polygon><outerBoundaryIs><coordinates>1,2 x,y 3,4</coordinates>"
-                 "</outerBoundaryIs></Polygon></kml>")
+    g.write_text(
+        "<kml><Polygon><outerBoundaryIs><coordinates>1,2 x,y 3,4</coordinates>"
+        "</outerBoundaryIs></Polygon></kml>"
+    )
     with pytest.raises(ValueError, match="x,y"):
         read_polygons(g)
     with pytest.raises(ValueError, match="unsupported"):
@@ -55,5 +78,7 @@ def test_bad_files(tmp_path):
 def test_manhattan_polygon(data):
     polys = read_polygons(data / "manhattan-network-wallar" / "nyc_poly.kml")
     # Times Square inside, JFK airport and Brooklyn Heights outside
-    got = contains(polys, np.array([-73.9855, -73.7781, -73.9936]), np.array([40.7580, 40.6413, 40.6960]))
+    got = contains(
+        polys, np.array([-73.9855, -73.7781, -73.9936]), np.array([40.7580, 40.6413, 40.6960])
+    )
     assert got.tolist() == [True, False, False]
