@@ -8,6 +8,7 @@ in the repository is the same scenario with ``build.recipe = "builtin"``.
 
 from __future__ import annotations
 
+import json
 import subprocess
 from pathlib import Path
 
@@ -101,10 +102,10 @@ def generate_grid(net_file: Path, n: int, length: float) -> None:
 
 
 def generate_requests(scn: Scenario, out: Path) -> None:
-    """Seeded requests: ``hotspot_share`` of origins near one corner, the rest uniform."""
+    """Requests seeded by ``build.seed``: ``hotspot_share`` of origins near one corner, the rest uniform."""
     b = scn.settings["build"]
     net = load_network(scn.net_file)
-    rng = np.random.default_rng([scn.settings["scenario"]["seed"], 7])
+    rng = np.random.default_rng([b["seed"], 7])
     edges = net.largest_scc_edges()
     mid = (net.node_xy[net.edge_from[edges]] + net.node_xy[net.edge_to[edges]]) / 2
     span = net.node_xy.max(axis=0)
@@ -118,19 +119,47 @@ def generate_requests(scn: Scenario, out: Path) -> None:
     same = orig == dest
     dest[same] = rng.choice(edges, int(same.sum()))
     times = np.sort(rng.uniform(0, horizon, n)).round(1)
+    tmp = out.with_name(out.name + ".tmp")
     pd.DataFrame({
         "id": [f"r{k}" for k in range(n)], "time_s": times,
         "origin_edge": [net.edge_ids[e] for e in orig],
         "destination_edge": [net.edge_ids[e] for e in dest],
         "passengers": 1,
-    }).to_csv(out, index=False)
+    }).to_csv(tmp, index=False)
+    tmp.replace(out)  # atomic: parallel runs never read half a file
+
+
+def _stamp_ok(path: Path, stamp: dict) -> bool:
+    """Whether ``path`` can be used as it is.
+
+    A file without stamp is the user's own (e.g. ``--set requests.file=...``): never rebuilt.
+    A file with a stamp was generated here and is rebuilt when its settings changed.
+    """
+    sfile = path.with_name(path.name + ".stamp.json")
+    if path.is_file() and not sfile.is_file():
+        return True
+    return path.is_file() and json.loads(sfile.read_text()) == stamp
+
+
+def _write_stamp(path: Path, stamp: dict) -> None:
+    path.with_name(path.name + ".stamp.json").write_text(json.dumps(stamp))
 
 
 def ensure_builtin(scn: Scenario) -> None:
-    """Build the network and the request table of a ``recipe = "builtin"`` scenario if missing."""
+    """Build the network and requests of a ``recipe = "builtin"`` scenario.
+
+    Each derived file is rebuilt when the settings it was built from change (a
+    ``.stamp.json`` next to it records them).
+    """
     b = scn.settings["build"]
-    if not scn.net_file.is_file():
+    net_stamp = {"v": BUILTIN_VERSION, "grid": b["grid"], "grid_length_m": b["grid_length_m"]}
+    if not _stamp_ok(scn.net_file, net_stamp):
         generate_grid(scn.net_file, int(b["grid"]), float(b["grid_length_m"]))
+        _write_stamp(scn.net_file, net_stamp)
     req = scn.path(scn.settings["requests"]["file"])
-    if not req.is_file():
+    req_stamp = {**net_stamp, "n_requests": b["n_requests"], "hotspot_share": b["hotspot_share"],
+                 "seed": b["seed"],
+                 "horizon_s": scn.settings["scenario"]["horizon_s"]}
+    if not _stamp_ok(req, req_stamp):
         generate_requests(scn, req)
+        _write_stamp(req, req_stamp)

@@ -40,7 +40,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "name": (str, "", None, "name used for the run directory"),
         "seed": (int, 1, _nonneg, "seed of every random choice"),
         "horizon_s": ((int, float), 3600, _pos, "requests with 0 <= time_s < horizon_s"),
-        "drain_s": ((int, float), 900, _nonneg, "seconds simulated after the horizon"),
+        "drain_s": ((int, float), 3600, _nonneg, "max seconds simulated after the horizon (the run stops once every request is finished)"),
         "mover": (str, "sumo", lambda s: s in ("sumo", "python"), "sumo | python"),
     },
     "build": {
@@ -54,6 +54,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
         "n_requests": (int, 600, _pos, "builtin/small_city: number of requests"),
         "hotspot_share": ((int, float), 0.5, lambda x: 0 <= x <= 1, "builtin: share from hot spot"),
+        "seed": (int, 1, _nonneg, "builtin/small_city: seed of the generated demand"),
     },
     "network": {
         "vclass": (str, "passenger", None, "vehicle class an edge must allow"),

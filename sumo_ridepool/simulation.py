@@ -376,6 +376,7 @@ class Simulation:
 
         self.mover.start([int(e) for e in self.start_edges])
         n_epochs = int(np.floor(self.t_end / self.delta + 1e-9))
+        self.t_stop = self.t_end
         bar = tqdm(total=n_epochs, unit="epoch", disable=not self.progress,
                    desc=f"{self.scn.name} [{self.dispatcher.name}]")
         t = 0.0
@@ -401,8 +402,11 @@ class Simulation:
                                 rejected=self.cum_rejected, refresh=False)
                 if k % 10 == 0:
                     self.flush(complete=False)
-            for ev in self.mover.advance(self.t_end):
-                self._on_event(ev)
+                if t >= self.horizon and self._nothing_live():
+                    break  # every request is finished: the rest of the drain is idle time
+            else:
+                for ev in self.mover.advance(self.t_end):
+                    self._on_event(ev)
         except BaseException:
             self._finish(t)
             self.flush(complete=False)  # a failed or interrupted run keeps what it computed
@@ -410,6 +414,7 @@ class Simulation:
         finally:
             bar.close()
         self._finish(t)
+        self.t_stop = max(t, self.mover.time)
         return self.flush(complete=True)
 
     def _finish(self, t: float) -> None:
@@ -419,6 +424,11 @@ class Simulation:
             self._touch(v, min(max(t, self.mover.time), self.t_end))
         self._dist = self.mover.distance_m()
         self.mover.close()
+
+    def _nothing_live(self) -> bool:
+        st = self.r_status
+        return self.next_release >= self.n_req and not np.any(
+            (st == WAITING) | (st == ASSIGNED) | (st == ONBOARD))
 
     def _epoch_row(self, k, t, snap, res, dt, n_rej) -> None:
         st = self.r_status
@@ -496,6 +506,9 @@ class Simulation:
             "refused_by_reason": self.table.refused_counts(), **self.counters,
             "adapter_errors": getattr(self.mover, "errors", 0),
             "teleports": getattr(self.mover, "teleports", 0),
+            "vehicles_reinserted": getattr(self.mover, "reinserted", 0),
+            "router_fallbacks": getattr(self.mover, "router_fallbacks", 0),
+            "simulated_until_s": getattr(self, "t_stop", self.t_end),
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),
             "wall_s": time.perf_counter() - self.t_wall0, "settings": s,

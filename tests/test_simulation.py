@@ -126,3 +126,18 @@ def test_broken_dispatcher_is_caught(tiny, tmp_path):
     partial = json.loads((tmp_path / "x" / "summary.json").read_text())
     assert partial["complete"] is False
     assert partial["requests"] == partial["served"] + partial["rejected"] + partial["open"]
+
+
+def test_builtin_recipe_rebuilds_only_its_own_files(tiny, tmp_path):
+    from sumo_ridepool.simulation import prepare
+
+    scn = tiny("build.n_requests=30")
+    prepare(scn, progress=False)
+    own = scn.path(scn.settings["requests"]["file"])
+    assert len(own.read_text().splitlines()) == 31
+    prepare(tiny("build.n_requests=20"), progress=False)  # settings changed: rebuilt
+    assert len(own.read_text().splitlines()) == 21
+    mine = tmp_path / "mine.csv"
+    mine.write_text("id,time_s,origin_edge,destination_edge\n")
+    prepare(tiny(f'requests.file="{mine}"'), progress=False)  # a user's file is never touched
+    assert mine.read_text() == "id,time_s,origin_edge,destination_edge\n"

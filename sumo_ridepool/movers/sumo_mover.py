@@ -81,6 +81,8 @@ class SumoMover:
         self._pending: list[int] = []  # stop groups not yet reached, per vehicle
         self._repos: list[bool] = []
         self._legs: list[list[int]] = []  # stop groups after the one SUMO knows, per vehicle
+        self._target: list[tuple[int, bool]] = []  # (edge, is_last) of the stop SUMO knows
+        self.reinserted = 0
         self._last_road: list[int] = []
         self._lane: dict[int, int] = {}
         self._pois: set[int] = set()
@@ -115,6 +117,8 @@ class SumoMover:
             "--no-step-log", "true",
             "--duration-log.disable", "true",
             "--seed", "42",
+            # a collision must not teleport a fleet vehicle past its stops (it is reported)
+            "--collision.action", "warn",
         ]
         if self.gui:
             cmd += ["--start", "--quit-on-end"]
@@ -140,6 +144,7 @@ class SumoMover:
         self._pending = [0] * n
         self._repos = [False] * n
         self._legs = [[] for _ in range(n)]
+        self._target = [(int(e), True) for e in start_edges]
         self._last_road = [int(e) for e in start_edges]
         for i, e in enumerate(start_edges):
             eid = self.net.edge_ids[int(e)]
@@ -211,6 +216,9 @@ class SumoMover:
             tc.simulationStep()
             self.time = tc.simulation.getTime()
             self.teleports += tc.simulation.getStartingTeleportNumber()
+            for vid in tc.simulation.getArrivedIDList():
+                if vid in self._index:
+                    self._reinsert(self._index[vid])
             for vid in tc.simulation.getStopStartingVehiclesIDList():
                 i = self._index.get(vid)
                 if i is None:
@@ -307,10 +315,30 @@ class SumoMover:
     def _send(self, vehicle: int, cur: int, target: int, *, loop: bool, last: bool) -> None:
         """Route ``vehicle`` from edge ``cur`` to a stop at the end of ``target``."""
         net, vid = self.net, self._ids[vehicle]
+        self._target[vehicle] = (target, last)
         edges = [cur] + self._leg(cur, target, loop)
+        self._last_road[vehicle] = edges[-1]  # where it is if it ever leaves the net
         self._call("vehicle", "setRoute", vid, [net.edge_ids[e] for e in edges])
         self._call("vehicle", "setStop", vid, net.edge_ids[target], self._stop_pos(target),
                    self.lane_index(target), PARK_S if last else self.dwell_s, 1 if last else 0)
+
+    def _reinsert(self, i: int) -> None:
+        """Put back a vehicle that left the network (e.g. teleported past its last stop)."""
+        vid = self._ids[i]
+        self.reinserted += 1
+        where = self._last_road[i]  # end of the last route given: where it arrived
+        log.warning("t=%s: %s left the network at %s; re-inserted there",
+                    self.time, vid, self.net.edge_ids[where])
+        rid = f"rp_back{i}_{self.reinserted}"
+        self._call("route", "add", rid, [self.net.edge_ids[where]])
+        self._call("vehicle", "add", vid, rid, VTYPE, "now", "best", "base", "0")
+        target, last = self._target[i]
+        try:
+            self._send(i, where, target, loop=False, last=last)
+        except (self.tc.TraCIException, ValueError) as exc:
+            self.errors += 1
+            log.warning("t=%s: could not re-route %s (%s)", self.time, vid, exc)
+            self._park(i, where)
 
     def _recover(self, vehicle: int) -> None:
         """After a refused plan, park the vehicle where it is so it never leaves the net."""

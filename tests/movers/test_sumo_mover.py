@@ -85,3 +85,20 @@ def test_replans_every_step_with_internal_links(tmp_path):
     ev = _run_until(m, 800, 1)
     m.close()
     assert m.errors == 0 and len(ev) == 1 and ev[0].edge == target
+
+
+def test_vehicle_that_leaves_the_net_is_put_back(tmp_path):
+    """A vehicle that loses its stop (e.g. a teleport skips it) leaves at its route end:
+    the adapter re-inserts it and sends it to the stop again, so no vehicle is ever lost."""
+    net, cfg = _net(tmp_path, internal=False)
+    m = SumoMover(net, cfg, tmp_path, log_commands=False)
+    m.start([net.edge_index("A0A1")])
+    target = net.edge_index("C1C2")
+    m.set_plan(0, [(target, 1)], None)
+    m.advance(5)
+    m.tc.vehicle.replaceStop("rp0", 0, "")  # the stop vanishes behind the adapter's back
+    ev = _run_until(m, 900, 1)
+    assert m.reinserted == 1
+    assert len(ev) == 1 and ev[0].edge == target
+    assert "rp0" in m.tc.vehicle.getIDList()
+    m.close()
