@@ -11,8 +11,11 @@ Recipes (``[build] recipe``)
     ``[requests] snap_max_m``).
 ``"small_city"``
     The seeded stand-in of :mod:`.small_city` (net named by the ``.sumocfg``, requests
-    ``[requests] file``, ``[build] n_requests`` requests over ``[scenario] horizon_s``, seed
-    ``[scenario] seed``).
+    ``[requests] file``, ``[build] n_requests`` requests over the paper's 12 h
+    (:data:`~.small_city.DEMAND_SPAN_S`, independent of ``horizon_s``, so a shorter horizon
+    simulates the first part of the same demand). The city and its demand are fixed
+    (generator seed :data:`~.small_city.CITY_SEED`): ``[scenario] seed`` varies the runs, not
+    the city, so seed sweeps share one set of files.
 ``""`` (absent)
     Nothing to build.
 
@@ -36,7 +39,7 @@ from .common import default_data_root, read_stamp, say
 from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
 from .manhattan import build_manhattan_net, net_name
 from .nyc_taxi import import_inputs_hash, import_trips
-from .small_city import build_small_city
+from .small_city import CITY_SEED, DEMAND_SPAN_S, build_small_city
 
 RECIPES = ("manhattan", "small_city")
 
@@ -207,9 +210,9 @@ def _ensure_small_city(
     build_small_city(
         net_file,
         requests_file,
-        seed=int(_get(sidecar, "scenario", "seed", 1)),
+        seed=CITY_SEED,
         n_requests=int(_get(sidecar, "build", "n_requests", 311)),
-        horizon_s=float(_get(sidecar, "scenario", "horizon_s", 43_200)),
+        horizon_s=DEMAND_SPAN_S,
         force=force,
         progress=progress,
     )

@@ -39,6 +39,12 @@ from .scc import prune_net_to_scc
 #: Bump when the generator changes so cached files are rebuilt.
 BUILD_VERSION = 1
 
+#: Seed of the scenario's city and demand (fixed: the runs' own seed does not change the city).
+CITY_SEED = 1
+
+#: Time span of the generated demand (the paper's 12 hours), seconds.
+DEMAND_SPAN_S = 43_200.0
+
 #: Cluster centres as fractions of the bounding box, and origin shares.
 CLUSTERS = ((0.35, 0.35), (0.65, 0.65))
 CLUSTER_SHARE = (0.55, 0.45)

@@ -96,7 +96,14 @@ def test_small_city_recipe(tmp_path):
     cfg = _copy_scenario(tmp_path, "small-city")
     assert build_main([str(cfg), "--quiet"]) == 0
     gen = tmp_path / "networks" / "generated"
-    assert (gen / "small-city.net.xml").is_file() and (gen / "small-city.requests.csv").is_file()
+    req = gen / "small-city.requests.csv"
+    assert (gen / "small-city.net.xml").is_file() and req.is_file()
+    mtime = req.stat().st_mtime_ns
+    # another run seed or a shorter horizon uses the same city and demand
+    side = _sidecar(cfg)
+    side["scenario"].update(seed=7, horizon_s=3600)
+    ensure_built(side, cfg.parent, progress=False)
+    assert req.stat().st_mtime_ns == mtime
     assert build_main([str(tmp_path / "missing.sumocfg")]) == 2
 
 
