@@ -507,6 +507,7 @@ class Simulation:
             "adapter_errors": getattr(self.mover, "errors", 0),
             "teleports": getattr(self.mover, "teleports", 0),
             "vehicles_reinserted": getattr(self.mover, "reinserted", 0),
+            "collisions": getattr(self.mover, "collisions", 0),
             "router_fallbacks": getattr(self.mover, "router_fallbacks", 0),
             "simulated_until_s": getattr(self, "t_stop", self.t_end),
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,

@@ -26,7 +26,8 @@ Run directories are ``DIR/runs/<run_id>``; a run whose ``summary.json`` says
 ``complete: true`` and whose ``run.json`` holds the same overrides is skipped on restart.
 A failed run writes ``error.txt`` and gets ``status = failed`` and its ``error`` in the table;
 the others go on. The table ``DIR/sweep.parquet`` (+ ``sweep.csv``) has one row per run:
-``run_id, status, error, run_dir``, one column per axis, every summary KPI and every setting
+``run_id, status, ran`` (executed by this invocation), ``error, run_dir, worker_pid,
+task_s``, one column per axis, every summary KPI and every setting
 flattened as ``section.key``. ``DIR/sweep.json`` records the sweep itself.
 """
 
@@ -48,7 +49,7 @@ from typing import Any
 
 import pandas as pd
 
-from .grid import DAY, SEED_KEY, VARIANT, DayTemplate, Grid, RunSpec, Variant, resolve_key
+from .grid import ALIASES, DAY, SEED_KEY, VARIANT, DayTemplate, Grid, RunSpec, Variant, resolve_key
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -58,7 +59,7 @@ else:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 ZONE_RATES = ("gen_pf", "rej_pf", "gen_h")
-FIRST_COLUMNS = ("run_id", "status", "ran", "error", "run_dir")
+FIRST_COLUMNS = ("run_id", "status", "ran", "error", "run_dir", "worker_pid", "task_s")
 
 
 @dataclass
@@ -291,7 +292,8 @@ def build_table(out: Path, specs: list[RunSpec], status: dict[str, dict[str, Any
         summary = read_json(run_dir / "summary.json") or {}
         row: dict[str, Any] = {"run_id": spec.run_id, "status": st.get("status", "pending"),
                                "ran": bool(st.get("ran", False)), "error": st.get("error", ""),
-                               "run_dir": str(Path("runs") / spec.run_id)}
+                               "run_dir": str(Path("runs") / spec.run_id),
+                               "worker_pid": st.get("worker_pid"), "task_s": st.get("task_s")}
         if st.get("status") == "failed":
             summary = {}
         row.update(flatten_settings(summary.get("settings", {})) if summary else {})
@@ -422,7 +424,8 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
                     res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
                     err_file = out / "runs" / rid / "error.txt"
                     err_file.write_text(res["error"] + "\n")
-                status[rid] = {"status": res["status"], "ran": True, "error": res.get("error", "")}
+                status[rid] = {"status": res["status"], "ran": True, "error": res.get("error", ""),
+                               "worker_pid": res.get("pid"), "task_s": res.get("seconds")}
                 if res["status"] == "failed":
                     result.failed[rid] = res["error"]
                     bar.write(f"run {rid} failed: {res['error']}")
@@ -484,6 +487,14 @@ def load_sweep_file(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def _alias_override(text: str) -> str:
+    """``theta=2`` → ``anticipation.theta=2`` (aliases allowed in ``--set`` of a sweep)."""
+    key, sep, value = text.partition("=")
+    if sep and key.strip() in ALIASES:
+        return f"{ALIASES[key.strip()]}={value}"
+    return text
+
+
 def _toml(v: Any) -> str:
     from .grid import toml_value
 
@@ -501,7 +512,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a named bundle of settings (the 'variant' axis)")
     p.add_argument("--seeds", type=int, help="add scenario.seed = base seed + 0..N-1")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override for every run (as in the run command)")
+                   help="override for every run (as in the run command; aliases allowed)")
     p.add_argument("--day-start", default="", help="template of build.window_start for the day "
                    "axis, e.g. '{day} 13:00:00'")
     p.add_argument("--day-file", default="", help="template of requests.file for the day axis")
@@ -531,7 +542,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
     if scenario is None:
         msg = "no scenario: give SCENARIO.sumocfg or 'scenario' in the sweep file"
         raise ValueError(msg)
-    base = list(data.get("set", [])) + list(args.overrides)
+    base = [_alias_override(o) for o in list(data.get("set", [])) + list(args.overrides)]
     base_scn = load_scenario(scenario, base)
     grid = Grid(base=base)
     for name, values in (data.get("grid") or {}).items():

@@ -75,6 +75,7 @@ class SumoMover:
         self.time = 0.0
         self.errors = 0
         self.router_fallbacks = 0
+        self.collisions = 0
         self.teleports = 0
         self._ids: list[str] = []
         self._index: dict[str, int] = {}
@@ -216,6 +217,7 @@ class SumoMover:
             tc.simulationStep()
             self.time = tc.simulation.getTime()
             self.teleports += tc.simulation.getStartingTeleportNumber()
+            self.collisions += tc.simulation.getCollidingVehiclesNumber()
             for vid in tc.simulation.getArrivedIDList():
                 if vid in self._index:
                     self._reinsert(self._index[vid])

@@ -338,13 +338,15 @@ def _groups(s: pd.Series) -> np.ndarray:
 
 
 def infer_axes(df: pd.DataFrame, preferred: list[str] | None = None) -> list[str]:
-    """Columns that vary over the runs: the sweep's own axes first, then settings columns.
+    """Columns that vary over the runs: the sweep's own axes, the role columns, then settings.
 
     A column whose grouping equals that of an already chosen axis (``requests.file`` varying
     with ``day``) is left out; so are KPI columns (those without a dot, except ``day`` and
     ``variant``).
     """
+    roles = [c for r in ANTICIPATION_ROLES + ("seed",) for c in ROLE_COLUMNS[r]]
     cands = [c for c in (preferred or []) if c in df.columns]
+    cands += [c for c in roles if c in df.columns and c not in cands]
     cands += [c for c in df.columns if c not in cands and ("." in c or c in ("day", "variant"))
               and c not in NOT_AXES and not c.startswith("d_")]
     axes: list[str] = []

@@ -23,8 +23,8 @@ and returns a :class:`FigureResult`: the PNG written (``Img_IdleVSFinal.png`` fo
 Baseline and methods (``fig:RejInTime`` and the spatial figures): the baseline is the variant
 without anticipation (``technique = none``), else the runs with ``technique = none``, else
 Θ = 0, else Γ = 0; each method is a group of the remaining runs (by rate, node, variant...)
-at its best Θ/Γ (fewest rejections), Gen_B and Rej_PF only where present (the paper's two);
-at most four. In a generic sweep the baseline is the first value of the first axis.
+at its best Θ/Γ (fewest rejections), LN only and Gen_B and Rej_PF only where present (the
+paper's choices); at most four. In a generic sweep the baseline is the first value of the first axis.
 """
 
 from __future__ import annotations
@@ -385,6 +385,7 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
         raise Skip("no runs besides the baseline")
     params = [c for c in (th, ga) if c]
     method_cols = data.other_axes(*params, data.col("day"))
+    rest = _keep(rest, data.col("node"), ("ln",), notes)
     rest = _keep(rest, data.col("rate"), PAPER_RATES, notes)
     groups: list[tuple[float, Group]] = []
     for key, g in (rest.groupby(method_cols, dropna=False) if method_cols else [((), rest)]):
