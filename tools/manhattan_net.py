@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--day", choices=DAYS, default="week")
     p.add_argument("--hour", type=int, default=13)
     p.add_argument("--internal-links", action="store_true", help="build internal junction lanes")
-    p.add_argument("--junction-type", choices=JUNCTION_TYPES, default="unregulated")
+    p.add_argument("--junction-type", choices=JUNCTION_TYPES, default="priority")
     p.add_argument("--max-speed", type=float, default=25.0, help="speed cap in m/s (default 25)")
     p.add_argument("--lanes", type=int, default=1)
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")

@@ -16,9 +16,12 @@ Conversion
   ``max_speed_ms`` (default 25 m/s = 90 km/h; 153 edges at weekday 13:00). So SUMO's free-flow
   time ``length / speed`` equals the chosen hour's travel time on every other edge (up to the
   ``--precision 4`` rounding of length and speed, relative error < 2e-4).
-- Junction model: ``unregulated`` by default (no right of way, no traffic lights): the data's
-  travel times already contain junction delays, so SUMO adds none on top. ``priority`` is the
-  alternative (vehicles on minor links slow down for foes). ``--no-internal-links`` by default
+- Junction model: ``priority`` by default, all edges of equal priority, no traffic lights (the
+  data's travel times already contain signal delays). Vehicles yield to foes only when there
+  are some, so a lone vehicle drives the data's times (+1.2 % on 50 routes, see
+  docs/scenarios.md). ``unregulated`` (no right of way at all) is 0.2 points closer for a lone
+  vehicle but lets vehicles merging onto one lane from two approaches collide (20 collisions in
+  a 1,000-vehicle, 20-minute run; 0 with ``priority``). ``--no-internal-links`` by default
   (≈5x faster re-planning and simulation, see SPEC §8); ``internal_links=True`` builds the
   variant with internal lanes (file name suffix ``-internal``).
 - Turnarounds are built everywhere, also at geometry-like nodes
@@ -60,7 +63,7 @@ from .scc import largest_scc_mask, sumo_edge_scc
 BUILD_VERSION = 1
 
 DAYS = ("week", "sat", "sun")
-JUNCTION_TYPES = ("unregulated", "priority", "right_before_left")
+JUNCTION_TYPES = ("priority", "unregulated", "right_before_left")
 DATA_FOLDER = "manhattan-network-wallar"
 
 
@@ -326,7 +329,7 @@ def build_manhattan_net(
     hour: int = 13,
     *,
     internal_links: bool = False,
-    junction_type: str = "unregulated",
+    junction_type: str = "priority",
     max_speed_ms: float = 25.0,
     lanes: int = 1,
     force: bool = False,
@@ -346,7 +349,7 @@ def build_manhattan_net(
     internal_links
         Build internal junction lanes (default no, ``--no-internal-links``).
     junction_type
-        SUMO node type of every junction: ``unregulated`` (default), ``priority`` or
+        SUMO node type of every junction: ``priority`` (default), ``unregulated`` or
         ``right_before_left``.
     max_speed_ms
         Speed cap (m/s); travel times below ``length / max_speed_ms`` are raised to it.
