@@ -5,7 +5,7 @@ sumocfg and ``sumo.extra_args`` read from ``summary.json``, built by
 :meth:`~sumo_ridepool.movers.sumo_mover.SumoMover.command`) and applies every call of
 ``commands.jsonl`` at the simulation time it was logged with: step until the simulation time
 equals the call's time, apply it, and after the last call step to the run's end
-(``scenario.horizon_s + scenario.drain_s``). The dispatcher is not involved: the log alone
+(the summary's ``simulated_until_s``, else ``scenario.horizon_s + scenario.drain_s``). The dispatcher is not involved: the log alone
 reproduces the run, so a headless replay writes the same ``tripinfo.xml`` and ``stops.xml``
 (:func:`compare_outputs` checks that).
 
@@ -155,12 +155,18 @@ def read_commands(path: str | Path) -> list[Command]:
 
 
 def end_time(summary: dict[str, Any], commands: Sequence[Command]) -> float:
-    """Where the original run stopped: ``horizon_s + drain_s`` (or the last call if incomplete)."""
+    """Where the original run stopped.
+
+    ``simulated_until_s`` of the summary (a run stops early once every request is finished
+    after the horizon), else ``horizon_s + drain_s``; the last call's time for an incomplete run.
+    """
+    last = commands[-1].time if commands else 0.0
+    if not summary.get("complete", False):
+        return last
+    if summary.get("simulated_until_s") is not None:
+        return max(float(summary["simulated_until_s"]), last)
     sc = summary.get("settings", {}).get("scenario", {})
     t_end = float(sc.get("horizon_s", 0.0)) + float(sc.get("drain_s", 0.0))
-    last = commands[-1].time if commands else 0.0
-    if not summary.get("complete", False) or t_end <= 0:
-        return last
     return max(t_end, last)
 
 

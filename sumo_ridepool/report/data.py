@@ -132,8 +132,7 @@ class ReportData:
         Finished runs, one row each (settings flattened as ``section.key``, KPIs, ``run_dir``
         absolute).
     axes
-        Columns that vary over the finished runs (deduplicated: a column that is a relabelling
-        of an earlier one is dropped).
+        Columns that vary over the finished runs (see :func:`infer_axes`).
     n_rows, n_failed
         Rows of the sweep table and failed runs in it.
     options
@@ -340,11 +339,12 @@ def _groups(s: pd.Series) -> np.ndarray:
 def infer_axes(df: pd.DataFrame, preferred: list[str] | None = None) -> list[str]:
     """Columns that vary over the runs: the sweep's own axes, the role columns, then settings.
 
-    A column whose grouping equals that of an already chosen axis (``requests.file`` varying
-    with ``day``) is left out; so are KPI columns (those without a dot, except ``day`` and
+    A column that is a function of an already chosen axis (``requests.file`` of a ``day``, Θ
+    of a ``variant``) is left out; so are KPI columns (those without a dot, except ``day`` and
     ``variant``).
     """
-    roles = [c for r in ANTICIPATION_ROLES + ("seed",) for c in ROLE_COLUMNS[r]]
+    roles = [c for r in ("variant", "day", "technique", "rate", "node", "theta", "gamma", "seed")
+             for c in ROLE_COLUMNS[r]]
     cands = [c for c in (preferred or []) if c in df.columns]
     cands += [c for c in roles if c in df.columns and c not in cands]
     cands += [c for c in df.columns if c not in cands and ("." in c or c in ("day", "variant"))
@@ -355,7 +355,8 @@ def infer_axes(df: pd.DataFrame, preferred: list[str] | None = None) -> list[str
         if c in NOT_AXES or df[c].astype(str).nunique() < 2:
             continue
         g = _groups(df[c])
-        if any(len(set(zip(g, h))) == len(set(g)) == len(set(h)) for h in chosen):
+        # a function of an axis already chosen (requests.file of a day, theta of a variant)
+        if any(len(set(zip(h, g))) == len(set(h)) for h in chosen):
             continue
         axes.append(c)
         chosen.append(g)

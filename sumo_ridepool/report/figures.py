@@ -169,10 +169,13 @@ def _with_zero(treat: pd.DataFrame, base: pd.DataFrame, x: str, hue: list[str]) 
 
 
 def _style(hue: list[str], values: tuple) -> dict[str, Any]:
+    style: dict[str, Any] = {"linestyle": "-"}
     for c, v in zip(hue, values):
         if c == "anticipation.rate":
-            return {"linestyle": ":" if str(v).lower().startswith("rej") else "-"}
-    return {"linestyle": "-"}
+            style["linestyle"] = ":" if str(v).lower().startswith("rej") else "-"
+        if c in ("variant", "anticipation.technique") and str(v).lower() in ("baseline", "none"):
+            style["color"] = "black"  # the paper draws the baseline in black
+    return style
 
 
 def _kpi_lines(data: ReportData, df: pd.DataFrame, x: str, hue: list[str], metrics: list[str],

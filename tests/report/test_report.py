@@ -1,0 +1,172 @@
+"""``report``: every figure from a tiny sweep, and the paper's axes where a sweep has them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import pandas as pd
+import pytest
+
+from conftest import TINY  # the top-level tests/conftest.py
+from sumo_ridepool.batch.grid import Grid
+from sumo_ridepool.batch.sweep import SweepConfig, flatten_settings, kpis, run_sweep
+from sumo_ridepool.report import FIGURES, ReportOptions, make_report
+from sumo_ridepool.report import cli as report_cli
+from sumo_ridepool.report.figures import file_name
+
+OPTS = ReportOptions(t_max=30.0)  # several zones on the 5 x 5 grid (150 s would give one)
+LABELS = [lab for lab, _ in FIGURES]
+
+
+@pytest.fixture(scope="module")
+def sweep_dir(tiny_dir, tmp_path_factory) -> Path:
+    """A real tiny sweep: fleet.size 1, 2 x seeds 1, 2 (Python mover) on a LocalCluster."""
+    out = tmp_path_factory.mktemp("sweep")
+    g = Grid(base=TINY + ["scenario.mover=python"])
+    g.add_grid_text("fleet=1,2")
+    g.add_seeds(2, 1)
+    res = run_sweep(SweepConfig(tiny_dir / "default.sumocfg", out, g, workers=2, progress=False))
+    assert not res.failed
+    return out
+
+
+def _png_ok(path: Path) -> None:
+    assert path.is_file() and path.stat().st_size > 2000, path
+    img = mpimg.imread(path)
+    assert img.ndim == 3 and img.shape[0] > 100 and img.shape[1] > 100
+    assert img.std() > 0.01  # not blank
+
+
+def test_generic_sweep_writes_every_figure(sweep_dir, tmp_path):
+    rep = make_report(sweep_dir, tmp_path / "rep", OPTS)
+    assert [r.label for r in rep.figures] == LABELS
+    for r in rep.figures:
+        assert r.file is not None, f"{r.label}: {r.skipped}"
+        assert r.file.name == file_name(r.label)
+        _png_ok(r.file)
+    by = {r.label: r for r in rep.figures}
+    assert any("drawn against fleet.size" in n for n in by["Img:IdleVSFinal"].notes)
+    assert any("seeds" in n for n in by["Img:RejVHT10Days"].notes)
+    tab = pd.read_csv(tmp_path / "rep" / "tab_Mismatch.csv")
+    assert tab["method"].tolist() == ["baseline", "fleet=2"]
+    assert (tab["mean_Mz"] > 0).all() and (tab["zones"] > 1).all()
+    index = (tmp_path / "rep" / "index.md").read_text()
+    for lab in LABELS:
+        assert f"`{lab}`" in index and file_name(lab) in index
+    assert "tab:Mismatch" in index
+
+
+def test_strict_skips_substituted_axes(sweep_dir, tmp_path):
+    rep = make_report(sweep_dir, tmp_path / "rep", ReportOptions(t_max=30.0, strict=True),
+                      only=["Img:IdleVSFinal", "Img:RejVHT10Days", "Img:Mismatch"])
+    by = {r.label: r for r in rep.figures}
+    assert by["Img:IdleVSFinal"].file is None and "anticipation.theta" in by["Img:IdleVSFinal"].skipped
+    assert by["Img:RejVHT10Days"].file is None and "day" in by["Img:RejVHT10Days"].skipped
+    assert by["Img:Mismatch"].file is not None  # one panel of all runs
+
+
+def test_single_run_report(sweep_dir, tmp_path, capsys):
+    run_dir = sweep_dir / "runs" / "fleet-2_seed-1"
+    args = report_cli.argparse.Namespace(dir=run_dir, out=tmp_path / "rep", only=None,
+                                         strict=False, t_max=30.0, mismatch_window=None, dpi=80,
+                                         quiet=True)
+    assert report_cli.run(args) == 0
+    assert "2 figures written, 10 skipped" in capsys.readouterr().out
+    _png_ok(tmp_path / "rep" / "Img_Mismatch.png")
+    _png_ok(tmp_path / "rep" / "Img_PaperWalking.png")
+    index = (tmp_path / "rep" / "index.md").read_text()
+    assert "single run" in index
+
+
+# ---------------------------------------------------------------------- paper axes
+def _constructed(folder: Path, runs: list[Path], rows: list[dict]) -> Path:
+    """A sweep table over real tiny runs, with the given (anticipation) settings columns."""
+    out = []
+    for k, extra in enumerate(rows):
+        d = runs[k % len(runs)]
+        s = json.loads((d / "summary.json").read_text())
+        row = {**flatten_settings(s["settings"]), **kpis(s), "run_id": f"r{k}",
+               "status": "done", "run_dir": str(d), "fleet.size": 2, "scenario.seed": 1}
+        row.update(extra)
+        out.append(row)
+    folder.mkdir(parents=True)
+    pd.DataFrame(out).to_parquet(folder / "sweep.parquet")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def runs(sweep_dir) -> list[Path]:
+    return sorted((sweep_dir / "runs").iterdir())
+
+
+def test_rewards_sweep_uses_theta_rate_node(runs, tmp_path):
+    rows = [{"anticipation.technique": "rewards", "anticipation.theta": th,
+             "anticipation.rate": rate, "anticipation.node": node}
+            for th in (0, 2, 4) for rate in ("gen_b", "rej_b", "rej_pf") for node in ("ln", "in")]
+    d = _constructed(tmp_path / "rewards", runs, rows)
+    rep = make_report(d, None, OPTS)
+    by = {r.label: r for r in rep.figures}
+    idle = " ".join(by["Img:IdleVSFinal"].notes)
+    assert "x = anticipation.theta" in idle and "series = anticipation.node" in idle
+    assert "anticipation.rate restricted to gen_b" in idle
+    meth = " ".join(by["Img:7methods"].notes)
+    assert "series = anticipation.rate" in meth and "anticipation.node restricted to ln" in meth
+    assert "restricted to gen_b, rej_pf" in " ".join(by["Img:TWDetour"].notes)
+    for lab in ("Img:ResultsArtificial1", "Img:ResultsArtificial2"):
+        assert by[lab].file is None and "anticipation.gamma" in by[lab].skipped
+    for lab in ("Img:RejVHT10Days", "Img:TWDet10Days"):
+        assert by[lab].file is None and "day" in by[lab].skipped
+    rej = " ".join(by["fig:RejInTime"].notes)
+    assert "baseline: Θ = 0" in rej and "Gen_B" in rej and "Rej_PF" in rej and "Rej_B" not in rej
+    for lab in ("Img:IdleVSFinal", "Img:7methods", "Img:TWDetour", "fig:RejInTime",
+                "Img:WhereVeh", "Img:WhereRej", "Img:Mismatch", "Img:PaperWalking"):
+        _png_ok(by[lab].file)
+    tab = pd.read_csv(d / "report" / "tab_Mismatch.csv")
+    assert tab["method"].iloc[0] == "baseline" and len(tab) == 3
+
+
+def test_artificial_sweep_uses_gamma_and_baseline(runs, tmp_path):
+    rows = [{"anticipation.technique": "none", "scenario.seed": s} for s in (1, 2)]
+    rows += [{"anticipation.technique": "artificial", "anticipation.gamma": g,
+              "anticipation.rate": r, "scenario.seed": s}
+             for g in (0.0125, 0.025) for r in ("gen_b", "gen_pf") for s in (1, 2)]
+    d = _constructed(tmp_path / "artificial", runs, rows)
+    rep = make_report(d, tmp_path / "rep", OPTS)
+    by = {r.label: r for r in rep.figures}
+    for lab in ("Img:ResultsArtificial1", "Img:ResultsArtificial2"):
+        notes = " ".join(by[lab].notes)
+        assert "x = anticipation.gamma" in notes and "series = anticipation.rate" in notes
+        assert "baseline: 2 runs with none" in notes
+        _png_ok(by[lab].file)
+    assert by["Img:IdleVSFinal"].file is None and "theta" in by["Img:IdleVSFinal"].skipped
+    assert "baseline: technique = none" in " ".join(by["Img:WhereRej"].notes)
+
+
+def test_days_and_variants(runs, tmp_path):
+    variants = {"baseline": {"anticipation.technique": "none"},
+                "rewards": {"anticipation.technique": "rewards", "anticipation.theta": 6.0},
+                "artificial": {"anticipation.technique": "artificial", "anticipation.gamma": 0.0125}}
+    rows = [{"variant": v, "day": day, **s} for v, s in variants.items()
+            for day in ("2013-01-15", "2013-01-16", "2013-01-17")]
+    d = _constructed(tmp_path / "days", runs, rows)
+    rep = make_report(d, tmp_path / "rep", OPTS)
+    by = {r.label: r for r in rep.figures}
+    for lab in ("Img:RejVHT10Days", "Img:TWDet10Days"):
+        notes = " ".join(by[lab].notes)
+        assert "x = day" in notes and "methods = variant" in notes
+        _png_ok(by[lab].file)
+    rej = " ".join(by["fig:RejInTime"].notes)
+    assert "baseline: variant baseline" in rej and "rewards" in rej and "artificial" in rej
+    _png_ok(by["Img:WhereVeh"].file)
+
+
+def test_not_a_report_dir(tmp_path):
+    with pytest.raises(FileNotFoundError, match="neither"):
+        make_report(tmp_path)
+
+
+def test_unknown_figure(sweep_dir):
+    with pytest.raises(ValueError, match="unknown figure"):
+        make_report(sweep_dir, only=["Img:Nope"])
