@@ -91,3 +91,15 @@ def test_screenshot_under_xvfb(run_dir, tmp_path):
     assert img.shape[:2] == (400, 640) and img.std() > 0.01
     view = (tmp_path / "gui" / "view.xml").read_text()
     assert 'scheme name="sumo_ridepool"' in view and "vehicle_exaggeration" in view
+
+
+def test_gui_replay_through_traci_reproduces_the_run(run_dir, tmp_path):
+    """The sumo-gui (traci) replay applies the same calls: same stops and trips as the run."""
+    if not rp.xvfb_available():
+        pytest.skip("Xvfb is not installed (Debian: apt-get install -y xvfb); sumo-gui needs a display")
+    with rp.virtual_display((640, 400)) as display:
+        res = rp.replay(run_dir, tmp_path / "gui", gui=True, display=display, progress=False)
+    assert res.screenshot is None and not res.refused
+    assert "-g" in res.command_line and any("sumo-gui" in c for c in res.command_line)
+    assert rp.compare_outputs(run_dir, tmp_path / "gui")["stops_differ"] == 0
+    assert rp.compare_outputs(run_dir, tmp_path / "gui")["tripinfo_differ"] == 0
