@@ -26,7 +26,9 @@ Conversion
   variant with internal lanes (file name suffix ``-internal``).
 - Turnarounds are built everywhere, also at geometry-like nodes
   (``--no-turnarounds.geometry false``), because the data graph allows a U-turn at any node
-  where the reverse edge exists.
+  where the reverse edge exists. Turns netconvert still omits (one U-turn for the wallar graph)
+  are added by a second pass with an explicit ``.con.xml``: every in -> out edge pair at a node
+  is connected.
 - Only the largest strongly connected component is kept: first on the node graph of the data,
   then on SUMO's own edge-to-edge connections (iterated until stable). Dropped nodes and edges
   are listed in the build report ``<name>.build.json`` next to the net.
@@ -60,7 +62,7 @@ from .common import (
 from .scc import largest_scc_mask, sumo_edge_scc
 
 #: Bump when the conversion changes so cached nets are rebuilt.
-BUILD_VERSION = 1
+BUILD_VERSION = 2
 
 DAYS = ("week", "sat", "sun")
 JUNCTION_TYPES = ("priority", "unregulated", "right_before_left")
@@ -254,8 +256,42 @@ def _write_plain(
         fh.write("</edges>\n")
 
 
+def missing_turns(net_file: Path) -> list[tuple[str, str]]:
+    """``(in_edge, out_edge)`` pairs meeting at a node that SUMO did not connect."""
+    return [(a, b) for a, outs in _turns(net_file).items() for b, ok in outs.items() if not ok]
+
+
+def _turns(net_file: Path) -> dict[str, dict[str, bool]]:
+    """For every edge: each edge leaving its end node -> whether SUMO connects them."""
+    import sumolib
+
+    net = sumolib.net.readNet(str(net_file), withInternal=False)
+    turns: dict[str, dict[str, bool]] = {}
+    for e in net.getEdges(withInternal=False):
+        outs = {o.getID() for o in e.getOutgoing()}
+        turns[e.getID()] = {o.getID(): o.getID() in outs for o in e.getToNode().getOutgoing()}
+    return turns
+
+
+def write_connections(pairs: list[tuple[str, str]], con_file: Path) -> None:
+    """Plain ``.con.xml`` asking netconvert for the given edge-to-edge connections.
+
+    netconvert computes no further connections for an edge that has explicit ones, so pass
+    every wanted connection of such an edge, not only the missing ones.
+    """
+    with open(con_file, "w", encoding="utf-8") as fh:
+        fh.write("<connections>  <!-- turns netconvert omitted; the data graph allows them -->\n")
+        fh.writelines(f'    <connection from="{a}" to="{b}" fromLane="0" toLane="0"/>\n' for a, b in pairs)
+        fh.write("</connections>\n")
+
+
 def netconvert_args(
-    nod_file: Path, edg_file: Path, out_file: Path, *, internal_links: bool
+    nod_file: Path,
+    edg_file: Path,
+    out_file: Path,
+    *,
+    internal_links: bool,
+    con_file: Path | None = None,
 ) -> list[str]:
     """The netconvert command line of the conversion."""
     args = [
@@ -274,6 +310,8 @@ def netconvert_args(
         "--no-turnarounds.geometry",
         "false",
     ]
+    if con_file is not None:
+        args += ["--connection-files", str(con_file)]
     if not internal_links:
         args.append("--no-internal-links")
     return args
@@ -311,6 +349,32 @@ def _convert(
             log_file,
             what="netconvert",
         )
+        # every movement of the data graph should exist in SUMO: add the turns netconvert left
+        # out (e.g. a U-turn it judged impossible) with explicit connections
+        turns = _turns(tmp_net)
+        missing = [(a, b) for a, outs in turns.items() for b, ok in outs.items() if not ok]
+        if missing:
+            con_file = tmp_net.with_suffix(".con.xml")
+            say(
+                progress,
+                f"[manhattan] adding {len(missing)} turn(s) netconvert omitted: {missing[:5]}",
+            )
+            wanted = sorted({a for a, _ in missing})
+            write_connections([(a, b) for a in wanted for b in turns[a]], con_file)
+            try:
+                t_netconvert += run_tool(
+                    netconvert_args(
+                        nod_file,
+                        edg_file,
+                        tmp_net,
+                        internal_links=internal_links,
+                        con_file=con_file,
+                    ),
+                    log_file,
+                    what="netconvert (explicit connections)",
+                )
+            finally:
+                con_file.unlink(missing_ok=True)
         _, outside = sumo_edge_scc(tmp_net)
         if not outside:
             break

@@ -13,6 +13,7 @@ import pytest
 from sumo_ridepool.cities.manhattan import (
     build_manhattan_net,
     effective_times,
+    missing_turns,
     net_name,
     read_wallar_graph,
 )
@@ -43,6 +44,7 @@ def test_net_is_large_and_strongly_connected(manhattan_net):
     assert report["nodes_kept"] + len(report["dropped_nodes"]) == 4091
     assert report["edges_kept"] + len(report["dropped_edges"]) == 9452
     assert report["nodes_kept"] == len(net.getNodes())
+    assert missing_turns(manhattan_net) == []  # every movement of the data graph exists
 
 
 def test_free_flow_times_match_source(data, manhattan_net):
