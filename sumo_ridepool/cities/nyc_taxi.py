@@ -313,7 +313,7 @@ def check_geo_support(net: RoadNetwork, *, progress: bool = True) -> None:
         say(
             progress,
             "[taxi] warning: the Python package rtree is missing; sumolib snaps by "
-            "brute force (about 1000x slower); `pip install rtree`",
+            "brute force (every point against every edge, very slow); `pip install rtree`",
         )
 
 
