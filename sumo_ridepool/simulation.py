@@ -398,7 +398,7 @@ class Simulation:
                 n_rej = self._apply(snap, res)
                 self._epoch_row(k, t, snap, res, dt, n_rej)
                 bar.update(1)
-                bar.set_postfix(served=int((self.r_status == SERVED).sum()),
+                bar.set_postfix(t=f"{t:.0f}s", served=int((self.r_status == SERVED).sum()),
                                 rejected=self.cum_rejected, refresh=False)
                 if k % 10 == 0:
                     self.flush(complete=False)

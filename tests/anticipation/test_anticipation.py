@@ -92,17 +92,22 @@ def test_reward_changes_route_order():
 
 
 def test_reward_changes_vehicle_chosen():
-    """A vehicle idling in a hot spot is kept there: the request goes to the other one."""
+    """c_A = c - Θ·R(LN): a busy vehicle whose route ends in the hot spot (node 0) takes the
+    request, although an idle vehicle next to it is cheaper (its route would end at node 4)."""
     net = line()
-    near = VehicleState(0, 3, fwd(1), 0.0, True, 2)  # at node 2 (hot)
-    far = VehicleState(1, 3, fwd(5), 0.0, True, 6)   # at node 6
+    onboard = req(net, 0, 0, 2 * 5 + 1, 1)  # on board of A, to node 0 (edge b0)
+    busy = VehicleState(0, 3, 2 * 5 + 1, 0.0, True, 5, onboard=(0,),
+                        stops=(Stop(0, D, 1),), load=1)  # A at node 5, heading to node 0
+    idle = VehicleState(1, 3, fwd(1), 0.0, True, 2)      # B at node 2
     r = req(net, 1, 50, fwd(2), fwd(3))  # node 3 -> node 4
-    snap = Snapshot(60.0, [near, far], {1: r}, new=[1])
+    snap = Snapshot(60.0, [busy, idle], {0: onboard, 1: r}, new=[1], pickup_time={0: 10.0})
     base = RTVDispatcher(_ctx(net, rebalance=False)).dispatch(snap)
-    assert list(base.routes) == [0]
-    antic = _anticipation(net, _ctx(net), [2] * 10, theta=2.0, node="ln")
+    assert 1 in {s.request for s in base.routes.get(1, ())}
+    antic = _anticipation(net, _ctx(net), [0] * 10, theta=2.0, node="ln")
     res = RTVDispatcher(_ctx(net, rebalance=False), hooks=antic).dispatch(snap)
-    assert list(res.routes) == [1]
+    route = res.routes[0]
+    assert {s.request for s in route} == {0, 1} and 1 not in res.routes
+    assert net.edge_to[route[-1].edge] == 0
 
 
 def test_origins_follow_the_rate_and_destinations_the_mean():

@@ -46,11 +46,13 @@ The dispatcher takes its hooks from ``RTVDispatcher(ctx, hooks=...)`` or, when t
 
 How the adjustment enters
     For a vehicle ``v`` and a trip ``T`` with route ``pi``, the ILP cost is
-    ``[F(pi) + a(pi)] - [F(pi_base) + a(pi_base)]`` where ``pi_base`` is the vehicle's plan
-    restricted to its on-board requests and fixed next pickup (the "empty trip", cost 0) and
-    ``a`` the adjustment. So the adjustment drives both the choice of ``pi`` within
-    ``(v, T)`` (argmin of ``F + a``) and the ILP. A vehicle's current plan, always offered
-    as a choice, gets ``F(pi_v) + a(pi_v)`` likewise.
+    ``F(pi) + a(pi) - F(pi_base)`` where ``pi_base`` is the vehicle's plan restricted to its
+    on-board requests and fixed next pickup (the "empty trip", cost 0 and no adjustment) and
+    ``a`` the adjustment: the paper's ``c_A(v, T, pi) = c(v, T, pi) - Theta R(v, T, pi)``
+    (Eq. ``Eq:C_A``) with ``c`` of Eq. 6; a vehicle left without a trip gets no reward. So
+    the adjustment drives both the choice of ``pi`` within ``(v, T)`` (argmin of ``F + a``)
+    and the ILP. A vehicle's current plan, always offered as a choice, is a trip like any
+    other: ``F(pi_v) + a(pi_v) - F(pi_base)``.
 """
 
 from __future__ import annotations

@@ -130,13 +130,14 @@ class Router:
         self.seconds = 0.0
         self.n_tasks = 0
         self.n_routes_enumerated = 0
-        # reference costs: the empty trip (pi_base) and the current plan, both F + a
+        # reference costs: the empty trip (pi_base: F only, as the paper's c_A = c - Theta R
+        # rewards the routes of assigned trips and an unassigned vehicle gets none) and the
+        # current plan (F + a: it is a trip like any other)
         nv = ep.n_vehicles
         self.base_tot = np.array(ep.f_base, dtype=np.float64)
         self.cur_tot = np.array(ep.f_cur, dtype=np.float64)
         if self._adj_mode or self.adjust is not None:
             for v in range(nv):
-                self.base_tot[v] += self.plan_adjust(v, ep.base_free[v])
                 if math.isfinite(self.cur_tot[v]):
                     self.cur_tot[v] += self.plan_adjust(v, ep.cur_free[v])
 
