@@ -65,7 +65,7 @@ def prepare(scn: Scenario, progress: bool = True) -> None:
         except ImportError as exc:  # pragma: no cover - cities ship with the package
             msg = f"{scn.sidecar}: build.recipe {recipe!r} needs sumo_ridepool.cities ({exc})"
             raise ValueError(msg) from exc
-        ensure_built(scn.settings, scn.sidecar.parent, progress=progress)
+        ensure_built(scn.settings, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg)
     check_files(scn)
 
 
