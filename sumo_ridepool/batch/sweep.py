@@ -8,14 +8,17 @@ axes, aliases, variants and the day axis), or ``--file sweep.toml`` holding the 
 Execution
 ---------
 - Default: a Dask ``LocalCluster`` with ``processes=True``, ``threads_per_worker=1`` and
-  ``--workers`` processes (default 2). libsumo holds one simulation per process, so a worker
-  runs one simulation at a time; every run closes SUMO when it ends (also when it fails), and
-  consecutive runs in one worker process are independent (checked by the tests). A worker
-  that crashes (e.g. a segfault in SUMO) fails its run only: the cluster does not retry it.
-- ``--scheduler ADDRESS``: an existing cluster. Its workers may run several threads, so by
-  default each run is then a fresh ``python -m sumo_ridepool`` subprocess inside the task
-  (``--isolate process``; also available on the local cluster). The workers must see the same
-  file system paths and have this package installed.
+  ``--workers`` processes (default 2), or ``--scheduler ADDRESS`` for an existing cluster (its
+  workers must see the same paths and have this package installed).
+- Each task runs its simulation in a fresh ``python -m sumo_ridepool`` subprocess
+  (``--isolate process``, the default): libsumo holds one simulation per process, a crash
+  (e.g. a segfault in SUMO) fails that run only, and no process-wide state can leak from one
+  run into the next (one did: a zones ILP solved in a process left every later RTV ILP of that
+  process without a solution). ``--isolate worker`` runs the simulation in the worker process
+  itself, one at a time (``threads_per_worker=1``; SUMO is closed after each run; two
+  consecutive libsumo runs in one worker are independent, checked by the tests); it saves the
+  ≈3 s start-up of a subprocess, which only matters for tiny runs. The local cluster does not
+  retry a task whose worker died.
 
 Before anything is submitted every run's settings are validated in this process, and each
 distinct scenario build (network, request table, travel-time matrix and zone caches) is made
@@ -79,8 +82,9 @@ class SweepConfig:
     scheduler
         Address of an existing Dask scheduler (``None``: local cluster).
     isolate
-        ``auto`` (in the worker on the local cluster, a subprocess per run on an external
-        one), ``worker`` or ``process``.
+        ``process`` (default: every run is a fresh ``python -m sumo_ridepool`` subprocess
+        inside its task) or ``worker`` (the run executes in the worker process;
+        faster for tiny runs, only on workers with one thread).
     progress
         Show a progress bar.
     """
@@ -90,16 +94,14 @@ class SweepConfig:
     grid: Grid
     workers: int = 2
     scheduler: str | None = None
-    isolate: str = "auto"
+    isolate: str = "process"
     progress: bool = True
 
     def isolation(self) -> str:
         """The isolation actually used."""
-        if self.isolate not in ("auto", "worker", "process"):
-            msg = f"isolate must be auto, worker or process, got {self.isolate!r}"
+        if self.isolate not in ("worker", "process"):
+            msg = f"isolate must be process or worker, got {self.isolate!r}"
             raise ValueError(msg)
-        if self.isolate == "auto":
-            return "process" if self.scheduler else "worker"
         return self.isolate
 
 
@@ -239,6 +241,7 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
 
     errors: dict[str, str] = {}
     built: dict[str, str] = {}
+    nets: dict[str, Any] = {}
     zones_done: set[tuple[str, tuple[float, float]]] = set()
     for spec in specs:
         try:
@@ -251,23 +254,24 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
             try:
                 prepare(scn, progress=progress)
                 nc = scn.settings["network"]
-                net = load_network(scn.net_file, vclass=nc["vclass"], time_factor=nc["time_factor"],
-                                   edge_penalty_s=nc["edge_penalty_s"])
+                nets[key] = load_network(scn.net_file, vclass=nc["vclass"],
+                                         time_factor=nc["time_factor"],
+                                         edge_penalty_s=nc["edge_penalty_s"])
                 built[key] = ""
             except Exception as exc:
                 built[key] = f"{type(exc).__name__}: {exc}"
-                net = None
-            zk = _zone_key(scn.settings)
-            if net is not None and zk is not None and (key, zk) not in zones_done:
-                from ..rates.zones import compute_zones
-
-                try:
-                    compute_zones(net, t_max=zk[0], time_limit=zk[1])
-                except Exception as exc:  # the run itself will report it
-                    log.warning("zones for %s could not be precomputed: %s", spec.run_id, exc)
-                zones_done.add((key, zk))
         if built[key]:
             errors[spec.run_id] = f"build failed: {built[key]}"
+            continue
+        zk = _zone_key(scn.settings)
+        if zk is not None and (key, zk) not in zones_done:
+            from ..rates.zones import compute_zones
+
+            try:  # cached on disk: the runs read it instead of solving the ILP themselves
+                compute_zones(nets[key], t_max=zk[0], time_limit=zk[1])
+            except Exception as exc:  # the run itself will report it
+                log.warning("zones for %s could not be precomputed: %s", spec.run_id, exc)
+            zones_done.add((key, zk))
     return errors
 
 
@@ -518,8 +522,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--day-file", default="", help="template of requests.file for the day axis")
     p.add_argument("--workers", type=int, help="local worker processes (default 2)")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    p.add_argument("--isolate", choices=("auto", "worker", "process"),
-                   help="run in the worker process or in a subprocess per run (default auto)")
+    p.add_argument("--isolate", choices=("process", "worker"),
+                   help="a fresh subprocess per run (process, the default) or the run inside "
+                   "the worker process (worker)")
     p.add_argument("--out", type=Path, help="sweep directory (default sweeps/<scenario>-<time>)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -566,7 +571,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
         f"{base_scn.name}-{datetime.now():%Y%m%d-%H%M%S}")
     workers = args.workers or int(data.get("workers", 2))
     scheduler = args.scheduler or data.get("scheduler") or None
-    isolate = args.isolate or data.get("isolate", "auto")
+    isolate = args.isolate or data.get("isolate", "process")
     return SweepConfig(Path(scenario), Path(out), grid, workers=workers, scheduler=scheduler,
                        isolate=isolate, progress=not args.quiet)
 

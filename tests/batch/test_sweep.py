@@ -25,7 +25,9 @@ def _cfg(tiny_dir, out, axes, base=PY, **kw):
 
 
 def test_2x2_sweep_table_and_restart(tiny_dir, tmp_path):
+    """Default execution: LocalCluster, 2 workers, a fresh subprocess per run."""
     cfg = _cfg(tiny_dir, tmp_path / "sw", ["fleet=1,2", "seed=1,2"], workers=2)
+    assert cfg.isolation() == "process"
     res = run_sweep(cfg)
     assert sorted(res.ran) == sorted(r.run_id for r in cfg.grid.runs()) and not res.failed
     t = pd.read_parquet(tmp_path / "sw" / "sweep.parquet")
@@ -37,6 +39,7 @@ def test_2x2_sweep_table_and_restart(tiny_dir, tmp_path):
     assert len(pd.read_csv(tmp_path / "sw" / "sweep.csv")) == 4
     for d in t["run_dir"]:
         assert json.loads((tmp_path / "sw" / d / "summary.json").read_text())["complete"] is True
+        assert (tmp_path / "sw" / d / "run.log").is_file()  # the subprocess's output
     assert json.loads((tmp_path / "sw" / "sweep.json").read_text())["axes"] == ["fleet.size", "scenario.seed"]
     stamp = {d: (tmp_path / "sw" / d / "summary.json").stat().st_mtime_ns for d in t["run_dir"]}
 
@@ -50,7 +53,8 @@ def test_2x2_sweep_table_and_restart(tiny_dir, tmp_path):
 
 def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
     # fleet.size=0 is invalid (caught before submission); dispatcher 'bogus' fails in the worker
-    cfg = _cfg(tiny_dir, tmp_path / "sw", ["fleet=2,0", "dispatcher=greedy,bogus"], workers=2)
+    cfg = _cfg(tiny_dir, tmp_path / "sw", ["fleet=2,0", "dispatcher=greedy,bogus"], workers=2,
+               isolate="worker")
     res = run_sweep(cfg)
     t = pd.read_parquet(tmp_path / "sw" / "sweep.parquet").set_index("run_id")
     assert len(t) == 4
@@ -74,7 +78,8 @@ def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
 
 def test_two_libsumo_runs_in_one_worker_process(tiny_dir, tmp_path):
     """One worker, SUMO mover: consecutive simulations in one process are independent."""
-    cfg = _cfg(tiny_dir, tmp_path / "sw", ["scenario.name=a,b"], base=TINY, workers=1)
+    cfg = _cfg(tiny_dir, tmp_path / "sw", ["scenario.name=a,b"], base=TINY, workers=1,
+               isolate="worker")
     res = run_sweep(cfg)
     assert not res.failed
     t = pd.read_parquet(tmp_path / "sw" / "sweep.parquet")
@@ -85,15 +90,6 @@ def test_two_libsumo_runs_in_one_worker_process(tiny_dir, tmp_path):
         assert a[k] == b[k], k
     sa, sb = ((tmp_path / "sw" / d / "stops.xml").read_text().split("-->", 1)[1] for d in t["run_dir"])
     assert sa.replace("/a/", "/b/") == sb.replace("/a/", "/b/") or sa.count("<stopinfo") == sb.count("<stopinfo")
-
-
-def test_process_isolation(tiny_dir, tmp_path):
-    cfg = _cfg(tiny_dir, tmp_path / "sw", ["fleet=2"], workers=1, isolate="process")
-    res = run_sweep(cfg)
-    assert not res.failed and len(res.ran) == 1
-    run_dir = tmp_path / "sw" / "runs" / "fleet-2"
-    assert json.loads((run_dir / "summary.json").read_text())["complete"] is True
-    assert (run_dir / "run.log").is_file()
 
 
 def test_execute_run_never_raises(tiny_dir, tmp_path):

@@ -27,7 +27,8 @@ def sweep_dir(tiny_dir, tmp_path_factory) -> Path:
     g = Grid(base=TINY + ["scenario.mover=python"])
     g.add_grid_text("fleet=1,2")
     g.add_seeds(2, 1)
-    res = run_sweep(SweepConfig(tiny_dir / "default.sumocfg", out, g, workers=2, progress=False))
+    res = run_sweep(SweepConfig(tiny_dir / "default.sumocfg", out, g, workers=2, progress=False,
+                                isolate="worker"))
     assert not res.failed
     return out
 
