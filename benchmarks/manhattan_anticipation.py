@@ -2,7 +2,7 @@
 
 Runs (each its own process, ``--workers`` at a time): baseline; rewards Gen_B LN with
 Θ ∈ {2, 4, 6}; rewards Rej_PF LN with Θ ∈ {1, 2}; artificial Gen_B with Γ ∈ {1/80, 1/60,
-1/40}; both together (Gen_B, Θ = 4, Γ = 1/60). Prints a Markdown table of rejection rate,
+1/40}; both together (Gen_B, Θ = 4, Γ = 1/60); and Γ ∈ {0.25, 0.5} beyond the paper's range. Prints a Markdown table of rejection rate,
 mean wait, mean detour, VHT, users' cost and wall time and writes it to ``OUT/table.md``.
 
 Usage::
@@ -33,6 +33,11 @@ RUNS = {
     "artificial gen_b Γ=1/60": ["anticipation.technique=artificial", "anticipation.gamma=0.016666667"],
     "artificial gen_b Γ=1/40": ["anticipation.technique=artificial", "anticipation.gamma=0.025"],
     "both gen_b Θ=4 Γ=1/60": ["anticipation.technique=both", "anticipation.theta=4.0", "anticipation.gamma=0.016666667"],
+    # beyond the paper's Γ: with Eq. 6 costs an artificial request is only worth serving when
+    # Γ·p_KO exceeds p_O × (drive + its direct time), i.e. Γ of a few tenths here
+    "artificial gen_b Γ=0.25": ["anticipation.technique=artificial", "anticipation.gamma=0.25"],
+    "artificial gen_b Γ=0.5": ["anticipation.technique=artificial", "anticipation.gamma=0.5"],
+    "both gen_b Θ=4 Γ=0.5": ["anticipation.technique=both", "anticipation.theta=4.0", "anticipation.gamma=0.5"],
 }
 
 
@@ -49,7 +54,16 @@ def run_one(name: str, sets: list[str], out: Path, extra: list[str]) -> dict:
     s = json.loads((d / "summary.json").read_text())
     return {"run": name, **{k: s[k] for k in ("requests", "served", "rejected", "rejection_rate",
                                               "mean_wait_s", "mean_detour_s", "vht_h", "users_cost",
-                                              "wall_s", "dispatch_s")}}
+                                              "wall_s", "dispatch_s")},
+            "artificial_assigned": _artificial_assigned(d)}
+
+
+def _artificial_assigned(d: Path) -> int:
+    import pandas as pd
+
+    ep = pd.read_parquet(d / "epochs.parquet")
+    col = "d_n_artificial_assigned"
+    return int(ep[col].astype(float).sum()) if col in ep.columns else 0
 
 
 def main() -> None:
@@ -61,15 +75,16 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     with ThreadPoolExecutor(args.workers) as pool:
         rows = list(pool.map(lambda kv: run_one(kv[0], kv[1], args.out, args.extra), RUNS.items()))
-    head = "| run | rejection % | mean wait s | mean detour s | VHT h | users' cost $ | wall s | dispatch s |"
-    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    head = ("| run | rejection % | mean wait s | mean detour s | VHT h | users' cost $ | wall s |"
+            " dispatch s | artificial assigned |")
+    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "error" in r:
             lines.append(f"| {r['run']} | failed: {r['error']} |||||||")
             continue
         lines.append(f"| {r['run']} | {100 * r['rejection_rate']:.2f} | {r['mean_wait_s']:.1f} | "
                      f"{r['mean_detour_s']:.1f} | {r['vht_h']:.1f} | {r['users_cost']:.3f} | "
-                     f"{r['wall_s']:.0f} | {r['dispatch_s']:.0f} |")
+                     f"{r['wall_s']:.0f} | {r['dispatch_s']:.0f} | {r['artificial_assigned']} |")
     table = "\n".join(lines)
     (args.out / "table.md").write_text(table + "\n")
     (args.out / "table.json").write_text(json.dumps(rows, indent=2))
