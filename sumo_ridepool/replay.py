@@ -4,10 +4,10 @@
 sumocfg and ``sumo.extra_args`` read from ``summary.json``, built by
 :meth:`~sumo_ridepool.movers.sumo_mover.SumoMover.command`) and applies every call of
 ``commands.jsonl`` at the simulation time it was logged with: step until the simulation time
-equals the call's time, apply it, and after the last call step to the run's end
-(the summary's ``simulated_until_s``, else ``scenario.horizon_s + scenario.drain_s``). The dispatcher is not involved: the log alone
-reproduces the run, so a headless replay writes the same ``tripinfo.xml`` and ``stops.xml``
-(:func:`compare_outputs` checks that).
+equals the call's time, apply it, and after the last call step to the run's end (the summary's
+``simulated_until_s``, else ``scenario.horizon_s + scenario.drain_s``). The dispatcher is not
+involved: the log alone reproduces the run, so a headless replay writes the same
+``tripinfo.xml`` and ``stops.xml`` (:func:`compare_outputs` checks that).
 
 Modes
 -----
@@ -15,7 +15,8 @@ Modes
   idle grey, to pickup yellow, occupied blue, repositioning magenta), waiting requests as POIs
   when the run had ``sumo.draw_requests = true``. A view settings file with a named scheme
   (``sumo_ridepool``: colour by the given vehicle colour, ``vehicle_exaggeration`` on a constant
-  on-screen size so a fleet is visible at any zoom) is written next to the outputs and passed with ``-g``.
+  on-screen size so a fleet is visible at any zoom) is written next to the outputs and passed
+  with ``-g``.
 - ``--headless``: libsumo (plain ``sumo``), outputs into ``--out``.
 - ``--screenshot FILE --at T``: sumo-gui under Xvfb (started on a free display with
   ``-displayfd``), ``gui.screenshot`` at time ``T``, then exit. Needs the ``Xvfb`` binary
@@ -33,10 +34,11 @@ import shutil
 import subprocess
 import time
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any
 
 log = logging.getLogger(__name__)
 
@@ -44,8 +46,13 @@ VIEW_ID = "View #0"
 SCHEME = "sumo_ridepool"
 
 # (domain, method) -> positions of arguments that are colours (JSON lists -> tuples)
-_COLOR_ARGS = {("vehicle", "setColor"): (1,), ("poi", "add"): (3,), ("poi", "setColor"): (1,),
-               ("vehicletype", "setColor"): (1,), ("polygon", "add"): (2,)}
+_COLOR_ARGS = {
+    ("vehicle", "setColor"): (1,),
+    ("poi", "add"): (3,),
+    ("poi", "setColor"): (1,),
+    ("vehicletype", "setColor"): (1,),
+    ("polygon", "add"): (2,),
+}
 
 
 @dataclass(frozen=True)
@@ -183,9 +190,20 @@ def sumo_command(summary: dict[str, Any], out_dir: Path, *, gui: bool) -> list[s
         msg = f"the run's SUMO configuration {sumocfg!r} does not exist any more"
         raise FileNotFoundError(msg)
     extra = list(summary.get("settings", {}).get("sumo", {}).get("extra_args", []))
-    mover = SumoMover(None, Path(sumocfg), out_dir, gui=gui, extra_args=extra,  # type: ignore[arg-type]
-                      log_commands=False)
+    mover = SumoMover(
+        None,
+        Path(sumocfg),
+        out_dir,
+        gui=gui,
+        extra_args=extra,  # type: ignore[arg-type]
+        log_commands=False,
+    )
     return mover.command()
+
+
+def default_exaggeration(fleet: int) -> float:
+    """Vehicle size in the view: 1 up to 64 vehicles, smaller for a big fleet (0.4 from 400)."""
+    return float(min(1.0, max(0.4, 8.0 / math.sqrt(max(fleet, 1)))))
 
 
 def write_view_settings(path: Path, *, exaggeration: float = 1.0, delay_ms: float = 0.0) -> Path:
@@ -230,12 +248,27 @@ def virtual_display(size: tuple[int, int] = (1280, 800), timeout_s: float = 20.0
     """
     binary = shutil.which("Xvfb")
     if binary is None:
-        msg = "Xvfb is not installed (Debian: apt-get install -y xvfb); it is needed for headless screenshots"
+        msg = (
+            "Xvfb is not installed (Debian: apt-get install -y xvfb); "
+            "it is needed for headless screenshots"
+        )
         raise RuntimeError(msg)
     r, w = os.pipe()
     proc = subprocess.Popen(
-        [binary, "-displayfd", str(w), "-screen", "0", f"{size[0]}x{size[1]}x24", "-nolisten", "tcp"],
-        pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        [
+            binary,
+            "-displayfd",
+            str(w),
+            "-screen",
+            "0",
+            f"{size[0]}x{size[1]}x24",
+            "-nolisten",
+            "tcp",
+        ],
+        pass_fds=(w,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     os.close(w)
     try:
         deadline = time.monotonic() + timeout_s
@@ -289,8 +322,14 @@ def _args(cmd: Command) -> list[Any]:
     return args
 
 
-def _drive(tc: Any, commands: Sequence[Command], t_stop: float, result: ReplayResult,
-           progress: bool, start_index: int = 0) -> int:
+def _drive(
+    tc: Any,
+    commands: Sequence[Command],
+    t_stop: float,
+    result: ReplayResult,
+    progress: bool,
+    start_index: int = 0,
+) -> int:
     """Apply ``commands[start_index:]`` with time <= ``t_stop`` and step to ``t_stop``.
 
     Returns the index of the first command not applied.
@@ -337,7 +376,7 @@ def replay(
     at: float | None = None,
     display: str | None = None,
     window_size: tuple[int, int] = (1280, 800),
-    exaggeration: float = 1.0,
+    exaggeration: float | None = None,
     delay_ms: float = 0.0,
     progress: bool = True,
 ) -> ReplayResult:
@@ -359,7 +398,8 @@ def replay(
     window_size
         sumo-gui window size (pixels) for screenshots.
     exaggeration
-        Vehicle (and POI) exaggeration of the view scheme, on top of a constant on-screen size.
+        Vehicle (and POI) exaggeration of the view scheme, on top of a constant on-screen size
+        (default :func:`default_exaggeration` of the fleet size).
     delay_ms
         sumo-gui delay per step (interactive replay).
     progress
@@ -396,26 +436,67 @@ def replay(
             raise ValueError(msg)
     cmd = sumo_command(summary, out, gui=gui)
     if gui:
-        view = write_view_settings(out / "view.xml", exaggeration=exaggeration,
-                                   delay_ms=delay_ms)
+        if exaggeration is None:
+            exaggeration = default_exaggeration(int(summary.get("fleet", 0) or 0))
+        view = write_view_settings(out / "view.xml", exaggeration=exaggeration, delay_ms=delay_ms)
         cmd += ["-g", str(view)]
         if screenshot is not None:
             cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
     result = ReplayResult(out_dir=out, command_line=cmd)
     if gui and screenshot is not None and display is None:
         with virtual_display(window_size) as disp:
-            _run(cmd, commands, t_end, result, gui=True, screenshot=screenshot, at=at,
-                 display=disp, window_size=window_size, progress=progress)
+            _run(
+                cmd,
+                commands,
+                t_end,
+                result,
+                gui=True,
+                screenshot=screenshot,
+                at=at,
+                display=disp,
+                window_size=window_size,
+                progress=progress,
+            )
     else:
-        _run(cmd, commands, t_end, result, gui=gui, screenshot=screenshot, at=at,
-             display=display, window_size=window_size, progress=progress)
+        _run(
+            cmd,
+            commands,
+            t_end,
+            result,
+            gui=gui,
+            screenshot=screenshot,
+            at=at,
+            display=display,
+            window_size=window_size,
+            progress=progress,
+        )
     result.wall_s = time.perf_counter() - t0
     return result
 
 
-def _run(cmd: list[str], commands: Sequence[Command], t_end: float, result: ReplayResult, *,
-         gui: bool, screenshot: str | Path | None, at: float | None, display: str | None,
-         window_size: tuple[int, int], progress: bool) -> None:
+def _fit_view(tc: Any) -> None:
+    """Show the whole network (sumo-gui's initial zoom can cut a tall network)."""
+    try:
+        (x0, y0), (x1, y1) = tc.simulation.getNetBoundary()
+        pad = 0.02 * max(x1 - x0, y1 - y0)
+        tc.gui.setBoundary(VIEW_ID, x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+    except tc.TraCIException as exc:
+        log.warning("could not fit the view to the network (%s)", exc)
+
+
+def _run(
+    cmd: list[str],
+    commands: Sequence[Command],
+    t_end: float,
+    result: ReplayResult,
+    *,
+    gui: bool,
+    screenshot: str | Path | None,
+    at: float | None,
+    display: str | None,
+    window_size: tuple[int, int],
+    progress: bool,
+) -> None:
     if gui:
         import traci as tc
     else:
@@ -427,6 +508,8 @@ def _run(cmd: list[str], commands: Sequence[Command], t_end: float, result: Repl
             msg = f"SUMO failed to start ({exc}); command: {' '.join(cmd)}"
             raise RuntimeError(msg) from exc
     try:
+        if gui:
+            _fit_view(tc)
         if screenshot is not None:
             shot = Path(screenshot).resolve()
             shot.parent.mkdir(parents=True, exist_ok=True)
@@ -444,12 +527,13 @@ def _run(cmd: list[str], commands: Sequence[Command], t_end: float, result: Repl
     finally:
         try:
             tc.close()
-        except Exception as exc:  # already closed (e.g. the GUI window was closed)
+        except Exception as exc:  # noqa: BLE001 - already closed (e.g. the GUI window was closed)
             log.warning("closing SUMO: %s", exc)
     if result.screenshot is not None:
         deadline = time.monotonic() + 10.0
-        while time.monotonic() < deadline and not (result.screenshot.is_file()
-                                                   and result.screenshot.stat().st_size > 0):
+        while time.monotonic() < deadline and not (
+            result.screenshot.is_file() and result.screenshot.stat().st_size > 0
+        ):
             time.sleep(0.1)
         if not result.screenshot.is_file():
             msg = f"sumo-gui did not write the screenshot {result.screenshot}"
@@ -492,18 +576,35 @@ def compare_outputs(a: str | Path, b: str | Path) -> dict[str, int]:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``python -m sumo_ridepool replay``."""
     p.add_argument("run_dir", type=Path, help="run directory (summary.json + commands.jsonl)")
-    p.add_argument("--headless", action="store_true",
-                   help="replay with libsumo (no GUI); writes tripinfo/stops into --out and "
-                   "compares them with the run's")
-    p.add_argument("--screenshot", type=Path, metavar="FILE",
-                   help="write a PNG of sumo-gui (under Xvfb) and exit")
-    p.add_argument("--at", type=float, metavar="T", help="simulation time of the screenshot "
-                   "(default: the end of the run)")
-    p.add_argument("--out", type=Path, help="folder of the replay's outputs (default RUN_DIR/replay)")
+    p.add_argument(
+        "--headless",
+        action="store_true",
+        help="replay with libsumo (no GUI); writes tripinfo/stops into --out and "
+        "compares them with the run's",
+    )
+    p.add_argument(
+        "--screenshot",
+        type=Path,
+        metavar="FILE",
+        help="write a PNG of sumo-gui (under Xvfb) and exit",
+    )
+    p.add_argument(
+        "--at",
+        type=float,
+        metavar="T",
+        help="simulation time of the screenshot (default: the end of the run)",
+    )
+    p.add_argument(
+        "--out", type=Path, help="folder of the replay's outputs (default RUN_DIR/replay)"
+    )
     p.add_argument("--display", help="use this X display for --screenshot instead of Xvfb")
     p.add_argument("--window-size", default="1280,800", help="screenshot size W,H (pixels)")
-    p.add_argument("--exaggeration", type=float, default=1.0,
-                   help="vehicle/POI size in the view (constant on-screen size times this)")
+    p.add_argument(
+        "--exaggeration",
+        type=float,
+        help="vehicle/POI size in the view (constant on-screen size times this; default from "
+        "the fleet size)",
+    )
     p.add_argument("--delay", type=float, default=0.0, help="sumo-gui delay per step (ms)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -521,17 +622,30 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         msg = f"--window-size {args.window_size!r}: expected W,H"
         raise ValueError(msg) from exc
-    res = replay(args.run_dir, args.out, gui=not args.headless, screenshot=args.screenshot,
-                 at=args.at, display=args.display, window_size=(w, h),
-                 exaggeration=args.exaggeration, delay_ms=args.delay, progress=not args.quiet)
-    print(f"replayed {res.commands} calls to t={res.end_time:g} in {res.wall_s:.1f} s "
-          f"({len(res.refused)} refused, as in the run); outputs in {res.out_dir}")
+    res = replay(
+        args.run_dir,
+        args.out,
+        gui=not args.headless,
+        screenshot=args.screenshot,
+        at=args.at,
+        display=args.display,
+        window_size=(w, h),
+        exaggeration=args.exaggeration,
+        delay_ms=args.delay,
+        progress=not args.quiet,
+    )
+    print(
+        f"replayed {res.commands} calls to t={res.end_time:g} in {res.wall_s:.1f} s "
+        f"({len(res.refused)} refused, as in the run); outputs in {res.out_dir}"
+    )
     if res.screenshot is not None:
         print(f"screenshot: {res.screenshot}")
         return 0
     if args.headless:
         cmp = compare_outputs(args.run_dir, res.out_dir)
-        print(f"tripinfo: {cmp['tripinfo_differ']} of {cmp['tripinfo']} records differ; "
-              f"stops: {cmp['stops_differ']} of {cmp['stops']} differ")
+        print(
+            f"tripinfo: {cmp['tripinfo_differ']} of {cmp['tripinfo']} records differ; "
+            f"stops: {cmp['stops_differ']} of {cmp['stops']} differ"
+        )
         return 0 if cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0 else 1
     return 0

@@ -16,13 +16,14 @@ from sumo_ridepool.simulation import run_scenario
 @pytest.fixture(scope="module")
 def run_dir(tiny_dir, tmp_path_factory) -> Path:
     """A tiny SUMO-mover run with rejections, colours and request POIs."""
-    from sumo_ridepool.config import load_scenario
-
     from conftest import TINY  # the top-level tests/conftest.py
 
+    from sumo_ridepool.config import load_scenario
+
     out = tmp_path_factory.mktemp("run")
-    scn = load_scenario(tiny_dir / "default.sumocfg",
-                        TINY + ["fleet.size=2", "sumo.draw_requests=true"])
+    scn = load_scenario(
+        tiny_dir / "default.sumocfg", TINY + ["fleet.size=2", "sumo.draw_requests=true"]
+    )
     s = run_scenario(scn, out, progress=False)
     assert s["complete"] and s["rejected"] > 0 and s["served"] > 0
     return out
@@ -43,12 +44,19 @@ def test_headless_replay_reproduces_the_run(run_dir, tmp_path):
     stops_a = _records(run_dir / "stops.xml", "stopinfo")
     stops_b = _records(tmp_path / "rep" / "stops.xml", "stopinfo")
     assert len(stops_a) > 20
-    assert [(s["id"], s["lane"], s["started"], s["ended"]) for s in stops_a] == \
-           [(s["id"], s["lane"], s["started"], s["ended"]) for s in stops_b]
+    assert [(s["id"], s["lane"], s["started"], s["ended"]) for s in stops_a] == [
+        (s["id"], s["lane"], s["started"], s["ended"]) for s in stops_b
+    ]
     assert stops_a == stops_b
-    assert _records(run_dir / "tripinfo.xml", "tripinfo") == _records(tmp_path / "rep" / "tripinfo.xml", "tripinfo")
+    assert _records(run_dir / "tripinfo.xml", "tripinfo") == _records(
+        tmp_path / "rep" / "tripinfo.xml", "tripinfo"
+    )
     assert rp.compare_outputs(run_dir, tmp_path / "rep") == {
-        "tripinfo": 2, "tripinfo_differ": 0, "stops": len(stops_a), "stops_differ": 0}
+        "tripinfo": 2,
+        "tripinfo_differ": 0,
+        "stops": len(stops_a),
+        "stops_differ": 0,
+    }
 
 
 def test_cli_headless_exit_code(run_dir, tmp_path, capsys):
@@ -77,11 +85,14 @@ def test_commands_log_errors(tmp_path):
 
 def test_screenshot_under_xvfb(run_dir, tmp_path):
     if not rp.xvfb_available():
-        pytest.skip("Xvfb is not installed (Debian: apt-get install -y xvfb); "
-                    "the headless sumo-gui screenshot needs it")
+        pytest.skip(
+            "Xvfb is not installed (Debian: apt-get install -y xvfb); "
+            "the headless sumo-gui screenshot needs it"
+        )
     shot = tmp_path / "shot.png"
-    res = rp.replay(run_dir, tmp_path / "gui", screenshot=shot, at=300, window_size=(640, 400),
-                    progress=False)
+    res = rp.replay(
+        run_dir, tmp_path / "gui", screenshot=shot, at=300, window_size=(640, 400), progress=False
+    )
     assert res.screenshot == shot.resolve() and shot.stat().st_size > 1000
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert res.end_time == 300.0
@@ -96,7 +107,9 @@ def test_screenshot_under_xvfb(run_dir, tmp_path):
 def test_gui_replay_through_traci_reproduces_the_run(run_dir, tmp_path):
     """The sumo-gui (traci) replay applies the same calls: same stops and trips as the run."""
     if not rp.xvfb_available():
-        pytest.skip("Xvfb is not installed (Debian: apt-get install -y xvfb); sumo-gui needs a display")
+        pytest.skip(
+            "Xvfb is not installed (Debian: apt-get install -y xvfb); sumo-gui needs a display"
+        )
     with rp.virtual_display((640, 400)) as display:
         res = rp.replay(run_dir, tmp_path / "gui", gui=True, display=display, progress=False)
     assert res.screenshot is None and not res.refused

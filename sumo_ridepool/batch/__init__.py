@@ -3,5 +3,15 @@
 from .grid import ALIASES, DayTemplate, Grid, RunSpec, Variant, resolve_key
 from .sweep import SweepConfig, SweepResult, execute_run, run_sweep
 
-__all__ = ["ALIASES", "DayTemplate", "Grid", "RunSpec", "SweepConfig", "SweepResult", "Variant",
-           "execute_run", "resolve_key", "run_sweep"]
+__all__ = [
+    "ALIASES",
+    "DayTemplate",
+    "Grid",
+    "RunSpec",
+    "SweepConfig",
+    "SweepResult",
+    "Variant",
+    "execute_run",
+    "resolve_key",
+    "run_sweep",
+]

@@ -37,9 +37,10 @@ import json
 import math
 import re
 import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import PurePosixPath
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -81,8 +82,10 @@ def resolve_key(name: str) -> str:
     if name in (DAY, VARIANT):
         return name
     if "." not in name or not all(name.split(".", 1)):
-        msg = (f"axis {name!r}: expected section.key (e.g. fleet.size) or an alias "
-               f"({', '.join(sorted(ALIASES))}, day, variant)")
+        msg = (
+            f"axis {name!r}: expected section.key (e.g. fleet.size) or an alias "
+            f"({', '.join(sorted(ALIASES))}, day, variant)"
+        )
         raise ValueError(msg)
     return name
 
@@ -223,14 +226,18 @@ class DayTemplate:
     file: str
 
     @classmethod
-    def default(cls, base: Mapping[str, Mapping[str, Any]], start: str = "",
-                file: str = "") -> DayTemplate:
+    def default(
+        cls, base: Mapping[str, Mapping[str, Any]], start: str = "", file: str = ""
+    ) -> DayTemplate:
         """Templates from the scenario's settings where not given (see the module docstring)."""
         window = str(base.get("build", {}).get("window_start", "") or "")
         req = str(base.get("requests", {}).get("file", "") or "")
         if not start:
-            tod = window.split(" ", 1)[1] if " " in window else (
-                window.split("T", 1)[1] if "T" in window else "00:00:00")
+            tod = (
+                window.split(" ", 1)[1]
+                if " " in window
+                else (window.split("T", 1)[1] if "T" in window else "00:00:00")
+            )
             start = "{day} " + tod
         if not file:
             if not req:
@@ -251,8 +258,10 @@ class DayTemplate:
 
     def settings(self, day: Any) -> dict[str, Any]:
         """The settings of one day."""
-        return {"build.window_start": self.start.format(day=day),
-                "requests.file": self.file.format(day=day)}
+        return {
+            "build.window_start": self.start.format(day=day),
+            "requests.file": self.file.format(day=day),
+        }
 
 
 @dataclass(frozen=True)
@@ -405,6 +414,8 @@ def run_name(values: Mapping[str, Any]) -> str:
         parts.append(f"{short}-{text}")
     name = re.sub(r"[^A-Za-z0-9._=-]+", "-", "_".join(parts)).strip("-")
     if len(name) > 120:
-        digest = hashlib.sha1(json.dumps(values, sort_keys=True, default=str).encode()).hexdigest()[:10]
+        digest = hashlib.sha1(json.dumps(values, sort_keys=True, default=str).encode()).hexdigest()[
+            :10
+        ]
         name = f"{name[:100]}-{digest}"
     return name

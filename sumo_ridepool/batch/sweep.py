@@ -155,19 +155,31 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
             scn = load_scenario(task["scenario"], task["overrides"])
             run_scenario(scn, run_dir, progress=False)
         status, error = "done", ""
-    except Exception as exc:  # a failing run is reported, the sweep goes on
+    except Exception as exc:  # noqa: BLE001 - a failing run is reported, the sweep goes on
         status, error = "failed", f"{type(exc).__name__}: {exc}"
         (run_dir / "error.txt").write_text(f"{error}\n\n{traceback.format_exc()}")
-    return {"run_id": task["run_id"], "status": status, "error": error,
-            "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+    return {
+        "run_id": task["run_id"],
+        "status": status,
+        "error": error,
+        "seconds": time.perf_counter() - t0,
+        "pid": os.getpid(),
+    }
 
 
 def _run_subprocess(task: dict[str, Any]) -> None:
-    cmd = [sys.executable, "-m", "sumo_ridepool", str(task["scenario"]), "--out",
-           str(task["run_dir"]), "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "sumo_ridepool",
+        str(task["scenario"]),
+        "--out",
+        str(task["run_dir"]),
+        "--quiet",
+    ]
     for o in task["overrides"]:
         cmd += ["--set", o]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     (Path(task["run_dir"]) / "run.log").write_text(proc.stdout + proc.stderr)
     if proc.returncode != 0:
         lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
@@ -189,8 +201,12 @@ def is_finished(run_dir: Path, overrides: list[str]) -> bool:
     """Whether a run directory holds a complete run made with exactly these overrides."""
     summary = read_json(run_dir / "summary.json")
     meta = read_json(run_dir / "run.json")
-    return bool(summary and summary.get("complete") is True and meta
-                and meta.get("overrides") == list(overrides))
+    return bool(
+        summary
+        and summary.get("complete") is True
+        and meta
+        and meta.get("overrides") == list(overrides)
+    )
 
 
 def flatten_settings(settings: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -200,28 +216,43 @@ def flatten_settings(settings: dict[str, dict[str, Any]]) -> dict[str, Any]:
         if not isinstance(keys, dict):
             continue
         for key, value in keys.items():
-            out[f"{section}.{key}"] = (json.dumps(value, sort_keys=True)
-                                       if isinstance(value, (list, dict)) else value)
+            out[f"{section}.{key}"] = (
+                json.dumps(value, sort_keys=True) if isinstance(value, (list, dict)) else value
+            )
     return out
 
 
 def kpis(summary: dict[str, Any]) -> dict[str, Any]:
     """The summary's scalar entries (tables as JSON text, ``settings`` left out)."""
-    return {k: (json.dumps(v, sort_keys=True) if isinstance(v, (list, dict)) else v)
-            for k, v in summary.items() if k != "settings"}
+    return {
+        k: (json.dumps(v, sort_keys=True) if isinstance(v, (list, dict)) else v)
+        for k, v in summary.items()
+        if k != "settings"
+    }
 
 
 def _build_key(settings: dict[str, dict[str, Any]], sumocfg: Path) -> str:
     s = settings
-    return json.dumps([str(sumocfg), s["build"], s["requests"], s["network"],
-                       s["scenario"]["horizon_s"],
-                       s["scenario"]["seed"] if s["build"].get("recipe") == "small_city" else 0],
-                      sort_keys=True, default=str)
+    return json.dumps(
+        [
+            str(sumocfg),
+            s["build"],
+            s["requests"],
+            s["network"],
+            s["scenario"]["horizon_s"],
+            s["scenario"]["seed"] if s["build"].get("recipe") == "small_city" else 0,
+        ],
+        sort_keys=True,
+        default=str,
+    )
 
 
 def _zone_key(settings: dict[str, dict[str, Any]]) -> tuple[float, float] | None:
     a = settings.get("anticipation", {})
-    if a.get("technique", "none") == "none" or str(a.get("rate", "gen_b")).lower() not in ZONE_RATES:
+    if (
+        a.get("technique", "none") == "none"
+        or str(a.get("rate", "gen_b")).lower() not in ZONE_RATES
+    ):
         return None
     r = settings.get("rates", {})
     return float(r.get("t_max", 150.0)), float(r.get("time_limit", 300.0))
@@ -246,7 +277,7 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
     for spec in specs:
         try:
             scn = load_scenario(scenario, spec.overrides)
-        except Exception as exc:  # ConfigError and friends: this run is invalid
+        except Exception as exc:  # noqa: BLE001 - ConfigError and friends: this run is invalid
             errors[spec.run_id] = f"{type(exc).__name__}: {exc}"
             continue
         key = _build_key(scn.settings, scn.sumocfg)
@@ -254,11 +285,14 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
             try:
                 prepare(scn, progress=progress)
                 nc = scn.settings["network"]
-                nets[key] = load_network(scn.net_file, vclass=nc["vclass"],
-                                         time_factor=nc["time_factor"],
-                                         edge_penalty_s=nc["edge_penalty_s"])
+                nets[key] = load_network(
+                    scn.net_file,
+                    vclass=nc["vclass"],
+                    time_factor=nc["time_factor"],
+                    edge_penalty_s=nc["edge_penalty_s"],
+                )
                 built[key] = ""
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001
                 built[key] = f"{type(exc).__name__}: {exc}"
         if built[key]:
             errors[spec.run_id] = f"build failed: {built[key]}"
@@ -269,7 +303,7 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
 
             try:  # cached on disk: the runs read it instead of solving the ILP themselves
                 compute_zones(nets[key], t_max=zk[0], time_limit=zk[1])
-            except Exception as exc:  # the run itself will report it
+            except Exception as exc:  # noqa: BLE001 - the run itself will report it
                 log.warning("zones for %s could not be precomputed: %s", spec.run_id, exc)
             zones_done.add((key, zk))
     return errors
@@ -279,25 +313,37 @@ def _clean(df: pd.DataFrame) -> pd.DataFrame:
     """Make object columns with mixed types Parquet-safe (non-null values as text)."""
     for c in df.columns:
         if df[c].dtype == object:
-            types = {type(v) for v in df[c] if v is not None and not (isinstance(v, float) and math.isnan(v))}
+            types = {
+                type(v)
+                for v in df[c]
+                if v is not None and not (isinstance(v, float) and math.isnan(v))
+            }
             if len(types) > 1 or (types and not types <= {str}):
-                df[c] = [None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
-                         for v in df[c]]
+                df[c] = [
+                    None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
+                    for v in df[c]
+                ]
     return df
 
 
-def build_table(out: Path, specs: list[RunSpec], status: dict[str, dict[str, Any]],
-                axes: list[str]) -> pd.DataFrame:
+def build_table(
+    out: Path, specs: list[RunSpec], status: dict[str, dict[str, Any]], axes: list[str]
+) -> pd.DataFrame:
     """The sweep table from the run directories and the statuses of this invocation."""
     rows = []
     for spec in specs:
         run_dir = out / "runs" / spec.run_id
         st = status.get(spec.run_id, {})
         summary = read_json(run_dir / "summary.json") or {}
-        row: dict[str, Any] = {"run_id": spec.run_id, "status": st.get("status", "pending"),
-                               "ran": bool(st.get("ran", False)), "error": st.get("error", ""),
-                               "run_dir": str(Path("runs") / spec.run_id),
-                               "worker_pid": st.get("worker_pid"), "task_s": st.get("task_s")}
+        row: dict[str, Any] = {
+            "run_id": spec.run_id,
+            "status": st.get("status", "pending"),
+            "ran": bool(st.get("ran", False)),
+            "error": st.get("error", ""),
+            "run_dir": str(Path("runs") / spec.run_id),
+            "worker_pid": st.get("worker_pid"),
+            "task_s": st.get("task_s"),
+        }
         if st.get("status") == "failed":
             summary = {}
         row.update(flatten_settings(summary.get("settings", {})) if summary else {})
@@ -332,8 +378,13 @@ def _client(cfg: SweepConfig):
         raise ValueError(msg)
     # a crashed worker fails its run; it is not re-run on another worker
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        cluster = LocalCluster(n_workers=cfg.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=cfg.workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            silence_logs=logging.ERROR,
+        )
     return Client(cluster), cluster
 
 
@@ -365,12 +416,16 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
     meta = {
-        "scenario": str(scenario), "axes": axes,
+        "scenario": str(scenario),
+        "axes": axes,
         "grid": {k: v for k, v in cfg.grid.axes.items()},
         "variants": {v.name: dict(v.settings) for v in cfg.grid.variants},
         "day": vars(cfg.grid.day) if cfg.grid.day else None,
-        "base_overrides": cfg.grid.base, "runs": len(specs), "isolate": isolate,
-        "scheduler": cfg.scheduler, "workers": None if cfg.scheduler else cfg.workers,
+        "base_overrides": cfg.grid.base,
+        "runs": len(specs),
+        "isolate": isolate,
+        "scheduler": cfg.scheduler,
+        "workers": None if cfg.scheduler else cfg.workers,
         "started": datetime.now().isoformat(timespec="seconds"),
     }
     (out / "sweep.json").write_text(json.dumps(meta, indent=2, default=str))
@@ -385,8 +440,10 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
         else:
             todo.append(spec)
     if cfg.progress and result.skipped:
-        print(f"sweep: {len(result.skipped)} of {len(specs)} runs already finished, skipped",
-              file=sys.stderr)
+        print(
+            f"sweep: {len(result.skipped)} of {len(specs)} runs already finished, skipped",
+            file=sys.stderr,
+        )
     invalid = prepare_builds(todo, scenario, cfg.progress) if todo else {}
     for rid, err in invalid.items():
         status[rid] = {"status": "failed", "ran": False, "error": err}
@@ -396,9 +453,18 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
     for spec in submit:
         run_dir = out / "runs" / spec.run_id
         run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "run.json").write_text(json.dumps(
-            {"run_id": spec.run_id, "values": spec.values, "overrides": spec.overrides,
-             "scenario": str(scenario)}, indent=2, default=str))
+        (run_dir / "run.json").write_text(
+            json.dumps(
+                {
+                    "run_id": spec.run_id,
+                    "values": spec.values,
+                    "overrides": spec.overrides,
+                    "scenario": str(scenario),
+                },
+                indent=2,
+                default=str,
+            )
+        )
 
     def flush() -> None:
         result.table = build_table(out, specs, status, axes)
@@ -413,23 +479,35 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
         try:
             token = f"{os.getpid()}-{time.time_ns()}"
             for spec in submit:
-                task = {"run_id": spec.run_id, "scenario": str(scenario),
-                        "overrides": spec.overrides, "run_dir": str(out / "runs" / spec.run_id),
-                        "isolate": isolate}
-                futures.append(client.submit(execute_run, task, key=f"run-{spec.run_id}-{token}",
-                                             pure=False, retries=0))
+                task = {
+                    "run_id": spec.run_id,
+                    "scenario": str(scenario),
+                    "overrides": spec.overrides,
+                    "run_dir": str(out / "runs" / spec.run_id),
+                    "isolate": isolate,
+                }
+                futures.append(
+                    client.submit(
+                        execute_run, task, key=f"run-{spec.run_id}-{token}", pure=False, retries=0
+                    )
+                )
             rid_of = {f.key: s.run_id for f, s in zip(futures, submit)}
             last_flush = time.monotonic()
             for fut in as_completed(futures):
                 rid = rid_of[fut.key]
                 try:
                     res = fut.result()
-                except Exception as exc:  # the worker died (KilledWorker) or was lost
+                except Exception as exc:  # noqa: BLE001 - the worker died or was lost
                     res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
                     err_file = out / "runs" / rid / "error.txt"
                     err_file.write_text(res["error"] + "\n")
-                status[rid] = {"status": res["status"], "ran": True, "error": res.get("error", ""),
-                               "worker_pid": res.get("pid"), "task_s": res.get("seconds")}
+                status[rid] = {
+                    "status": res["status"],
+                    "ran": True,
+                    "error": res.get("error", ""),
+                    "worker_pid": res.get("pid"),
+                    "task_s": res.get("seconds"),
+                }
                 if res["status"] == "failed":
                     result.failed[rid] = res["error"]
                     bar.write(f"run {rid} failed: {res['error']}")
@@ -455,8 +533,11 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
     result.wall_s = time.perf_counter() - t0
     meta["finished"] = datetime.now().isoformat(timespec="seconds")
     meta["wall_s"] = result.wall_s
-    meta["counts"] = {"ran": len(result.ran), "skipped": len(result.skipped),
-                      "failed": len(result.failed)}
+    meta["counts"] = {
+        "ran": len(result.ran),
+        "skipped": len(result.skipped),
+        "failed": len(result.failed),
+    }
     (out / "sweep.json").write_text(json.dumps(meta, indent=2, default=str))
     return result
 
@@ -476,8 +557,18 @@ def load_sweep_file(path: str | Path) -> dict[str, Any]:
     except (OSError, tomllib.TOMLDecodeError) as exc:
         msg = f"{path}: cannot read the sweep file ({exc})"
         raise ValueError(msg) from exc
-    known = {"scenario", "out", "seeds", "workers", "scheduler", "isolate", "set", "grid",
-             "variant", "day"}
+    known = {
+        "scenario",
+        "out",
+        "seeds",
+        "workers",
+        "scheduler",
+        "isolate",
+        "set",
+        "grid",
+        "variant",
+        "day",
+    }
     unknown = sorted(set(data) - known)
     if unknown:
         msg = f"{path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}"
@@ -509,22 +600,44 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``python -m sumo_ridepool sweep``."""
     p.add_argument("scenario", nargs="?", type=Path, help="SUMO .sumocfg with a .toml sidecar")
     p.add_argument("--file", type=Path, help="sweep file (TOML) holding the same options")
-    p.add_argument("--grid", action="append", default=[], metavar="NAME=V1,V2,...",
-                   help="an axis: section.key or alias (theta, gamma, rate, node, technique, m, "
-                   "phi, fleet, capacity, seed, dispatcher, mover, day)")
-    p.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=V,...",
-                   help="a named bundle of settings (the 'variant' axis)")
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2,...",
+        help="an axis: section.key or alias (theta, gamma, rate, node, technique, m, "
+        "phi, fleet, capacity, seed, dispatcher, mover, day)",
+    )
+    p.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME:KEY=V,...",
+        help="a named bundle of settings (the 'variant' axis)",
+    )
     p.add_argument("--seeds", type=int, help="add scenario.seed = base seed + 0..N-1")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override for every run (as in the run command; aliases allowed)")
-    p.add_argument("--day-start", default="", help="template of build.window_start for the day "
-                   "axis, e.g. '{day} 13:00:00'")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override for every run (as in the run command; aliases allowed)",
+    )
+    p.add_argument(
+        "--day-start",
+        default="",
+        help="template of build.window_start for the day axis, e.g. '{day} 13:00:00'",
+    )
     p.add_argument("--day-file", default="", help="template of requests.file for the day axis")
     p.add_argument("--workers", type=int, help="local worker processes (default 2)")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    p.add_argument("--isolate", choices=("process", "worker"),
-                   help="a fresh subprocess per run (process, the default) or the run inside "
-                   "the worker process (worker)")
+    p.add_argument(
+        "--isolate",
+        choices=("process", "worker"),
+        help="a fresh subprocess per run (process, the default) or the run inside "
+        "the worker process (worker)",
+    )
     p.add_argument("--out", type=Path, help="sweep directory (default sweeps/<scenario>-<time>)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -565,15 +678,28 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
         grid.add_seeds(int(seeds), int(base_scn.settings["scenario"]["seed"]))
     if DAY in grid.axes:
         day = data.get("day") or {}
-        grid.day = DayTemplate.default(base_scn.settings, args.day_start or day.get("start", ""),
-                                       args.day_file or day.get("file", ""))
-    out = args.out or data.get("out") or Path("sweeps") / (
-        f"{base_scn.name}-{datetime.now():%Y%m%d-%H%M%S}")
+        grid.day = DayTemplate.default(
+            base_scn.settings,
+            args.day_start or day.get("start", ""),
+            args.day_file or day.get("file", ""),
+        )
+    out = (
+        args.out
+        or data.get("out")
+        or Path("sweeps") / (f"{base_scn.name}-{datetime.now():%Y%m%d-%H%M%S}")
+    )
     workers = args.workers or int(data.get("workers", 2))
     scheduler = args.scheduler or data.get("scheduler") or None
     isolate = args.isolate or data.get("isolate", "process")
-    return SweepConfig(Path(scenario), Path(out), grid, workers=workers, scheduler=scheduler,
-                       isolate=isolate, progress=not args.quiet)
+    return SweepConfig(
+        Path(scenario),
+        Path(out),
+        grid,
+        workers=workers,
+        scheduler=scheduler,
+        isolate=isolate,
+        progress=not args.quiet,
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -582,20 +708,33 @@ def run(args: argparse.Namespace) -> int:
     specs = cfg.grid.runs()
     if args.dry_run:
         for s in specs:
-            print(s.run_id, " ".join(s.overrides[len(cfg.grid.base):]))
+            print(s.run_id, " ".join(s.overrides[len(cfg.grid.base) :]))
         print(f"{len(specs)} runs")
         return 0
     import distributed  # noqa: F401  (configures its loggers on import; quiet them after)
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
     res = run_sweep(cfg)
-    print(f"sweep {cfg.out}: {len(specs)} runs, {len(res.ran)} ran, {len(res.skipped)} skipped "
-          f"(finished before), {len(res.failed)} failed; {res.wall_s:.1f} s")
+    print(
+        f"sweep {cfg.out}: {len(specs)} runs, {len(res.ran)} ran, {len(res.skipped)} skipped "
+        f"(finished before), {len(res.failed)} failed; {res.wall_s:.1f} s"
+    )
     for rid, err in res.failed.items():
         print(f"  failed {rid}: {err}")
     print(f"table: {Path(cfg.out) / 'sweep.parquet'} (+ sweep.csv)")
     return 1 if res.failed else 0
 
 
-__all__ = ["SweepConfig", "SweepResult", "add_arguments", "config_from_args", "execute_run",
-           "load_sweep_file", "resolve_key", "run", "run_sweep", "SEED_KEY", "VARIANT"]
+__all__ = [
+    "SEED_KEY",
+    "VARIANT",
+    "SweepConfig",
+    "SweepResult",
+    "add_arguments",
+    "config_from_args",
+    "execute_run",
+    "load_sweep_file",
+    "resolve_key",
+    "run",
+    "run_sweep",
+]

@@ -37,9 +37,13 @@ class Report:
     seconds: float = 0.0
 
 
-def make_report(path: str | Path, out: str | Path | None = None,
-                options: ReportOptions | None = None, only: list[str] | None = None,
-                progress: bool = False) -> Report:
+def make_report(
+    path: str | Path,
+    out: str | Path | None = None,
+    options: ReportOptions | None = None,
+    only: list[str] | None = None,
+    progress: bool = False,
+) -> Report:
     """Build every figure (or those in ``only``) of a run or sweep directory.
 
     Parameters
@@ -89,25 +93,39 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``python -m sumo_ridepool report``."""
     p.add_argument("dir", type=Path, help="run directory or sweep directory")
     p.add_argument("--out", type=Path, help="output folder (default DIR/report)")
-    p.add_argument("--only", action="append", metavar="LABEL",
-                   help="build only this figure (repeatable), e.g. Img:Mismatch")
-    p.add_argument("--strict", action="store_true",
-                   help="never draw against a substitute axis (skip instead)")
-    p.add_argument("--t-max", type=float, help="t_M of the zones in s (default the runs' "
-                   "rates.t_max, else 150)")
-    p.add_argument("--mismatch-window", type=float, help="r_z counts requests of this many "
-                   "seconds before the snapshot (default 10 epochs)")
+    p.add_argument(
+        "--only",
+        action="append",
+        metavar="LABEL",
+        help="build only this figure (repeatable), e.g. Img:Mismatch",
+    )
+    p.add_argument(
+        "--strict", action="store_true", help="never draw against a substitute axis (skip instead)"
+    )
+    p.add_argument(
+        "--t-max",
+        type=float,
+        help="t_M of the zones in s (default the runs' rates.t_max, else 150)",
+    )
+    p.add_argument(
+        "--mismatch-window",
+        type=float,
+        help="r_z counts requests of this many seconds before the snapshot (default 10 epochs)",
+    )
     p.add_argument("--dpi", type=int, default=110)
     p.add_argument("--quiet", action="store_true")
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``report``."""
-    opts = ReportOptions(strict=args.strict, t_max=args.t_max,
-                         mismatch_window_s=args.mismatch_window, dpi=args.dpi)
+    opts = ReportOptions(
+        strict=args.strict, t_max=args.t_max, mismatch_window_s=args.mismatch_window, dpi=args.dpi
+    )
     if not args.quiet:
         print(f"report of {args.dir}:", flush=True)
     rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet)
     n = sum(r.file is not None for r in rep.figures)
-    print(f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}")
+    print(
+        f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}"
+    )
     return 0

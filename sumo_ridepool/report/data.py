@@ -49,16 +49,39 @@ ROLE_COLUMNS: dict[str, tuple[str, ...]] = {
 }
 ANTICIPATION_ROLES = ("theta", "gamma", "rate", "node", "technique", "variant", "day")
 
-RATE_LABELS = {"gen_b": "Gen_B", "rej_b": "Rej_B", "gen_s": "Gen_S", "rej_s": "Rej_S",
-               "gen_pf": "Gen_PF", "rej_pf": "Rej_PF", "gen_h": "Gen_H"}
+RATE_LABELS = {
+    "gen_b": "Gen_B",
+    "rej_b": "Rej_B",
+    "gen_s": "Gen_S",
+    "rej_s": "Rej_S",
+    "gen_pf": "Gen_PF",
+    "rej_pf": "Rej_PF",
+    "gen_h": "Gen_H",
+}
 NODE_LABELS = {"ln": "LN (last node)", "in": "IN (idle node)"}
-SHORT = {"anticipation.theta": "Θ", "anticipation.gamma": "Γ", "anticipation.rate": "rate",
-         "anticipation.node": "node", "anticipation.technique": "technique",
-         "scenario.seed": "seed", "fleet.size": "fleet", "fleet.capacity": "capacity"}
+SHORT = {
+    "anticipation.theta": "Θ",
+    "anticipation.gamma": "Γ",
+    "anticipation.rate": "rate",
+    "anticipation.node": "node",
+    "anticipation.technique": "technique",
+    "scenario.seed": "seed",
+    "fleet.size": "fleet",
+    "fleet.capacity": "capacity",
+}
 
 # columns that are bookkeeping, never axes
-NOT_AXES = {"run_id", "status", "ran", "error", "run_dir", "sumocfg", "scenario.name",
-            "sumo.gui", "sumo.draw_requests"}
+NOT_AXES = {
+    "run_id",
+    "status",
+    "ran",
+    "error",
+    "run_dir",
+    "sumocfg",
+    "scenario.name",
+    "sumo.gui",
+    "sumo.draw_requests",
+}
 
 
 @dataclass
@@ -105,8 +128,12 @@ def label_value(col: str, value: Any) -> str:
 
 def axis_label(col: str) -> str:
     """Axis title of a column."""
-    return {"anticipation.theta": "Θ", "anticipation.gamma": "Γ", "scenario.seed": "seed",
-            "day": "day"}.get(col, col)
+    return {
+        "anticipation.theta": "Θ",
+        "anticipation.gamma": "Γ",
+        "scenario.seed": "seed",
+        "day": "day",
+    }.get(col, col)
 
 
 def _unflatten(settings: dict[str, Any]) -> dict[str, Any]:
@@ -114,7 +141,9 @@ def _unflatten(settings: dict[str, Any]) -> dict[str, Any]:
     for section, keys in settings.items():
         if isinstance(keys, dict):
             for k, v in keys.items():
-                out[f"{section}.{k}"] = json.dumps(v, sort_keys=True) if isinstance(v, (list, dict)) else v
+                out[f"{section}.{k}"] = (
+                    json.dumps(v, sort_keys=True) if isinstance(v, (list, dict)) else v
+                )
     return out
 
 
@@ -171,13 +200,24 @@ class ReportData:
                 meta_axes = list(json.loads(meta.read_text()).get("axes", []))
         elif (root / "summary.json").is_file():
             summary = json.loads((root / "summary.json").read_text())
-            row = {"run_id": root.name, "status": "done" if summary.get("complete") else "incomplete",
-                   "run_dir": str(root), **_unflatten(summary.get("settings", {})),
-                   **{k: v for k, v in summary.items() if k != "settings" and not isinstance(v, (dict, list))}}
+            row = {
+                "run_id": root.name,
+                "status": "done" if summary.get("complete") else "incomplete",
+                "run_dir": str(root),
+                **_unflatten(summary.get("settings", {})),
+                **{
+                    k: v
+                    for k, v in summary.items()
+                    if k != "settings" and not isinstance(v, (dict, list))
+                },
+            }
             raw = pd.DataFrame([row])
             kind, meta_axes = "run", []
         else:
-            msg = f"{root}: neither a sweep directory (sweep.parquet) nor a run directory (summary.json)"
+            msg = (
+                f"{root}: neither a sweep directory (sweep.parquet) "
+                "nor a run directory (summary.json)"
+            )
             raise FileNotFoundError(msg)
         n_rows = len(raw)
         status = raw["status"] if "status" in raw.columns else pd.Series("done", index=raw.index)
@@ -187,8 +227,10 @@ class ReportData:
             msg = f"{root}: no finished run to report on ({n_rows} rows, {n_failed} failed)"
             raise ValueError(msg)
         if "run_dir" in ok.columns:
-            ok["run_dir"] = [str(p if Path(p).is_absolute() else (root / p).resolve())
-                             for p in ok["run_dir"].astype(str)]
+            ok["run_dir"] = [
+                str(p if Path(p).is_absolute() else (root / p).resolve())
+                for p in ok["run_dir"].astype(str)
+            ]
         else:
             ok["run_dir"] = ""
         ok = ok.reset_index(drop=True)
@@ -275,31 +317,42 @@ class ReportData:
         net_file, _, _, _ = read_sumocfg(Path(s["sumocfg"]))
         key = ("net", str(net_file), json.dumps(nc, sort_keys=True))
         if key not in self._cache:
-            self._cache[key] = load_network(net_file, vclass=nc.get("vclass", "passenger"),
-                                            time_factor=nc.get("time_factor", 1.0),
-                                            edge_penalty_s=nc.get("edge_penalty_s", 0.0))
+            self._cache[key] = load_network(
+                net_file,
+                vclass=nc.get("vclass", "passenger"),
+                time_factor=nc.get("time_factor", 1.0),
+                edge_penalty_s=nc.get("edge_penalty_s", 0.0),
+            )
         return self._cache[key]
 
     def zones(self, run_dir: str):
-        """Zones of the particle filter on the run's network (``t_M`` per :class:`ReportOptions`)."""
+        """Zones of the particle filter on the run's network (``t_M``: :class:`ReportOptions`)."""
         from ..rates.zones import compute_zones
 
         net = self.network(run_dir)
         t_max = self.options.t_max
         if t_max is None:
-            t_max = float(self.summary(run_dir).get("settings", {}).get("rates", {}).get("t_max", 150.0))
+            t_max = float(
+                self.summary(run_dir).get("settings", {}).get("rates", {}).get("t_max", 150.0)
+            )
         key = ("zones", id(net), t_max)
         if key not in self._cache:
-            self._cache[key] = compute_zones(net, t_max=t_max, time_limit=self.options.zones_time_limit)
+            self._cache[key] = compute_zones(
+                net, t_max=t_max, time_limit=self.options.zones_time_limit
+            )
         return self._cache[key]
 
     def horizon(self, run_dir: str) -> float:
         """``scenario.horizon_s`` of a run."""
-        return float(self.summary(run_dir).get("settings", {}).get("scenario", {}).get("horizon_s", 3600))
+        return float(
+            self.summary(run_dir).get("settings", {}).get("scenario", {}).get("horizon_s", 3600)
+        )
 
     def delta(self, run_dir: str) -> float:
         """``constraints.delta_s`` of a run."""
-        return float(self.summary(run_dir).get("settings", {}).get("constraints", {}).get("delta_s", 60))
+        return float(
+            self.summary(run_dir).get("settings", {}).get("constraints", {}).get("delta_s", 60)
+        )
 
 
 def _anticipation_defaults() -> dict[str, Any]:
@@ -312,12 +365,15 @@ def _anticipation_defaults() -> dict[str, Any]:
 
 
 def _fill_defaults(df: pd.DataFrame) -> None:
-    """Missing anticipation settings take their defaults; Θ, Γ are 0 where the technique is off."""
+    """Missing anticipation settings take their defaults; Θ, Γ = 0 where the technique is off."""
     if not any(c.startswith("anticipation.") for c in df.columns):
         return
     d = _anticipation_defaults()
-    tech = (df["anticipation.technique"].fillna("none") if "anticipation.technique" in df.columns
-            else pd.Series("none", index=df.index))
+    tech = (
+        df["anticipation.technique"].fillna("none")
+        if "anticipation.technique" in df.columns
+        else pd.Series("none", index=df.index)
+    )
     for key, on in (("theta", ("rewards", "both")), ("gamma", ("artificial", "both"))):
         col = f"anticipation.{key}"
         if col not in df.columns:
@@ -343,12 +399,21 @@ def infer_axes(df: pd.DataFrame, preferred: list[str] | None = None) -> list[str
     of a ``variant``) is left out; so are KPI columns (those without a dot, except ``day`` and
     ``variant``).
     """
-    roles = [c for r in ("variant", "day", "technique", "rate", "node", "theta", "gamma", "seed")
-             for c in ROLE_COLUMNS[r]]
+    roles = [
+        c
+        for r in ("variant", "day", "technique", "rate", "node", "theta", "gamma", "seed")
+        for c in ROLE_COLUMNS[r]
+    ]
     cands = [c for c in (preferred or []) if c in df.columns]
     cands += [c for c in roles if c in df.columns and c not in cands]
-    cands += [c for c in df.columns if c not in cands and ("." in c or c in ("day", "variant"))
-              and c not in NOT_AXES and not c.startswith("d_")]
+    cands += [
+        c
+        for c in df.columns
+        if c not in cands
+        and ("." in c or c in ("day", "variant"))
+        and c not in NOT_AXES
+        and not c.startswith("d_")
+    ]
     axes: list[str] = []
     chosen: list[np.ndarray] = []
     for c in cands:

@@ -24,21 +24,23 @@ Baseline and methods (``fig:RejInTime`` and the spatial figures): the baseline i
 without anticipation (``technique = none``), else the runs with ``technique = none``, else
 Θ = 0, else Γ = 0; each method is a group of the remaining runs (by rate, node, variant...)
 at its best Θ/Γ (fewest rejections), LN only and Gen_B and Rej_PF only where present (the
-paper's choices); at most four. In a generic sweep the baseline is the first value of the first axis.
+paper's choices); at most four. In a generic sweep the baseline is the first value of the first
+axis.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from . import spatial
-from .data import (ROLE_COLUMNS, ReportData, aggregate, axis_label, label_value, series_label)
+from .data import ROLE_COLUMNS, ReportData, aggregate, axis_label, label_value, series_label
 
 log = logging.getLogger(__name__)
 
@@ -115,15 +117,17 @@ def _x_column(data: ReportData, role: str) -> tuple[str, list[str]]:
         return c, []
     fb = data.fallback_x()
     if fb:
-        return fb, [f"no {ROLE_COLUMNS[role][0]} axis in this generic sweep: drawn against "
-                    f"{fb} instead"]
+        note = f"no {ROLE_COLUMNS[role][0]} axis in this generic sweep: drawn against {fb} instead"
+        return fb, [note]
     why = f"the sweep has no {ROLE_COLUMNS[role][0]} axis (needs at least two values)"
     if data.kind == "run":
         why = f"a single run has no {ROLE_COLUMNS[role][0]} axis"
     raise Skip(why)
 
 
-def _technique_split(data: ReportData, df: pd.DataFrame, on: tuple[str, ...]) -> tuple[pd.DataFrame, pd.DataFrame, list[str]]:
+def _technique_split(
+    data: ReportData, df: pd.DataFrame, on: tuple[str, ...]
+) -> tuple[pd.DataFrame, pd.DataFrame, list[str]]:
     """(runs with the technique, baseline runs without anticipation, notes)."""
     tc = data.col("technique")
     if not tc:
@@ -135,7 +139,9 @@ def _technique_split(data: ReportData, df: pd.DataFrame, on: tuple[str, ...]) ->
     return treat, base, [f"{tc} in {sorted(set(treat[tc]))}; baseline: {len(base)} runs with none"]
 
 
-def _keep(df: pd.DataFrame, col: str | None, values: tuple[str, ...], notes: list[str]) -> pd.DataFrame:
+def _keep(
+    df: pd.DataFrame, col: str | None, values: tuple[str, ...], notes: list[str]
+) -> pd.DataFrame:
     """Restrict ``col`` to ``values`` where any is present."""
     if not col or col not in df.columns:
         return df
@@ -146,7 +152,9 @@ def _keep(df: pd.DataFrame, col: str | None, values: tuple[str, ...], notes: lis
     return df[df[col].astype(str).str.lower().isin(present)]
 
 
-def _hue(data: ReportData, df: pd.DataFrame, x: str, first: tuple[str | None, ...] = ()) -> list[str]:
+def _hue(
+    data: ReportData, df: pd.DataFrame, x: str, first: tuple[str | None, ...] = ()
+) -> list[str]:
     cols = [c for c in data.other_axes(x) if c in df.columns and df[c].astype(str).nunique() > 1]
     lead = [c for c in first if c and c in cols]
     return lead + [c for c in cols if c not in lead]
@@ -157,7 +165,7 @@ def _with_zero(treat: pd.DataFrame, base: pd.DataFrame, x: str, hue: list[str]) 
     if base.empty or not pd.api.types.is_numeric_dtype(treat[x]):
         return treat
     parts = [treat]
-    for key, grp in (treat.groupby(hue, dropna=False) if hue else [((), treat)]):
+    for key, grp in treat.groupby(hue, dropna=False) if hue else [((), treat)]:
         if (pd.to_numeric(grp[x], errors="coerce") == 0).any():
             continue
         add = base.copy()
@@ -178,9 +186,18 @@ def _style(hue: list[str], values: tuple) -> dict[str, Any]:
     return style
 
 
-def _kpi_lines(data: ReportData, df: pd.DataFrame, x: str, hue: list[str], metrics: list[str],
-               out: Path, label: str, *, baseline: pd.DataFrame | None = None,
-               suptitle: str = "") -> Path:
+def _kpi_lines(
+    data: ReportData,
+    df: pd.DataFrame,
+    x: str,
+    hue: list[str],
+    metrics: list[str],
+    out: Path,
+    label: str,
+    *,
+    baseline: pd.DataFrame | None = None,
+    suptitle: str = "",
+) -> Path:
     fig, axes = _figure(len(metrics))
     numeric = pd.api.types.is_numeric_dtype(df[x])
     cats = sorted(df[x].astype(str).unique()) if not numeric else []
@@ -192,21 +209,33 @@ def _kpi_lines(data: ReportData, df: pd.DataFrame, x: str, hue: list[str], metri
             key = key if isinstance(key, tuple) else (key,)
             g = g.sort_values(x)
             xs = g[x].to_numpy(float) if numeric else np.array([cats.index(str(v)) for v in g[x]])
-            line, = ax.plot(xs, g["mean"], marker="o", ms=4, label=series_label(hue, key),
-                            **_style(hue, key))
+            (line,) = ax.plot(
+                xs, g["mean"], marker="o", ms=4, label=series_label(hue, key), **_style(hue, key)
+            )
             if (g["count"] > 1).any():
-                ax.fill_between(xs, g["mean"] - g["std"], g["mean"] + g["std"],
-                                color=line.get_color(), alpha=0.15, linewidth=0)
+                ax.fill_between(
+                    xs,
+                    g["mean"] - g["std"],
+                    g["mean"] + g["std"],
+                    color=line.get_color(),
+                    alpha=0.15,
+                    linewidth=0,
+                )
         if baseline is not None and not baseline.empty:
             b = pd.to_numeric(baseline[metric], errors="coerce").mean() * factor
             ax.axhline(b, color="black", linewidth=1.5, label="baseline (no anticipation)")
         if not numeric:
-            ax.set_xticks(range(len(cats)), [label_value(x, c) for c in cats], rotation=30,
-                          ha="right", fontsize=8)
+            ax.set_xticks(
+                range(len(cats)),
+                [label_value(x, c) for c in cats],
+                rotation=30,
+                ha="right",
+                fontsize=8,
+            )
         ax.set_xlabel(axis_label(x))
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
-    handles, labels = axes[-1].get_legend_handles_labels()
+    _, labels = axes[-1].get_legend_handles_labels()
     if len(labels) > 1 or hue:
         axes[-1].legend(fontsize=7, loc="best")
     if suptitle:
@@ -216,8 +245,10 @@ def _kpi_lines(data: ReportData, df: pd.DataFrame, x: str, hue: list[str], metri
 
 def img_idle_vs_final(data: ReportData, out: Path) -> FigureResult:
     """``Img:IdleVSFinal``: users' cost, rejection %, VHT vs Θ for LN vs IN (basic rate)."""
-    res = FigureResult("Img:IdleVSFinal", "Users' cost, rejection % and VHT vs Θ: last node (LN) "
-                       "vs idle node (IN), basic rate Gen_B")
+    res = FigureResult(
+        "Img:IdleVSFinal",
+        "Users' cost, rejection % and VHT vs Θ: last (LN) vs idle node (IN), basic rate Gen_B",
+    )
     x, res.notes = _x_column(data, "theta")
     treat, base, notes = _technique_split(data, data.table, ("rewards", "both"))
     res.notes += notes
@@ -228,15 +259,19 @@ def img_idle_vs_final(data: ReportData, out: Path) -> FigureResult:
         if not data.col("node"):
             res.notes.append("no anticipation.node axis: one node choice only")
     res.notes.append(f"x = {x}; series = {', '.join(hue) or 'all runs'}; {len(treat)} runs")
-    res.file = _kpi_lines(data, treat, x, hue, ["users_cost", "rejection_rate", "vht_h"], out,
-                          res.label)
+    res.file = _kpi_lines(
+        data, treat, x, hue, ["users_cost", "rejection_rate", "vht_h"], out, res.label
+    )
     return res
 
 
 def img_7methods(data: ReportData, out: Path) -> FigureResult:
     """``Img:7methods``: users' cost, rejection %, VHT vs Θ for each rate (LN)."""
-    res = FigureResult("Img:7methods", "Users' cost, rejection % and VHT vs Θ for each rate "
-                       "(solid: generation, dotted: rejection rates)")
+    res = FigureResult(
+        "Img:7methods",
+        "Users' cost, rejection % and VHT vs Θ for each rate "
+        "(solid: generation, dotted: rejection rates)",
+    )
     x, res.notes = _x_column(data, "theta")
     treat, base, notes = _technique_split(data, data.table, ("rewards", "both"))
     res.notes += notes
@@ -247,8 +282,9 @@ def img_7methods(data: ReportData, out: Path) -> FigureResult:
         if not data.col("rate"):
             res.notes.append("no anticipation.rate axis: one rate only")
     res.notes.append(f"x = {x}; series = {', '.join(hue) or 'all runs'}; {len(treat)} runs")
-    res.file = _kpi_lines(data, treat, x, hue, ["users_cost", "rejection_rate", "vht_h"], out,
-                          res.label)
+    res.file = _kpi_lines(
+        data, treat, x, hue, ["users_cost", "rejection_rate", "vht_h"], out, res.label
+    )
     return res
 
 
@@ -268,7 +304,9 @@ def img_tw_detour(data: ReportData, out: Path) -> FigureResult:
     return res
 
 
-def _artificial(data: ReportData, out: Path, label: str, title: str, metrics: list[str]) -> FigureResult:
+def _artificial(
+    data: ReportData, out: Path, label: str, title: str, metrics: list[str]
+) -> FigureResult:
     res = FigureResult(label, title)
     x, res.notes = _x_column(data, "gamma")
     treat, base, notes = _technique_split(data, data.table, ("artificial",))
@@ -283,16 +321,26 @@ def _artificial(data: ReportData, out: Path, label: str, title: str, metrics: li
 
 def img_results_artificial1(data: ReportData, out: Path) -> FigureResult:
     """``Img:ResultsArtificial1``: rejection % and VHT vs Γ per generation rate."""
-    return _artificial(data, out, "Img:ResultsArtificial1", "Rejection % and VHT vs Γ with "
-                       "artificial requests, per generation rate (baseline in black)",
-                       ["rejection_rate", "vht_h"])
+    return _artificial(
+        data,
+        out,
+        "Img:ResultsArtificial1",
+        "Rejection % and VHT vs Γ with "
+        "artificial requests, per generation rate (baseline in black)",
+        ["rejection_rate", "vht_h"],
+    )
 
 
 def img_results_artificial2(data: ReportData, out: Path) -> FigureResult:
     """``Img:ResultsArtificial2``: wait and detour vs Γ per generation rate."""
-    return _artificial(data, out, "Img:ResultsArtificial2", "Average waiting time and detour vs "
-                       "Γ with artificial requests, per generation rate (baseline in black)",
-                       ["mean_wait_s", "mean_detour_s"])
+    return _artificial(
+        data,
+        out,
+        "Img:ResultsArtificial2",
+        "Average waiting time and detour vs "
+        "Γ with artificial requests, per generation rate (baseline in black)",
+        ["mean_wait_s", "mean_detour_s"],
+    )
 
 
 def _days(data: ReportData, out: Path, label: str, title: str, metrics: list[str]) -> FigureResult:
@@ -301,8 +349,11 @@ def _days(data: ReportData, out: Path, label: str, title: str, metrics: list[str
     if not x:
         fb = data.seed_col if not data.options.strict and not data.anticipation_sweep else None
         if fb is None:
-            why = ("a single run has no day axis" if data.kind == "run" else
-                   "the sweep has no day axis (day, build.window_start or requests.file)")
+            why = (
+                "a single run has no day axis"
+                if data.kind == "run"
+                else "the sweep has no day axis (day, build.window_start or requests.file)"
+            )
             raise Skip(why)
         res.notes.append(f"no day axis in this generic sweep: the seeds ({fb}) stand for days")
         x = fb
@@ -319,14 +370,24 @@ def _days(data: ReportData, out: Path, label: str, title: str, metrics: list[str
 
 def img_rej_vht_10days(data: ReportData, out: Path) -> FigureResult:
     """``Img:RejVHT10Days``: rejection % and VHT per day, baseline vs the methods."""
-    return _days(data, out, "Img:RejVHT10Days", "Rejection % and VHT per day for each method",
-                 ["rejection_rate", "vht_h"])
+    return _days(
+        data,
+        out,
+        "Img:RejVHT10Days",
+        "Rejection % and VHT per day for each method",
+        ["rejection_rate", "vht_h"],
+    )
 
 
 def img_tw_det_10days(data: ReportData, out: Path) -> FigureResult:
     """``Img:TWDet10Days``: wait and detour per day, baseline vs the methods."""
-    return _days(data, out, "Img:TWDet10Days", "Average waiting time and detour per day for each "
-                 "method", ["mean_wait_s", "mean_detour_s"])
+    return _days(
+        data,
+        out,
+        "Img:TWDet10Days",
+        "Average waiting time and detour per day for each method",
+        ["mean_wait_s", "mean_detour_s"],
+    )
 
 
 # ---------------------------------------------------------------------- baseline vs methods
@@ -348,7 +409,12 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
     """
     df = data.table
     notes: list[str] = []
-    vc, tc, th, ga = data.col("variant"), data.col("technique"), data.col("theta"), data.col("gamma")
+    vc, tc, th, ga = (
+        data.col("variant"),
+        data.col("technique"),
+        data.col("theta"),
+        data.col("gamma"),
+    )
     tech_all = data.column("technique")
     base_mask = None
     if vc:
@@ -360,8 +426,9 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
                     pick = n
                     break
         if pick is None:
-            pick = next((n for n in names if n.lower() in ("baseline", "none", "no_anticipation")),
-                        names[0])
+            pick = next(
+                (n for n in names if n.lower() in ("baseline", "none", "no_anticipation")), names[0]
+            )
         base_mask = df[vc].astype(str) == pick
         notes.append(f"baseline: variant {pick}")
     elif tc and (df[tc] == "none").any():
@@ -375,13 +442,17 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
         notes.append("baseline: Γ = 0")
     elif not data.anticipation_sweep and not data.options.strict and data.other_axes():
         a = data.other_axes()[0]
-        first = sorted(df[a].unique())[0]
+        first = min(df[a].unique())
         base_mask = df[a] == first
-        notes.append(f"generic sweep: baseline = {label_value(a, first)}, methods = the other "
-                     f"values of {a}")
+        notes.append(
+            f"generic sweep: baseline = {label_value(a, first)}, methods = the other values of {a}"
+        )
     if base_mask is None:
-        raise Skip("no baseline runs (variant/technique none, Θ = 0 or Γ = 0)"
-                   if data.kind == "sweep" else "a single run has nothing to compare with")
+        raise Skip(
+            "no baseline runs (variant/technique none, Θ = 0 or Γ = 0)"
+            if data.kind == "sweep"
+            else "a single run has nothing to compare with"
+        )
     base = Group("baseline", df[base_mask])
     rest = df[~base_mask]
     if rest.empty:
@@ -391,7 +462,7 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
     rest = _keep(rest, data.col("node"), ("ln",), notes)
     rest = _keep(rest, data.col("rate"), PAPER_RATES, notes)
     groups: list[tuple[float, Group]] = []
-    for key, g in (rest.groupby(method_cols, dropna=False) if method_cols else [((), rest)]):
+    for key, g in rest.groupby(method_cols, dropna=False) if method_cols else [((), rest)]:
         key = key if isinstance(key, tuple) else (key,)
         label = series_label(method_cols, key) if method_cols else "method"
         if params:
@@ -403,26 +474,33 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
                 sel &= (g[c] == v).to_numpy()
             g = g[sel]
             label = (label + ", " if method_cols else "") + ", ".join(
-                label_value(c, v) for c, v in zip(params, best))
+                label_value(c, v) for c, v in zip(params, best)
+            )
         groups.append((float(pd.to_numeric(g["rejection_rate"]).mean()), Group(label, g)))
     groups.sort(key=lambda t: t[0])
     if len(groups) > MAX_METHODS:
         notes.append(f"{len(groups)} methods: the {MAX_METHODS} with the fewest rejections shown")
     methods = [g for _, g in groups[:MAX_METHODS]]
-    notes.append("methods: " + "; ".join(f"{m.label} ({len(m.rows)} runs)" for m in methods)
-                 + f"; baseline {len(base.rows)} runs")
+    notes.append(
+        "methods: "
+        + "; ".join(f"{m.label} ({len(m.rows)} runs)" for m in methods)
+        + f"; baseline {len(base.rows)} runs"
+    )
     return base, methods, notes
 
 
 def fig_rej_in_time(data: ReportData, out: Path) -> FigureResult:
     """``fig:RejInTime``: accumulated rejections of the baseline minus those of each method."""
-    res = FigureResult("fig:RejInTime", "Difference in accumulated rejections (baseline − method) "
-                       "over the epochs")
+    res = FigureResult(
+        "fig:RejInTime",
+        "Difference in accumulated rejections (baseline − method) over the epochs",
+    )
     base, methods, res.notes = comparison(data)
 
     def curve(rows: pd.DataFrame) -> pd.Series:
-        cols = [data.epochs(d).set_index("epoch")["rejected_cum"].astype(float)
-                for d in rows["run_dir"]]
+        cols = [
+            data.epochs(d).set_index("epoch")["rejected_cum"].astype(float) for d in rows["run_dir"]
+        ]
         return pd.concat(cols, axis=1).sort_index().ffill().mean(axis=1)
 
     b = curve(base.rows)
@@ -455,8 +533,11 @@ def _spatial_panels(data: ReportData, n: int):
 
 def img_where_veh(data: ReportData, out: Path) -> FigureResult:
     """``Img:WhereVeh``: vehicles per zone at the end of the horizon, method − baseline."""
-    res = FigureResult("Img:WhereVeh", "Difference in vehicles per zone at the end of the "
-                       "horizon (red: more with the method, blue: fewer), normalised")
+    res = FigureResult(
+        "Img:WhereVeh",
+        "Difference in vehicles per zone at the end of the "
+        "horizon (red: more with the method, blue: fewer), normalised",
+    )
     base, methods, res.notes = comparison(data)
     rows = pd.concat([base.rows] + [m.rows for m in methods])
     net = _same_network(data, rows)
@@ -465,8 +546,13 @@ def img_where_veh(data: ReportData, out: Path) -> FigureResult:
     t = data.horizon(first)
 
     def counts(g: Group) -> np.ndarray:
-        return np.mean([spatial.vehicle_shares(net, zones, data.positions(d), t)[1]
-                        for d in g.rows["run_dir"]], axis=0)
+        return np.mean(
+            [
+                spatial.vehicle_shares(net, zones, data.positions(d), t)[1]
+                for d in g.rows["run_dir"]
+            ],
+            axis=0,
+        )
 
     b = counts(base)
     diffs = [counts(m) - b for m in methods]
@@ -478,16 +564,21 @@ def img_where_veh(data: ReportData, out: Path) -> FigureResult:
         ax.set_title(m.label, fontsize=9)
     fig.colorbar(sc, ax=axes, shrink=0.8, label="Δ vehicles / max |Δ|")
     when = spatial.snapshot(data.positions(first), t)[0]
-    res.notes.append(f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); vehicles at t = {when:g} s; "
-                     f"max |Δ| = {top:.2f} vehicles")
+    res.notes.append(
+        f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); vehicles at t = {when:g} s; "
+        f"max |Δ| = {top:.2f} vehicles"
+    )
     res.file = _save(fig, out, res.label, data.options.dpi)
     return res
 
 
 def img_where_rej(data: ReportData, out: Path) -> FigureResult:
     """``Img:WhereRej``: rejection rate per origin zone, method − baseline."""
-    res = FigureResult("Img:WhereRej", "Difference in the rejection rate per origin zone "
-                       "(red: more rejections with the method, blue: fewer), percentage points")
+    res = FigureResult(
+        "Img:WhereRej",
+        "Difference in the rejection rate per origin zone "
+        "(red: more rejections with the method, blue: fewer), percentage points",
+    )
     base, methods, res.notes = comparison(data)
     rows = pd.concat([base.rows] + [m.rows for m in methods])
     net = _same_network(data, rows)
@@ -513,8 +604,11 @@ def img_where_rej(data: ReportData, out: Path) -> FigureResult:
 
 def img_mismatch(data: ReportData, out: Path) -> FigureResult:
     """``Img:Mismatch`` and ``tab:Mismatch``: M_z = |v_z − r_z| per zone, mean and median."""
-    res = FigureResult("Img:Mismatch", "Mismatch M_z = |v_z − r_z| per zone at the end of the "
-                       "horizon (brighter: higher), normalised")
+    res = FigureResult(
+        "Img:Mismatch",
+        "Mismatch M_z = |v_z − r_z| per zone at the end of the "
+        "horizon (brighter: higher), normalised",
+    )
     try:
         base, methods, res.notes = comparison(data)
         groups = [base] + methods
@@ -529,12 +623,20 @@ def img_mismatch(data: ReportData, out: Path) -> FigureResult:
     window = data.options.mismatch_window_s or 10.0 * data.delta(first)
     maps, table = [], []
     for g in groups:
-        per_run = [spatial.mismatch(net, zones, data.positions(d), data.requests(d), t, window)[1]
-                   for d in g.rows["run_dir"]]
+        per_run = [
+            spatial.mismatch(net, zones, data.positions(d), data.requests(d), t, window)[1]
+            for d in g.rows["run_dir"]
+        ]
         maps.append(np.mean(per_run, axis=0))
-        table.append({"method": g.label, "mean_Mz": float(np.mean([m.mean() for m in per_run])),
-                      "median_Mz": float(np.mean([np.median(m) for m in per_run])),
-                      "runs": len(per_run), "zones": zones.n_zones})
+        table.append(
+            {
+                "method": g.label,
+                "mean_Mz": float(np.mean([m.mean() for m in per_run])),
+                "median_Mz": float(np.mean([np.median(m) for m in per_run])),
+                "runs": len(per_run),
+                "zones": zones.n_zones,
+            }
+        )
     top = max(float(m.max()) for m in maps) or 1.0
     fig, axes = _spatial_panels(data, len(groups))
     sc = None
@@ -548,20 +650,26 @@ def img_mismatch(data: ReportData, out: Path) -> FigureResult:
     csv = out / "tab_Mismatch.csv"
     tab.to_csv(csv, index=False)
     md = ["| Method | Mean(M_z) | Median(M_z) | runs |", "|---|---|---|---|"]
-    md += [f"| {r.method} | {r.mean_Mz:.4f} | {r.median_Mz:.4f} | {r.runs} |"
-           for r in tab.itertuples()]
+    md += [
+        f"| {r.method} | {r.mean_Mz:.4f} | {r.median_Mz:.4f} | {r.runs} |" for r in tab.itertuples()
+    ]
     (out / "tab_Mismatch.md").write_text("\n".join(md) + "\n")
     res.extra = [csv, out / "tab_Mismatch.md"]
     res.table_md = "\n".join(md)
-    res.notes.append(f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); r_z over the requests of "
-                     f"the last {window:g} s before t = {t:g} s")
+    res.notes.append(
+        f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); r_z over the requests of "
+        f"the last {window:g} s before t = {t:g} s"
+    )
     return res
 
 
 def img_paper_walking(data: ReportData, out: Path) -> FigureResult:
     """``Img:PaperWalking``: per node rejection rate, mean wait and mean delay."""
-    res = FigureResult("Img:PaperWalking", "Per departure node: rejection rate, average waiting "
-                       "time and average delay (no anticipation)")
+    res = FigureResult(
+        "Img:PaperWalking",
+        "Per departure node: rejection rate, average waiting "
+        "time and average delay (no anticipation)",
+    )
     try:
         base, _, notes = comparison(data)
         rows = base.rows
@@ -577,12 +685,21 @@ def img_paper_walking(data: ReportData, out: Path) -> FigureResult:
     fig, axes = _spatial_panels(data, 3)
     nodes = nm["node"].to_numpy()
     size = spatial.dot_size(net) * (0.6 + 1.4 * np.sqrt(nm["requests"] / nm["requests"].max()))
-    for ax, col, cmap, lab in ((axes[0], "rejection_rate", "Reds", "rejection rate"),
-                               (axes[1], "mean_wait_s", "magma", "mean wait (s)"),
-                               (axes[2], "mean_delay_s", "magma", "mean delay (s)")):
+    for ax, col, cmap, lab in (
+        (axes[0], "rejection_rate", "Reds", "rejection rate"),
+        (axes[1], "mean_wait_s", "magma", "mean wait (s)"),
+        (axes[2], "mean_delay_s", "magma", "mean delay (s)"),
+    ):
         vals = nm[col].to_numpy(float) * (100.0 if col == "rejection_rate" else 1.0)
-        sc = spatial.draw_node_values(ax, net, nodes, vals, cmap=cmap, sizes=size.to_numpy(),
-                                      vmin=0.0 if col == "rejection_rate" else None)
+        sc = spatial.draw_node_values(
+            ax,
+            net,
+            nodes,
+            vals,
+            cmap=cmap,
+            sizes=size.to_numpy(),
+            vmin=0.0 if col == "rejection_rate" else None,
+        )
         fig.colorbar(sc, ax=ax, shrink=0.7, label=lab + (" (%)" if col == "rejection_rate" else ""))
         ax.set_title(lab, fontsize=9)
     res.notes.append(f"{len(nm)} departure nodes, {len(req)} requests")
@@ -607,8 +724,9 @@ FIGURES: tuple[tuple[str, Callable[[ReportData, Path], FigureResult]], ...] = (
 """Every figure of the report, in the paper's order: (label, function)."""
 
 
-def build_figure(label: str, fn: Callable[[ReportData, Path], FigureResult], data: ReportData,
-                 out: Path) -> FigureResult:
+def build_figure(
+    label: str, fn: Callable[[ReportData, Path], FigureResult], data: ReportData, out: Path
+) -> FigureResult:
     """Run one figure function; a :class:`Skip` (or a missing per-run file) becomes a skip."""
     try:
         res = fn(data, out)
@@ -619,5 +737,6 @@ def build_figure(label: str, fn: Callable[[ReportData, Path], FigureResult], dat
         return FigureResult(label, (fn.__doc__ or "").split("\n")[0], skipped=str(why))
     except FileNotFoundError as exc:
         log.info("%s skipped: %s", label, exc)
-        return FigureResult(label, (fn.__doc__ or "").split("\n")[0],
-                            skipped=f"a run lacks a file it needs ({exc})")
+        return FigureResult(
+            label, (fn.__doc__ or "").split("\n")[0], skipped=f"a run lacks a file it needs ({exc})"
+        )

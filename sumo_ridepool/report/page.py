@@ -10,9 +10,14 @@ import pandas as pd
 from .data import ReportData, aggregate, axis_label, label_value
 from .figures import FigureResult
 
-KPI_COLUMNS = (("requests", "requests", 1.0, "{:.0f}"), ("rejection_rate", "rejected %", 100.0, "{:.1f}"),
-               ("users_cost", "users' cost $", 1.0, "{:.3f}"), ("vht_h", "VHT h", 1.0, "{:.2f}"),
-               ("mean_wait_s", "wait s", 1.0, "{:.1f}"), ("mean_detour_s", "detour s", 1.0, "{:.1f}"))
+KPI_COLUMNS = (
+    ("requests", "requests", 1.0, "{:.0f}"),
+    ("rejection_rate", "rejected %", 100.0, "{:.1f}"),
+    ("users_cost", "users' cost $", 1.0, "{:.3f}"),
+    ("vht_h", "VHT h", 1.0, "{:.2f}"),
+    ("mean_wait_s", "wait s", 1.0, "{:.1f}"),
+    ("mean_detour_s", "detour s", 1.0, "{:.1f}"),
+)
 
 
 def kpi_table(data: ReportData, max_rows: int = 200) -> str:
@@ -40,14 +45,24 @@ def kpi_table(data: ReportData, max_rows: int = 200) -> str:
 def write_index(data: ReportData, results: list[FigureResult], out: Path) -> Path:
     """Write ``index.md`` listing every figure (or why it was skipped)."""
     written = [r for r in results if r.file is not None]
-    lines = [f"# Report: {data.root.name}", "",
-             f"Source: {data.kind} `{data.root}` — {len(data.table)} finished runs"
-             + (f" of {data.n_rows} ({data.n_failed} failed)" if data.kind == "sweep" else ""),
-             "", f"Axes: {', '.join(f'`{a}`' for a in data.axes) or 'none'}"
-             + ("" if data.anticipation_sweep or not data.axes else
-                " (generic sweep: missing paper axes are substituted where possible)"),
-             "", f"Figures: {len(written)} written, {len(results) - len(written)} skipped.", "",
-             "| figure | file | built from / why skipped |", "|---|---|---|"]
+    lines = [
+        f"# Report: {data.root.name}",
+        "",
+        f"Source: {data.kind} `{data.root}` — {len(data.table)} finished runs"
+        + (f" of {data.n_rows} ({data.n_failed} failed)" if data.kind == "sweep" else ""),
+        "",
+        f"Axes: {', '.join(f'`{a}`' for a in data.axes) or 'none'}"
+        + (
+            ""
+            if data.anticipation_sweep or not data.axes
+            else " (generic sweep: missing paper axes are substituted where possible)"
+        ),
+        "",
+        f"Figures: {len(written)} written, {len(results) - len(written)} skipped.",
+        "",
+        "| figure | file | built from / why skipped |",
+        "|---|---|---|",
+    ]
     for r in results:
         cell = "; ".join(r.notes) if r.file is not None else f"**skipped**: {r.skipped}"
         link = f"[{r.file.name}]({r.file.name})" if r.file is not None else "–"

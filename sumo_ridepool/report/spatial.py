@@ -24,8 +24,9 @@ import pandas as pd
 
 def edge_nodes(net: Any, edges: pd.Series) -> np.ndarray:
     """Node of every edge id (``-1`` for ids not in the network)."""
-    idx = np.array([net.edge_index(str(e)) if net.has_edge(str(e)) else -1 for e in edges],
-                   dtype=np.int64)
+    idx = np.array(
+        [net.edge_index(str(e)) if net.has_edge(str(e)) else -1 for e in edges], dtype=np.int64
+    )
     out = np.full(len(idx), -1, dtype=np.int64)
     ok = idx >= 0
     out[ok] = net.edge_to[idx[ok]]
@@ -43,7 +44,9 @@ def snapshot(positions: pd.DataFrame, t: float) -> tuple[float, pd.DataFrame]:
     return when, positions[positions["time_s"] == when]
 
 
-def vehicle_shares(net: Any, zones: Any, positions: pd.DataFrame, t: float) -> tuple[float, np.ndarray]:
+def vehicle_shares(
+    net: Any, zones: Any, positions: pd.DataFrame, t: float
+) -> tuple[float, np.ndarray]:
     """``(time, counts per zone)`` of the vehicles at the snapshot nearest before ``t``."""
     when, rows = snapshot(positions, t)
     nodes = edge_nodes(net, rows["edge"])
@@ -63,8 +66,9 @@ def zone_rejection_rate(net: Any, zones: Any, requests: pd.DataFrame) -> np.ndar
         return np.where(n > 0, r / np.maximum(n, 1), np.nan)
 
 
-def mismatch(net: Any, zones: Any, positions: pd.DataFrame, requests: pd.DataFrame, t: float,
-             window_s: float) -> tuple[float, np.ndarray]:
+def mismatch(
+    net: Any, zones: Any, positions: pd.DataFrame, requests: pd.DataFrame, t: float, window_s: float
+) -> tuple[float, np.ndarray]:
     """``(time, M_z)`` per zone at the snapshot nearest before ``t`` (see module docstring)."""
     when, veh = vehicle_shares(net, zones, positions, t)
     v = veh / veh.sum() if veh.sum() > 0 else veh
@@ -78,10 +82,15 @@ def mismatch(net: Any, zones: Any, positions: pd.DataFrame, requests: pd.DataFra
 def node_metrics(net: Any, requests: pd.DataFrame) -> pd.DataFrame:
     """Per origin node: ``node, requests, rejection_rate, mean_wait_s, mean_delay_s``."""
     nodes = edge_nodes(net, requests["origin_edge"])
-    df = pd.DataFrame({"node": nodes, "rejected": (requests["status"] == "rejected").to_numpy(float),
-                       "served": (requests["status"] == "served").to_numpy(),
-                       "wait": requests["wait_s"].to_numpy(float),
-                       "delay": requests["delay_s"].to_numpy(float)})
+    df = pd.DataFrame(
+        {
+            "node": nodes,
+            "rejected": (requests["status"] == "rejected").to_numpy(float),
+            "served": (requests["status"] == "served").to_numpy(),
+            "wait": requests["wait_s"].to_numpy(float),
+            "delay": requests["delay_s"].to_numpy(float),
+        }
+    )
     df = df[df["node"] >= 0]
     g = df.groupby("node")
     out = pd.DataFrame({"requests": g.size(), "rejection_rate": g["rejected"].mean()})
@@ -112,24 +121,51 @@ def dot_size(net: Any) -> float:
     return float(np.clip(6000.0 / max(net.n_nodes, 1), 4.0, 80.0))
 
 
-def draw_zone_values(ax: Any, net: Any, zones: Any, values: np.ndarray, *, cmap: str,
-                     vmin: float, vmax: float) -> Any:
+def draw_zone_values(
+    ax: Any, net: Any, zones: Any, values: np.ndarray, *, cmap: str, vmin: float, vmax: float
+) -> Any:
     """Colour every node by its zone's value (``nan`` zones are not drawn); return the mappable."""
     draw_network(ax, net)
     per_node = zones.spread(values)
     ok = np.isfinite(per_node)
     xy = np.asarray(net.node_xy)
-    return ax.scatter(xy[ok, 0], xy[ok, 1], c=per_node[ok], cmap=cmap, vmin=vmin, vmax=vmax,
-                      s=dot_size(net), linewidths=0, zorder=2)
+    return ax.scatter(
+        xy[ok, 0],
+        xy[ok, 1],
+        c=per_node[ok],
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        s=dot_size(net),
+        linewidths=0,
+        zorder=2,
+    )
 
 
-def draw_node_values(ax: Any, net: Any, nodes: np.ndarray, values: np.ndarray, *, cmap: str,
-                     vmin: float | None = None, vmax: float | None = None,
-                     sizes: np.ndarray | None = None) -> Any:
+def draw_node_values(
+    ax: Any,
+    net: Any,
+    nodes: np.ndarray,
+    values: np.ndarray,
+    *,
+    cmap: str,
+    vmin: float | None = None,
+    vmax: float | None = None,
+    sizes: np.ndarray | None = None,
+) -> Any:
     """Coloured dots at the given nodes; return the mappable."""
     draw_network(ax, net)
     xy = np.asarray(net.node_xy)[np.asarray(nodes, dtype=np.int64)]
     ok = np.isfinite(values)
     s = dot_size(net) * 1.5 if sizes is None else sizes[ok]
-    return ax.scatter(xy[ok, 0], xy[ok, 1], c=np.asarray(values)[ok], cmap=cmap, vmin=vmin,
-                      vmax=vmax, s=s, linewidths=0, zorder=2)
+    return ax.scatter(
+        xy[ok, 0],
+        xy[ok, 1],
+        c=np.asarray(values)[ok],
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        s=s,
+        linewidths=0,
+        zorder=2,
+    )

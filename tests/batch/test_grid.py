@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import pytest
 
-from sumo_ridepool.batch.grid import (DayTemplate, Grid, Variant, parse_value, resolve_key,
-                                      run_name, split_values, toml_value)
+from sumo_ridepool.batch.grid import (
+    DayTemplate,
+    Grid,
+    Variant,
+    parse_value,
+    resolve_key,
+    run_name,
+    split_values,
+    toml_value,
+)
 from sumo_ridepool.config import parse_override
 
 
@@ -19,8 +27,14 @@ def test_aliases_and_keys():
 
 
 def test_values_round_trip_through_overrides():
-    for raw, want in (("2", 2), ("0.5", 0.5), ("true", True), ("gen_b", "gen_b"),
-                      ('"a b"', "a b"), ("2013-01-15", "2013-01-15")):
+    for raw, want in (
+        ("2", 2),
+        ("0.5", 0.5),
+        ("true", True),
+        ("gen_b", "gen_b"),
+        ('"a b"', "a b"),
+        ("2013-01-15", "2013-01-15"),
+    ):
         v = parse_value(raw)
         assert v == want and type(v) is type(want)
         _, _, back = parse_override(f"x.y={toml_value(v)}")
@@ -37,11 +51,19 @@ def test_product_order_names_and_overrides():
     g.add_seeds(2, base_seed=5)
     runs = g.runs()
     assert len(runs) == 8
-    assert runs[0].values == {"anticipation.theta": 0, "anticipation.rate": "gen_b", "scenario.seed": 5}
+    assert runs[0].values == {
+        "anticipation.theta": 0,
+        "anticipation.rate": "gen_b",
+        "scenario.seed": 5,
+    }
     assert runs[1].values["scenario.seed"] == 6  # last axis fastest
     assert runs[0].run_id == "theta-0_rate-gen_b_seed-5"
-    assert runs[0].overrides == ["fleet.capacity=3", "anticipation.theta=0",
-                                 'anticipation.rate="gen_b"', "scenario.seed=5"]
+    assert runs[0].overrides == [
+        "fleet.capacity=3",
+        "anticipation.theta=0",
+        'anticipation.rate="gen_b"',
+        "scenario.seed=5",
+    ]
     assert len({r.run_id for r in runs}) == 8
 
 
@@ -60,8 +82,11 @@ def test_bad_grids():
 def test_variants_and_conflicts():
     v = Variant.parse("rewards:technique=rewards,theta=6,rate=gen_b")
     assert v.name == "rewards"
-    assert dict(v.settings) == {"anticipation.technique": "rewards", "anticipation.theta": 6,
-                                "anticipation.rate": "gen_b"}
+    assert dict(v.settings) == {
+        "anticipation.technique": "rewards",
+        "anticipation.theta": 6,
+        "anticipation.rate": "gen_b",
+    }
     g = Grid()
     g.add_variant(Variant.make("baseline", {"technique": "none"}))
     g.add_variant(v)
@@ -75,12 +100,15 @@ def test_variants_and_conflicts():
 
 
 def test_day_axis_templates():
-    base = {"build": {"window_start": "2013-01-01 13:00:00"},
-            "requests": {"file": "../gen/manhattan-2013-01-01.requests.parquet"}}
+    base = {
+        "build": {"window_start": "2013-01-01 13:00:00"},
+        "requests": {"file": "../gen/manhattan-2013-01-01.requests.parquet"},
+    }
     t = DayTemplate.default(base)
     assert t.settings("2013-01-15") == {
         "build.window_start": "2013-01-15 13:00:00",
-        "requests.file": "../gen/manhattan-2013-01-15.requests.parquet"}
+        "requests.file": "../gen/manhattan-2013-01-15.requests.parquet",
+    }
     t2 = DayTemplate.default({"build": {}, "requests": {"file": "r.csv"}})
     assert t2.settings(3)["requests.file"] == "r-3.csv"
     g = Grid()

@@ -7,12 +7,11 @@ import json
 
 import pandas as pd
 import pytest
+from conftest import TINY  # the top-level tests/conftest.py
 
 from sumo_ridepool.batch import sweep as sweep_mod
 from sumo_ridepool.batch.grid import Grid
 from sumo_ridepool.batch.sweep import SweepConfig, execute_run, run_sweep
-
-from conftest import TINY  # the top-level tests/conftest.py
 
 PY = TINY + ["scenario.mover=python"]
 
@@ -40,7 +39,10 @@ def test_2x2_sweep_table_and_restart(tiny_dir, tmp_path):
     for d in t["run_dir"]:
         assert json.loads((tmp_path / "sw" / d / "summary.json").read_text())["complete"] is True
         assert (tmp_path / "sw" / d / "run.log").is_file()  # the subprocess's output
-    assert json.loads((tmp_path / "sw" / "sweep.json").read_text())["axes"] == ["fleet.size", "scenario.seed"]
+    assert json.loads((tmp_path / "sw" / "sweep.json").read_text())["axes"] == [
+        "fleet.size",
+        "scenario.seed",
+    ]
     stamp = {d: (tmp_path / "sw" / d / "summary.json").stat().st_mtime_ns for d in t["run_dir"]}
 
     again = run_sweep(_cfg(tiny_dir, tmp_path / "sw", ["fleet=1,2", "seed=1,2"], workers=2))
@@ -48,13 +50,20 @@ def test_2x2_sweep_table_and_restart(tiny_dir, tmp_path):
     t2 = pd.read_parquet(tmp_path / "sw" / "sweep.parquet")
     assert len(t2) == 4 and not t2["ran"].any() and (t2["status"] == "done").all()
     assert t2["served"].tolist() == t["served"].tolist()
-    assert {d: (tmp_path / "sw" / d / "summary.json").stat().st_mtime_ns for d in t["run_dir"]} == stamp
+    assert {
+        d: (tmp_path / "sw" / d / "summary.json").stat().st_mtime_ns for d in t["run_dir"]
+    } == stamp
 
 
 def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
     # fleet.size=0 is invalid (caught before submission); dispatcher 'bogus' fails in the worker
-    cfg = _cfg(tiny_dir, tmp_path / "sw", ["fleet=2,0", "dispatcher=greedy,bogus"], workers=2,
-               isolate="worker")
+    cfg = _cfg(
+        tiny_dir,
+        tmp_path / "sw",
+        ["fleet=2,0", "dispatcher=greedy,bogus"],
+        workers=2,
+        isolate="worker",
+    )
     res = run_sweep(cfg)
     t = pd.read_parquet(tmp_path / "sw" / "sweep.parquet").set_index("run_id")
     assert len(t) == 4
@@ -64,22 +73,37 @@ def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
     assert t.loc["fleet-2_dispatcher-bogus", "ran"]  # it reached a worker
     for rid in ("fleet-0_dispatcher-greedy", "fleet-0_dispatcher-bogus"):
         assert t.loc[rid, "status"] == "failed" and "fleet.size" in t.loc[rid, "error"]
-    assert set(res.failed) == {"fleet-2_dispatcher-bogus", "fleet-0_dispatcher-greedy",
-                               "fleet-0_dispatcher-bogus"}
+    assert set(res.failed) == {
+        "fleet-2_dispatcher-bogus",
+        "fleet-0_dispatcher-greedy",
+        "fleet-0_dispatcher-bogus",
+    }
     assert (tmp_path / "sw" / "runs" / "fleet-2_dispatcher-bogus" / "error.txt").is_file()
     # the CLI exit code says some failed (only invalid runs here: nothing is submitted)
-    args = argparse.Namespace(scenario=tiny_dir / "default.sumocfg", file=None,
-                              grid=["fleet=0"], variant=[],
-                              seeds=None, overrides=PY, day_start="", day_file="", workers=2,
-                              scheduler=None, isolate=None, out=tmp_path / "sw2", dry_run=False,
-                              quiet=True)
+    args = argparse.Namespace(
+        scenario=tiny_dir / "default.sumocfg",
+        file=None,
+        grid=["fleet=0"],
+        variant=[],
+        seeds=None,
+        overrides=PY,
+        day_start="",
+        day_file="",
+        workers=2,
+        scheduler=None,
+        isolate=None,
+        out=tmp_path / "sw2",
+        dry_run=False,
+        quiet=True,
+    )
     assert sweep_mod.run(args) == 1
 
 
 def test_two_libsumo_runs_in_one_worker_process(tiny_dir, tmp_path):
     """One worker, SUMO mover: consecutive simulations in one process are independent."""
-    cfg = _cfg(tiny_dir, tmp_path / "sw", ["scenario.name=a,b"], base=TINY, workers=1,
-               isolate="worker")
+    cfg = _cfg(
+        tiny_dir, tmp_path / "sw", ["scenario.name=a,b"], base=TINY, workers=1, isolate="worker"
+    )
     res = run_sweep(cfg)
     assert not res.failed
     t = pd.read_parquet(tmp_path / "sw" / "sweep.parquet")
@@ -88,19 +112,30 @@ def test_two_libsumo_runs_in_one_worker_process(tiny_dir, tmp_path):
     assert a["mover"] == "sumo"
     for k in ("served", "rejected", "mean_wait_s", "vht_h", "distance_km"):
         assert a[k] == b[k], k
-    sa, sb = ((tmp_path / "sw" / d / "stops.xml").read_text().split("-->", 1)[1] for d in t["run_dir"])
-    assert sa.replace("/a/", "/b/") == sb.replace("/a/", "/b/") or sa.count("<stopinfo") == sb.count("<stopinfo")
+    sa, sb = (
+        (tmp_path / "sw" / d / "stops.xml").read_text().split("-->", 1)[1] for d in t["run_dir"]
+    )
+    assert sa.replace("/a/", "/b/") == sb.replace("/a/", "/b/") or sa.count(
+        "<stopinfo"
+    ) == sb.count("<stopinfo")
 
 
 def test_execute_run_never_raises(tiny_dir, tmp_path):
-    out = execute_run({"run_id": "x", "scenario": str(tiny_dir / "missing.sumocfg"),
-                       "overrides": [], "run_dir": str(tmp_path / "x"), "isolate": "worker"})
+    out = execute_run(
+        {
+            "run_id": "x",
+            "scenario": str(tiny_dir / "missing.sumocfg"),
+            "overrides": [],
+            "run_dir": str(tmp_path / "x"),
+            "isolate": "worker",
+        }
+    )
     assert out["status"] == "failed" and "scenario not found" in out["error"]
 
 
 def test_sweep_file_and_dry_run(tiny_dir, tmp_path, capsys):
     f = tmp_path / "s.toml"
-    f.write_text(f"""scenario = "{tiny_dir / 'default.sumocfg'}"
+    f.write_text(f"""scenario = "{tiny_dir / "default.sumocfg"}"
 out = "out"
 seeds = 2
 set = {json.dumps(PY)}

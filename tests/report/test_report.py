@@ -8,8 +8,8 @@ from pathlib import Path
 import matplotlib.image as mpimg
 import pandas as pd
 import pytest
-
 from conftest import TINY  # the top-level tests/conftest.py
+
 from sumo_ridepool.batch.grid import Grid
 from sumo_ridepool.batch.sweep import SweepConfig, flatten_settings, kpis, run_sweep
 from sumo_ridepool.report import FIGURES, ReportOptions, make_report
@@ -27,8 +27,11 @@ def sweep_dir(tiny_dir, tmp_path_factory) -> Path:
     g = Grid(base=TINY + ["scenario.mover=python"])
     g.add_grid_text("fleet=1,2")
     g.add_seeds(2, 1)
-    res = run_sweep(SweepConfig(tiny_dir / "default.sumocfg", out, g, workers=2, progress=False,
-                                isolate="worker"))
+    res = run_sweep(
+        SweepConfig(
+            tiny_dir / "default.sumocfg", out, g, workers=2, progress=False, isolate="worker"
+        )
+    )
     assert not res.failed
     return out
 
@@ -60,19 +63,32 @@ def test_generic_sweep_writes_every_figure(sweep_dir, tmp_path):
 
 
 def test_strict_skips_substituted_axes(sweep_dir, tmp_path):
-    rep = make_report(sweep_dir, tmp_path / "rep", ReportOptions(t_max=30.0, strict=True),
-                      only=["Img:IdleVSFinal", "Img:RejVHT10Days", "Img:Mismatch"])
+    rep = make_report(
+        sweep_dir,
+        tmp_path / "rep",
+        ReportOptions(t_max=30.0, strict=True),
+        only=["Img:IdleVSFinal", "Img:RejVHT10Days", "Img:Mismatch"],
+    )
     by = {r.label: r for r in rep.figures}
-    assert by["Img:IdleVSFinal"].file is None and "anticipation.theta" in by["Img:IdleVSFinal"].skipped
+    assert (
+        by["Img:IdleVSFinal"].file is None and "anticipation.theta" in by["Img:IdleVSFinal"].skipped
+    )
     assert by["Img:RejVHT10Days"].file is None and "day" in by["Img:RejVHT10Days"].skipped
     assert by["Img:Mismatch"].file is not None  # one panel of all runs
 
 
 def test_single_run_report(sweep_dir, tmp_path, capsys):
     run_dir = sweep_dir / "runs" / "fleet-2_seed-1"
-    args = report_cli.argparse.Namespace(dir=run_dir, out=tmp_path / "rep", only=None,
-                                         strict=False, t_max=30.0, mismatch_window=None, dpi=80,
-                                         quiet=True)
+    args = report_cli.argparse.Namespace(
+        dir=run_dir,
+        out=tmp_path / "rep",
+        only=None,
+        strict=False,
+        t_max=30.0,
+        mismatch_window=None,
+        dpi=80,
+        quiet=True,
+    )
     assert report_cli.run(args) == 0
     assert "2 figures written, 10 skipped" in capsys.readouterr().out
     _png_ok(tmp_path / "rep" / "Img_Mismatch.png")
@@ -88,8 +104,15 @@ def _constructed(folder: Path, runs: list[Path], rows: list[dict]) -> Path:
     for k, extra in enumerate(rows):
         d = runs[k % len(runs)]
         s = json.loads((d / "summary.json").read_text())
-        row = {**flatten_settings(s["settings"]), **kpis(s), "run_id": f"r{k}",
-               "status": "done", "run_dir": str(d), "fleet.size": 2, "scenario.seed": 1}
+        row = {
+            **flatten_settings(s["settings"]),
+            **kpis(s),
+            "run_id": f"r{k}",
+            "status": "done",
+            "run_dir": str(d),
+            "fleet.size": 2,
+            "scenario.seed": 1,
+        }
         row.update(extra)
         out.append(row)
     folder.mkdir(parents=True)
@@ -103,9 +126,17 @@ def runs(sweep_dir) -> list[Path]:
 
 
 def test_rewards_sweep_uses_theta_rate_node(runs, tmp_path):
-    rows = [{"anticipation.technique": "rewards", "anticipation.theta": th,
-             "anticipation.rate": rate, "anticipation.node": node}
-            for th in (0, 2, 4) for rate in ("gen_b", "rej_b", "rej_pf") for node in ("ln", "in")]
+    rows = [
+        {
+            "anticipation.technique": "rewards",
+            "anticipation.theta": th,
+            "anticipation.rate": rate,
+            "anticipation.node": node,
+        }
+        for th in (0, 2, 4)
+        for rate in ("gen_b", "rej_b", "rej_pf")
+        for node in ("ln", "in")
+    ]
     d = _constructed(tmp_path / "rewards", runs, rows)
     rep = make_report(d, None, OPTS)
     by = {r.label: r for r in rep.figures}
@@ -121,8 +152,16 @@ def test_rewards_sweep_uses_theta_rate_node(runs, tmp_path):
         assert by[lab].file is None and "day" in by[lab].skipped
     rej = " ".join(by["fig:RejInTime"].notes)
     assert "baseline: Θ = 0" in rej and "Gen_B" in rej and "Rej_PF" in rej and "Rej_B" not in rej
-    for lab in ("Img:IdleVSFinal", "Img:7methods", "Img:TWDetour", "fig:RejInTime",
-                "Img:WhereVeh", "Img:WhereRej", "Img:Mismatch", "Img:PaperWalking"):
+    for lab in (
+        "Img:IdleVSFinal",
+        "Img:7methods",
+        "Img:TWDetour",
+        "fig:RejInTime",
+        "Img:WhereVeh",
+        "Img:WhereRej",
+        "Img:Mismatch",
+        "Img:PaperWalking",
+    ):
         _png_ok(by[lab].file)
     tab = pd.read_csv(d / "report" / "tab_Mismatch.csv")
     assert tab["method"].iloc[0] == "baseline" and len(tab) == 3
@@ -130,9 +169,17 @@ def test_rewards_sweep_uses_theta_rate_node(runs, tmp_path):
 
 def test_artificial_sweep_uses_gamma_and_baseline(runs, tmp_path):
     rows = [{"anticipation.technique": "none", "scenario.seed": s} for s in (1, 2)]
-    rows += [{"anticipation.technique": "artificial", "anticipation.gamma": g,
-              "anticipation.rate": r, "scenario.seed": s}
-             for g in (0.0125, 0.025) for r in ("gen_b", "gen_pf") for s in (1, 2)]
+    rows += [
+        {
+            "anticipation.technique": "artificial",
+            "anticipation.gamma": g,
+            "anticipation.rate": r,
+            "scenario.seed": s,
+        }
+        for g in (0.0125, 0.025)
+        for r in ("gen_b", "gen_pf")
+        for s in (1, 2)
+    ]
     d = _constructed(tmp_path / "artificial", runs, rows)
     rep = make_report(d, tmp_path / "rep", OPTS)
     by = {r.label: r for r in rep.figures}
@@ -146,11 +193,16 @@ def test_artificial_sweep_uses_gamma_and_baseline(runs, tmp_path):
 
 
 def test_days_and_variants(runs, tmp_path):
-    variants = {"baseline": {"anticipation.technique": "none"},
-                "rewards": {"anticipation.technique": "rewards", "anticipation.theta": 6.0},
-                "artificial": {"anticipation.technique": "artificial", "anticipation.gamma": 0.0125}}
-    rows = [{"variant": v, "day": day, **s} for v, s in variants.items()
-            for day in ("2013-01-15", "2013-01-16", "2013-01-17")]
+    variants = {
+        "baseline": {"anticipation.technique": "none"},
+        "rewards": {"anticipation.technique": "rewards", "anticipation.theta": 6.0},
+        "artificial": {"anticipation.technique": "artificial", "anticipation.gamma": 0.0125},
+    }
+    rows = [
+        {"variant": v, "day": day, **s}
+        for v, s in variants.items()
+        for day in ("2013-01-15", "2013-01-16", "2013-01-17")
+    ]
     d = _constructed(tmp_path / "days", runs, rows)
     rep = make_report(d, tmp_path / "rep", OPTS)
     by = {r.label: r for r in rep.figures}
