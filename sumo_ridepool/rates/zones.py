@@ -222,6 +222,9 @@ def _warm_highs_class():
                 except Exception as exc:  # pragma: no cover - highspy API differences
                     log.warning("could not pass the greedy start to HiGHS: %s", exc)
             t0 = _time.perf_counter()
+            # one global HiGHS scheduler per process: reset it so that this solve and later
+            # ones (the RTV's, with threads=1) each get the thread count they ask for
+            highspy.Highs.resetGlobalScheduler(True)
             lp.solverModel.run()
             info = lp.solverModel.getInfo()
             model = lp.solverModel

@@ -187,6 +187,9 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, stats):
     sol.value_valid = True
     h.setSolution(sol)
     t1 = time.perf_counter()
+    # HiGHS keeps one global task scheduler per process, sized by the first solve; a later
+    # model with another ``threads`` value (e.g. after the zones ILP) then ends "Not Set".
+    highspy.Highs.resetGlobalScheduler(True)
     h.run()
     t2 = time.perf_counter()
     status = h.modelStatusToString(h.getModelStatus())
