@@ -370,7 +370,7 @@ def load_network(
                     "matrix times ignore them, the SUMO adapter routes around them",
                     net_file.name, len(missing))
     if use_cache:
-        tmp = cache_file.with_suffix(".tmp.npz")
+        tmp = cache_file.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
         np.savez(
             tmp,
             node_ids=np.array(net.node_ids),

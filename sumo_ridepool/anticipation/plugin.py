@@ -40,6 +40,23 @@ def load_history(files: list[str], base: Path, ctx: DispatchContext, horizon_s: 
     return days
 
 
+def rate_parameters(rate: str, table: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``[rates]`` keys that ``rate`` takes.
+
+    ``[rates]`` may hold parameters of several rates (a sweep over ``anticipation.rate``
+    shares one table): each rate gets its own, and a key that no rate knows is an error.
+    """
+    from ..rates.factory import DEFAULT_PARAMS
+
+    known = set().union(*(set(p) for p in DEFAULT_PARAMS.values())) | set(RATE_SETTING_KEYS)
+    unknown = sorted(set(table) - known)
+    if unknown:
+        msg = f"unknown [rates] key(s) {', '.join('rates.' + k for k in unknown)}; known: {', '.join(sorted(known))}"
+        raise ValueError(msg)
+    own = DEFAULT_PARAMS[rate.lower()]
+    return {k: v for k, v in table.items() if k in own}
+
+
 class Anticipation:
     """Rewards and/or artificial requests for one run.
 
@@ -62,7 +79,7 @@ class Anticipation:
         self.s = settings
         self.ctx = ctx
         net = ctx.net
-        params = {k: v for k, v in rate_params.items() if k not in RATE_SETTING_KEYS}
+        params = rate_parameters(settings.rate, rate_params)
         self.rate = make_rate(settings.rate, net, seed=ctx.seed, params=params, history=history)
         self.recorder = RateRecorder(self.rate.name, net.n_nodes)
         self.values = np.zeros(net.n_nodes)

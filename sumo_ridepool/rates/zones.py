@@ -35,6 +35,7 @@ import hashlib
 import json
 import logging
 import math
+import os
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
@@ -437,7 +438,7 @@ def compute_zones(
             "greedy_zones": zones.greedy_zones,
             "time_limit": zones.time_limit,
         }
-        tmp = path.with_suffix(".tmp.npz")
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
         np.savez(tmp, centers=zones.centers, meta=np.array(json.dumps(meta)))
         tmp.replace(path)
     return zones

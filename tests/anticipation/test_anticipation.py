@@ -178,3 +178,14 @@ def test_artificial_requests_never_reach_outputs(tiny, tmp_path, technique):
     assert ep["d_n_artificial_assigned"].astype(float).sum() > 0  # they took part
     # the simulation validates every plan: an artificial stop would raise DispatchError
     assert s["requests"] == s["served"] + s["rejected"] + s["open"]
+
+
+def test_rates_table_is_shared_between_rates():
+    from sumo_ridepool.anticipation.plugin import rate_parameters
+
+    table = {"t_max": 120.0, "psi": 2.0, "eta": 50}
+    assert rate_parameters("gen_b", table) == {}
+    assert rate_parameters("rej_pf", table) == {"t_max": 120.0, "eta": 50}
+    assert rate_parameters("gen_s", table) == {"psi": 2.0}
+    with pytest.raises(ValueError, match="rates.tmax"):
+        rate_parameters("gen_b", {"tmax": 1})
