@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 from scipy.sparse import csc_matrix
 
+from ..highs import silence_banner
 from ..network import RoadNetwork, cache_dir
 
 log = logging.getLogger(__name__)
@@ -285,6 +286,7 @@ def solve_cover_ilp(
     if start is not None:
         chosen = set(np.asarray(start, dtype=np.int64).tolist())
         start_map = {x[c]: (1.0 if c in chosen else 0.0) for c in range(n)}
+    silence_banner()
     solver = _warm_highs_class()(
         start=start_map, msg=msg, timeLimit=float(time_limit), threads=threads
     )

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...highs import silence_banner
+
 log = logging.getLogger(__name__)
 
 
@@ -161,6 +163,7 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, stats):
     t0 = time.perf_counter()
     start, index, nrows = _matrix(cols, n_veh)
     n = len(cols)
+    silence_banner()
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     h.setOptionValue("time_limit", float(time_limit_s))
@@ -235,6 +238,7 @@ def _solve_pulp(cols, x0, solver, time_limit_s, gap, stats):
         cmd = pulp.PULP_CBC_CMD(msg=False, timeLimit=max(float(time_limit_s), 0.01),
                                 gapRel=float(gap), warmStart=True, threads=1)
     else:
+        silence_banner()
         cmd = pulp.HiGHS(msg=False, timeLimit=float(time_limit_s), gapRel=float(gap))
     t1 = time.perf_counter()
     prob.solve(cmd)
