@@ -33,11 +33,12 @@ sys.path.insert(0, str(ROOT / "tests" / "dispatch" / "rtv"))
 
 from rtv_helpers import advance, request, vehicle
 
+from sumo_ridepool.cities.manhattan import wallar_network
 from sumo_ridepool.costs import CostParams
 from sumo_ridepool.dispatch.base import DispatchContext
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.model import Snapshot
-from sumo_ridepool.network import RoadNetwork, from_arrays
+from sumo_ridepool.network import RoadNetwork
 
 DATA = ROOT.parent / "shared" / "data" / "manhattan-network-wallar"
 STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",
@@ -45,17 +46,8 @@ STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_il
 
 
 def manhattan(hour: int = 13) -> RoadNetwork:
-    """The Manhattan graph with weekday travel times (s) of ``hour``."""
-    pts = np.loadtxt(DATA / "points.csv", delimiter=",")
-    edges = np.loadtxt(DATA / "edges.csv", delimiter=",", dtype=np.int64)
-    week = np.loadtxt(DATA / "week.csv", delimiter=",")
-    node_index = {int(k): i for i, k in enumerate(pts[:, 0])}
-    times = dict(zip(week[:, 0].astype(int).tolist(), week[:, 1 + hour].tolist()))
-    ef = np.array([node_index[int(u)] for u in edges[:, 1]])
-    et = np.array([node_index[int(w)] for w in edges[:, 2]])
-    tt = np.maximum(np.array([times[int(e)] for e in edges[:, 0]]), 0.5)
-    return from_arrays([str(int(i)) for i in pts[:, 0]], pts[:, [2, 1]],
-                       [str(int(i)) for i in edges[:, 0]], ef, et, tt)
+    """The Manhattan graph with weekday travel times (s) of ``hour`` (edges >= 0.5 s)."""
+    return wallar_network(DATA, "week", hour, min_time_s=0.5)
 
 
 def grid(n: int, seed: int = 0) -> RoadNetwork:

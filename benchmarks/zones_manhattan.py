@@ -20,58 +20,17 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
-from sumo_ridepool.network import RoadNetwork, from_arrays
+from sumo_ridepool.cities.manhattan import wallar_network
+from sumo_ridepool.network import RoadNetwork
 from sumo_ridepool.rates.zones import compute_zones, write_zones_csv
 
 DEFAULT_DATA = Path("/work/shared/data/manhattan-network-wallar")
-EARTH_RADIUS_M = 6_371_000.0
 
 
 def load_manhattan(data_dir: str | Path = DEFAULT_DATA, *, hour: int = 13) -> RoadNetwork:
-    """Manhattan graph from ``points.csv``, ``edges.csv`` and ``week.csv``.
-
-    Parameters
-    ----------
-    data_dir
-        Folder with the three CSVs (no header rows).
-    hour
-        Hour of the weekday (0..23) whose travel times are used; ``week.csv`` holds
-        ``edge_id`` then hours 0..23, so hour ``h`` is column ``h + 1``.
-
-    Returns
-    -------
-    RoadNetwork
-        Node ids are the CSV's 1-based ids as text; ``node_xy`` is an equirectangular
-        projection (m) around the mean latitude.
-    """
-    if not 0 <= hour <= 23:
-        msg = f"hour must be in 0..23, got {hour}"
-        raise ValueError(msg)
-    data_dir = Path(data_dir)
-    pts = pd.read_csv(data_dir / "points.csv", header=None, names=["id", "lat", "lon"])
-    edges = pd.read_csv(data_dir / "edges.csv", header=None, names=["id", "src", "dst"])
-    week = pd.read_csv(data_dir / "week.csv", header=None)
-    week = week.rename(columns={0: "id"}).set_index("id")
-    tt = week.loc[edges["id"], hour + 1].to_numpy(dtype=np.float64)
-    index = {int(v): i for i, v in enumerate(pts["id"])}
-    ef = np.array([index[int(v)] for v in edges["src"]], dtype=np.int32)
-    et = np.array([index[int(v)] for v in edges["dst"]], dtype=np.int32)
-    lat0 = np.deg2rad(pts["lat"].mean())
-    x = np.deg2rad(pts["lon"].to_numpy()) * np.cos(lat0) * EARTH_RADIUS_M
-    y = np.deg2rad(pts["lat"].to_numpy()) * EARTH_RADIUS_M
-    xy = np.column_stack([x - x.min(), y - y.min()])
-    length = np.hypot(*(xy[et] - xy[ef]).T)
-    return from_arrays(
-        [str(v) for v in pts["id"]],
-        xy,
-        [str(v) for v in edges["id"]],
-        ef,
-        et,
-        tt,
-        length,
-    )
+    """Manhattan graph with weekday ``hour`` travel times (see ``cities.manhattan.wallar_network``)."""
+    return wallar_network(data_dir, "week", hour)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..network import RoadNetwork, from_arrays
 from .common import (
     count_warnings,
     hash_inputs,
@@ -549,3 +550,35 @@ def build_manhattan_net(
         f"{seconds:.1f} s",
     )
     return net_file
+
+
+def wallar_network(
+    data_dir: str | Path, day: str = "week", hour: int = 13, *, min_time_s: float = 0.0
+) -> RoadNetwork:
+    """The wallar graph as a dispatcher :class:`~sumo_ridepool.network.RoadNetwork`, no SUMO.
+
+    For benchmarks and analyses that need the paper's graph and travel times but no
+    simulation (zones, dispatch). Node ids are the data's ids as text; ``node_xy`` is an
+    equirectangular projection (m) around the mean latitude; edge lengths are straight lines.
+
+    Parameters
+    ----------
+    data_dir
+        The ``manhattan-network-wallar`` folder.
+    day, hour
+        Day type and hour of the travel times.
+    min_time_s
+        Lower bound applied to every edge time (the data has some 0 s edges).
+    """
+    g = read_wallar_graph(data_dir, day, hour)
+    index = {int(v): i for i, v in enumerate(g.node_id)}
+    ef = np.array([index[int(v)] for v in g.edge_from], dtype=np.int32)
+    et = np.array([index[int(v)] for v in g.edge_to], dtype=np.int32)
+    lat0 = np.deg2rad(g.lat.mean())
+    x = np.deg2rad(g.lon) * np.cos(lat0) * 6_371_000.0
+    y = np.deg2rad(g.lat) * 6_371_000.0
+    xy = np.column_stack([x - x.min(), y - y.min()])
+    length = np.hypot(*(xy[et] - xy[ef]).T)
+    tt = np.maximum(np.asarray(g.travel_time, dtype=np.float64), float(min_time_s))
+    return from_arrays([str(int(v)) for v in g.node_id], xy, [str(int(v)) for v in g.edge_id],
+                       ef, et, tt, length)
