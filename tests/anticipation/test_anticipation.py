@@ -160,6 +160,7 @@ def test_theta_zero_is_bit_identical_to_off(tiny, tmp_path):
     pd.testing.assert_frame_equal(a, b)
     on = run_scenario(tiny(*RTV_FAST, "anticipation.technique=rewards", "anticipation.theta=6.0"),
                       tmp_path / "on", progress=False)
+    assert on["requests"] == off["requests"]
     assert (tmp_path / "on" / "rates.parquet").is_file()
     c = pd.read_parquet(tmp_path / "on" / "requests.parquet")
     assert not a[["t_pickup", "vehicle"]].equals(c[["t_pickup", "vehicle"]])
