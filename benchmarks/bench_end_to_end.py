@@ -1,0 +1,232 @@
+"""One simulated hour of Manhattan end to end with the RTV dispatcher: wall time, peak memory,
+per-stage dispatch seconds (not a test).
+
+Scenario: ``scenarios/manhattan.sumocfg`` as it is (wallar graph with weekday 13:00 times,
+1,000 vehicles of capacity 3, δ = 60 s, Ω_w = 300 s, Ω_d = 600 s, drain up to 900 s after the
+horizon) with ``scenario.horizon_s = 3600`` and the requests below.
+
+Requests: the real trips of the shared sample only cover 2013-01-01 00:00-00:30 (the DEBS
+file is sorted by drop-off and ends at 00:56, see ``scenarios/manhattan.toml``), so the hour
+is resampled: the real trips of [00:00, 00:30) are imported with the project's importer
+(``sumo_ridepool.cities.nyc_taxi.import_trips``: Manhattan polygon, snap <= 150 m; 4,899
+trips) into ``OUT/manhattan-real-0000-0030.parquet``; then ``--requests`` (default 7,700,
+about the paper's hour) origin-destination pairs are drawn with replacement from them with
+``numpy.random.default_rng(--seed)``, with request times uniform in [0, 3600) s, and written
+as a request table in the project's format (id,time_s,origin_edge,destination_edge,
+passengers) to ``OUT/manhattan-hour-<n>-seed<seed>.requests.parquet``.
+
+The run is ``python -m sumo_ridepool scenarios/manhattan.sumocfg --set dispatcher.name=rtv
+--set scenario.horizon_s=3600 --set requests.file=<that table> --set build.recipe=""
+--set scenario.mover=<mover>``. ``build.recipe=""`` keeps the loader from re-importing the
+shared request table ``networks/generated/manhattan-2013-01-01.requests.parquet`` for a
+3,600 s window (a horizon override changes its cache key, and other runs read that file);
+the network is only checked (built once with the scenario's own settings if it is missing).
+
+Measured per mover (``--movers``, default ``sumo,python``): wall time of the whole process,
+peak resident memory (``/usr/bin/time -v`` "Maximum resident set size"; libsumo runs SUMO
+inside the process), the run's own ``setup_s``/``dispatch_s``/``sumo_s`` (summary.json) and
+the dispatcher's per-stage seconds summed over the epochs of ``epochs.parquet``
+(``d_t_*`` columns). Targets: <= 10 min wall, <= 4 GiB.
+
+Usage::
+
+    python benchmarks/bench_end_to_end.py                       # both movers
+    python benchmarks/bench_end_to_end.py --movers python --requests 7700 --seed 1 --out runs/e2e
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SCENARIO = ROOT / "scenarios" / "manhattan.sumocfg"
+WALL_TARGET_S = 600.0
+MEM_TARGET_GIB = 4.0
+STAGES = ("d_t_setup_s", "d_t_rv_s", "d_t_trips_s", "d_t_routes_s", "d_t_columns_s",
+          "d_t_ilp_build_s", "d_t_ilp_solve_s", "d_t_ilp_s", "d_t_result_s", "d_t_rebalance_s",
+          "d_t_dispatch_s")
+
+
+def real_trips(out: Path) -> tuple[Path, dict]:
+    """Import the real trips of the scenario's 30-minute window into ``out`` (cached)."""
+    from sumo_ridepool.cities.common import default_data_root
+    from sumo_ridepool.cities.manhattan import DATA_FOLDER
+    from sumo_ridepool.cities.nyc_taxi import import_trips
+    from sumo_ridepool.config import load_scenario
+
+    scn = load_scenario(SCENARIO)
+    b = scn.settings["build"]
+    if not scn.net_file.is_file():  # build once with the scenario's own (default) settings
+        print(f"[e2e] building {scn.net_file.name} (python -m sumo_ridepool build)", flush=True)
+        subprocess.run([sys.executable, "-m", "sumo_ridepool", "build", str(SCENARIO)], cwd=ROOT,
+                       check=True)
+    root = Path(b["data_root"]) if b["data_root"] else default_data_root()
+    taxi = root / b["taxi_file"]
+    start = pd.Timestamp(b["window_start"])
+    window = float(scn.settings["scenario"]["horizon_s"])  # the sidecar's 1,800 s
+    dst = out / f"manhattan-real-{start:%H%M}-{(start + pd.Timedelta(seconds=window)):%H%M}.parquet"
+    if not dst.is_file():
+        print(f"[e2e] importing real trips {start} + {window:.0f} s from {taxi.name}", flush=True)
+        import_trips(taxi, scn.net_file, dst, window_start=start,
+                     window_end=start + pd.Timedelta(seconds=window),
+                     polygon=root / DATA_FOLDER / "nyc_poly.kml",
+                     snap_max_m=float(scn.settings["requests"]["snap_max_m"]), progress=False)
+    info = {"source": str(taxi), "window_start": str(start), "window_s": window,
+            "net_file": str(scn.net_file)}
+    return dst, info
+
+
+def resample_hour(real: Path, out: Path, n: int, seed: int, horizon: float) -> Path:
+    """``n`` requests: real OD pairs drawn with replacement, times uniform in [0, horizon)."""
+    df = pd.read_parquet(real)
+    rng = np.random.default_rng(seed)
+    pick = rng.integers(0, len(df), n)
+    times = np.sort(rng.uniform(0.0, horizon, n)).round(1)
+    table = pd.DataFrame({
+        "id": [f"h{k}" for k in range(n)],
+        "time_s": times,
+        "origin_edge": df["origin_edge"].astype(str).to_numpy()[pick],
+        "destination_edge": df["destination_edge"].astype(str).to_numpy()[pick],
+        "passengers": df["passengers"].to_numpy()[pick] if "passengers" in df else 1,
+    })
+    dst = out / f"manhattan-hour-{n}-seed{seed}.requests.parquet"
+    tmp = dst.with_name(dst.name + ".tmp")
+    table.to_parquet(tmp, index=False)
+    tmp.replace(dst)
+    return dst
+
+
+def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> dict:
+    """One end-to-end run; wall, peak RSS, summary figures and per-stage seconds."""
+    run_dir = out / f"run-{mover}"
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--quiet", "--out", str(run_dir),
+           "--set", "dispatcher.name=rtv", "--set", f"scenario.horizon_s={args.horizon:g}",
+           "--set", f"requests.file={requests.resolve()}", "--set", 'build.recipe=""',
+           "--set", f"scenario.mover={mover}"]
+    for extra in args.set:
+        cmd += ["--set", extra]
+    gnu_time = Path("/usr/bin/time")
+    full = ([str(gnu_time), "-v", "-o", str(run_dir / "time-v.txt")] if gnu_time.is_file() else []) + cmd
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    print(f"[e2e] {' '.join(cmd)}", flush=True)
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    with open(run_dir / "run.stdout", "w") as so, open(run_dir / "run.stderr", "w") as se:
+        rc = subprocess.run(full, cwd=ROOT, env=env, stdout=so, stderr=se,
+                            check=False).returncode
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    res: dict = {"mover": mover, "cmd": cmd, "returncode": rc, "wall_s": wall,
+                 "cpu_s": (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime),
+                 "load_average_after": os.getloadavg()}
+    tv = run_dir / "time-v.txt"
+    if tv.is_file():
+        m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", tv.read_text())
+        res["peak_rss_gib"] = int(m.group(1)) / 2**20 if m else None
+        res["peak_rss_source"] = "/usr/bin/time -v"
+    else:  # max over the children waited for so far (this run is the largest if it is the first)
+        res["peak_rss_gib"] = r1.ru_maxrss / 2**20
+        res["peak_rss_source"] = "getrusage(RUSAGE_CHILDREN).ru_maxrss"
+    summ = run_dir / "summary.json"
+    if rc != 0 or not summ.is_file():
+        tail = (run_dir / "run.stderr").read_text(errors="replace").strip().splitlines()[-8:]
+        res["error"] = f"exit code {rc}: " + " | ".join(tail)
+        return res
+    s = json.loads(summ.read_text())
+    for k in ("requests", "served", "rejected", "open", "rejection_rate", "mean_wait_s",
+              "mean_detour_s", "setup_s", "dispatch_s", "sumo_s", "simulated_until_s",
+              "teleports", "adapter_errors", "router_fallbacks", "collisions"):
+        res[k] = s.get(k)
+    res["internal_wall_s"] = s.get("wall_s")
+    ep = pd.read_parquet(run_dir / "epochs.parquet")
+    res["epochs"] = len(ep)
+    res["stages_s"] = {c: float(ep[c].sum()) for c in STAGES if c in ep.columns}
+    if "d_t_dispatch_s" in ep.columns:
+        res["dispatch_epoch_max_s"] = float(ep["d_t_dispatch_s"].max())
+        res["dispatch_epoch_p95_s"] = float(ep["d_t_dispatch_s"].quantile(0.95))
+    return res
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--requests", type=int, default=7700, help="requests in the hour")
+    ap.add_argument("--seed", type=int, default=1, help="seed of the resampling")
+    ap.add_argument("--horizon", type=float, default=3600.0)
+    ap.add_argument("--movers", default="sumo,python", help="comma list of sumo, python")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="more overrides for the runs")
+    ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_end_to_end")
+    args = ap.parse_args(argv)
+    out = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+
+    real, info = real_trips(out)
+    n_real = len(pd.read_parquet(real))
+    requests = resample_hour(real, out, args.requests, args.seed, args.horizon)
+    print(f"[e2e] {n_real} real trips -> {args.requests} resampled requests over "
+          f"{args.horizon:.0f} s: {requests}", flush=True)
+    results = [run_one(m.strip(), requests, out, args) for m in args.movers.split(",") if m.strip()]
+
+    print()
+    print(f"bench_end_to_end: Manhattan, 1,000 vehicles x 3, {args.requests} requests over "
+          f"{args.horizon:.0f} s (real OD pairs of {info['window_start']} + {info['window_s']:.0f} s "
+          f"resampled, seed {args.seed}), dispatcher rtv")
+
+    def g(r: dict, k: str, spec: str) -> str:
+        v = r.get(k)
+        return "-" if v is None else format(v, spec)
+
+    head = f"{'':30s}" + "".join(f"{'mover=' + r['mover']:>16s}" for r in results)
+    print(head)
+    rows = [("wall time (s)", "wall_s", ".1f"), ("CPU time (s)", "cpu_s", ".1f"),
+            ("peak memory (GiB)", "peak_rss_gib", ".2f"), ("  run setup_s", "setup_s", ".1f"),
+            ("  run dispatch_s", "dispatch_s", ".1f"), ("  run sumo_s", "sumo_s", ".1f"),
+            ("  run wall_s (internal)", "internal_wall_s", ".1f"), ("epochs", "epochs", "d"),
+            ("simulated until (s)", "simulated_until_s", ".0f"), ("requests", "requests", "d"),
+            ("served", "served", "d"), ("rejected", "rejected", "d"), ("open", "open", "d"),
+            ("rejection rate", "rejection_rate", ".3f"), ("mean wait (s)", "mean_wait_s", ".1f"),
+            ("mean detour (s)", "mean_detour_s", ".1f"),
+            ("max dispatch per epoch (s)", "dispatch_epoch_max_s", ".2f")]
+    for label, key, spec in rows:
+        print(f"{label:30s}" + "".join(f"{g(r, key, spec):>16s}" for r in results))
+    print("dispatcher stages, seconds summed over epochs (epochs.parquet d_t_*):")
+    for st in STAGES:
+        vals = [r.get("stages_s", {}).get(st) for r in results]
+        if any(v is not None for v in vals):
+            print(f"  {st:28s}" + "".join(f"{'-' if v is None else format(v, '.1f'):>16s}" for v in vals))
+    for r in results:
+        if r.get("error"):
+            print(f"mover={r['mover']} FAILED: {r['error']}")
+        else:
+            ok_w = r["wall_s"] <= WALL_TARGET_S
+            ok_m = r.get("peak_rss_gib") is not None and r["peak_rss_gib"] <= MEM_TARGET_GIB
+            print(f"mover={r['mover']}: wall {'<=' if ok_w else '>'} {WALL_TARGET_S:.0f} s "
+                  f"({'met' if ok_w else 'NOT met'}), memory {'<=' if ok_m else '>'} "
+                  f"{MEM_TARGET_GIB:.0f} GiB ({'met' if ok_m else 'NOT met'})")
+    res = {"requests": args.requests, "seed": args.seed, "horizon_s": args.horizon,
+           "real_trips": n_real, "real_source": info, "request_file": str(requests),
+           "runs": results}
+    (out / "bench_end_to_end.json").write_text(json.dumps(res, indent=2, default=str))
+    print(f"results: {out / 'bench_end_to_end.json'}")
+    return 0 if not any(r.get("error") for r in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
