@@ -50,6 +50,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "hour": (int, 13, lambda h: 0 <= h <= 23, "hour of travel times"),
         "taxi_file": (str, "", None, "taxi trip file under data_root"),
         "window_start": (str, "", None, "start of the request window (local time)"),
+        "window_s": ((int, float), 0, _nonneg, "length of the imported request window (0 = scenario.horizon_s)"),
         "grid": (int, 12, lambda n: n >= 2, "builtin: grid size (nodes per side)"),
         "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
         "n_requests": (int, 600, _pos, "builtin/small_city: number of requests"),

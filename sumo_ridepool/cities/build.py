@@ -153,7 +153,9 @@ def _ensure_manhattan(
     if pd.isna(start):
         msg = "recipe 'manhattan': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
-    horizon = float(_get(sidecar, "scenario", "horizon_s", 3600))
+    # the import window is a build setting of its own: a run that overrides
+    # scenario.horizon_s must not rebuild (overwrite) the request table other runs share
+    horizon = float(_get(sidecar, "build", "window_s", 0) or _get(sidecar, "scenario", "horizon_s", 3600))
     snap = float(_get(sidecar, "requests", "snap_max_m", 150))
     polygon = wallar / "nyc_poly.kml"
     params = {

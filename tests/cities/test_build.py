@@ -85,6 +85,10 @@ def test_manhattan_recipe(data, tmp_path, capsys):
     ensure_built(side, cfg.parent)  # finds the sumocfg by [scenario] name; cached
     assert "up to date" in capsys.readouterr().out
     assert req.stat().st_mtime_ns == mtime
+    # a run with a shorter horizon reads the same table (build.window_s): no rebuild
+    side["scenario"]["horizon_s"] = 900
+    ensure_built(side, cfg.parent, sumocfg=cfg, progress=False)
+    assert req.stat().st_mtime_ns == mtime
     assert build_main([str(cfg), "--quiet"]) == 0
     # a sumocfg naming another hour than [build] is an error
     side["build"]["hour"] = 8
