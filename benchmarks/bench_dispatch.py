@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT / "tests" / "dispatch" / "rtv"))
 
 from rtv_helpers import advance, request, vehicle
 
-from sumo_ridepool.cities.manhattan import wallar_network
+from sumo_ridepool.cities.manhattan import read_wallar_graph, wallar_network
 from sumo_ridepool.costs import CostParams
 from sumo_ridepool.dispatch.base import DispatchContext
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
@@ -102,7 +102,8 @@ class TaxiDemand(Demand):
         raw = raw[np.all(np.isfinite(raw), axis=1) & np.all(raw != 0, axis=1)]
         lat0 = np.deg2rad(40.75)
         scale = np.array([111320.0 * np.cos(lat0), 110540.0])
-        tree = cKDTree(net.node_xy * scale)  # node_xy = (lon, lat)
+        g = read_wallar_graph(DATA)  # node order = the network's (wallar_network)
+        tree = cKDTree(np.column_stack([g.lon, g.lat]) * scale)
         do, io = tree.query(raw[:, [0, 1]] * scale)
         dd, idd = tree.query(raw[:, [2, 3]] * scale)
         in_edge = {}

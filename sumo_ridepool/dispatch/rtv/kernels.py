@@ -292,6 +292,25 @@ def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmi
 
 
 @njit
+def insert_pair(cand, seq, m, i, j, pk, dk):
+    """``cand[:m+2] = seq[:i] + [pk] + seq[i:j-1] + [dk] + seq[j-1:m]``."""
+    w = 0
+    for x in range(i):
+        cand[w] = seq[x]
+        w += 1
+    cand[w] = pk
+    w += 1
+    for x in range(i, j - 1):
+        cand[w] = seq[x]
+        w += 1
+    cand[w] = dk
+    w += 1
+    for x in range(j - 1, m):
+        cand[w] = seq[x]
+        w += 1
+
+
+@njit
 def insertion(n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner,
               t0, tempty, sn, se, sok, load0, cap, cost0, now, w_s, v_s, o_s,
               times, efrom, eto, etime, node_adj, adj_mode, v_ln, v_in, best_order):
@@ -319,21 +338,7 @@ def insertion(n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_part
         bj = -1
         for i in range(m + 1):
             for j in range(i + 1, m + 2):
-                # cand = seq[:i] + [pk] + seq[i:j-1] + [dk] + seq[j-1:m]
-                w = 0
-                for x in range(i):
-                    cand[w] = seq[x]
-                    w += 1
-                cand[w] = pk
-                w += 1
-                for x in range(i, j - 1):
-                    cand[w] = seq[x]
-                    w += 1
-                cand[w] = dk
-                w += 1
-                for x in range(j - 1, m):
-                    cand[w] = seq[x]
-                    w += 1
+                insert_pair(cand, seq, m, i, j, pk, dk)
                 tot, f, dur = eval_seq(
                     cand, m + 2, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner,
                     pu, t0, tempty, sn, se, sok, load0, cap, cost0, now, w_s, v_s, o_s,
@@ -346,20 +351,7 @@ def insertion(n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_part
                     bj = j
         if bi < 0:
             return inf, inf, inf, 0
-        w = 0
-        for x in range(bi):
-            cand[w] = seq[x]
-            w += 1
-        cand[w] = pk
-        w += 1
-        for x in range(bi, bj - 1):
-            cand[w] = seq[x]
-            w += 1
-        cand[w] = dk
-        w += 1
-        for x in range(bj - 1, m):
-            cand[w] = seq[x]
-            w += 1
+        insert_pair(cand, seq, m, bi, bj, pk, dk)
         m += 2
         for x in range(m):
             seq[x] = cand[x]
