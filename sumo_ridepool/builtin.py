@@ -17,6 +17,7 @@ import pandas as pd
 
 from .config import Scenario, load_scenario
 from .network import cache_dir, load_network
+from .requests import write_request_table
 
 BUILTIN_VERSION = 2
 
@@ -119,14 +120,12 @@ def generate_requests(scn: Scenario, out: Path) -> None:
     same = orig == dest
     dest[same] = rng.choice(edges, int(same.sum()))
     times = np.sort(rng.uniform(0, horizon, n)).round(1)
-    tmp = out.with_name(out.name + ".tmp")
-    pd.DataFrame({
+    write_request_table(pd.DataFrame({
         "id": [f"r{k}" for k in range(n)], "time_s": times,
         "origin_edge": [net.edge_ids[e] for e in orig],
         "destination_edge": [net.edge_ids[e] for e in dest],
         "passengers": 1,
-    }).to_csv(tmp, index=False)
-    tmp.replace(out)  # atomic: parallel runs never read half a file
+    }), out)  # atomic: parallel runs never read half a file
 
 
 def _stamp_ok(path: Path, stamp: dict) -> bool:

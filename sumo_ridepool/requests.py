@@ -20,6 +20,7 @@ are *refused* with one of :data:`REFUSAL_REASONS` and written to ``refused.parqu
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -259,3 +260,20 @@ def load_requests(
         {"row": np.flatnonzero(~ok), "id": ids[~ok], "reason": reason[~ok], "detail": detail[~ok]}
     )
     return RequestTable(accepted=accepted, refused=refused, source=str(path))
+
+
+def write_request_table(df: pd.DataFrame, path: str | Path) -> Path:
+    """Write a request table as Parquet (``.parquet``/``.pq``) or CSV, atomically.
+
+    The file is written under a per-process temporary name and then renamed, so parallel
+    runs never read half a table.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp{path.suffix}")
+    if path.suffix.lower() in (".parquet", ".pq"):
+        df.to_parquet(tmp, index=False)
+    else:
+        df.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+    return path

@@ -57,7 +57,6 @@ from __future__ import annotations
 
 import gzip
 import importlib.util
-import os
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -69,7 +68,7 @@ import numpy as np
 import pandas as pd
 
 from ..network import RoadNetwork, load_network
-from ..requests import snap_points
+from ..requests import snap_points, write_request_table
 from .common import hash_inputs, say, write_json
 from .polygon import contains, read_polygons
 
@@ -541,13 +540,7 @@ def import_trips(
             f"dropped {sum(dropped.values())}"
         )
         raise RuntimeError(msg)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_file.with_name(f".{out_file.name}.{os.getpid()}.tmp{out_file.suffix}")
-    if out_file.suffix.lower() == ".parquet":
-        table.to_parquet(tmp, index=False)
-    else:
-        table.to_csv(tmp, index=False)
-    os.replace(tmp, out_file)
+    write_request_table(table, out_file)
     counts_file = out_file.with_suffix(".counts.json")
     counts: dict[str, Any] = {
         "source": str(trip_file),

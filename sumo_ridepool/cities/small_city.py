@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from ..requests import write_request_table
 from .common import hash_inputs, read_stamp, run_tool, say, sumo_binary, sumo_version, write_json
 from .scc import prune_net_to_scc
 
@@ -199,13 +200,7 @@ def generate_small_city_requests(
             "destination_cluster",
         ],
     )
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_file.with_name(f".{out_file.name}.{os.getpid()}.tmp{out_file.suffix}")
-    if out_file.suffix.lower() == ".parquet":
-        df.to_parquet(tmp, index=False)
-    else:
-        df.to_csv(tmp, index=False)
-    os.replace(tmp, out_file)
+    write_request_table(df, out_file)
     return df
 
 
