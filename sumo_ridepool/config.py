@@ -9,6 +9,7 @@ and the file. ``--set section.key=value`` overrides any key (the value is parsed
 from __future__ import annotations
 
 import copy
+import math
 import os
 import sys
 import xml.etree.ElementTree as ET
@@ -115,6 +116,8 @@ class Scenario:
         The network named by the ``.sumocfg``.
     additional_files, route_files
         Background traffic / additionals named by the ``.sumocfg`` (may be empty).
+    overridden
+        ``section.key`` of every setting given with ``--set`` (not from the sidecar).
     """
 
     sumocfg: Path
@@ -123,6 +126,7 @@ class Scenario:
     net_file: Path
     additional_files: list[Path]
     route_files: list[Path]
+    overridden: frozenset[str] = frozenset()
 
     @property
     def name(self) -> str:
@@ -149,18 +153,45 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     return section, key.strip(), value
 
 
-def validate(data: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
+#: Upper bound of every time setting (s): about 115 days; beyond is a typo, not a scenario.
+MAX_TIME_S = 1.0e7
+#: Upper bounds of integer settings (beyond them a run cannot fit in memory or SUMO's int).
+INT_BOUNDS = {"seed": 2**31 - 1, "size": 100_000, "capacity": 1_000, "n_requests": 10_000_000,
+              "grid": 1_000}
+
+
+def validate(
+    data: dict[str, Any], source: str, sources: dict[str, str] | None = None
+) -> dict[str, dict[str, Any]]:
     """Check ``data`` against :data:`SCHEMA` and fill in defaults.
+
+    Parameters
+    ----------
+    data
+        ``{section: {key: value}}``.
+    source
+        Where the settings come from (the sidecar file), named in every error.
+    sources
+        ``{"section.key": label}`` for settings from elsewhere (``--set``): their errors
+        name that label instead of ``source``.
 
     Raises
     ------
     ConfigError
-        Naming the section, key and ``source`` file.
+        Naming the section, key and ``source`` file (or ``--set`` value).
     """
+    sources = sources or {}
+
+    def src(section: str, key: str | None = None) -> str:
+        if key is not None and f"{section}.{key}" in sources:
+            return sources[f"{section}.{key}"]
+        hits = [v for k, v in sources.items() if k.startswith(f"{section}.")]
+        return hits[0] if key is None and hits and section not in SCHEMA else source
+
     out: dict[str, dict[str, Any]] = {}
     for section in data:
         if section not in SCHEMA:
-            msg = f"{source}: unknown section [{section}]; known: {', '.join(SCHEMA)}"
+            msg = f"{src(section)}: unknown section [{section}]; known: {', '.join(SCHEMA)}"
             raise ConfigError(msg)
         if not isinstance(data[section], dict):
             msg = f"{source}: [{section}] must be a table"
@@ -174,25 +205,63 @@ def validate(data: dict[str, Any], source: str) -> dict[str, dict[str, Any]]:
                 ok = False
             else:
                 ok = isinstance(value, types)
+            where = src(section, key)
             if not ok:
                 tname = " or ".join(t.__name__ for t in (types if isinstance(types, tuple) else (types,)))
-                msg = f"{source}: {section}.{key} must be {tname}, got {value!r}"
+                msg = f"{where}: {section}.{key} must be {tname}, got {value!r}"
+                raise ConfigError(msg)
+            if isinstance(value, float) and not math.isfinite(value):
+                msg = f"{where}: {section}.{key} must be a finite number, got {value!r}"
                 raise ConfigError(msg)
             if check is not None and not check(value):
-                msg = f"{source}: {section}.{key} = {value!r} is not allowed ({_doc})"
+                msg = f"{where}: {section}.{key} = {value!r} is not allowed ({_doc})"
+                raise ConfigError(msg)
+            if key.endswith("_s") and isinstance(value, (int, float)) and value > MAX_TIME_S:
+                msg = f"{where}: {section}.{key} = {value!r} is more than {MAX_TIME_S:g} s"
+                raise ConfigError(msg)
+            bound = INT_BOUNDS.get(key)
+            if bound is not None and isinstance(value, int) and value > bound:
+                msg = f"{where}: {section}.{key} = {value!r} is more than {bound}"
                 raise ConfigError(msg)
             sec[key] = value
         if given and section not in OPEN_SECTIONS:
-            msg = (f"{source}: unknown key(s) {', '.join(f'{section}.{k}' for k in sorted(given))}; "
+            where = src(section, sorted(given)[0])
+            msg = (f"{where}: unknown key(s) {', '.join(f'{section}.{k}' for k in sorted(given))}; "
                    f"known: {', '.join(keys)}")
             raise ConfigError(msg)
         sec.update(given)
         out[section] = sec
-    c = out["constraints"]
-    if c["omega_d_s"] < c["omega_w_s"]:
-        msg = f"{source}: constraints.omega_d_s ({c['omega_d_s']}) must be >= omega_w_s ({c['omega_w_s']})"
-        raise ConfigError(msg)
+    _check_times(out, src)
     return out
+
+
+def _check_times(out: dict[str, dict[str, Any]], src: Any) -> None:
+    """Times validated against each other (δ against the horizon, windows against δ, ...)."""
+    c, sc = out["constraints"], out["scenario"]
+
+    def fail(section: str, key: str, text: str) -> None:
+        msg = f"{src(section, key)}: {section}.{key} {text}"
+        raise ConfigError(msg)
+
+    if c["omega_d_s"] < c["omega_w_s"]:
+        fail("constraints", "omega_d_s",
+             f"({c['omega_d_s']}) must be >= omega_w_s ({c['omega_w_s']})")
+    if sc["horizon_s"] < 1:
+        fail("scenario", "horizon_s", f"= {sc['horizon_s']!r} must be at least 1 s")
+    if c["delta_s"] < 1:
+        fail("constraints", "delta_s",
+             f"= {c['delta_s']!r} must be at least SUMO's step length (1 s)")
+    if c["delta_s"] > sc["horizon_s"]:
+        fail("constraints", "delta_s",
+             f"= {c['delta_s']!r} is longer than scenario.horizon_s ({sc['horizon_s']}): "
+             "no epoch would dispatch the requests")
+    if c["pickup_slack_s"] >= c["omega_w_s"]:
+        fail("constraints", "pickup_slack_s",
+             f"= {c['pickup_slack_s']!r} must be less than omega_w_s ({c['omega_w_s']}): "
+             "no pickup would be feasible")
+    if c["dwell_s"] > c["omega_d_s"]:
+        fail("constraints", "dwell_s",
+             f"= {c['dwell_s']!r} must not exceed omega_d_s ({c['omega_d_s']})")
 
 
 def read_sumocfg(path: Path) -> tuple[Path, list[Path], list[Path], float]:
@@ -218,7 +287,14 @@ def read_sumocfg(path: Path) -> tuple[Path, list[Path], list[Path], float]:
         raise ConfigError(msg)
     step = 1.0
     for el in root.iter("step-length"):
-        step = float(el.get("value", "1"))
+        text = el.get("value", "1")
+        try:
+            step = float(text)
+        except ValueError:
+            step = math.nan
+        if not math.isfinite(step):
+            msg = f"{path}: <step-length value={text!r}> is not a number of seconds"
+            raise ConfigError(msg)
     return nets[0], values("additional-files"), values("route-files"), step
 
 
@@ -250,20 +326,33 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
     if not sidecar.is_file():
         msg = f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to it"
         raise ConfigError(msg)
+    raw = sidecar.read_bytes()
     try:
-        data = tomllib.loads(sidecar.read_text())
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        msg = f"{sidecar}:{line}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+        raise ConfigError(msg) from exc
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = f"{sidecar}: invalid TOML ({exc})"
         raise ConfigError(msg) from exc
-    for text in overrides or []:
-        section, key, value = parse_override(text)
-        data.setdefault(section, {})[key] = value
-    settings = validate(data, str(sidecar))
+    sources: dict[str, str] = {}
+    for item in overrides or []:
+        section, key, value = parse_override(item)
+        sec = data.setdefault(section, {})
+        if not isinstance(sec, dict):
+            msg = f"--set {item!r}: [{section}] is not a table in {sidecar}"
+            raise ConfigError(msg)
+        sec[key] = value
+        sources[f"{section}.{key}"] = f"--set {item}"
+    settings = validate(data, str(sidecar), sources)
     net, adds, routes, step = read_sumocfg(sumocfg)
     if step != 1.0:
         msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
         raise ConfigError(msg)
-    return Scenario(sumocfg, sidecar, settings, net, adds, routes)
+    return Scenario(sumocfg, sidecar, settings, net, adds, routes, frozenset(sources))
 
 
 def check_files(scn: Scenario) -> None:

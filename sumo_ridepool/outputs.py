@@ -8,8 +8,14 @@ Files in the run directory
 ``refused.parquet``    input rows that never became requests, with the reason.
 ``vehicles.parquet``   per vehicle: VHT (h), distance, time idle / to pickup / occupied /
                        repositioning, end edge.
-``epochs.parquet``     per epoch: counts and seconds per stage (one row group per flush).
-``summary.json``       the KPIs below (``complete: false`` while the run is going on).
+``epochs.parquet``     per epoch: counts and seconds per stage (one row group appended per
+                       flush with ``pyarrow.parquet.ParquetWriter``; the file gets its footer
+                       when the run ends, so after a ``kill -9`` it is unreadable and
+                       ``summary.json`` still says ``status: running``).
+``summary.json``       the KPIs below and ``status``: ``running`` while the run goes on,
+                       ``complete``, ``interrupted`` (SIGINT/SIGTERM) or ``failed`` (with
+                       ``error``); ``simulated_until_s`` is the simulation time reached.
+                       Strict JSON: a KPI without a value (e.g. no request served) is ``null``.
 ``commands.jsonl``     every state-changing SUMO call (SUMO mover), for replay.
 ``tripinfo.xml``, ``stops.xml``, ``sumo.log``   SUMO's own outputs.
 
@@ -46,49 +52,133 @@ def write_table(df: pd.DataFrame, path: Path) -> None:
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:
-    """Write JSON atomically."""
+    """Write strict JSON atomically (NaN and ±inf become ``null``)."""
     tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=_jsonable))
+    tmp.write_text(json.dumps(strict_json(data), indent=2, allow_nan=False))
     tmp.replace(path)
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, (np.integer,)):
+def strict_json(x: Any) -> Any:
+    """``x`` with numpy scalars as Python numbers, paths as text and non-finite floats as None."""
+    if isinstance(x, dict):
+        return {str(k): strict_json(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [strict_json(v) for v in x]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
         return int(x)
-    if isinstance(x, (np.floating,)):
-        return float(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
     if isinstance(x, Path):
         return str(x)
+    if x is None or isinstance(x, str):
+        return x
     msg = f"cannot write {type(x).__name__} to JSON"
     raise TypeError(msg)
 
 
+def onboard_profile(req: pd.DataFrame) -> pd.DataFrame:
+    """Passengers on board of each vehicle after each pickup, from the realised times only.
+
+    Independent of any plan: every request with a pickup time adds its passengers to the
+    vehicle that picked it up at ``t_pickup`` and removes them at ``t_dropoff`` (drop-offs
+    at the same instant first). Returns columns ``vehicle, time_s, load`` (one row per pickup).
+    """
+    picked = req[np.isfinite(req["t_pickup"].to_numpy(float)) & (req["vehicle"] >= 0)]
+    if picked.empty:
+        return pd.DataFrame({"vehicle": [], "time_s": [], "load": []})
+    pax = picked["passengers"].to_numpy(np.int64)
+    veh = picked["vehicle"].to_numpy(np.int64)
+    t_up = picked["t_pickup"].to_numpy(float)
+    t_down = picked["t_dropoff"].to_numpy(float)
+    has_down = np.isfinite(t_down)
+    ev = pd.DataFrame({
+        "vehicle": np.concatenate([veh, veh[has_down]]),
+        "time_s": np.concatenate([t_up, t_down[has_down]]),
+        "order": np.concatenate([np.ones(len(veh)), np.zeros(int(has_down.sum()))]),
+        "delta": np.concatenate([pax, -pax[has_down]]),
+    }).sort_values(["vehicle", "time_s", "order"], kind="stable")
+    ev["load"] = ev.groupby("vehicle")["delta"].cumsum()
+    ups = ev[ev["order"] == 1]
+    return ups[["vehicle", "time_s", "load"]].reset_index(drop=True)
+
+
 class EpochWriter:
-    """Appends epoch rows to ``epochs.parquet`` in row groups (schema fixed by the first)."""
+    """Appends epoch rows to ``epochs.parquet``, one row group per :meth:`flush`.
+
+    The schema is fixed by the first flush: ``epoch`` int64, every other numeric or boolean
+    stat float64, anything else text. A stat that first appears later (or does not fit its
+    column) goes into the text column ``extra`` as JSON, so nothing is dropped. The file is
+    complete once :meth:`close` wrote its footer.
+    """
 
     def __init__(self, path: Path) -> None:
         self.path = path
         self.rows: list[dict[str, Any]] = []
         self._all: list[dict[str, Any]] = []
+        self._writer: pq.ParquetWriter | None = None
+        self._schema: pa.Schema | None = None
 
     def add(self, row: dict[str, Any]) -> None:
         """Queue one epoch row."""
         self.rows.append(row)
 
+    @staticmethod
+    def _kind(values: list[Any]) -> pa.DataType:
+        if all(v is None or isinstance(v, (bool, int, float, np.bool_, np.integer, np.floating))
+               for v in values):
+            return pa.float64()
+        return pa.string()
+
+    def _fit(self, name: str, typ: pa.DataType, value: Any) -> tuple[bool, Any]:
+        if value is None:
+            return True, None
+        if name == "epoch" or typ == pa.float64():
+            if isinstance(value, (bool, int, float, np.bool_, np.integer, np.floating)):
+                return True, int(value) if name == "epoch" else float(value)
+            return False, None
+        return True, str(value)
+
     def flush(self) -> None:
-        """Rewrite the file with every row so far (cheap: one row per δ)."""
+        """Append the queued rows as one row group."""
         if not self.rows:
             return
-        self._all.extend(self.rows)
-        self.rows = []
-        df = pd.DataFrame(self._all)
-        for c in df.columns:  # mixed stats (a solver name here, a number there) stay readable
-            if df[c].dtype == object:
-                df[c] = df[c].astype(str)
-        write_table(df, self.path)
+        rows, self.rows = self.rows, []
+        self._all.extend(rows)
+        if self._schema is None:
+            names = list(dict.fromkeys(k for r in rows for k in r if k != "extra"))
+            fields = [pa.field(n, pa.int64() if n == "epoch" else
+                               self._kind([r.get(n) for r in rows])) for n in names]
+            self._schema = pa.schema(fields + [pa.field("extra", pa.string())])
+        cols: dict[str, list[Any]] = {f.name: [] for f in self._schema}
+        for r in rows:
+            extra: dict[str, Any] = {}
+            for f in self._schema:
+                if f.name == "extra":
+                    continue
+                ok, v = self._fit(f.name, f.type, r.get(f.name))
+                cols[f.name].append(v)
+                if not ok:
+                    extra[f.name] = r[f.name]
+            extra.update({k: v for k, v in r.items() if k not in cols})
+            cols["extra"].append(json.dumps(strict_json(extra), default=str) if extra else "")
+        table = pa.table(cols, schema=self._schema)
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.path, self._schema)
+        self._writer.write_table(table)
+
+    def close(self) -> None:
+        """Write the queued rows and the file's footer."""
+        self.flush()
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+        elif not self.path.exists():  # a run with no epoch still gets a readable (empty) table
+            write_table(pd.DataFrame({"epoch": pd.Series([], dtype="int64")}), self.path)
 
     def frame(self) -> pd.DataFrame:
-        """All rows written so far."""
+        """All rows so far."""
         return pd.DataFrame(self._all + self.rows)
 
 

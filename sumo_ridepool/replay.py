@@ -45,14 +45,46 @@ log = logging.getLogger(__name__)
 VIEW_ID = "View #0"
 SCHEME = "sumo_ridepool"
 
-# (domain, method) -> positions of arguments that are colours (JSON lists -> tuples)
-_COLOR_ARGS = {
-    ("vehicle", "setColor"): (1,),
-    ("poi", "add"): (3,),
-    ("poi", "setColor"): (1,),
-    ("vehicletype", "setColor"): (1,),
-    ("polygon", "add"): (2,),
+# The only calls a replay applies: exactly the (domain, method) pairs the SUMO adapter logs
+# (``SumoMover._call``), each with the type of every positional argument. ``str`` is an id
+# or option text, ``num`` an int or float, ``int`` an int, ``edges`` a list of ids, ``color``
+# a list of four ints 0..255. Anything else in ``commands.jsonl`` is refused with its line:
+# the log is untrusted input and a replay never resolves a name on the SUMO module.
+ALLOWED_CALLS: dict[tuple[str, str], tuple[str, ...]] = {
+    ("vehicletype", "copy"): ("str", "str"),
+    ("vehicletype", "setSpeedDeviation"): ("str", "num"),
+    ("vehicletype", "setImperfection"): ("str", "num"),
+    ("route", "add"): ("str", "edges"),
+    ("vehicle", "add"): ("str", "str", "str", "str", "str", "str", "str"),
+    ("vehicle", "setRoute"): ("str", "edges"),
+    ("vehicle", "setStop"): ("str", "str", "num", "int", "num", "int"),
+    ("vehicle", "replaceStop"): ("str", "int", "str"),
+    ("vehicle", "resume"): ("str",),
+    ("vehicle", "setColor"): ("str", "color"),
+    ("poi", "add"): ("str", "num", "num", "color", "str", "int"),
+    ("poi", "remove"): ("str",),
 }
+
+#: Largest number of edges in one logged route (a bound on the size of a hostile line).
+MAX_ROUTE_EDGES = 1_000_000
+
+
+def _arg_ok(kind: str, value: Any) -> bool:
+    if kind == "str":
+        return isinstance(value, str)
+    if kind == "int":
+        return isinstance(value, int) and not isinstance(value, bool)
+    if kind == "num":
+        return (isinstance(value, (int, float)) and not isinstance(value, bool)
+                and math.isfinite(value))
+    if kind == "edges":
+        return (isinstance(value, list) and len(value) <= MAX_ROUTE_EDGES
+                and all(isinstance(e, str) for e in value))
+    if kind == "color":
+        return (isinstance(value, list) and len(value) == 4
+                and all(isinstance(c, int) and not isinstance(c, bool) and 0 <= c <= 255
+                        for c in value))
+    return False  # pragma: no cover - the table above uses only these kinds
 
 
 @dataclass(frozen=True)
@@ -100,6 +132,9 @@ class ReplayResult:
         Wall-clock seconds.
     command_line
         The SUMO command used.
+    log_intact
+        Whether ``commands.jsonl`` has the number of calls and the SHA-256 the run recorded in
+        ``summary.json`` (``None`` for runs that recorded neither).
     """
 
     out_dir: Path
@@ -109,6 +144,7 @@ class ReplayResult:
     screenshot: Path | None = None
     wall_s: float = 0.0
     command_line: list[str] = field(default_factory=list)
+    log_intact: bool | None = None
 
 
 # ---------------------------------------------------------------------- reading a run
@@ -124,7 +160,15 @@ def read_summary(run_dir: str | Path) -> dict[str, Any]:
     if not path.is_file():
         msg = f"{run_dir}: not a run directory (no summary.json)"
         raise FileNotFoundError(msg)
-    return json.loads(path.read_text())
+    try:
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except ValueError as exc:  # JSONDecodeError and UnicodeDecodeError
+        msg = f"{path}: not valid JSON ({exc})"
+        raise ValueError(msg) from exc
+    if not isinstance(data, dict):
+        msg = f"{path}: not a JSON object"
+        raise ValueError(msg)
+    return data
 
 
 def read_commands(path: str | Path) -> list[Command]:
@@ -143,62 +187,220 @@ def read_commands(path: str | Path) -> list[Command]:
         raise FileNotFoundError(msg)
     out: list[Command] = []
     last = -math.inf
-    with path.open() as fh:
-        for k, text in enumerate(fh, start=1):
+    vehicles: set[str] = set()
+    routes: set[str] = set()
+    with path.open("rb") as fh:
+        for k, raw in enumerate(fh, start=1):
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                msg = f"{path}:{k}: not UTF-8 text ({exc})"
+                raise ValueError(msg) from exc
             if not text.strip():
                 continue
-            try:
-                t, domain, method, args = json.loads(text)
-                cmd = Command(float(t), str(domain), str(method), tuple(args), k)
-            except (ValueError, TypeError) as exc:
-                msg = f"{path}:{k}: not a [time, domain, method, args] array ({exc})"
-                raise ValueError(msg) from exc
+            cmd = _parse_line(path, k, text)
             if cmd.time < last - 1e-9:
                 msg = f"{path}:{k}: time {cmd.time} before the previous call's {last}"
                 raise ValueError(msg)
+            _check_ids(path, cmd, vehicles, routes)
             last = cmd.time
             out.append(cmd)
     return out
 
 
+def _parse_line(path: Path, k: int, text: str) -> Command:
+    """One ``[time, domain, method, args]`` line, checked against :data:`ALLOWED_CALLS`."""
+    try:
+        item = json.loads(text)
+    except ValueError as exc:
+        msg = f"{path}:{k}: not valid JSON ({exc})"
+        raise ValueError(msg) from exc
+    if not (isinstance(item, list) and len(item) == 4):
+        msg = f"{path}:{k}: not a [time, domain, method, args] array"
+        raise ValueError(msg)
+    t, domain, method, args = item
+    if not (isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t)
+            and t >= 0):
+        msg = f"{path}:{k}: time {t!r} is not a finite number >= 0"
+        raise ValueError(msg)
+    if not isinstance(domain, str) or not isinstance(method, str) or not isinstance(args, list):
+        msg = f"{path}:{k}: not a [time, domain, method, args] array"
+        raise ValueError(msg)
+    sig = ALLOWED_CALLS.get((domain, method))
+    if sig is None:
+        msg = (f"{path}:{k}: call {domain}.{method} is not one the SUMO adapter logs; "
+               "refusing to replay it")
+        raise ValueError(msg)
+    if len(args) != len(sig) or not all(_arg_ok(kind, a) for kind, a in zip(sig, args)):
+        msg = f"{path}:{k}: arguments of {domain}.{method} must be ({', '.join(sig)}), got {args!r}"
+        raise ValueError(msg)
+    return Command(float(t), domain, method, tuple(args), k)
+
+
+def _check_ids(path: Path, cmd: Command, vehicles: set[str], routes: set[str]) -> None:
+    """Vehicle and route ids must have been added earlier in the log."""
+    if cmd.domain == "route" and cmd.method == "add":
+        routes.add(cmd.args[0])
+    elif cmd.domain == "vehicle" and cmd.method == "add":
+        if cmd.args[1] not in routes:
+            msg = f"{path}:{cmd.line}: vehicle.add names route {cmd.args[1]!r} never added"
+            raise ValueError(msg)
+        vehicles.add(cmd.args[0])
+    elif cmd.domain == "vehicle" and cmd.args[0] not in vehicles:
+        msg = f"{path}:{cmd.line}: unknown vehicle id {cmd.args[0]!r} (not added by the log)"
+        raise ValueError(msg)
+
+
+def _number(summary: dict[str, Any], key: str) -> float | None:
+    v = summary.get(key)
+    if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+        return float(v)
+    return None
+
+
 def end_time(summary: dict[str, Any], commands: Sequence[Command]) -> float:
     """Where the original run stopped.
 
-    ``simulated_until_s`` of the summary (a run stops early once every request is finished
-    after the horizon), else ``horizon_s + drain_s``; the last call's time for an incomplete run.
+    ``simulated_until_s`` of the summary: the simulation time the run really reached (a run
+    stops early once every request is finished after the horizon; an interrupted run stops
+    where it was interrupted). Summaries older than the ``status`` field: ``horizon_s +
+    drain_s`` if complete, else the last call's time.
     """
     last = commands[-1].time if commands else 0.0
+    until = _number(summary, "simulated_until_s")
+    if "status" in summary:
+        return max(until if until is not None else last, last)
     if not summary.get("complete", False):
         return last
-    if summary.get("simulated_until_s") is not None:
-        return max(float(summary["simulated_until_s"]), last)
+    if until is not None:
+        return max(until, last)
     sc = summary.get("settings", {}).get("scenario", {})
     t_end = float(sc.get("horizon_s", 0.0)) + float(sc.get("drain_s", 0.0))
     return max(t_end, last)
 
 
-def sumo_command(summary: dict[str, Any], out_dir: Path, *, gui: bool) -> list[str]:
+#: Folder of a run directory holding its copy of the SUMO inputs (see :func:`bundle_inputs`).
+BUNDLE = "sumo_inputs"
+
+
+def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
+    """Copy a run's SUMO inputs into ``RUN_DIR/sumo_inputs`` so the run directory replays anywhere.
+
+    Every ``value`` of the ``.sumocfg`` that names existing files (net, additional, route,
+    weight files, ...) is hard-linked (copied across file systems) next to a rewritten copy of
+    the configuration that names them relatively. Returns that configuration's path.
+    """
+    sumocfg = Path(sumocfg)
+    dest = Path(run_dir) / BUNDLE
+    dest.mkdir(parents=True, exist_ok=True)
+    try:
+        tree = ET.parse(sumocfg)
+    except (ET.ParseError, OSError) as exc:
+        msg = f"{sumocfg}: not a readable SUMO configuration ({exc})"
+        raise ValueError(msg) from exc
+    used: dict[Path, str] = {}
+    for el in tree.getroot().iter():
+        value = el.get("value")
+        if not value:
+            continue
+        parts = [v.strip() for v in value.split(",") if v.strip()]
+        paths = [Path(v) if Path(v).is_absolute() else sumocfg.parent / v for v in parts]
+        if not parts or not all(p.is_file() for p in paths):
+            continue
+        names = []
+        for src in paths:
+            src = src.resolve()
+            if src not in used:
+                name = src.name if src.name not in used.values() else f"{len(used)}_{src.name}"
+                used[src] = name
+                _link_or_copy(src, dest / name)
+            names.append(used[src])
+        el.set("value", ",".join(names))
+    out = dest / sumocfg.name
+    tree.write(out, encoding="UTF-8", xml_declaration=True)
+    return out
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    dst.unlink(missing_ok=True)
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
+
+
+def run_sumocfg(run_dir: Path, summary: dict[str, Any]) -> Path:
+    """The SUMO configuration to replay a run with.
+
+    The run's own copy (``summary["replay_sumocfg"]``, relative to the run directory, see
+    :func:`bundle_inputs`) so a moved or copied run directory replays; runs made before the
+    copy existed fall back to the absolute ``summary["sumocfg"]``.
+    """
+    rel = summary.get("replay_sumocfg")
+    if isinstance(rel, str) and rel:
+        p = Path(rel)
+        if p.is_absolute() or ".." in p.parts:
+            msg = f"{run_dir}/summary.json: replay_sumocfg {rel!r} must be inside the run directory"
+            raise ValueError(msg)
+        if (run_dir / p).is_file():
+            return run_dir / p
+        msg = f"{run_dir}: the run's copy of its SUMO inputs {rel} is missing"
+        raise FileNotFoundError(msg)
+    sumocfg = summary.get("sumocfg") or ""
+    if not isinstance(sumocfg, str) or not sumocfg or not Path(sumocfg).is_file():
+        msg = f"the run's SUMO configuration {sumocfg!r} does not exist any more"
+        raise FileNotFoundError(msg)
+    return Path(sumocfg)
+
+
+def sumo_command(
+    summary: dict[str, Any], out_dir: Path, *, gui: bool, run_dir: Path | None = None,
+    quit_on_end: bool = True,
+) -> list[str]:
     """The run's SUMO command line with its outputs redirected to ``out_dir``.
 
     Built by the same :meth:`SumoMover.command` as the original run, from the run's sumocfg
-    and ``sumo.extra_args``.
+    (:func:`run_sumocfg`), seed and ``sumo.extra_args``. ``quit_on_end=False`` keeps an
+    interactive sumo-gui open at the end of the replay.
     """
     from .movers.sumo_mover import SumoMover
 
-    sumocfg = summary.get("sumocfg") or ""
-    if not sumocfg or not Path(sumocfg).is_file():
-        msg = f"the run's SUMO configuration {sumocfg!r} does not exist any more"
-        raise FileNotFoundError(msg)
-    extra = list(summary.get("settings", {}).get("sumo", {}).get("extra_args", []))
+    sumocfg = run_sumocfg(Path(run_dir) if run_dir is not None else Path("."), summary)
+    settings = summary.get("settings", {})
+    extra = settings.get("sumo", {}).get("extra_args", []) if isinstance(settings, dict) else []
+    if not (isinstance(extra, list) and all(isinstance(a, str) for a in extra)):
+        msg = f"summary.json: settings.sumo.extra_args must be a list of strings, got {extra!r}"
+        raise ValueError(msg)
+    kwargs: dict[str, Any] = {}
+    seed = summary.get("sumo_seed")
+    if isinstance(seed, int) and not isinstance(seed, bool):
+        kwargs["seed"] = seed
     mover = SumoMover(
         None,
-        Path(sumocfg),
+        sumocfg,
         out_dir,
         gui=gui,
-        extra_args=extra,  # type: ignore[arg-type]
+        extra_args=list(extra),  # type: ignore[arg-type]
         log_commands=False,
+        **kwargs,
     )
-    return mover.command()
+    cmd = mover.command()
+    if not quit_on_end:
+        cmd = [a for a in cmd if a != "--quit-on-end"]
+    return cmd
+
+
+def log_digest(path: str | Path) -> tuple[int, str]:
+    """``(number of calls, sha256)`` of a ``commands.jsonl`` (recorded in ``summary.json``)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    n = 0
+    with open(path, "rb") as fh:
+        for line in fh:
+            h.update(line)
+            n += bool(line.strip())
+    return n, h.hexdigest()
 
 
 def default_exaggeration(fleet: int) -> float:
@@ -315,11 +517,18 @@ def _env(key: str, value: str | None) -> Iterator[None]:
 
 # ---------------------------------------------------------------------- replay
 def _args(cmd: Command) -> list[Any]:
-    args = list(cmd.args)
-    for k in _COLOR_ARGS.get((cmd.domain, cmd.method), ()):
-        if k < len(args) and isinstance(args[k], list):
-            args[k] = tuple(args[k])
-    return args
+    sig = ALLOWED_CALLS[(cmd.domain, cmd.method)]
+    return [tuple(a) if kind == "color" else a for kind, a in zip(sig, cmd.args)]
+
+
+def _function(tc: Any, cmd: Command) -> Any:
+    """The SUMO function of an allowed call (looked up on its domain object only)."""
+    if (cmd.domain, cmd.method) not in ALLOWED_CALLS:  # read_commands refused it already
+        msg = f"commands.jsonl:{cmd.line}: call {cmd.domain}.{cmd.method} is not allowed"
+        raise ValueError(msg)
+    domain = {"vehicle": tc.vehicle, "vehicletype": tc.vehicletype, "route": tc.route,
+              "poi": tc.poi}[cmd.domain]
+    return getattr(domain, cmd.method)
 
 
 def _drive(
@@ -354,12 +563,9 @@ def _drive(
             break
         cmd = commands[k]
         try:
-            getattr(getattr(tc, cmd.domain), cmd.method)(*_args(cmd))
+            _function(tc, cmd)(*_args(cmd))
         except tc.TraCIException as exc:  # the original run got the same refusal
             result.refused.append((cmd.line, str(exc)))
-        except AttributeError as exc:
-            msg = f"commands.jsonl:{cmd.line}: unknown call {cmd.domain}.{cmd.method} ({exc})"
-            raise ValueError(msg) from exc
         result.commands += 1
         k += 1
     bar.close()
@@ -379,6 +585,7 @@ def replay(
     exaggeration: float | None = None,
     delay_ms: float = 0.0,
     progress: bool = True,
+    keep_open: bool = False,
 ) -> ReplayResult:
     """Replay a run directory.
 
@@ -404,6 +611,9 @@ def replay(
         sumo-gui delay per step (interactive replay).
     progress
         Show a progress bar over simulated time.
+    keep_open
+        Interactive sumo-gui only: leave the window open at the end (no ``--quit-on-end``);
+        the call returns when the user closes it.
 
     Returns
     -------
@@ -428,13 +638,22 @@ def replay(
         msg = "--out must differ from the run directory (the replay would overwrite its outputs)"
         raise ValueError(msg)
     t_end = end_time(summary, commands)
+    intact = None
+    if "commands_sha256" in summary:
+        n_calls, sha = log_digest(run_dir / "commands.jsonl")
+        intact = n_calls == summary.get("commands_logged") and sha == summary["commands_sha256"]
+        if not intact:
+            log.warning("%s: commands.jsonl differs from the log the run recorded (%s calls, "
+                        "run: %s); the replay is not the run", run_dir, n_calls,
+                        summary.get("commands_logged"))
     if screenshot is not None:
         gui = True
         at = t_end if at is None else float(at)
         if not 0 <= at <= t_end:
             msg = f"--at {at} is outside the run (0 .. {t_end})"
             raise ValueError(msg)
-    cmd = sumo_command(summary, out, gui=gui)
+    interactive = gui and screenshot is None and keep_open
+    cmd = sumo_command(summary, out, gui=gui, run_dir=run_dir, quit_on_end=not interactive)
     if gui:
         if exaggeration is None:
             exaggeration = default_exaggeration(int(summary.get("fleet", 0) or 0))
@@ -442,7 +661,7 @@ def replay(
         cmd += ["-g", str(view)]
         if screenshot is not None:
             cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
-    result = ReplayResult(out_dir=out, command_line=cmd)
+    result = ReplayResult(out_dir=out, command_line=cmd, log_intact=intact)
     if gui and screenshot is not None and display is None:
         with virtual_display(window_size) as disp:
             _run(
@@ -542,10 +761,17 @@ def _run(
 
 # ---------------------------------------------------------------------- comparison
 def _records(path: Path, tag: str) -> list[dict[str, str]]:
+    """Attributes of every ``tag`` element (sumolib's streaming parser)."""
+    import sumolib.xml
+
     if not path.is_file():
         msg = f"{path} does not exist"
         raise FileNotFoundError(msg)
-    return [dict(el.attrib) for el in ET.parse(path).getroot().iter(tag)]
+    try:
+        return [dict(el.getAttributes()) for el in sumolib.xml.parse(str(path), tag)]
+    except ET.ParseError as exc:  # e.g. the output of a killed run
+        msg = f"{path}: not well-formed XML ({exc}); was the run interrupted?"
+        raise ValueError(msg) from exc
 
 
 def compare_outputs(a: str | Path, b: str | Path) -> dict[str, int]:
@@ -605,7 +831,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="vehicle/POI size in the view (constant on-screen size times this; default from "
         "the fleet size)",
     )
-    p.add_argument("--delay", type=float, default=0.0, help="sumo-gui delay per step (ms)")
+    p.add_argument("--delay", type=float, default=50.0,
+                   help="sumo-gui delay per step (ms); the window stays open at the end")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -633,10 +860,17 @@ def run(args: argparse.Namespace) -> int:
         exaggeration=args.exaggeration,
         delay_ms=args.delay,
         progress=not args.quiet,
+        keep_open=not args.headless and args.screenshot is None,
     )
+    if res.log_intact:
+        how = "the log is the run's own, so the run got the same refusals"
+    elif res.log_intact is None:
+        how = "the run recorded no checksum of its log"
+    else:
+        how = "WARNING: commands.jsonl was changed after the run; this is not the run"
     print(
         f"replayed {res.commands} calls to t={res.end_time:g} in {res.wall_s:.1f} s "
-        f"({len(res.refused)} refused, as in the run); outputs in {res.out_dir}"
+        f"({len(res.refused)} refused; {how}); outputs in {res.out_dir}"
     )
     if res.screenshot is not None:
         print(f"screenshot: {res.screenshot}")
@@ -647,5 +881,6 @@ def run(args: argparse.Namespace) -> int:
             f"tripinfo: {cmp['tripinfo_differ']} of {cmp['tripinfo']} records differ; "
             f"stops: {cmp['stops_differ']} of {cmp['stops']} differ"
         )
-        return 0 if cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0 else 1
+        same = cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0
+        return 0 if same and res.log_intact is not False else 1
     return 0

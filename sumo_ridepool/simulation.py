@@ -9,7 +9,13 @@ counted refused row.
 
 from __future__ import annotations
 
+import json
 import logging
+import os
+import shutil
+import signal
+import socket
+import threading
 import time
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -19,13 +25,13 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
-from .config import Scenario, check_files
+from .config import ConfigError, Scenario, check_files
 from .costs import CostParams
 from .dispatch import DispatchContext, make_dispatcher
 from .model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleState
 from .movers.base import Mover, StopEvent, VehicleColor, group_stops
 from .network import RoadNetwork, load_network
-from .outputs import EpochWriter, summarize, write_json, write_table
+from .outputs import EpochWriter, onboard_profile, summarize, write_json, write_table
 from .requests import RequestTable, load_requests
 
 log = logging.getLogger(__name__)
@@ -38,6 +44,128 @@ TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
 
 class DispatchError(RuntimeError):
     """A dispatcher returned plans that break the contract of ``DispatchResult``."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """The run got SIGTERM (handled like SIGINT: outputs flushed, ``status = interrupted``)."""
+
+
+#: Files and folders a run writes into its run directory (what ``--overwrite`` clears).
+RUN_OUTPUTS = (
+    "requests.parquet", "refused.parquet", "vehicles.parquet", "epochs.parquet",
+    "positions.parquet", "rates.parquet", "summary.json", "commands.jsonl", "tripinfo.xml",
+    "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "zones.csv", "rates",
+)
+#: Files a sweep keeps next to a run's outputs (never a reason to refuse the directory).
+SWEEP_FILES = ("run.json", "run.log", "error.txt")
+LOCK = ".lock"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class RunLock:
+    """``RUN_DIR/.lock`` (pid, host) held while a run writes its directory.
+
+    A second writer is refused; a lock left by a killed process (same host, pid gone) is
+    stale and taken over.
+    """
+
+    def __init__(self, folder: Path) -> None:
+        self.path = Path(folder) / LOCK
+        self.held = False
+
+    def acquire(self) -> None:
+        """Take the lock or raise :class:`ConfigError` naming the process that holds it."""
+        me = {"pid": os.getpid(), "host": socket.gethostname(), "since": time.time()}
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                try:
+                    other = json.loads(self.path.read_text() or "{}")
+                except (OSError, ValueError):
+                    other = {}
+                pid = other.get("pid") if isinstance(other, dict) else None
+                same_host = isinstance(other, dict) and other.get("host") == me["host"]
+                if isinstance(pid, int) and (not same_host or _pid_alive(pid)):
+                    msg = (f"{self.path.parent}: another run (pid {pid} on {other.get('host')}) "
+                           f"is writing this run directory (lock file {self.path})")
+                    raise ConfigError(msg) from None
+                log.warning("%s: removing a stale lock (%s)", self.path, other or "unreadable")
+                self.path.unlink(missing_ok=True)
+                continue
+            with os.fdopen(fd, "w") as fh:
+                json.dump(me, fh)
+            self.held = True
+            return
+        msg = f"{self.path}: could not take the run directory's lock"
+        raise ConfigError(msg)
+
+    def release(self) -> None:
+        """Remove the lock file (if this process holds it)."""
+        if self.held:
+            self.path.unlink(missing_ok=True)
+            self.held = False
+
+
+def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
+    """Create and lock ``out``; refuse a run directory that already holds outputs.
+
+    Parameters
+    ----------
+    out
+        The run directory.
+    overwrite
+        Clear the outputs of an earlier run in ``out`` first (``--overwrite``). Only a run's
+        own files (:data:`RUN_OUTPUTS`) are ever deleted: a folder holding anything else is
+        refused even then.
+
+    Raises
+    ------
+    ConfigError
+        If ``out`` is not empty (without ``overwrite``), holds foreign files, or is being
+        written by another run.
+    OSError
+        If ``out`` cannot be created or written (e.g. read-only).
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        msg = f"--out {out} exists and is not a directory"
+        raise ConfigError(msg)
+    out.mkdir(parents=True, exist_ok=True)
+    lock = RunLock(out)
+    lock.acquire()
+    try:
+        present = sorted(p.name for p in out.iterdir() if p.name not in SWEEP_FILES + (LOCK,))
+        if present:
+            foreign = [n for n in present if n not in RUN_OUTPUTS and not n.endswith(".tmp")]
+            if not overwrite:
+                msg = (f"--out {out} is not empty ({', '.join(present[:5])}"
+                       f"{', ...' if len(present) > 5 else ''}); give an empty or new directory, "
+                       "or --overwrite to clear the earlier run's outputs")
+                raise ConfigError(msg)
+            if foreign:
+                msg = (f"--out {out} holds files that are not run outputs "
+                       f"({', '.join(foreign[:5])}); --overwrite only clears a run directory")
+                raise ConfigError(msg)
+            for name in present:
+                p = out / name
+                if p.is_dir() and not p.is_symlink():
+                    shutil.rmtree(p)
+                else:
+                    p.unlink()
+    except BaseException:
+        lock.release()
+        raise
+    return lock
 
 
 @dataclass
@@ -53,8 +181,34 @@ class _Vehicle:
 
 
 def prepare(scn: Scenario, progress: bool = True) -> None:
-    """Build a scenario's derived files (network, requests) if its recipe says how."""
+    """Build a scenario's derived files (network, requests) if its recipe says how.
+
+    A recipe builds only its own derived files: a path the user gave on the command line
+    (``--set requests.file=...``, ``--set fleet.placement_file=...``) must exist, and under
+    the ``builtin`` recipe the network must be the one the sidecar's folder derives
+    (``<sumocfg stem>.net.xml`` next to the ``.sumocfg``) and the request table the one the
+    sidecar file names. Anything else that does not exist is an error naming the key.
+    """
     recipe = scn.settings["build"]["recipe"]
+    given = getattr(scn, "overridden", set())
+    for key in ("requests.file", "fleet.placement_file"):
+        section, name = key.split(".")
+        value = scn.settings[section][name]
+        if key in given and value and not scn.path(value).is_file():
+            msg = (f"--set {key}={value!r}: {scn.path(value)} does not exist (a path given "
+                   "on the command line is never generated by the recipe)")
+            raise ConfigError(msg)
+    if recipe == "builtin":
+        stem = scn.sumocfg.stem
+        if not scn.net_file.is_file() and scn.net_file.name != f"{stem}.net.xml":
+            msg = (f"{scn.sumocfg}: net-file {scn.net_file} does not exist, and the builtin "
+                   f"recipe only derives a network named {stem}.net.xml")
+            raise ConfigError(msg)
+        req = scn.path(scn.settings["requests"]["file"]) if scn.settings["requests"]["file"] else None
+        if req is not None and not req.is_file() and req.name != f"{stem}.requests.csv":
+            msg = (f"{scn.sidecar}: requests.file {req} does not exist, and the builtin recipe "
+                   f"only derives a request table named {stem}.requests.csv")
+            raise ConfigError(msg)
     if recipe == "builtin":
         from .builtin import ensure_builtin
 
@@ -115,12 +269,23 @@ class Simulation:
         *,
         progress: bool = True,
         mover_factory: Callable[..., Mover] | None = None,
+        overwrite: bool = False,
     ) -> None:
         self.t_wall0 = time.perf_counter()
         self.scn = scn
         self.out = Path(out_dir)
-        self.out.mkdir(parents=True, exist_ok=True)
+        self.lock = claim_run_dir(self.out, overwrite=overwrite)
+        try:
+            self._setup(scn, progress, mover_factory)
+        except BaseException:
+            self.lock.release()
+            raise
+
+    def _setup(self, scn: Scenario, progress: bool,
+               mover_factory: Callable[..., Mover] | None) -> None:
         self.progress = progress
+        self.status = "running"
+        self.error = ""
         s = scn.settings
         prepare(scn, progress)
         netcfg = s["network"]
@@ -139,6 +304,7 @@ class Simulation:
             snap_max_m=s["requests"]["snap_max_m"], max_passengers=s["fleet"]["capacity"])
         write_table(self.table.refused, self.out / "refused.parquet")
         seed = int(s["scenario"]["seed"])
+        self.sumo_seed = sumo_seed(seed)
         self.rng = np.random.default_rng(seed)
         self.start_edges = place_vehicles(scn, self.net, self.rng)
         params = {k: v for k, v in s["dispatcher"].items() if k != "name"}
@@ -168,9 +334,12 @@ class Simulation:
             self.mover = PythonMover(self.net, dwell_s=c["dwell_s"])
         else:
             from .movers.sumo_mover import SumoMover
+            from .replay import bundle_inputs
 
+            self.replay_sumocfg = bundle_inputs(scn.sumocfg, self.out).relative_to(self.out)
             self.mover = SumoMover(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
-                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"])
+                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"],
+                                   seed=self.sumo_seed)
         self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0
@@ -198,6 +367,7 @@ class Simulation:
         self.counters = {"capacity_violations": 0, "dropped_by_dispatcher": 0,
                          "stop_edge_mismatch": 0, "double_assignment": 0}
         self.epochs = EpochWriter(self.out / "epochs.parquet")
+        self.ilp = {"ilp_epochs": 0, "ilp_fallbacks": 0, "ilp_not_optimal": 0}
         self.positions_rows: list[pd.DataFrame] = []
         self.dispatch_s = 0.0
         self.cum_rejected = 0
@@ -371,20 +541,54 @@ class Simulation:
 
     # ------------------------------------------------------------------ run
     def run(self) -> dict[str, Any]:
-        """Run to the end; write every output; return the summary."""
+        """Run to the end; write every output; return the summary.
+
+        SIGTERM is handled like SIGINT (when called from the main thread): the outputs are
+        flushed with ``status = "interrupted"`` and :class:`RunInterrupted` (a
+        ``KeyboardInterrupt``) is raised. Any other error flushes with ``status = "failed"``.
+        """
+        old_term = None
+        if threading.current_thread() is threading.main_thread():
+            def _term(signum: int, frame: Any) -> None:
+                msg = f"signal {signum}"
+                raise RunInterrupted(msg)
+
+            old_term = signal.signal(signal.SIGTERM, _term)
+        try:
+            return self._run()
+        finally:
+            if old_term is not None:
+                signal.signal(signal.SIGTERM, old_term)
+            self.lock.release()
+
+    def epoch_times(self) -> np.ndarray:
+        """Decision times ``k·δ``: up to horizon + drain, and always one at or after the horizon.
+
+        Every request is released (``time_s < t``) at the first epoch after its time, so the
+        requests of the last partial epoch before the horizon are dispatched even when δ does
+        not divide the horizon and there is no drain.
+        """
+        n = max(int(np.floor(self.t_end / self.delta + 1e-9)),
+                int(np.ceil(self.horizon / self.delta - 1e-9)))
+        return self.delta * np.arange(1, n + 1)
+
+    def _run(self) -> dict[str, Any]:
         from tqdm import tqdm
 
-        self.mover.start([int(e) for e in self.start_edges])
-        n_epochs = int(np.floor(self.t_end / self.delta + 1e-9))
-        self.t_stop = self.t_end
+        times = self.epoch_times()
+        n_epochs = len(times)
+        self.t_stop = 0.0
+        self.flush(status="running")
         bar = tqdm(total=n_epochs, unit="epoch", disable=not self.progress,
                    desc=f"{self.scn.name} [{self.dispatcher.name}]")
         t = 0.0
         try:
+            self.mover.start([int(e) for e in self.start_edges])
             for k in range(1, n_epochs + 1):
-                t = k * self.delta
+                t = float(times[k - 1])
                 for ev in self.mover.advance(t):
                     self._on_event(ev)
+                self.t_stop = float(self.mover.time)
                 new = self._release(t)
                 snap = self.snapshot(t, new)
                 t0 = time.perf_counter()
@@ -401,29 +605,46 @@ class Simulation:
                 bar.set_postfix(t=f"{t:.0f}s", served=int((self.r_status == SERVED).sum()),
                                 rejected=self.cum_rejected, refresh=False)
                 if k % 10 == 0:
-                    self.flush(complete=False)
+                    self.flush(status="running")
                 if t >= self.horizon and self._nothing_live():
                     break  # every request is finished: the rest of the drain is idle time
             else:
-                for ev in self.mover.advance(self.t_end):
-                    self._on_event(ev)
-        except BaseException:
-            self._finish(t)
-            self.flush(complete=False)  # a failed or interrupted run keeps what it computed
+                if self.mover.time < self.t_end:
+                    for ev in self.mover.advance(self.t_end):
+                        self._on_event(ev)
+        except BaseException as exc:
+            interrupted = isinstance(exc, (KeyboardInterrupt, SystemExit))
+            self.status = "interrupted" if interrupted else "failed"
+            self.error = f"{type(exc).__name__}: {exc}"
+            self.t_stop = float(getattr(self.mover, "time", self.t_stop))
+            try:
+                self._finish(t)
+            finally:
+                self.flush(status=self.status)  # a failed or interrupted run keeps what it computed
             raise
         finally:
             bar.close()
         self._finish(t)
-        self.t_stop = max(t, self.mover.time)
-        return self.flush(complete=True)
+        self.t_stop = float(max(t, self.mover.time)) if n_epochs else float(self.mover.time)
+        return self.flush(status="complete")
 
     def _finish(self, t: float) -> None:
         if getattr(self, "_dist", None) is not None:
             return
         for v in range(len(self.veh)):
             self._touch(v, min(max(t, self.mover.time), self.t_end))
-        self._dist = self.mover.distance_m()
+        try:
+            self._dist = self.mover.distance_m()
+        except Exception as exc:  # noqa: BLE001 - SUMO already gone: distances unknown
+            log.warning("could not read the odometers (%s)", exc)
+            self._dist = np.full(len(self.veh), np.nan)
         self.mover.close()
+        self.epochs.close()
+        cmd_log = self.out / "commands.jsonl"
+        if cmd_log.is_file():
+            from .replay import log_digest
+
+            self.commands_logged, self.commands_sha256 = log_digest(cmd_log)
 
     def _nothing_live(self) -> bool:
         st = self.r_status
@@ -441,6 +662,11 @@ class Simulation:
                "dispatch_s": dt, "sumo_s": getattr(self.mover, "sumo_seconds", 0.0)}
         for key, val in res.stats.items():
             row[f"d_{key}"] = val
+        if "ilp_status" in res.stats:
+            self.ilp["ilp_epochs"] += 1
+            self.ilp["ilp_fallbacks"] += int(bool(res.stats.get("ilp_fallback", 0)))
+            st = str(res.stats["ilp_status"]).lower()
+            self.ilp["ilp_not_optimal"] += int(st not in ("optimal", "empty"))
         self.epochs.add(row)
         edge, _, _ = self.mover.positions() if k % 5 == 0 else (None, None, None)
         if edge is not None:
@@ -482,8 +708,13 @@ class Simulation:
             "idle_s": acc[:, 0], "to_pickup_s": acc[:, 1], "occupied_s": acc[:, 2],
             "repositioning_s": acc[:, 3]})
 
-    def flush(self, complete: bool) -> dict[str, Any]:
-        """Write every table and ``summary.json``; return the summary."""
+    def flush(self, status: str) -> dict[str, Any]:
+        """Write every table and ``summary.json`` with ``status``; return the summary.
+
+        ``status`` is ``running`` (periodic flushes), ``complete``, ``interrupted`` or
+        ``failed``.
+        """
+        complete = status == "complete"
         req = self.request_frame(final=complete)
         veh = self.vehicle_frame()
         write_table(req, self.out / "requests.parquet")
@@ -497,19 +728,31 @@ class Simulation:
         s = self.scn.settings
         summary = summarize(req, veh, self.costs, refused_rows=len(self.table.refused),
                             omega_w=self.omega_w, omega_d=self.omega_d)
+        prof = onboard_profile(req)
+        cap = int(s["fleet"]["capacity"])
+        counters = dict(self.counters)
+        # capacity from what the vehicles really carried (pickup/drop-off times), not the plans
+        counters["capacity_violations"] = int((prof["load"] > cap).sum())
         summary.update({
+            "status": status, "error": self.error,
             "complete": complete, "scenario": self.scn.name, "sumocfg": str(self.scn.sumocfg),
+            "replay_sumocfg": str(getattr(self, "replay_sumocfg", "") or "") or None,
+            "sumo_seed": self.sumo_seed,
+            "commands_logged": getattr(self, "commands_logged", None),
+            "commands_sha256": getattr(self, "commands_sha256", None),
+            "max_onboard": int(prof["load"].max()) if len(prof) else 0,
+            **self.ilp,
             "dispatcher": s["dispatcher"]["name"], "mover": s["scenario"]["mover"],
             "anticipation": s["anticipation"].get("technique", "none"),
             "seed": s["scenario"]["seed"], "fleet": len(self.veh),
             "capacity": s["fleet"]["capacity"], "input_rows": len(self.table.accepted) + len(self.table.refused),
-            "refused_by_reason": self.table.refused_counts(), **self.counters,
+            "refused_by_reason": self.table.refused_counts(), **counters,
             "adapter_errors": getattr(self.mover, "errors", 0),
             "teleports": getattr(self.mover, "teleports", 0),
             "vehicles_reinserted": getattr(self.mover, "reinserted", 0),
             "collisions": getattr(self.mover, "collisions", 0),
             "router_fallbacks": getattr(self.mover, "router_fallbacks", 0),
-            "simulated_until_s": getattr(self, "t_stop", self.t_end),
+            "simulated_until_s": float(getattr(self, "t_stop", 0.0)),
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),
             "wall_s": time.perf_counter() - self.t_wall0, "settings": s,
@@ -523,9 +766,19 @@ def default_out_dir(scn: Scenario) -> Path:
     return Path("runs") / f"{scn.name}-{datetime.now():%Y%m%d-%H%M%S}"
 
 
+def sumo_seed(seed: int) -> int:
+    """SUMO's ``--seed`` for a scenario seed (so seed sweeps vary SUMO's own randomness too)."""
+    return int(np.random.SeedSequence([int(seed), 0x53554D4F]).generate_state(1)[0] % (2**31 - 1))
+
+
 def run_scenario(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,
-                 mover_factory: Callable[..., Mover] | None = None) -> dict[str, Any]:
-    """Load, run and write one scenario; return its summary."""
+                 mover_factory: Callable[..., Mover] | None = None,
+                 overwrite: bool = False) -> dict[str, Any]:
+    """Load, run and write one scenario; return its summary.
+
+    ``overwrite`` clears the outputs of an earlier run in ``out_dir`` (otherwise a
+    non-empty run directory is refused).
+    """
     sim = Simulation(scn, out_dir or default_out_dir(scn), progress=progress,
-                     mover_factory=mover_factory)
+                     mover_factory=mover_factory, overwrite=overwrite)
     return sim.run()

@@ -32,7 +32,8 @@ def test_override_types(tiny):
 def test_bad_settings_name_key_and_file(tiny, override, pattern):
     with pytest.raises(ConfigError, match=pattern) as err:
         tiny(override)
-    assert "default.toml" in str(err.value)
+    # a value given on the command line is blamed on the command line, not the sidecar
+    assert f"--set {override}" in str(err.value) and "default.toml" not in str(err.value)
 
 
 def test_missing_files(tiny, tiny_dir, tmp_path, capsys):

@@ -73,10 +73,14 @@ def test_commands_log_errors(tmp_path):
     with pytest.raises(FileNotFoundError, match="commands.jsonl"):
         rp.read_commands(tmp_path / "commands.jsonl")
     bad = tmp_path / "commands.jsonl"
-    bad.write_text('[1.0, "vehicle", "setRoute", ["a", []]]\n{"not": "a list"}\n')
-    with pytest.raises(ValueError, match=":2:"):
+    bad.write_text('[0.0, "route", "add", ["r", ["e"]]]\n[0.0, "vehicle", "add", '
+                   '["a", "r", "t", "0", "best", "stop", "0"]]\n'
+                   '[1.0, "vehicle", "setRoute", ["a", []]]\n{"not": "a list"}\n')
+    with pytest.raises(ValueError, match=":4:"):
         rp.read_commands(bad)
-    bad.write_text('[5.0, "vehicle", "resume", ["a"]]\n[4.0, "vehicle", "resume", ["a"]]\n')
+    bad.write_text('[0.0, "route", "add", ["r", ["e"]]]\n[0.0, "vehicle", "add", '
+                   '["a", "r", "t", "0", "best", "stop", "0"]]\n'
+                   '[5.0, "vehicle", "resume", ["a"]]\n[4.0, "vehicle", "resume", ["a"]]\n')
     with pytest.raises(ValueError, match="before"):
         rp.read_commands(bad)
     with pytest.raises(FileNotFoundError, match="summary.json"):

@@ -53,6 +53,8 @@ class SumoMover:
         More SUMO options.
     log_commands
         Write ``commands.jsonl``.
+    seed
+        SUMO's own ``--seed`` (the simulation derives it from the scenario seed).
     """
 
     def __init__(
@@ -65,6 +67,7 @@ class SumoMover:
         gui: bool = False,
         extra_args: Sequence[str] = (),
         log_commands: bool = True,
+        seed: int = 42,
     ) -> None:
         self.net = net
         self.sumocfg = Path(sumocfg)
@@ -72,6 +75,7 @@ class SumoMover:
         self.dwell_s = float(dwell_s)
         self.gui = gui
         self.extra_args = list(extra_args)
+        self.seed = int(seed)
         self.time = 0.0
         self.errors = 0
         self.router_fallbacks = 0
@@ -117,7 +121,7 @@ class SumoMover:
             "--log", str(out / "sumo.log"),
             "--no-step-log", "true",
             "--duration-log.disable", "true",
-            "--seed", "42",
+            "--seed", str(self.seed),
             # a collision must not teleport a fleet vehicle past its stops (it is reported)
             "--collision.action", "warn",
         ]
