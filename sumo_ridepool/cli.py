@@ -35,14 +35,17 @@ SUBCOMMANDS = {
                "replay a saved run in sumo-gui (or headless)"),
 }
 
-USER_ERRORS = (ConfigError, FileNotFoundError, ValueError, KeyError, RuntimeError)
+USER_ERRORS = (ConfigError, OSError, ValueError, KeyError, RuntimeError)
 
 
 def add_run_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of the default run command."""
     p.add_argument("scenario", nargs="?", help="SUMO .sumocfg with a .toml sidecar "
                    "(default: the built-in scenario)")
-    p.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<time>)")
+    p.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<time>); "
+                   "must be new or empty unless --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="clear the outputs of an earlier run in --out first")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a setting, e.g. --set fleet.size=20 --set dispatcher.name=rtv")
     p.add_argument("--gui", action="store_true", help="run live in sumo-gui (traci)")
@@ -75,7 +78,7 @@ def run_main(args: argparse.Namespace) -> int:
     if args.gui:
         overrides.append("sumo.gui=true")
     scn = load_scenario(args.scenario, overrides) if args.scenario else builtin_scenario(overrides)
-    summary = run_scenario(scn, args.out, progress=not args.quiet)
+    summary = run_scenario(scn, args.out, progress=not args.quiet, overwrite=args.overwrite)
     keys = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
             "mean_wait_s", "mean_detour_s", "mean_delay_s", "vht_h", "users_cost",
             "aposteriori_cost", "wall_s", "sumo_s", "dispatch_s")

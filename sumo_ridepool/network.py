@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 
 log = logging.getLogger(__name__)
 
-CACHE_VERSION = 3
+CACHE_VERSION = 4  # 4: meta (network hash, settings, array checksum)
 
 
 def cache_dir() -> Path:
@@ -298,31 +298,16 @@ def load_network(
     if not net_file.is_file():
         msg = f"network file not found: {net_file}"
         raise FileNotFoundError(msg)
-    key = json.dumps(
-        [CACHE_VERSION, file_hash(net_file), vclass, float(time_factor), float(edge_penalty_s)]
-    )
+    net_hash = file_hash(net_file)
+    settings = {"vclass": vclass, "time_factor": float(time_factor),
+                "edge_penalty_s": float(edge_penalty_s)}
+    key = json.dumps([CACHE_VERSION, net_hash, vclass, float(time_factor), float(edge_penalty_s)])
     cache_file = cache_dir() / f"net-{hashlib.sha256(key.encode()).hexdigest()[:20]}.npz"
     if use_cache and cache_file.is_file():
-        try:
-            z = np.load(cache_file, allow_pickle=False)
-            net = RoadNetwork(
-                node_ids=z["node_ids"].tolist(),
-                node_xy=z["node_xy"],
-                edge_ids=z["edge_ids"].tolist(),
-                edge_from=z["edge_from"],
-                edge_to=z["edge_to"],
-                edge_time=z["edge_time"],
-                edge_length=z["edge_length"],
-                times=z["times"],
-                predecessors=z["predecessors"],
-                net_file=net_file,
-                missing_turns=z["missing_turns"],
-            )
+        net = _read_cache(cache_file, net_file, net_hash, settings)
+        if net is not None:
             log.info("network %s loaded from cache %s", net_file.name, cache_file)
             return net
-        except (OSError, KeyError, ValueError) as exc:  # corrupt cache: rebuild
-            log.warning("ignoring unreadable cache %s (%s)", cache_file, exc)
-
     import sumolib
 
     sumo_net = sumolib.net.readNet(str(net_file), withInternal=False)
@@ -370,19 +355,79 @@ def load_network(
                     "matrix times ignore them, the SUMO adapter routes around them",
                     net_file.name, len(missing))
     if use_cache:
-        tmp = cache_file.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
-        np.savez(
-            tmp,
-            node_ids=np.array(net.node_ids),
-            node_xy=net.node_xy,
-            edge_ids=np.array(net.edge_ids),
-            edge_from=net.edge_from,
-            edge_to=net.edge_to,
-            edge_time=net.edge_time,
-            edge_length=net.edge_length,
-            times=net.times,
-            predecessors=net.predecessors,
-            missing_turns=net.missing_turns,
-        )
-        os.replace(tmp, cache_file)
+        _write_cache(cache_file, net, net_hash, settings)
     return net
+
+
+#: Arrays of a cached network (``times`` and ``predecessors`` are the expensive ones).
+CACHE_ARRAYS = ("node_ids", "node_xy", "edge_ids", "edge_from", "edge_to", "edge_time",
+                "edge_length", "times", "predecessors", "missing_turns")
+
+
+def _checksum(arrays: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha256()
+    for name in CACHE_ARRAYS:
+        a = np.ascontiguousarray(arrays[name])
+        h.update(name.encode())
+        h.update(str(a.dtype).encode())
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _write_cache(cache_file: Path, net: RoadNetwork, net_hash: str, settings: dict) -> None:
+    arrays = {
+        "node_ids": np.array(net.node_ids), "node_xy": net.node_xy,
+        "edge_ids": np.array(net.edge_ids), "edge_from": net.edge_from, "edge_to": net.edge_to,
+        "edge_time": net.edge_time, "edge_length": net.edge_length, "times": net.times,
+        "predecessors": net.predecessors, "missing_turns": net.missing_turns,
+    }
+    meta = {"version": CACHE_VERSION, "net_hash": net_hash, "settings": settings,
+            "checksum": _checksum(arrays)}
+    tmp = cache_file.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
+    try:
+        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
+        os.replace(tmp, cache_file)
+    except OSError as exc:  # a full or read-only cache folder costs time, not the run
+        log.warning("could not write the network cache %s (%s)", cache_file, exc)
+        tmp.unlink(missing_ok=True)
+
+
+def _read_cache(
+    cache_file: Path, net_file: Path, net_hash: str, settings: dict
+) -> RoadNetwork | None:
+    """The cached network, or ``None`` (with a warning) if the cache is unreadable or not
+    this network's: any read error, a different network hash or settings, or arrays whose
+    checksum differs from the one stored when they were written."""
+    try:
+        with np.load(cache_file, allow_pickle=False) as z:
+            arrays = {name: z[name] for name in CACHE_ARRAYS}
+            meta = json.loads(str(z["meta"]))
+    except Exception as exc:  # noqa: BLE001 - BadZipFile, EOFError, zlib/CRC errors, KeyError...
+        log.warning("rebuilding the network cache %s: unreadable (%s: %s)", cache_file,
+                    type(exc).__name__, exc)
+        return None
+    why = ""
+    if not isinstance(meta, dict) or meta.get("version") != CACHE_VERSION:
+        why = "another cache version"
+    elif meta.get("net_hash") != net_hash:
+        why = "made from another network file"
+    elif meta.get("settings") != settings:
+        why = f"made with other settings ({meta.get('settings')})"
+    elif meta.get("checksum") != _checksum(arrays):
+        why = "its arrays do not match their checksum (modified or corrupt)"
+    if why:
+        log.warning("rebuilding the network cache %s: %s", cache_file, why)
+        return None
+    try:
+        return RoadNetwork(
+            node_ids=arrays["node_ids"].tolist(), node_xy=arrays["node_xy"],
+            edge_ids=arrays["edge_ids"].tolist(), edge_from=arrays["edge_from"],
+            edge_to=arrays["edge_to"], edge_time=arrays["edge_time"],
+            edge_length=arrays["edge_length"], times=arrays["times"],
+            predecessors=arrays["predecessors"], net_file=net_file,
+            missing_turns=arrays["missing_turns"],
+        )
+    except Exception as exc:  # noqa: BLE001 - inconsistent arrays: rebuild
+        log.warning("rebuilding the network cache %s: inconsistent (%s)", cache_file, exc)
+        return None

@@ -16,6 +16,10 @@ column                 required  meaning
 
 When both an edge and coordinates are given, the edge wins. Rows that cannot become a request
 are *refused* with one of :data:`REFUSAL_REASONS` and written to ``refused.parquet`` of the run.
+A null (Parquet) or empty (CSV) id or edge is a missing field; ``passengers`` must be a whole
+number written as such (``2``, ``2.0``) between 1 and :data:`MAX_PASSENGERS` (``inf``,
+``1e400`` or ``99999999999999999999`` are refused as unparseable, never cast). A CSV must be
+UTF-8; a byte that is not is an error naming the line.
 """
 
 from __future__ import annotations
@@ -28,6 +32,9 @@ import numpy as np
 import pandas as pd
 
 from .network import RoadNetwork
+
+#: Largest ``passengers`` value parsed (anything larger is refused as unparseable).
+MAX_PASSENGERS = 1_000
 
 REFUSAL_REASONS = (
     "unparseable",
@@ -85,10 +92,20 @@ def read_table(path: str | Path) -> pd.DataFrame:
         if path.suffix.lower() in (".parquet", ".pq"):
             df = pd.read_parquet(path)
         else:
+            _check_utf8(path)
             df = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except Exception as exc:  # pandas raises many types for broken files
+    except ValueError as exc:
+        if str(path) in str(exc):
+            raise
         msg = f"{path}: cannot read request table ({exc})"
         raise ValueError(msg) from exc
+    except Exception as exc:  # noqa: BLE001 - pandas/pyarrow raise many types for broken files
+        msg = f"{path}: cannot read request table ({type(exc).__name__}: {exc})"
+        raise ValueError(msg) from exc
+    if df.columns.duplicated().any():
+        dup = sorted(set(df.columns[df.columns.duplicated()].astype(str)))
+        msg = f"{path}: duplicate column(s) {', '.join(dup)}"
+        raise ValueError(msg)
     missing = [c for c in ("id", "time_s") if c not in df.columns]
     for end in ("origin", "destination"):
         if f"{end}_edge" not in df.columns and not {f"{end}_lon", f"{end}_lat"} <= set(df.columns):
@@ -97,6 +114,67 @@ def read_table(path: str | Path) -> pd.DataFrame:
         msg = f"{path}: missing column(s) {', '.join(missing)}; see sumo_ridepool.requests"
         raise ValueError(msg)
     return df
+
+
+def _check_utf8(path: Path) -> None:
+    """Raise ``ValueError`` naming the line of the first byte that is not UTF-8."""
+    line = 1
+    with path.open("rb") as fh:
+        tail = b""
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            data = tail + chunk
+            try:
+                data.decode("utf-8")
+                tail = b""
+            except UnicodeDecodeError as exc:
+                if exc.start >= len(data) - 3 and exc.reason == "unexpected end of data":
+                    tail = data[exc.start:]  # a character cut by the chunk boundary
+                    data = data[: exc.start]
+                else:
+                    line += data[: exc.start].count(b"\n")
+                    msg = f"{path}:{line}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+                    raise ValueError(msg) from None
+            line += data.count(b"\n")
+        if tail:
+            msg = f"{path}:{line}: not UTF-8 text (truncated character at the end)"
+            raise ValueError(msg)
+
+
+def _text(col: pd.Series) -> np.ndarray:
+    """A column as stripped text; nulls (None, NaN, NaT, pd.NA) become ``""``."""
+    null = col.isna().to_numpy()
+    out = col.astype(str).str.strip().to_numpy(dtype=object)
+    out[null] = ""
+    return out
+
+
+def parse_count(col: pd.Series, *, upper: int) -> tuple[np.ndarray, np.ndarray]:
+    """Strict whole numbers in ``1..upper``: ``(values, ok)``; never casts inf/huge values.
+
+    A value is accepted if it is an integer, or a finite float (or its text) equal to a
+    whole number in range. Everything else (text, NaN, inf, 1e400, huge integers, 2.5,
+    booleans) is not ok and gets the value 1.
+    """
+    n = len(col)
+    vals = np.ones(n, dtype=np.int64)
+    ok = np.zeros(n, dtype=bool)
+    for i, v in enumerate(col.tolist()):
+        if isinstance(v, (bool, np.bool_)) or v is None:
+            continue
+        if isinstance(v, (int, np.integer)):
+            x: float | int = int(v)
+        else:
+            try:
+                x = float(str(v).strip())
+            except ValueError:
+                continue
+            if not np.isfinite(x) or x != round(x):
+                continue
+            x = int(x)
+        if 1 <= x <= upper:
+            vals[i] = x
+            ok[i] = True
+    return vals, ok
 
 
 def snap_points(
@@ -147,7 +225,13 @@ def snap_points(
 
 
 def _to_float(col: pd.Series) -> np.ndarray:
-    return pd.to_numeric(col.astype(str).str.strip(), errors="coerce").to_numpy(dtype=float)
+    """Finite floats; anything else (text, null, ±inf, 1e400) is NaN."""
+    if col.dtype == bool:
+        return np.full(len(col), np.nan)
+    x = pd.to_numeric(_text(col), errors="coerce")
+    x = np.asarray(x, dtype=float)
+    x[~np.isfinite(x)] = np.nan
+    return x
 
 
 def load_requests(
@@ -187,7 +271,7 @@ def load_requests(
         reason[m] = why
         detail[m] = what
 
-    ids = df["id"].astype(str).str.strip().to_numpy()
+    ids = _text(df["id"])
     refuse(ids == "", "missing_field", "id")
     dup = pd.Series(ids).duplicated(keep="first").to_numpy()
     refuse(dup, "duplicate_id", "id")
@@ -195,12 +279,10 @@ def load_requests(
     refuse(np.isnan(t), "unparseable", "time_s")
     refuse(~np.isnan(t) & ((t < 0) | (t >= horizon_s)), "outside_horizon", "time_s")
     if "passengers" in df.columns:
-        pax = _to_float(df["passengers"])
-        bad = np.isnan(pax) | (pax < 1) | (pax != np.round(pax))
-        refuse(bad, "unparseable", "passengers")
-        pax = np.where(bad, 1, pax).astype(int)
+        pax, good = parse_count(df["passengers"], upper=MAX_PASSENGERS)
+        refuse(~good, "unparseable", "passengers")
     else:
-        pax = np.ones(n, dtype=int)
+        pax = np.ones(n, dtype=np.int64)
     if max_passengers is not None:
         refuse(pax > max_passengers, "too_many_passengers", "passengers")
 
@@ -209,8 +291,8 @@ def load_requests(
         e = np.full(n, -1, dtype=np.int64)
         has_edge = np.zeros(n, dtype=bool)
         if f"{end}_edge" in df.columns:
-            col = df[f"{end}_edge"].astype(str).str.strip().to_numpy()
-            has_edge = (col != "") & (col != "nan")
+            col = _text(df[f"{end}_edge"])
+            has_edge = col != ""
             for i in np.flatnonzero(has_edge):
                 if net.has_edge(col[i]):
                     e[i] = net.edge_index(col[i])

@@ -41,6 +41,7 @@ import json
 import logging
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -139,7 +140,8 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``run_id``, ``status`` (``done`` | ``failed``), ``error``, ``seconds``, ``pid``.
+        ``run_id``, ``status`` (``done`` | ``failed`` | ``interrupted``: the run's
+        ``summary.json`` does not say ``complete``), ``error``, ``seconds``, ``pid``.
     """
     t0 = time.perf_counter()
     run_dir = Path(task["run_dir"])
@@ -153,11 +155,21 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
             from ..simulation import run_scenario
 
             scn = load_scenario(task["scenario"], task["overrides"])
-            run_scenario(scn, run_dir, progress=False)
+            run_scenario(scn, run_dir, progress=False, overwrite=True)
         status, error = "done", ""
+    except RunInterruptedError as exc:
+        status, error = "interrupted", str(exc)
+        (run_dir / "error.txt").write_text(f"{error}\n")
     except Exception as exc:  # noqa: BLE001 - a failing run is reported, the sweep goes on
         status, error = "failed", f"{type(exc).__name__}: {exc}"
         (run_dir / "error.txt").write_text(f"{error}\n\n{traceback.format_exc()}")
+    except KeyboardInterrupt as exc:  # SIGINT/SIGTERM of the run: reported as interrupted
+        status, error = "interrupted", f"{type(exc).__name__}: {exc}"
+        (run_dir / "error.txt").write_text(f"{error}\n")
+    if status == "done":
+        st = run_status(run_dir)
+        if st != "complete":
+            status, error = "interrupted", f"the run ended with status {st!r}"
     return {
         "run_id": task["run_id"],
         "status": status,
@@ -167,25 +179,83 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+#: Run by the run's interpreter before the CLI: on Linux, ask for SIGTERM when the process
+#: that started it dies (prctl PR_SET_PDEATHSIG), so a killed sweep leaves no run behind.
+_CHILD = (
+    "import ctypes, runpy, signal, sys\n"
+    "try:\n"
+    "    ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)\n"
+    "except (OSError, AttributeError):\n"
+    "    pass\n"
+    "sys.argv[0] = 'sumo_ridepool'\n"
+    "runpy.run_module('sumo_ridepool', run_name='__main__', alter_sys=True)\n"
+)
+
+#: Exit code of a run interrupted by SIGINT/SIGTERM (the CLI's).
+INTERRUPTED_RC = 130
+
+
+class RunInterruptedError(RuntimeError):
+    """A run subprocess was interrupted (SIGINT/SIGTERM) before it finished."""
+
+
 def _run_subprocess(task: dict[str, Any]) -> None:
     cmd = [
         sys.executable,
-        "-m",
-        "sumo_ridepool",
+        "-c",
+        _CHILD,
         str(task["scenario"]),
         "--out",
         str(task["run_dir"]),
         "--quiet",
+        "--overwrite",
     ]
     for o in task["overrides"]:
         cmd += ["--set", o]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    (Path(task["run_dir"]) / "run.log").write_text(proc.stdout + proc.stderr)
+    # its own process group: a sweep that is stopped kills the whole group, never leaving a
+    # run behind; a SIGTERM reaches the run, which flushes its outputs as interrupted
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        out, err = proc.communicate()
+    except BaseException:
+        _kill_group(proc)
+        raise
+    (Path(task["run_dir"]) / "run.log").write_text(out + err)
     if proc.returncode != 0:
-        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
+        lines = [ln for ln in err.strip().splitlines() if ln.strip()]
         last = lines[-1] if lines else f"exit code {proc.returncode}"
         msg = f"python -m sumo_ridepool exited with {proc.returncode}: {last}"
+        if proc.returncode in (INTERRUPTED_RC, -signal.SIGTERM, -signal.SIGINT, -signal.SIGKILL):
+            raise RunInterruptedError(msg)
         raise RuntimeError(msg)
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    """SIGTERM the run's process group, then SIGKILL it if it has not ended within 10 s."""
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(10)
+    except ProcessLookupError:
+        return
+    except subprocess.TimeoutExpired:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+
+
+def run_status(run_dir: Path) -> str:
+    """``status`` of a run directory's ``summary.json`` (``missing`` if none; runs made before
+    the field existed: ``complete`` or ``running`` from ``complete``)."""
+    summary = read_json(Path(run_dir) / "summary.json")
+    if not isinstance(summary, dict):
+        return "missing"
+    st = summary.get("status")
+    if isinstance(st, str):
+        return st
+    return "complete" if summary.get("complete") is True else "running"
 
 
 # ---------------------------------------------------------------------- helpers
@@ -204,6 +274,7 @@ def is_finished(run_dir: Path, overrides: list[str]) -> bool:
     return bool(
         summary
         and summary.get("complete") is True
+        and summary.get("status", "complete") == "complete"
         and meta
         and meta.get("overrides") == list(overrides)
     )
@@ -508,9 +579,9 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
                     "worker_pid": res.get("pid"),
                     "task_s": res.get("seconds"),
                 }
-                if res["status"] == "failed":
+                if res["status"] in ("failed", "interrupted"):
                     result.failed[rid] = res["error"]
-                    bar.write(f"run {rid} failed: {res['error']}")
+                    bar.write(f"run {rid} {res['status']}: {res['error']}")
                     log.info("run %s failed: %s", rid, res["error"])
                 else:
                     result.ran.append(rid)

@@ -3,17 +3,36 @@
 Each new request, in order of request time, goes to the (vehicle, pickup position,
 drop-off position) that adds the least cost of SPEC Eq. 6 to that vehicle's current plan;
 it is rejected if no insertion is feasible. Earlier assignments are never withdrawn.
+
+Scaling (the result is the one of trying every vehicle and every position):
+
+- candidate vehicles come from a KD-tree over the vehicles' next nodes: only vehicles within
+  ``v_max · (latest pickup − now − tt(origin edge))`` metres of the origin (``v_max`` the
+  network's fastest edge) can reach it in time; their exact reach times are then checked;
+- a pickup position is tried only if the vehicle reaches the pickup there in time with a
+  free seat (the arrival at the pickup is the same sum :func:`~..costs.evaluate_route`
+  makes), and a drop-off only before the first later stop where the seat would be missing;
+- candidates are tried by increasing reach time and the search stops once the waiting cost
+  of reaching the pickup alone exceeds the best added cost found (ties go to the lower
+  vehicle id, as in the plain loop).
+
+``benchmarks/bench_greedy_scale.py`` measures the rate on a 200,000-row table.
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from ..costs import best_insertion, evaluate_route
-from ..model import DispatchResult, Snapshot, Stop
+from ..costs import evaluate_route, first_leg
+from ..model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleState
 from .base import DispatchContext
+
+#: Float tolerance ($) of the lower-bound stop (travel times are float32 sums).
+_EPS_COST = 1e-6
 
 
 def vehicle_arrays(snapshot: Snapshot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -37,6 +56,77 @@ def first_leg_times(ctx: DispatchContext, arrays, edge: int) -> np.ndarray:
     return t
 
 
+def _max_speed(ctx: DispatchContext) -> float:
+    """Fastest straight-line speed (m/s) any edge allows: node distance / edge time."""
+    net = ctx.net
+    d = np.linalg.norm(net.node_xy[net.edge_from] - net.node_xy[net.edge_to], axis=1)
+    speed = np.maximum(d, net.edge_length) / np.maximum(net.edge_time, 1e-6)
+    return float(speed.max()) * 1.01 + 1e-3 if len(speed) else math.inf
+
+
+def cheapest_insertion(ctx: DispatchContext, v: VehicleState, stops: tuple[Stop, ...],
+                       r: Request, now: float, reqs, pickup_time) -> tuple | None:
+    """Cheapest feasible insertion of ``r`` into ``stops`` (as :func:`~..costs.best_insertion`).
+
+    Positions where the pickup is late or has no free seat are skipped without evaluating
+    the route; every route tried is evaluated by :func:`evaluate_route`, in the same order.
+    """
+    net, slack = ctx.net, ctx.pickup_slack_s
+    times, efrom, eto, etime = net.times, net.edge_from, net.edge_to, net.edge_time
+    n = len(stops)
+    o = r.origin
+    late = r.latest_pickup - slack
+    # arrival at each existing stop and load after it (prefix of evaluate_route's sums)
+    t = now
+    load = v.load
+    prev = -1
+    pu_arr = []  # arrival at the pickup if inserted before stop i (i = 0..n)
+    loads = [load]  # load before stop i
+    for k in range(n + 1):
+        if prev < 0:
+            a = t + first_leg(net, v, o)
+        elif o != prev:
+            a = t + float(times[eto[prev], efrom[o]] + etime[o])
+        else:
+            a = t
+        pu_arr.append(a)
+        if k == n:
+            break
+        e = stops[k].edge
+        if prev < 0:
+            t += first_leg(net, v, e)
+        elif e != prev:
+            t += float(times[eto[prev], efrom[e]] + etime[e])
+        prev = e
+        sr = reqs[stops[k].request]
+        load += sr.passengers if stops[k].kind == StopKind.PICKUP else -sr.passengers
+        loads.append(load)
+    cap = v.capacity - r.passengers
+    pickup = Stop(r.id, StopKind.PICKUP, o)
+    dropoff = Stop(r.id, StopKind.DROPOFF, r.destination)
+    base = list(stops)
+    best = None
+    for i in range(n + 1):
+        if not pu_arr[i] <= late or loads[i] > cap:
+            continue
+        if pu_arr[i] + r.direct_s > r.latest_dropoff - slack + 1e-3:
+            continue
+        with_pu = base[:i] + [pickup] + base[i:]
+        # the drop-off must come before the first later stop that would lack the seat
+        last = n + 1
+        for m in range(i, n):
+            if loads[m + 1] > cap:
+                last = m + 1
+                break
+        for j in range(i + 1, last + 1):
+            cand = with_pu[:j] + [dropoff] + with_pu[j:]
+            ev = evaluate_route(net, v, cand, now, reqs, pickup_time, ctx.costs,
+                                pickup_slack_s=slack)
+            if ev is not None and (best is None or ev.cost < best[0]):
+                best = (ev.cost, tuple(cand), ev)
+    return best
+
+
 class GreedyInsertion:
     """Cheapest-insertion dispatcher (no reassignment, no rebalancing)."""
 
@@ -48,38 +138,62 @@ class GreedyInsertion:
         if unknown:
             msg = f"dispatcher 'greedy' has no parameter(s) {sorted(unknown)}"
             raise ValueError(msg)
+        self.v_max = _max_speed(ctx)
 
     def dispatch(self, snapshot: Snapshot) -> DispatchResult:
         """Insert every new request greedily."""
         t0 = time.perf_counter()
         ctx = self.ctx
+        net = ctx.net
         now = snapshot.time
         reqs = snapshot.requests
         arrays = vehicle_arrays(snapshot)
+        v_edge, v_off, v_ok, v_node = arrays
         plans: dict[int, tuple[Stop, ...]] = {v.id: v.stops for v in snapshot.vehicles}
         base_cost: dict[int, float] = {}
         result = DispatchResult()
-        n_cand = 0
+        n_cand = n_tried = 0
+        tree = cKDTree(net.node_xy[v_node]) if len(v_node) else None
+        w_s = ctx.costs.w_s
         for rid in sorted(snapshot.new, key=lambda r: (reqs[r].t_request, r)):
             r = reqs[rid]
-            reach = first_leg_times(ctx, arrays, r.origin)
-            cands = np.flatnonzero(now + reach <= r.latest_pickup - ctx.pickup_slack_s)
-            n_cand += len(cands)
+            late = r.latest_pickup - ctx.pickup_slack_s
+            budget = late - now - float(net.edge_time[r.origin])
+            near = np.flatnonzero((v_edge == r.origin) & v_ok)
+            if tree is not None and budget >= 0:
+                xy = net.node_xy[net.edge_from[r.origin]]
+                ball = tree.query_ball_point(xy, r=self.v_max * budget + 1.0)
+                near = np.union1d(near, np.asarray(ball, dtype=np.int64))
+            reach = np.zeros(0)
+            if len(near):
+                reach = v_off[near] + net.times[v_node[near], net.edge_from[r.origin]] \
+                    + net.edge_time[r.origin]
+                here = (v_edge[near] == r.origin) & v_ok[near]
+                reach[here] = v_off[near][here]
+                ok = now + reach <= late
+                near, reach = near[ok], reach[ok]
+            n_cand += len(near)
+            order = np.lexsort((near, reach))
             best = None
-            for vid in cands.tolist():
+            for k in order.tolist():
+                vid = int(near[k])
                 v = snapshot.vehicles[vid]
                 if r.passengers > v.capacity:
                     continue
+                # the new request waits at least until the vehicle reaches its pickup
+                bound = w_s * (now + float(reach[k]) - r.t_request)
+                if best is not None and bound > best[0] + _EPS_COST:
+                    break
                 if vid not in base_cost:
-                    ev = evaluate_route(ctx.net, v, plans[vid], now, reqs, snapshot.pickup_time,
+                    ev = evaluate_route(net, v, plans[vid], now, reqs, snapshot.pickup_time,
                                         ctx.costs, check_windows=False)
                     base_cost[vid] = ev.cost if ev is not None else 0.0
-                ins = best_insertion(ctx.net, v, plans[vid], r, now, reqs, snapshot.pickup_time,
-                                     ctx.costs, pickup_slack_s=ctx.pickup_slack_s)
+                n_tried += 1
+                ins = cheapest_insertion(ctx, v, plans[vid], r, now, reqs, snapshot.pickup_time)
                 if ins is None:
                     continue
                 added = ins[0] - base_cost[vid]
-                if best is None or added < best[0]:
+                if best is None or added < best[0] or (added == best[0] and vid < best[1]):
                     best = (added, vid, ins[1], ins[0])
             if best is None:
                 result.rejected.append(rid)
@@ -91,6 +205,7 @@ class GreedyInsertion:
         result.stats = {
             "n_new": len(snapshot.new),
             "n_candidates": n_cand,
+            "n_insertions_tried": n_tried,
             "n_rejected": len(result.rejected),
             "t_dispatch_s": time.perf_counter() - t0,
         }

@@ -1,7 +1,8 @@
 """What a report is built from: the runs of a sweep (or one run), their axes and roles.
 
 A *sweep directory* holds ``sweep.parquet`` (see :mod:`sumo_ridepool.batch.sweep`); a *run
-directory* holds ``summary.json``. Only finished runs (``status = done``) are used.
+directory* holds ``summary.json``. Only finished runs (``status = done``; a run directory whose
+``summary.json`` does not say ``status: complete`` is unfinished) are used.
 
 Roles
 -----
@@ -147,6 +148,15 @@ def _unflatten(settings: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _run_status(summary: dict[str, Any]) -> str:
+    """``done`` for a complete run; else the run's own status (``running`` for a run killed
+    before it wrote one, ``interrupted``, ``failed``)."""
+    st = summary.get("status")
+    if st == "complete" or (st is None and summary.get("complete") is True):
+        return "done"
+    return str(st) if isinstance(st, str) else "running"
+
+
 @dataclass
 class ReportData:
     """The runs of a report and everything read from their directories (cached per report).
@@ -202,13 +212,13 @@ class ReportData:
             summary = json.loads((root / "summary.json").read_text())
             row = {
                 "run_id": root.name,
-                "status": "done" if summary.get("complete") else "incomplete",
+                "status": _run_status(summary),
                 "run_dir": str(root),
                 **_unflatten(summary.get("settings", {})),
                 **{
                     k: v
                     for k, v in summary.items()
-                    if k != "settings" and not isinstance(v, (dict, list))
+                    if k not in ("settings", "status") and not isinstance(v, (dict, list))
                 },
             }
             raw = pd.DataFrame([row])
@@ -222,9 +232,14 @@ class ReportData:
         n_rows = len(raw)
         status = raw["status"] if "status" in raw.columns else pd.Series("done", index=raw.index)
         n_failed = int((status == "failed").sum())
-        ok = raw[status.isin(["done", "incomplete"]) if kind == "run" else status == "done"].copy()
+        ok = raw[status == "done"].copy()
         if ok.empty:
-            msg = f"{root}: no finished run to report on ({n_rows} rows, {n_failed} failed)"
+            if kind == "run":
+                msg = (f"{root}: the run is not finished (status {status.iloc[0]!r}); "
+                       "its KPIs would be partial, so there is nothing to report")
+            else:
+                msg = (f"{root}: no finished run to report on ({n_rows} rows, {n_failed} failed, "
+                       f"{int(status.isin(['interrupted', 'running', 'pending']).sum())} unfinished)")
             raise ValueError(msg)
         if "run_dir" in ok.columns:
             ok["run_dir"] = [
