@@ -47,3 +47,14 @@ def tiny(tiny_dir):
         return load_scenario(tiny_dir / "default.sumocfg", TINY + list(overrides))
 
     return load
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Report how many generated inputs the fuzz suite (tests/fuzz) ran."""
+    import sys
+
+    helpers = sys.modules.get("fuzz_helpers")
+    if helpers is not None and helpers.COUNT["inputs"]:
+        terminalreporter.write_line(
+            f"fuzz: {helpers.COUNT['inputs']} generated inputs "
+            f"(SUMO_RIDEPOOL_FUZZ_EXAMPLES={helpers.EXAMPLES} per test)")

@@ -1,0 +1,162 @@
+"""Fault injection (issue 11): signals and kill -9 mid-run, corrupt caches, unwritable --out,
+two writers on one run directory, an ILP time limit of 1e-6 s.
+
+Runs go through the real CLI in a subprocess (``python -m sumo_ridepool``) on the tiny
+scenario with the SUMO mover, made long enough (3000 requests over 1 h) to be caught mid-run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from conftest import TINY
+from sumo_ridepool.cli import main
+from sumo_ridepool.config import load_scenario
+from sumo_ridepool.network import cache_dir
+from sumo_ridepool.report.data import ReportData
+from sumo_ridepool.simulation import Simulation, run_scenario
+
+LONG = TINY + ["build.n_requests=3000", "scenario.horizon_s=3600", "fleet.size=6"]
+
+
+def _start(tiny_dir: Path, out: Path, *extra: str) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(tiny_dir / "default.sumocfg"),
+           "--out", str(out), "--quiet"]
+    for o in LONG + list(extra):
+        cmd += ["--set", o]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ})
+
+
+def _wait_mid_run(proc: subprocess.Popen, out: Path, t_min: float = 600.0) -> None:
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline:
+        try:
+            s = json.loads((out / "summary.json").read_text())
+            if s["status"] == "running" and s["simulated_until_s"] >= t_min:
+                return
+        except (OSError, ValueError, KeyError):
+            pass
+        if proc.poll() is not None:
+            pytest.fail(f"the run ended before it could be interrupted: {proc.stderr.read()}")
+        time.sleep(0.05)
+    proc.kill()
+    pytest.fail("the run did not get to mid-run in time")
+
+
+def _lifecycle(out: Path) -> dict:
+    s = json.loads((out / "summary.json").read_text())
+    req = pd.read_parquet(out / "requests.parquet")
+    assert s["requests"] == s["served"] + s["rejected"] + s["open"] == len(req)
+    assert s["input_rows"] == s["requests"] + s["refused_rows"]
+    return s
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_mid_run_flushes_an_interrupted_run(tiny_dir, tmp_path, sig):
+    out = tmp_path / "run"
+    proc = _start(tiny_dir, out)
+    _wait_mid_run(proc, out)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    s = _lifecycle(out)
+    assert s["status"] == "interrupted" and s["complete"] is False
+    assert 600.0 <= s["simulated_until_s"] < 3600.0 + 600.0  # the true time, not the end
+    assert s["open"] > 0
+    import xml.etree.ElementTree as ET
+
+    ET.parse(out / "tripinfo.xml")  # SUMO was closed: well-formed
+    ep = pd.read_parquet(out / "epochs.parquet")
+    assert ep["time_s"].max() <= s["simulated_until_s"] + 1e-9
+    assert not (out / ".lock").exists()
+    with pytest.raises(ValueError, match="not finished"):
+        ReportData.load(out)
+
+
+def test_kill_9_leaves_a_running_status_that_nobody_takes_for_finished(tiny_dir, tmp_path):
+    out = tmp_path / "run"
+    proc = _start(tiny_dir, out)
+    _wait_mid_run(proc, out)
+    proc.kill()
+    proc.communicate(timeout=60)
+    s = _lifecycle(out)  # the last flush is readable (atomic writes)
+    assert s["status"] == "running" and s["complete"] is False
+    with pytest.raises(ValueError, match="not finished"):
+        ReportData.load(out)
+    from sumo_ridepool.batch.sweep import is_finished, run_status
+
+    assert run_status(out) == "running" and not is_finished(out, [])
+    # the dead run's lock is stale: a new run on the directory needs --overwrite, then works
+    assert (out / ".lock").exists()
+    scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python"])
+    with pytest.raises(Exception, match="--overwrite"):
+        run_scenario(scn, out, progress=False)
+    assert run_scenario(scn, out, progress=False, overwrite=True)["status"] == "complete"
+
+
+def test_corrupt_cache_then_a_full_cli_run(tiny_dir, tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("SUMO_RIDEPOOL_CACHE", str(tmp_path / "cache"))
+    args = [str(tiny_dir / "default.sumocfg"), "--quiet"] + sum(
+        (["--set", o] for o in TINY + ["scenario.mover=python"]), [])
+    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    for f in cache_dir().glob("net-*.npz"):
+        f.write_bytes(f.read_bytes()[:100])  # truncated: BadZipFile/EOFError on read
+    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    a = json.loads((tmp_path / "a" / "summary.json").read_text())
+    b = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert a["rejection_rate"] == b["rejection_rate"] and a["served"] == b["served"]
+
+
+def test_unwritable_out_is_an_error_without_traceback(tiny_dir, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    args = [str(tiny_dir / "default.sumocfg"), "--quiet"] + sum(
+        (["--set", o] for o in TINY + ["scenario.mover=python"]), [])
+    for out in (blocker / "run", Path("/proc/sumo_ridepool_run")):  # not a dir; read-only fs
+        assert main(args + ["--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error:") and "Traceback" not in err
+
+
+def test_two_writers_on_one_run_directory(tiny_dir, tmp_path, capsys):
+    out = tmp_path / "run"
+    scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python"])
+    first = Simulation(scn, out, progress=False)  # holds the lock
+    args = [str(tiny_dir / "default.sumocfg"), "--quiet", "--overwrite", "--out", str(out)]
+    assert main(args + sum((["--set", o] for o in TINY), [])) == 2
+    assert "another run (pid" in capsys.readouterr().err
+    s = first.run()  # the first writer is untouched by the refused second one
+    assert s["status"] == "complete" and not (out / ".lock").exists()
+    # and a real concurrent writer: a subprocess run holds the lock while it writes
+    out2 = tmp_path / "run2"
+    proc = _start(tiny_dir, out2)
+    _wait_mid_run(proc, out2, t_min=60.0)
+    with pytest.raises(Exception, match="another run"):
+        run_scenario(scn, out2, progress=False, overwrite=True)
+    proc.kill()
+    proc.communicate(timeout=60)
+
+
+def test_ilp_time_limit_falls_back_and_is_counted(tiny, tmp_path):
+    s = run_scenario(tiny("dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=40",
+                          "scenario.horizon_s=600", "dispatcher.time_limit_s=1e-6"),
+                     tmp_path / "r", progress=False)
+    ep = pd.read_parquet(tmp_path / "r" / "epochs.parquet")
+    statuses = ep["d_ilp_status"].astype(str)
+    assert s["ilp_epochs"] == int((ep["d_ilp_status"].notna()).sum()) > 0
+    not_optimal = int((~statuses.str.lower().isin(["optimal", "empty"])).sum())
+    assert s["ilp_not_optimal"] == not_optimal > 0  # the limit was hit and counted
+    assert s["ilp_fallbacks"] == int(ep["d_ilp_fallback"].fillna(0).astype(bool).sum())
+    assert s["status"] == "complete"
+    assert s["requests"] == s["served"] + s["rejected"] + s["open"]
