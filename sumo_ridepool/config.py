@@ -236,31 +236,39 @@ def validate(
 
 
 def _check_times(out: dict[str, dict[str, Any]], src: Any) -> None:
-    """Times validated against each other (δ against the horizon, windows against δ, ...)."""
+    """Times validated against each other (δ against the horizon, windows against δ, ...).
+
+    An error names where either of the two settings was given (a ``--set`` value first).
+    """
     c, sc = out["constraints"], out["scenario"]
 
-    def fail(section: str, key: str, text: str) -> None:
-        msg = f"{src(section, key)}: {section}.{key} {text}"
+    def fail(key: str, other: str, text: str) -> None:
+        where = src(*key.split("."))
+        alt = src(*other.split("."))
+        if alt.startswith("--set") and not where.startswith("--set"):
+            where = alt
+        msg = f"{where}: {key} {text}"
         raise ConfigError(msg)
 
     if c["omega_d_s"] < c["omega_w_s"]:
-        fail("constraints", "omega_d_s",
+        fail("constraints.omega_d_s", "constraints.omega_w_s",
              f"({c['omega_d_s']}) must be >= omega_w_s ({c['omega_w_s']})")
     if sc["horizon_s"] < 1:
-        fail("scenario", "horizon_s", f"= {sc['horizon_s']!r} must be at least 1 s")
+        fail("scenario.horizon_s", "scenario.horizon_s",
+             f"= {sc['horizon_s']!r} must be at least 1 s")
     if c["delta_s"] < 1:
-        fail("constraints", "delta_s",
+        fail("constraints.delta_s", "constraints.delta_s",
              f"= {c['delta_s']!r} must be at least SUMO's step length (1 s)")
     if c["delta_s"] > sc["horizon_s"]:
-        fail("constraints", "delta_s",
+        fail("constraints.delta_s", "scenario.horizon_s",
              f"= {c['delta_s']!r} is longer than scenario.horizon_s ({sc['horizon_s']}): "
              "no epoch would dispatch the requests")
     if c["pickup_slack_s"] >= c["omega_w_s"]:
-        fail("constraints", "pickup_slack_s",
+        fail("constraints.pickup_slack_s", "constraints.omega_w_s",
              f"= {c['pickup_slack_s']!r} must be less than omega_w_s ({c['omega_w_s']}): "
              "no pickup would be feasible")
     if c["dwell_s"] > c["omega_d_s"]:
-        fail("constraints", "dwell_s",
+        fail("constraints.dwell_s", "constraints.omega_d_s",
              f"= {c['dwell_s']!r} must not exceed omega_d_s ({c['omega_d_s']})")
 
 
