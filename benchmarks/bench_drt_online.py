@@ -282,7 +282,7 @@ def run_ours(args: argparse.Namespace, shared: dict, out: Path) -> dict:
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
-    cmd = [sys.executable, "-m", "sumo_ridepool", str(shared["cfg"]), "--quiet", "--out", str(run_dir)]
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(shared["cfg"]), "--quiet", "--overwrite", "--out", str(run_dir)]
     for o in shared["overrides"]:
         cmd += ["--set", o]
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}

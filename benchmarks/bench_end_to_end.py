@@ -116,7 +116,7 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
-    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--quiet", "--out", str(run_dir),
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--quiet", "--overwrite", "--out", str(run_dir),
            "--set", "dispatcher.name=rtv", "--set", f"scenario.horizon_s={args.horizon:g}",
            "--set", f"requests.file={requests.resolve()}", "--set", 'build.recipe=""',
            "--set", f"scenario.mover={mover}"]

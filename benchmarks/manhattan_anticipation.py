@@ -45,7 +45,7 @@ def run_one(name: str, sets: list[str], out: Path, extra: list[str]) -> dict:
     d = out / name.replace(" ", "_").replace("/", "-").replace("=", "")
     if not (d / "summary.json").is_file() or not json.loads((d / "summary.json").read_text())["complete"]:
         cmd = [sys.executable, "-m", "sumo_ridepool", str(ROOT / "scenarios" / "manhattan.sumocfg"),
-               "--out", str(d), "--quiet"]
+               "--out", str(d), "--quiet", "--overwrite"]
         for s in ["dispatcher.name=rtv", *sets, *extra]:
             cmd += ["--set", s]
         proc = subprocess.run(cmd, capture_output=True, text=True)
