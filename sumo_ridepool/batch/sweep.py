@@ -213,16 +213,19 @@ def _run_subprocess(task: dict[str, Any]) -> None:
     for o in task["overrides"]:
         cmd += ["--set", o]
     # its own process group: a sweep that is stopped kills the whole group, never leaving a
-    # run behind; a SIGTERM reaches the run, which flushes its outputs as interrupted
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    try:
-        out, err = proc.communicate()
-    except BaseException:
-        _kill_group(proc)
-        raise
-    (Path(task["run_dir"]) / "run.log").write_text(out + err)
+    # run behind; a SIGTERM reaches the run, which flushes its outputs as interrupted. Its
+    # output goes straight to run.log (a pipe to a dead worker would break the run's writes).
+    log_file = Path(task["run_dir"]) / "run.log"
+    with log_file.open("w") as fh:
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, text=True,
+                                start_new_session=True)
+        try:
+            proc.wait()
+        except BaseException:
+            _kill_group(proc)
+            raise
     if proc.returncode != 0:
+        err = log_file.read_text(errors="replace")
         lines = [ln for ln in err.strip().splitlines() if ln.strip()]
         last = lines[-1] if lines else f"exit code {proc.returncode}"
         msg = f"python -m sumo_ridepool exited with {proc.returncode}: {last}"

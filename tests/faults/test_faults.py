@@ -160,3 +160,34 @@ def test_ilp_time_limit_falls_back_and_is_counted(tiny, tmp_path):
     assert s["ilp_fallbacks"] == int(ep["d_ilp_fallback"].fillna(0).astype(bool).sum())
     assert s["status"] == "complete"
     assert s["requests"] == s["served"] + s["rejected"] + s["open"]
+
+
+def test_killing_a_sweep_worker_stops_its_run_subprocess(tiny_dir, tmp_path):
+    """The run subprocess of a sweep dies with the process that started it (no orphan)."""
+    run_dir = tmp_path / "runs" / "r0"
+    run_dir.mkdir(parents=True)
+    task = {"run_id": "r0", "scenario": str(tiny_dir / "default.sumocfg"), "overrides": LONG,
+            "run_dir": str(run_dir), "isolate": "process"}
+    parent = subprocess.Popen([sys.executable, "-c",
+                               "import json, sys; from sumo_ridepool.batch.sweep import "
+                               "execute_run; execute_run(json.loads(sys.argv[1]))",
+                               json.dumps(task)])
+    _wait_mid_run(parent, run_dir, t_min=60.0)
+    child = json.loads((run_dir / ".lock").read_text())["pid"]
+    parent.kill()  # kill -9 of the sweep's worker
+    parent.wait(30)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(child, signal.SIGKILL)
+        pytest.fail("the run subprocess outlived the sweep worker")
+    s = json.loads((run_dir / "summary.json").read_text())
+    assert s["status"] == "interrupted"  # it got SIGTERM and flushed
+    from sumo_ridepool.batch.sweep import is_finished
+
+    assert not is_finished(run_dir, LONG)
