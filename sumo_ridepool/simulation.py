@@ -97,7 +97,14 @@ class RunLock:
                 same_host = isinstance(other, dict) and other.get("host") == me["host"]
                 if isinstance(pid, int) and (not same_host or _pid_alive(pid)):
                     msg = (f"{self.path.parent}: another run (pid {pid} on {other.get('host')}) "
-                           f"is writing this run directory (lock file {self.path})")
+                           f"is writing this run directory (if none is, delete {self.path})")
+                    raise ConfigError(msg) from None
+                try:
+                    young = time.time() - self.path.stat().st_mtime < 10.0
+                except OSError:
+                    young = False
+                if pid is None and young:  # just created by a run that has not written it yet
+                    msg = f"{self.path.parent}: another run is starting in this run directory"
                     raise ConfigError(msg) from None
                 log.warning("%s: removing a stale lock (%s)", self.path, other or "unreadable")
                 self.path.unlink(missing_ok=True)

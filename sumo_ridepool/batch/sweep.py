@@ -26,9 +26,13 @@ once here, so parallel runs never race to build the same files. A run whose sett
 invalid or whose build fails is recorded as failed without being submitted.
 
 Run directories are ``DIR/runs/<run_id>``; a run whose ``summary.json`` says
-``complete: true`` and whose ``run.json`` holds the same overrides is skipped on restart.
-A failed run writes ``error.txt`` and gets ``status = failed`` and its ``error`` in the table;
-the others go on. The table ``DIR/sweep.parquet`` (+ ``sweep.csv``) has one row per run:
+``status: complete`` and whose ``run.json`` holds the same overrides is skipped on restart
+(any other run directory is cleared and run again, ``--overwrite``). A failed run writes
+``error.txt`` and gets ``status = failed`` and its ``error`` in the table; a run interrupted
+by a signal, or whose ``summary.json`` does not say ``complete``, gets ``status =
+interrupted``; the others go on. With ``isolate = "process"`` every run is a subprocess in
+its own process group, writing its output to ``run.log``; it is stopped with the sweep and,
+on Linux, gets SIGTERM (and flushes as interrupted) if the worker that started it dies. The table ``DIR/sweep.parquet`` (+ ``sweep.csv``) has one row per run:
 ``run_id, status, ran`` (executed by this invocation), ``error, run_dir, worker_pid,
 task_s``, one column per axis, every summary KPI and every setting
 flattened as ``section.key``. ``DIR/sweep.json`` records the sweep itself.

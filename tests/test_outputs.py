@@ -1,0 +1,46 @@
+"""EpochWriter appends row groups (issue 15) and keeps stats that appear late; strict JSON."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from sumo_ridepool.outputs import EpochWriter, write_json
+
+
+def test_epoch_writer_appends_row_groups_and_keeps_late_stats(tmp_path):
+    path = tmp_path / "epochs.parquet"
+    w = EpochWriter(path)
+    for k in range(1, 4):
+        w.add({"epoch": k, "time_s": 60.0 * k, "d_ilp_status": "optimal", "d_n": k})
+    w.flush()
+    for k in range(4, 6):  # a stat that was not there at the first flush, a type change
+        w.add({"epoch": k, "time_s": 60.0 * k, "d_ilp_status": "time limit", "d_n": "many",
+               "d_n_trips_3": 7})
+    w.flush()
+    w.add({"epoch": 6, "time_s": 360.0, "d_n": np.int64(2)})
+    w.close()
+    f = pq.ParquetFile(path)
+    assert f.metadata.num_row_groups == 3  # appended, never rewritten
+    df = f.read().to_pandas()
+    assert df["epoch"].tolist() == [1, 2, 3, 4, 5, 6]
+    assert df["d_n"].tolist()[:3] == [1.0, 2.0, 3.0] and df["d_n"].tolist()[5] == 2.0
+    extra = [json.loads(x) if x else {} for x in df["extra"]]
+    assert extra[3] == {"d_n": "many", "d_n_trips_3": 7} and extra[0] == {}
+    assert df["d_ilp_status"].tolist()[3] == "time limit"
+
+
+def test_empty_epoch_writer_leaves_a_readable_table(tmp_path):
+    w = EpochWriter(tmp_path / "e.parquet")
+    w.close()
+    assert pq.read_table(tmp_path / "e.parquet").num_rows == 0
+
+
+def test_write_json_is_strict(tmp_path):
+    write_json({"a": math.nan, "b": [np.float64(math.inf), 1], "c": np.int64(3)},
+               tmp_path / "s.json")
+    text = (tmp_path / "s.json").read_text()
+    assert json.loads(text) == {"a": None, "b": [None, 1], "c": 3} and "NaN" not in text
