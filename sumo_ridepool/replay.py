@@ -1,13 +1,19 @@
 """Replay a saved run from its log of state-changing SUMO calls (SPEC §8).
 
 ``python -m sumo_ridepool replay RUN_DIR`` starts SUMO with the run's own command line (the
-sumocfg and ``sumo.extra_args`` read from ``summary.json``, built by
+run's copy of its SUMO inputs in ``RUN_DIR/sumo_inputs``, its SUMO seed and ``sumo.extra_args``
+read from ``summary.json``, built by
 :meth:`~sumo_ridepool.movers.sumo_mover.SumoMover.command`) and applies every call of
 ``commands.jsonl`` at the simulation time it was logged with: step until the simulation time
 equals the call's time, apply it, and after the last call step to the run's end (the summary's
-``simulated_until_s``, else ``scenario.horizon_s + scenario.drain_s``). The dispatcher is not
-involved: the log alone reproduces the run, so a headless replay writes the same
-``tripinfo.xml`` and ``stops.xml`` (:func:`compare_outputs` checks that).
+``simulated_until_s``). The dispatcher is not involved: the log alone reproduces the run, so a
+headless replay writes the same ``tripinfo.xml`` and ``stops.xml`` (:func:`compare_outputs`
+checks that). A run directory is portable: copied or moved, it replays.
+
+The log is untrusted input: only the calls of :data:`ALLOWED_CALLS` (exactly those the SUMO
+adapter logs), with argument types checked, on vehicles and routes the log itself added, are
+applied; anything else is refused with ``commands.jsonl:<line>`` before SUMO starts. A log
+whose call count or SHA-256 differs from what the run recorded is reported as changed.
 
 Modes
 -----
@@ -16,7 +22,8 @@ Modes
   when the run had ``sumo.draw_requests = true``. A view settings file with a named scheme
   (``sumo_ridepool``: colour by the given vehicle colour, ``vehicle_exaggeration`` on a constant
   on-screen size so a fleet is visible at any zoom) is written next to the outputs and passed
-  with ``-g``.
+  with ``-g``. The window stays open at the end (no ``--quit-on-end``; ``--delay`` 50 ms per
+  step by default) and the command returns when it is closed.
 - ``--headless``: libsumo (plain ``sumo``), outputs into ``--out``.
 - ``--screenshot FILE --at T``: sumo-gui under Xvfb (started on a free display with
   ``-displayfd``), ``gui.screenshot`` at time ``T``, then exit. Needs the ``Xvfb`` binary
