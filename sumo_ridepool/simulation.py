@@ -54,7 +54,7 @@ class RunInterrupted(KeyboardInterrupt):
 RUN_OUTPUTS = (
     "requests.parquet", "refused.parquet", "vehicles.parquet", "epochs.parquet",
     "positions.parquet", "rates.parquet", "summary.json", "commands.jsonl", "tripinfo.xml",
-    "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "zones.csv", "rates",
+    "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "report",
 )
 #: Files a sweep keeps next to a run's outputs (never a reason to refuse the directory).
 SWEEP_FILES = ("run.json", "run.log", "error.txt")
