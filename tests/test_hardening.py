@@ -141,7 +141,7 @@ def test_capacity_is_counted_from_real_loads(tiny, tmp_path):
 
     req = pd.read_parquet(tmp_path / "r" / "requests.parquet")
     prof = onboard_profile(req)
-    assert len(prof) == s["served"] + s.get("open_onboard", 0) or len(prof) >= s["served"]
+    assert len(prof) == int(req["t_pickup"].notna().sum()) >= s["served"] > 0  # one per pickup
     assert s["max_onboard"] == int(prof["load"].max()) <= 3
     assert s["capacity_violations"] == 0
     # the count does not trust the plan: a forged table with 5 on board is counted
