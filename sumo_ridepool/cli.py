@@ -1,13 +1,17 @@
-"""Command line.
+"""Command line: ``python -m sumo_ridepool COMMAND [options]``.
 
-``python -m sumo_ridepool [SCENARIO.sumocfg] [--out DIR] [--set key=value ...]`` runs a
-scenario (the built-in default scenario without argument). Subcommands::
+Commands (``python -m sumo_ridepool COMMAND --help`` explains every option)::
 
+    python -m sumo_ridepool [run] [SCENARIO.sumocfg] [--out DIR] [--set key=value ...]
     python -m sumo_ridepool zones NET.net.xml --t-max 150     # zones of the particle filter
-    python -m sumo_ridepool build SCENARIO.sumocfg             # build derived files only
+    python -m sumo_ridepool build SCENARIO.sumocfg [--force]   # build derived files only
     python -m sumo_ridepool sweep SCENARIO.sumocfg --grid ...  # batch runs (Dask)
-    python -m sumo_ridepool report DIR                         # the paper's figures
+    python -m sumo_ridepool report DIR                         # figures / single-run dashboard
     python -m sumo_ridepool replay RUN_DIR                     # replay a run in sumo-gui
+
+``run`` is the default: ``python -m sumo_ridepool`` runs the built-in scenario and
+``python -m sumo_ridepool scenarios/x.sumocfg`` runs that scenario. Progress and warnings go
+through :mod:`logging` to stderr (``-v`` / ``--log-level``); a command's result goes to stdout.
 """
 
 from __future__ import annotations
@@ -17,98 +21,213 @@ import importlib
 import json
 import logging
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 from .config import ConfigError, load_scenario
 
-# subcommand -> (module, add-arguments function, run function, help)
-SUBCOMMANDS = {
-    "zones": ("sumo_ridepool.rates.cli", "add_zones_arguments", "run_zones",
-              "compute the particle-filter zones of a network"),
-    "build": ("sumo_ridepool.cli", "add_build_arguments", "run_build",
-              "build a scenario's derived files (network, requests)"),
-    "sweep": ("sumo_ridepool.batch.sweep", "add_arguments", "run",
-              "run a grid of scenario variants on Dask"),
-    "report": ("sumo_ridepool.report.cli", "add_arguments", "run",
-               "figures and summary page of a run or sweep"),
-    "replay": ("sumo_ridepool.replay", "add_arguments", "run",
-               "replay a saved run in sumo-gui (or headless)"),
-}
+log = logging.getLogger(__name__)
 
 USER_ERRORS = (ConfigError, FileNotFoundError, ValueError, KeyError, RuntimeError)
+LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+
+
+@dataclass(frozen=True)
+class Command:
+    """One subcommand: where its arguments and its runner live.
+
+    Attributes
+    ----------
+    name
+        Subcommand name.
+    module
+        Module holding the two functions (imported when the parser is built).
+    add
+        Name of the function adding the arguments to an ``ArgumentParser``.
+    run
+        Name of the function running the command on the parsed ``Namespace``.
+    help
+        One-line description (top-level help and the command's own help).
+    """
+
+    name: str
+    module: str
+    add: str
+    run: str
+    help: str
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command("run", "sumo_ridepool.cli", "add_run_arguments", "run_main",
+            "run one scenario (the default command) and print its summary"),
+    Command("zones", "sumo_ridepool.rates.cli", "add_zones_arguments", "run_zones",
+            "compute (once, cached) the particle-filter zones of a network"),
+    Command("build", "sumo_ridepool.cli", "add_build_arguments", "run_build",
+            "build a scenario's derived files (network, requests) without running it"),
+    Command("sweep", "sumo_ridepool.batch.sweep", "add_arguments", "run",
+            "run a grid of scenario variants on Dask"),
+    Command("report", "sumo_ridepool.report.cli", "add_arguments", "run",
+            "single-run dashboard, or the paper's figures of a sweep"),
+    Command("replay", "sumo_ridepool.replay", "add_arguments", "run",
+            "replay a saved run in sumo-gui (or headless)"),
+)
+COMMAND_NAMES = tuple(c.name for c in COMMANDS)
+DEFAULT_COMMAND = "run"
 
 
 def add_run_arguments(p: argparse.ArgumentParser) -> None:
-    """Arguments of the default run command."""
-    p.add_argument("scenario", nargs="?", help="SUMO .sumocfg with a .toml sidecar "
-                   "(default: the built-in scenario)")
+    """Arguments of the ``run`` command."""
+    p.add_argument("scenario", nargs="?", help="SUMO .sumocfg with a .toml sidecar next to it "
+                   "(default: the built-in 12 x 12 grid scenario)")
     p.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<time>)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a setting, e.g. --set fleet.size=20 --set dispatcher.name=rtv")
-    p.add_argument("--gui", action="store_true", help="run live in sumo-gui (traci)")
+                   help="override a setting (repeatable), e.g. --set fleet.size=20 "
+                   "--set dispatcher.name=rtv; every key is in docs/scenario.md")
+    p.add_argument("--gui", action="store_true", help="run live in sumo-gui (through traci)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def add_build_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``build``."""
-    p.add_argument("scenario", help="SUMO .sumocfg with a .toml sidecar")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("scenario", help="SUMO .sumocfg with a .toml sidecar next to it")
+    p.add_argument("--force", action="store_true",
+                   help="rebuild the derived files even if they are up to date")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a sidecar setting (repeatable), e.g. --set build.hour=8")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
 def run_build(args: argparse.Namespace) -> int:
-    """Build a scenario's derived files."""
-    from .simulation import prepare
+    """Build a scenario's derived files (the recipe of ``[build]``), then check them."""
+    import time
+
+    from .config import check_files
 
     scn = load_scenario(args.scenario, args.overrides)
-    prepare(scn, progress=True)
+    recipe = scn.settings["build"]["recipe"]
+    t0 = time.perf_counter()
+    if recipe == "builtin":
+        from .builtin import ensure_builtin
+
+        if args.force:  # the built-in scenario rebuilds from its stamps: drop them
+            for f in (scn.net_file, scn.path(scn.settings["requests"]["file"])):
+                f.with_name(f.name + ".stamp.json").unlink(missing_ok=True)
+        ensure_builtin(scn)
+    elif recipe:
+        from .cities.build import ensure_built
+
+        ensure_built(scn.settings, scn.sidecar.parent, progress=not args.quiet,
+                     sumocfg=scn.sumocfg, force=args.force)
+    else:
+        log.info("%s: no [build] recipe: nothing to build, checking the files", scn.name)
+    check_files(scn)
     print(f"{scn.name}: network {scn.net_file} and requests "
-          f"{scn.path(scn.settings['requests']['file'])} are ready")
+          f"{scn.path(scn.settings['requests']['file'])} are ready "
+          f"({time.perf_counter() - t0:.1f} s)")
     return 0
 
 
 def run_main(args: argparse.Namespace) -> int:
-    """Run one scenario and print its summary."""
+    """Run one scenario; print its run directory (stderr) and summary (JSON on stdout)."""
     from .builtin import builtin_scenario
-    from .simulation import run_scenario
+    from .simulation import default_out_dir, run_scenario
 
     overrides = list(args.overrides)
     if args.gui:
         overrides.append("sumo.gui=true")
     scn = load_scenario(args.scenario, overrides) if args.scenario else builtin_scenario(overrides)
-    summary = run_scenario(scn, args.out, progress=not args.quiet)
+    out = Path(args.out) if args.out is not None else default_out_dir(scn)
+    print(f"run directory: {out}", file=sys.stderr, flush=True)
+    summary = run_scenario(scn, out, progress=not args.quiet)
     keys = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
             "mean_wait_s", "mean_detour_s", "mean_delay_s", "vht_h", "users_cost",
             "aposteriori_cost", "wall_s", "sumo_s", "dispatch_s")
-    print(json.dumps({k: summary[k] for k in keys}, indent=2))
+    print(json.dumps({"run_dir": str(out), **{k: summary[k] for k in keys}}, indent=2))
+    print(f"run directory: {out} (dashboard: python -m sumo_ridepool report {out})",
+          file=sys.stderr)
     return 0
+
+
+def add_logging_arguments(p: argparse.ArgumentParser) -> None:
+    """``-v`` / ``--log-level`` (every command has them)."""
+    g = p.add_argument_group("logging")
+    g.add_argument("-v", "--verbose", action="count", default=0,
+                   help="more log output on stderr (-v: DEBUG)")
+    g.add_argument("--log-level", choices=LOG_LEVELS, type=str.upper, default="INFO",
+                   help="level of sumo_ridepool's log messages on stderr (default INFO: "
+                   "progress and warnings; WARNING: warnings only)")
+
+
+def _unavailable(name: str, exc: ImportError) -> Callable[[argparse.Namespace], int]:
+    def run(_args: argparse.Namespace) -> int:
+        print(f"error: '{name}' is not available in this installation ({exc})", file=sys.stderr)
+        return 2
+
+    return run
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full parser: one subparser per command of :data:`COMMANDS`.
+
+    Commands whose module cannot be imported (a missing optional dependency) still parse
+    their name and report the missing module when run.
+    """
+    parser = argparse.ArgumentParser(
+        prog="python -m sumo_ridepool",
+        description="Ridepooling microsimulation on SUMO. Without a command (or with a "
+        "scenario path first) the 'run' command is used.",
+        epilog="python -m sumo_ridepool COMMAND --help explains every option of a command.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+    for cmd in COMMANDS:
+        p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help,
+                           prog=f"python -m sumo_ridepool {cmd.name}")
+        try:
+            mod = importlib.import_module(cmd.module)
+        except ImportError as exc:
+            p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+            p.set_defaults(runner=_unavailable(cmd.name, exc))
+            continue
+        getattr(mod, cmd.add)(p)
+        add_logging_arguments(p)
+        p.set_defaults(runner=getattr(mod, cmd.run))
+    return parser
+
+
+def normalize_argv(argv: list[str]) -> list[str]:
+    """Insert the default ``run`` command unless ``argv`` starts with a command or ``-h``."""
+    if argv and (argv[0] in COMMAND_NAMES or argv[0] in ("-h", "--help")):
+        return list(argv)
+    return [DEFAULT_COMMAND, *argv]
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """Parse a command line (without the program name) as :func:`main` does.
+
+    Raises
+    ------
+    SystemExit
+        On a usage error or ``--help`` (argparse's behaviour).
+    """
+    return build_parser().parse_args(normalize_argv(argv))
+
+
+def configure_logging(level: str, verbose: int = 0) -> None:
+    """Log ``sumo_ridepool.*`` at ``level`` (``DEBUG`` with ``-v``), other libraries at WARNING."""
+    name = "DEBUG" if verbose else level
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s",
+                        force=True)
+    logging.getLogger("sumo_ridepool").setLevel(getattr(logging, name))
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (errors are reported without a traceback)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    if argv and argv[0] in SUBCOMMANDS:
-        name = argv.pop(0)
-        mod_name, add_name, run_name, help_text = SUBCOMMANDS[name]
-        try:
-            mod = importlib.import_module(mod_name)
-        except ImportError as exc:
-            print(f"error: '{name}' is not available in this installation ({exc})", file=sys.stderr)
-            return 2
-        parser = argparse.ArgumentParser(prog=f"python -m sumo_ridepool {name}",
-                                         description=help_text)
-        getattr(mod, add_name)(parser)
-        runner = getattr(mod, run_name)
-    else:
-        parser = argparse.ArgumentParser(
-            prog="python -m sumo_ridepool",
-            description="Ridepooling microsimulation on SUMO. Subcommands: "
-            + ", ".join(f"{k} ({v[3]})" for k, v in SUBCOMMANDS.items()))
-        add_run_arguments(parser)
-        runner = run_main
-    args = parser.parse_args(argv)
+    args = parse_args(argv)
+    configure_logging(getattr(args, "log_level", "INFO"), getattr(args, "verbose", 0))
     try:
-        return int(runner(args) or 0)
+        return int(args.runner(args) or 0)
     except KeyboardInterrupt:
         print("interrupted: outputs written so far are kept", file=sys.stderr)
         return 130

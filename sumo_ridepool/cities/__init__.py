@@ -11,5 +11,5 @@ nyc_taxi
 small_city
     Seeded stand-in for the paper's small-city (Shenzhen) case.
 build
-    ``ensure_built`` / ``build_main``: build what a scenario sidecar names.
+    ``ensure_built``: build what a scenario sidecar names (``python -m sumo_ridepool build``).
 """

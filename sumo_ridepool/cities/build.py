@@ -1,4 +1,4 @@
-"""Build what a scenario's sidecar names: ``ensure_built`` (run loader) and ``build_main`` (CLI).
+"""Build what a scenario's sidecar names: ``ensure_built`` (run loader and ``python -m sumo_ridepool build``).
 
 Recipes (``[build] recipe``)
 ----------------------------
@@ -26,8 +26,6 @@ call only checks. Relative paths in the sidecar are relative to the scenario fol
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -270,46 +268,3 @@ def ensure_built(
         _ensure_manhattan(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
     else:
         _ensure_small_city(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
-
-
-def build_main(argv: list[str] | None = None) -> int:
-    """CLI ``python -m sumo_ridepool build SCENARIO.sumocfg [--force] [--set k=v]``.
-
-    Returns
-    -------
-    int
-        Exit code (0 built or up to date, 2 on a user error, printed to stderr).
-    """
-    p = argparse.ArgumentParser(
-        prog="python -m sumo_ridepool build",
-        description="build a scenario's network and request table",
-    )
-    p.add_argument("scenario", type=Path, help="SUMO .sumocfg with a .toml sidecar next to it")
-    p.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a sidecar setting, e.g. --set build.hour=8",
-    )
-    p.add_argument("--quiet", action="store_true")
-    a = p.parse_args(argv)
-    from ..config import ConfigError, load_scenario
-
-    try:
-        scn = load_scenario(a.scenario, a.overrides)
-        t0 = time.perf_counter()
-        ensure_built(
-            scn.settings,
-            scn.sidecar.parent,
-            progress=not a.quiet,
-            sumocfg=scn.sumocfg,
-            force=a.force,
-        )
-    except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(f"{scn.name}: built in {time.perf_counter() - t0:.1f} s")
-    return 0

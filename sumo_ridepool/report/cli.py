@@ -112,8 +112,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         help="r_z counts requests of this many seconds before the snapshot (default 10 epochs)",
     )
-    p.add_argument("--dpi", type=int, default=110)
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--dpi", type=int, default=110, help="resolution of the PNGs (110)")
+    p.add_argument("--quiet", action="store_true", help="no line per figure")
 
 
 def run(args: argparse.Namespace) -> int:

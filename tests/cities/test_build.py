@@ -1,4 +1,4 @@
-"""ensure_built / build_main and the shipped scenarios."""
+"""ensure_built / the build command and the shipped scenarios."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import sys
 
 import pytest
 
-from sumo_ridepool.cities.build import build_main, ensure_built
+from sumo_ridepool.cities.build import ensure_built
+from sumo_ridepool.cli import main as cli_main
 
 from .conftest import REPO, need_geo
 
@@ -89,7 +90,7 @@ def test_manhattan_recipe(data, tmp_path, capsys):
     side["scenario"]["horizon_s"] = 900
     ensure_built(side, cfg.parent, sumocfg=cfg, progress=False)
     assert req.stat().st_mtime_ns == mtime
-    assert build_main([str(cfg), "--quiet"]) == 0
+    assert cli_main(["build", str(cfg), "--quiet"]) == 0
     # a sumocfg naming another hour than [build] is an error
     side["build"]["hour"] = 8
     with pytest.raises(ValueError, match="net-file"):
@@ -98,7 +99,7 @@ def test_manhattan_recipe(data, tmp_path, capsys):
 
 def test_small_city_recipe(tmp_path):
     cfg = _copy_scenario(tmp_path, "small-city")
-    assert build_main([str(cfg), "--quiet"]) == 0
+    assert cli_main(["build", str(cfg), "--quiet"]) == 0
     gen = tmp_path / "networks" / "generated"
     req = gen / "small-city.requests.csv"
     assert (gen / "small-city.net.xml").is_file() and req.is_file()
@@ -108,7 +109,7 @@ def test_small_city_recipe(tmp_path):
     side["scenario"].update(seed=7, horizon_s=3600)
     ensure_built(side, cfg.parent, progress=False)
     assert req.stat().st_mtime_ns == mtime
-    assert build_main([str(tmp_path / "missing.sumocfg")]) == 2
+    assert cli_main(["build", str(tmp_path / "missing.sumocfg")]) == 2
 
 
 def test_download_fails_clearly_without_network(tmp_path):
