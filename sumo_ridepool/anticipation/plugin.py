@@ -147,4 +147,6 @@ def make_anticipation(settings: Mapping[str, Any], rate_params: Mapping[str, Any
                                float(rate_params.get("history_snap_max_m", 200.0)))
     if s.artificial and s.prune_k > 0:
         ctx.params["max_vehicles_per_request"] = s.prune_k
+    if rate_params.get("zones_file") and hasattr(scn, "path"):  # relative to the sidecar
+        rate_params = {**rate_params, "zones_file": str(scn.path(str(rate_params["zones_file"])))}
     return Anticipation(s, rate_params, ctx, history)

@@ -1,6 +1,7 @@
 """Command ``zones``: ``python -m sumo_ridepool zones NET.net.xml --t-max 150 [...]``.
 
-The lead wires :func:`add_zones_arguments` / :func:`run_zones` into ``sumo_ridepool.cli``.
+The CSV it writes can be given to runs as ``rates.zones_file``; without it, runs use the
+same zones through the cache (one solve per network and ``t_M``).
 """
 
 from __future__ import annotations
@@ -20,7 +21,11 @@ def add_zones_arguments(parser: argparse.ArgumentParser) -> None:
         help="t_M (s): every node must be reachable from its zone centre within it (150)",
     )
     parser.add_argument(
-        "--time-limit", type=float, default=300.0, help="ILP time limit in seconds (300)"
+        "--time-limit",
+        type=float,
+        default=300.0,
+        help="ILP time limit in seconds (300); not part of the cache key: zones are solved "
+        "once per network and t_M and reused (--no-cache solves again)",
     )
     parser.add_argument(
         "--out",
@@ -30,7 +35,11 @@ def add_zones_arguments(parser: argparse.ArgumentParser) -> None:
         "next to the network",
     )
     parser.add_argument("--threads", type=int, default=None, help="HiGHS threads")
-    parser.add_argument("--no-cache", action="store_true", help="ignore the zones cache")
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="solve again, neither reading nor writing the zones cache",
+    )
     parser.add_argument("--verbose-solver", action="store_true", help="show the HiGHS log")
 
 

@@ -14,9 +14,11 @@ from .basic import BasicRate
 from .historical import HistoricalRate
 from .particle import ParticleFilterRate
 from .smooth import SmoothRate
-from .zones import Zones, compute_zones
+from .zones import Zones, compute_zones, read_zones_csv
 
-_ZONE_DEFAULTS: Mapping[str, Any] = MappingProxyType({"t_max": 150.0, "time_limit": 300.0})
+_ZONE_DEFAULTS: Mapping[str, Any] = MappingProxyType(
+    {"t_max": 150.0, "time_limit": 300.0, "zones_file": ""}
+)
 _PF_DEFAULTS: Mapping[str, Any] = MappingProxyType(
     {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS}
 )
@@ -35,8 +37,28 @@ DEFAULT_PARAMS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
 """Parameters accepted by each rate and their defaults (paper glossary values).
 
 ``t_max`` / ``time_limit`` configure the zones ILP when ``zones`` is not passed to
-:func:`make_rate`.
+:func:`make_rate` and ``zones_file`` is empty.
 """
+
+PARAM_DOCS: Mapping[str, str] = MappingProxyType(
+    {
+        "psi": "smooth rates: ψ of Gen_S/Rej_S = Σ_w R_B(w) / (ψ + t_V(u, w)), in time_unit_s",
+        "time_unit_s": "smooth rates: unit of t_V and ψ in seconds (1 = seconds, 60 = minutes)",
+        "eta": "particle filter: particles per zone η",
+        "sigma2": "particle filter: perturbation variance σ²",
+        "floor": "particle filter: lower bound ε > 0 of the particles",
+        "init_high": "particle filter: upper end of the uniform initial particles",
+        "t_max": "zones: t_M (s), every node reachable from its zone centre within it",
+        "time_limit": "zones: HiGHS time limit (s) of the zones ILP when the zones are "
+        "computed (not part of the zones cache key: zones are built once per network and t_M)",
+        "zones_file": "zones: node -> zone CSV written by `python -m sumo_ridepool zones` "
+        "(columns node_id, zone[, center_node_id]); '' = computed and cached",
+        "days": "historical rate: |D|, the number of most recent past days averaged",
+        "start_time": "historical rate: start of the first window (s); unset = first epoch's "
+        "rate is 0",
+    }
+)
+"""Meaning of every key of :data:`DEFAULT_PARAMS` (the ``[rates]`` reference in docs)."""
 
 
 def _zones_for(
@@ -50,6 +72,8 @@ def _zones_for(
             )
             raise ValueError(msg)
         return zones
+    if p.get("zones_file"):
+        return read_zones_csv(net, p["zones_file"])
     return compute_zones(
         net,
         t_max=positive_float(name, "t_max", p["t_max"]),
@@ -81,8 +105,9 @@ def make_rate(
     history
         Past days for ``gen_h`` (see :mod:`sumo_ridepool.rates.historical`); required there.
     zones
-        Precomputed zones for ``gen_pf``/``rej_pf``/``gen_h`` (default: :func:`compute_zones`
-        with ``params["t_max"]`` and ``params["time_limit"]``, cached on disk).
+        Precomputed zones for ``gen_pf``/``rej_pf``/``gen_h`` (default: the CSV
+        ``params["zones_file"]`` if set, else :func:`compute_zones` with ``params["t_max"]``
+        and ``params["time_limit"]``, built once per network and ``t_max`` and cached on disk).
 
     Returns
     -------

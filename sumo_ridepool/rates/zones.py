@@ -23,9 +23,13 @@ executable) under a time limit. A greedy set cover (pick the centre covering mos
 nodes) is computed first: it is handed to HiGHS as a starting solution and is the fallback
 when the solver ends without an incumbent. Zone numbers follow the centres' node numbers.
 
-Results are cached in :func:`sumo_ridepool.network.cache_dir` keyed by the SHA-256 of the
-travel-time matrix and ``t_M``; a cached non-optimal result is reused only when it was solved
-with at least the requested time limit.
+Zones are a derived file of (network, ``t_M``): they are cached in
+:func:`sumo_ridepool.network.cache_dir` keyed by the SHA-256 of the travel-time matrix and
+``t_M`` only, built once (with a log line before and after the solve) and reused by every later
+run and sweep whatever its solver time limit, so that two runs on the same network and ``t_M``
+always use the same zones. ``compute_zones(..., use_cache=False)`` (``zones --no-cache``)
+solves again. :func:`read_zones_csv` reads the table written by :func:`write_zones_csv`
+(``python -m sumo_ridepool zones``), the ``rates.zones_file`` setting.
 """
 
 from __future__ import annotations
@@ -319,7 +323,7 @@ def _cache_file(times: np.ndarray, t_max: float) -> Path:
     return cache_dir() / f"zones-{hashlib.sha256(key.encode()).hexdigest()[:20]}.npz"
 
 
-def _read_cache(path: Path, times: np.ndarray, t_max: float, time_limit: float) -> Zones | None:
+def _read_cache(path: Path, times: np.ndarray, t_max: float) -> Zones | None:
     try:
         z = np.load(path, allow_pickle=False)
         meta = json.loads(str(z["meta"]))
@@ -327,7 +331,8 @@ def _read_cache(path: Path, times: np.ndarray, t_max: float, time_limit: float) 
     except (OSError, KeyError, ValueError) as exc:
         log.warning("ignoring unreadable zones cache %s (%s)", path, exc)
         return None
-    if meta["status"] != "Optimal" and meta["time_limit"] < time_limit:
+    if centers.ndim != 1 or centers.size == 0 or centers.min() < 0 or centers.max() >= len(times):
+        log.warning("ignoring zones cache %s: centres do not fit the network", path)
         return None
     return Zones(
         centers=centers,
@@ -364,6 +369,8 @@ def compute_zones(
         ``t_M`` (s): every node must be reachable from its centre within this time.
     time_limit
         HiGHS time limit (s). On time-out the best incumbent is used (never worse than greedy).
+        Not part of the cache key: a cached result for (network, ``t_max``) is reused whatever
+        the time limit it was solved with.
     threads
         HiGHS threads (``None``: HiGHS default).
     use_cache
@@ -393,12 +400,17 @@ def compute_zones(
     time_limit = float(time_limit)
     path = _cache_file(times, t_max) if use_cache else None
     if path is not None and path.is_file():
-        cached = _read_cache(path, times, t_max, time_limit)
+        cached = _read_cache(path, times, t_max)
         if cached is not None:
-            log.info("zones read from cache %s", path)
+            log.info("zones: %d zones (t_M = %g s) read from cache %s", cached.n_zones, t_max, path)
             return cached
 
     t0 = _time.perf_counter()
+    log.info(
+        "zones: solving the set cover of %d nodes within t_M = %g s (HiGHS time limit %g s); "
+        "built once, reused by later runs on this network and t_M",
+        times.shape[0], t_max, time_limit,
+    )
     cover = coverage(times, t_max)
     greedy = greedy_cover(cover)
     centers, info = solve_cover_ilp(
@@ -443,6 +455,8 @@ def compute_zones(
         tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
         np.savez(tmp, centers=zones.centers, meta=np.array(json.dumps(meta)))
         tmp.replace(path)
+        log.info("zones: %d zones (%s) in %.1f s, cached as %s", zones.n_zones, zones.status,
+                 seconds, path)
     return zones
 
 
@@ -457,3 +471,78 @@ def write_zones_csv(net: RoadNetwork, zones: Zones, path: str | Path) -> Path:
             c = int(zones.centers[zone])
             w.writerow([net.node_ids[node], zone, net.node_ids[c] if c >= 0 else ""])
     return path
+
+
+def read_zones_csv(net: RoadNetwork, path: str | Path) -> Zones:
+    """Read a node -> zone table (the CSV of :func:`write_zones_csv`) for ``net``.
+
+    The file is untrusted input: it must have the columns ``node_id`` and ``zone`` (and may
+    have ``center_node_id``), name every node of the network exactly once, and use zone numbers
+    ``0..M-1``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        Naming the file, row and field of the first problem.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        msg = f"zones file not found: {path}"
+        raise FileNotFoundError(msg)
+    try:
+        df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except (ValueError, OSError) as exc:
+        msg = f"{path}: not a readable CSV ({exc})"
+        raise ValueError(msg) from exc
+    missing = [c for c in ("node_id", "zone") if c not in df.columns]
+    if missing:
+        msg = f"{path}: missing column(s) {', '.join(missing)} (expected node_id, zone, center_node_id)"
+        raise ValueError(msg)
+    index = {nid: k for k, nid in enumerate(net.node_ids)}
+    node_zone = np.full(net.n_nodes, -1, dtype=np.int64)
+    centers: dict[int, int] = {}
+    for row, (nid, zone, center) in enumerate(
+        zip(df["node_id"], df["zone"], df.get("center_node_id", [""] * len(df))), start=2
+    ):
+        if nid not in index:
+            msg = f"{path}: row {row}: node_id {nid!r} is not a node of {net.net_file or 'the network'}"
+            raise ValueError(msg)
+        try:
+            z = int(zone)
+        except ValueError:
+            msg = f"{path}: row {row}: zone {zone!r} is not an integer"
+            raise ValueError(msg) from None
+        if z < 0:
+            msg = f"{path}: row {row}: zone {z} is negative"
+            raise ValueError(msg)
+        k = index[nid]
+        if node_zone[k] >= 0:
+            msg = f"{path}: row {row}: node_id {nid!r} appears twice"
+            raise ValueError(msg)
+        node_zone[k] = z
+        if center:
+            if center not in index:
+                msg = f"{path}: row {row}: center_node_id {center!r} is not a node of the network"
+                raise ValueError(msg)
+            if centers.setdefault(z, index[center]) != index[center]:
+                msg = f"{path}: row {row}: zone {z} has two centres"
+                raise ValueError(msg)
+    absent = np.flatnonzero(node_zone < 0)
+    if absent.size:
+        msg = (f"{path}: {absent.size} node(s) of the network have no zone, e.g. "
+               f"{net.node_ids[int(absent[0])]!r}; the file was made for another network?")
+        raise ValueError(msg)
+    m = int(node_zone.max()) + 1
+    empty = sorted(set(range(m)) - set(node_zone.tolist()))
+    if empty:
+        msg = f"{path}: zone numbers must be 0..{m - 1} without gaps; no node in zone {empty[0]}"
+        raise ValueError(msg)
+    ctr = np.array([centers.get(z, -1) for z in range(m)], dtype=np.int64)
+    zones = Zones.from_node_zone(node_zone, ctr, m)
+    log.info("zones: %d zones read from %s", m, path)
+    return Zones(zones.centers, zones.node_zone, m, "file", math.nan, 0.0,
+                 objective=float(m), t_max=math.nan)
