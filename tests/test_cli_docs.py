@@ -26,6 +26,10 @@ def _clean(cmd: str) -> list[str]:
     return tokens[3:]
 
 
+def _is_command(text: str) -> bool:
+    return re.match(r"python -m sumo_ridepool(\s|$)", text) is not None
+
+
 def doc_commands() -> list[tuple[str, str]]:
     """(where, command) of every command in a code block line or an inline code span."""
     found: list[tuple[str, str]] = []
@@ -36,11 +40,11 @@ def doc_commands() -> list[tuple[str, str]]:
             joined = block.replace("\\\n", " ")
             for line in joined.splitlines():
                 line = line.split("&&")[-1].strip()
-                if line.startswith(PREFIX):
+                if _is_command(line):
                     found.append((doc.name, line))
         prose = re.sub(r"```.*?```", "", text, flags=re.S)
         for span in re.findall(r"`([^`]+)`", prose):
-            if span.startswith(PREFIX):
+            if _is_command(span):
                 found.append((doc.name, span))
     return found
 

@@ -51,8 +51,9 @@ PARAM_DOCS: Mapping[str, str] = MappingProxyType(
         "t_max": "zones: t_M (s), every node reachable from its zone centre within it",
         "time_limit": "zones: HiGHS time limit (s) of the zones ILP when the zones are "
         "computed (not part of the zones cache key: zones are built once per network and t_M)",
-        "zones_file": "zones: node -> zone CSV written by `python -m sumo_ridepool zones` "
-        "(columns node_id, zone[, center_node_id]); '' = computed and cached",
+        "zones_file": "zones: node -> zone CSV of `python -m sumo_ridepool zones NET.net.xml` "
+        "(columns node_id, zone[, center_node_id]), relative to the sidecar; '' = computed "
+        "once per network and t_max and cached",
         "days": "historical rate: |D|, the number of most recent past days averaged",
         "start_time": "historical rate: start of the first window (s); unset = first epoch's "
         "rate is 0",
