@@ -51,6 +51,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "taxi_file": (str, "", None, "taxi trip file under data_root"),
         "window_start": (str, "", None, "start of the request window (local time)"),
         "window_s": ((int, float), 0, _nonneg, "length of the imported request window (0 = scenario.horizon_s)"),
+        "allow_empty_window": (bool, False, None, "build an empty request table when no trip falls in the window (default: refuse with an error)"),
         "grid": (int, 12, lambda n: n >= 2, "builtin: grid size (nodes per side)"),
         "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
         "n_requests": (int, 600, _pos, "builtin/small_city: number of requests"),

@@ -183,6 +183,7 @@ def _ensure_manhattan(
         snap_max_m=snap,
         progress=progress,
         extra_counts={"inputs_hash": key},
+        allow_empty=bool(_get(sidecar, "build", "allow_empty_window", False)),
     )
     say(progress, f"[build] requests ready ({time.perf_counter() - t1:.1f} s)")
 

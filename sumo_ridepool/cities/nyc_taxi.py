@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import gzip
 import importlib.util
+import logging
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -71,6 +72,8 @@ from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
 from .common import hash_inputs, say, write_json
 from .polygon import contains, read_polygons
+
+log = logging.getLogger(__name__)
 
 DROP_REASONS = (
     "unparseable",
@@ -337,6 +340,7 @@ def import_trips(
     chunksize: int = 500_000,
     progress: bool = True,
     extra_counts: dict[str, Any] | None = None,
+    allow_empty: bool = False,
 ) -> ImportResult:
     """Import one TLC trip file into a request table.
 
@@ -362,6 +366,9 @@ def import_trips(
         Print what is done and the counts.
     extra_counts
         More entries for the counts JSON (e.g. a cache key).
+    allow_empty
+        Write an empty table when no trip is kept (a warning is logged either way); by default
+        that is an error naming the window, since a run on it would simulate nothing.
 
     Returns
     -------
@@ -370,7 +377,8 @@ def import_trips(
     Raises
     ------
     FileNotFoundError, ValueError
-        Missing/unrecognised input, a bad window or output suffix, a net without geo projection.
+        Missing/unrecognised input, a bad window or output suffix, a net without geo projection,
+        or no trip kept in the window (unless ``allow_empty``).
     RuntimeError
         If pyproj is not installed (see :func:`check_geo_support`).
     """
@@ -540,6 +548,17 @@ def import_trips(
             f"dropped {sum(dropped.values())}"
         )
         raise RuntimeError(msg)
+    if written == 0:
+        top = ", ".join(f"{r} {k}" for r, k in sorted(dropped.items(), key=lambda x: -x[1]) if k)
+        msg = (
+            f"{trip_file}: no trip kept in the request window [{w0}, {w1}) out of {rows_in} rows "
+            f"(dropped: {top or 'none'}); set build.window_start (and build.window_s) to a "
+            "period the file covers"
+        )
+        log.warning("EMPTY REQUEST WINDOW: %s", msg)
+        if not allow_empty:
+            msg += ", or build.allow_empty_window = true to build an empty request table anyway"
+            raise ValueError(msg)
     write_request_table(table, out_file)
     counts_file = out_file.with_suffix(".counts.json")
     counts: dict[str, Any] = {

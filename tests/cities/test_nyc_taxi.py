@@ -206,8 +206,26 @@ def test_too_far_to_snap(data, manhattan_road, tmp_path):
         window_end="2013-01-15 14:00",
         snap_max_m=0.01,
         progress=False,
+        allow_empty=True,
     )
     assert res.counts["dropped"]["too_far_to_snap"] == 1 and res.counts["written"] == 0
+
+
+def test_empty_window_is_refused_by_default(data, manhattan_road, tmp_path, caplog):
+    need_geo()
+    header, rows = _rows("yellow2015")
+    src = tmp_path / "day.csv"
+    src.write_text(header + "\n" + "\n".join(rows[:2]) + "\n")
+    out = tmp_path / "empty.requests.csv"
+    kw = dict(window_start="2014-06-01 08:00", window_end="2014-06-01 09:00", progress=False)
+    with pytest.raises(ValueError, match=r"no trip kept.*build\.window_start.*allow_empty_window"):
+        import_trips(src, manhattan_road, out, **kw)
+    assert not out.exists()  # nothing written, nothing "ready"
+    assert "EMPTY REQUEST WINDOW" in caplog.text
+    caplog.clear()
+    res = import_trips(src, manhattan_road, out, allow_empty=True, **kw)
+    assert res.counts["written"] == 0 and res.counts["dropped"]["outside_window"] == 2
+    assert out.is_file() and "EMPTY REQUEST WINDOW" in caplog.text
 
 
 def test_refuses_zone_id_files_and_garbage(tmp_path):
