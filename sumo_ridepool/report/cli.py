@@ -1,4 +1,9 @@
-"""``python -m sumo_ridepool report DIR``: the paper's figures of a run or a sweep."""
+"""``python -m sumo_ridepool report DIR``: the single-run dashboard and the paper's figures.
+
+For a run directory the report is the dashboard of :mod:`.dashboard` (``dashboard.html``,
+``dashboard.png``) plus the paper's figures that one run can give; for a sweep directory it is
+the paper's figures of §6 and ``index.md``.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +13,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .dashboard import Dashboard, write_dashboard
 from .data import ReportData, ReportOptions
 from .figures import FIGURES, FigureResult, build_figure
 from .page import write_index
@@ -27,6 +33,8 @@ class Report:
         One result per figure of :data:`~sumo_ridepool.report.figures.FIGURES`.
     index
         The summary page.
+    dashboard
+        The single-run dashboard (run directories only).
     seconds
         Wall-clock seconds.
     """
@@ -34,6 +42,7 @@ class Report:
     out: Path
     figures: list[FigureResult] = field(default_factory=list)
     index: Path | None = None
+    dashboard: Dashboard | None = None
     seconds: float = 0.0
 
 
@@ -75,6 +84,10 @@ def make_report(
             msg = f"unknown figure(s) {', '.join(bad)}; known: {', '.join(labels)}"
             raise ValueError(msg)
     rep = Report(folder)
+    if data.kind == "run":
+        t1 = time.perf_counter()
+        rep.dashboard = write_dashboard(data, str(data.table["run_dir"].iloc[0]), folder)
+        log.info("dashboard %s (%.1f s)", rep.dashboard.html, time.perf_counter() - t1)
     for label, fn in FIGURES:
         if only and label not in only:
             continue
@@ -91,7 +104,12 @@ def make_report(
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``python -m sumo_ridepool report``."""
-    p.add_argument("dir", type=Path, help="run directory or sweep directory")
+    p.add_argument(
+        "dir",
+        type=Path,
+        help="run directory (dashboard.html + the figures one run gives) or sweep directory "
+        "(the paper's figures)",
+    )
     p.add_argument("--out", type=Path, help="output folder (default DIR/report)")
     p.add_argument(
         "--only",
@@ -128,4 +146,6 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}"
     )
+    if rep.dashboard is not None:
+        print(f"dashboard: {rep.dashboard.html}")
     return 0

@@ -730,13 +730,13 @@ def build_figure(
     """Run one figure function; a :class:`Skip` (or a missing per-run file) becomes a skip."""
     try:
         res = fn(data, out)
-        log.info("%s written: %s", label, res.file)
+        log.debug("%s written: %s", label, res.file)
         return res
     except Skip as why:
-        log.info("%s skipped: %s", label, why)
+        log.debug("%s skipped: %s", label, why)
         return FigureResult(label, (fn.__doc__ or "").split("\n")[0], skipped=str(why))
     except FileNotFoundError as exc:
-        log.info("%s skipped: %s", label, exc)
+        log.debug("%s skipped: %s", label, exc)
         return FigureResult(
             label, (fn.__doc__ or "").split("\n")[0], skipped=f"a run lacks a file it needs ({exc})"
         )
