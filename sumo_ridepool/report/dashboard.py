@@ -321,15 +321,21 @@ def _rate_panels(data, run_dir, net, req, delta, horizon, seed, add, missing) ->
     except (ValueError, FileNotFoundError) as exc:
         missing("dash_genrates", title, f"no zones ({exc})")
         return
+    from .figures import zone_warning
+
+    warn = zone_warning(zones)
     at = (horizon // delta) * delta
     rates = generation_rates(net, req, zones, delta_s=delta, at_s=at, seed=seed)
     names = {"gen_b": "Gen_B (basic)", "gen_s": "Gen_S (smooth)", "gen_pf": "Gen_PF (particle filter)"}
     for name, values in rates.items():
         add(f"dash_rate_{name}", f"{title}: {names[name]}",
-            lambda ax, v=values, n=name: _draw_rate(ax, net, v, f"{names[n]}, t = {at:g} s"),
+            lambda ax, v=values, n=name: _draw_rate(
+                ax, net, v, f"{names[n]}, t = {at:g} s"
+                + (f"\nWARNING: {warn}" if warn and n == "gen_pf" else "")),
             f"the run's requests fed every δ = {delta:g} s into the project's {name} model"
             + (f" on {zones.n_zones} zones; the paper's fourth rate, Gen_H, needs past days "
-               "(rates.history_files) and is left out" if name == "gen_pf" else ""))
+               "(rates.history_files) and is left out" if name == "gen_pf" else "")
+            + (f"; WARNING: {warn}" if warn and name == "gen_pf" else ""))
     path = Path(run_dir) / "rates.parquet"
     if path.is_file():
         from ..rates.record import read_rates, rates_at

@@ -326,11 +326,23 @@ class ReportData:
         return self._cache[key]
 
     def zones(self, run_dir: str):
-        """Zones of the particle filter on the run's network (``t_M``: :class:`ReportOptions`)."""
+        """Zones of the particle filter on the run's network: the run's ``rates.zones_file``,
+        else computed (once per network and ``t_M``, cached) with ``t_M`` of
+        :class:`ReportOptions` or the run's ``rates.t_max``."""
         from ..rates.zones import compute_zones
 
         net = self.network(run_dir)
         t_max = self.options.t_max
+        s = self.summary(run_dir)
+        zfile = s.get("settings", {}).get("rates", {}).get("zones_file")
+        if t_max is None and zfile:  # the zones the run used (relative to its scenario)
+            from ..rates.zones import read_zones_csv
+
+            path = Path(zfile) if Path(zfile).is_absolute() else Path(s["sumocfg"]).parent / zfile
+            key = ("zones-file", id(net), str(path))
+            if key not in self._cache:
+                self._cache[key] = read_zones_csv(net, path)
+            return self._cache[key]
         if t_max is None:
             t_max = float(
                 self.summary(run_dir).get("settings", {}).get("rates", {}).get("t_max", 150.0)

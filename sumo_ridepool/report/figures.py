@@ -186,6 +186,40 @@ def _style(hue: list[str], values: tuple) -> dict[str, Any]:
     return style
 
 
+def _heading(fig: Any, title: str, notes: list[str]) -> None:
+    """Write on the figure itself what it shows and, below, what stands in for what
+    (substitute axes, a missing baseline, too few zones)."""
+    import textwrap
+
+    width = int(fig.get_figwidth() * 15)
+    lines = [textwrap.fill(title, width)] + [textwrap.fill("NOTE: " + n, width) for n in notes]
+    fig.suptitle("\n".join(lines), fontsize=8 if notes else 9)
+
+
+MIN_ZONES = 3
+
+
+def zone_warning(zones: Any) -> str:
+    """A warning (logged too) when a zone map has fewer than :data:`MIN_ZONES` zones."""
+    if zones.n_zones >= MIN_ZONES:
+        return ""
+    msg = (f"only {zones.n_zones} zone(s) at t_M = {zones.t_max:g} s on this network: a zone "
+           "map says little (use a smaller --t-max)")
+    log.warning(msg)
+    return msg
+
+
+def _stand_ins(notes: list[str], zones: Any = None) -> list[str]:
+    """The notes that say what stands in for what (drawn on the figure); a zone warning is
+    also added to ``notes``."""
+    out = [n for n in notes if n.startswith(("generic sweep", "no comparison"))]
+    warn = zone_warning(zones) if zones is not None else ""
+    if warn:
+        notes.append("WARNING: " + warn)  # in index.md too
+        out.append(warn)
+    return out
+
+
 def _kpi_lines(
     data: ReportData,
     df: pd.DataFrame,
@@ -197,8 +231,9 @@ def _kpi_lines(
     *,
     baseline: pd.DataFrame | None = None,
     suptitle: str = "",
+    caption: list[str] | None = None,
 ) -> Path:
-    fig, axes = _figure(len(metrics))
+    fig, axes = _figure(len(metrics), height=3.6 + 0.3 * len(caption or []))
     numeric = pd.api.types.is_numeric_dtype(df[x])
     cats = sorted(df[x].astype(str).unique()) if not numeric else []
     for ax, metric in zip(axes, metrics):
@@ -210,7 +245,8 @@ def _kpi_lines(
             g = g.sort_values(x)
             xs = g[x].to_numpy(float) if numeric else np.array([cats.index(str(v)) for v in g[x]])
             (line,) = ax.plot(
-                xs, g["mean"], marker="o", ms=4, label=series_label(hue, key), **_style(hue, key)
+                xs, g["mean"], marker="o", ms=4, label=series_label(hue, key) if hue else "all runs",
+                **_style(hue, key),
             )
             if (g["count"] > 1).any():
                 ax.fill_between(
@@ -235,159 +271,159 @@ def _kpi_lines(
         ax.set_xlabel(axis_label(x))
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
-    _, labels = axes[-1].get_legend_handles_labels()
-    if len(labels) > 1 or hue:
-        axes[-1].legend(fontsize=7, loc="best")
-    if suptitle:
-        fig.suptitle(suptitle, fontsize=10)
+    # one legend for every panel, below them (the series are the same in each panel)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4),
+                   fontsize=7, title="shaded: ± 1 std over seeds" if (df.groupby([x] + hue,
+                   dropna=False).size() > 1).any() else None, title_fontsize=7)
+    _heading(fig, f"{label}: {suptitle}" if suptitle else label, list(caption or []))
     return _save(fig, out, label, data.options.dpi)
 
 
-def img_idle_vs_final(data: ReportData, out: Path) -> FigureResult:
-    """``Img:IdleVSFinal``: users' cost, rejection %, VHT vs Θ for LN vs IN (basic rate)."""
-    res = FigureResult(
-        "Img:IdleVSFinal",
-        "Users' cost, rejection % and VHT vs Θ: last (LN) vs idle node (IN), basic rate Gen_B",
-    )
-    x, res.notes = _x_column(data, "theta")
-    treat, base, notes = _technique_split(data, data.table, ("rewards", "both"))
-    res.notes += notes
-    treat = _keep(treat, data.col("rate"), ("gen_b",), res.notes)
-    hue = _hue(data, treat, x, (data.col("node"),))
-    if x == data.col("theta"):
-        treat = _with_zero(treat, base, x, hue)
-        if not data.col("node"):
-            res.notes.append("no anticipation.node axis: one node choice only")
-    res.notes.append(f"x = {x}; series = {', '.join(hue) or 'all runs'}; {len(treat)} runs")
-    res.file = _kpi_lines(
-        data, treat, x, hue, ["users_cost", "rejection_rate", "vht_h"], out, res.label
-    )
-    return res
+@dataclass(frozen=True)
+class LineFigure:
+    """Spec of one KPI-vs-parameter figure (the paper's line plots).
+
+    Attributes
+    ----------
+    label, title
+        The paper's label and what the figure shows.
+    x
+        Role of the x axis: ``theta``, ``gamma`` or ``day``.
+    metrics
+        KPI columns, one panel each (see :data:`KPI`).
+    techniques
+        Runs of these ``anticipation.technique`` values are drawn (the rest is the baseline).
+    keep
+        ``(role, values)``: restrict that column to the values where present (paper's choices).
+    first
+        Roles whose columns lead the series (hue) order.
+    baseline
+        ``"zero"``: baseline runs added at x = 0 (Θ = 0 is the baseline); ``"line"``: a black
+        horizontal baseline line; ``""``: none (the methods are the series).
+    """
+
+    label: str
+    title: str
+    x: str
+    metrics: tuple[str, ...]
+    techniques: tuple[str, ...] = ()
+    keep: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    first: tuple[str, ...] = ()
+    baseline: str = ""
 
 
-def img_7methods(data: ReportData, out: Path) -> FigureResult:
-    """``Img:7methods``: users' cost, rejection %, VHT vs Θ for each rate (LN)."""
-    res = FigureResult(
-        "Img:7methods",
-        "Users' cost, rejection % and VHT vs Θ for each rate "
-        "(solid: generation, dotted: rejection rates)",
-    )
-    x, res.notes = _x_column(data, "theta")
-    treat, base, notes = _technique_split(data, data.table, ("rewards", "both"))
-    res.notes += notes
-    treat = _keep(treat, data.col("node"), ("ln",), res.notes)
-    hue = _hue(data, treat, x, (data.col("rate"),))
-    if x == data.col("theta"):
-        treat = _with_zero(treat, base, x, hue)
-        if not data.col("rate"):
-            res.notes.append("no anticipation.rate axis: one rate only")
-    res.notes.append(f"x = {x}; series = {', '.join(hue) or 'all runs'}; {len(treat)} runs")
-    res.file = _kpi_lines(
-        data, treat, x, hue, ["users_cost", "rejection_rate", "vht_h"], out, res.label
-    )
-    return res
+THREE = ("users_cost", "rejection_rate", "vht_h")
+WAIT_DETOUR = ("mean_wait_s", "mean_detour_s")
+REWARDS = ("rewards", "both")
+LINE_FIGURES: tuple[LineFigure, ...] = (
+    LineFigure("Img:IdleVSFinal", "Users' cost, rejection % and VHT vs Θ: last (LN) vs idle "
+               "node (IN), basic rate Gen_B", "theta", THREE, REWARDS,
+               (("rate", ("gen_b",)),), ("node",), "zero"),
+    LineFigure("Img:7methods", "Users' cost, rejection % and VHT vs Θ for each rate "
+               "(solid: generation, dotted: rejection rates)", "theta", THREE, REWARDS,
+               (("node", ("ln",)),), ("rate",), "zero"),
+    LineFigure("Img:TWDetour", "Average waiting time and detour vs Θ (Gen_B and Rej_PF)",
+               "theta", WAIT_DETOUR, REWARDS, (("node", ("ln",)), ("rate", PAPER_RATES)),
+               ("rate",), "zero"),
+    LineFigure("Img:ResultsArtificial1", "Rejection % and VHT vs Γ with artificial requests, "
+               "per generation rate (baseline in black)", "gamma", ("rejection_rate", "vht_h"),
+               ("artificial",), (), ("rate",), "line"),
+    LineFigure("Img:ResultsArtificial2", "Average waiting time and detour vs Γ with artificial "
+               "requests, per generation rate (baseline in black)", "gamma", WAIT_DETOUR,
+               ("artificial",), (), ("rate",), "line"),
+    LineFigure("Img:RejVHT10Days", "Rejection % and VHT per day for each method", "day",
+               ("rejection_rate", "vht_h"), (), (), ("variant", "technique")),
+    LineFigure("Img:TWDet10Days", "Average waiting time and detour per day for each method",
+               "day", WAIT_DETOUR, (), (), ("variant", "technique")),
+)
 
 
-def img_tw_detour(data: ReportData, out: Path) -> FigureResult:
-    """``Img:TWDetour``: average wait and detour vs Θ (Gen_B and Rej_PF)."""
-    res = FigureResult("Img:TWDetour", "Average waiting time and detour vs Θ (Gen_B and Rej_PF)")
-    x, res.notes = _x_column(data, "theta")
-    treat, base, notes = _technique_split(data, data.table, ("rewards", "both"))
-    res.notes += notes
-    treat = _keep(treat, data.col("node"), ("ln",), res.notes)
-    treat = _keep(treat, data.col("rate"), PAPER_RATES, res.notes)
-    hue = _hue(data, treat, x, (data.col("rate"),))
-    if x == data.col("theta"):
-        treat = _with_zero(treat, base, x, hue)
-    res.notes.append(f"x = {x}; series = {', '.join(hue) or 'all runs'}; {len(treat)} runs")
-    res.file = _kpi_lines(data, treat, x, hue, ["mean_wait_s", "mean_detour_s"], out, res.label)
-    return res
+def _baseline_runs(data: ReportData, base: pd.DataFrame) -> tuple[pd.DataFrame, str]:
+    """Runs without anticipation, else rewards runs at Θ = 0 (identical by construction)."""
+    if not base.empty:
+        return base, f"baseline: {len(base)} runs with technique = none"
+    tc, th = data.column("technique"), data.column("theta")
+    df = data.table
+    if th and th in df.columns:
+        zero = df[pd.to_numeric(df[th], errors="coerce") == 0]
+        if tc:
+            zero = zero[zero[tc].isin(REWARDS)]
+        if not zero.empty:
+            return zero, f"baseline: {len(zero)} rewards runs at Θ = 0 (the baseline exactly)"
+    return base, ""
 
 
-def _artificial(
-    data: ReportData, out: Path, label: str, title: str, metrics: list[str]
-) -> FigureResult:
-    res = FigureResult(label, title)
-    x, res.notes = _x_column(data, "gamma")
-    treat, base, notes = _technique_split(data, data.table, ("artificial",))
-    res.notes += notes
-    hue = _hue(data, treat, x, (data.col("rate"),))
-    if base.empty and x == data.col("gamma"):
-        res.notes.append("no runs with technique = none: no baseline line")
-    res.notes.append(f"x = {x}; series = {', '.join(hue) or 'all runs'}; {len(treat)} runs")
-    res.file = _kpi_lines(data, treat, x, hue, metrics, out, label, baseline=base)
-    return res
-
-
-def img_results_artificial1(data: ReportData, out: Path) -> FigureResult:
-    """``Img:ResultsArtificial1``: rejection % and VHT vs Γ per generation rate."""
-    return _artificial(
-        data,
-        out,
-        "Img:ResultsArtificial1",
-        "Rejection % and VHT vs Γ with "
-        "artificial requests, per generation rate (baseline in black)",
-        ["rejection_rate", "vht_h"],
-    )
-
-
-def img_results_artificial2(data: ReportData, out: Path) -> FigureResult:
-    """``Img:ResultsArtificial2``: wait and detour vs Γ per generation rate."""
-    return _artificial(
-        data,
-        out,
-        "Img:ResultsArtificial2",
-        "Average waiting time and detour vs "
-        "Γ with artificial requests, per generation rate (baseline in black)",
-        ["mean_wait_s", "mean_detour_s"],
-    )
-
-
-def _days(data: ReportData, out: Path, label: str, title: str, metrics: list[str]) -> FigureResult:
-    res = FigureResult(label, title)
+def _day_axis(data: ReportData, res: FigureResult, caption: list[str]) -> str:
     x = data.col("day")
-    if not x:
-        fb = data.seed_col if not data.options.strict and not data.anticipation_sweep else None
-        if fb is None:
-            why = (
-                "a single run has no day axis"
-                if data.kind == "run"
-                else "the sweep has no day axis (day, build.window_start or requests.file)"
-            )
-            raise Skip(why)
-        res.notes.append(f"no day axis in this generic sweep: the seeds ({fb}) stand for days")
-        x = fb
-    df = data.table.copy()
-    methods = [data.col("variant"), data.col("technique")]
-    hue = _hue(data, df, x, tuple(methods))
-    if x == data.seed_col:
-        hue = [c for c in hue if c != x]
-    df[x] = df[x].astype(str)
-    res.notes.append(f"x = {x}; methods = {', '.join(hue) or 'all runs'}; {len(df)} runs")
-    res.file = _kpi_lines(data, df, x, hue, metrics, out, label)
+    if x:
+        return x
+    fb = data.seed_col if not data.options.strict and not data.anticipation_sweep else None
+    if fb is None:
+        why = (
+            "a single run has no day axis"
+            if data.kind == "run"
+            else "the sweep has no day axis (day, build.window_start or requests.file)"
+        )
+        raise Skip(why)
+    note = f"no day axis in this sweep: the seeds ({fb}) stand for the paper's days"
+    res.notes.append(note)
+    caption.append("Substitute axis: " + note)
+    return fb
+
+
+def line_figure(spec: LineFigure, data: ReportData, out: Path) -> FigureResult:
+    """Draw one :class:`LineFigure` (what stands in for what is written on the figure)."""
+    res = FigureResult(spec.label, spec.title)
+    caption: list[str] = []
+    if spec.x == "day":
+        x = _day_axis(data, res, caption)
+        df = data.table.copy()
+        hue = _hue(data, df, x, tuple(data.col(r) for r in spec.first))
+        if x == data.seed_col:
+            hue = [c for c in hue if c != x]
+        df[x] = df[x].astype(str)
+        res.notes.append(f"x = {x}; methods = {', '.join(hue) or 'all runs'}; {len(df)} runs")
+        res.file = _kpi_lines(data, df, x, hue, list(spec.metrics), out, spec.label,
+                              suptitle=spec.title, caption=caption)
+        return res
+    x, res.notes = _x_column(data, spec.x)
+    caption += [f"Substitute axis: {n}" for n in res.notes]
+    treat, base, notes = _technique_split(data, data.table, spec.techniques)
+    res.notes += notes
+    for role, values in spec.keep:
+        treat = _keep(treat, data.col(role), values, res.notes)
+    hue = _hue(data, treat, x, tuple(data.col(r) for r in spec.first))
+    line = None
+    if x == data.col(spec.x):
+        for role in spec.first:
+            if not data.col(role):
+                res.notes.append(f"no anticipation.{role} axis: one {role} only")
+        if spec.baseline == "zero":
+            treat = _with_zero(treat, base, x, hue)
+        elif spec.baseline == "line":
+            line, why = _baseline_runs(data, base)
+            if line.empty:
+                msg = ("NO BASELINE: no run without anticipation in this sweep (add "
+                       "technique=none to the grid); the paper draws it in black")
+                res.notes.append(msg)
+                caption.append(msg)
+            else:
+                res.notes.append(why)
+    res.notes.append(f"x = {x}; series = {', '.join(hue) or 'all runs'}; {len(treat)} runs")
+    res.file = _kpi_lines(data, treat, x, hue, list(spec.metrics), out, spec.label,
+                          baseline=line, suptitle=spec.title, caption=caption)
     return res
 
 
-def img_rej_vht_10days(data: ReportData, out: Path) -> FigureResult:
-    """``Img:RejVHT10Days``: rejection % and VHT per day, baseline vs the methods."""
-    return _days(
-        data,
-        out,
-        "Img:RejVHT10Days",
-        "Rejection % and VHT per day for each method",
-        ["rejection_rate", "vht_h"],
-    )
+def _line(spec: LineFigure) -> Callable[[ReportData, Path], FigureResult]:
+    def fn(data: ReportData, out: Path) -> FigureResult:
+        return line_figure(spec, data, out)
 
-
-def img_tw_det_10days(data: ReportData, out: Path) -> FigureResult:
-    """``Img:TWDet10Days``: wait and detour per day, baseline vs the methods."""
-    return _days(
-        data,
-        out,
-        "Img:TWDet10Days",
-        "Average waiting time and detour per day for each method",
-        ["mean_wait_s", "mean_detour_s"],
-    )
+    fn.__doc__ = f"``{spec.label}``: {spec.title}."
+    fn.__name__ = "fig_" + spec.label.split(":")[-1]
+    return fn
 
 
 # ---------------------------------------------------------------------- baseline vs methods
@@ -516,6 +552,7 @@ def fig_rej_in_time(data: ReportData, out: Path) -> FigureResult:
     ax.set_ylabel("rejections saved (baseline − method)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
+    _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes))
     res.file = _save(fig, out, res.label, data.options.dpi)
     return res
 
@@ -568,6 +605,7 @@ def img_where_veh(data: ReportData, out: Path) -> FigureResult:
         f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); vehicles at t = {when:g} s; "
         f"max |Δ| = {top:.2f} vehicles"
     )
+    _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes, zones))
     res.file = _save(fig, out, res.label, data.options.dpi)
     return res
 
@@ -598,6 +636,7 @@ def img_where_rej(data: ReportData, out: Path) -> FigureResult:
         ax.set_title(m.label, fontsize=9)
     fig.colorbar(sc, ax=axes, shrink=0.8, label="Δ rejection rate (pp)")
     res.notes.append(f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); max |Δ| = {top:.1f} pp")
+    _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes, zones))
     res.file = _save(fig, out, res.label, data.options.dpi)
     return res
 
@@ -645,6 +684,7 @@ def img_mismatch(data: ReportData, out: Path) -> FigureResult:
         ax.set_title(g.label, fontsize=9)
         ax.set_facecolor("0.15")
     fig.colorbar(sc, ax=axes, shrink=0.8, label="M_z / max M_z")
+    _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes, zones))
     res.file = _save(fig, out, res.label, data.options.dpi)
     tab = pd.DataFrame(table)
     csv = out / "tab_Mismatch.csv"
@@ -703,18 +743,13 @@ def img_paper_walking(data: ReportData, out: Path) -> FigureResult:
         fig.colorbar(sc, ax=ax, shrink=0.7, label=lab + (" (%)" if col == "rejection_rate" else ""))
         ax.set_title(lab, fontsize=9)
     res.notes.append(f"{len(nm)} departure nodes, {len(req)} requests")
+    _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes))
     res.file = _save(fig, out, res.label, data.options.dpi)
     return res
 
 
 FIGURES: tuple[tuple[str, Callable[[ReportData, Path], FigureResult]], ...] = (
-    ("Img:IdleVSFinal", img_idle_vs_final),
-    ("Img:7methods", img_7methods),
-    ("Img:TWDetour", img_tw_detour),
-    ("Img:ResultsArtificial1", img_results_artificial1),
-    ("Img:ResultsArtificial2", img_results_artificial2),
-    ("Img:RejVHT10Days", img_rej_vht_10days),
-    ("Img:TWDet10Days", img_tw_det_10days),
+    *((spec.label, _line(spec)) for spec in LINE_FIGURES),
     ("fig:RejInTime", fig_rej_in_time),
     ("Img:WhereVeh", img_where_veh),
     ("Img:WhereRej", img_where_rej),

@@ -223,3 +223,55 @@ def test_not_a_report_dir(tmp_path):
 def test_unknown_figure(sweep_dir):
     with pytest.raises(ValueError, match="unknown figure"):
         make_report(sweep_dir, only=["Img:Nope"])
+
+
+# ---------------------------------------------------------------------- honest figures
+def test_artificial_baseline_missing_or_from_theta_zero(runs, tmp_path, monkeypatch):
+    from sumo_ridepool.report import figures
+
+    drawn = {}
+    real = figures._heading
+
+    def record(fig, title, notes):
+        drawn[title.split(":")[0] + ":" + title.split(":")[1]] = list(notes)
+        real(fig, title, notes)
+
+    monkeypatch.setattr(figures, "_heading", record)
+    art = [
+        {"anticipation.technique": "artificial", "anticipation.gamma": g,
+         "anticipation.rate": "gen_b"}
+        for g in (0.0125, 0.025)
+    ]
+    d = _constructed(tmp_path / "nobase", runs, art)
+    rep = make_report(d, None, OPTS, only=["Img:ResultsArtificial1"])
+    (res,) = rep.figures
+    assert res.file is not None and any("NO BASELINE" in n for n in res.notes)
+    assert any("NO BASELINE" in n for n in drawn["Img:ResultsArtificial1"])  # on the figure
+    rewards0 = [{"anticipation.technique": "rewards", "anticipation.theta": 0.0}]
+    d = _constructed(tmp_path / "base0", runs, art + rewards0)
+    (res,) = make_report(d, None, OPTS, only=["Img:ResultsArtificial1"]).figures
+    assert any("rewards runs at Θ = 0" in n for n in res.notes)
+    assert not any("NO BASELINE" in n for n in drawn["Img:ResultsArtificial1"])
+
+
+def test_substitute_axis_is_written_on_the_figure(sweep_dir, tmp_path, monkeypatch):
+    from sumo_ridepool.report import figures
+
+    drawn = []
+    monkeypatch.setattr(figures, "_heading", lambda fig, title, notes: drawn.append((title, notes)))
+    make_report(sweep_dir, tmp_path / "rep", OPTS, only=["Img:IdleVSFinal", "Img:RejVHT10Days"])
+    (idle_title, idle), (days_title, days) = drawn
+    assert idle_title.startswith("Img:IdleVSFinal: ") and "Θ" in idle_title
+    assert any("drawn against fleet.size" in n for n in idle)
+    assert any("seeds" in n and "stand for the paper's days" in n for n in days)
+
+
+def test_few_zones_are_warned(sweep_dir, tmp_path, caplog):
+    # t_M = 150 s covers the whole 5 x 5 grid from one centre: one zone
+    rep = make_report(sweep_dir, tmp_path / "rep", ReportOptions(t_max=150.0),
+                      only=["Img:WhereRej", "Img:Mismatch"])
+    for r in rep.figures:
+        assert r.file is not None
+        assert any(n.startswith("WARNING: only 1 zone") for n in r.notes), r.notes
+    assert "a zone map says little" in caplog.text
+    assert "WARNING: only 1 zone" in (tmp_path / "rep" / "index.md").read_text()
