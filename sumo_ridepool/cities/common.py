@@ -143,7 +143,14 @@ def count_warnings(log_file: Path) -> int:
 def haversine_m(
     lon1: np.ndarray, lat1: np.ndarray, lon2: np.ndarray, lat2: np.ndarray
 ) -> np.ndarray:
-    """Great-circle distance (m) between WGS84 points (degrees), vectorised."""
-    la1, lo1, la2, lo2 = (np.radians(np.asarray(a, dtype=float)) for a in (lat1, lon1, lat2, lon2))
-    a = np.sin((la2 - la1) / 2) ** 2 + np.cos(la1) * np.cos(la2) * np.sin((lo2 - lo1) / 2) ** 2
-    return 2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0)))
+    """Great-circle distance (m) between WGS84 points (degrees), vectorised.
+
+    :meth:`pyproj.Geod.inv` on the sphere of radius :data:`EARTH_RADIUS_M` (the haversine
+    distance; the sphere is kept so that built networks keep their edge lengths; the WGS84
+    ellipsoid would differ by up to 0.5 %).
+    """
+    from pyproj import Geod
+
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (lon1, lat1, lon2, lat2)))
+    _, _, dist = Geod(a=EARTH_RADIUS_M, f=0.0).inv(*(a.ravel() for a in arrays))
+    return np.asarray(dist, dtype=float).reshape(arrays[0].shape)

@@ -1,45 +1,50 @@
-"""Service-area polygons: KML (parsed here) or GeoJSON, point-in-polygon with matplotlib.
+"""Service-area polygons: KML or GeoJSON read into shapely geometries, point-in-polygon with
+shapely's vectorised ``contains_xy``.
 
-A polygon is an outer ring plus optional holes, all as ``(k, 2)`` arrays of ``(lon, lat)``.
-A point is inside a multi-polygon if it is inside some outer ring and in none of that
-polygon's holes.
+A service area is a list of :class:`shapely.Polygon` in ``(lon, lat)`` degrees (an outer ring
+plus optional holes each). A point is inside the area if it is inside one of the polygons (not
+in its holes, not on its boundary). GeoJSON geometries go through :func:`shapely.geometry.shape`;
+KML has no reader in shapely, so the ``<coordinates>`` of its ``<Polygon>`` elements are read with
+ElementTree.
 """
 
 from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from matplotlib.path import Path as MplPath
+import shapely
+from shapely.geometry import MultiPolygon, Polygon, shape
 
 
-@dataclass(frozen=True)
-class Polygon:
-    """One polygon: ``outer`` ring and ``holes`` (lon, lat degrees)."""
-
-    outer: np.ndarray
-    holes: tuple[np.ndarray, ...] = field(default_factory=tuple)
+def _need_file(path: Path) -> None:
+    if not path.is_file():
+        msg = f"polygon file not found: {path}"
+        raise FileNotFoundError(msg)
 
 
-def _parse_coords(text: str, where: str) -> np.ndarray:
+def _ring(text: str, where: str) -> list[tuple[float, float]]:
     pts = []
     for tok in text.split():
         parts = tok.split(",")
-        if len(parts) < 2:
-            msg = f"{where}: bad KML coordinate {tok!r} (expected lon,lat[,alt])"
-            raise ValueError(msg)
         try:
             pts.append((float(parts[0]), float(parts[1])))
-        except ValueError:
-            msg = f"{where}: bad KML coordinate {tok!r} (not numbers)"
+        except (ValueError, IndexError):
+            msg = f"{where}: bad KML coordinate {tok!r} (expected lon,lat[,alt])"
             raise ValueError(msg) from None
     if len(pts) < 3:
         msg = f"{where}: a polygon ring needs at least 3 points, found {len(pts)}"
         raise ValueError(msg)
-    return np.array(pts, dtype=float)
+    return pts
+
+
+def _checked(poly: Polygon, where: str) -> Polygon:
+    if not poly.is_valid:
+        msg = f"{where}: invalid polygon ({shapely.is_valid_reason(poly)})"
+        raise ValueError(msg)
+    return poly
 
 
 def read_kml(path: str | Path) -> list[Polygon]:
@@ -50,12 +55,10 @@ def read_kml(path: str | Path) -> list[Polygon]:
     FileNotFoundError
         If the file is missing.
     ValueError
-        If it is not XML or has no polygon.
+        If it is not XML, has no polygon, or a ring is malformed or invalid.
     """
     path = Path(path)
-    if not path.is_file():
-        msg = f"polygon file not found: {path}"
-        raise FileNotFoundError(msg)
+    _need_file(path)
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
@@ -67,24 +70,21 @@ def read_kml(path: str | Path) -> list[Polygon]:
 
     polys = []
     for k, poly in enumerate(el for el in root.iter() if local(el.tag) == "Polygon"):
-        outer, holes = None, []
+        rings: dict[str, list] = {"outerBoundaryIs": [], "innerBoundaryIs": []}
         for child in poly:
             name = local(child.tag)
-            if name not in ("outerBoundaryIs", "innerBoundaryIs"):
+            if name not in rings:
                 continue
-            coords = [el for el in child.iter() if local(el.tag) == "coordinates"]
-            if not coords or not (coords[0].text or "").strip():
+            coords = next((el for el in child.iter() if local(el.tag) == "coordinates"), None)
+            if coords is None or not (coords.text or "").strip():
                 msg = f"{path}: polygon {k} {name} has no <coordinates>"
                 raise ValueError(msg)
-            ring = _parse_coords(coords[0].text, f"{path} polygon {k} {name}")
-            if name == "outerBoundaryIs":
-                outer = ring
-            else:
-                holes.append(ring)
-        if outer is None:
+            rings[name].append(_ring(coords.text, f"{path} polygon {k} {name}"))
+        if not rings["outerBoundaryIs"]:
             msg = f"{path}: polygon {k} has no outerBoundaryIs"
             raise ValueError(msg)
-        polys.append(Polygon(outer, tuple(holes)))
+        polys.append(_checked(Polygon(rings["outerBoundaryIs"][0], rings["innerBoundaryIs"]),
+                              f"{path} polygon {k}"))
     if not polys:
         msg = f"{path}: no <Polygon> found"
         raise ValueError(msg)
@@ -92,30 +92,38 @@ def read_kml(path: str | Path) -> list[Polygon]:
 
 
 def read_geojson(path: str | Path) -> list[Polygon]:
-    """Read the Polygon/MultiPolygon geometries of a GeoJSON file."""
+    """Read the Polygon/MultiPolygon geometries of a GeoJSON file (other types are ignored).
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        A missing file; not JSON, no polygon, or an invalid geometry.
+    """
     path = Path(path)
-    if not path.is_file():
-        msg = f"polygon file not found: {path}"
-        raise FileNotFoundError(msg)
-    with open(path, encoding="utf-8") as fh:
-        data = json.load(fh)
-    geoms = []
+    _need_file(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        msg = f"{path}: not a GeoJSON file ({exc})"
+        raise ValueError(msg) from exc
     if data.get("type") == "FeatureCollection":
         geoms = [f.get("geometry") or {} for f in data.get("features", [])]
     elif data.get("type") == "Feature":
         geoms = [data.get("geometry") or {}]
     else:
         geoms = [data]
-    polys = []
-    for g in geoms:
-        rings_list = []
-        if g.get("type") == "Polygon":
-            rings_list = [g["coordinates"]]
-        elif g.get("type") == "MultiPolygon":
-            rings_list = g["coordinates"]
-        for rings in rings_list:
-            arrs = [np.asarray(r, dtype=float)[:, :2] for r in rings]
-            polys.append(Polygon(arrs[0], tuple(arrs[1:])))
+    polys: list[Polygon] = []
+    for k, g in enumerate(geoms):
+        if g.get("type") not in ("Polygon", "MultiPolygon"):
+            continue
+        try:
+            geom = shape(g)
+        except (ValueError, TypeError, shapely.errors.GEOSException) as exc:
+            msg = f"{path}: geometry {k} is not a valid {g.get('type')} ({exc})"
+            raise ValueError(msg) from exc
+        parts = list(geom.geoms) if isinstance(geom, MultiPolygon) else [geom]
+        polys += [_checked(Polygon(p.exterior.coords, [h.coords for h in p.interiors]),
+                           f"{path} geometry {k}") for p in parts]
     if not polys:
         msg = f"{path}: no Polygon/MultiPolygon geometry found"
         raise ValueError(msg)
@@ -134,18 +142,10 @@ def read_polygons(path: str | Path) -> list[Polygon]:
 
 
 def contains(polys: list[Polygon], lon: np.ndarray, lat: np.ndarray) -> np.ndarray:
-    """Boolean mask: which points lie inside the multi-polygon (NaN points are outside)."""
-    pts = np.column_stack([np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)])
-    finite = np.all(np.isfinite(pts), axis=1)
-    inside = np.zeros(len(pts), dtype=bool)
-    if not finite.any():
-        return inside
-    q = pts[finite]
-    acc = np.zeros(len(q), dtype=bool)
-    for poly in polys:
-        m = MplPath(poly.outer).contains_points(q)
-        for hole in poly.holes:
-            m &= ~MplPath(hole).contains_points(q)
-        acc |= m
-    inside[finite] = acc
-    return inside
+    """Boolean mask: which points lie inside the area (NaN points are outside)."""
+    lon = np.asarray(lon, dtype=float)
+    lat = np.asarray(lat, dtype=float)
+    area = shapely.union_all(polys)
+    shapely.prepare(area)
+    inside = shapely.contains_xy(area, np.nan_to_num(lon, nan=np.inf), np.nan_to_num(lat, nan=np.inf))
+    return np.asarray(inside, dtype=bool) & np.isfinite(lon) & np.isfinite(lat)

@@ -24,7 +24,7 @@ def test_kml_with_hole(tmp_path):
     f = tmp_path / "a.kml"
     f.write_text(KML)
     polys = read_polygons(f)
-    assert len(polys) == 1 and len(polys[0].holes) == 1
+    assert len(polys) == 1 and len(polys[0].interiors) == 1
     got = contains(polys, np.array([1, 5, 11, np.nan]), np.array([1, 5, 5, 1]))
     assert got.tolist() == [True, False, False, False]
 
@@ -82,3 +82,18 @@ def test_manhattan_polygon(data):
         polys, np.array([-73.9855, -73.7781, -73.9936]), np.array([40.7580, 40.6413, 40.6960])
     )
     assert got.tolist() == [True, False, False]
+
+
+def test_invalid_polygons_are_refused(tmp_path):
+    bow = tmp_path / "bow.kml"  # a self-intersecting "bow tie" ring
+    bow.write_text(KML.replace(" 0,0,0 10,0,0 10,10,0 0,10,0 0,0,0", "0,0 10,10 10,0 0,10 0,0"))
+    with pytest.raises(ValueError, match="invalid polygon.*Self-intersection"):
+        read_polygons(bow)
+    bad = tmp_path / "bad.kml"
+    bad.write_text(KML.replace("4,4 6,4", "4;4 6,4"))
+    with pytest.raises(ValueError, match="bad KML coordinate '4;4'"):
+        read_polygons(bad)
+    broken = tmp_path / "broken.geojson"
+    broken.write_text("{not json")
+    with pytest.raises(ValueError, match="not a GeoJSON"):
+        read_polygons(broken)
