@@ -25,7 +25,7 @@ def add_zones_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=300.0,
         help="ILP time limit in seconds (300); not part of the cache key: zones are solved "
-        "once per network and t_M and reused (--no-cache solves again)",
+        "once per network and t_M and reused (--refresh solves again and replaces them)",
     )
     parser.add_argument(
         "--out",
@@ -33,6 +33,12 @@ def add_zones_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="node -> zone CSV (node_id, zone, center_node_id); default NET stem + .zones.csv "
         "next to the network",
+    )
+    parser.add_argument(
+        "--refresh",
+        action="store_true",
+        help="solve again and replace the cached zones that every run on this network and "
+        "t_M uses (e.g. with a longer --time-limit)",
     )
     parser.add_argument("--threads", type=int, default=None, help="HiGHS threads")
     parser.add_argument(
@@ -76,6 +82,7 @@ def run_zones(args: argparse.Namespace) -> int:
             threads=args.threads,
             use_cache=not args.no_cache,
             msg=args.verbose_solver,
+            refresh=args.refresh,
         )
     except ValueError as exc:
         print(f"zones: {exc}", file=sys.stderr)

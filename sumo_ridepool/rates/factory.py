@@ -50,7 +50,8 @@ PARAM_DOCS: Mapping[str, str] = MappingProxyType(
         "init_high": "particle filter: upper end of the uniform initial particles",
         "t_max": "zones: t_M (s), every node reachable from its zone centre within it",
         "time_limit": "zones: HiGHS time limit (s) of the zones ILP when the zones are "
-        "computed (not part of the zones cache key: zones are built once per network and t_M)",
+        "computed (not part of the zones cache key: zones are built once per network and t_M; "
+        "`zones NET.net.xml --refresh --time-limit S` solves them again)",
         "zones_file": "zones: node -> zone CSV of `python -m sumo_ridepool zones NET.net.xml` "
         "(columns node_id, zone[, center_node_id]), relative to the sidecar; '' = computed "
         "once per network and t_max and cached",

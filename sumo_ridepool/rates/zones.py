@@ -358,6 +358,7 @@ def compute_zones(
     threads: int | None = None,
     use_cache: bool = True,
     msg: bool = False,
+    refresh: bool = False,
 ) -> Zones:
     """Zones of the network: min-centre cover within ``t_max``, nodes to closest centre.
 
@@ -377,6 +378,9 @@ def compute_zones(
         Read/write the result in :func:`~sumo_ridepool.network.cache_dir`.
     msg
         Show the HiGHS log.
+    refresh
+        Solve again even if cached and replace the cached result (e.g. with a longer
+        ``time_limit``: the first solve for a network and ``t_max`` is otherwise kept).
 
     Returns
     -------
@@ -399,7 +403,7 @@ def compute_zones(
     t_max = float(t_max)
     time_limit = float(time_limit)
     path = _cache_file(times, t_max) if use_cache else None
-    if path is not None and path.is_file():
+    if path is not None and path.is_file() and not refresh:
         cached = _read_cache(path, times, t_max)
         if cached is not None:
             log.info("zones: %d zones (t_M = %g s) read from cache %s", cached.n_zones, t_max, path)

@@ -35,6 +35,9 @@ def test_cache_key_has_no_time_limit(grid, count_solves):
     np.testing.assert_array_equal(a.node_zone, b.node_zone)
     compute_zones(grid, t_max=60.0, time_limit=5.0)  # another t_M is another derived file
     assert len(count_solves) == 2
+    c = compute_zones(grid, t_max=40.0, time_limit=50.0, refresh=True)  # replaces the cache
+    assert len(count_solves) == 3 and not c.cached
+    assert compute_zones(grid, t_max=40.0).time_limit == 50.0 and len(count_solves) == 3
 
 
 def test_zones_csv_round_trip(grid, tmp_path):
