@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import subprocess
 import time
@@ -51,9 +52,12 @@ def default_data_root(data_root: str | Path | None = None) -> Path:
 
 
 def say(progress: bool, msg: str) -> None:
-    """Print a progress line (flushed) when ``progress`` is true."""
+    """Log a progress line (``INFO`` on ``sumo_ridepool.cities``) when ``progress`` is true.
+
+    The command line shows ``INFO`` on stderr by default (``--log-level WARNING`` hides it).
+    """
     if progress:
-        print(msg, flush=True)
+        logging.getLogger("sumo_ridepool.cities").info(msg)
 
 
 def hash_inputs(files: Iterable[str | Path], params: dict[str, Any]) -> str:

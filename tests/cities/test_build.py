@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import shutil
 import subprocess
 import sys
@@ -69,12 +70,13 @@ def test_unknown_and_empty_recipe(tmp_path):
     ensure_built({}, tmp_path)
 
 
-def test_manhattan_recipe(data, tmp_path, capsys):
+def test_manhattan_recipe(data, tmp_path, caplog):
     need_geo()
+    caplog.set_level(logging.INFO, logger="sumo_ridepool")
     cfg = _copy_scenario(tmp_path, "manhattan", data_root=str(data))
     side = _sidecar(cfg)
     ensure_built(side, cfg.parent, sumocfg=cfg)
-    out = capsys.readouterr().out
+    out = caplog.text
     assert "[build] network" in out and "[build] requests" in out
     net = tmp_path / "networks" / "generated" / "manhattan-week-h13.net.xml"
     req = tmp_path / "networks" / "generated" / "manhattan-2013-01-01.requests.parquet"
@@ -83,8 +85,9 @@ def test_manhattan_recipe(data, tmp_path, capsys):
     assert counts["rows_in"] == counts["written"] + sum(counts["dropped"].values())
     assert counts["window"] == ["2013-01-01 00:00:00", "2013-01-01 00:30:00"]
     mtime = req.stat().st_mtime_ns
+    caplog.clear()
     ensure_built(side, cfg.parent)  # finds the sumocfg by [scenario] name; cached
-    assert "up to date" in capsys.readouterr().out
+    assert "up to date" in caplog.text
     assert req.stat().st_mtime_ns == mtime
     # a run with a shorter horizon reads the same table (build.window_s): no rebuild
     side["scenario"]["horizon_s"] = 900
