@@ -62,6 +62,11 @@ def test_docs_name_commands():
 @pytest.mark.parametrize(("where", "cmd"), COMMANDS, ids=[f"{w}:{c[:60]}" for w, c in COMMANDS])
 def test_doc_command_parses(where, cmd):
     argv = _clean(cmd)
+    if "--help" in argv or "-h" in argv:
+        with pytest.raises(SystemExit) as exc:
+            parse_args(argv)
+        assert exc.value.code == 0, f"{where}: `{cmd}`"
+        return
     try:
         args = parse_args(argv)
     except SystemExit as exc:  # argparse's usage error
