@@ -291,16 +291,7 @@ def check_files(scn: Scenario) -> None:
 
 
 def schema_markdown() -> str:
-    """The settings reference (``docs/scenario.md``) generated from :data:`SCHEMA`."""
-    lines = ["# Scenario settings (sidecar `.toml`)", "",
-             "Generated from `sumo_ridepool.config.SCHEMA` "
-             "(`python -c 'from sumo_ridepool.config import schema_markdown as m; print(m())'`).",
-             "Sections `[dispatcher]`, `[anticipation]` and `[rates]` take further keys that the "
-             "chosen component validates.", ""]
-    for section, keys in SCHEMA.items():
-        lines += [f"## [{section}]", "", "| key | type | default | meaning |", "|---|---|---|---|"]
-        for key, (types, default, _check, doc) in keys.items():
-            tn = "/".join(t.__name__ for t in (types if isinstance(types, tuple) else (types,)))
-            lines.append(f"| `{key}` | {tn} | `{default!r}` | {doc} |")
-        lines.append("")
-    return "\n".join(lines)
+    """The settings reference (``docs/scenario.md``): :func:`sumo_ridepool.docs.scenario_markdown`."""
+    from .docs import scenario_markdown
+
+    return scenario_markdown()
