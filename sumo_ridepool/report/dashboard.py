@@ -152,8 +152,15 @@ def _fig(width: float = 5.0, height: float = 3.6):
 
 def _draw_fleet(ax: Any, status: pd.DataFrame, fleet: int) -> None:
     t = status.index.to_numpy(float) / 60.0
-    ax.stackplot(t, status.to_numpy(float).T, labels=STATES, colors=STATE_COLORS, alpha=0.9,
-                 step="post")
+    if len(t) > 1:
+        ax.stackplot(t, status.to_numpy(float).T, labels=STATES, colors=STATE_COLORS,
+                     alpha=0.9, step="post")
+    else:  # one sample: stacked bars
+        bottom = np.zeros(len(t))
+        for name, color in zip(STATES, STATE_COLORS):
+            v = status[name].to_numpy(float)
+            ax.bar(t, v, bottom=bottom, width=0.8, color=color, label=name)
+            bottom += v
     ax.set_xlabel("time (min); sampled every 5th epoch (positions.parquet)")
     ax.set_ylabel(f"vehicles (fleet {fleet})")
     ax.set_ylim(0, max(fleet, 1))
@@ -192,6 +199,9 @@ def _draw_per_bin(ax: Any, counts: pd.DataFrame, bin_s: float) -> None:
 
 def _draw_hist(ax: Any, values: np.ndarray, what: str, color: str, limit: float | None) -> None:
     values = values[np.isfinite(values)]
+    if not len(values):
+        ax.text(0.5, 0.5, "no served request", ha="center", va="center",
+                transform=ax.transAxes)
     ax.hist(values, bins=30, color=color, alpha=0.85)
     if len(values):
         ax.axvline(values.mean(), color="black", linewidth=1.2,
@@ -201,7 +211,8 @@ def _draw_hist(ax: Any, values: np.ndarray, what: str, color: str, limit: float 
                    label=f"limit {limit:g} s")
     ax.set_xlabel(f"{what} (s)")
     ax.set_ylabel("served requests")
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
 
 
@@ -229,8 +240,9 @@ def _draw_rate(ax: Any, net: Any, values: np.ndarray, title: str) -> None:
     ax.add_collection(LineCollection(segs, colors="#555555", linewidths=0.3, zorder=1))
     order = np.argsort(values, kind="stable")
     top = float(values.max()) or 1.0
+    size = spatial.dot_size(net) * (1.0 + 9.0 * values[order] / top)  # few bright nodes stay visible
     sc = ax.scatter(xy[order, 0], xy[order, 1], c=values[order], cmap="inferno", vmin=0,
-                    vmax=top, s=spatial.dot_size(net), linewidths=0, zorder=2)
+                    vmax=top, s=size, linewidths=0, zorder=2)
     ax.figure.colorbar(sc, ax=ax, shrink=0.7)
     ax.set_aspect("equal")
     ax.autoscale_view()
@@ -315,11 +327,11 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
 
 
 def _rate_panels(data, run_dir, net, req, delta, horizon, seed, add, missing) -> None:
-    title = "Img:GenRates: generation rates at the last epoch of the horizon"
+    title = "Img:GenRates"
     try:
         zones = data.zones(run_dir)
     except (ValueError, FileNotFoundError) as exc:
-        missing("dash_genrates", title, f"no zones ({exc})")
+        missing("dash_genrates", f"{title}: generation rates", f"no zones ({exc})")
         return
     from .figures import zone_warning
 
@@ -330,7 +342,7 @@ def _rate_panels(data, run_dir, net, req, delta, horizon, seed, add, missing) ->
     for name, values in rates.items():
         add(f"dash_rate_{name}", f"{title}: {names[name]}",
             lambda ax, v=values, n=name: _draw_rate(
-                ax, net, v, f"{names[n]}, t = {at:g} s"
+                ax, net, v, f"{names[n]}, last epoch t = {at:g} s"
                 + (f"\nWARNING: {warn}" if warn and n == "gen_pf" else "")),
             f"the run's requests fed every δ = {delta:g} s into the project's {name} model"
             + (f" on {zones.n_zones} zones; the paper's fourth rate, Gen_H, needs past days "
