@@ -255,6 +255,8 @@ def _zone_key(settings: dict[str, dict[str, Any]]) -> tuple[float, float] | None
     ):
         return None
     r = settings.get("rates", {})
+    if r.get("zones_file"):  # the runs read their zones from that file
+        return None
     return float(r.get("t_max", 150.0)), float(r.get("time_limit", 300.0))
 
 
