@@ -110,9 +110,12 @@ def run_build(args: argparse.Namespace) -> int:
     if recipe == "builtin":
         from .builtin import ensure_builtin
 
-        if args.force:  # the built-in scenario rebuilds from its stamps: drop them
+        if args.force:  # remove the generated files (a file with a stamp is one of ours)
             for f in (scn.net_file, scn.path(scn.settings["requests"]["file"])):
-                f.with_name(f.name + ".stamp.json").unlink(missing_ok=True)
+                stamp = f.with_name(f.name + ".stamp.json")
+                if stamp.is_file():
+                    f.unlink(missing_ok=True)
+                    stamp.unlink()
         ensure_builtin(scn)
     elif recipe:
         from .cities.build import ensure_built

@@ -17,3 +17,29 @@ def test_run_prints_json_summary(tiny_dir, tmp_path):
     out = subprocess.run(cmd, capture_output=True, text=True, check=True)
     summary = json.loads(out.stdout)
     assert summary["requests"] == summary["served"] + summary["rejected"] + summary["open"]
+
+
+def test_build_command_and_force(tmp_path, capsys):
+    import shutil
+    from pathlib import Path
+
+    from sumo_ridepool.cli import main
+
+    root = Path(__file__).resolve().parents[1]
+    scn = tmp_path / "scenarios"
+    scn.mkdir()
+    for ext in ("sumocfg", "toml"):
+        shutil.copy(root / "scenarios" / f"default.{ext}", scn / f"default.{ext}")
+    cfg = scn / "default.sumocfg"
+    small = ["--set", "build.grid=4", "--set", "build.n_requests=20"]
+    assert main(["build", str(cfg), *small]) == 0
+    assert "are ready" in capsys.readouterr().out
+    req = tmp_path / "networks" / "generated" / "default.requests.csv"
+    net = tmp_path / "networks" / "generated" / "default.net.xml"
+    before = (req.stat().st_mtime_ns, net.stat().st_mtime_ns)
+    assert main(["build", str(cfg), *small]) == 0  # up to date: nothing rebuilt
+    assert (req.stat().st_mtime_ns, net.stat().st_mtime_ns) == before
+    assert main(["build", str(cfg), *small, "--force"]) == 0
+    assert req.stat().st_mtime_ns > before[0] and net.stat().st_mtime_ns > before[1]
+    assert main(["build", str(tmp_path / "nope.sumocfg")]) == 2
+    assert "scenario not found" in capsys.readouterr().err
