@@ -219,8 +219,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 def configure_logging(level: str, verbose: int = 0) -> None:
     """Log ``sumo_ridepool.*`` at ``level`` (``DEBUG`` with ``-v``), other libraries at WARNING."""
     name = "DEBUG" if verbose else level
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s",
-                        force=True)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     logging.getLogger("sumo_ridepool").setLevel(getattr(logging, name))
 
 
