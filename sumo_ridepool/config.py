@@ -52,6 +52,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "taxi_file": (str, "", None, "taxi trip file under data_root"),
         "window_start": (str, "", None, "start of the request window (local time)"),
         "window_s": ((int, float), 0, _nonneg, "length of the imported request window (0 = scenario.horizon_s)"),
+        "allow_empty_window": (bool, False, None, "build an empty request table when no trip falls in the window (default: refuse with an error)"),
         "grid": (int, 12, lambda n: n >= 2, "builtin: grid size (nodes per side)"),
         "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
         "n_requests": (int, 600, _pos, "builtin/small_city: number of requests"),
@@ -387,16 +388,7 @@ def check_files(scn: Scenario) -> None:
 
 
 def schema_markdown() -> str:
-    """The settings reference (``docs/scenario.md``) generated from :data:`SCHEMA`."""
-    lines = ["# Scenario settings (sidecar `.toml`)", "",
-             "Generated from `sumo_ridepool.config.SCHEMA` "
-             "(`python -c 'from sumo_ridepool.config import schema_markdown as m; print(m())'`).",
-             "Sections `[dispatcher]`, `[anticipation]` and `[rates]` take further keys that the "
-             "chosen component validates.", ""]
-    for section, keys in SCHEMA.items():
-        lines += [f"## [{section}]", "", "| key | type | default | meaning |", "|---|---|---|---|"]
-        for key, (types, default, _check, doc) in keys.items():
-            tn = "/".join(t.__name__ for t in (types if isinstance(types, tuple) else (types,)))
-            lines.append(f"| `{key}` | {tn} | `{default!r}` | {doc} |")
-        lines.append("")
-    return "\n".join(lines)
+    """The settings reference (``docs/scenario.md``): :func:`sumo_ridepool.docs.scenario_markdown`."""
+    from .docs import scenario_markdown
+
+    return scenario_markdown()

@@ -1,6 +1,7 @@
 """Command ``zones``: ``python -m sumo_ridepool zones NET.net.xml --t-max 150 [...]``.
 
-The lead wires :func:`add_zones_arguments` / :func:`run_zones` into ``sumo_ridepool.cli``.
+The CSV it writes can be given to runs as ``rates.zones_file``; without it, runs use the
+same zones through the cache (one solve per network and ``t_M``).
 """
 
 from __future__ import annotations
@@ -20,7 +21,11 @@ def add_zones_arguments(parser: argparse.ArgumentParser) -> None:
         help="t_M (s): every node must be reachable from its zone centre within it (150)",
     )
     parser.add_argument(
-        "--time-limit", type=float, default=300.0, help="ILP time limit in seconds (300)"
+        "--time-limit",
+        type=float,
+        default=300.0,
+        help="ILP time limit in seconds (300); not part of the cache key: zones are solved "
+        "once per network and t_M and reused (--refresh solves again and replaces them)",
     )
     parser.add_argument(
         "--out",
@@ -29,8 +34,18 @@ def add_zones_arguments(parser: argparse.ArgumentParser) -> None:
         help="node -> zone CSV (node_id, zone, center_node_id); default NET stem + .zones.csv "
         "next to the network",
     )
+    parser.add_argument(
+        "--refresh",
+        action="store_true",
+        help="solve again and replace the cached zones that every run on this network and "
+        "t_M uses (e.g. with a longer --time-limit)",
+    )
     parser.add_argument("--threads", type=int, default=None, help="HiGHS threads")
-    parser.add_argument("--no-cache", action="store_true", help="ignore the zones cache")
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="solve again, neither reading nor writing the zones cache",
+    )
     parser.add_argument("--verbose-solver", action="store_true", help="show the HiGHS log")
 
 
@@ -67,6 +82,7 @@ def run_zones(args: argparse.Namespace) -> int:
             threads=args.threads,
             use_cache=not args.no_cache,
             msg=args.verbose_solver,
+            refresh=args.refresh,
         )
     except ValueError as exc:
         print(f"zones: {exc}", file=sys.stderr)

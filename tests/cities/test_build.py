@@ -1,15 +1,17 @@
-"""ensure_built / build_main and the shipped scenarios."""
+"""ensure_built / the build command and the shipped scenarios."""
 
 from __future__ import annotations
 
 import json
+import logging
 import shutil
 import subprocess
 import sys
 
 import pytest
 
-from sumo_ridepool.cities.build import build_main, ensure_built
+from sumo_ridepool.cities.build import ensure_built
+from sumo_ridepool.cli import main as cli_main
 
 from .conftest import REPO, need_geo
 
@@ -68,12 +70,13 @@ def test_unknown_and_empty_recipe(tmp_path):
     ensure_built({}, tmp_path)
 
 
-def test_manhattan_recipe(data, tmp_path, capsys):
+def test_manhattan_recipe(data, tmp_path, caplog):
     need_geo()
+    caplog.set_level(logging.INFO, logger="sumo_ridepool")
     cfg = _copy_scenario(tmp_path, "manhattan", data_root=str(data))
     side = _sidecar(cfg)
     ensure_built(side, cfg.parent, sumocfg=cfg)
-    out = capsys.readouterr().out
+    out = caplog.text
     assert "[build] network" in out and "[build] requests" in out
     net = tmp_path / "networks" / "generated" / "manhattan-week-h13.net.xml"
     req = tmp_path / "networks" / "generated" / "manhattan-2013-01-01.requests.parquet"
@@ -82,14 +85,15 @@ def test_manhattan_recipe(data, tmp_path, capsys):
     assert counts["rows_in"] == counts["written"] + sum(counts["dropped"].values())
     assert counts["window"] == ["2013-01-01 00:00:00", "2013-01-01 00:30:00"]
     mtime = req.stat().st_mtime_ns
+    caplog.clear()
     ensure_built(side, cfg.parent)  # finds the sumocfg by [scenario] name; cached
-    assert "up to date" in capsys.readouterr().out
+    assert "up to date" in caplog.text
     assert req.stat().st_mtime_ns == mtime
     # a run with a shorter horizon reads the same table (build.window_s): no rebuild
     side["scenario"]["horizon_s"] = 900
     ensure_built(side, cfg.parent, sumocfg=cfg, progress=False)
     assert req.stat().st_mtime_ns == mtime
-    assert build_main([str(cfg), "--quiet"]) == 0
+    assert cli_main(["build", str(cfg), "--quiet"]) == 0
     # a sumocfg naming another hour than [build] is an error
     side["build"]["hour"] = 8
     with pytest.raises(ValueError, match="net-file"):
@@ -98,7 +102,7 @@ def test_manhattan_recipe(data, tmp_path, capsys):
 
 def test_small_city_recipe(tmp_path):
     cfg = _copy_scenario(tmp_path, "small-city")
-    assert build_main([str(cfg), "--quiet"]) == 0
+    assert cli_main(["build", str(cfg), "--quiet"]) == 0
     gen = tmp_path / "networks" / "generated"
     req = gen / "small-city.requests.csv"
     assert (gen / "small-city.net.xml").is_file() and req.is_file()
@@ -108,7 +112,7 @@ def test_small_city_recipe(tmp_path):
     side["scenario"].update(seed=7, horizon_s=3600)
     ensure_built(side, cfg.parent, progress=False)
     assert req.stat().st_mtime_ns == mtime
-    assert build_main([str(tmp_path / "missing.sumocfg")]) == 2
+    assert cli_main(["build", str(tmp_path / "missing.sumocfg")]) == 2
 
 
 def test_download_fails_clearly_without_network(tmp_path):
