@@ -126,7 +126,8 @@ def test_unwritable_out_is_an_error_without_traceback(tiny_dir, tmp_path, capsys
     for out in (blocker / "run", Path("/proc/sumo_ridepool_run")):  # not a dir; read-only fs
         assert main(args + ["--out", str(out)]) == 2
         err = capsys.readouterr().err
-        assert err.startswith("error:") and "Traceback" not in err
+        lines = err.strip().splitlines()
+        assert lines[-1].startswith("error:") and str(out) in lines[-1] and "Traceback" not in err
 
 
 def test_two_writers_on_one_run_directory(tiny_dir, tmp_path, capsys):
