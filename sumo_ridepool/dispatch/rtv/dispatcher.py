@@ -19,7 +19,8 @@ from ...model import DispatchResult, Snapshot, Stop, StopKind
 from ..base import DispatchContext
 from .epoch import Epoch, build_epoch
 from .hooks import AssignmentHooks, NodeAdjustment
-from .ilp import Columns, greedy, objective, solve
+from ._jit import HAVE_NUMBA
+from .ilp import Columns, greedy, objective, prune_dominated, solve, take
 from .params import RTVParams
 from .rebalance import rebalance
 from .routing import Routed, Router
@@ -79,21 +80,26 @@ class RTVDispatcher:
         t_rv = time.perf_counter() - t0
         t_rv_routes = router.seconds
 
+        compiled = bool(p.use_numba and HAVE_NUMBA)
         t0 = time.perf_counter()
         levels, trip_stats = build_trips(ep, router, level1, share, int(p.max_trip_size),
-                                         p.trip_cap)
+                                         p.trip_cap, p.trip_budget, compiled=compiled)
         t_trips = time.perf_counter() - t0 - (router.seconds - t_rv_routes)
 
         t0 = time.perf_counter()
-        cols, origin = self._columns(ep, router, levels)
+        cols, origin, x_keep = self._columns(ep, router, levels)
+        n_cols = len(cols)
+        keep = prune_dominated(cols, compiled=compiled)
+        if len(keep) < n_cols:
+            cols, origin, x_keep = take(cols, keep), origin[keep], x_keep[keep]
         t_cols = time.perf_counter() - t0
         nq = ep.n_pool
         nv = ep.n_vehicles
-        x_greedy = greedy(cols, nv, nq)
-        x_keep = self._keep_current(ep, cols, origin)
+        x_greedy = greedy(cols, nv, nq, compiled=compiled)
         x0 = x_keep if objective(cols, x_keep) < objective(cols, x_greedy) else x_greedy
         sol = solve(cols, nv, nq, x0, solver=p.solver, time_limit_s=p.time_limit_s,
-                    mip_rel_gap=p.mip_rel_gap, seed=ctx.seed, presolve=p.ilp_presolve)
+                    mip_rel_gap=p.mip_rel_gap, seed=ctx.seed, presolve=p.ilp_presolve,
+                    max_nodes=int(p.ilp_max_nodes or 0))
 
         t0 = time.perf_counter()
         result = self._result(ep, router, levels, cols, origin, sol.chosen)
@@ -123,6 +129,8 @@ class RTVDispatcher:
             "n_trips": int(sum(len(lv) for lv in levels)),
             "n_route_tasks": router.n_tasks,
             "n_routes_enumerated": router.n_routes_enumerated,
+            "n_columns": n_cols,
+            "ilp_pruned_dominated": n_cols - len(cols),
             **sol.stats,
             "ilp_greedy_objective": objective(cols, x_greedy),
             "n_assigned": int(sum(1 for q in range(nq) if not ep.q_art[q]) - len(result.rejected)),
@@ -146,75 +154,86 @@ class RTVDispatcher:
 
     # ------------------------------------------------------------------ ILP columns
     def _columns(self, ep: Epoch, router: Router, levels: list[Routed]
-                 ) -> tuple[Columns, list[tuple[int, int]]]:
+                 ) -> tuple[Columns, np.ndarray, np.ndarray]:
         """Every feasible trip with a negative reduced cost, plus the current plans.
 
-        ``origin[j] = (level, task)`` or ``(-1, vehicle)`` for a current plan.
+        Returns
+        -------
+        cols, origin, x_keep
+            ``origin[j] = (level, task)`` or ``(-1, vehicle)`` for a current plan (an
+            ``(n, 2)`` array); ``x_keep`` the 0/1 vector that keeps every vehicle's current
+            trip (where it is a column).
         """
-        veh_l, ptr_l, req_l, cost_l, orig_l = [], [], [], [], []
-        cur_done: set[int] = set()  # vehicles whose current trip was also generated (and won)
+        nv = ep.n_vehicles
+        cur_len = np.fromiter((len(t) for t in ep.cur_trip), dtype=np.int64, count=nv)
+        width = int(cur_len.max(initial=0))
+        cur_pad = np.full((nv, max(width, 1)), -1, dtype=np.int64)
+        for v, t in enumerate(ep.cur_trip):
+            if t:
+                cur_pad[v, : len(t)] = t
+        veh_l, size_l, req_l, cost_l, orig_l, cur_l = [], [], [], [], [], []
+        # vehicles whose current trip was also generated (and is at least as cheap there)
+        cur_done = np.zeros(nv, dtype=bool)
         pen = ep.q_pen
         for li, lv in enumerate(levels):
             if not len(lv):
                 continue
             size = li + 1
             c = lv.tot - router.base_tot[lv.veh]
-            pens = pen[lv.req].reshape(-1, size).sum(axis=1)
+            req2 = lv.req.reshape(-1, size)
+            pens = pen[req2].sum(axis=1)
             red = c - pens
             # a generated trip equal to a vehicle's current trip competes with the current plan
-            with_cur = [v for v, t in enumerate(ep.cur_trip) if len(t) == size]
-            if with_cur:
-                for k in np.flatnonzero(np.isin(lv.veh, with_cur)).tolist():
-                    v = int(lv.veh[k])
-                    if lv.trip(k) == ep.cur_trip[v]:
-                        cur_red = router.cur_tot[v] - router.base_tot[v] - pens[k]
-                        if cur_red < red[k]:
-                            red[k] = math.inf  # the current plan (added below) is cheaper
-                        else:
-                            cur_done.add(v)
+            is_cur = cur_len[lv.veh] == size
+            if size <= width:
+                is_cur &= (req2 == cur_pad[lv.veh, :size]).all(axis=1)
+            else:
+                is_cur[:] = False
+            k = np.flatnonzero(is_cur)
+            if len(k):
+                vk = lv.veh[k]
+                cur_red = router.cur_tot[vk] - router.base_tot[vk] - pens[k]
+                worse = cur_red < red[k]
+                red[k[worse]] = math.inf  # the current plan (added below) is cheaper
+                cur_done[vk[~worse]] = True
             keep = np.flatnonzero(red < 0)
             veh_l.append(lv.veh[keep])
-            ptr_l.append(np.full(len(keep), size, dtype=np.int64))
-            req_l.append(lv.req.reshape(-1, size)[keep].ravel())
+            size_l.append(np.full(len(keep), size, dtype=np.int64))
+            req_l.append(req2[keep].ravel())
             cost_l.append(red[keep])
-            orig_l.extend((li, int(k)) for k in keep.tolist())
+            orig_l.append(np.column_stack([np.full(len(keep), li, dtype=np.int64), keep]))
+            cur_l.append(is_cur[keep])
         for v, t in enumerate(ep.cur_trip):
-            if not t or v in cur_done or not math.isfinite(router.cur_tot[v]):
+            if not t or cur_done[v] or not math.isfinite(router.cur_tot[v]):
                 continue
             red = router.cur_tot[v] - router.base_tot[v] - float(pen[list(t)].sum())
             if red < 0:
                 veh_l.append(np.array([v], dtype=np.int64))
-                ptr_l.append(np.array([len(t)], dtype=np.int64))
+                size_l.append(np.array([len(t)], dtype=np.int64))
                 req_l.append(np.array(t, dtype=np.int64))
                 cost_l.append(np.array([red]))
-                orig_l.append((-1, v))
+                orig_l.append(np.array([[-1, v]], dtype=np.int64))
+                cur_l.append(np.ones(1, dtype=bool))
         if veh_l:
             veh = np.concatenate(veh_l)
-            sizes = np.concatenate(ptr_l)
+            sizes = np.concatenate(size_l)
             req = np.concatenate(req_l)
             cost = np.concatenate(cost_l)
+            origin = np.concatenate(orig_l)
+            x_keep = np.concatenate(cur_l)
         else:
             veh = np.zeros(0, dtype=np.int64)
             sizes = np.zeros(0, dtype=np.int64)
             req = np.zeros(0, dtype=np.int64)
             cost = np.zeros(0)
+            origin = np.zeros((0, 2), dtype=np.int64)
+            x_keep = np.zeros(0, dtype=bool)
         ptr = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
-        return Columns(veh, ptr, req, cost), orig_l
-
-    @staticmethod
-    def _keep_current(ep: Epoch, cols: Columns, origin: list[tuple[int, int]]) -> np.ndarray:
-        """The 0/1 vector that keeps every vehicle's current trip (where it is a column)."""
-        x = np.zeros(len(cols), dtype=bool)
-        for j, (li, k) in enumerate(origin):
-            v = int(cols.veh[j])
-            t = tuple(cols.req[cols.ptr[j] : cols.ptr[j + 1]].tolist())
-            if li == -1 or t == ep.cur_trip[v]:
-                x[j] = True
-        return x
+        return Columns(veh, ptr, req, cost), origin, x_keep
 
     # ------------------------------------------------------------------ result
     def _result(self, ep: Epoch, router: Router, levels: list[Routed], cols: Columns,
-                origin: list[tuple[int, int]], chosen: np.ndarray) -> DispatchResult:
+                origin: np.ndarray, chosen: np.ndarray) -> DispatchResult:
         """Plans, rejections and artificial-only repositions of the chosen columns."""
         snapshot = ep.snapshot
         result = DispatchResult()
@@ -222,7 +241,7 @@ class RTVDispatcher:
         new_plan: dict[int, tuple[Stop, ...]] = {}
         n_art_assigned = 0
         for j in np.flatnonzero(chosen).tolist():
-            li, k = origin[j]
+            li, k = (int(x) for x in origin[j])
             v = int(cols.veh[j])
             trip = tuple(cols.req[cols.ptr[j] : cols.ptr[j + 1]].tolist())
             served[list(trip)] = True

@@ -13,6 +13,12 @@ loop per variable) and warm-starts it with ``setSolution``; ``"pulp-highs"`` use
 ``pulp.HiGHS`` (no warm start in pulp); ``"cbc"`` uses ``pulp.PULP_CBC_CMD`` with
 ``warmStart``. On a time-out the incumbent is used; with no incumbent (or any solver error) the
 caller's fallback (the greedy assignment) is returned. Nothing here raises.
+
+Deterministic budgets: ``max_nodes`` bounds HiGHS's branch-and-bound (single thread, fixed
+seed: the same model gives the same answer on any machine load); the wall-clock
+``time_limit_s`` is a safety net only, and every solve that hits it is counted
+(``ilp_time_limit_hits``), as is every fallback (``ilp_fallbacks``). :func:`prune_dominated`
+removes columns that can never be needed (exact).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...highs import silence_banner
+from ._jit import njit, pure
 
 log = logging.getLogger(__name__)
 
@@ -55,25 +62,119 @@ def objective(cols: Columns, x: np.ndarray) -> float:
     return float(np.dot(cols.cost, x))
 
 
-def greedy(cols: Columns, n_veh: int, n_req: int) -> np.ndarray:
-    """Greedy packing: cheapest reduced cost first (ties by column index)."""
-    x = np.zeros(len(cols), dtype=bool)
-    vfree = np.ones(n_veh, dtype=bool)
-    rfree = np.ones(n_req, dtype=bool)
-    ptr, req = cols.ptr, cols.req
-    for j in np.lexsort((np.arange(len(cols)), cols.cost)).tolist():
-        if cols.cost[j] >= 0:
+@njit
+def _greedy_pack(order, cost, veh, ptr, req, n_veh, n_req, x):
+    vfree = np.ones(n_veh, dtype=np.bool_)
+    rfree = np.ones(n_req, dtype=np.bool_)
+    for j in order:
+        if cost[j] >= 0:
             break
-        v = cols.veh[j]
+        v = veh[j]
         if not vfree[v]:
             continue
-        rs = req[ptr[j] : ptr[j + 1]]
-        if not rfree[rs].all():
+        ok = True
+        for i in range(ptr[j], ptr[j + 1]):
+            if not rfree[req[i]]:
+                ok = False
+                break
+        if not ok:
             continue
         x[j] = True
         vfree[v] = False
-        rfree[rs] = False
+        for i in range(ptr[j], ptr[j + 1]):
+            rfree[req[i]] = False
+
+
+def greedy(cols: Columns, n_veh: int, n_req: int, *, compiled: bool = True) -> np.ndarray:
+    """Greedy packing: cheapest reduced cost first (ties by column index)."""
+    x = np.zeros(len(cols), dtype=np.bool_)
+    if len(cols) == 0:
+        return x
+    fn = _greedy_pack if compiled else pure(_greedy_pack)
+    order = np.lexsort((np.arange(len(cols)), cols.cost)).astype(np.int64)
+    fn(order, np.ascontiguousarray(cols.cost, dtype=np.float64),
+       np.ascontiguousarray(cols.veh, dtype=np.int64), np.ascontiguousarray(cols.ptr, np.int64),
+       np.ascontiguousarray(cols.req, dtype=np.int64), int(n_veh), int(n_req), x)
     return x
+
+
+@njit
+def _dominated(veh, size, pad, cost, order, grp_lo, grp_hi, out):
+    """``out[j]`` = some column of the same vehicle with a proper subset of ``j``'s requests
+    costs at most ``cost[j]``. ``pad``: requests padded with -1, rows sorted by ``order``
+    within groups ``(vehicle, size)`` whose row range (in ``order``) is ``grp_lo/hi[j, s]``."""
+    n, w = pad.shape
+    sub = np.empty(w, dtype=np.int64)
+    for j in range(n):
+        m = size[j]
+        if m < 2:
+            continue
+        for mask in range(1, (1 << m) - 1):
+            k = 0
+            for i in range(m):
+                if mask & (1 << i):
+                    sub[k] = pad[j, i]
+                    k += 1
+            lo = grp_lo[j, k]
+            hi = grp_hi[j, k]
+            found = -1
+            while lo < hi:
+                mid = (lo + hi) // 2
+                r = order[mid]
+                c = 0
+                for i in range(k):
+                    if pad[r, i] < sub[i]:
+                        c = -1
+                        break
+                    if pad[r, i] > sub[i]:
+                        c = 1
+                        break
+                if c == 0:
+                    found = r
+                    break
+                if c < 0:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if found >= 0 and cost[found] <= cost[j]:
+                out[j] = True
+                break
+
+
+def prune_dominated(cols: Columns, *, compiled: bool = True) -> np.ndarray:
+    """Indices of the columns to keep: those no cheaper-or-equal sub-trip of the same vehicle
+    dominates (replacing a dominated column by its dominating one keeps any packing feasible
+    and no costlier, so the ILP optimum is unchanged)."""
+    n = len(cols)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    sizes = (cols.ptr[1:] - cols.ptr[:-1]).astype(np.int64)
+    w = int(sizes.max())
+    pad = np.full((n, w), -1, dtype=np.int64)
+    col_idx = np.repeat(np.arange(n), sizes)
+    pos = np.arange(len(cols.req)) - np.repeat(cols.ptr[:-1], sizes)
+    pad[col_idx, pos] = cols.req
+    order = np.lexsort(tuple(pad[:, i] for i in range(w - 1, -1, -1)) + (sizes, cols.veh))
+    # group (vehicle, size) ranges in `order`, looked up for every (column, subset size)
+    key = cols.veh[order] * (w + 1) + sizes[order]
+    want = cols.veh[:, None] * (w + 1) + np.arange(w + 1)[None, :]
+    grp_lo = np.searchsorted(key, want, side="left").astype(np.int64)
+    grp_hi = np.searchsorted(key, want, side="right").astype(np.int64)
+    out = np.zeros(n, dtype=np.bool_)
+    fn = _dominated if compiled else pure(_dominated)
+    fn(np.ascontiguousarray(cols.veh, dtype=np.int64), sizes, pad,
+       np.ascontiguousarray(cols.cost, dtype=np.float64), order.astype(np.int64), grp_lo,
+       grp_hi, out)
+    return np.flatnonzero(~out)
+
+
+def take(cols: Columns, idx: np.ndarray) -> Columns:
+    """The columns ``idx`` (in that order)."""
+    from .routing import _gather
+
+    sizes = cols.ptr[idx + 1] - cols.ptr[idx]
+    return Columns(cols.veh[idx], np.concatenate(([0], np.cumsum(sizes))).astype(np.int64),
+                   _gather(cols.req, cols.ptr[idx], sizes), cols.cost[idx])
 
 
 def _matrix(cols: Columns, n_veh: int) -> tuple[np.ndarray, np.ndarray, int]:
@@ -98,10 +199,11 @@ def solve(
     x0: np.ndarray,
     *,
     solver: str = "highs",
-    time_limit_s: float = 2.0,
+    time_limit_s: float = 60.0,
     mip_rel_gap: float = 1e-4,
     seed: int = 0,
     presolve: bool = False,
+    max_nodes: int = 0,
 ) -> Solution:
     """Solve the ILP; ``x0`` (feasible) is the warm start and the fallback.
 
@@ -110,7 +212,8 @@ def solve(
     Solution
         ``stats`` has ``ilp_solver``, ``ilp_status``, ``ilp_gap``, ``ilp_objective``,
         ``ilp_fallback`` (1 if ``x0`` was returned without an incumbent), ``ilp_vars``,
-        ``ilp_rows``, ``ilp_nnz``, ``t_ilp_build_s``, ``t_ilp_solve_s``.
+        ``ilp_rows``, ``ilp_nnz``, ``t_ilp_build_s``, ``t_ilp_solve_s`` and the budget
+        counters ``ilp_time_limit_hits``, ``ilp_node_limit_hits``, ``ilp_fallbacks`` (0/1).
     """
     n = len(cols)
     obj0 = objective(cols, x0)
@@ -118,27 +221,30 @@ def solve(
         "ilp_solver": solver, "ilp_vars": n, "ilp_rows": 0, "ilp_nnz": 0,
         "ilp_status": "empty", "ilp_gap": 0.0, "ilp_objective": obj0, "ilp_fallback": 0,
         "t_ilp_build_s": 0.0, "t_ilp_solve_s": 0.0, "ilp_warm_objective": obj0,
+        "ilp_time_limit_hits": 0, "ilp_node_limit_hits": 0, "ilp_fallbacks": 0,
     }
     if n == 0:
         return Solution(x0.astype(bool), obj0, stats)
     try:
         if solver == "highs":
             x, obj = _solve_highs(cols, n_veh, x0, time_limit_s, mip_rel_gap, seed, presolve,
-                                  stats)
+                                  max_nodes, stats)
         else:
             x, obj = _solve_pulp(cols, x0, solver, time_limit_s, mip_rel_gap, stats)
     except Exception as exc:  # noqa: BLE001 - never abort the run
         log.warning("ILP solver %s failed (%s); using the greedy assignment", solver, exc)
         stats["ilp_status"] = f"error: {type(exc).__name__}"
         x, obj = None, None
+    status = str(stats["ilp_status"])
+    stats["ilp_time_limit_hits"] = int(status.lower().startswith("time limit"))
     if x is None:
-        stats["ilp_fallback"] = 1
+        stats["ilp_fallback"] = stats["ilp_fallbacks"] = 1
         stats["ilp_objective"] = obj0
         return Solution(x0.astype(bool), obj0, stats)
     # the solver's answer must be a valid packing no worse than the warm start
     if not _valid(cols, x, n_veh, n_req):
         log.warning("ILP solution is not a valid packing; using the fallback")
-        stats["ilp_fallback"] = 1
+        stats["ilp_fallback"] = stats["ilp_fallbacks"] = 1
         x, obj = x0.astype(bool), obj0
     elif obj > obj0 + 1e-9:
         x, obj = x0.astype(bool), obj0
@@ -157,7 +263,7 @@ def _valid(cols: Columns, x: np.ndarray, n_veh: int, n_req: int) -> bool:
     return np.bincount(rs, minlength=n_req).max(initial=0) <= 1
 
 
-def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, stats):
+def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, max_nodes, stats):
     import highspy
 
     t0 = time.perf_counter()
@@ -167,6 +273,8 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, stats):
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     h.setOptionValue("time_limit", float(time_limit_s))
+    if max_nodes:
+        h.setOptionValue("mip_max_nodes", int(max_nodes))
     h.setOptionValue("mip_rel_gap", float(gap))
     h.setOptionValue("random_seed", int(seed) % (2**31 - 1))
     h.setOptionValue("threads", 1)
@@ -198,7 +306,9 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, stats):
     status = h.modelStatusToString(h.getModelStatus())
     info = h.getInfo()
     stats.update(ilp_rows=nrows, ilp_nnz=len(index), ilp_status=status,
-                 ilp_gap=float(info.mip_gap), t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1)
+                 ilp_gap=float(info.mip_gap), t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1,
+                 ilp_nodes=int(info.mip_node_count),
+                 ilp_node_limit_hits=int(max_nodes > 0 and info.mip_node_count >= max_nodes))
     if info.primal_solution_status != 2:  # no feasible incumbent
         return None, None
     x = np.asarray(h.getSolution().col_value) > 0.5

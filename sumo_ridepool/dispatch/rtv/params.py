@@ -26,11 +26,22 @@ class RTVParams:
     max_trips_per_vehicle
         Optional cap (``0``/``None``: none) on a vehicle's trips: once reached, no larger
         trips are built for it and the level that crossed it keeps its cheapest trips.
+    max_candidates_per_vehicle
+        Deterministic trip budget (``0``/``None``: none), the count analogue of
+        Alonso-Mora's time-bounded trip search: at most this many candidate trips of each
+        size are routed per vehicle, those whose two parent trips are the cheapest (see
+        :mod:`.trips`). Every vehicle and size it cuts is counted (``trip_budget_hits``).
     solver
         ``"highs"`` (highspy's API directly, default), ``"pulp-highs"`` (``pulp.HiGHS``) or
         ``"cbc"`` (``pulp.PULP_CBC_CMD``).
     time_limit_s
-        Wall-clock limit of the ILP solver per epoch.
+        Wall-clock safety net of the ILP solver per epoch. It should never
+        shape a decision (the run would then depend on the machine's load): the ILP is
+        bounded by ``ilp_max_nodes`` instead, and every epoch that still hits the wall-clock
+        limit is counted (``ilp_time_limit_hits`` in the epoch stats and ``summary.json``).
+    ilp_max_nodes
+        Deterministic work limit of the ILP: branch-and-bound nodes of HiGHS (``0``: none);
+        the incumbent at the limit is used (it is never worse than the warm start).
     mip_rel_gap
         Relative MIP gap at which the solver stops.
     ilp_presolve
@@ -48,8 +59,10 @@ class RTVParams:
     max_trip_size: int = 3
     exhaustive_max_stops: int = 10
     max_trips_per_vehicle: int | None = 1000
+    max_candidates_per_vehicle: int | None = 0
     solver: str = "highs"
-    time_limit_s: float = 2.0
+    time_limit_s: float = 60.0
+    ilp_max_nodes: int | None = 500
     mip_rel_gap: float = 1e-4
     ilp_presolve: bool = False
     rebalance: bool = True
@@ -100,6 +113,11 @@ class RTVParams:
         if self.max_trips_per_vehicle is not None and int(self.max_trips_per_vehicle) < 0:
             msg = f"max_trips_per_vehicle must be >= 0, got {self.max_trips_per_vehicle}"
             raise ValueError(msg)
+        for key in ("max_candidates_per_vehicle", "ilp_max_nodes"):
+            val = getattr(self, key)
+            if val is not None and (isinstance(val, bool) or int(val) != val or int(val) < 0):
+                msg = f"{key} must be an integer >= 0, got {val!r}"
+                raise ValueError(msg)
         if self.solver not in SOLVERS:
             msg = f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}"
             raise ValueError(msg)
@@ -114,6 +132,11 @@ class RTVParams:
     def k_vehicles(self) -> int:
         """RV pruning size, 0 = exact."""
         return int(self.max_vehicles_per_request or 0)
+
+    @property
+    def trip_budget(self) -> int:
+        """Candidates routed per vehicle and size, 0 = all."""
+        return int(self.max_candidates_per_vehicle or 0)
 
     @property
     def trip_cap(self) -> int:
