@@ -40,7 +40,10 @@ from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.model import Snapshot
 from sumo_ridepool.network import RoadNetwork
 
-DATA = ROOT.parent / "shared" / "data" / "manhattan-network-wallar"
+from sumo_ridepool.cities.common import default_data_root  # noqa: E402
+
+DATA_ROOT = default_data_root()  # $SUMO_RIDEPOOL_DATA, else ../shared/data
+DATA = DATA_ROOT / "manhattan-network-wallar"
 STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",
           "t_ilp_solve_s", "t_result_s", "t_rebalance_s", "t_dispatch_s")
 
@@ -96,7 +99,7 @@ class TaxiDemand(Demand):
         from scipy.spatial import cKDTree
 
         super().__init__(net, seed)
-        f = ROOT.parent / "shared" / "data" / "nyc-taxi-2013-01-samples" / \
+        f = DATA_ROOT / "nyc-taxi-2013-01-samples" / \
             "debs2015_sorted_data_2013-01-01_first10004.csv"
         raw = np.genfromtxt(f, delimiter=",", usecols=(6, 7, 8, 9))
         raw = raw[np.all(np.isfinite(raw), axis=1) & np.all(raw != 0, axis=1)]

@@ -2,7 +2,8 @@
 
 ``python -m sumo_ridepool`` with no argument writes this scenario once into the cache
 (``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``), builds its network with SUMO's
-netgenerate and its requests with a seeded generator, then runs it. ``scenarios/default``
+netgenerate and its requests with a seeded generator, then runs it with the RTV dispatcher
+(the paper's procedure). ``scenarios/default``
 in the repository is the same scenario with ``build.recipe = "builtin"``.
 """
 
@@ -19,7 +20,7 @@ from .config import Scenario, load_scenario
 from .network import cache_dir, load_network
 from .requests import write_request_table
 
-BUILTIN_VERSION = 2
+BUILTIN_VERSION = 3  # 3: the RTV dispatcher (was greedy)
 
 SUMOCFG = """<?xml version="1.0" encoding="UTF-8"?>
 <configuration>
@@ -65,11 +66,13 @@ omega_d_s = 600
 pickup_slack_s = 8
 
 [dispatcher]
+# the paper's procedure (Alonso-Mora RTV + ILP); its deterministic trip budget
+# (max_candidates_per_vehicle, default 200) keeps this dense city's trip enumeration bounded
 name = "{dispatcher}"
 """
 
 
-def write_builtin(folder: Path, dispatcher: str = "greedy") -> Path:
+def write_builtin(folder: Path, dispatcher: str = "rtv") -> Path:
     """Write the default scenario's ``.sumocfg`` and ``.toml`` into ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     cfg = folder / "default.sumocfg"

@@ -34,6 +34,10 @@ FUTURE, WAITING, ASSIGNED, ONBOARD, SERVED, REJECTED, OPEN = range(7)
 STATUS = {FUTURE: "open", WAITING: "open", ASSIGNED: "open", ONBOARD: "open",
           SERVED: "served", REJECTED: "rejected", OPEN: "open"}
 TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
+#: dispatcher stats summed over the epochs into summary.json: how often a deterministic budget
+#: cut the search and how often the wall-clock safety net or a fallback was used (0 = never)
+BUDGET_STATS = ("ilp_time_limit_hits", "ilp_node_limit_hits", "ilp_fallbacks",
+                "trip_budget_hits", "trip_candidates_dropped", "trip_cap_hits")
 
 
 class DispatchError(RuntimeError):
@@ -201,6 +205,7 @@ class Simulation:
         self.positions_rows: list[pd.DataFrame] = []
         self.dispatch_s = 0.0
         self.cum_rejected = 0
+        self.budget_counts = dict.fromkeys(BUDGET_STATS, 0)
 
     def _request(self, i: int) -> Request:
         r = self.requests.get(i)
@@ -395,6 +400,8 @@ class Simulation:
                     self.anticipation.end_epoch(snap, res)
                 dt = time.perf_counter() - t0
                 self.dispatch_s += dt
+                for key in BUDGET_STATS:
+                    self.budget_counts[key] += int(res.stats.get(key, 0) or 0)
                 n_rej = self._apply(snap, res)
                 self._epoch_row(k, t, snap, res, dt, n_rej)
                 bar.update(1)
@@ -509,6 +516,7 @@ class Simulation:
             "vehicles_reinserted": getattr(self.mover, "reinserted", 0),
             "collisions": getattr(self.mover, "collisions", 0),
             "router_fallbacks": getattr(self.mover, "router_fallbacks", 0),
+            **self.budget_counts,
             "simulated_until_s": getattr(self, "t_stop", self.t_end),
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),

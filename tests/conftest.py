@@ -35,7 +35,7 @@ TINY = [
 def tiny_dir(tmp_path_factory) -> Path:
     """A folder holding the tiny scenario (5 x 5 grid, 4 vehicles, 60 requests)."""
     folder = tmp_path_factory.mktemp("tiny")
-    write_builtin(folder)
+    write_builtin(folder, dispatcher="greedy")
     return folder
 
 

@@ -59,7 +59,7 @@ class RTVParams:
     max_trip_size: int = 3
     exhaustive_max_stops: int = 10
     max_trips_per_vehicle: int | None = 1000
-    max_candidates_per_vehicle: int | None = 0
+    max_candidates_per_vehicle: int | None = 200
     solver: str = "highs"
     time_limit_s: float = 60.0
     ilp_max_nodes: int | None = 500

@@ -27,6 +27,7 @@ from sumo_ridepool.dispatch.rtv.trips import build_trips
 from sumo_ridepool.model import StopKind
 
 EXACT = {"max_vehicles_per_request": 0, "max_trips_per_vehicle": 0, "exhaustive_max_stops": 12,
+         "max_candidates_per_vehicle": 0, "ilp_max_nodes": 0,
          "mip_rel_gap": 0.0,
          "rebalance": False}
 
