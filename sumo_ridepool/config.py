@@ -90,6 +90,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     "rates": {},
     "sumo": {
         "gui": (bool, False, None, "run in sumo-gui through traci"),
+        "mesosim": (bool, False, None, "SUMO's mesoscopic model (--mesosim): queues per edge segment, faster than the microscopic default"),
         "extra_args": (list, [], None, "extra SUMO command-line options"),
         "draw_requests": (bool, False, None, "draw waiting requests as POIs"),
     },

@@ -37,7 +37,8 @@ TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
 #: dispatcher stats summed over the epochs into summary.json: how often a deterministic budget
 #: cut the search and how often the wall-clock safety net or a fallback was used (0 = never)
 BUDGET_STATS = ("ilp_time_limit_hits", "ilp_node_limit_hits", "ilp_fallbacks",
-                "trip_budget_hits", "trip_candidates_dropped", "trip_cap_hits")
+                "ilp_column_budget_hits", "trip_budget_hits", "trip_candidates_dropped",
+                "trip_cap_hits")
 
 
 class DispatchError(RuntimeError):
@@ -174,7 +175,8 @@ class Simulation:
             from .movers.sumo_mover import SumoMover
 
             self.mover = SumoMover(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
-                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"])
+                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"],
+                                   mesosim=s["sumo"]["mesosim"])
         self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0

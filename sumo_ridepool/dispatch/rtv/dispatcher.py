@@ -20,7 +20,7 @@ from ..base import DispatchContext
 from .epoch import Epoch, build_epoch
 from .hooks import AssignmentHooks, NodeAdjustment
 from ._jit import HAVE_NUMBA
-from .ilp import Columns, greedy, objective, prune_dominated, solve, take
+from .ilp import Columns, column_budget, greedy, objective, prune_dominated, solve, take
 from .params import RTVParams
 from .rebalance import rebalance
 from .routing import Routed, Router
@@ -97,9 +97,19 @@ class RTVDispatcher:
         nv = ep.n_vehicles
         x_greedy = greedy(cols, nv, nq, compiled=compiled)
         x0 = x_keep if objective(cols, x_keep) < objective(cols, x_greedy) else x_greedy
-        sol = solve(cols, nv, nq, x0, solver=p.solver, time_limit_s=p.time_limit_s,
+        # deterministic column budget: each vehicle's cheapest columns (and the warm start's)
+        in_ilp = column_budget(cols, x0, int(p.ilp_max_columns_per_vehicle or 0))
+        sub = take(cols, in_ilp) if len(in_ilp) < len(cols) else cols
+        sol = solve(sub, nv, nq, x0[in_ilp], solver=p.solver, time_limit_s=p.time_limit_s,
                     mip_rel_gap=p.mip_rel_gap, seed=ctx.seed, presolve=p.ilp_presolve,
                     max_nodes=int(p.ilp_max_nodes or 0))
+        if sub is not cols:
+            chosen = np.zeros(len(cols), dtype=bool)
+            chosen[in_ilp[sol.chosen]] = True
+            sol.chosen = chosen
+        sol.stats["ilp_columns_cut"] = len(cols) - len(in_ilp)
+        sol.stats["ilp_column_budget_hits"] = int(len(np.unique(
+            cols.veh[np.setdiff1d(np.arange(len(cols)), in_ilp)])))
 
         t0 = time.perf_counter()
         result = self._result(ep, router, levels, cols, origin, sol.chosen)

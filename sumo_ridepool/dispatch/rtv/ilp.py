@@ -168,6 +168,22 @@ def prune_dominated(cols: Columns, *, compiled: bool = True) -> np.ndarray:
     return np.flatnonzero(~out)
 
 
+def column_budget(cols: Columns, x0: np.ndarray, k: int) -> np.ndarray:
+    """Indices (sorted) of each vehicle's ``k`` columns of lowest reduced cost (ties: index),
+    plus the columns chosen by ``x0`` (so the warm start stays feasible). ``k = 0``: all."""
+    n = len(cols)
+    if k <= 0 or n == 0:
+        return np.arange(n)
+    order = np.lexsort((np.arange(n), cols.cost, cols.veh))
+    g = cols.veh[order]
+    starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+    rank = np.arange(n) - np.repeat(starts, np.diff(np.r_[starts, n]))
+    keep = np.zeros(n, dtype=bool)
+    keep[order[rank < k]] = True
+    keep |= np.asarray(x0, dtype=bool)
+    return np.flatnonzero(keep)
+
+
 def take(cols: Columns, idx: np.ndarray) -> Columns:
     """The columns ``idx`` (in that order)."""
     from .routing import _gather

@@ -39,6 +39,11 @@ class RTVParams:
         shape a decision (the run would then depend on the machine's load): the ILP is
         bounded by ``ilp_max_nodes`` instead, and every epoch that still hits the wall-clock
         limit is counted (``ilp_time_limit_hits`` in the epoch stats and ``summary.json``).
+    ilp_max_columns_per_vehicle
+        Deterministic column budget (``0``/``None``: none): only each vehicle's this many
+        columns of lowest reduced cost (plus the warm start's) enter the ILP; the greedy warm
+        start still sees every column. Cuts are counted (``ilp_column_budget_hits``
+        vehicles, ``ilp_columns_cut`` columns).
     ilp_max_nodes
         Deterministic work limit of the ILP: branch-and-bound nodes of HiGHS (``0``: none);
         the incumbent at the limit is used (it is never worse than the warm start).
@@ -62,6 +67,7 @@ class RTVParams:
     max_candidates_per_vehicle: int | None = 200
     solver: str = "highs"
     time_limit_s: float = 60.0
+    ilp_max_columns_per_vehicle: int | None = 0
     ilp_max_nodes: int | None = 500
     mip_rel_gap: float = 1e-4
     ilp_presolve: bool = False
@@ -113,7 +119,7 @@ class RTVParams:
         if self.max_trips_per_vehicle is not None and int(self.max_trips_per_vehicle) < 0:
             msg = f"max_trips_per_vehicle must be >= 0, got {self.max_trips_per_vehicle}"
             raise ValueError(msg)
-        for key in ("max_candidates_per_vehicle", "ilp_max_nodes"):
+        for key in ("max_candidates_per_vehicle", "ilp_max_nodes", "ilp_max_columns_per_vehicle"):
             val = getattr(self, key)
             if val is not None and (isinstance(val, bool) or int(val) != val or int(val) < 0):
                 msg = f"{key} must be an integer >= 0, got {val!r}"

@@ -164,3 +164,30 @@ def test_node_limit_is_counted():
     assert sol.stats["ilp_time_limit_hits"] == 0
     assert sol.stats["ilp_node_limit_hits"] in (0, 1)
     assert sol.stats["ilp_nodes"] <= 1 or sol.stats["ilp_node_limit_hits"] == 1
+
+
+def test_column_budget_keeps_cheapest_per_vehicle_and_the_warm_start():
+    from sumo_ridepool.dispatch.rtv.ilp import column_budget
+
+    cols = _random_columns(2)
+    x0 = greedy(cols, 6, 8)
+    keep = column_budget(cols, x0, 3)
+    assert set(np.flatnonzero(x0)) <= set(keep.tolist())
+    for v in range(6):
+        mine = np.flatnonzero(cols.veh == v)
+        cheapest = mine[np.lexsort((mine, cols.cost[mine]))][:3]
+        kept = set(keep.tolist()) & set(mine.tolist())
+        assert set(cheapest.tolist()) <= kept
+        assert kept - set(cheapest.tolist()) <= set(np.flatnonzero(x0).tolist())
+    assert column_budget(cols, x0, 0).tolist() == list(range(len(cols)))
+
+
+def test_column_budget_in_dispatch_is_counted():
+    net, snap = _dense()
+    res = RTVDispatcher(context(net, ilp_max_columns_per_vehicle=2)).dispatch(snap)
+    full = RTVDispatcher(context(net)).dispatch(snap)
+    assert res.stats["ilp_columns_cut"] > 0 and res.stats["ilp_column_budget_hits"] > 0
+    assert full.stats["ilp_columns_cut"] == 0
+    assert res.stats["ilp_vars"] == full.stats["ilp_vars"] - res.stats["ilp_columns_cut"]
+    # never worse than the greedy warm start over every column
+    assert res.stats["ilp_objective"] <= res.stats["ilp_greedy_objective"] + 1e-9
