@@ -174,9 +174,11 @@ class Simulation:
         else:
             from .movers.sumo_mover import SumoMover
 
-            self.mover = SumoMover(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
-                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"],
-                                   mesosim=s["sumo"]["mesosim"])
+            cls = SumoMover
+            if s["sumo"]["mesosim"]:
+                from .movers.meso import MesoSumoMover as cls
+            self.mover = cls(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
+                             gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"])
         self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0

@@ -1,0 +1,220 @@
+"""SUMO's mesoscopic model (``--mesosim``) as a mover: the SUMO adapter with legs as trips.
+
+Measured with SUMO 1.28 (libsumo): in meso, ``vehicle.replaceStop`` and ``vehicle.remove`` of
+a stopped vehicle crash the process (segmentation fault), ``vehicle.resume`` and
+``isStopped`` are not implemented and stops never appear in
+``simulation.getStopStartingVehiclesIDList``. So this mover gives SUMO no stop at all:
+
+* every leg (the path to the next stop group, or to the repositioning target) is a route
+  that *ends* on the stop's edge; the vehicle's arrival at the end of its route
+  (``simulation.getArrivedIDList``) is the stop (one :class:`StopEvent` at the arrival time);
+* if the plan goes on, the vehicle is inserted again at the end of that edge (``depart`` =
+  arrival + ``dwell_s``) with the route of the next leg; otherwise it stays out of the
+  network, idle where it arrived, until its next plan inserts it there;
+* a new plan for a driving vehicle is ``vehicle.setRoute`` from its current edge (it has no
+  stop to remove).
+
+Re-inserting a vehicle takes SUMO one step, so every intermediate stop lasts at least 1 s
+longer than in the micro model. The odometer adds up the driven routes (a vehicle that
+arrives is gone from SUMO with its own odometer).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from typing import Sequence
+
+import numpy as np
+
+from .base import COLORS, StopEvent, VehicleColor
+from .sumo_mover import VTYPE, SumoMover
+
+log = logging.getLogger(__name__)
+
+
+class MesoSumoMover(SumoMover):
+    """:class:`SumoMover` on SUMO's mesoscopic model (same parameters)."""
+
+    def command(self) -> list[str]:
+        """The SUMO command line used (the micro one plus ``--mesosim true``)."""
+        return super().command() + ["--mesosim", "true"]
+
+    def start(self, start_edges: Sequence[int]) -> None:
+        """Start SUMO; every vehicle starts idle, out of the network, at its start edge."""
+        tc = self.tc
+        try:
+            tc.start(self.command())
+        except Exception as exc:  # libsumo raises its own exception types
+            from .sumo_mover import SumoError
+
+            msg = f"SUMO failed to start with {self.sumocfg} ({exc}); see {self.out_dir / 'sumo.log'}"
+            raise SumoError(msg) from exc
+        t0 = time.perf_counter()
+        self._call("vehicletype", "copy", "DEFAULT_VEHTYPE", VTYPE)
+        self._call("vehicletype", "setSpeedDeviation", VTYPE, 0.0)
+        self._call("vehicletype", "setImperfection", VTYPE, 0.0)
+        n = len(start_edges)
+        self._ids = [f"rp{i}" for i in range(n)]
+        self._index = {v: i for i, v in enumerate(self._ids)}
+        self._pending = [0] * n
+        self._repos = [False] * n
+        self._legs = [[] for _ in range(n)]
+        self._target = [(int(e), True) for e in start_edges]
+        self._last_road = [int(e) for e in start_edges]
+        self._out = [True] * n
+        self._color = [COLORS[VehicleColor.IDLE]] * n
+        self._dist = np.zeros(n)
+        self._odo0 = np.zeros(n)  # instance odometer when its current route was given
+        self._rest = np.zeros(n)  # length from there to the end of that route
+        self._n_insert = 0
+        self.sumo_seconds += time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ state
+    def _where(self, i: int) -> tuple[int, float, bool]:
+        if self._out[i]:
+            return self._last_road[i], 0.0, True
+        tc, vid, net = self.tc, self._ids[i], self.net
+        road = tc.vehicle.getRoadID(vid)
+        if not road or road.startswith(":") or not net.has_edge(road):
+            route = tc.vehicle.getRoute(vid)
+            k = tc.vehicle.getRouteIndex(vid)
+            if k < 0 or not route:  # inserted but not departed yet: at its insertion edge
+                return self._last_road[i], 0.0, True
+            e = net.edge_index(route[k])
+            return e, float(net.edge_time[e]), True
+        e = net.edge_index(road)
+        length = float(net.edge_length[e]) or 1.0
+        remaining = length - self._pos(vid, length)
+        speed = tc.vehicle.getSpeed(vid)
+        brake = speed * speed / (2.0 * max(tc.vehicle.getDecel(vid), 0.1)) + 1.0
+        return e, float(net.edge_time[e]) * remaining / length, remaining >= brake
+
+    def _pos(self, vid: str, length: float) -> float:
+        """Position on the current edge, within ``[0, length]`` (SUMO answers an invalid
+        value for a vehicle inserted but not departed yet)."""
+        pos = float(self.tc.vehicle.getLanePosition(vid))
+        return min(max(pos, 0.0), length)
+
+    def _route_length(self, edges: Sequence[int]) -> float:
+        return float(sum(self.net.edge_length[e] for e in edges))
+
+    # ------------------------------------------------------------------ stepping
+    def advance(self, until: float) -> list[StopEvent]:
+        """Step SUMO (1 s steps) up to ``until``; arrivals at route ends are the stops."""
+        tc = self.tc
+        events: list[StopEvent] = []
+        t0 = time.perf_counter()
+        while self.time < until - 1e-9:
+            tc.simulationStep()
+            self.time = tc.simulation.getTime()
+            self.teleports += tc.simulation.getStartingTeleportNumber()
+            self.collisions += tc.simulation.getCollidingVehiclesNumber()
+            for vid in tc.simulation.getArrivedIDList():
+                i = self._index.get(vid)
+                if i is not None:
+                    ev = self._arrived(i)
+                    if ev is not None:
+                        events.append(ev)
+        self.sumo_seconds += time.perf_counter() - t0
+        events.sort(key=lambda ev: (ev.time, ev.vehicle))
+        return events
+
+    def _arrived(self, i: int) -> StopEvent | None:
+        """Vehicle ``i`` reached the end of its route: its stop (or repositioning target)."""
+        target, _ = self._target[i]
+        self._out[i] = True
+        self._dist[i] += self._odo0[i] + self._rest[i]
+        self._odo0[i] = self._rest[i] = 0.0
+        self._last_road[i] = target
+        if self._pending[i] > 0:
+            kind = "stop"
+            self._pending[i] -= 1
+        elif self._repos[i]:
+            kind = "reposition"
+            self._repos[i] = False
+        else:
+            return None
+        if kind == "stop" and self._legs[i]:
+            nxt = self._legs[i].pop(0)
+            try:
+                self._insert(i, target, nxt, loop=False, last=not self._legs[i],
+                             depart=self.time + self.dwell_s)
+            except (self.tc.TraCIException, ValueError) as exc:
+                self.errors += 1
+                log.warning("t=%s: next leg of %s refused (%s)", self.time, self._ids[i], exc)
+        return StopEvent(float(self.time), i, kind, target)
+
+    # ------------------------------------------------------------------ plans
+    def _insert(self, i: int, cur: int, target: int, *, loop: bool, last: bool,
+                depart: float | None = None) -> None:
+        """Insert vehicle ``i`` at the end of edge ``cur`` with a route to ``target``."""
+        net, vid = self.net, self._ids[i]
+        edges = [cur] + self._leg(cur, target, loop)
+        self._n_insert += 1
+        rid = f"rp_leg{i}_{self._n_insert}"
+        self._call("route", "add", rid, [net.edge_ids[e] for e in edges])
+        pos = max(self._stop_pos(cur) - 0.1, 0.0)
+        when = "now" if depart is None or depart <= self.time else str(depart)
+        self._call("vehicle", "add", vid, rid, VTYPE, when, "best", str(pos), "0")
+        self._call("vehicle", "setColor", vid, self._color[i])
+        self._out[i] = False
+        self._target[i] = (target, last)
+        self._odo0[i] = 0.0
+        self._rest[i] = self._route_length(edges[1:]) + 0.1
+
+    def _reroute(self, i: int, cur: int, target: int, *, loop: bool, last: bool) -> None:
+        """New route from the current edge of a driving vehicle."""
+        tc, net, vid = self.tc, self.net, self._ids[i]
+        edges = [cur] + self._leg(cur, target, loop)
+        odo = max(float(tc.vehicle.getDistance(vid)), 0.0)
+        length = float(net.edge_length[cur])
+        here = length - self._pos(vid, length)
+        self._call("vehicle", "setRoute", vid, [net.edge_ids[e] for e in edges])
+        self._target[i] = (target, last)
+        self._odo0[i] = odo
+        self._rest[i] = here + self._route_length(edges[1:])
+
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+        """Apply a new plan: a route to the first stop group; the rest follow leg by leg."""
+        t0 = time.perf_counter()
+        i = vehicle
+        cur, _, ok = self._where(i)
+        targets = [e for e, _ in groups]
+        if not targets and reposition is not None:
+            targets = [int(reposition)]
+        try:
+            if not targets:  # an empty plan: stop at the end of the current edge
+                if not self._out[i]:
+                    self._reroute(i, cur, cur, loop=False, last=True)
+                self._legs[i] = []
+            elif self._out[i]:
+                self._insert(i, cur, targets[0], loop=False, last=len(targets) == 1)
+                self._legs[i] = targets[1:]
+            else:
+                self._reroute(i, cur, targets[0], loop=not ok and targets[0] == cur,
+                              last=len(targets) == 1)
+                self._legs[i] = targets[1:]
+        except (self.tc.TraCIException, ValueError) as exc:
+            self.errors += 1
+            log.warning("t=%s: could not apply plan to %s (%s)", self.time, self._ids[i], exc)
+            groups, reposition = (), None
+            self._legs[i] = []
+        self._pending[i] = len(groups)
+        self._repos[i] = not groups and reposition is not None
+        self.sumo_seconds += time.perf_counter() - t0
+
+    def set_color(self, vehicle: int, state: VehicleColor) -> None:
+        """Colour the vehicle by state (applied when it is next inserted if it is out)."""
+        self._color[vehicle] = COLORS[state]
+        if not self._out[vehicle]:
+            self._call("vehicle", "setColor", self._ids[vehicle], COLORS[state])
+
+    def distance_m(self) -> np.ndarray:
+        """Odometer of every vehicle (m): finished routes plus the current one so far."""
+        out = self._dist.copy()
+        known = set(self.tc.vehicle.getIDList())
+        for i, vid in enumerate(self._ids):
+            if not self._out[i] and vid in known:
+                out[i] += max(float(self.tc.vehicle.getDistance(vid)), 0.0)
+        return out
