@@ -75,12 +75,12 @@ class RTVDispatcher:
 
         t0 = time.perf_counter()
         k_keep = int(getattr(hooks, "max_vehicles_per_request", 0) or 0) if hooks else 0
-        level1, rv_stats = rv_edges(ep, router, k_keep or p.k_vehicles)
+        compiled = bool(p.use_numba and HAVE_NUMBA)
+        level1, rv_stats = rv_edges(ep, router, k_keep or p.k_vehicles, compiled=compiled)
         share = shareable(ep)
         t_rv = time.perf_counter() - t0
         t_rv_routes = router.seconds
 
-        compiled = bool(p.use_numba and HAVE_NUMBA)
         t0 = time.perf_counter()
         levels, trip_stats = build_trips(ep, router, level1, share, int(p.max_trip_size),
                                          p.trip_cap, p.trip_budget, compiled=compiled)

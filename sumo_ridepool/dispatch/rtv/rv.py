@@ -15,12 +15,59 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._jit import njit, pure
 from .epoch import Epoch
 from .routing import Routed, Router
 
 
-def prefilter(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate pairs ``(veh, q)`` (sorted by ``q`` then ``veh``)."""
+@njit
+def _prefilter(q_o, q_treq, q_lp, q_ld, q_dmin, q_dir, q_pax, v_sn, v_se, v_sok, v_t0, v_cap,
+               times, efrom, etime, fill, out_v, out_q):
+    """Count (``fill`` False) or write the pairs that pass the prefilter, ``q``-major."""
+    n = 0
+    for q in range(len(q_o)):
+        o = q_o[q]
+        fo = efrom[o]
+        for v in range(len(v_sn)):
+            if q_pax[q] > v_cap[v]:
+                continue
+            if v_se[v] == o and v_sok[v]:
+                leg = 0.0
+            else:
+                leg = np.float64(times[v_sn[v], fo]) + etime[o]
+            reach = max(v_t0[v] + leg, q_treq[q])
+            if reach <= q_lp[q] and reach + (q_dmin[q] + q_dir[q]) <= q_ld[q]:
+                if fill:
+                    out_v[n] = v
+                    out_q[n] = q
+                n += 1
+    return n
+
+
+def prefilter(ep: Epoch, *, compiled: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate pairs ``(veh, q)`` (sorted by ``q`` then ``veh``).
+
+    The vehicle must reach the origin (after its fixed prefix) by the latest pickup, be able
+    to drop off in time from there and have the seats. Compiled (one pass over the pairs, no
+    ``nq x nv`` temporaries); ``compiled=False`` runs the same source in plain Python.
+    """
+    nq = ep.n_pool
+    if nq == 0 or ep.n_vehicles == 0:
+        z = np.zeros(0, dtype=np.int64)
+        return z, z
+    fn = _prefilter if compiled else pure(_prefilter)
+    args = (ep.q_o, ep.q_treq, ep.q_lp, ep.q_ld, ep.q_dmin, ep.q_dir, ep.q_pax, ep.v_sn,
+            ep.v_se, ep.v_sok, ep.v_t0, ep.v_cap, ep.times, ep.efrom, ep.etime)
+    z = np.zeros(0, dtype=np.int64)
+    n = fn(*args, False, z, z)
+    out_v = np.empty(n, dtype=np.int64)
+    out_q = np.empty(n, dtype=np.int64)
+    fn(*args, True, out_v, out_q)
+    return out_v, out_q
+
+
+def prefilter_numpy(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
+    """The vectorised numpy form of :func:`prefilter` (reference for the tests)."""
     nq = ep.n_pool
     if nq == 0 or ep.n_vehicles == 0:
         z = np.zeros(0, dtype=np.int64)
@@ -39,7 +86,8 @@ def prefilter(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
     return v.astype(np.int64), q.astype(np.int64)
 
 
-def rv_edges(ep: Epoch, router: Router, k_keep: int) -> tuple[Routed, dict[str, float]]:
+def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
+             ) -> tuple[Routed, dict[str, float]]:
     """Feasible single-request trips, pruned to the ``k_keep`` cheapest vehicles per request.
 
     Returns
@@ -47,7 +95,7 @@ def rv_edges(ep: Epoch, router: Router, k_keep: int) -> tuple[Routed, dict[str, 
     routed, stats
         The kept size-1 trips (sorted by vehicle, then request) and counts.
     """
-    veh, q = prefilter(ep)
+    veh, q = prefilter(ep, compiled=compiled)
     n_cand = len(veh)
     routed = router.route(veh, np.arange(n_cand + 1, dtype=np.int64), q)
     feas = np.flatnonzero(np.isfinite(routed.tot))

@@ -191,3 +191,18 @@ def test_column_budget_in_dispatch_is_counted():
     assert res.stats["ilp_vars"] == full.stats["ilp_vars"] - res.stats["ilp_columns_cut"]
     # never worse than the greedy warm start over every column
     assert res.stats["ilp_objective"] <= res.stats["ilp_greedy_objective"] + 1e-9
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_prefilter_equals_numpy_form(compiled):
+    from sumo_ridepool.dispatch.rtv.epoch import build_epoch
+    from sumo_ridepool.dispatch.rtv.rv import prefilter, prefilter_numpy
+
+    net = grid(5, seed=1)
+    snap = random_snapshot(net, 12, 30, seed=4)
+    ep = build_epoch(snap, net, context(net).costs)
+    v1, q1 = prefilter(ep, compiled=compiled)
+    v2, q2 = prefilter_numpy(ep)
+    assert 0 < len(v1) < ep.n_vehicles * ep.n_pool
+    np.testing.assert_array_equal(v1, v2)
+    np.testing.assert_array_equal(q1, q2)
