@@ -148,6 +148,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--compare-pulp", action="store_true",
                     help="also time building the last epoch's ILP with pulp")
     ap.add_argument("--json", type=Path, help="write per-epoch stats here")
+    ap.add_argument("--summary-json", type=Path,
+                    help="write the aggregated figures (p50/p95, ILP size, memory, rejections)")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
@@ -207,7 +209,41 @@ def main(argv: list[str] | None = None) -> int:
         _compare_pulp(disp, snap)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1, default=float))
+    if args.summary_json:
+        args.summary_json.write_text(json.dumps(summarize(args, meas, rss), indent=1))
     return 0
+
+
+def summarize(args: argparse.Namespace, meas: list[dict], rss_mib: float) -> dict:
+    """The figures of the measured epochs (after the warm-up)."""
+    def col(k):
+        return np.array([float(r.get(k, 0) or 0) for r in meas])
+
+    tot = col("t_dispatch_s")
+    new = col("n_new").sum()
+    return {
+        "vehicles": args.vehicles, "capacity": args.capacity, "requests_per_epoch": args.requests,
+        "epochs_measured": len(meas), "warmup": args.warmup, "params": args.param,
+        "dispatch_p50_s": float(np.percentile(tot, 50)),
+        "dispatch_p95_s": float(np.percentile(tot, 95)), "dispatch_max_s": float(tot.max()),
+        "stage_mean_s": {k: float(col(k).mean()) for k in STAGES},
+        "ilp_vars_mean": float(col("ilp_vars").mean()), "ilp_vars_max": int(col("ilp_vars").max()),
+        "ilp_rows_mean": float(col("ilp_rows").mean()),
+        "columns_mean": float(col("n_columns").mean()),
+        "trips_mean": float(col("n_trips").mean()),
+        "pool_mean": float(col("n_pool").mean()),
+        "busy_vehicles_last": int(meas[-1].get("n_busy", 0)),
+        "rejected": int(col("n_rejected").sum()), "new_requests": int(new),
+        "rejection_rate": float(col("n_rejected").sum() / new) if new else float("nan"),
+        "assigned": int(col("n_assigned").sum()),
+        "ilp_time_limit_hits": int(col("ilp_time_limit_hits").sum()),
+        "ilp_node_limit_hits": int(col("ilp_node_limit_hits").sum()),
+        "ilp_fallbacks": int(col("ilp_fallbacks").sum()),
+        "ilp_column_budget_hits": int(col("ilp_column_budget_hits").sum()),
+        "trip_budget_hits": int(col("trip_budget_hits").sum()),
+        "ilp_statuses": sorted({str(r.get("ilp_status")) for r in meas}),
+        "peak_rss_mib": float(rss_mib),
+    }
 
 
 def _compare_pulp(disp: RTVDispatcher, snap: Snapshot) -> None:

@@ -1,0 +1,241 @@
+"""``python -m benchmarks``: run every benchmark and write one JSON of their figures.
+
+Each benchmark runs in its own subprocess (its wall time and peak memory are its own) and
+writes its figures as JSON; this runner collects them, with the environment they were taken
+in (Python, numba, HiGHS and SUMO versions, cores, load average before and after, git
+commit and whether the tree was clean), into ``--out`` (default
+``runs/benchmarks-<timestamp>.json``).
+
+Benchmarks (``--only`` takes a comma list of these names):
+
+``compile``     first-run numba compile time (``bench_compile.py``)
+``builtin``     the README's first command, ``python -m sumo_ridepool``, on a fresh scenario
+                cache and an empty numba cache (a fresh clone), then again with the cache
+``dispatch``    RTV dispatch scaling on the real Manhattan graph (``bench_dispatch.py``):
+                fleet x demand -> dispatch p50/p95 wall, ILP size, memory, rejection rate
+``meso``        SUMO meso vs micro on Manhattan (``bench_meso.py``)
+``end_to_end``  one Manhattan hour end to end, both movers (``bench_end_to_end.py``)
+``drt_online``  SUMO's drtOnline.py against our RTV, both in this invocation
+                (``bench_drt_online.py``), with the ratio of their wall times
+``zones``       the zones ILP on Manhattan (``zones_manhattan.py``)
+
+``--quick`` runs shorter versions (fewer epochs, smaller cases, the meso comparison on
+300 s of requests) and leaves out ``end_to_end``, ``drt_online`` and ``zones`` (each takes
+many minutes). Heavy runs on a shared machine: use ``nice`` and read the load average in the
+JSON.
+
+Usage::
+
+    python -m benchmarks --quick
+    python -m benchmarks --only dispatch,meso --out runs/bench.json
+    python -m benchmarks                      # everything (about 1.5 h on 2 cores)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks"
+
+#: (name, vehicles, capacity, requests per epoch, extra dispatcher params) of the scaling
+#: table. 1x = 162 requests/min (1,300 = 8x, the issue's target); "scale" = the settings
+#: that keep the ILP tractable at 8x (column budget, 0.2 % MIP gap), "exact" = defaults.
+SCALE = ["ilp_max_columns_per_vehicle=15", "mip_rel_gap=0.002"]
+DISPATCH_CASES = [
+    ("1000x3 real (130/min)", 1000, 3, 130, []),
+    ("2000x4 1x exact", 2000, 4, 162, []),
+    ("2000x4 1x scale", 2000, 4, 162, SCALE),
+    ("4000x6 8x scale", 4000, 6, 1300, SCALE),
+]
+
+
+def environment() -> dict:
+    """Versions, cores, load and commit of this measurement."""
+    def version(mod: str) -> str:
+        try:
+            from importlib.metadata import version as v
+
+            return v(mod)
+        except Exception:  # noqa: BLE001 - a missing package is reported as such
+            return "not installed"
+
+    def git(*args: str) -> str:
+        try:
+            return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True,
+                                  check=True).stdout.strip()
+        except (OSError, subprocess.CalledProcessError):
+            return ""
+
+    return {
+        "python": platform.python_version(), "platform": platform.platform(),
+        "numba": version("numba"), "highspy": version("highspy"),
+        "eclipse-sumo": version("eclipse-sumo"), "libsumo": version("libsumo"),
+        "numpy": version("numpy"), "cores": os.cpu_count(),
+        "load_average": list(os.getloadavg()), "git_commit": git("rev-parse", "HEAD"),
+        "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+        "nice": os.nice(0), "started": datetime.now().isoformat(timespec="seconds"),
+    }
+
+
+def _py(script: str, *args: str, env: dict | None = None, timeout: float | None = None
+        ) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, str(BENCH / script), *args]
+    print("$", " ".join(cmd[1:]), flush=True)
+    return subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True,
+                          env=env, timeout=timeout)
+
+
+def _time_v(cmd: list[str], env: dict) -> tuple[float, float, str]:
+    """Wall seconds, peak RSS (MiB) and stdout of ``cmd`` (RSS of the process tree's
+    largest member, from ``resource`` of the children)."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return wall, max(after, before) / 1024, p.stdout
+
+
+def bench_compile(tmp: Path, quick: bool) -> dict:
+    _py("bench_compile.py", "--json", str(tmp / "compile.json"))
+    return json.loads((tmp / "compile.json").read_text())
+
+
+def bench_builtin(tmp: Path, quick: bool) -> dict:
+    """The README's first command on a fresh clone's state: empty caches."""
+    out = {"command": "python -m sumo_ridepool"}
+    cache = tmp / "scenario-cache"
+    numba_cache = tmp / "numba-cache"
+    for label, env_extra in (("fresh_caches", {}), ("warm_caches", {})):
+        env = dict(os.environ, SUMO_RIDEPOOL_CACHE=str(cache), NUMBA_CACHE_DIR=str(numba_cache),
+                   **env_extra)
+        cmd = [sys.executable, "-m", "sumo_ridepool", "--quiet", "--out", str(tmp / label)]
+        print("$", " ".join(cmd[1:]), f"({label})", flush=True)
+        wall, rss, stdout = _time_v(cmd, env)
+        s = json.loads((tmp / label / "summary.json").read_text())
+        keys = ("requests", "served", "rejected", "rejection_rate", "mean_wait_s",
+                "mean_detour_s", "dispatcher", "dispatch_s", "sumo_s", "setup_s",
+                "trip_budget_hits", "trip_candidates_dropped", "ilp_time_limit_hits",
+                "ilp_fallbacks", "ilp_node_limit_hits")
+        out[label] = {"wall_s": wall, "run_wall_s": s.get("wall_s"),
+                      "peak_rss_mib_upper_bound": rss, **{k: s.get(k) for k in keys}}
+    return out
+
+
+def bench_dispatch(tmp: Path, quick: bool) -> dict:
+    rows = []
+    cases = DISPATCH_CASES[:3] if quick else DISPATCH_CASES
+    for name, nv, cap, nreq, params in cases:
+        epochs, warmup = (8, 4) if quick else (16, 6)
+        f = tmp / f"dispatch-{nv}x{cap}-{nreq}-{len(params)}.json"
+        args = ["--vehicles", str(nv), "--capacity", str(cap), "--requests", str(nreq),
+                "--epochs", str(epochs), "--warmup", str(warmup), "--summary-json", str(f)]
+        for kv in params:
+            args += ["--param", kv]
+        _py("bench_dispatch.py", *args)
+        row = json.loads(f.read_text())
+        row["case"] = name
+        row["command"] = "python benchmarks/bench_dispatch.py " + " ".join(args[:-2])
+        rows.append(row)
+        print(f"  {name}: p50 {row['dispatch_p50_s']:.2f} s, p95 {row['dispatch_p95_s']:.2f} s, "
+              f"ILP {row['ilp_vars_mean']:.0f} x {row['ilp_rows_mean']:.0f}, "
+              f"{row['peak_rss_mib']:.0f} MiB, rejected {row['rejection_rate']:.3f}", flush=True)
+    return {"cases": rows}
+
+
+def bench_meso(tmp: Path, quick: bool) -> dict:
+    horizon = "300" if quick else "1800"
+    args = ["--horizon", horizon, "--out", str(tmp / "meso"), "--json", str(tmp / "meso.json")]
+    _py("bench_meso.py", *args)
+    out = json.loads((tmp / "meso.json").read_text())
+    out["command"] = "python benchmarks/bench_meso.py --horizon " + horizon
+    return out
+
+
+def bench_end_to_end(tmp: Path, quick: bool) -> dict:
+    _py("bench_end_to_end.py", "--out", str(tmp / "e2e"))
+    return _collect_json(tmp / "e2e")
+
+
+def bench_drt_online(tmp: Path, quick: bool) -> dict:
+    _py("bench_drt_online.py", "--out", str(tmp / "drt"))
+    out = _collect_json(tmp / "drt")
+    out["command"] = "python benchmarks/bench_drt_online.py"
+    return out
+
+
+def bench_zones(tmp: Path, quick: bool) -> dict:
+    t0 = time.perf_counter()
+    p = _py("zones_manhattan.py")
+    return {"wall_s": time.perf_counter() - t0, "stdout_tail": p.stdout.strip().splitlines()[-5:],
+            "command": "python benchmarks/zones_manhattan.py"}
+
+
+def _collect_json(folder: Path) -> dict:
+    out = {}
+    for f in sorted(folder.glob("*.json")):
+        try:
+            out[f.name] = json.loads(f.read_text())
+        except ValueError:
+            out[f.name] = "unreadable"
+    return out
+
+
+BENCHMARKS = {"compile": bench_compile, "builtin": bench_builtin, "dispatch": bench_dispatch,
+              "meso": bench_meso, "end_to_end": bench_end_to_end,
+              "drt_online": bench_drt_online, "zones": bench_zones}
+LONG = ("end_to_end", "drt_online", "zones")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="short versions, long ones left out")
+    ap.add_argument("--only", default="", help=f"comma list of: {', '.join(BENCHMARKS)}")
+    ap.add_argument("--out", type=Path, default=None, help="the JSON of every figure")
+    args = ap.parse_args(argv)
+    names = [n.strip() for n in args.only.split(",") if n.strip()] or [
+        n for n in BENCHMARKS if not (args.quick and n in LONG)]
+    unknown = [n for n in names if n not in BENCHMARKS]
+    if unknown:
+        print(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(BENCHMARKS)}",
+              file=sys.stderr)
+        return 2
+    out_file = args.out or ROOT / "runs" / f"benchmarks-{datetime.now():%Y%m%d-%H%M%S}.json"
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    result = {"environment": environment(), "quick": args.quick,
+              "command": "python -m benchmarks " + " ".join(argv if argv is not None
+                                                            else sys.argv[1:]),
+              "benchmarks": {}}
+    with tempfile.TemporaryDirectory(prefix="sumo-ridepool-bench-") as tmp_s:
+        tmp = Path(tmp_s)
+        for name in names:
+            t0 = time.perf_counter()
+            try:
+                fig = BENCHMARKS[name](tmp, args.quick)
+                status = "ok"
+            except subprocess.CalledProcessError as exc:
+                fig = {"error": f"exit {exc.returncode}", "stderr_tail": (exc.stderr or "")[-2000:]}
+                status = "failed"
+            fig["bench_wall_s"] = time.perf_counter() - t0
+            fig["status"] = status
+            result["benchmarks"][name] = fig
+            result["environment"]["load_average_end"] = list(os.getloadavg())
+            out_file.write_text(json.dumps(result, indent=1, default=str))  # after each one
+            print(f"[{name}] {status} in {fig['bench_wall_s']:.0f} s -> {out_file}", flush=True)
+    return 0 if all(b["status"] == "ok" for b in result["benchmarks"].values()) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
