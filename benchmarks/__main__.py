@@ -53,9 +53,9 @@ BENCH = ROOT / "benchmarks"
 SCALE = ["ilp_max_columns_per_vehicle=15", "mip_rel_gap=0.002"]
 DISPATCH_CASES = [
     ("1000x3 real (130/min)", 1000, 3, 130, []),
-    ("2000x4 1x exact", 2000, 4, 162, []),
-    ("2000x4 1x scale", 2000, 4, 162, SCALE),
-    ("4000x6 8x scale", 4000, 6, 1300, SCALE),
+    ("2000x4 1x exact ILP", 2000, 4, 162, []),
+    ("2000x4 1x column budget", 2000, 4, 162, SCALE),
+    ("4000x6 8x column budget", 4000, 6, 1300, SCALE),
 ]
 
 
