@@ -29,6 +29,7 @@ Usage::
     python -m benchmarks --quick
     python -m benchmarks --only dispatch,meso --out runs/bench.json
     python -m benchmarks                      # everything (about 1.5 h on 2 cores)
+    python -m benchmarks --report runs/bench.json   # its figures as Markdown tables
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ import argparse
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -141,13 +143,13 @@ def bench_dispatch(tmp: Path, quick: bool) -> dict:
         epochs, warmup = (8, 4) if quick else (16, 6)
         f = tmp / f"dispatch-{nv}x{cap}-{nreq}-{len(params)}.json"
         args = ["--vehicles", str(nv), "--capacity", str(cap), "--requests", str(nreq),
-                "--epochs", str(epochs), "--warmup", str(warmup), "--summary-json", str(f)]
+                "--epochs", str(epochs), "--warmup", str(warmup)]
         for kv in params:
             args += ["--param", kv]
-        _py("bench_dispatch.py", *args)
+        _py("bench_dispatch.py", *args, "--summary-json", str(f))
         row = json.loads(f.read_text())
         row["case"] = name
-        row["command"] = "python benchmarks/bench_dispatch.py " + " ".join(args[:-2])
+        row["command"] = "python benchmarks/bench_dispatch.py " + " ".join(args)
         rows.append(row)
         print(f"  {name}: p50 {row['dispatch_p50_s']:.2f} s, p95 {row['dispatch_p95_s']:.2f} s, "
               f"ILP {row['ilp_vars_mean']:.0f} x {row['ilp_rows_mean']:.0f}, "
@@ -199,12 +201,75 @@ BENCHMARKS = {"compile": bench_compile, "builtin": bench_builtin, "dispatch": be
 LONG = ("end_to_end", "drt_online", "zones")
 
 
+def report(result: dict) -> str:
+    """Markdown tables of a result JSON (scaling table, meso vs micro, built-in, compile)."""
+    env = result["environment"]
+    lines = [f"Commit {env['git_commit'][:7]}{' (dirty)' if env['git_dirty'] else ''}, "
+             f"numba {env['numba']}, HiGHS {env['highspy']}, SUMO {env['eclipse-sumo']}, "
+             f"{env['cores']} cores, load average {env['load_average'][0]:.1f} at the start and "
+             f"{env.get('load_average_end', [float('nan')])[0]:.1f} at the end; "
+             f"`{result['command']}`.", ""]
+    b = result["benchmarks"]
+    if "dispatch" in b and "cases" in b["dispatch"]:
+        lines += ["| case | fleet × cap | requests/min | dispatch p50 / p95 (s) | ILP vars × rows "
+                  "(mean) | trips (mean) | peak RSS (MiB) | rejected / new | time-limit hits |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for r in b["dispatch"]["cases"]:
+            lines.append(
+                f"| {r['case']} | {r['vehicles']} × {r['capacity']} | {r['requests_per_epoch']} "
+                f"| {r['dispatch_p50_s']:.2f} / {r['dispatch_p95_s']:.2f} "
+                f"| {r['ilp_vars_mean']:.0f} × {r['ilp_rows_mean']:.0f} | {r['trips_mean']:.0f} "
+                f"| {r['peak_rss_mib']:.0f} | {r['rejection_rate']:.3f} "
+                f"| {r['ilp_time_limit_hits']} |")
+        cmds = [re.sub(r" --summary-json \S+", "", r["command"]) for r in b["dispatch"]["cases"]]
+        for r in b["dispatch"]["cases"]:  # the parameters of each case, from the bench itself
+            if r["params"] and not all(p in r["command"] for p in r["params"]):
+                cmds[b["dispatch"]["cases"].index(r)] += " " + " ".join(
+                    f"--param {p}" for p in r["params"] if p not in r["command"])
+        lines += ["", "Commands: " + "; ".join(f"`{c}`" for c in cmds), ""]
+    if "meso" in b and "micro" in b["meso"]:
+        m = b["meso"]
+        keys = ("process_wall_s", "sumo_s", "dispatch_s", "served", "rejection_rate",
+                "mean_wait_s", "mean_detour_s", "mean_delay_s", "p95_wait_s",
+                "wait_violations", "delay_violations", "vht_h", "distance_km", "teleports")
+        lines += ["| Manhattan, RTV | micro | meso |", "|---|---|---|"]
+        for k in keys:
+            a, c = m["micro"][k], m["meso"][k]
+            fmt = (lambda x: f"{x:.3f}") if k == "rejection_rate" else (
+                lambda x: f"{x:.1f}" if isinstance(x, float) else str(x))
+            lines.append(f"| {k} | {fmt(a)} | {fmt(c)} |")
+        p = m["paired"]
+        lines += ["", f"Speed-up: SUMO seconds {m['speedup_sumo_s']:.2f}×, process wall "
+                  f"{m['speedup_wall']:.2f}×. Requests served by both ({p['served_by_both']}): "
+                  f"meso − micro wait {p['wait_diff_mean_s']:+.1f} s (mean |Δ| "
+                  f"{p['wait_diff_abs_mean_s']:.1f} s), delay {p['delay_diff_mean_s']:+.1f} s "
+                  f"(mean |Δ| {p['delay_diff_abs_mean_s']:.1f} s). `{m['command']}`", ""]
+    if "builtin" in b and "fresh_caches" in b["builtin"]:
+        f, w = b["builtin"]["fresh_caches"], b["builtin"]["warm_caches"]
+        lines += [f"`python -m sumo_ridepool`: {f['wall_s']:.1f} s wall with empty caches, "
+                  f"{w['wall_s']:.1f} s cached; {f['served']} served, {f['rejected']} rejected of "
+                  f"{f['requests']}; trip budget cut {f['trip_budget_hits']} vehicle-levels "
+                  f"({f['trip_candidates_dropped']} candidates); ILP time-limit hits "
+                  f"{f['ilp_time_limit_hits']}, fallbacks {f['ilp_fallbacks']}.", ""]
+    if "compile" in b and "compile_s" in b["compile"]:
+        c = b["compile"]
+        lines += [f"numba first-run compile: {c['compile_s']:.1f} s (first dispatch "
+                  f"{c['cold_cache']['first_dispatch_s']:.1f} s with an empty cache, "
+                  f"{c['warm_cache']['first_dispatch_s']:.2f} s from the cache).", ""]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    ap.add_argument("--report", type=Path, default=None,
+                    help="print the Markdown tables of this result JSON and exit")
     ap.add_argument("--quick", action="store_true", help="short versions, long ones left out")
     ap.add_argument("--only", default="", help=f"comma list of: {', '.join(BENCHMARKS)}")
     ap.add_argument("--out", type=Path, default=None, help="the JSON of every figure")
     args = ap.parse_args(argv)
+    if args.report is not None:
+        print(report(json.loads(args.report.read_text())))
+        return 0
     names = [n.strip() for n in args.only.split(",") if n.strip()] or [
         n for n in BENCHMARKS if not (args.quick and n in LONG)]
     unknown = [n for n in names if n not in BENCHMARKS]

@@ -54,3 +54,19 @@ def test_requests_identical_under_cpu_load(tiny_dir, tmp_path):
     for key in ("served", "rejected", "mean_wait_s", "vht_h", "trip_budget_hits",
                 "trip_candidates_dropped", "ilp_node_limit_hits"):
         assert quiet[key] == loaded[key], key
+
+
+def test_summary_counts_every_time_limit_stop(tiny, tmp_path):
+    """A zero wall-clock limit stops the ILP in every epoch with a model: each stop is counted
+    in the epoch rows and summed in summary.json (the run stays valid on the warm start)."""
+    from sumo_ridepool.simulation import run_scenario
+
+    scn = tiny("dispatcher.name=rtv", "dispatcher.time_limit_s=0.0", "scenario.mover=python")
+    s = run_scenario(scn, tmp_path / "run", progress=False)
+    ep = pd.read_parquet(tmp_path / "run" / "epochs.parquet")
+    hits = ep["d_ilp_time_limit_hits"].astype(int)
+    assert hits.sum() > 0
+    assert s["ilp_time_limit_hits"] == int(hits.sum())
+    assert s["ilp_fallbacks"] == int(ep["d_ilp_fallbacks"].astype(int).sum())
+    assert (ep.loc[hits == 1, "d_ilp_status"] == "Time limit reached").all()
+    assert s["complete"] and s["served"] > 20
