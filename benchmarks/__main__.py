@@ -211,13 +211,16 @@ def report(result: dict) -> str:
              f"`{result['command']}`.", ""]
     b = result["benchmarks"]
     if "dispatch" in b and "cases" in b["dispatch"]:
-        lines += ["| case | fleet × cap | requests/min | dispatch p50 / p95 (s) | ILP vars × rows "
-                  "(mean) | trips (mean) | peak RSS (MiB) | rejected / new | time-limit hits |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+        lines += ["| case | fleet × cap | requests/min | dispatch wall p50 / p95 (s) | CPU p50 / "
+                  "p95 (s) | ILP vars × rows (mean) | trips (mean) | peak RSS (MiB) | "
+                  "rejected / new | time-limit hits |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in b["dispatch"]["cases"]:
             lines.append(
                 f"| {r['case']} | {r['vehicles']} × {r['capacity']} | {r['requests_per_epoch']} "
                 f"| {r['dispatch_p50_s']:.2f} / {r['dispatch_p95_s']:.2f} "
+                f"| {r.get('dispatch_cpu_p50_s', float('nan')):.2f} / "
+                f"{r.get('dispatch_cpu_p95_s', float('nan')):.2f} "
                 f"| {r['ilp_vars_mean']:.0f} × {r['ilp_rows_mean']:.0f} | {r['trips_mean']:.0f} "
                 f"| {r['peak_rss_mib']:.0f} | {r['rejection_rate']:.3f} "
                 f"| {r['ilp_time_limit_hits']} |")

@@ -14,6 +14,11 @@ Usage::
     python benchmarks/bench_dispatch.py                    # Manhattan, 16 epochs
     python benchmarks/bench_dispatch.py --grid 64          # 64 x 64 grid
     python benchmarks/bench_dispatch.py --param max_vehicles_per_request=0 --compare-pulp
+    python benchmarks/bench_dispatch.py --vehicles 4000 --capacity 6 --requests 1300 \
+        --param ilp_max_columns_per_vehicle=15 --param mip_rel_gap=0.002 --summary-json s.json
+
+``python -m benchmarks --only dispatch`` runs the scaling table (fleet x demand) through this
+script. Data: ``$SUMO_RIDEPOOL_DATA`` (else ``../shared/data``).
 """
 
 from __future__ import annotations
@@ -226,6 +231,8 @@ def summarize(args: argparse.Namespace, meas: list[dict], rss_mib: float) -> dic
         "epochs_measured": len(meas), "warmup": args.warmup, "params": args.param,
         "dispatch_p50_s": float(np.percentile(tot, 50)),
         "dispatch_p95_s": float(np.percentile(tot, 95)), "dispatch_max_s": float(tot.max()),
+        "dispatch_cpu_p50_s": float(np.percentile(col("t_dispatch_cpu_s"), 50)),
+        "dispatch_cpu_p95_s": float(np.percentile(col("t_dispatch_cpu_s"), 95)),
         "stage_mean_s": {k: float(col(k).mean()) for k in STAGES},
         "ilp_vars_mean": float(col("ilp_vars").mean()), "ilp_vars_max": int(col("ilp_vars").max()),
         "ilp_rows_mean": float(col("ilp_rows").mean()),

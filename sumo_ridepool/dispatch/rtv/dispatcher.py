@@ -59,6 +59,7 @@ class RTVDispatcher:
     def dispatch(self, snapshot: Snapshot) -> DispatchResult:
         """Assign, route, reject and rebalance for ``snapshot``."""
         t_start = time.perf_counter()
+        cpu_start = time.process_time()
         p = self.params
         ctx = self.ctx
         hooks = self.hooks
@@ -159,6 +160,7 @@ class RTVDispatcher:
         }
         stats.update(result.stats)
         stats["t_dispatch_s"] = time.perf_counter() - t_start
+        stats["t_dispatch_cpu_s"] = time.process_time() - cpu_start  # load-independent cost
         result.stats = stats
         return result
 
