@@ -53,9 +53,6 @@ class SumoMover:
         More SUMO options.
     log_commands
         Write ``commands.jsonl``.
-    mesosim
-        Run SUMO's mesoscopic model (``--mesosim``): vehicles move as queues on edge
-        segments; stops and re-routing use the same calls as in the microscopic model.
     """
 
     def __init__(
@@ -68,7 +65,6 @@ class SumoMover:
         gui: bool = False,
         extra_args: Sequence[str] = (),
         log_commands: bool = True,
-        mesosim: bool = False,
     ) -> None:
         self.net = net
         self.sumocfg = Path(sumocfg)
@@ -76,7 +72,6 @@ class SumoMover:
         self.dwell_s = float(dwell_s)
         self.gui = gui
         self.extra_args = list(extra_args)
-        self.mesosim = bool(mesosim)
         self.time = 0.0
         self.errors = 0
         self.router_fallbacks = 0
@@ -126,8 +121,6 @@ class SumoMover:
             # a collision must not teleport a fleet vehicle past its stops (it is reported)
             "--collision.action", "warn",
         ]
-        if self.mesosim:
-            cmd += ["--mesosim", "true"]
         if self.gui:
             cmd += ["--start", "--quit-on-end"]
         return cmd + self.extra_args
