@@ -37,6 +37,11 @@ FUTURE, WAITING, ASSIGNED, ONBOARD, SERVED, REJECTED, OPEN = range(7)
 STATUS = {FUTURE: "open", WAITING: "open", ASSIGNED: "open", ONBOARD: "open",
           SERVED: "served", REJECTED: "rejected", OPEN: "open"}
 TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
+#: dispatcher stats summed over the epochs into summary.json: how often a deterministic budget
+#: cut the search and how often the wall-clock safety net or a fallback was used (0 = never)
+BUDGET_STATS = ("ilp_time_limit_hits", "ilp_node_limit_hits", "ilp_fallbacks",
+                "ilp_column_budget_hits", "trip_budget_hits", "trip_candidates_dropped",
+                "trip_cap_hits")
 
 
 class DispatchError(RuntimeError):
@@ -216,9 +221,12 @@ class Simulation:
             from .replay import bundle_inputs
 
             self.replay_sumocfg = bundle_inputs(scn.sumocfg, self.out).relative_to(self.out)
-            self.mover = SumoMover(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
-                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"],
-                                   seed=self.sumo_seed)
+            cls = SumoMover
+            if s["sumo"]["mesosim"]:
+                from .movers.meso import MesoSumoMover as cls
+            self.mover = cls(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
+                             gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"],
+                             seed=self.sumo_seed)
         self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0
@@ -250,6 +258,7 @@ class Simulation:
         self.positions_rows: list[pd.DataFrame] = []
         self.dispatch_s = 0.0
         self.cum_rejected = 0
+        self.budget_counts = dict.fromkeys(BUDGET_STATS, 0)
 
     def _request(self, i: int) -> Request:
         r = self.requests.get(i)
@@ -478,6 +487,8 @@ class Simulation:
                     self.anticipation.end_epoch(snap, res)
                 dt = time.perf_counter() - t0
                 self.dispatch_s += dt
+                for key in BUDGET_STATS:
+                    self.budget_counts[key] += int(res.stats.get(key, 0) or 0)
                 n_rej = self._apply(snap, res)
                 self._epoch_row(k, t, snap, res, dt, n_rej)
                 bar.update(1)
@@ -631,6 +642,7 @@ class Simulation:
             "vehicles_reinserted": getattr(self.mover, "reinserted", 0),
             "collisions": getattr(self.mover, "collisions", 0),
             "router_fallbacks": getattr(self.mover, "router_fallbacks", 0),
+            **self.budget_counts,
             "simulated_until_s": float(getattr(self, "t_stop", 0.0)),
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),
