@@ -152,9 +152,18 @@ class DispatchResult:
         ``vehicle -> edge`` for idle vehicles sent somewhere without a request.
     stats
         Per-epoch numbers (counts, seconds per stage, solver status) for ``epochs.parquet``.
+    reasons
+        Optional ``request -> reason`` for rejected requests (the RTV dispatcher's are listed
+        in :mod:`sumo_ridepool.dispatch.rtv.reasons`); a rejected request without one gets
+        the simulation's generic reason.
+    reason_gap_usd
+        Optional ``request -> $`` that quantifies the reason where it has a cost (e.g. how
+        much more serving the request would have cost than what the ILP chose).
     """
 
     routes: dict[int, tuple[Stop, ...]] = field(default_factory=dict)
     rejected: list[int] = field(default_factory=list)
     reposition: dict[int, int] = field(default_factory=dict)
     stats: dict[str, float | int | str] = field(default_factory=dict)
+    reasons: dict[int, str] = field(default_factory=dict)
+    reason_gap_usd: dict[int, float] = field(default_factory=dict)

@@ -247,6 +247,7 @@ class Simulation:
         self.r_dropoff = np.full(n, np.nan)
         self.r_vehicle = np.full(n, -1, dtype=np.int64)
         self.r_reason = np.full(n, "", dtype=object)
+        self.r_reason_gap = np.full(n, np.nan)
         self.requests: dict[int, Request] = {}
         self.next_release = 0
         cap = int(self.scn.settings["fleet"]["capacity"])
@@ -404,7 +405,9 @@ class Simulation:
                     self.r_assigned[i] = t
                 continue
             if i in rejected:
-                self.r_reason[i] = "no_feasible_assignment" if st == WAITING else "rejected_on_reassignment"
+                default = "no_feasible_assignment" if st == WAITING else "rejected_on_reassignment"
+                self.r_reason[i] = res.reasons.get(i, default)
+                self.r_reason_gap[i] = res.reason_gap_usd.get(i, np.nan)
             else:
                 self.counters["dropped_by_dispatcher"] += 1
                 self.r_reason[i] = "dropped_by_dispatcher"
@@ -585,7 +588,13 @@ class Simulation:
             "direct_s": self.r_direct, "t_assigned": self.r_assigned, "t_pickup": self.r_pickup,
             "t_dropoff": self.r_dropoff, "vehicle": self.r_vehicle, "wait_s": wait,
             "in_vehicle_s": inveh, "detour_s": detour, "delay_s": wait + detour,
-            "status": status, "reason": reason})
+            "status": status, "reason": reason, "reason_gap_usd": self.r_reason_gap})
+
+    def rejected_reasons(self) -> dict[str, int]:
+        """``reason -> count`` over the rejected requests (``summary.json``)."""
+        rej = self.r_status == REJECTED
+        names, n = np.unique(self.r_reason[rej].astype(str), return_counts=True)
+        return {str(k): int(v) for k, v in zip(names, n)}
 
     def vehicle_frame(self) -> pd.DataFrame:
         """The ``vehicles.parquet`` table."""
@@ -637,6 +646,7 @@ class Simulation:
             "seed": s["scenario"]["seed"], "fleet": len(self.veh),
             "capacity": s["fleet"]["capacity"], "input_rows": len(self.table.accepted) + len(self.table.refused),
             "refused_by_reason": self.table.refused_counts(), **counters,
+            "rejected_by_reason": self.rejected_reasons(),
             "adapter_errors": getattr(self.mover, "errors", 0),
             "teleports": getattr(self.mover, "teleports", 0),
             "vehicles_reinserted": getattr(self.mover, "reinserted", 0),

@@ -63,6 +63,22 @@ def test_lifecycle_capacity_and_single_service(tiny, tmp_path, mover, dispatcher
     assert ep["rejected_cum"].iloc[-1] == s["rejected"]
 
 
+def test_every_rtv_rejection_has_its_reason(tiny, tmp_path):
+    from sumo_ridepool.dispatch.rtv.reasons import REASONS
+
+    s = run_scenario(tiny("scenario.mover=python", "dispatcher.name=rtv", "fleet.size=2"),
+                     tmp_path / "run", progress=False)
+    assert s["rejected"] > 0
+    assert sum(s["rejected_by_reason"].values()) == s["rejected"]
+    req = pd.read_parquet(tmp_path / "run" / "requests.parquet")
+    rej = req[req["status"] == "rejected"]
+    assert set(rej["reason"]) <= set(REASONS)
+    assert rej["reason"].value_counts().to_dict() == s["rejected_by_reason"]
+    gap = rej["reason"].isin(["ilp_preferred_others", "serving_costs_more_than_penalty"])
+    assert rej.loc[gap, "reason_gap_usd"].notna().all()
+    assert req.loc[req["status"] != "rejected", "reason_gap_usd"].isna().all()
+
+
 def test_same_seed_same_kpis(tiny, tmp_path):
     a = run_scenario(tiny(), tmp_path / "a", progress=False)
     b = run_scenario(tiny(), tmp_path / "b", progress=False)

@@ -231,6 +231,64 @@ def _draw_rejections(ax: Any, net: Any, requests: pd.DataFrame) -> int:
     return len(rej)
 
 
+def rejection_reasons_per_bin(requests: pd.DataFrame, bin_s: float) -> pd.DataFrame:
+    """Rejected requests per bin of request time (index, s) and reason (columns)."""
+    rej = requests[requests["status"] == "rejected"]
+    reason = rej["reason"].replace("", "unknown") if "reason" in rej else pd.Series(
+        "unknown", index=rej.index)
+    b = (rej["time_s"] // bin_s * bin_s).rename("bin")
+    return rej.groupby([b, reason.rename("reason")]).size().unstack(fill_value=0)
+
+
+def _draw_reasons(ax: Any, counts: pd.DataFrame, bin_s: float) -> None:
+    if counts.empty:
+        ax.text(0.5, 0.5, "no rejected request", ha="center", va="center",
+                transform=ax.transAxes)
+        return
+    scale = 3600.0 if bin_s >= 3600 else 60.0
+    x = counts.index.to_numpy(float) / scale
+    bottom = np.zeros(len(counts))
+    cmap = plt_cmap("tab10")
+    for i, col in enumerate(counts.columns):
+        v = counts[col].to_numpy(float)
+        ax.bar(x, v, width=bin_s / scale * 0.85, bottom=bottom, align="edge",
+               color=cmap(i % 10), label=f"{col} ({int(v.sum())})")
+        bottom += v
+    unit = "1 hour" if bin_s == 3600 else f"{bin_s / 60:g} min"
+    ax.set_xlabel(f"request time ({'h' if scale == 3600 else 'min'}), bins of {unit}")
+    ax.set_ylabel("rejected requests")
+    ax.legend(fontsize=6)
+    ax.grid(alpha=0.3, axis="y")
+
+
+def _draw_reason_map(ax: Any, net: Any, requests: pd.DataFrame) -> None:
+    spatial.draw_network(ax, net)
+    rej = requests[requests["status"] == "rejected"]
+    nodes = spatial.edge_nodes(net, rej["origin_edge"])
+    reasons = rej["reason"].replace("", "unknown").to_numpy() if "reason" in rej else (
+        np.full(len(rej), "unknown"))
+    xy = np.asarray(net.node_xy)
+    cmap = plt_cmap("tab10")
+    names = sorted(set(reasons.tolist()))
+    # the same colours as the reasons-over-time panel (columns sorted by name there too)
+    for i, name in enumerate(names):
+        m = (reasons == name) & (nodes >= 0)
+        if m.any():
+            ax.scatter(xy[nodes[m], 0], xy[nodes[m], 1], s=spatial.dot_size(net) * 1.5,
+                       color=cmap(i % 10), label=f"{name} ({int(m.sum())})", linewidths=0,
+                       alpha=0.8, zorder=3)
+    if names:
+        ax.legend(fontsize=6, loc="best")
+    ax.set_title(f"{len(rej)} rejected requests by origin and reason", fontsize=9)
+
+
+def plt_cmap(name: str) -> Any:
+    """A matplotlib colormap by name."""
+    import matplotlib
+
+    return matplotlib.colormaps[name]
+
+
 def _draw_rate(ax: Any, net: Any, values: np.ndarray, title: str) -> None:
     from matplotlib.collections import LineCollection
 
@@ -301,6 +359,10 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
     add("dash_per_hour", "Served and rejected requests per "
         + ("hour" if bin_s == 3600 else "10 min (horizon under 2 h)"),
         lambda ax: _draw_per_bin(ax, counts, bin_s), f"{len(req)} requests by request time")
+    reasons = rejection_reasons_per_bin(req, bin_s)
+    add("dash_reasons", "Why requests were rejected, over time",
+        lambda ax: _draw_reasons(ax, reasons, bin_s),
+        "reason recorded where the rejection happened (docs/outputs.md, rejection reasons)")
     served = req[req["status"] == "served"]
     c = settings.get("constraints", {})
     add("dash_wait", "Waiting time of the served requests",
@@ -320,6 +382,9 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
         add("dash_rejections", "Map of the rejections",
             lambda ax: _draw_rejections(ax, net, req),
             "dot at the origin node of the rejected requests, size and colour by count")
+        add("dash_reason_map", "Map of the rejection reasons",
+            lambda ax: _draw_reason_map(ax, net, req), "origin node of every rejected request, "
+            "coloured by its reason")
         _rate_panels(data, run_dir, net, req, delta, horizon, int(s.get("seed") or 1), add, missing)
     grid = _grid_png(draws, out / "dashboard.png", dpi, title=f"{s.get('scenario', '')}: {run_dir}")
     page = _write_html(out / "dashboard.html", s, run_dir, panels, grid)

@@ -89,7 +89,8 @@ def test_report_of_a_run_writes_the_dashboard(tiny, tmp_path, capsys):
     text = page.read_text()
     images = re.findall(r"<img src='([^']+)'", text)
     expected = {"dash_fleet.png", "dash_occupancy.png", "dash_per_hour.png", "dash_wait.png",
-                "dash_detour.png", "dash_rejections.png", "dash_rate_gen_b.png",
+                "dash_detour.png", "dash_rejections.png", "dash_reasons.png",
+                "dash_reason_map.png", "dash_rate_gen_b.png",
                 "dash_rate_gen_s.png", "dash_rate_gen_pf.png", "dash_rate_run.png"}
     assert set(images) == expected
     assert "not drawn" not in text

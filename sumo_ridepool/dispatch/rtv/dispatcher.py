@@ -22,6 +22,7 @@ from .hooks import AssignmentHooks, NodeAdjustment
 from ._jit import HAVE_NUMBA
 from .ilp import Columns, column_budget, greedy, objective, prune_dominated, solve, take
 from .params import RTVParams
+from .reasons import SolveOutcome, explain
 from .rebalance import rebalance
 from .routing import Routed, Router
 from .rv import rv_edges, shareable
@@ -77,7 +78,7 @@ class RTVDispatcher:
         t0 = time.perf_counter()
         k_keep = int(getattr(hooks, "max_vehicles_per_request", 0) or 0) if hooks else 0
         compiled = bool(p.use_numba and HAVE_NUMBA)
-        level1, rv_stats = rv_edges(ep, router, k_keep or p.k_vehicles, compiled=compiled)
+        level1, rv_stats, rv_count = rv_edges(ep, router, k_keep or p.k_vehicles, compiled=compiled)
         share = shareable(ep)
         t_rv = time.perf_counter() - t0
         t_rv_routes = router.seconds
@@ -114,6 +115,9 @@ class RTVDispatcher:
 
         t0 = time.perf_counter()
         result = self._result(ep, router, levels, cols, origin, sol.chosen)
+        result.reasons, result.reason_gap_usd = explain(
+            ep, rv_count, cols, sol.chosen, SolveOutcome.from_stats(sol.stats, in_ilp),
+            [ep.pool_index[rid] for rid in result.rejected])
         t_result = time.perf_counter() - t0
 
         t0 = time.perf_counter()

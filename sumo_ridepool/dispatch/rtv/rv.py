@@ -17,6 +17,7 @@ import numpy as np
 
 from ._jit import njit, pure
 from .epoch import Epoch
+from .reasons import RVCounts, rv_counts
 from .routing import Routed, Router
 
 
@@ -87,18 +88,20 @@ def prefilter_numpy(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
-             ) -> tuple[Routed, dict[str, float]]:
+             ) -> tuple[Routed, dict[str, float], RVCounts]:
     """Feasible single-request trips, pruned to the ``k_keep`` cheapest vehicles per request.
 
     Returns
     -------
-    routed, stats
-        The kept size-1 trips (sorted by vehicle, then request) and counts.
+    routed, stats, counts
+        The kept size-1 trips (sorted by vehicle, then request), counts, and the per-request
+        counts that explain rejections (:mod:`~sumo_ridepool.dispatch.rtv.reasons`).
     """
     veh, q = prefilter(ep, compiled=compiled)
     n_cand = len(veh)
     routed = router.route(veh, np.arange(n_cand + 1, dtype=np.int64), q)
     feas = np.flatnonzero(np.isfinite(routed.tot))
+    feas_all = feas
     n_feas = len(feas)
     if k_keep > 0 and n_feas:
         fv = routed.veh[feas]
@@ -115,7 +118,8 @@ def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
     feas = feas[np.lexsort((routed.req[feas], routed.veh[feas]))]
     kept = routed.take(feas)
     stats = {"n_rv_candidates": n_cand, "n_rv_feasible": n_feas, "n_rv_edges": len(kept)}
-    return kept, stats
+    counts = rv_counts(ep, q, routed, feas_all, np.sort(feas), router.base_tot)
+    return kept, stats, counts
 
 
 def shareable(ep: Epoch) -> np.ndarray:

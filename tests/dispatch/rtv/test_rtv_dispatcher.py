@@ -83,7 +83,7 @@ def test_subset_property_of_trips():
     for snap, _ in runs:
         ep = build_epoch(snap, net, ctx.costs)
         router = Router(ep, 12)
-        level1, _ = rv_edges(ep, router, 0)
+        level1, _, _ = rv_edges(ep, router, 0)
         levels, _ = build_trips(ep, router, level1, shareable(ep), 3)
         feas = [{(int(lv.veh[k]), lv.trip(k)) for k in range(len(lv))} for lv in levels]
         for j in range(1, len(levels)):
