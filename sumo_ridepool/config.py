@@ -44,7 +44,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "mover": (str, "sumo", lambda s: s in ("sumo", "python"), "sumo | python"),
     },
     "build": {
-        "recipe": (str, "", None, "how derived files are built: builtin | manhattan | small_city"),
+        "recipe": (str, "", None, "how derived files are built: builtin | manhattan | small_city | shenzhen | sumo_scenario"),
         "data_root": (str, "", None, "shared data folder ('' = $SUMO_RIDEPOOL_DATA or ../shared/data)"),
         "day": (str, "week", lambda s: s in ("week", "sat", "sun"), "day type of travel times"),
         "hour": (int, 13, lambda h: 0 <= h <= 23, "hour of travel times"),
@@ -55,12 +55,15 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
         "n_requests": (int, 600, _pos, "builtin/small_city: number of requests"),
         "hotspot_share": ((int, float), 0.5, lambda x: 0 <= x <= 1, "builtin: share from hot spot"),
-        "seed": (int, 1, _nonneg, "builtin/small_city: seed of the generated demand"),
+        "seed": (int, 1, _nonneg, "builtin/small_city/shenzhen/sumo_scenario: seed of the generated demand"),
+        "graphml_file": (str, "", None, "shenzhen: OSMnx GraphML under data_root ('' = shenzhen-futian-osmnx/G.graphml)"),
+        "data_folder": (str, "", None, "sumo_scenario: folder under data_root holding the SUMO scenario's files"),
     },
     "network": {
         "vclass": (str, "passenger", None, "vehicle class an edge must allow"),
         "time_factor": ((int, float), 1.0, _pos, "multiplies edge free-flow times"),
         "edge_penalty_s": ((int, float), 0.0, _nonneg, "seconds added to each edge time"),
+        "update_every_epochs": (int, 0, _nonneg, "traffic-aware times: every N epochs re-weight edges with the mover's measured times and recompute the matrix (0 = static)"),
     },
     "fleet": {
         "size": (int, 50, _pos, "number of vehicles"),

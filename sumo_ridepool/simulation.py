@@ -169,8 +169,13 @@ class Simulation:
         else:
             from .movers.sumo_mover import SumoMover
 
+            from .traffic import SAMPLE_S
+
             self.mover = SumoMover(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
-                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"])
+                                   gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"],
+                                   traffic_sample_s=SAMPLE_S if netcfg["update_every_epochs"] else 0.0)
+        self.update_every = int(netcfg["update_every_epochs"])  # traffic-aware times (traffic.py)
+        self.traffic_updates, self.traffic_update_s = 0, 0.0
         self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0
@@ -385,6 +390,11 @@ class Simulation:
                 t = k * self.delta
                 for ev in self.mover.advance(t):
                     self._on_event(ev)
+                if self.update_every and k % self.update_every == 0:
+                    from .traffic import reweight
+
+                    self.traffic_update_s += reweight(self.net, self.mover.edge_travel_times())
+                    self.traffic_updates += 1
                 new = self._release(t)
                 snap = self.snapshot(t, new)
                 t0 = time.perf_counter()
@@ -510,6 +520,7 @@ class Simulation:
             "collisions": getattr(self.mover, "collisions", 0),
             "router_fallbacks": getattr(self.mover, "router_fallbacks", 0),
             "simulated_until_s": getattr(self, "t_stop", self.t_end),
+            "traffic_updates": self.traffic_updates, "traffic_update_s": self.traffic_update_s,
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),
             "wall_s": time.perf_counter() - self.t_wall0, "settings": s,

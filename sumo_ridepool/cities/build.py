@@ -16,10 +16,23 @@ Recipes (``[build] recipe``)
     simulates the first part of the same demand). The city and its demand are fixed
     (generator seed :data:`~.small_city.CITY_SEED`): ``[scenario] seed`` varies the runs, not
     the city, so seed sweeps share one set of files.
+``"shenzhen"``
+    West Futian, Shenzhen, from the OSMnx GraphML ``<data_root>/[build] graphml_file``
+    (default ``shenzhen-futian-osmnx/G.graphml``) by :func:`~.graphml.build_graphml_net`
+    (net named by the ``.sumocfg``), and a seeded synthetic two-cluster demand of
+    ``[build] n_requests`` over 12 h (:func:`~.shenzhen.build_shenzhen`; demand seed
+    ``[build] seed``, fixed per scenario).
+``"sumo_scenario"``
+    An existing SUMO scenario under ``<data_root>/[build] data_folder`` (e.g. Bologna Andrea
+    Costa) run as it is: every file the ``.sumocfg`` names in its own generated folder is a
+    symbolic link to the file of that name in the data folder (nothing is copied), and a
+    seeded uniform demand of ``[build] n_requests`` over ``horizon_s`` (or ``window_s``) is
+    drawn on the edges a car can reach and leave, and, with ``[fleet] placement = "file"``,
+    the fleet's start edges (``[build] seed``; :func:`~.sumo_scenario.build_sumo_scenario`).
 ``""`` (absent)
     Nothing to build.
 
-Both recipes are cached (input hashes in ``*.build.json`` / ``*.counts.json``): a second
+All recipes are cached (input hashes in ``*.build.json`` / ``*.counts.json``): a second
 call only checks. Relative paths in the sidecar are relative to the scenario folder;
 ``data_root = ""`` means ``$SUMO_RIDEPOOL_DATA`` or ``../shared/data`` relative to the repo.
 """
@@ -39,9 +52,12 @@ from .common import default_data_root, read_stamp, say
 from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
 from .manhattan import build_manhattan_net, net_name
 from .nyc_taxi import import_inputs_hash, import_trips
+from .shenzhen import GRAPHML as SHENZHEN_GRAPHML
+from .shenzhen import build_shenzhen
 from .small_city import CITY_SEED, DEMAND_SPAN_S, build_small_city
+from .sumo_scenario import build_sumo_scenario
 
-RECIPES = ("manhattan", "small_city")
+RECIPES = ("manhattan", "small_city", "shenzhen", "sumo_scenario")
 
 #: Bump when the request import changes so cached tables are rebuilt.
 IMPORT_VERSION = 1
@@ -221,6 +237,95 @@ def _ensure_small_city(
     say(progress, f"[build] small city ready ({time.perf_counter() - t0:.1f} s)")
 
 
+def _requests_file(sidecar: dict[str, Any], scenario_dir: Path, recipe: str) -> Path:
+    req_rel = _get(sidecar, "requests", "file", "")
+    if not req_rel:
+        msg = f"recipe {recipe!r}: [requests] file is empty; name the request table to build"
+        raise ValueError(msg)
+    return _resolve(scenario_dir, req_rel)
+
+
+def _ensure_shenzhen(
+    sidecar: dict[str, Any],
+    scenario_dir: Path,
+    sumocfg: Path | None,
+    *,
+    force: bool,
+    progress: bool,
+) -> None:
+    root = _data_root(sidecar, scenario_dir)
+    rel = _get(sidecar, "build", "graphml_file", "") or SHENZHEN_GRAPHML
+    graphml = root / rel
+    _need_folder(graphml.parent, "recipe 'shenzhen' (OSMnx GraphML)")
+    if not graphml.is_file():
+        msg = f"recipe 'shenzhen': GraphML file {graphml} not found; {DOWNLOAD_HINT}"
+        raise FileNotFoundError(msg)
+    requests_file = _requests_file(sidecar, scenario_dir, "shenzhen")
+    net_file = (
+        sumocfg_net_file(sumocfg)
+        if sumocfg is not None
+        else requests_file.parent / "shenzhen.net.xml"
+    )
+    t0 = time.perf_counter()
+    say(progress, f"[build] shenzhen {net_file.name} + {requests_file.name}")
+    build_shenzhen(
+        graphml,
+        net_file,
+        requests_file,
+        seed=int(_get(sidecar, "build", "seed", 1)),
+        n_requests=int(_get(sidecar, "build", "n_requests", 311)),
+        horizon_s=DEMAND_SPAN_S,
+        force=force,
+        progress=progress,
+    )
+    say(progress, f"[build] shenzhen ready ({time.perf_counter() - t0:.1f} s)")
+
+
+def _ensure_sumo_scenario(
+    sidecar: dict[str, Any],
+    scenario_dir: Path,
+    sumocfg: Path | None,
+    *,
+    force: bool,
+    progress: bool,
+) -> None:
+    folder = _get(sidecar, "build", "data_folder", "")
+    if not folder:
+        msg = "recipe 'sumo_scenario': [build] data_folder is empty; name the folder under data_root"
+        raise ValueError(msg)
+    if sumocfg is None:
+        msg = "recipe 'sumo_scenario' needs the scenario's .sumocfg (it names the files to link)"
+        raise ValueError(msg)
+    source = _data_root(sidecar, scenario_dir) / folder
+    _need_folder(source, f"recipe 'sumo_scenario' ({folder})")
+    fleet_file = None
+    if _get(sidecar, "fleet", "placement", "random") == "file":
+        rel = _get(sidecar, "fleet", "placement_file", "")
+        if not rel:
+            msg = "recipe 'sumo_scenario': [fleet] placement = 'file' needs placement_file"
+            raise ValueError(msg)
+        fleet_file = _resolve(scenario_dir, rel)
+    t0 = time.perf_counter()
+    say(progress, f"[build] SUMO scenario {folder} for {sumocfg.name}")
+    build_sumo_scenario(
+        source,
+        sumocfg,
+        _requests_file(sidecar, scenario_dir, "sumo_scenario"),
+        seed=int(_get(sidecar, "build", "seed", 1)),
+        n_requests=int(_get(sidecar, "build", "n_requests", 600)),
+        # the demand window is a build setting: a run overriding horizon_s must not rebuild it
+        horizon_s=float(
+            _get(sidecar, "build", "window_s", 0) or _get(sidecar, "scenario", "horizon_s", 3600)
+        ),
+        vclass=str(_get(sidecar, "network", "vclass", "passenger")),
+        fleet_file=fleet_file,
+        fleet_size=int(_get(sidecar, "fleet", "size", 0)),
+        force=force,
+        progress=progress,
+    )
+    say(progress, f"[build] SUMO scenario ready ({time.perf_counter() - t0:.1f} s)")
+
+
 def ensure_built(
     sidecar: dict,
     scenario_dir: Path,
@@ -266,10 +371,13 @@ def ensure_built(
         raise ValueError(msg)
     if sumocfg is None:
         sumocfg = _find_sumocfg(sidecar, scenario_dir)
-    if recipe == "manhattan":
-        _ensure_manhattan(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
-    else:
-        _ensure_small_city(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
+    ensure = {
+        "manhattan": _ensure_manhattan,
+        "small_city": _ensure_small_city,
+        "shenzhen": _ensure_shenzhen,
+        "sumo_scenario": _ensure_sumo_scenario,
+    }[recipe]
+    ensure(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
 
 
 def build_main(argv: list[str] | None = None) -> int:

@@ -97,6 +97,14 @@ class Mover(Protocol):
         """Distance driven per vehicle so far (m)."""
         ...
 
+    def edge_travel_times(self) -> np.ndarray:
+        """Travel time of every network edge (s) measured since the previous call.
+
+        Index = edge number of the dispatcher's network; one finite value > 0 per edge.
+        A mover that measures nothing returns its static (planning) times.
+        """
+        ...
+
     def close(self) -> None:
         """End the simulation and flush outputs."""
         ...

@@ -47,6 +47,7 @@ class PythonMover:
     def __init__(self, net: RoadNetwork, dwell_s: float = 0.0) -> None:
         self.net = net
         self.dwell_s = float(dwell_s)
+        self._static_time = np.array(net.edge_time, dtype=np.float64)  # what it drives
         self.time = 0.0
         self._veh: list[_Veh] = []
         self._dist: np.ndarray = np.zeros(0)
@@ -128,7 +129,7 @@ class PythonMover:
                     segs.append(_Seg(cur, t, t, 0.0, kind))
             else:
                 for e in net.path_edges(cur, target):
-                    dt = float(net.edge_time[e])
+                    dt = float(self._static_time[e])
                     segs.append(_Seg(e, t, t + dt, float(net.edge_length[e])))
                     t += dt
                 segs[-1].kind = kind
@@ -152,6 +153,10 @@ class PythonMover:
     def distance_m(self) -> np.ndarray:
         """Distance driven per vehicle (m)."""
         return self._dist.copy()
+
+    def edge_travel_times(self) -> np.ndarray:
+        """The static edge times it drives (there is no traffic to measure)."""
+        return self._static_time.copy()
 
     def close(self) -> None:
         """Nothing to flush."""

@@ -53,6 +53,9 @@ class SumoMover:
         More SUMO options.
     log_commands
         Write ``commands.jsonl``.
+    traffic_sample_s
+        Measure edge travel times every this many simulated seconds for
+        :meth:`edge_travel_times` (0: measure nothing, return the static times).
     """
 
     def __init__(
@@ -65,8 +68,10 @@ class SumoMover:
         gui: bool = False,
         extra_args: Sequence[str] = (),
         log_commands: bool = True,
+        traffic_sample_s: float = 0.0,
     ) -> None:
         self.net = net
+        self._traffic = _TrafficMeter(net, float(traffic_sample_s))
         self.sumocfg = Path(sumocfg)
         self.out_dir = Path(out_dir)
         self.dwell_s = float(dwell_s)
@@ -218,9 +223,11 @@ class SumoMover:
             self.time = tc.simulation.getTime()
             self.teleports += tc.simulation.getStartingTeleportNumber()
             self.collisions += tc.simulation.getCollidingVehiclesNumber()
-            for vid in tc.simulation.getArrivedIDList():
+            arrived = tc.simulation.getArrivedIDList()
+            for vid in arrived:
                 if vid in self._index:
                     self._reinsert(self._index[vid])
+            self._traffic.step(tc, self.time, arrived)
             for vid in tc.simulation.getStopStartingVehiclesIDList():
                 i = self._index.get(vid)
                 if i is None:
@@ -372,8 +379,75 @@ class SumoMover:
             self._call("poi", "remove", pid)
             self._pois.discard(request)
 
+    def edge_travel_times(self) -> np.ndarray:
+        """Edge travel times measured in SUMO since the previous call (see :class:`_TrafficMeter`)."""
+        return self._traffic.collect()
+
     def distance_m(self) -> np.ndarray:
         """Odometer of every vehicle (m)."""
         known = set(self.tc.vehicle.getIDList())
         return np.array([max(self.tc.vehicle.getDistance(v), 0.0) if v in known else 0.0
                          for v in self._ids])
+
+
+class _TrafficMeter:
+    """Measured edge travel times from every vehicle in the simulation (fleet and background).
+
+    Every ``sample_s`` seconds each moving vehicle adds ``sample_s`` vehicle-seconds and
+    ``speed * sample_s`` vehicle-metres to the edge it is on (stopped vehicles, e.g. parked
+    taxis or buses at a stop, are left out). Seconds on a junction's internal lanes are added
+    to the normal edge the vehicle came from, so an edge's time includes crossing the junction
+    at its end (waiting at a red light happens on the edge itself). With ``P = metres /
+    length`` the number of traversals, the interval's mean traversal time is ``seconds / P``
+    (SUMO's edgeData ``traveltime`` definition, junction time added). It is shrunk towards
+    the previous estimate by one pseudo-traversal, ``(seconds + prev) / (P + 1)``, so an edge
+    nobody drove keeps its previous time (the static time at the start).
+    """
+
+    def __init__(self, net: RoadNetwork, sample_s: float) -> None:
+        self.net = net
+        self.sample_s = sample_s
+        self.estimate = np.array(net.edge_time, dtype=np.float64)
+        self.length = np.maximum(np.asarray(net.edge_length, dtype=np.float64), 0.1)
+        self.seconds = np.zeros(net.n_edges)
+        self.metres = np.zeros(net.n_edges)
+        self.last_edge: dict[str, int] = {}
+        self.samples = 0
+
+    def step(self, tc: Any, now: float, arrived: Sequence[str]) -> None:
+        """Sample after a simulation step (every ``sample_s`` s)."""
+        if self.sample_s <= 0:
+            return
+        for vid in arrived:
+            self.last_edge.pop(vid, None)
+        if now % self.sample_s > 1e-6:
+            return
+        self.samples += 1
+        dt, net, last = self.sample_s, self.net, self.last_edge
+        veh = tc.vehicle
+        for vid in veh.getIDList():
+            road = veh.getRoadID(vid)
+            if not road:
+                continue
+            if road.startswith(":"):
+                e = last.get(vid)
+                if e is not None:
+                    self.seconds[e] += dt
+                continue
+            e = net._edge_index.get(road)
+            if e is None:
+                continue
+            last[vid] = e
+            if veh.isStopped(vid):
+                continue
+            self.seconds[e] += dt
+            self.metres[e] += veh.getSpeed(vid) * dt
+
+    def collect(self) -> np.ndarray:
+        """The current estimate; starts a new interval."""
+        passes = self.metres / self.length
+        self.estimate = (self.seconds + self.estimate) / (passes + 1.0)
+        self.estimate = np.maximum(self.estimate, 1e-3)
+        self.seconds[:] = 0.0
+        self.metres[:] = 0.0
+        return self.estimate.copy()
