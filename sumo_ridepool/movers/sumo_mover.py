@@ -380,8 +380,16 @@ class SumoMover:
             self._pois.discard(request)
 
     def edge_travel_times(self) -> np.ndarray:
-        """Edge travel times measured in SUMO since the previous call (see :class:`_TrafficMeter`)."""
-        return self._traffic.collect()
+        """Edge travel times measured in SUMO since the previous call (see :class:`_TrafficMeter`).
+
+        The same times become SUMO's router weights (``edge.adaptTraveltime``), so the routes
+        SUMO finds around a turn the matrix does not know use them too.
+        """
+        est = self._traffic.collect()
+        if self._traffic.sample_s > 0:
+            for e, eid in enumerate(self.net.edge_ids):
+                self.tc.edge.adaptTraveltime(eid, float(est[e]))
+        return est
 
     def distance_m(self) -> np.ndarray:
         """Odometer of every vehicle (m)."""
