@@ -1,0 +1,91 @@
+"""Markdown table of a sweep: KPI means per setting and paired differences against a baseline.
+
+    python benchmarks/paired_table.py SWEEP_DIR --by anticipation.theta anticipation.rate \\
+        --baseline anticipation.theta=0.0 --pair scenario.seed
+
+Rows are the distinct values of the ``--by`` columns of ``SWEEP_DIR/sweep.parquet`` (done runs
+only). For every row and KPI it prints the mean over the paired units (``--pair``: the seed,
+or the ``variant`` column for sweeps whose seeds are variants) and, for non-baseline rows,
+the mean paired difference to the baseline run of the same unit (the baseline row is the one
+matching ``--baseline`` in every other ``--by`` column, or the only baseline row) with a 95 %
+Student-t confidence interval. ``late %`` is ``wait_violations / served``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+KPIS = {
+    "rejection_rate": ("rejection %", 100.0),
+    "late_share": ("late pickups %", 100.0),
+    "mean_wait_s": ("mean wait s", 1.0),
+    "mean_delay_s": ("mean delay s", 1.0),
+    "vht_h": ("VHT h", 1.0),
+}
+
+
+def _ci(d: np.ndarray) -> str:
+    d = d[np.isfinite(d)]
+    if len(d) == 0:
+        return "–"
+    m = float(d.mean())
+    if len(d) < 2:
+        return f"{m:+.2f}"
+    half = float(stats.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / math.sqrt(len(d)))
+    return f"{m:+.2f} [{m - half:+.2f}, {m + half:+.2f}]"
+
+
+def table(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str,
+          kpis: list[str]) -> str:
+    """The markdown table (see the module docstring)."""
+    df = df[df["status"] == "done"].copy()
+    df["late_share"] = df["wait_violations"] / df["served"].where(df["served"] > 0)
+    for c in by:
+        df[c] = df[c].astype(str)
+
+    def is_base(row: pd.Series) -> bool:
+        return all(str(row[k]) == v for k, v in baseline.items())
+
+    base = df[df.apply(is_base, axis=1)]
+    head = by + [f"{KPIS[k][0]}" for k in kpis] + [f"Δ {KPIS[k][0]} (95 % CI)" for k in kpis]
+    lines = ["| " + " | ".join(head) + " | n |", "|" + "---|" * (len(head) + 1)]
+    for key, g in df.groupby(by, sort=True):
+        key = key if isinstance(key, tuple) else (key,)
+        row = dict(zip(by, key))
+        b = base
+        for c in by:
+            if c not in baseline and base[c].nunique() > 1:
+                b = b[b[c] == row[c]]
+        means = [f"{g[k].mean() * KPIS[k][1]:.2f}" for k in kpis]
+        if is_base(pd.Series(row)):
+            diffs = ["(baseline)"] * len(kpis)
+        else:
+            m = g.set_index(pair).join(b.set_index(pair)[kpis], rsuffix="_base", how="inner")
+            diffs = [_ci((m[k] - m[f"{k}_base"]).to_numpy(float) * KPIS[k][1]) for k in kpis]
+        lines.append("| " + " | ".join(list(key) + means + diffs) + f" | {len(g)} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("sweep", type=Path)
+    p.add_argument("--by", nargs="+", required=True)
+    p.add_argument("--baseline", nargs="+", required=True, metavar="COL=VALUE")
+    p.add_argument("--pair", default="scenario.seed")
+    p.add_argument("--kpis", nargs="+", default=list(KPIS), choices=list(KPIS))
+    a = p.parse_args(argv)
+    df = pd.read_parquet(a.sweep / "sweep.parquet")
+    baseline = dict(x.split("=", 1) for x in a.baseline)
+    print(table(df, a.by, baseline, a.pair, a.kpis))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
