@@ -1,6 +1,6 @@
 """Markdown table of a sweep: KPI means per setting and paired differences against a baseline.
 
-    python benchmarks/paired_table.py SWEEP_DIR --by anticipation.theta anticipation.rate \\
+    python benchmarks/paired_table.py SWEEP_DIR [SWEEP_DIR ...] --by anticipation.theta anticipation.rate \\
         --baseline anticipation.theta=0.0 --pair scenario.seed
 
 Rows are the distinct values of the ``--by`` columns of ``SWEEP_DIR/sweep.parquet`` (done runs
@@ -8,7 +8,8 @@ only). For every row and KPI it prints the mean over the paired units (``--pair`
 or the ``variant`` column for sweeps whose seeds are variants) and, for non-baseline rows,
 the mean paired difference to the baseline run of the same unit (the baseline row is the one
 matching ``--baseline`` in every other ``--by`` column, or the only baseline row) with a 95 %
-Student-t confidence interval. ``late %`` is ``wait_violations / served``.
+Student-t confidence interval. ``late %`` is ``wait_violations / served``. ``--where COL=V1,V2``
+keeps only some rows (several sweeps can be given: their tables are concatenated).
 """
 
 from __future__ import annotations
@@ -42,16 +43,26 @@ def _ci(d: np.ndarray) -> str:
     return f"{m:+.2f} [{m - half:+.2f}, {m + half:+.2f}]"
 
 
+def _same(a: object, b: str) -> bool:
+    """``a == b`` as numbers where both are numbers (``0`` matches ``0.0``), else as text."""
+    try:
+        return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
+    except (TypeError, ValueError):
+        return str(a) == b
+
+
 def table(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str,
-          kpis: list[str]) -> str:
+          kpis: list[str], where: dict[str, list[str]] | None = None) -> str:
     """The markdown table (see the module docstring)."""
     df = df[df["status"] == "done"].copy()
+    for col, values in (where or {}).items():
+        df = df[df[col].map(lambda x, vs=values: any(_same(x, v) for v in vs))]
     df["late_share"] = df["wait_violations"] / df["served"].where(df["served"] > 0)
     for c in by:
         df[c] = df[c].astype(str)
 
     def is_base(row: pd.Series) -> bool:
-        return all(str(row[k]) == v for k, v in baseline.items())
+        return all(_same(row[k], v) for k, v in baseline.items())
 
     base = df[df.apply(is_base, axis=1)]
     head = by + [f"{KPIS[k][0]}" for k in kpis] + [f"Δ {KPIS[k][0]} (95 % CI)" for k in kpis]
@@ -67,7 +78,8 @@ def table(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str,
         if is_base(pd.Series(row)):
             diffs = ["(baseline)"] * len(kpis)
         else:
-            m = g.set_index(pair).join(b.set_index(pair)[kpis], rsuffix="_base", how="inner")
+            m = g.set_index(pair)[kpis].merge(b.set_index(pair)[kpis], left_index=True,
+                                              right_index=True, suffixes=("", "_base"))
             diffs = [_ci((m[k] - m[f"{k}_base"]).to_numpy(float) * KPIS[k][1]) for k in kpis]
         lines.append("| " + " | ".join(list(key) + means + diffs) + f" | {len(g)} |")
     return "\n".join(lines)
@@ -75,15 +87,18 @@ def table(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str,
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("sweep", type=Path)
+    p.add_argument("sweep", type=Path, nargs="+", help="sweep directories (tables concatenated)")
     p.add_argument("--by", nargs="+", required=True)
     p.add_argument("--baseline", nargs="+", required=True, metavar="COL=VALUE")
     p.add_argument("--pair", default="scenario.seed")
+    p.add_argument("--where", action="append", default=[], metavar="COL=V1,V2",
+                   help="keep only rows whose COL is one of the values")
     p.add_argument("--kpis", nargs="+", default=list(KPIS), choices=list(KPIS))
     a = p.parse_args(argv)
-    df = pd.read_parquet(a.sweep / "sweep.parquet")
+    df = pd.concat([pd.read_parquet(d / "sweep.parquet") for d in a.sweep], ignore_index=True)
     baseline = dict(x.split("=", 1) for x in a.baseline)
-    print(table(df, a.by, baseline, a.pair, a.kpis))
+    where = {w.split("=", 1)[0]: w.split("=", 1)[1].split(",") for w in a.where}
+    print(table(df, a.by, baseline, a.pair, a.kpis, where))
     return 0
 
 
