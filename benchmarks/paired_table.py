@@ -46,7 +46,9 @@ def _ci(d: np.ndarray) -> str:
 def _same(a: object, b: str) -> bool:
     """``a == b`` as numbers where both are numbers (``0`` matches ``0.0``), else as text."""
     try:
-        return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
+        fa, fb = float(a), float(b)
+        return (math.isnan(fa) and math.isnan(fb)) or math.isclose(fa, fb, rel_tol=1e-9,
+                                                                    abs_tol=1e-12)
     except (TypeError, ValueError):
         return str(a) == b
 
@@ -58,8 +60,8 @@ def table(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str,
     for col, values in (where or {}).items():
         df = df[df[col].map(lambda x, vs=values: any(_same(x, v) for v in vs))]
     df["late_share"] = df["wait_violations"] / df["served"].where(df["served"] > 0)
-    for c in by:
-        df[c] = df[c].astype(str)
+    for c in by:  # (pandas 3 keeps NaN through astype(str): an unset setting prints as "–")
+        df[c] = df[c].map(lambda x: "–" if pd.isna(x) else str(x)).astype(object)
 
     def is_base(row: pd.Series) -> bool:
         return all(_same(row[k], v) for k, v in baseline.items())
