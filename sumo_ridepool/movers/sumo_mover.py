@@ -412,19 +412,23 @@ class _TrafficMeter:
     nobody drove keeps its previous time (the static time at the start).
     """
 
-    def __init__(self, net: RoadNetwork, sample_s: float) -> None:
-        self.net = net
+    def __init__(self, net: RoadNetwork | None, sample_s: float) -> None:
+        self.net = net  # (None when the adapter only builds a command line, e.g. for replay)
         self.sample_s = sample_s
-        self.estimate = np.array(net.edge_time, dtype=np.float64)
-        self.length = np.maximum(np.asarray(net.edge_length, dtype=np.float64), 0.1)
-        self.seconds = np.zeros(net.n_edges)
-        self.metres = np.zeros(net.n_edges)
+        self.estimate = np.zeros(0)
+        self.seconds = np.zeros(0)
+        self.metres = np.zeros(0)
         self.last_edge: dict[str, int] = {}
         self.samples = 0
+        if net is not None:
+            self.estimate = np.array(net.edge_time, dtype=np.float64)
+            self.length = np.maximum(np.asarray(net.edge_length, dtype=np.float64), 0.1)
+            self.seconds = np.zeros(net.n_edges)
+            self.metres = np.zeros(net.n_edges)
 
     def step(self, tc: Any, now: float, arrived: Sequence[str]) -> None:
         """Sample after a simulation step (every ``sample_s`` s)."""
-        if self.sample_s <= 0:
+        if self.sample_s <= 0 or self.net is None:
             return
         for vid in arrived:
             self.last_edge.pop(vid, None)
@@ -453,6 +457,8 @@ class _TrafficMeter:
 
     def collect(self) -> np.ndarray:
         """The current estimate; starts a new interval."""
+        if self.net is None:
+            return self.estimate.copy()
         passes = self.metres / self.length
         self.estimate = (self.seconds + self.estimate) / (passes + 1.0)
         self.estimate = np.maximum(self.estimate, 1e-3)
