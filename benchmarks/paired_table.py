@@ -47,14 +47,21 @@ def _same(a: object, b: str) -> bool:
     """``a == b`` as numbers where both are numbers (``0`` matches ``0.0``), else as text."""
     try:
         fa, fb = float(a), float(b)
-        return (math.isnan(fa) and math.isnan(fb)) or math.isclose(fa, fb, rel_tol=1e-9,
-                                                                    abs_tol=1e-12)
+        return (math.isnan(fa) and math.isnan(fb)) or math.isclose(
+            fa, fb, rel_tol=1e-9, abs_tol=1e-12
+        )
     except (TypeError, ValueError):
         return str(a) == b
 
 
-def table(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str,
-          kpis: list[str], where: dict[str, list[str]] | None = None) -> str:
+def table(
+    df: pd.DataFrame,
+    by: list[str],
+    baseline: dict[str, str],
+    pair: str,
+    kpis: list[str],
+    where: dict[str, list[str]] | None = None,
+) -> str:
     """The markdown table (see the module docstring)."""
     df = df[df["status"] == "done"].copy()
     for col, values in (where or {}).items():
@@ -80,8 +87,9 @@ def table(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str,
         if is_base(pd.Series(row)):
             diffs = ["(baseline)"] * len(kpis)
         else:
-            m = g.set_index(pair)[kpis].merge(b.set_index(pair)[kpis], left_index=True,
-                                              right_index=True, suffixes=("", "_base"))
+            m = g.set_index(pair)[kpis].merge(
+                b.set_index(pair)[kpis], left_index=True, right_index=True, suffixes=("", "_base")
+            )
             diffs = [_ci((m[k] - m[f"{k}_base"]).to_numpy(float) * KPIS[k][1]) for k in kpis]
         lines.append("| " + " | ".join(list(key) + means + diffs) + f" | {len(g)} |")
     return "\n".join(lines)
@@ -93,8 +101,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--by", nargs="+", required=True)
     p.add_argument("--baseline", nargs="+", required=True, metavar="COL=VALUE")
     p.add_argument("--pair", default="scenario.seed")
-    p.add_argument("--where", action="append", default=[], metavar="COL=V1,V2",
-                   help="keep only rows whose COL is one of the values")
+    p.add_argument(
+        "--where",
+        action="append",
+        default=[],
+        metavar="COL=V1,V2",
+        help="keep only rows whose COL is one of the values",
+    )
     p.add_argument("--kpis", nargs="+", default=list(KPIS), choices=list(KPIS))
     a = p.parse_args(argv)
     df = pd.concat([pd.read_parquet(d / "sweep.parquet") for d in a.sweep], ignore_index=True)

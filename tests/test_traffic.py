@@ -20,8 +20,9 @@ def _square():
     ef = [0, 1, 0, 2, 3, 3, 1, 2]
     et = [1, 3, 2, 3, 1, 2, 0, 0]
     tt = [10, 10, 15, 15, 10, 15, 10, 15]
-    return from_arrays([f"n{i}" for i in range(4)], np.zeros((4, 2)),
-                       [f"e{i}" for i in range(8)], ef, et, tt)
+    return from_arrays(
+        [f"n{i}" for i in range(4)], np.zeros((4, 2)), [f"e{i}" for i in range(8)], ef, et, tt
+    )
 
 
 def test_reweight_in_place_changes_paths():
@@ -65,11 +66,28 @@ def test_python_mover_reports_and_drives_static_times():
 
 def _grid(tmp_path):
     net_file = tmp_path / "g.net.xml"
-    subprocess.run([sumolib.checkBinary("netgenerate"), "--grid", "--grid.number", "4",
-                    "--grid.length", "150", "--no-internal-links", "true",
-                    "--tls.guess", "false", "-o", str(net_file)], check=True, capture_output=True)
+    subprocess.run(
+        [
+            sumolib.checkBinary("netgenerate"),
+            "--grid",
+            "--grid.number",
+            "4",
+            "--grid.length",
+            "150",
+            "--no-internal-links",
+            "true",
+            "--tls.guess",
+            "false",
+            "-o",
+            str(net_file),
+        ],
+        check=True,
+        capture_output=True,
+    )
     cfg = tmp_path / "c.sumocfg"
-    cfg.write_text(f'<configuration><input><net-file value="{net_file.name}"/></input></configuration>')
+    cfg.write_text(
+        f'<configuration><input><net-file value="{net_file.name}"/></input></configuration>'
+    )
     return load_network(net_file, use_cache=False), cfg
 
 
@@ -108,8 +126,11 @@ def test_sumo_mover_without_metering_returns_static(tmp_path):
 
 def test_loop_updates_every_n_epochs(tiny, tmp_path):
     base = run_scenario(tiny("scenario.mover=python"), tmp_path / "a", progress=False)
-    upd = run_scenario(tiny("scenario.mover=python", "network.update_every_epochs=3"),
-                       tmp_path / "b", progress=False)
+    upd = run_scenario(
+        tiny("scenario.mover=python", "network.update_every_epochs=3"),
+        tmp_path / "b",
+        progress=False,
+    )
     assert base["traffic_updates"] == 0
     epochs = int(upd["simulated_until_s"] // 60)
     assert upd["traffic_updates"] == epochs // 3

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Build a ridepooling SUMO net (drivable roads, OSM speeds/lengths, largest SCC) from an OSMnx GraphML.
+"""Build a ridepooling SUMO net (drivable roads, OSM speeds/lengths, largest SCC) from OSMnx GraphML.
 
 Thin CLI over :func:`sumo_ridepool.cities.graphml.build_graphml_net`; the conversion and its
 reasons are documented there and in docs/scenarios.md.
@@ -30,10 +30,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("graphml_file", type=Path, help="OSMnx GraphML (unprojected, lon/lat)")
     p.add_argument("out_file", type=Path, help="the .net.xml to write")
     p.add_argument("--internal-links", action="store_true", help="build internal junction lanes")
-    p.add_argument("--traffic-lights", action="store_true",
-                   help="make highway=traffic_signals nodes traffic lights")
-    p.add_argument("--speed", action="append", default=[], metavar="CLASS=KMH",
-                   help="speed of a highway class without maxspeed (repeatable)")
+    p.add_argument(
+        "--traffic-lights",
+        action="store_true",
+        help="make highway=traffic_signals nodes traffic lights",
+    )
+    p.add_argument(
+        "--speed",
+        action="append",
+        default=[],
+        metavar="CLASS=KMH",
+        help="speed of a highway class without maxspeed (repeatable)",
+    )
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     a = p.parse_args(argv)
     speeds = {}
@@ -44,12 +52,21 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError:
             kmh = None
         if cls not in DRIVABLE or kmh is None or speeds[cls] <= 0:
-            print(f"error: --speed {item!r}: expected CLASS=KMH with CLASS one of "
-                  f"{', '.join(sorted(DRIVABLE))}", file=sys.stderr)
+            print(
+                f"error: --speed {item!r}: expected CLASS=KMH with CLASS one of "
+                f"{', '.join(sorted(DRIVABLE))}",
+                file=sys.stderr,
+            )
             return 2
     try:
-        build_graphml_net(a.graphml_file, a.out_file, internal_links=a.internal_links,
-                          traffic_lights=a.traffic_lights, speeds_kmh=speeds, force=a.force)
+        build_graphml_net(
+            a.graphml_file,
+            a.out_file,
+            internal_links=a.internal_links,
+            traffic_lights=a.traffic_lights,
+            speeds_kmh=speeds,
+            force=a.force,
+        )
     except (FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -387,8 +387,8 @@ def _write_plain(
         for n in np.flatnonzero(used):
             kind = "traffic_light" if traffic_lights and g.signal[n] else "priority"
             fh.write(
-                f"    <node id={quoteattr(g.node_id[n])} x=\"{g.lon[n]:.7f}\" "
-                f"y=\"{g.lat[n]:.7f}\" type=\"{kind}\"/>\n"
+                f'    <node id={quoteattr(g.node_id[n])} x="{g.lon[n]:.7f}" '
+                f'y="{g.lat[n]:.7f}" type="{kind}"/>\n'
             )
         fh.write("</nodes>\n")
     with open(edg_file, "w", encoding="utf-8") as fh:
@@ -398,9 +398,9 @@ def _write_plain(
             fh.write(
                 f"    <edge id={quoteattr(g.edge_id[k])} "
                 f"from={quoteattr(g.node_id[g.edge_from[k]])} "
-                f"to={quoteattr(g.node_id[g.edge_to[k]])} numLanes=\"{g.lanes[k]}\" "
-                f"priority=\"{g.priority[k]}\" speed=\"{g.speed[k]:.4f}\" "
-                f"length=\"{g.length[k]:.3f}\" type=\"highway.{g.highway[k]}\"{shape}/>\n"
+                f'to={quoteattr(g.node_id[g.edge_to[k]])} numLanes="{g.lanes[k]}" '
+                f'priority="{g.priority[k]}" speed="{g.speed[k]:.4f}" '
+                f'length="{g.length[k]:.3f}" type="highway.{g.highway[k]}"{shape}/>\n'
             )
         fh.write("</edges>\n")
 
@@ -455,8 +455,7 @@ def write_lane_connections(conns: list[tuple[str, int, str, int]], con_file: Pat
     with open(con_file, "w", encoding="utf-8") as fh:
         fh.write("<connections>  <!-- turns netconvert omitted; the graph allows them -->\n")
         fh.writelines(
-            f"    <connection from={quoteattr(a)} to={quoteattr(b)} "
-            f'fromLane="{i}" toLane="{j}"/>\n'
+            f'    <connection from={quoteattr(a)} to={quoteattr(b)} fromLane="{i}" toLane="{j}"/>\n'
             for a, i, b, j in conns
         )
         fh.write("</connections>\n")
@@ -573,13 +572,14 @@ def build_graphml_net(
     say(progress, f"[graphml] reading {graphml_file}")
     g = read_graphml(graphml_file, speeds_kmh=speeds_kmh)
     pid = os.getpid()
-    work = {
-        s: net_file.with_name(f".{stem}.{pid}.{s}.xml") for s in ("nod", "edg", "con", "net")
-    }
+    work = {s: net_file.with_name(f".{stem}.{pid}.{s}.xml") for s in ("nod", "edg", "con", "net")}
     work["log"] = net_file.with_name(f".{stem}.{pid}.netconvert.log")
     try:
         keep, t_nc, added = _convert(
-            g, work, internal_links=internal_links, traffic_lights=traffic_lights,
+            g,
+            work,
+            internal_links=internal_links,
+            traffic_lights=traffic_lights,
             progress=progress,
         )
         warnings = count_warnings(work["log"])

@@ -90,7 +90,10 @@ def build_shenzhen(
     stamp_file = requests_file.with_name(requests_file.name + ".build.json")
     stamp = read_stamp(stamp_file)
     if not force and requests_file.is_file() and stamp and stamp.get("inputs_hash") == key:
-        say(progress, f"[shenzhen] {requests_file.name} is up to date ({stamp['requests']} requests)")
+        say(
+            progress,
+            f"[shenzhen] {requests_file.name} is up to date ({stamp['requests']} requests)",
+        )
         return net_file, requests_file
     df = generate_small_city_requests(
         net_file, requests_file, seed=seed, n_requests=n_requests, horizon_s=horizon_s

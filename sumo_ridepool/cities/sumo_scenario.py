@@ -116,7 +116,9 @@ def vclass_edge_scc(net_file: str | Path, vclass: str = "passenger") -> list[str
             ):
                 rows.append(index[e.getID()])
                 cols.append(j)
-    mask = largest_scc_mask(len(edges), np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
+    mask = largest_scc_mask(
+        len(edges), np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64)
+    )
     return [e.getID() for e, m in zip(edges, mask) if m]
 
 
@@ -148,8 +150,10 @@ def generate_uniform_requests(
     edges = np.array([net.edge_index(e) for e in vclass_edge_scc(net_file, vclass)])
     sumo_net = net.sumo_net()
     mids = np.array(
-        [np.mean(np.asarray(sumo_net.getEdge(net.edge_ids[e]).getShape())[:, :2], axis=0)
-         for e in edges]
+        [
+            np.mean(np.asarray(sumo_net.getEdge(net.edge_ids[e]).getShape())[:, :2], axis=0)
+            for e in edges
+        ]
     )
     w = net.edge_length[edges].astype(float)
     p = w / w.sum()
@@ -165,7 +169,9 @@ def generate_uniform_requests(
         else:
             msg = f"{net_file}: cannot draw a destination {min_trip_m} m from edge {net.edge_ids[edges[o]]}"
             raise ValueError(msg)
-        rows.append((i, round(float(times[i]), 1), net.edge_ids[edges[o]], net.edge_ids[edges[d]], 1))
+        rows.append(
+            (i, round(float(times[i]), 1), net.edge_ids[edges[o]], net.edge_ids[edges[d]], 1)
+        )
     df = pd.DataFrame(
         rows, columns=["id", "time_s", "origin_edge", "destination_edge", "passengers"]
     )
@@ -173,7 +179,10 @@ def generate_uniform_requests(
     if fleet_file is not None:
         starts = rng.choice(len(edges), size=int(fleet_size), p=p)
         fleet = pd.DataFrame(
-            {"vehicle": np.arange(int(fleet_size)), "edge": [net.edge_ids[edges[k]] for k in starts]}
+            {
+                "vehicle": np.arange(int(fleet_size)),
+                "edge": [net.edge_ids[edges[k]] for k in starts],
+            }
         )
         write_request_table(fleet, fleet_file)  # (an atomic CSV writer)
     return df
@@ -224,13 +233,26 @@ def build_sumo_scenario(
     stamp_file = requests_file.with_name(requests_file.name + ".build.json")
     stamp = read_stamp(stamp_file)
     fleet_ok = fleet_file is None or Path(fleet_file).is_file()
-    if not force and fleet_ok and requests_file.is_file() and stamp and stamp.get("inputs_hash") == key:
+    if (
+        not force
+        and fleet_ok
+        and requests_file.is_file()
+        and stamp
+        and stamp.get("inputs_hash") == key
+    ):
         say(progress, f"[sumo_scenario] {requests_file.name} is up to date")
         return requests_file
     t0 = time.perf_counter()
     df = generate_uniform_requests(
-        net_file, requests_file, seed=seed, n_requests=n_requests, horizon_s=horizon_s,
-        min_trip_m=min_trip_m, vclass=vclass, fleet_file=fleet_file, fleet_size=fleet_size,
+        net_file,
+        requests_file,
+        seed=seed,
+        n_requests=n_requests,
+        horizon_s=horizon_s,
+        min_trip_m=min_trip_m,
+        vclass=vclass,
+        fleet_file=fleet_file,
+        fleet_size=fleet_size,
     )
     write_json(
         stamp_file,

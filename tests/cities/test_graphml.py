@@ -39,7 +39,9 @@ def _graphml(path, *, extra_edges=(), crs="epsg:4326"):
     body = [f'<graph edgedefault="directed"><data key="g_crs">{crs}</data>']
     for n, (x, y) in NODES.items():
         hw = '<data key="n_hw">traffic_signals</data>' if n == "5" else ""
-        body.append(f'<node id="{n}"><data key="n_x">{x}</data><data key="n_y">{y}</data>{hw}</node>')
+        body.append(
+            f'<node id="{n}"><data key="n_x">{x}</data><data key="n_y">{y}</data>{hw}</node>'
+        )
 
     def edge(u, v, **d):
         data = "".join(f'<data key="e_{k}">{val}</data>' for k, val in d.items())
@@ -49,8 +51,16 @@ def _graphml(path, *, extra_edges=(), crs="epsg:4326"):
         for a, b in ((u, v), (v, u)):
             edge(a, b, highway="residential", oneway="False", length="111.0")
     edge("1", "5", highway="footway", oneway="False", length="150")
-    edge("3", "7", highway="primary", oneway="True", length="160.5", maxspeed="50 mph",
-         lanes="4", geometry="LINESTRING (114.002 22.5, 114.0028 22.5012, 114.003 22.502)")
+    edge(
+        "3",
+        "7",
+        highway="primary",
+        oneway="True",
+        length="160.5",
+        maxspeed="50 mph",
+        lanes="4",
+        geometry="LINESTRING (114.002 22.5, 114.0028 22.5012, 114.003 22.502)",
+    )
     edge("6", "6", highway="residential", oneway="False", length="20")
     for u, v, d in extra_edges:
         edge(u, v, **d)
@@ -81,8 +91,9 @@ def test_build_net(tmp_path):
 
     from sumo_ridepool.network import load_network
 
-    net_file = build_graphml_net(_graphml(tmp_path / "g.graphml"), tmp_path / "g.net.xml",
-                                 progress=False)
+    net_file = build_graphml_net(
+        _graphml(tmp_path / "g.graphml"), tmp_path / "g.net.xml", progress=False
+    )
     net = sumolib.net.readNet(str(net_file))
     ids = {e.getID() for e in net.getEdges()}
     # the one-way spur 3 -> 7 cannot be left: outside the SCC; the footway is gone
@@ -104,8 +115,12 @@ def test_build_net(tmp_path):
 def test_traffic_lights_option(tmp_path):
     import sumolib
 
-    net_file = build_graphml_net(_graphml(tmp_path / "g.graphml"), tmp_path / "t.net.xml",
-                                 traffic_lights=True, progress=False)
+    net_file = build_graphml_net(
+        _graphml(tmp_path / "g.graphml"),
+        tmp_path / "t.net.xml",
+        traffic_lights=True,
+        progress=False,
+    )
     tls = sumolib.net.readNet(str(net_file)).getTrafficLights()
     assert [t.getID() for t in tls] == ["5"]
 
@@ -118,8 +133,10 @@ def test_bad_inputs(tmp_path):
         read_graphml(tmp_path / "junk.graphml")
     with pytest.raises(ValueError, match="crs"):
         read_graphml(_graphml(tmp_path / "p.graphml", crs="epsg:32650"))
-    bad = _graphml(tmp_path / "b.graphml",
-                   extra_edges=[("1", "3", {"highway": "primary", "geometry": "POINT (1 2)"})])
+    bad = _graphml(
+        tmp_path / "b.graphml",
+        extra_edges=[("1", "3", {"highway": "primary", "geometry": "POINT (1 2)"})],
+    )
     with pytest.raises(ValueError, match="edge 1 -> 3.*LINESTRING"):
         read_graphml(bad)
 
@@ -148,7 +165,8 @@ def test_shenzhen_recipe(tmp_path):
     assert (rep["nodes_kept"], rep["edges_kept"]) == (1095, 2130)  # SOURCE.md's SCC
     net = load_network(scn.net_file, use_cache=False)
     assert len(net.missing_turns) == 0
-    tab = load_requests(scn.path(scn.settings["requests"]["file"]), net, horizon_s=43_200,
-                        max_passengers=5)
+    tab = load_requests(
+        scn.path(scn.settings["requests"]["file"]), net, horizon_s=43_200, max_passengers=5
+    )
     assert len(tab.accepted) == 311 and len(tab.refused) == 0
     assert set(tab.accepted["time_s"] // 3600) == set(range(12))

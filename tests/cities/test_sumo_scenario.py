@@ -22,19 +22,40 @@ def _mini_data(folder):
     """A 4-node two-way square plus a bus-only spur b -> e -> b, a route file and a vType file."""
     folder.mkdir(parents=True)
     (folder / "n.nod.xml").write_text(
-        "<nodes>" + "".join(f'<node id="{k}" x="{x}" y="{y}" type="priority"/>'
-                            for k, (x, y) in NODES.items()) + "</nodes>")
-    edges = [f'<edge id="{u}{v}" from="{u}" to="{v}" numLanes="1" speed="13.89"/>'
-             for a, b in ROADS for u, v in ((a, b), (b, a))]
-    edges += ['<edge id="be" from="b" to="e" numLanes="1" speed="13.89" allow="bus"/>',
-              '<edge id="eb" from="e" to="b" numLanes="1" speed="13.89" allow="bus"/>']
+        "<nodes>"
+        + "".join(
+            f'<node id="{k}" x="{x}" y="{y}" type="priority"/>' for k, (x, y) in NODES.items()
+        )
+        + "</nodes>"
+    )
+    edges = [
+        f'<edge id="{u}{v}" from="{u}" to="{v}" numLanes="1" speed="13.89"/>'
+        for a, b in ROADS
+        for u, v in ((a, b), (b, a))
+    ]
+    edges += [
+        '<edge id="be" from="b" to="e" numLanes="1" speed="13.89" allow="bus"/>',
+        '<edge id="eb" from="e" to="b" numLanes="1" speed="13.89" allow="bus"/>',
+    ]
     (folder / "n.edg.xml").write_text("<edges>" + "".join(edges) + "</edges>")
-    subprocess.run([sumolib.checkBinary("netconvert"), "-n", str(folder / "n.nod.xml"),
-                    "-e", str(folder / "n.edg.xml"), "--no-internal-links", "-o",
-                    str(folder / "mini.net.xml")], check=True, capture_output=True)
+    subprocess.run(
+        [
+            sumolib.checkBinary("netconvert"),
+            "-n",
+            str(folder / "n.nod.xml"),
+            "-e",
+            str(folder / "n.edg.xml"),
+            "--no-internal-links",
+            "-o",
+            str(folder / "mini.net.xml"),
+        ],
+        check=True,
+        capture_output=True,
+    )
     (folder / "bg.rou.xml").write_text(
         '<routes><vehicle id="bg0" depart="0" type="car"><route edges="ab bc cd"/></vehicle>'
-        "</routes>")
+        "</routes>"
+    )
     (folder / "types.add.xml").write_text('<additional><vType id="car"/></additional>')
 
 
@@ -44,7 +65,8 @@ def _scenario(tmp_path, root, *, files=("mini.net.xml", "bg.rou.xml", "types.add
     net, rou, add = (f"../gen/mini/{f}" for f in files)
     (scn / "mini.sumocfg").write_text(
         f'<configuration><input><net-file value="{net}"/><route-files value="{rou}"/>'
-        f'<additional-files value="{add}"/></input></configuration>')
+        f'<additional-files value="{add}"/></input></configuration>'
+    )
     (scn / "mini.toml").write_text(f"""
 [scenario]
 name = "mini"
@@ -108,9 +130,12 @@ def test_missing_file_is_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="nope.rou.xml"):
         ensure_built(scn.settings, cfg.parent, sumocfg=cfg, progress=False)
     with pytest.raises(FileNotFoundError, match="no-such-folder"):
-        ensure_built({**scn.settings, "build": {**scn.settings["build"],
-                                                "data_folder": "no-such-folder"}},
-                     cfg.parent, sumocfg=cfg, progress=False)
+        ensure_built(
+            {**scn.settings, "build": {**scn.settings["build"], "data_folder": "no-such-folder"}},
+            cfg.parent,
+            sumocfg=cfg,
+            progress=False,
+        )
 
 
 @pytest.mark.data
@@ -126,7 +151,8 @@ def test_bologna_builds(tmp_path):
     shutil.copy(REPO / "scenarios" / "bologna-acosta.sumocfg", scn_dir)
     text = (REPO / "scenarios" / "bologna-acosta.toml").read_text()
     (scn_dir / "bologna-acosta.toml").write_text(
-        text.replace('data_root = ""', f'data_root = "{root}"'))
+        text.replace('data_root = ""', f'data_root = "{root}"')
+    )
     scn = load_scenario(scn_dir / "bologna-acosta.sumocfg")
     ensure_built(scn.settings, scn_dir, sumocfg=scn.sumocfg, progress=False)
     assert scn.net_file.resolve() == (root / "sumo-bologna-acosta" / "acosta_buslanes.net.xml")
@@ -135,6 +161,7 @@ def test_bologna_builds(tmp_path):
     from sumo_ridepool.requests import load_requests
 
     net = load_network(scn.net_file, use_cache=False)
-    tab = load_requests(scn.path(scn.settings["requests"]["file"]), net, horizon_s=3600,
-                        max_passengers=4)
+    tab = load_requests(
+        scn.path(scn.settings["requests"]["file"]), net, horizon_s=3600, max_passengers=4
+    )
     assert len(tab.accepted) == 300 and len(tab.refused) == 0
