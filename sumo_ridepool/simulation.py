@@ -168,7 +168,6 @@ class Simulation:
             self.mover = PythonMover(self.net, dwell_s=c["dwell_s"])
         else:
             from .movers.sumo_mover import SumoMover
-
             from .traffic import SAMPLE_S
 
             self.mover = SumoMover(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],

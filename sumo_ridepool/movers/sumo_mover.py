@@ -383,12 +383,13 @@ class SumoMover:
         """Edge travel times measured in SUMO since the previous call (see :class:`_TrafficMeter`).
 
         The same times become SUMO's router weights (``edge.adaptTraveltime``), so the routes
-        SUMO finds around a turn the matrix does not know use them too.
+        SUMO finds around a turn the matrix does not know use them too (logged in
+        ``commands.jsonl`` like every state-changing call, so a replay routes the same).
         """
         est = self._traffic.collect()
         if self._traffic.sample_s > 0:
             for e, eid in enumerate(self.net.edge_ids):
-                self.tc.edge.adaptTraveltime(eid, float(est[e]))
+                self._call("edge", "adaptTraveltime", eid, float(est[e]))
         return est
 
     def distance_m(self) -> np.ndarray:
