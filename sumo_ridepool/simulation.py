@@ -219,6 +219,7 @@ class Simulation:
         else:
             from .movers.sumo_mover import SumoMover
             from .replay import bundle_inputs
+            from .traffic import SAMPLE_S
 
             self.replay_sumocfg = bundle_inputs(scn.sumocfg, self.out).relative_to(self.out)
             cls = SumoMover
@@ -226,7 +227,10 @@ class Simulation:
                 from .movers.meso import MesoSumoMover as cls
             self.mover = cls(self.net, scn.sumocfg, self.out, dwell_s=c["dwell_s"],
                              gui=s["sumo"]["gui"], extra_args=s["sumo"]["extra_args"],
-                             seed=self.sumo_seed)
+                             seed=self.sumo_seed,
+                             traffic_sample_s=SAMPLE_S if netcfg["update_every_epochs"] else 0.0)
+        self.update_every = int(netcfg["update_every_epochs"])  # traffic-aware times (traffic.py)
+        self.traffic_updates, self.traffic_update_s = 0, 0.0
         self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0
@@ -480,6 +484,11 @@ class Simulation:
                 for ev in self.mover.advance(t):
                     self._on_event(ev)
                 self.t_stop = float(self.mover.time)
+                if self.update_every and k % self.update_every == 0:
+                    from .traffic import reweight
+
+                    self.traffic_update_s += reweight(self.net, self.mover.edge_travel_times())
+                    self.traffic_updates += 1
                 new = self._release(t)
                 snap = self.snapshot(t, new)
                 t0 = time.perf_counter()
@@ -654,6 +663,7 @@ class Simulation:
             "router_fallbacks": getattr(self.mover, "router_fallbacks", 0),
             **self.budget_counts,
             "simulated_until_s": float(getattr(self, "t_stop", 0.0)),
+            "traffic_updates": self.traffic_updates, "traffic_update_s": self.traffic_update_s,
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),
             "wall_s": time.perf_counter() - self.t_wall0, "settings": s,

@@ -55,6 +55,9 @@ class SumoMover:
         Write ``commands.jsonl``.
     seed
         SUMO's own ``--seed`` (the simulation derives it from the scenario seed).
+    traffic_sample_s
+        Measure edge travel times every this many simulated seconds for
+        :meth:`edge_travel_times` (0: measure nothing, return the static times).
     """
 
     def __init__(
@@ -68,8 +71,10 @@ class SumoMover:
         extra_args: Sequence[str] = (),
         log_commands: bool = True,
         seed: int = 42,
+        traffic_sample_s: float = 0.0,
     ) -> None:
         self.net = net
+        self._traffic = _TrafficMeter(net, float(traffic_sample_s))
         self.sumocfg = Path(sumocfg)
         self.out_dir = Path(out_dir)
         self.dwell_s = float(dwell_s)
@@ -222,9 +227,11 @@ class SumoMover:
             self.time = tc.simulation.getTime()
             self.teleports += tc.simulation.getStartingTeleportNumber()
             self.collisions += tc.simulation.getCollidingVehiclesNumber()
-            for vid in tc.simulation.getArrivedIDList():
+            arrived = tc.simulation.getArrivedIDList()
+            for vid in arrived:
                 if vid in self._index:
                     self._reinsert(self._index[vid])
+            self._traffic.step(tc, self.time, arrived)
             for vid in tc.simulation.getStopStartingVehiclesIDList():
                 i = self._index.get(vid)
                 if i is None:
@@ -376,8 +383,90 @@ class SumoMover:
             self._call("poi", "remove", pid)
             self._pois.discard(request)
 
+    def edge_travel_times(self) -> np.ndarray:
+        """Edge travel times measured in SUMO since the previous call (see :class:`_TrafficMeter`).
+
+        The same times become SUMO's router weights (``edge.adaptTraveltime``), so the routes
+        SUMO finds around a turn the matrix does not know use them too (logged in
+        ``commands.jsonl`` like every state-changing call, so a replay routes the same).
+        """
+        est = self._traffic.collect()
+        if self._traffic.sample_s > 0:
+            for e, eid in enumerate(self.net.edge_ids):
+                self._call("edge", "adaptTraveltime", eid, float(est[e]))
+        return est
+
     def distance_m(self) -> np.ndarray:
         """Odometer of every vehicle (m)."""
         known = set(self.tc.vehicle.getIDList())
         return np.array([max(self.tc.vehicle.getDistance(v), 0.0) if v in known else 0.0
                          for v in self._ids])
+
+
+class _TrafficMeter:
+    """Measured edge travel times from every vehicle in the simulation (fleet and background).
+
+    Every ``sample_s`` seconds each moving vehicle adds ``sample_s`` vehicle-seconds and
+    ``speed * sample_s`` vehicle-metres to the edge it is on (stopped vehicles, e.g. parked
+    taxis or buses at a stop, are left out). Seconds on a junction's internal lanes are added
+    to the normal edge the vehicle came from, so an edge's time includes crossing the junction
+    at its end (waiting at a red light happens on the edge itself). With ``P = metres /
+    length`` the number of traversals, the interval's mean traversal time is ``seconds / P``
+    (SUMO's edgeData ``traveltime`` definition, junction time added). It is shrunk towards
+    the previous estimate by one pseudo-traversal, ``(seconds + prev) / (P + 1)``, so an edge
+    nobody drove keeps its previous time (the static time at the start).
+    """
+
+    def __init__(self, net: RoadNetwork | None, sample_s: float) -> None:
+        self.net = net  # (None when the adapter only builds a command line, e.g. for replay)
+        self.sample_s = sample_s
+        self.estimate = np.zeros(0)
+        self.seconds = np.zeros(0)
+        self.metres = np.zeros(0)
+        self.last_edge: dict[str, int] = {}
+        self.samples = 0
+        if net is not None:
+            self.estimate = np.array(net.edge_time, dtype=np.float64)
+            self.length = np.maximum(np.asarray(net.edge_length, dtype=np.float64), 0.1)
+            self.seconds = np.zeros(net.n_edges)
+            self.metres = np.zeros(net.n_edges)
+
+    def step(self, tc: Any, now: float, arrived: Sequence[str]) -> None:
+        """Sample after a simulation step (every ``sample_s`` s)."""
+        if self.sample_s <= 0 or self.net is None:
+            return
+        for vid in arrived:
+            self.last_edge.pop(vid, None)
+        if now % self.sample_s > 1e-6:
+            return
+        self.samples += 1
+        dt, net, last = self.sample_s, self.net, self.last_edge
+        veh = tc.vehicle
+        for vid in veh.getIDList():
+            road = veh.getRoadID(vid)
+            if not road:
+                continue
+            if road.startswith(":"):
+                e = last.get(vid)
+                if e is not None:
+                    self.seconds[e] += dt
+                continue
+            e = net._edge_index.get(road)
+            if e is None:
+                continue
+            last[vid] = e
+            if veh.isStopped(vid):
+                continue
+            self.seconds[e] += dt
+            self.metres[e] += veh.getSpeed(vid) * dt
+
+    def collect(self) -> np.ndarray:
+        """The current estimate; starts a new interval."""
+        if self.net is None:
+            return self.estimate.copy()
+        passes = self.metres / self.length
+        self.estimate = (self.seconds + self.estimate) / (passes + 1.0)
+        self.estimate = np.maximum(self.estimate, 1e-3)
+        self.seconds[:] = 0.0
+        self.metres[:] = 0.0
+        return self.estimate.copy()
