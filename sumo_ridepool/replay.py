@@ -70,6 +70,7 @@ ALLOWED_CALLS: dict[tuple[str, str], tuple[str, ...]] = {
     ("vehicle", "setColor"): ("str", "color"),
     ("poi", "add"): ("str", "num", "num", "color", "str", "int"),
     ("poi", "remove"): ("str",),
+    ("edge", "adaptTraveltime"): ("str", "num"),  # traffic-aware times (router weights)
 }
 
 #: Largest number of edges in one logged route (a bound on the size of a hostile line).
@@ -392,6 +393,9 @@ def sumo_command(
         **kwargs,
     )
     cmd = mover.command()
+    sumo = settings.get("sumo", {}) if isinstance(settings, dict) else {}
+    if isinstance(sumo, dict) and sumo.get("mesosim") is True:  # the run used SUMO's meso model
+        cmd += ["--mesosim", "true"]
     if not quit_on_end:
         cmd = [a for a in cmd if a != "--quit-on-end"]
     return cmd

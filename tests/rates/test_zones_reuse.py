@@ -88,7 +88,9 @@ def test_second_rej_pf_run_spends_no_time_on_zones(tiny, tmp_path, count_solves,
     assert first["requests"] == second["requests"] > 0
     # the same zones given as a file (the zones command's CSV): no solve either
     scn = tiny(*RUN)
-    net = load_network(scn.net_file, **scn.settings["network"])
+    nc = scn.settings["network"]
+    net = load_network(scn.net_file, vclass=nc["vclass"], time_factor=nc["time_factor"],
+                       edge_penalty_s=nc["edge_penalty_s"])
     zfile = write_zones_csv(net, compute_zones(net, t_max=60.0), tmp_path / "z.csv")
     assert len(count_solves) == 1
     third = run_scenario(tiny(*RUN, f"rates.zones_file='{zfile}'"), tmp_path / "c",

@@ -61,7 +61,9 @@ def test_generation_rates_count_the_last_epoch(tiny):
 
     scn = tiny()
     prepare(scn, progress=False)
-    net = load_network(scn.net_file, **scn.settings["network"])
+    nc = scn.settings["network"]
+    net = load_network(scn.net_file, vclass=nc["vclass"], time_factor=nc["time_factor"],
+                       edge_penalty_s=nc["edge_penalty_s"])
     e = net.edge_ids
     req = pd.DataFrame({"origin_edge": [e[0], e[0], e[5], e[7]], "time_s": [10.0, 70.0, 100.0, 119.0]})
     rates = generation_rates(net, req, compute_zones(net, t_max=60.0), delta_s=60.0, at_s=120.0,
