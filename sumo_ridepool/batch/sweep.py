@@ -31,7 +31,10 @@ A failed run writes ``error.txt`` and gets ``status = failed`` and its ``error``
 the others go on. The table ``DIR/sweep.parquet`` (+ ``sweep.csv``) has one row per run:
 ``run_id, status, ran`` (executed by this invocation), ``error, run_dir, worker_pid,
 task_s``, one column per axis, every summary KPI and every setting
-flattened as ``section.key``. ``DIR/sweep.json`` records the sweep itself.
+flattened as ``section.key``. ``DIR/sweep.json`` records the sweep itself. At the end,
+``DIR/paired.md`` (+ ``paired.csv``) holds each method's mean paired difference from its
+baseline with a 95 % t interval over the seeds (:mod:`.paired`); a sweep varying an
+``anticipation.*`` setting without ``--seeds`` gets 5 seeds.
 """
 
 from __future__ import annotations
@@ -530,6 +533,12 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
             flush()
     else:
         flush()
+    from .paired import write_paired  # method - baseline over paired seeds, with 95 % t intervals
+
+    try:
+        meta["paired"] = str(write_paired(result.table, axes, out) or "")
+    except Exception as exc:  # noqa: BLE001 - the table is written; the comparison is extra
+        log.warning("paired differences not written: %s", exc)
     result.wall_s = time.perf_counter() - t0
     meta["finished"] = datetime.now().isoformat(timespec="seconds")
     meta["wall_s"] = result.wall_s
@@ -674,6 +683,9 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
     for text in args.variant:
         grid.add_variant(Variant.parse(text))
     seeds = args.seeds if args.seeds is not None else data.get("seeds")
+    if seeds is None and SEED_KEY not in grid.axes and _compares_anticipation(grid):
+        seeds = DEFAULT_ANTICIPATION_SEEDS  # paired intervals need replicates (issue 13)
+        print(f"sweep: anticipation comparison without --seeds: {seeds} seeds", file=sys.stderr)
     if seeds:
         grid.add_seeds(int(seeds), int(base_scn.settings["scenario"]["seed"]))
     if DAY in grid.axes:
@@ -702,6 +714,15 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
     )
 
 
+DEFAULT_ANTICIPATION_SEEDS = 5
+
+
+def _compares_anticipation(grid: Grid) -> bool:
+    """Whether an axis (or a variant) varies an ``anticipation.*`` setting."""
+    return any(a.startswith("anticipation.") for a in grid.axes) or any(
+        k.startswith("anticipation.") for v in grid.variants for k in dict(v.settings))
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``sweep``; exit code 0 when every run finished, 1 when some failed."""
     cfg = config_from_args(args)
@@ -722,6 +743,8 @@ def run(args: argparse.Namespace) -> int:
     for rid, err in res.failed.items():
         print(f"  failed {rid}: {err}")
     print(f"table: {Path(cfg.out) / 'sweep.parquet'} (+ sweep.csv)")
+    if (Path(cfg.out) / "paired.md").is_file():
+        print(f"paired differences: {Path(cfg.out) / 'paired.md'} (+ paired.csv)")
     return 1 if res.failed else 0
 
 

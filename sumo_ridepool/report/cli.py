@@ -34,6 +34,7 @@ class Report:
     out: Path
     figures: list[FigureResult] = field(default_factory=list)
     index: Path | None = None
+    paired: Path | None = None
     seconds: float = 0.0
 
 
@@ -43,6 +44,7 @@ def make_report(
     options: ReportOptions | None = None,
     only: list[str] | None = None,
     progress: bool = False,
+    baseline: dict[str, str] | None = None,
 ) -> Report:
     """Build every figure (or those in ``only``) of a run or sweep directory.
 
@@ -58,6 +60,9 @@ def make_report(
         Labels to build (``Img:Mismatch``...); default all.
     progress
         Print one line per figure.
+    baseline
+        Column → value filters of the baseline runs of ``paired.md`` (default: technique
+        none / Θ = 0, see :mod:`sumo_ridepool.batch.paired`).
 
     Raises
     ------
@@ -84,6 +89,9 @@ def make_report(
         if progress:
             what = res.file.name if res.file else f"skipped: {res.skipped}"
             print(f"  {label:<24} {what} ({time.perf_counter() - t1:.1f} s)", flush=True)
+    from ..batch.paired import write_paired
+
+    rep.paired = write_paired(data.table, data.axes, folder, baseline=baseline)
     rep.index = write_index(data, rep.figures, folder)
     rep.seconds = time.perf_counter() - t0
     return rep
@@ -112,6 +120,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         help="r_z counts requests of this many seconds before the snapshot (default 10 epochs)",
     )
+    p.add_argument(
+        "--baseline",
+        action="append",
+        default=[],
+        metavar="COLUMN=VALUE",
+        help="baseline runs of paired.md (default technique none or Θ = 0), e.g. variant=base",
+    )
     p.add_argument("--dpi", type=int, default=110)
     p.add_argument("--quiet", action="store_true")
 
@@ -123,9 +138,14 @@ def run(args: argparse.Namespace) -> int:
     )
     if not args.quiet:
         print(f"report of {args.dir}:", flush=True)
-    rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet)
+    from ..batch.paired import parse_filters
+
+    rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet,
+                      baseline=parse_filters(args.baseline) or None)
     n = sum(r.file is not None for r in rep.figures)
     print(
         f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}"
     )
+    if rep.paired is not None:
+        print(f"paired differences (method − baseline, 95 % t interval over seeds): {rep.paired}")
     return 0

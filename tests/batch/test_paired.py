@@ -1,0 +1,105 @@
+"""Paired differences with t intervals (sumo_ridepool.batch.paired) on constructed tables."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from sumo_ridepool.batch.paired import compare, paired_stat, parse_filters, to_markdown, write_paired
+
+
+def test_interval_matches_the_t_formula_and_a_paired_t_test():
+    base = [40.0, 38.5, 41.0, 39.0, 40.5]
+    meth = [38.0, 37.5, 39.5, 38.5, 38.0]
+    st = paired_stat(base, meth)
+    d = np.subtract(meth, base)
+    half = stats.t.ppf(0.975, 4) * d.std(ddof=1) / math.sqrt(5)
+    assert st.n == 5 and st.mean == pytest.approx(d.mean())
+    assert (st.low, st.high) == pytest.approx((d.mean() - half, d.mean() + half))
+    assert st.verdict == "lower"
+    # the interval excludes 0 exactly when the paired t test rejects at 5 %
+    assert stats.ttest_rel(meth, base).pvalue < 0.05
+    # the same means without pairing structure: differences of mixed sign -> inside noise
+    noisy = paired_stat(base, [41.0, 36.0, 42.0, 37.0, 39.0])
+    assert noisy.low < 0 < noisy.high and noisy.verdict == "inside noise"
+    assert paired_stat([1.0], [2.0]).verdict == "n < 2"
+    nan = paired_stat([1.0, float("nan"), 3.0], [2.0, 5.0, 3.5])
+    assert nan.n == 2 and nan.mean == pytest.approx(0.75)
+    with pytest.raises(ValueError, match="equal lengths"):
+        paired_stat([1.0, 2.0], [1.0])
+
+
+def _table():
+    rows = []
+    rng = np.random.default_rng(0)
+    for fleet in (10, 20):
+        for seed in range(1, 7):
+            noise = rng.normal(0, 0.05)  # shared by every method of this seed: removed by pairing
+            for tech, theta, effect in (("none", 0.0, 0.0), ("rewards", 2.0, -0.01), ("rewards", 4.0, 0.0)):
+                rows.append({"run_id": f"{fleet}-{seed}-{theta}", "status": "done",
+                             "fleet.size": fleet, "scenario.seed": seed,
+                             "anticipation.technique": tech, "anticipation.theta": theta,
+                             "rejection_rate": 0.4 + noise + effect
+                             + (rng.normal(0, 0.001) if theta == 4.0 else 0.0),
+                             "vht_h": 100.0 + 10 * noise + (5.0 if theta else 0.0),
+                             "mean_wait_s": 200.0})
+    df = pd.DataFrame(rows)
+    return df.sample(frac=1.0, random_state=1)  # row order must not matter
+
+
+def test_compare_pairs_by_seed_within_the_context():
+    df = _table()
+    axes = ["fleet.size", "anticipation.technique", "anticipation.theta", "scenario.seed"]
+    out = compare(df, axes)
+    assert set(out["comparison"]) == {
+        "technique=rewards, theta=2 | fleet.size=10", "technique=rewards, theta=2 | fleet.size=20",
+        "technique=rewards, theta=4 | fleet.size=10", "technique=rewards, theta=4 | fleet.size=20"}
+    rej = out[(out["metric"] == "rejection rate")].set_index("comparison")
+    r2 = rej.loc["technique=rewards, theta=2 | fleet.size=10"]
+    assert r2["n_pairs"] == 6 and r2["mean_diff"] == pytest.approx(-1.0)  # pp
+    assert r2["verdict"] == "lower" and r2["ci_high"] < 0 and r2["note"] == ""
+    assert rej.loc["technique=rewards, theta=4 | fleet.size=20", "verdict"] == "inside noise"
+    vht = out[(out["metric"] == "VHT")].set_index("comparison")
+    assert vht.loc["technique=rewards, theta=4 | fleet.size=10", "mean_diff"] == pytest.approx(5.0)
+    assert vht.loc["technique=rewards, theta=4 | fleet.size=10", "rel_diff_pct"] == pytest.approx(
+        500.0 / vht.loc["technique=rewards, theta=4 | fleet.size=10", "baseline_mean"])
+    # a constant metric: zero difference, zero-width interval containing 0
+    w = out[out["metric"] == "mean wait"].iloc[0]
+    assert w["mean_diff"] == 0 and w["verdict"] == "inside noise"
+
+
+def test_missing_seeds_failed_runs_and_explicit_baseline(tmp_path):
+    df = _table()
+    df = df[~((df["anticipation.theta"] == 2.0) & (df["scenario.seed"] == 3))]
+    df.loc[(df["anticipation.theta"] == 4.0) & (df["scenario.seed"] == 1), "status"] = "failed"
+    axes = ["fleet.size", "anticipation.technique", "anticipation.theta", "scenario.seed"]
+    out = compare(df, axes)
+    n = out[out["metric"] == "rejection rate"].set_index("comparison")["n_pairs"]
+    assert n["technique=rewards, theta=2 | fleet.size=10"] == 5
+    assert n["technique=rewards, theta=4 | fleet.size=10"] == 5
+    # Θ = 2 as the baseline of Θ = 4 (and of technique none)
+    f = parse_filters(["anticipation.theta=2"])
+    out2 = compare(df, axes, baseline=f)
+    assert set(out2["baseline"]) == {"technique=rewards, theta=2"}
+    md = write_paired(df, axes, tmp_path)
+    assert md is not None and (tmp_path / "paired.csv").is_file()
+    text = md.read_text()
+    assert "inside noise" in text and "| technique=rewards, theta=2 | fleet.size=10 |" in text
+    assert len(pd.read_csv(tmp_path / "paired.csv")) == len(out)
+    with pytest.raises(ValueError, match="COLUMN=VALUE"):
+        parse_filters(["theta"])
+    with pytest.raises(ValueError, match="not a column"):
+        compare(df, axes, baseline={"nope": 1})
+
+
+def test_no_baseline_or_few_pairs_are_said():
+    df = _table()
+    axes = ["fleet.size", "anticipation.technique", "anticipation.theta", "scenario.seed"]
+    assert compare(df[df["anticipation.technique"] != "none"], axes).empty
+    few = compare(df[df["scenario.seed"] <= 3], axes)
+    assert (few["note"] == "only 3 pairs (< 5)").all()
+    assert "only 3 pairs" in to_markdown(few)
