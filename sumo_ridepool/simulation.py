@@ -514,6 +514,8 @@ class Simulation:
             "sumo_s": getattr(self.mover, "sumo_seconds", 0.0),
             "wall_s": time.perf_counter() - self.t_wall0, "settings": s,
         })
+        if self.anticipation is not None:  # counterfactual diagnostics (cf_*), if on
+            summary.update(self.anticipation.summary())
         write_json(summary, self.out / "summary.json")
         return summary
 

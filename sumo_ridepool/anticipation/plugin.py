@@ -4,7 +4,10 @@ The simulation calls :meth:`Anticipation.begin_epoch` before each assignment (th
 updated with the requests that emerged since the last assignment and the origins rejected in
 the previous one) and :meth:`Anticipation.end_epoch` after it. The RTV calls
 :meth:`extra_requests` (artificial requests) and :meth:`node_adjustment` (rewards −Θ·R at LN
-or IN) through :mod:`sumo_ridepool.dispatch.rtv.hooks`.
+or IN, in the ``absolute``, ``relative`` or ``smoothed`` form) through
+:mod:`sumo_ridepool.dispatch.rtv.hooks`. ``end_epoch`` also runs the adaptive Θ/Γ controller
+(:mod:`.adaptive`) and the counterfactual diagnostics (:mod:`.counterfactual`), and adds
+their entries to the result's ``stats`` (``epochs.parquet`` columns ``d_a_*``, ``d_cf_*``).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from ..dispatch.rtv.hooks import NodeAdjustment
 from ..model import DispatchResult, Request, Snapshot
 from ..rates import make_rate
 from ..rates.record import RateRecorder
+from .adaptive import RejectionController
 from .artificial import ArtificialRequests
 from .settings import AnticipationSettings
 
@@ -92,6 +96,14 @@ class Anticipation:
                 p_ko=ctx.costs.p_ko, omega_w=ctx.omega_w, omega_d=ctx.omega_d,
                 window_epochs=settings.dest_window_epochs, tolerance=settings.dest_tolerance)
         self._extra: list[Request] = []
+        self._reach = reach_matrix(net, settings.smooth_t) if (
+            settings.rewards and settings.reward_form == "smoothed") else None
+        self.controller = RejectionController(
+            window_epochs=settings.adapt_window_epochs, max_factor=settings.adapt_max
+        ) if settings.adaptive else None
+        self.theta_now, self.gamma_now = settings.theta, settings.gamma
+        self._adj: NodeAdjustment | None = None
+        self.counterfactual = None  # built at the first epoch (ctx.params are final then)
 
     # ------------------------------------------------------------------ simulation side
     def begin_epoch(self, snap: Snapshot) -> None:
@@ -103,6 +115,12 @@ class Anticipation:
         self.values = self.rate.update(snap.time, generated, self._rejected_nodes)
         self.recorder.record(self._epoch, snap.time, self.values)
         self._extra = []
+        self._adj = None
+        if self.controller is not None:
+            f = self.controller.factor
+            self.theta_now, self.gamma_now = self.s.theta * f, self.s.gamma * f
+            if self.artificial is not None:
+                self.artificial.gamma = self.gamma_now
         if self.artificial is not None:
             self.artificial.observe(np.array([r.direct_s for r in new]))
             self._extra = self.artificial.draw(snap.time, self.values)
@@ -111,6 +129,25 @@ class Anticipation:
         """Remember the origins rejected in this assignment (for the next rejection rate)."""
         origins = [snap.requests[i].origin for i in result.rejected if i in snap.requests]
         self._rejected_nodes = self.ctx.net.edge_to[np.array(origins, dtype=np.int64)]
+        stats: dict[str, Any] = {}
+        if self.controller is not None:
+            stats["a_theta"], stats["a_gamma"] = self.theta_now, self.gamma_now
+            self.controller.observe(len(snap.new), len(result.rejected))
+        if self.s.counterfactual:
+            from .counterfactual import Counterfactual
+
+            if self.counterfactual is None:
+                self.counterfactual = Counterfactual(self.ctx)
+            stats.update(self.counterfactual.epoch(snap, result, self._adj, self._extra))
+        if stats:
+            result.stats = {**result.stats, **stats}
+
+    def summary(self) -> dict[str, Any]:
+        """Entries for ``summary.json``: counterfactual totals (``cf_*``), mean adaptive Θ/Γ."""
+        out: dict[str, Any] = {}
+        if self.counterfactual is not None:
+            out.update(self.counterfactual.summary())
+        return out
 
     def write(self, out_dir: Path) -> None:
         """Write ``rates.parquet`` (the rate per node and epoch, nonzero entries)."""
@@ -122,10 +159,28 @@ class Anticipation:
         return list(self._extra)
 
     def node_adjustment(self, snapshot: Snapshot) -> NodeAdjustment | None:
-        """Rewards: −Θ·R per node at LN or IN (``None`` when off or Θ = 0)."""
-        if not self.s.rewards or self.s.theta == 0:
+        """Rewards: −Θ·R per node at LN or IN (``None`` when off or Θ = 0).
+
+        ``smoothed``: ``R`` summed over the nodes within ``smooth_t`` of the node;
+        ``relative``: the RTV subtracts the adjustment of the vehicle's current plan
+        (``NodeAdjustment.relative``); adaptive: Θ of this epoch (``theta_now``).
+        """
+        if not self.s.rewards or self.theta_now == 0:
             return None
-        return NodeAdjustment(-self.s.theta * self.values, "last" if self.s.node == "ln" else "idle")
+        values = self.values if self._reach is None else self._reach @ self.values
+        self._adj = NodeAdjustment(-self.theta_now * values, "last" if self.s.node == "ln" else "idle",
+                                   relative=self.s.reward_form == "relative")
+        return self._adj
+
+
+def reach_matrix(net: Any, t_s: float):
+    """Sparse 0/1 ``(n, n)``: entry ``(u, w)`` is 1 when ``t_V(u, w) <= t_s`` (from u to w)."""
+    from scipy import sparse
+
+    times = np.asarray(net.times)
+    rows, cols = np.nonzero(times <= float(t_s))
+    n = net.n_nodes
+    return sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
 
 
 def make_anticipation(settings: Mapping[str, Any], rate_params: Mapping[str, Any],

@@ -9,6 +9,7 @@ from ..rates.base import RATE_NAMES
 
 TECHNIQUES = ("none", "rewards", "artificial", "both")
 NODES = ("ln", "in")
+REWARD_FORMS = ("absolute", "relative", "smoothed")
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,32 @@ class AnticipationSettings:
         recent epochs.
     dest_tolerance
         Relative tolerance of that match when drawing a destination.
+    reward_form
+        Rewards (beyond the paper; ``absolute`` is the paper's and the default):
+        ``absolute``: ``c_A = c − Θ·R(node(π))``; ``relative``: ``c_A = c − Θ·(R(node(π)) −
+        R(node(π_v)))`` with ``π_v`` the vehicle's current plan (steers instead of subsidising:
+        keeping the plan's end node earns nothing); ``smoothed``: ``R`` replaced by the rate
+        summed over the nodes reachable within ``smooth_t`` seconds of the node
+        (``Σ_{w: t_V(u, w) ≤ smooth_t} R(w)``), so that nearby alternatives differ.
+    smooth_t
+        Reach (s) of the ``smoothed`` reward.
+    adaptive
+        Θ and Γ tuned online from the recent rejections (see
+        :class:`~sumo_ridepool.anticipation.adaptive.RejectionController`): each epoch they are
+        the configured value times the ratio of the rejection rate of the last
+        ``adapt_window_epochs`` epochs to the run's rejection rate so far, clipped to
+        ``[0, adapt_max]``. The run-mean weight stays Θ (resp. Γ); it moves to the periods
+        with more rejections. No per-scenario target.
+    adapt_window_epochs
+        Epochs of the recent rejection rate.
+    adapt_max
+        Largest multiplier of Θ / Γ.
+    counterfactual
+        Diagnostics: each epoch also solve the same snapshot without the anticipation and
+        record in ``epochs.parquet`` (``d_cf_*``) and ``summary.json`` (``cf_*``) how many
+        plans, stop orders, vehicle choices and rejections differ and the reward's share of
+        the objective (see :mod:`sumo_ridepool.anticipation.counterfactual`). The run's own
+        decisions are unchanged; dispatch time roughly doubles.
     """
 
     technique: str = "none"
@@ -52,6 +79,12 @@ class AnticipationSettings:
     prune_k: int = 10
     dest_window_epochs: int = 10
     dest_tolerance: float = 0.1
+    reward_form: str = "absolute"
+    smooth_t: float = 300.0
+    adaptive: bool = False
+    adapt_window_epochs: int = 10
+    adapt_max: float = 4.0
+    counterfactual: bool = False
 
     @property
     def rewards(self) -> bool:
@@ -85,7 +118,11 @@ class AnticipationSettings:
             want = type(f.default)
             if want is float and isinstance(v, int) and not isinstance(v, bool):
                 v = float(v)
-            if not isinstance(v, want) or isinstance(v, bool):
+            if want is bool:
+                bad = not isinstance(v, bool)
+            else:
+                bad = not isinstance(v, want) or isinstance(v, bool)
+            if bad:
                 msg = f"{source}: anticipation.{name} must be {want.__name__}, got {v!r}"
                 raise ValueError(msg)
             values[name] = v
@@ -101,6 +138,10 @@ class AnticipationSettings:
             (s.prune_k >= 0, "prune_k", ">= 0"),
             (s.dest_window_epochs >= 1, "dest_window_epochs", ">= 1"),
             (s.dest_tolerance > 0, "dest_tolerance", "> 0"),
+            (s.reward_form in REWARD_FORMS, "reward_form", f"one of {', '.join(REWARD_FORMS)}"),
+            (s.smooth_t >= 0, "smooth_t", ">= 0"),
+            (s.adapt_window_epochs >= 1, "adapt_window_epochs", ">= 1"),
+            (s.adapt_max >= 1, "adapt_max", ">= 1"),
         ]
         for ok, key, what in checks:
             if not ok:

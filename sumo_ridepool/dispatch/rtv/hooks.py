@@ -83,6 +83,7 @@ class NodeAdjustment:
 
     values: np.ndarray
     at: str = "last"
+    relative: bool = False  # pi_base carries the adjustment of the current plan: a(pi) - a(pi_v)
 
     def __post_init__(self) -> None:
         if self.at not in ADJUST_AT:

@@ -140,6 +140,8 @@ class Router:
             for v in range(nv):
                 if math.isfinite(self.cur_tot[v]):
                     self.cur_tot[v] += self.plan_adjust(v, ep.cur_free[v])
+        if node_adj is not None and node_adj.relative:  # relative rewards (anticipation/settings.py)
+            self.base_tot += [self.plan_adjust(v, ep.cur_free[v]) for v in range(nv)]
 
     # ------------------------------------------------------------------ adjustments
     def plan_adjust(self, v: int, free: tuple[Stop, ...]) -> float:
