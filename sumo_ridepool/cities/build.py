@@ -41,7 +41,7 @@ from .manhattan import build_manhattan_net, net_name
 from .nyc_taxi import import_inputs_hash, import_trips
 from .small_city import CITY_SEED, DEMAND_SPAN_S, build_small_city
 
-RECIPES = ("manhattan", "small_city")
+RECIPES = ("manhattan", "small_city", "manhattan_weekday")  # the last: .weekday (synthetic, fitted)
 
 #: Bump when the request import changes so cached tables are rebuilt.
 IMPORT_VERSION = 1
@@ -268,6 +268,10 @@ def ensure_built(
         sumocfg = _find_sumocfg(sidecar, scenario_dir)
     if recipe == "manhattan":
         _ensure_manhattan(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
+    elif recipe == "manhattan_weekday":
+        from .weekday import ensure_weekday
+
+        ensure_weekday(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
     else:
         _ensure_small_city(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
 
