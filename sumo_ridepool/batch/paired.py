@@ -18,12 +18,16 @@ mean is taken as fixed). Fewer than :data:`MIN_PAIRS` pairs are flagged in ``not
 
 Groups and the baseline
 -----------------------
-Rows are grouped by every axis except the replicate axes. A group is a *baseline* when its
+Rows are grouped by every axis except the replicate axes. A group is a *baseline* when it is
+the ``variant`` named ``baseline``/``none``/``no_anticipation`` if there is one; else when its
 runs have ``anticipation.technique = none``, or ``rewards`` with ``Θ = 0`` and no adaptive Θ
-(bit-identical to ``none``, see the tests), or a ``variant`` named ``baseline``/``none``; or,
+(bit-identical to ``none``, see the tests); or,
 when ``baseline`` filters are given, when every filter matches. Each other group is compared
 with the baseline group that agrees with it on the *context* axes (those not under
-``anticipation.`` and not ``variant``: fleet size, Ω_w, capacity, ...).
+``anticipation.``: fleet size, Ω_w, capacity, ...). The ``variant`` axis holds the methods
+when one variant is named ``baseline``/``none`` (or the baseline filters name it), and is a
+context axis otherwise (e.g. ``--variant "w120:constraints.omega_w_s=120,..."`` bundles, each
+compared with its own Θ = 0 runs).
 """
 
 from __future__ import annotations
@@ -155,6 +159,8 @@ def baseline_mask(df: pd.DataFrame, filters: Mapping[str, Any] | None = None) ->
                 raise ValueError(msg)
             mask &= _equals(df[col], value)
         return mask
+    if _variant_is_method(df, None):
+        return df["variant"].astype(str).str.lower().isin(BASELINE_VARIANTS)
     tech = _technique(df)
     mask = tech == "none"
     theta = pd.to_numeric(df.get("anticipation.theta", pd.Series(0.0, index=df.index)),
@@ -162,8 +168,6 @@ def baseline_mask(df: pd.DataFrame, filters: Mapping[str, Any] | None = None) ->
     adaptive = df.get("anticipation.adaptive", pd.Series(False, index=df.index))
     adaptive = adaptive.astype(str).str.lower().isin(["true", "1"])
     mask |= (tech == "rewards") & (theta == 0) & ~adaptive
-    if "variant" in df.columns:
-        mask |= df["variant"].astype(str).str.lower().isin(BASELINE_VARIANTS)
     return mask
 
 
@@ -177,6 +181,16 @@ def _equals(col: pd.Series, value: Any) -> pd.Series:
     if fv is not None and not isinstance(value, bool) and num.notna().all():
         return num == fv
     return col.astype(str).str.lower() == str(value).lower()
+
+
+def _variant_is_method(df: pd.DataFrame, filters: Mapping[str, Any] | None) -> bool:
+    """Whether the variants are the methods (a baseline is named among them) or a context
+    (e.g. Ω_w/Ω_d bundles, each compared with its own Θ = 0 runs)."""
+    if "variant" not in df.columns:
+        return False
+    if filters:
+        return "variant" in filters
+    return bool(df["variant"].astype(str).str.lower().isin(BASELINE_VARIANTS).any())
 
 
 def _label(cols: Sequence[str], key: tuple) -> str:
@@ -228,7 +242,8 @@ def compare(
     df = df.reset_index(drop=True)
     reps = replicate_columns(df, axes)
     groups = [a for a in axes if a in df.columns and a not in reps]
-    context = [g for g in groups if not g.startswith("anticipation.") and g != "variant"]
+    context = [g for g in groups if not g.startswith("anticipation.")
+               and not (g == "variant" and _variant_is_method(df, baseline))]
     is_base = baseline_mask(df, baseline)
     rows: list[dict[str, Any]] = []
     if df.empty or not is_base.any():

@@ -103,3 +103,24 @@ def test_no_baseline_or_few_pairs_are_said():
     few = compare(df[df["scenario.seed"] <= 3], axes)
     assert (few["note"] == "only 3 pairs (< 5)").all()
     assert "only 3 pairs" in to_markdown(few)
+
+
+def test_variants_are_methods_or_a_context():
+    rows = []
+    for seed in range(1, 6):
+        for w, shift in (("w120", 0.2), ("w300", 0.0)):
+            for theta, eff in ((0.0, 0.0), (2.0, -0.01)):
+                rows.append({"status": "done", "variant": w, "scenario.seed": seed,
+                             "anticipation.technique": "rewards", "anticipation.theta": theta,
+                             "rejection_rate": 0.3 + shift + eff + 0.01 * seed})
+    df = pd.DataFrame(rows)
+    out = compare(df, ["variant", "anticipation.theta", "scenario.seed"])
+    rej = out[out["metric"] == "rejection rate"].set_index("comparison")
+    # each Ω bundle against its own Θ = 0 runs: -1 pp in both (not +-20 pp across bundles)
+    assert list(rej.index) == ["theta=2 | variant=w120", "theta=2 | variant=w300"]
+    assert rej["mean_diff"].tolist() == pytest.approx([-1.0, -1.0])
+    m = pd.DataFrame([{"status": "done", "variant": v, "scenario.seed": s, "rejection_rate": r + s}
+                      for s in range(3) for v, r in (("baseline", 1.0), ("rel", 0.5))])
+    out = compare(m, ["variant", "scenario.seed"])
+    assert out.loc[out["metric"] == "rejection rate", "mean_diff"].tolist() == pytest.approx([-50.0])
+    assert out["comparison"].iloc[0] == "variant=rel"
