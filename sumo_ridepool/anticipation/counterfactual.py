@@ -33,7 +33,9 @@ Per epoch (columns ``d_cf_*`` of ``epochs.parquet``):
     to) and the reward's share of the objective's terms, ``cf_reward_usd / (|cf_reward_usd|
     + U)`` (in [0, 1] for a reward).
 
-:meth:`Counterfactual.summary` gives the run totals for ``summary.json`` (``cf_*``).
+:meth:`Counterfactual.summary` gives the run totals for ``summary.json`` (``cf_*``; the
+medians of the reward share and ratio are over the epochs that paid a reward,
+``cf_epochs_rewarded``).
 """
 
 from __future__ import annotations
@@ -168,8 +170,10 @@ class Counterfactual:
         for k in keys:
             out[f"{k}_total"] = int(sum(r[k] for r in self.rows))
         out["cf_plans_differ_per_epoch"] = out["cf_plans_differ_total"] / len(self.rows)
+        paid = [r for r in self.rows if r["cf_reward_usd"] != 0]  # epochs with a reward
+        out["cf_epochs_rewarded"] = len(paid)
         for k in ("cf_reward_share", "cf_reward_ratio"):
-            vals = np.array([r[k] for r in self.rows], dtype=float)
+            vals = np.array([r[k] for r in paid], dtype=float)
             out[f"{k}_median"] = float(np.nanmedian(vals)) if np.isfinite(vals).any() else math.nan
         out["cf_reward_usd_total"] = float(sum(r["cf_reward_usd"] for r in self.rows))
         return out
