@@ -124,3 +124,22 @@ def test_variants_are_methods_or_a_context():
     out = compare(m, ["variant", "scenario.seed"])
     assert out.loc[out["metric"] == "rejection rate", "mean_diff"].tolist() == pytest.approx([-50.0])
     assert out["comparison"].iloc[0] == "variant=rel"
+
+
+def test_anticipation_sweeps_default_to_five_seeds(tiny_dir, capsys):
+    import argparse
+
+    from sumo_ridepool.batch import sweep as sweep_mod
+
+    p = argparse.ArgumentParser()
+    sweep_mod.add_arguments(p)
+    cfg = sweep_mod.config_from_args(p.parse_args([str(tiny_dir / "default.sumocfg"),
+                                                   "--grid", "theta=0,2", "--dry-run"]))
+    assert cfg.grid.axes["scenario.seed"] == [1, 2, 3, 4, 5]
+    assert "5 seeds" in capsys.readouterr().err
+    cfg = sweep_mod.config_from_args(p.parse_args([str(tiny_dir / "default.sumocfg"),
+                                                   "--grid", "theta=0,2", "--seeds", "2"]))
+    assert cfg.grid.axes["scenario.seed"] == [1, 2]
+    cfg = sweep_mod.config_from_args(p.parse_args([str(tiny_dir / "default.sumocfg"),
+                                                   "--grid", "fleet=1,2"]))
+    assert "scenario.seed" not in cfg.grid.axes
