@@ -73,14 +73,20 @@ def make_report(
     data = ReportData.load(path, options)
     folder = Path(out) if out is not None else data.root / "report"
     folder.mkdir(parents=True, exist_ok=True)
-    labels = [lab for lab, _ in FIGURES]
+    from .counterfactual import LABEL as CF_LABEL
+    from .counterfactual import fig_counterfactual
+
+    labels = [lab for lab, _ in FIGURES] + [CF_LABEL]
+    # + the counterfactual diagnostics when the runs have them (or it is asked for)
+    cf = "cf_epochs" in data.table.columns or bool(only and CF_LABEL in only)
+    figures = [*FIGURES, *([(CF_LABEL, fig_counterfactual)] if cf else [])]
     if only:
         bad = [o for o in only if o not in labels]
         if bad:
             msg = f"unknown figure(s) {', '.join(bad)}; known: {', '.join(labels)}"
             raise ValueError(msg)
     rep = Report(folder)
-    for label, fn in FIGURES:
+    for label, fn in figures:
         if only and label not in only:
             continue
         t1 = time.perf_counter()

@@ -48,3 +48,20 @@ def test_report_writes_paired_differences(tiny_dir, tmp_path, capsys):
                          "--baseline", "anticipation.technique=rewards"])
     assert report_cli.run(args) == 0
     assert pd.read_csv(out / "paired.csv")["comparison"].iloc[0] == "technique=none"
+
+
+def test_counterfactual_figure_is_drawn_or_skipped_with_the_reason(tiny_dir, tmp_path):
+    from sumo_ridepool.report import make_report
+
+    runs = []
+    for k, extra in enumerate((["anticipation.technique=rewards", "anticipation.theta=6.0",
+                                "anticipation.counterfactual=true"], [])):
+        scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python",
+                                                                  "dispatcher.name=rtv", *extra])
+        runs.append((tmp_path / f"r{k}", extra))
+        run_scenario(scn, runs[-1][0], progress=False)
+    rep = make_report(runs[0][0], tmp_path / "rep", only=["fig:Counterfactual"])
+    fig = rep.figures[0]
+    assert fig.file is not None and fig.file.stat().st_size > 2000
+    rep = make_report(runs[1][0], tmp_path / "rep2", only=["fig:Counterfactual"])
+    assert rep.figures[0].file is None and "counterfactual = true" in rep.figures[0].skipped
