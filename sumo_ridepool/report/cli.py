@@ -147,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
     from ..batch.paired import parse_filters
 
     rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet,
-                      baseline=parse_filters(args.baseline) or None)
+                      baseline=parse_filters(getattr(args, "baseline", None) or []) or None)
     n = sum(r.file is not None for r in rep.figures)
     print(
         f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}"
