@@ -199,3 +199,20 @@ def test_counterfactual_run_decides_the_same_and_records_the_differences(tiny, t
                              "anticipation.counterfactual=true"), tmp_path / "c", progress=False)
     assert zero["cf_epochs"] > 0 and zero["cf_changed_total"] == 0
     assert zero["cf_reward_usd_total"] == 0.0
+
+
+def test_adaptive_theta_follows_the_controller_in_a_run(tiny, tmp_path):
+    s = run_scenario(tiny(*RTV_FAST, "anticipation.technique=both", "anticipation.theta=2.0",
+                          "anticipation.gamma=0.05", "anticipation.m=5",
+                          "anticipation.adaptive=true", "anticipation.adapt_window_epochs=3",
+                          "fleet.size=1"),
+                     tmp_path / "a", progress=False)
+    ep = pd.read_parquet(tmp_path / "a" / "epochs.parquet")
+    c = RejectionController(window_epochs=3, max_factor=4.0)
+    want = []
+    for new, rej in zip(ep["new"], ep["d_n_rejected"]):
+        want.append(c.factor)
+        c.observe(int(new), int(rej))
+    assert ep["d_a_theta"].tolist() == pytest.approx([2.0 * f for f in want])
+    assert ep["d_a_gamma"].tolist() == pytest.approx([0.05 * f for f in want])
+    assert s["rejected"] > 0 and ep["d_a_theta"].nunique() > 1
