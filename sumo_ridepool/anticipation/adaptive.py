@@ -1,7 +1,8 @@
 """Adaptive Θ / Γ: a multiplicative controller on the recent rejection rate (issue 13).
 
 The paper leaves open how to choose Θ and Γ (§7). The controller keeps the configured value
-as the *run-mean* weight and moves it to the periods that reject more: at epoch k,
+as the weight of a typical epoch (the multiplier is about 1 on average over a run) and moves
+it to the periods that reject more: at epoch k,
 
     ρ_W(k) = rejections / new requests over the last W epochs (before k),
     ρ̄(k)   = rejections / new requests over all epochs before k,

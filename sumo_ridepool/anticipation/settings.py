@@ -55,8 +55,8 @@ class AnticipationSettings:
         :class:`~sumo_ridepool.anticipation.adaptive.RejectionController`): each epoch they are
         the configured value times the ratio of the rejection rate of the last
         ``adapt_window_epochs`` epochs to the run's rejection rate so far, clipped to
-        ``[0, adapt_max]``. The run-mean weight stays Θ (resp. Γ); it moves to the periods
-        with more rejections. No per-scenario target.
+        ``[0, adapt_max]``. The multiplier is about 1 on average over a run, so the weight
+        moves to the periods with more rejections. No per-scenario target.
     adapt_window_epochs
         Epochs of the recent rejection rate.
     adapt_max
