@@ -55,7 +55,7 @@ from .shenzhen import build_shenzhen
 from .small_city import CITY_SEED, DEMAND_SPAN_S, build_small_city
 from .sumo_scenario import build_sumo_scenario
 
-RECIPES = ("manhattan", "small_city", "shenzhen", "sumo_scenario")
+RECIPES = ("manhattan", "small_city", "shenzhen", "sumo_scenario", "manhattan_weekday")
 
 #: Bump when the request import changes so cached tables are rebuilt.
 IMPORT_VERSION = 1
@@ -370,6 +370,11 @@ def ensure_built(
         raise ValueError(msg)
     if sumocfg is None:
         sumocfg = _find_sumocfg(sidecar, scenario_dir)
+    if recipe == "manhattan_weekday":  # synthetic weekday hour fitted to real trips (.weekday)
+        from .weekday import ensure_weekday
+
+        ensure_weekday(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
+        return
     ensure = {
         "manhattan": _ensure_manhattan,
         "small_city": _ensure_small_city,

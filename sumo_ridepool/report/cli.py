@@ -43,6 +43,7 @@ class Report:
     figures: list[FigureResult] = field(default_factory=list)
     index: Path | None = None
     dashboard: Dashboard | None = None
+    paired: Path | None = None
     seconds: float = 0.0
 
 
@@ -52,6 +53,7 @@ def make_report(
     options: ReportOptions | None = None,
     only: list[str] | None = None,
     progress: bool = False,
+    baseline: dict[str, str] | None = None,
 ) -> Report:
     """Build every figure (or those in ``only``) of a run or sweep directory.
 
@@ -67,6 +69,9 @@ def make_report(
         Labels to build (``Img:Mismatch``...); default all.
     progress
         Print one line per figure.
+    baseline
+        Column → value filters of the baseline runs of ``paired.md`` (default: technique
+        none / Θ = 0, see :mod:`sumo_ridepool.batch.paired`).
 
     Raises
     ------
@@ -77,7 +82,13 @@ def make_report(
     data = ReportData.load(path, options)
     folder = Path(out) if out is not None else data.root / "report"
     folder.mkdir(parents=True, exist_ok=True)
-    labels = [lab for lab, _ in FIGURES]
+    from .counterfactual import LABEL as CF_LABEL
+    from .counterfactual import fig_counterfactual
+
+    labels = [lab for lab, _ in FIGURES] + [CF_LABEL]
+    # + the counterfactual diagnostics when the runs have them (or it is asked for)
+    cf = "cf_epochs" in data.table.columns or bool(only and CF_LABEL in only)
+    figures = [*FIGURES, *([(CF_LABEL, fig_counterfactual)] if cf else [])]
     if only:
         bad = [o for o in only if o not in labels]
         if bad:
@@ -88,7 +99,7 @@ def make_report(
         t1 = time.perf_counter()
         rep.dashboard = write_dashboard(data, str(data.table["run_dir"].iloc[0]), folder)
         log.info("dashboard %s (%.1f s)", rep.dashboard.html, time.perf_counter() - t1)
-    for label, fn in FIGURES:
+    for label, fn in figures:
         if only and label not in only:
             continue
         t1 = time.perf_counter()
@@ -97,6 +108,9 @@ def make_report(
         if progress:
             what = res.file.name if res.file else f"skipped: {res.skipped}"
             print(f"  {label:<24} {what} ({time.perf_counter() - t1:.1f} s)", flush=True)
+    from ..batch.paired import write_paired
+
+    rep.paired = write_paired(data.table, data.axes, folder, baseline=baseline)
     rep.index = write_index(data, rep.figures, folder)
     rep.seconds = time.perf_counter() - t0
     return rep
@@ -130,6 +144,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         help="r_z counts requests of this many seconds before the snapshot (default 10 epochs)",
     )
+    p.add_argument(
+        "--baseline",
+        action="append",
+        default=[],
+        metavar="COLUMN=VALUE",
+        help="baseline runs of paired.md (default technique none or Θ = 0), e.g. variant=base",
+    )
     p.add_argument("--dpi", type=int, default=110, help="resolution of the PNGs (110)")
     p.add_argument("--quiet", action="store_true", help="no line per figure")
 
@@ -141,11 +162,16 @@ def run(args: argparse.Namespace) -> int:
     )
     if not args.quiet:
         print(f"report of {args.dir}:", flush=True)
-    rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet)
+    from ..batch.paired import parse_filters
+
+    rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet,
+                      baseline=parse_filters(getattr(args, "baseline", None) or []) or None)
     n = sum(r.file is not None for r in rep.figures)
     print(
         f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}"
     )
     if rep.dashboard is not None:
         print(f"dashboard: {rep.dashboard.html}")
+    if rep.paired is not None:
+        print(f"paired differences (method − baseline, 95 % t interval over seeds): {rep.paired}")
     return 0
