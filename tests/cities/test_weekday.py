@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import json
 
 import numpy as np
@@ -59,7 +61,7 @@ def test_real_weekday_trips_of_hour_13(data):
     assert len(trips) == counts["fitted"] > 400
 
 
-def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, capsys):
+def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, caplog):
     need_geo()
     cfg = _copy_scenario(tmp_path, "manhattan-weekday13", data_root=str(data))
     side = _sidecar(cfg)
@@ -73,8 +75,9 @@ def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, capsys):
     assert (t["origin_edge"] != t["destination_edge"]).all()
     assert counts["seed"] == [1, 20130115] and counts["bandwidth_m"] in (150.0, 200.0, 300.0, 400.0, 600.0, 800.0)
     mtime = req.stat().st_mtime_ns
-    ensure_built(side, cfg.parent, sumocfg=cfg)
-    assert "up to date" in capsys.readouterr().out and req.stat().st_mtime_ns == mtime
+    with caplog.at_level(logging.INFO):
+        ensure_built(side, cfg.parent, sumocfg=cfg)
+    assert "up to date" in caplog.text and req.stat().st_mtime_ns == mtime
     # another synthetic day: another file name (the sweep's day axis), another draw
     side["build"]["window_start"] = "2013-01-16 13:00:00"
     side["requests"]["file"] = side["requests"]["file"].replace("2013-01-15", "2013-01-16")
