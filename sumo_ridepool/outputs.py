@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -105,19 +107,25 @@ def onboard_profile(req: pd.DataFrame) -> pd.DataFrame:
 
 
 class EpochWriter:
-    """Appends epoch rows to ``epochs.parquet``, one row group per :meth:`flush`.
+    """Writes epoch rows to ``epochs.parquet``, one row group per :meth:`flush`.
 
     The schema is fixed by the first flush: ``epoch`` int64, every other numeric or boolean
     stat float64, anything else text. A stat that first appears later (or does not fit its
-    column) goes into the text column ``extra`` as JSON, so nothing is dropped. The file is
-    complete once :meth:`close` wrote its footer.
+    column) goes into the text column ``extra`` as JSON, so nothing is dropped.
+
+    Crash safety: each flush writes its rows as one complete Parquet file
+    ``epochs.parts/part-NNNNN.parquet`` (atomically: written aside, then renamed), so after a
+    ``kill -9`` every flushed epoch is still readable (``pandas.read_parquet`` of the folder).
+    :meth:`close` joins the parts into ``epochs.parquet`` (one row group per part, nothing
+    rewritten in between) and removes the folder.
     """
 
     def __init__(self, path: Path) -> None:
-        self.path = path
+        self.path = Path(path)
+        self.parts = self.path.with_suffix(".parts")
         self.rows: list[dict[str, Any]] = []
         self._all: list[dict[str, Any]] = []
-        self._writer: pq.ParquetWriter | None = None
+        self._n_parts = 0
         self._schema: pa.Schema | None = None
 
     def add(self, row: dict[str, Any]) -> None:
@@ -164,16 +172,23 @@ class EpochWriter:
             extra.update({k: v for k, v in r.items() if k not in cols})
             cols["extra"].append(json.dumps(strict_json(extra), default=str) if extra else "")
         table = pa.table(cols, schema=self._schema)
-        if self._writer is None:
-            self._writer = pq.ParquetWriter(self.path, self._schema)
-        self._writer.write_table(table)
+        self.parts.mkdir(parents=True, exist_ok=True)
+        part = self.parts / f"part-{self._n_parts:05d}.parquet"
+        tmp = part.with_name(part.name + f".tmp{os.getpid()}")
+        pq.write_table(table, tmp)
+        os.replace(tmp, part)
+        self._n_parts += 1
 
     def close(self) -> None:
-        """Write the queued rows and the file's footer."""
+        """Write the queued rows and join the parts into ``epochs.parquet``."""
         self.flush()
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+        if self._n_parts:
+            tmp = self.path.with_name(self.path.name + f".tmp{os.getpid()}")
+            with pq.ParquetWriter(tmp, self._schema) as writer:
+                for k in range(self._n_parts):
+                    writer.write_table(pq.read_table(self.parts / f"part-{k:05d}.parquet"))
+            os.replace(tmp, self.path)
+            shutil.rmtree(self.parts, ignore_errors=True)
         elif not self.path.exists():  # a run with no epoch still gets a readable (empty) table
             write_table(pd.DataFrame({"epoch": pd.Series([], dtype="int64")}), self.path)
 

@@ -6,6 +6,7 @@ import json
 import math
 
 import numpy as np
+import pandas as pd
 import pyarrow.parquet as pq
 
 from sumo_ridepool.outputs import EpochWriter, write_json
@@ -22,7 +23,11 @@ def test_epoch_writer_appends_row_groups_and_keeps_late_stats(tmp_path):
                "d_n_trips_3": 7})
     w.flush()
     w.add({"epoch": 6, "time_s": 360.0, "d_n": np.int64(2)})
+    # before close (a kill -9 here): every flushed epoch is readable from the parts
+    parts = pd.read_parquet(tmp_path / "epochs.parts")
+    assert parts["epoch"].tolist() == [1, 2, 3, 4, 5] and not path.exists()
     w.close()
+    assert not (tmp_path / "epochs.parts").exists()
     f = pq.ParquetFile(path)
     assert f.metadata.num_row_groups == 3  # appended, never rewritten
     df = f.read().to_pandas()

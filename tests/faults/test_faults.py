@@ -92,6 +92,9 @@ def test_kill_9_leaves_a_running_status_that_nobody_takes_for_finished(tiny_dir,
     proc.communicate(timeout=60)
     s = _lifecycle(out)  # the last flush is readable (atomic writes)
     assert s["status"] == "running" and s["complete"] is False
+    # every flushed epoch survives a kill -9 (one complete Parquet file per flush)
+    ep = pd.read_parquet(out / "epochs.parts")
+    assert len(ep) >= 10 and ep["epoch"].is_monotonic_increasing
     with pytest.raises(ValueError, match="not finished"):
         ReportData.load(out)
     from sumo_ridepool.batch.sweep import is_finished, run_status
