@@ -538,7 +538,7 @@ def _function(tc: Any, cmd: Command) -> Any:
         msg = f"commands.jsonl:{cmd.line}: call {cmd.domain}.{cmd.method} is not allowed"
         raise ValueError(msg)
     domain = {"vehicle": tc.vehicle, "vehicletype": tc.vehicletype, "route": tc.route,
-              "poi": tc.poi}[cmd.domain]
+              "poi": tc.poi, "edge": tc.edge}[cmd.domain]
     return getattr(domain, cmd.method)
 
 
