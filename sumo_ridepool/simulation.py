@@ -445,6 +445,8 @@ class Simulation:
         old_term = None
         if threading.current_thread() is threading.main_thread():
             def _term(signum: int, frame: Any) -> None:
+                if getattr(self, "_stopping", False):
+                    return  # already writing the final outputs: a second signal must not cut them
                 msg = f"signal {signum}"
                 raise RunInterrupted(msg)
 
@@ -515,6 +517,7 @@ class Simulation:
                     for ev in self.mover.advance(self.t_end):
                         self._on_event(ev)
         except BaseException as exc:
+            self._stopping = True
             interrupted = isinstance(exc, (KeyboardInterrupt, SystemExit))
             self.status = "interrupted" if interrupted else "failed"
             self.error = f"{type(exc).__name__}: {exc}"
