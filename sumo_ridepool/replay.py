@@ -71,6 +71,7 @@ ALLOWED_CALLS: dict[tuple[str, str], tuple[str, ...]] = {
     ("poi", "add"): ("str", "num", "num", "color", "str", "int"),
     ("poi", "remove"): ("str",),
     ("edge", "adaptTraveltime"): ("str", "num"),  # traffic-aware times (router weights)
+    ("simulation", "findRoute"): ("str", "str"),  # the adapter's router fallback (stateful)
 }
 
 #: Largest number of edges in one logged route (a bound on the size of a hostile line).
@@ -538,7 +539,7 @@ def _function(tc: Any, cmd: Command) -> Any:
         msg = f"commands.jsonl:{cmd.line}: call {cmd.domain}.{cmd.method} is not allowed"
         raise ValueError(msg)
     domain = {"vehicle": tc.vehicle, "vehicletype": tc.vehicletype, "route": tc.route,
-              "poi": tc.poi, "edge": tc.edge}[cmd.domain]
+              "poi": tc.poi, "edge": tc.edge, "simulation": tc.simulation}[cmd.domain]
     return getattr(domain, cmd.method)
 
 

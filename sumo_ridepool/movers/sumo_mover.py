@@ -284,7 +284,9 @@ class SumoMover:
         for e in leg:
             if not net.turn_allowed(prev, e):
                 self.router_fallbacks += 1
-                found = self.tc.simulation.findRoute(net.edge_ids[a], net.edge_ids[b]).edges
+                # logged: SUMO's router keeps state across queries, so a replay asks the same
+                found = self._call("simulation", "findRoute", net.edge_ids[a],
+                                   net.edge_ids[b]).edges
                 if len(found) < 2 and not (a == b):
                     msg = f"SUMO finds no route {net.edge_ids[a]} -> {net.edge_ids[b]}"
                     raise self.tc.TraCIException(msg)

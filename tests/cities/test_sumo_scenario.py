@@ -165,3 +165,40 @@ def test_bologna_builds(tmp_path):
         scn.path(scn.settings["requests"]["file"]), net, horizon_s=3600, max_passengers=4
     )
     assert len(tab.accepted) == 300 and len(tab.refused) == 0
+
+
+@pytest.mark.data
+def test_bologna_run_with_background_traffic_replays_exactly(tmp_path):
+    """A fleet run inside real traffic replays record for record (skips without data).
+
+    Regression: the adapter's router fallback (``simulation.findRoute``) changes SUMO's
+    state; unlogged, the replay diverged (1,969 of 2,071 trip records differed).
+    """
+    import argparse
+    import shutil
+
+    from sumo_ridepool import replay as rp
+    from sumo_ridepool.simulation import run_scenario
+
+    root = data_root()
+    if not (root / "sumo-bologna-acosta" / "acosta.rou.xml").is_file():
+        pytest.skip(f"sumo-bologna-acosta not found under {root}")
+    scn_dir = tmp_path / "scenarios"
+    scn_dir.mkdir()
+    shutil.copy(REPO / "scenarios" / "bologna-acosta.sumocfg", scn_dir)
+    text = (REPO / "scenarios" / "bologna-acosta.toml").read_text()
+    (scn_dir / "bologna-acosta.toml").write_text(
+        text.replace('data_root = ""', f'data_root = "{root}"')
+    )
+    scn = load_scenario(scn_dir / "bologna-acosta.sumocfg",
+                        ["scenario.horizon_s=600", "scenario.drain_s=300",
+                         "network.update_every_epochs=2"])
+    s = run_scenario(scn, tmp_path / "run", progress=False)
+    assert s["status"] == "complete" and s["router_fallbacks"] > 0
+    ns = argparse.Namespace(run_dir=tmp_path / "run", headless=True, screenshot=None, at=None,
+                            out=tmp_path / "rep", display=None, window_size="1280,800",
+                            exaggeration=None, delay=0.0, quiet=True)
+    assert rp.run(ns) == 0
+    cmp = rp.compare_outputs(tmp_path / "run", tmp_path / "rep")
+    assert cmp["tripinfo"] > 2000  # background traffic included
+    assert cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0
