@@ -138,9 +138,8 @@ def test_missing_file_is_named(tmp_path):
         )
 
 
-@pytest.mark.data
-def test_bologna_builds(tmp_path):
-    """The shipped Bologna scenario links the real files and draws its demand (skips without data)."""
+def _bologna(tmp_path, overrides=()):
+    """The shipped Bologna scenario pointed at the shared data (skips without it)."""
     import shutil
 
     root = data_root()
@@ -153,7 +152,14 @@ def test_bologna_builds(tmp_path):
     (scn_dir / "bologna-acosta.toml").write_text(
         text.replace('data_root = ""', f'data_root = "{root}"')
     )
-    scn = load_scenario(scn_dir / "bologna-acosta.sumocfg")
+    return root, load_scenario(scn_dir / "bologna-acosta.sumocfg", list(overrides))
+
+
+@pytest.mark.data
+def test_bologna_builds(tmp_path):
+    """The shipped Bologna scenario links the real files and draws its demand (skips without data)."""
+    root, scn = _bologna(tmp_path)
+    scn_dir = scn.sumocfg.parent
     ensure_built(scn.settings, scn_dir, sumocfg=scn.sumocfg, progress=False)
     assert scn.net_file.resolve() == (root / "sumo-bologna-acosta" / "acosta_buslanes.net.xml")
     assert [p.name for p in scn.route_files] == ["acosta.rou.xml", "acosta_busses.rou.xml"]
@@ -175,24 +181,12 @@ def test_bologna_run_with_background_traffic_replays_exactly(tmp_path):
     state; unlogged, the replay diverged (1,969 of 2,071 trip records differed).
     """
     import argparse
-    import shutil
 
     from sumo_ridepool import replay as rp
     from sumo_ridepool.simulation import run_scenario
 
-    root = data_root()
-    if not (root / "sumo-bologna-acosta" / "acosta.rou.xml").is_file():
-        pytest.skip(f"sumo-bologna-acosta not found under {root}")
-    scn_dir = tmp_path / "scenarios"
-    scn_dir.mkdir()
-    shutil.copy(REPO / "scenarios" / "bologna-acosta.sumocfg", scn_dir)
-    text = (REPO / "scenarios" / "bologna-acosta.toml").read_text()
-    (scn_dir / "bologna-acosta.toml").write_text(
-        text.replace('data_root = ""', f'data_root = "{root}"')
-    )
-    scn = load_scenario(scn_dir / "bologna-acosta.sumocfg",
-                        ["scenario.horizon_s=600", "scenario.drain_s=300",
-                         "network.update_every_epochs=2"])
+    _, scn = _bologna(tmp_path, ["scenario.horizon_s=600", "scenario.drain_s=300",
+                                 "network.update_every_epochs=2"])
     s = run_scenario(scn, tmp_path / "run", progress=False)
     assert s["status"] == "complete" and s["router_fallbacks"] > 0
     ns = argparse.Namespace(run_dir=tmp_path / "run", headless=True, screenshot=None, at=None,
