@@ -132,12 +132,13 @@ class RTVDispatcher:
         t_reb = time.perf_counter() - t0
 
         self.epochs += 1
+        pool = ep.arrays.pool
         stats: dict[str, Any] = {
             "n_new": len(snapshot.new),
             "n_pool": nq,
-            "n_reassignable": int((ep.kind == 1).sum()),
+            "n_reassignable": int((pool.kind == 1).sum()),
             "n_fixed": len(ep.fixed),
-            "n_artificial": int(ep.q_art.sum()),
+            "n_artificial": int(pool.artificial.sum()),
             **rv_stats,
             "n_rr_edges": int(share.sum()) // 2,
             **trip_stats,
@@ -148,7 +149,7 @@ class RTVDispatcher:
             "ilp_pruned_dominated": n_cols - len(cols),
             **sol.stats,
             "ilp_greedy_objective": objective(cols, x_greedy),
-            "n_assigned": int(sum(1 for q in range(nq) if not ep.q_art[q]) - len(result.rejected)),
+            "n_assigned": int(nq - pool.artificial.sum()) - len(result.rejected),
             "n_rejected": len(result.rejected),
             "n_idle_rebalanceable": n_idle,
             "n_reposition": len(result.reposition),
@@ -190,7 +191,7 @@ class RTVDispatcher:
         veh_l, size_l, req_l, cost_l, orig_l, cur_l = [], [], [], [], [], []
         # vehicles whose current trip was also generated (and is at least as cheap there)
         cur_done = np.zeros(nv, dtype=bool)
-        pen = ep.q_pen
+        pen = ep.arrays.pool.penalty
         for li, lv in enumerate(levels):
             if not len(lv):
                 continue
@@ -266,8 +267,9 @@ class RTVDispatcher:
             else:
                 free = ep.decode(v, trip, levels[li].stops(k))
             new_plan[v] = ep.prefix[v] + free
-        art_ids = {ep.pool[q] for q in np.flatnonzero(ep.q_art).tolist()}
-        n_art_assigned = int((served & ep.q_art).sum())
+        pool = ep.arrays.pool
+        art_ids = {ep.pool[q] for q in np.flatnonzero(pool.artificial).tolist()}
+        n_art_assigned = int((served & pool.artificial).sum())
         for v in range(ep.n_vehicles):
             plan = new_plan.get(v, ep.prefix[v] + ep.base_free[v])
             if art_ids:
@@ -279,14 +281,14 @@ class RTVDispatcher:
             if plan != snapshot.vehicles[v].stops:
                 result.routes[v] = plan
         result.rejected = [ep.pool[q] for q in range(ep.n_pool)
-                           if not served[q] and not ep.q_art[q]]
+                           if not served[q] and not pool.artificial[q]]
         where = {s.request: v for v, plan in new_plan.items() for s in plan}
-        n_reassigned = sum(1 for q in np.flatnonzero((ep.kind == 1) & served).tolist()
-                           if where.get(ep.pool[q], -1) != ep.q_cur[q])
+        n_reassigned = sum(1 for q in np.flatnonzero((pool.kind == 1) & served).tolist()
+                           if where.get(ep.pool[q], -1) != pool.current_vehicle[q])
         result.stats = {
             "n_artificial_assigned": n_art_assigned,
             "n_reassigned": n_reassigned,
-            "n_rejected_reassignable": int(((ep.kind == 1) & ~served).sum()),
+            "n_rejected_reassignable": int(((pool.kind == 1) & ~served).sum()),
             "n_routes_changed": len(result.routes),
             "n_artificial_reposition": sum(1 for v in result.reposition),
         }

@@ -35,6 +35,7 @@ from ...costs import CostParams
 from ...model import Request, Snapshot, Stop, StopKind
 from ...network import RoadNetwork
 from ._jit import pure
+from .arrays import BaseDropoffs, EpochArrays, FleetArrays, PoolArrays, RoadArrays
 from .kernels import leg_time
 
 _leg = pure(leg_time)
@@ -45,7 +46,32 @@ RELAX_EPS_S = 1e-6
 
 @dataclass
 class Epoch:
-    """Arrays and per-vehicle data of one dispatch call (built by :func:`build_epoch`)."""
+    """Arrays and per-vehicle data of one dispatch call (built by :func:`build_epoch`).
+
+    Attributes
+    ----------
+    snapshot, net, costs, now
+        The inputs (``now`` = ``snapshot.time``, s).
+    requests
+        Every request of the snapshot and the extras, by id.
+    pool, pool_index
+        Pool request ids by pool index ``q`` and back.
+    prefix
+        Each vehicle's fixed prefix (stops no route may change).
+    base_free
+        Its base drop-offs after the prefix, in plan order (``pi_base``'s free stops).
+    cur_free, cur_trip
+        The free stops of its current plan and that plan's pool requests (sorted ``q``).
+    fixed
+        Fixed next pickups: request id -> vehicle id.
+    arrays
+        What the kernels read (:class:`~.arrays.EpochArrays`: road, fleet, base drop-offs,
+        pool, cost weights).
+    base_cost, current_cost
+        ``F`` ($) of each vehicle's ``pi_base`` and current plan (``inf`` if infeasible).
+    pu_prefix, prefix_deps
+        Pickup times in each prefix (by request id) and the departures of its stops (s).
+    """
 
     snapshot: Snapshot
     net: RoadNetwork
@@ -54,45 +80,14 @@ class Epoch:
     requests: dict[int, Request]
     pool: list[int]
     pool_index: dict[int, int]
-    kind: np.ndarray  # 0 new, 1 reassignable, 2 extra (hook)
-    q_o: np.ndarray
-    q_d: np.ndarray
-    q_pax: np.ndarray
-    q_treq: np.ndarray
-    q_dir: np.ndarray
-    q_lp: np.ndarray
-    q_ld: np.ndarray
-    q_dmin: np.ndarray
-    q_pen: np.ndarray
-    q_art: np.ndarray
-    q_cur: np.ndarray  # current vehicle of a reassignable request, else -1
     prefix: list[tuple[Stop, ...]]
     base_free: list[tuple[Stop, ...]]
     cur_free: list[tuple[Stop, ...]]
     cur_trip: list[tuple[int, ...]]
     fixed: dict[int, int]
-    v_t0: np.ndarray
-    v_tempty: np.ndarray
-    v_sn: np.ndarray
-    v_se: np.ndarray
-    v_sok: np.ndarray
-    v_load: np.ndarray
-    v_cap: np.ndarray
-    v_cost0: np.ndarray
-    v_ln: np.ndarray
-    v_in: np.ndarray
-    vb_ptr: np.ndarray
-    vb_edge: np.ndarray
-    vb_pax: np.ndarray
-    vb_pu: np.ndarray
-    vb_dir: np.ndarray
-    vb_dead: np.ndarray
-    f_base: np.ndarray
-    f_cur: np.ndarray
-    times: np.ndarray
-    efrom: np.ndarray
-    eto: np.ndarray
-    etime: np.ndarray
+    arrays: EpochArrays
+    base_cost: np.ndarray
+    current_cost: np.ndarray
     pu_prefix: list[dict[int, float]] = field(default_factory=list)
     prefix_deps: list[tuple[float, ...]] = field(default_factory=list)
 
@@ -108,12 +103,14 @@ class Epoch:
 
     def nb(self, v: int) -> int:
         """Number of base drop-offs after the prefix of vehicle ``v``."""
-        return int(self.vb_ptr[v + 1] - self.vb_ptr[v])
+        ptr = self.arrays.base.ptr
+        return int(ptr[v + 1] - ptr[v])
 
     def decode(self, v: int, trip: Sequence[int], order: Sequence[int]) -> tuple[Stop, ...]:
         """Free stops of ``order`` (free-stop numbers of the task ``(v, trip)``)."""
         base = self.base_free[v]
         nb = len(base)
+        pool = self.arrays.pool
         out = []
         for c in order:
             c = int(c)
@@ -124,9 +121,9 @@ class Epoch:
                 q = trip[j]
                 rid = self.pool[q]
                 if odd:
-                    out.append(Stop(rid, StopKind.DROPOFF, int(self.q_d[q])))
+                    out.append(Stop(rid, StopKind.DROPOFF, int(pool.destination[q])))
                 else:
-                    out.append(Stop(rid, StopKind.PICKUP, int(self.q_o[q])))
+                    out.append(Stop(rid, StopKind.PICKUP, int(pool.origin[q])))
         return tuple(out)
 
     def eval_free(
@@ -134,26 +131,30 @@ class Epoch:
     ) -> tuple[float, float, tuple[float, ...]] | None:
         """``(F, duration, departures)`` of the plan ``prefix[v] + free`` (same arithmetic as the
         kernels; departures of the free stops only). ``None`` if infeasible."""
-        t = float(self.v_t0[v])
+        fleet, base, pool = self.arrays.fleet, self.arrays.base, self.arrays.pool
+        t = float(fleet.start_s[v])
         if not free:
-            f = float(self.v_cost0[v]) + self.costs.o_s * (float(self.v_tempty[v]) - self.now)
-            return f, float(self.v_tempty[v]) - self.now, ()
-        sn, se, sok = int(self.v_sn[v]), int(self.v_se[v]), bool(self.v_sok[v])
-        load = int(self.v_load[v])
-        cap = int(self.v_cap[v])
-        cost = float(self.v_cost0[v])
+            f = float(fleet.prefix_cost[v]) + self.costs.o_s * (
+                float(fleet.empty_end_s[v]) - self.now)
+            return f, float(fleet.empty_end_s[v]) - self.now, ()
+        sn, se = int(fleet.start_node[v]), int(fleet.start_edge[v])
+        sok = bool(fleet.stop_here_ok[v])
+        load = int(fleet.load[v])
+        cap = int(fleet.capacity[v])
+        cost = float(fleet.prefix_cost[v])
         w_s, v_s = self.costs.w_s, self.costs.v_s
         prev = -1
         pu: dict[int, float] = {}
         deps = []
         vb = {s.request: i for i, s in enumerate(self.base_free[v])}
-        lo = int(self.vb_ptr[v])
+        lo = int(base.ptr[v])
+        road = self.arrays.road
         for s in free:
-            a = t + _leg(self.times, self.efrom, self.eto, self.etime, prev, s.edge, sn, se, sok)
+            a = t + _leg(road, prev, s.edge, sn, se, sok)
             r = self.requests[s.request]
             q = self.pool_index.get(s.request)
             if s.kind == StopKind.PICKUP:
-                if check_windows and q is not None and a > self.q_lp[q]:
+                if check_windows and q is not None and a > pool.latest_pickup_s[q]:
                     return None
                 load += r.passengers
                 if check_windows and load > cap:
@@ -163,13 +164,14 @@ class Epoch:
                 pu[s.request] = dep
             else:
                 if check_windows:
-                    dead = self.q_ld[q] if q is not None else self.vb_dead[lo + vb[s.request]]
+                    dead = (pool.latest_dropoff_s[q] if q is not None
+                            else base.deadline_s[lo + vb[s.request]])
                     if a > dead:
                         return None
                 load -= r.passengers
                 p = pu.get(s.request)
                 if p is None:
-                    p = float(self.vb_pu[lo + vb[s.request]])
+                    p = float(base.pickup_s[lo + vb[s.request]])
                 dep = a
                 cost += v_s * (a - p - r.direct_s)
             deps.append(dep)
@@ -250,10 +252,10 @@ def build_epoch(
     q_dmin = (net.loc_times(q_o, q_d).astype(np.float64) - q_dir) if nq else np.zeros(0)
     q_cur = np.array([cur_vehicle.get(rid, -1) for rid in pool], dtype=np.int64)
 
-    times = net.times
-    efrom = net.edge_from.astype(np.int64)
-    eto = net.edge_to.astype(np.int64)
-    etime = net.edge_time.astype(np.float64)
+    road = RoadArrays(times=net.times, edge_from=net.edge_from.astype(np.int64),
+                      edge_to=net.edge_to.astype(np.int64),
+                      edge_time=net.edge_time.astype(np.float64))
+    eto = road.edge_to
     w_s, v_s = costs.w_s, costs.v_s
     nv = len(vehicles)
     v_t0 = np.empty(nv)
@@ -304,8 +306,7 @@ def build_epoch(
         pu_fix: dict[int, float] = {}
         pdeps: list[float] = []
         for j, s in enumerate(prefix):
-            a = t + _leg(times, efrom, eto, etime, prev, s.edge, int(v.next_node), int(v.edge),
-                         bool(v.stop_here_ok))
+            a = t + _leg(road, prev, s.edge, int(v.next_node), int(v.edge), bool(v.stop_here_ok))
             r = requests[s.request]
             if s.kind == StopKind.PICKUP:
                 dep = max(r.t_request, a)
@@ -362,38 +363,46 @@ def build_epoch(
             vb_ld.append(r.latest_dropoff - pickup_slack_s)
         vb_ptr.append(len(vb_edge))
 
+    fleet = FleetArrays(start_s=v_t0, empty_end_s=v_tempty, start_node=v_sn, start_edge=v_se,
+                        stop_here_ok=v_sok, load=v_load, capacity=v_cap, prefix_cost=v_cost0,
+                        last_node=v_ln, idle_node=v_in)
+    base = BaseDropoffs(ptr=np.array(vb_ptr, dtype=np.int64),
+                        edge=np.array(vb_edge, dtype=np.int64),
+                        passengers=np.array(vb_pax, dtype=np.int64),
+                        pickup_s=np.array(vb_pu, dtype=np.float64),
+                        direct_s=np.array(vb_dir, dtype=np.float64),
+                        deadline_s=np.array(vb_ld, dtype=np.float64))
+    pool_arrays = PoolArrays(
+        origin=q_o, destination=q_d,
+        passengers=np.fromiter((r.passengers for r in preqs), dtype=np.int64, count=nq),
+        request_s=np.fromiter((r.t_request for r in preqs), dtype=np.float64, count=nq),
+        direct_s=q_dir,
+        latest_pickup_s=np.fromiter((r.latest_pickup - pickup_slack_s for r in preqs),
+                                    dtype=np.float64, count=nq),
+        latest_dropoff_s=np.fromiter((r.latest_dropoff - pickup_slack_s for r in preqs),
+                                     dtype=np.float64, count=nq),
+        min_detour_s=q_dmin,
+        penalty=np.fromiter((r.penalty for r in preqs), dtype=np.float64, count=nq),
+        artificial=np.fromiter((r.artificial for r in preqs), dtype=np.bool_, count=nq),
+        current_vehicle=q_cur, kind=np.array(kinds, dtype=np.int64),
+    )
+    arrays = EpochArrays(road=road, fleet=fleet, base=base, pool=pool_arrays, now_s=now,
+                         wait_cost=float(w_s), detour_cost=float(v_s),
+                         operator_cost=float(costs.o_s))
     ep = Epoch(
         snapshot=snapshot, net=net, costs=costs, now=now, requests=requests, pool=pool,
-        pool_index=pool_index, kind=np.array(kinds, dtype=np.int64),
-        q_o=q_o, q_d=q_d,
-        q_pax=np.fromiter((r.passengers for r in preqs), dtype=np.int64, count=nq),
-        q_treq=np.fromiter((r.t_request for r in preqs), dtype=np.float64, count=nq),
-        q_dir=q_dir,
-        q_lp=np.fromiter((r.latest_pickup - pickup_slack_s for r in preqs), dtype=np.float64,
-                         count=nq),
-        q_ld=np.fromiter((r.latest_dropoff - pickup_slack_s for r in preqs), dtype=np.float64,
-                         count=nq),
-        q_dmin=q_dmin,
-        q_pen=np.fromiter((r.penalty for r in preqs), dtype=np.float64, count=nq),
-        q_art=np.fromiter((r.artificial for r in preqs), dtype=np.bool_, count=nq),
-        q_cur=q_cur, prefix=prefixes, base_free=base_free, cur_free=cur_free, cur_trip=cur_trip,
-        fixed=fixed, v_t0=v_t0, v_tempty=v_tempty, v_sn=v_sn, v_se=v_se, v_sok=v_sok,
-        v_load=v_load, v_cap=v_cap, v_cost0=v_cost0, v_ln=v_ln, v_in=v_in,
-        vb_ptr=np.array(vb_ptr, dtype=np.int64), vb_edge=np.array(vb_edge, dtype=np.int64),
-        vb_pax=np.array(vb_pax, dtype=np.int64), vb_pu=np.array(vb_pu, dtype=np.float64),
-        vb_dir=np.array(vb_dir, dtype=np.float64), vb_dead=np.array(vb_ld, dtype=np.float64),
-        f_base=np.zeros(nv), f_cur=np.zeros(nv), times=times, efrom=efrom, eto=eto,
-        etime=etime, pu_prefix=pu_prefix, prefix_deps=prefix_deps,
+        pool_index=pool_index, prefix=prefixes, base_free=base_free, cur_free=cur_free,
+        cur_trip=cur_trip, fixed=fixed, arrays=arrays, base_cost=np.zeros(nv),
+        current_cost=np.zeros(nv), pu_prefix=pu_prefix, prefix_deps=prefix_deps,
     )
     # F of pi_base and of the current plan (no windows); relax late base deadlines
     for i in range(nv):
         fb = ep.eval_free(i, ep.base_free[i])
-        ep.f_base[i] = fb[0]
-        lo = int(ep.vb_ptr[i])
+        ep.base_cost[i] = fb[0]
+        lo = int(base.ptr[i])
         for j, dep in enumerate(fb[2]):
-            if dep > ep.vb_dead[lo + j]:
-                ep.vb_dead[lo + j] = dep + RELAX_EPS_S
+            if dep > base.deadline_s[lo + j]:
+                base.deadline_s[lo + j] = dep + RELAX_EPS_S
         fc = ep.eval_free(i, ep.cur_free[i])
-        ep.f_cur[i] = fc[0] if fc is not None else math.inf
+        ep.current_cost[i] = fc[0] if fc is not None else math.inf
     return ep
-

@@ -1,17 +1,21 @@
 """Route-search kernels: the cost-minimising stop order of many (vehicle, trip) pairs at once.
 
 Numba-compiled when numba is importable (see :mod:`._jit`), plain Python otherwise; both run
-the same source and give identical results.
+the same source and give identical results. Their inputs and outputs are the named tuples of
+:mod:`.arrays` (``arrays``: :class:`~.arrays.EpochArrays`, ``tasks``: :class:`~.arrays.Tasks`,
+``adj``: :class:`~.arrays.Adjustment`, ``stops``: :class:`~.arrays.Stops`).
 
 Layout of one *task* (a vehicle ``v`` and a trip ``T``)
 -------------------------------------------------------
-The vehicle starts, at time ``v_t0[v]``, from a *start*: either its position (``v_sn`` = the
-next node, ``v_se`` = its edge, ``v_sok`` = ``stop_here_ok``, ``v_t0`` = now + offset) or the
-end of its *fixed prefix* (the stops of its plan up to and including its fixed next pickup,
-which no search may change). The *free stops* of the task, numbered ``0..n-1``, are
+The vehicle starts, at time ``fleet.start_s[v]``, from a *start*: either its position
+(``start_node`` = the next node, ``start_edge`` = its edge, ``stop_here_ok``, ``start_s`` =
+now + offset) or the end of its *fixed prefix* (the stops of its plan up to and including its
+fixed next pickup, which no search may change). The *free stops* of the task, numbered
+``0..n-1``, are
 
 * ``0..nb-1``: the vehicle's base drop-offs that follow the prefix (on-board requests and the
-  fixed request), in the order of the current plan; their pickup time is known (``vb_pu``);
+  fixed request), in the order of the current plan; their pickup time is known
+  (``base.pickup_s``);
 * ``nb + 2j`` / ``nb + 2j + 1``: pickup / drop-off of the ``j``-th request of ``T``.
 
 An *order* is a permutation of ``0..n-1`` with every pickup before its drop-off. Its cost
@@ -19,8 +23,8 @@ An *order* is a permutation of ``0..n-1`` with every pickup before its drop-off.
 in the route or on board, plus ``p_O`` x route duration) evaluated from the prefix state, with
 one extension: a pickup never happens before the request time (the vehicle waits), which only
 matters for artificial future requests. ``tot = F + adjustment`` where the adjustment is
-``node_adj[node]`` at the route's last node (``adj_mode`` 1) or idle node (2), 0 if
-``adj_mode`` is 0.
+``adj.values[node]`` at the route's last node (``adj.mode`` 1) or idle node (2), 0 if
+``adj.mode`` is 0.
 
 Exhaustive search is an iterative depth-first search with capacity/time-window feasibility
 pruning and an exact branch-and-bound (every remaining term has a lower bound that only grows
@@ -34,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import njit
+from .arrays import Adjustment, Stops
 
 #: Slack of the branch-and-bound ($, ~0.015 s of detour): above float32 rounding of the travel
 #: times, far below any real cost difference.
@@ -41,144 +46,201 @@ BOUND_EPS = 1e-5
 
 
 @njit
-def leg_time(times, efrom, eto, etime, prev, e, sn, se, sok):
-    """Seconds from the previous stop's edge ``prev`` (``-1``: the start) to a stop on ``e``."""
+def leg_time(road, prev, e, start_node, start_edge, stop_here_ok):
+    """Seconds from the previous stop's edge ``prev`` (``-1``: the start) to a stop on ``e``.
+
+    ``road``: :class:`~.arrays.RoadArrays`; the start is ``start_node`` / ``start_edge`` /
+    ``stop_here_ok`` (see :class:`~.arrays.FleetArrays`).
+    """
     if prev < 0:
-        if e == se and sok:
+        if e == start_edge and stop_here_ok:
             return 0.0
-        return np.float64(times[sn, efrom[e]]) + etime[e]
+        return np.float64(road.times[start_node, road.edge_from[e]]) + road.edge_time[e]
     if e == prev:
         return 0.0
-    return np.float64(times[eto[prev], efrom[e]]) + etime[e]
+    return np.float64(road.times[road.edge_to[prev], road.edge_from[e]]) + road.edge_time[e]
 
 
 @njit
-def assemble(v, r_lo, r_hi, k_req, vb_ptr, vb_edge, vb_pax, vb_pu, vb_dir, vb_dead,
-             q_o, q_d, q_pax, q_treq, q_dir, q_lp, q_ld, q_dmin,
-             s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmin):
-    """Fill the free-stop arrays of one task; return the number of free stops."""
+def scratch_stops(stop_ptr):
+    """A :class:`~.arrays.Stops` large enough for every task of ``stop_ptr`` (at least 1)."""
+    maxs = 1
+    for k in range(len(stop_ptr) - 1):
+        maxs = max(maxs, stop_ptr[k + 1] - stop_ptr[k])
+    return Stops(np.empty(maxs, dtype=np.int64), np.empty(maxs, dtype=np.bool_),
+                 np.empty(maxs, dtype=np.int64), np.empty(maxs), np.empty(maxs),
+                 np.empty(maxs), np.empty(maxs), np.empty(maxs, dtype=np.int64),
+                 np.empty(maxs))
+
+
+@njit
+def assemble(arrays, tasks, k, stops):
+    """Fill ``stops`` with the free stops of task ``k``; return their number."""
+    base = arrays.base
+    pool = arrays.pool
+    v = tasks.vehicle[k]
     n = 0
-    for i in range(vb_ptr[v], vb_ptr[v + 1]):
-        s_edge[n] = vb_edge[i]
-        s_pick[n] = False
-        s_pax[n] = vb_pax[i]
-        s_treq[n] = 0.0
-        s_dir[n] = vb_dir[i]
-        s_dead[n] = vb_dead[i]
-        s_pu0[n] = vb_pu[i]
-        s_partner[n] = -1
-        s_dmin[n] = 0.0
+    for i in range(base.ptr[v], base.ptr[v + 1]):
+        stops.edge[n] = base.edge[i]
+        stops.pickup[n] = False
+        stops.passengers[n] = base.passengers[i]
+        stops.request_s[n] = 0.0
+        stops.direct_s[n] = base.direct_s[i]
+        stops.deadline_s[n] = base.deadline_s[i]
+        stops.pickup0_s[n] = base.pickup_s[i]
+        stops.partner[n] = -1
+        stops.min_detour_s[n] = 0.0
         n += 1
-    for jj in range(r_lo, r_hi):
-        q = k_req[jj]
-        s_edge[n] = q_o[q]
-        s_pick[n] = True
-        s_pax[n] = q_pax[q]
-        s_treq[n] = q_treq[q]
-        s_dir[n] = q_dir[q]
-        s_dead[n] = q_lp[q]
-        s_pu0[n] = 0.0
-        s_partner[n] = n + 1
-        s_dmin[n] = 0.0
-        s_edge[n + 1] = q_d[q]
-        s_pick[n + 1] = False
-        s_pax[n + 1] = q_pax[q]
-        s_treq[n + 1] = q_treq[q]
-        s_dir[n + 1] = q_dir[q]
-        s_dead[n + 1] = q_ld[q]
-        s_pu0[n + 1] = 0.0
-        s_partner[n + 1] = n
-        s_dmin[n + 1] = q_dmin[q]
+    for jj in range(tasks.req_ptr[k], tasks.req_ptr[k + 1]):
+        q = tasks.req[jj]
+        stops.edge[n] = pool.origin[q]
+        stops.pickup[n] = True
+        stops.passengers[n] = pool.passengers[q]
+        stops.request_s[n] = pool.request_s[q]
+        stops.direct_s[n] = pool.direct_s[q]
+        stops.deadline_s[n] = pool.latest_pickup_s[q]
+        stops.pickup0_s[n] = 0.0
+        stops.partner[n] = n + 1
+        stops.min_detour_s[n] = 0.0
+        stops.edge[n + 1] = pool.destination[q]
+        stops.pickup[n + 1] = False
+        stops.passengers[n + 1] = pool.passengers[q]
+        stops.request_s[n + 1] = pool.request_s[q]
+        stops.direct_s[n + 1] = pool.direct_s[q]
+        stops.deadline_s[n + 1] = pool.latest_dropoff_s[q]
+        stops.pickup0_s[n + 1] = 0.0
+        stops.partner[n + 1] = n
+        stops.min_detour_s[n + 1] = pool.min_detour_s[q]
         n += 2
     return n
 
 
 @njit
-def route_adjust(seq, m, lastfull, s_edge, eto, node_adj, adj_mode, v_ln, v_in):
-    """Adjustment of a complete order: ``node_adj`` at its last node or idle node."""
-    if adj_mode == 0:
+def route_adjust(seq, m, lastfull, stops, road, adj, last_node, idle_node):
+    """Adjustment of a complete order ``seq[:m]``: ``adj.values`` at its last or idle node.
+
+    ``lastfull``: position of the last stop after which the vehicle is full (``-1``: never);
+    ``last_node`` / ``idle_node``: the vehicle's LN / IN without free stops.
+    """
+    if adj.mode == 0:
         return 0.0
+    vals = adj.values
+    eto = road.edge_to
     if m == 0:
-        if adj_mode == 2 and v_in >= 0:
-            return node_adj[v_in]
-        return node_adj[v_ln]
-    if adj_mode == 1:
-        return node_adj[eto[s_edge[seq[m - 1]]]]
+        if adj.mode == 2 and idle_node >= 0:
+            return vals[idle_node]
+        return vals[last_node]
+    if adj.mode == 1:
+        return vals[eto[stops.edge[seq[m - 1]]]]
     if lastfull >= 0:
         j = lastfull + 1
         if j >= m:
             j = m - 1
-        return node_adj[eto[s_edge[seq[j]]]]
-    if v_in >= 0:
-        return node_adj[v_in]
-    return node_adj[eto[s_edge[seq[0]]]]
+        return vals[eto[stops.edge[seq[j]]]]
+    if idle_node >= 0:
+        return vals[idle_node]
+    return vals[eto[stops.edge[seq[0]]]]
 
 
 @njit
-def eval_seq(seq, m, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, pu,
-             t0, tempty, sn, se, sok, load0, cap, cost0, now, w_s, v_s, o_s,
-             times, efrom, eto, etime, node_adj, adj_mode, v_ln, v_in):
-    """Evaluate one order ``seq[:m]``; return ``(tot, F, duration)``, ``tot = inf`` if infeasible."""
+def eval_seq(seq, m, stops, pu, arrays, v, adj):
+    """Evaluate the order ``seq[:m]`` of vehicle ``v``'s task (``pu``: scratch of pickup
+    times); return ``(tot, F, duration)``, ``tot = inf`` if infeasible."""
     inf = np.inf
+    fleet = arrays.fleet
+    road = arrays.road
+    now = arrays.now_s
+    o_s = arrays.operator_cost
+    tempty = fleet.empty_end_s[v]
+    ln = fleet.last_node[v]
+    idle = fleet.idle_node[v]
     if m == 0:
-        f = cost0 + o_s * (tempty - now)
-        return f + route_adjust(seq, 0, -1, s_edge, eto, node_adj, adj_mode, v_ln, v_in), f, \
-            tempty - now
-    t = t0
+        f = fleet.prefix_cost[v] + o_s * (tempty - now)
+        return f + route_adjust(seq, 0, -1, stops, road, adj, ln, idle), f, tempty - now
+    w_s = arrays.wait_cost
+    v_s = arrays.detour_cost
+    sn = fleet.start_node[v]
+    se = fleet.start_edge[v]
+    sok = fleet.stop_here_ok[v]
+    cap = fleet.capacity[v]
+    t = fleet.start_s[v]
     prev = -1
-    load = load0
-    cost = cost0
+    load = fleet.load[v]
+    cost = fleet.prefix_cost[v]
     lastfull = -1
     for i in range(m):
         c = seq[i]
-        a = t + leg_time(times, efrom, eto, etime, prev, s_edge[c], sn, se, sok)
-        if a > s_dead[c]:
+        a = t + leg_time(road, prev, stops.edge[c], sn, se, sok)
+        if a > stops.deadline_s[c]:
             return inf, inf, inf
-        if s_pick[c]:
-            load += s_pax[c]
+        if stops.pickup[c]:
+            load += stops.passengers[c]
             if load > cap:
                 return inf, inf, inf
-            dep = max(s_treq[c], a)
-            cost += w_s * (dep - s_treq[c])
+            dep = max(stops.request_s[c], a)
+            cost += w_s * (dep - stops.request_s[c])
             pu[c] = dep
         else:
-            p = s_partner[c]
-            pt = pu[p] if p >= 0 else s_pu0[c]
-            load -= s_pax[c]
+            p = stops.partner[c]
+            pt = pu[p] if p >= 0 else stops.pickup0_s[c]
+            load -= stops.passengers[c]
             dep = a
-            cost += v_s * (a - pt - s_dir[c])
+            cost += v_s * (a - pt - stops.direct_s[c])
         if load >= cap:
             lastfull = i
         t = dep
-        prev = s_edge[c]
+        prev = stops.edge[c]
     f = cost + o_s * (t - now)
-    adj = route_adjust(seq, m, lastfull, s_edge, eto, node_adj, adj_mode, v_ln, v_in)
-    return f + adj, f, t - now
+    return f + route_adjust(seq, m, lastfull, stops, road, adj, ln, idle), f, t - now
 
 
 @njit
-def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmin,
-        t0, tempty, sn, se, sok, load0, cap, cost0, now, w_s, v_s, o_s,
-        times, efrom, eto, etime, node_adj, adj_mode, adj_min, v_ln, v_in,
-        mode, best_order, e_orders, e_f, e_dur, e_start):
-    """Exhaustive search over the orders of ``n`` free stops.
+def dfs(n, stops, arrays, v, adj, mode, best_order, e_orders, e_f, e_dur):
+    """Exhaustive search over the orders of the ``n`` free stops of vehicle ``v``'s task.
 
     ``mode`` 0: best order by ``tot`` (branch-and-bound) into ``best_order``; returns
     ``(tot, F, duration, 1 or 0)``. ``mode`` 1: count the feasible orders (4th value).
-    ``mode`` 2: also write the ``i``-th feasible order into ``e_orders[(e_start + i) * n :]``
-    and its ``F`` / duration into ``e_f[e_start + i]`` / ``e_dur[e_start + i]``.
+    ``mode`` 2: also write the ``i``-th feasible order into ``e_orders[i * n : (i + 1) * n]``
+    and its ``F`` / duration into ``e_f[i]`` / ``e_dur[i]``.
     """
     inf = np.inf
+    road = arrays.road
+    fleet = arrays.fleet
+    now = arrays.now_s
+    w_s = arrays.wait_cost
+    v_s = arrays.detour_cost
+    o_s = arrays.operator_cost
+    t0 = fleet.start_s[v]
+    tempty = fleet.empty_end_s[v]
+    sn = fleet.start_node[v]
+    se = fleet.start_edge[v]
+    sok = fleet.stop_here_ok[v]
+    load0 = fleet.load[v]
+    cap = fleet.capacity[v]
+    cost0 = fleet.prefix_cost[v]
+    ln = fleet.last_node[v]
+    idle = fleet.idle_node[v]
+    adj_min = adj.minimum
+    # the stop fields read in the inner loops, bound once (by name)
+    s_edge = stops.edge
+    s_pick = stops.pickup
+    s_pax = stops.passengers
+    s_treq = stops.request_s
+    s_dir = stops.direct_s
+    s_dead = stops.deadline_s
+    s_pu0 = stops.pickup0_s
+    s_partner = stops.partner
+    s_dmin = stops.min_detour_s
     best = inf
     best_f = inf
     best_dur = inf
     count = 0
     if n == 0:
         f = cost0 + o_s * (tempty - now)
-        tot = f + route_adjust(best_order, 0, -1, s_edge, eto, node_adj, adj_mode, v_ln, v_in)
+        tot = f + route_adjust(best_order, 0, -1, stops, road, adj, ln, idle)
         if mode == 2:
-            e_f[e_start] = f
-            e_dur[e_start] = tempty - now
+            e_f[0] = f
+            e_dur[0] = tempty - now
         return tot, f, tempty - now, 1
     tt = np.empty(n + 1)
     ee = np.empty(n + 1, dtype=np.int64)
@@ -205,7 +267,7 @@ def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmi
             if not used[c]:
                 p = s_partner[c]
                 if s_pick[c] or p < 0 or used[p]:
-                    a = tt[d] + leg_time(times, efrom, eto, etime, ee[d], s_edge[c], sn, se, sok)
+                    a = tt[d] + leg_time(road, ee[d], s_edge[c], sn, se, sok)
                     ok = a <= s_dead[c]
                     if ok:
                         if s_pick[c]:
@@ -266,7 +328,7 @@ def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmi
             pu[c] = dep
         if d + 1 == n:
             f = cost + o_s * (dep - now)
-            tot = f + route_adjust(choice, n, lf[n], s_edge, eto, node_adj, adj_mode, v_ln, v_in)
+            tot = f + route_adjust(choice, n, lf[n], stops, road, adj, ln, idle)
             if mode == 0:
                 if tot < best:
                     best = tot
@@ -277,9 +339,9 @@ def dfs(n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmi
             else:
                 if mode == 2:
                     for i in range(n):
-                        e_orders[(e_start + count) * n + i] = choice[i]
-                    e_f[e_start + count] = f
-                    e_dur[e_start + count] = dep - now
+                        e_orders[count * n + i] = choice[i]
+                    e_f[count] = f
+                    e_dur[count] = dep - now
                     best = min(best, tot)
                 count += 1
             used[c] = False
@@ -311,11 +373,11 @@ def insert_pair(cand, seq, m, i, j, pk, dk):
 
 
 @njit
-def insertion(n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner,
-              t0, tempty, sn, se, sok, load0, cap, cost0, now, w_s, v_s, o_s,
-              times, efrom, eto, etime, node_adj, adj_mode, v_ln, v_in, best_order):
-    """Cheapest insertion of the trip's requests, in trip order, into the base drop-offs."""
+def insertion(n, stops, arrays, v, adj, best_order):
+    """Cheapest insertion of the trip's requests, in trip order, into the base drop-offs of
+    vehicle ``v`` (``n`` free stops); returns ``(tot, F, duration, 1 or 0)``."""
     inf = np.inf
+    nb = arrays.base.ptr[v + 1] - arrays.base.ptr[v]
     seq = np.empty(n, dtype=np.int64)
     cand = np.empty(n, dtype=np.int64)
     pu = np.zeros(n)
@@ -326,10 +388,7 @@ def insertion(n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_part
     best_f = inf
     best_dur = inf
     if m == n:
-        best, best_f, best_dur = eval_seq(
-            seq, m, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, pu,
-            t0, tempty, sn, se, sok, load0, cap, cost0, now, w_s, v_s, o_s,
-            times, efrom, eto, etime, node_adj, adj_mode, v_ln, v_in)
+        best, best_f, best_dur = eval_seq(seq, m, stops, pu, arrays, v, adj)
     while m < n:
         pk = m
         dk = m + 1
@@ -339,10 +398,7 @@ def insertion(n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_part
         for i in range(m + 1):
             for j in range(i + 1, m + 2):
                 insert_pair(cand, seq, m, i, j, pk, dk)
-                tot, f, dur = eval_seq(
-                    cand, m + 2, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner,
-                    pu, t0, tempty, sn, se, sok, load0, cap, cost0, now, w_s, v_s, o_s,
-                    times, efrom, eto, etime, node_adj, adj_mode, v_ln, v_in)
+                tot, f, dur = eval_seq(cand, m + 2, stops, pu, arrays, v, adj)
                 if tot < best:
                     best = tot
                     best_f = f
@@ -361,121 +417,65 @@ def insertion(n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_part
 
 
 @njit
-def search_batch(k_veh, k_ptr, k_req, out_ptr, max_exh,
-                 v_t0, v_tempty, v_sn, v_se, v_sok, v_load, v_cap, v_cost0, v_ln, v_in,
-                 vb_ptr, vb_edge, vb_pax, vb_pu, vb_dir, vb_dead,
-                 q_o, q_d, q_pax, q_treq, q_dir, q_lp, q_ld, q_dmin,
-                 times, efrom, eto, etime, now, w_s, v_s, o_s, node_adj, adj_mode, adj_min,
-                 out_tot, out_f, out_dur, out_order):
-    """Best order of every task ``k`` (vehicle ``k_veh[k]``, requests ``k_req[k_ptr[k]:k_ptr[k+1]]``).
-
-    Writes ``out_tot`` (``inf`` if infeasible), ``out_f``, ``out_dur`` and the order into
-    ``out_order[out_ptr[k]:out_ptr[k+1]]`` (free-stop numbers, see the module docstring).
-    """
-    ntask = len(k_veh)
-    maxs = 1
-    for k in range(ntask):
-        maxs = max(maxs, out_ptr[k + 1] - out_ptr[k])
-    s_edge = np.empty(maxs, dtype=np.int64)
-    s_pick = np.empty(maxs, dtype=np.bool_)
-    s_pax = np.empty(maxs, dtype=np.int64)
-    s_treq = np.empty(maxs)
-    s_dir = np.empty(maxs)
-    s_dead = np.empty(maxs)
-    s_pu0 = np.empty(maxs)
-    s_partner = np.empty(maxs, dtype=np.int64)
-    s_dmin = np.empty(maxs)
-    order = np.empty(maxs, dtype=np.int64)
+def search_batch(tasks, arrays, adj, max_exh, out):
+    """Best order of every task of ``tasks`` (:class:`~.arrays.Tasks`) into ``out``
+    (:class:`~.arrays.SearchOut`): ``tot`` (``inf`` if infeasible), ``cost``, ``duration`` and
+    the order in ``order[stop_ptr[k]:stop_ptr[k+1]]`` (free-stop numbers, see the module
+    docstring). Exhaustive up to ``max_exh`` free stops, insertion above."""
+    stops = scratch_stops(tasks.stop_ptr)
+    order = np.empty(len(stops.edge), dtype=np.int64)
     dummy_i = np.empty(0, dtype=np.int64)
     dummy_f = np.empty(0)
-    for k in range(ntask):
-        v = k_veh[k]
-        n = assemble(v, k_ptr[k], k_ptr[k + 1], k_req, vb_ptr, vb_edge, vb_pax, vb_pu, vb_dir,
-                     vb_dead, q_o, q_d, q_pax, q_treq, q_dir, q_lp, q_ld, q_dmin,
-                     s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmin)
-        nb = vb_ptr[v + 1] - vb_ptr[v]
+    for k in range(len(tasks.vehicle)):
+        v = tasks.vehicle[k]
+        n = assemble(arrays, tasks, k, stops)
         if n <= max_exh:
-            tot, f, dur, ok = dfs(
-                n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmin,
-                v_t0[v], v_tempty[v], v_sn[v], v_se[v], v_sok[v], v_load[v], v_cap[v],
-                v_cost0[v], now, w_s, v_s, o_s, times, efrom, eto, etime, node_adj, adj_mode,
-                adj_min, v_ln[v], v_in[v], 0, order, dummy_i, dummy_f, dummy_f, 0)
+            tot, f, dur, ok = dfs(n, stops, arrays, v, adj, 0, order, dummy_i, dummy_f, dummy_f)
         else:
-            tot, f, dur, ok = insertion(
-                n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner,
-                v_t0[v], v_tempty[v], v_sn[v], v_se[v], v_sok[v], v_load[v], v_cap[v],
-                v_cost0[v], now, w_s, v_s, o_s, times, efrom, eto, etime, node_adj, adj_mode,
-                v_ln[v], v_in[v], order)
-        out_tot[k] = tot
-        out_f[k] = f
-        out_dur[k] = dur
-        base = out_ptr[k]
+            tot, f, dur, ok = insertion(n, stops, arrays, v, adj, order)
+        out.tot[k] = tot
+        out.cost[k] = f
+        out.duration[k] = dur
+        base = tasks.stop_ptr[k]
         for i in range(n):
-            out_order[base + i] = order[i] if ok else -1
+            out.order[base + i] = order[i] if ok else -1
 
 
 @njit
-def enumerate_batch(k_veh, k_ptr, k_req, n_ptr, max_exh, fill, e_route_ptr, e_blk_ptr,
-                    v_t0, v_tempty, v_sn, v_se, v_sok, v_load, v_cap, v_cost0, v_ln, v_in,
-                    vb_ptr, vb_edge, vb_pax, vb_pu, vb_dir, vb_dead,
-                    q_o, q_d, q_pax, q_treq, q_dir, q_lp, q_ld, q_dmin,
-                    times, efrom, eto, etime, now, w_s, v_s, o_s,
-                    e_count, e_orders, e_f, e_dur):
+def enumerate_batch(tasks, arrays, max_exh, fill, out):
     """Every feasible order of every task (for a generic, route-dependent cost adjustment).
 
-    With ``fill`` False only ``e_count[k]`` is written. With ``fill`` True (after a counting
-    call) the ``i``-th feasible order of task ``k`` (``n_k = n_ptr[k+1] - n_ptr[k]`` free stops)
-    is route ``r = e_route_ptr[k] + i``: its ``F`` and duration are ``e_f[r]`` and ``e_dur[r]``,
-    its stops ``e_orders[e_blk_ptr[k] + i * n_k : e_blk_ptr[k] + (i + 1) * n_k]``. Tasks with
-    more than ``max_exh`` free stops get the single insertion-heuristic order.
+    ``out``: :class:`~.arrays.EnumerateOut`. With ``fill`` False only ``out.count[k]`` is
+    written. With ``fill`` True (after a counting call) the ``i``-th feasible order of task
+    ``k`` (``n_k`` free stops) is route ``r = route_ptr[k] + i``: its ``F`` and duration are
+    ``out.cost[r]`` and ``out.duration[r]``, its stops
+    ``out.orders[block_ptr[k] + i * n_k : block_ptr[k] + (i + 1) * n_k]``. Tasks with more
+    than ``max_exh`` free stops get the single insertion-heuristic order. No node adjustment.
     """
-    ntask = len(k_veh)
-    maxs = 1
-    for k in range(ntask):
-        maxs = max(maxs, n_ptr[k + 1] - n_ptr[k])
-    s_edge = np.empty(maxs, dtype=np.int64)
-    s_pick = np.empty(maxs, dtype=np.bool_)
-    s_pax = np.empty(maxs, dtype=np.int64)
-    s_treq = np.empty(maxs)
-    s_dir = np.empty(maxs)
-    s_dead = np.empty(maxs)
-    s_pu0 = np.empty(maxs)
-    s_partner = np.empty(maxs, dtype=np.int64)
-    s_dmin = np.empty(maxs)
-    order = np.empty(maxs, dtype=np.int64)
-    no_adj = np.zeros(1)
-    for k in range(ntask):
-        v = k_veh[k]
-        n = assemble(v, k_ptr[k], k_ptr[k + 1], k_req, vb_ptr, vb_edge, vb_pax, vb_pu, vb_dir,
-                     vb_dead, q_o, q_d, q_pax, q_treq, q_dir, q_lp, q_ld, q_dmin,
-                     s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmin)
-        nb = vb_ptr[v + 1] - vb_ptr[v]
+    stops = scratch_stops(tasks.stop_ptr)
+    order = np.empty(len(stops.edge), dtype=np.int64)
+    no_adj = Adjustment(np.zeros(1), np.int64(0), np.float64(0.0))
+    for k in range(len(tasks.vehicle)):
+        v = tasks.vehicle[k]
+        n = assemble(arrays, tasks, k, stops)
         if fill:
-            vo = e_orders[e_blk_ptr[k]:]
-            vf = e_f[e_route_ptr[k]:]
-            vd = e_dur[e_route_ptr[k]:]
+            vo = out.orders[out.block_ptr[k]:]
+            vf = out.cost[out.route_ptr[k]:]
+            vd = out.duration[out.route_ptr[k]:]
         else:
-            vo = e_orders
-            vf = e_f
-            vd = e_dur
+            vo = out.orders
+            vf = out.cost
+            vd = out.duration
         mode = 1
         if fill:
             mode = 2
         if n <= max_exh:
-            tot, f, dur, cnt = dfs(
-                n, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner, s_dmin,
-                v_t0[v], v_tempty[v], v_sn[v], v_se[v], v_sok[v], v_load[v], v_cap[v],
-                v_cost0[v], now, w_s, v_s, o_s, times, efrom, eto, etime, no_adj, 0,
-                0.0, v_ln[v], v_in[v], mode, order, vo, vf, vd, 0)
+            tot, f, dur, cnt = dfs(n, stops, arrays, v, no_adj, mode, order, vo, vf, vd)
         else:
-            tot, f, dur, cnt = insertion(
-                n, nb, s_edge, s_pick, s_pax, s_treq, s_dir, s_dead, s_pu0, s_partner,
-                v_t0[v], v_tempty[v], v_sn[v], v_se[v], v_sok[v], v_load[v], v_cap[v],
-                v_cost0[v], now, w_s, v_s, o_s, times, efrom, eto, etime, no_adj, 0,
-                v_ln[v], v_in[v], order)
+            tot, f, dur, cnt = insertion(n, stops, arrays, v, no_adj, order)
             if fill and cnt > 0:
                 for i in range(n):
                     vo[i] = order[i]
                 vf[0] = f
                 vd[0] = dur
-        e_count[k] = cnt
+        out.count[k] = cnt

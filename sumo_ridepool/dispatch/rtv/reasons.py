@@ -194,7 +194,7 @@ def explain(ep: Epoch, counts: RVCounts, cols: Columns, chosen: np.ndarray,
             reasons[rid] = "no_feasible_vehicle"
         elif not has_col[q]:
             reasons[rid] = "serving_costs_more_than_penalty"
-            gaps[rid] = float(counts.single_cost[q] - ep.q_pen[q])
+            gaps[rid] = float(counts.single_cost[q] - ep.arrays.pool.penalty[q])
         elif not has_ilp_col[q]:
             reasons[rid] = "column_budget"
         elif outcome.fallback:

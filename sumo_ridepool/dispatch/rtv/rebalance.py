@@ -22,8 +22,10 @@ def travel_times(ep: Epoch, vehicles: np.ndarray, edges: np.ndarray) -> np.ndarr
     v_off = np.array([snap[v].offset_s for v in vehicles.tolist()], dtype=np.float64)
     v_ok = np.array([snap[v].stop_here_ok for v in vehicles.tolist()], dtype=bool)
     v_node = np.array([snap[v].next_node for v in vehicles.tolist()], dtype=np.int64)
-    t = (v_off[:, None] + ep.times[v_node[:, None], ep.efrom[edges][None, :]].astype(np.float64)
-         + ep.etime[edges][None, :])
+    road = ep.arrays.road
+    t = (v_off[:, None]
+         + road.times[v_node[:, None], road.edge_from[edges][None, :]].astype(np.float64)
+         + road.edge_time[edges][None, :])
     here = (v_edge[:, None] == edges[None, :]) & v_ok[:, None]
     return np.where(here, v_off[:, None], t)
 

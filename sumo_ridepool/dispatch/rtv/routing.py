@@ -18,6 +18,7 @@ import numpy as np
 from ...costs import RouteEval
 from ...model import Stop, StopKind
 from ._jit import HAVE_NUMBA, pure
+from .arrays import EnumerateOut, SearchOut, Tasks, adjustment
 from .epoch import Epoch
 from .hooks import NodeAdjustment
 from .kernels import enumerate_batch, search_batch
@@ -116,17 +117,13 @@ class Router:
         self.node_adj = node_adj
         self.adjust = adjust if node_adj is None else None
         if node_adj is not None:
-            vals = np.ascontiguousarray(node_adj.values, dtype=np.float64)
-            if vals.shape != (ep.net.n_nodes,):
-                msg = f"NodeAdjustment.values must have shape ({ep.net.n_nodes},), got {vals.shape}"
+            self._adj = adjustment(node_adj.values, node_adj.at)
+            if self._adj.values.shape != (ep.net.n_nodes,):
+                msg = (f"NodeAdjustment.values must have shape ({ep.net.n_nodes},), "
+                       f"got {self._adj.values.shape}")
                 raise ValueError(msg)
-            self._adj = vals
-            self._adj_mode = 1 if node_adj.at == "last" else 2
-            self._adj_min = float(vals.min()) if len(vals) else 0.0
         else:
-            self._adj = np.zeros(1)
-            self._adj_mode = 0
-            self._adj_min = 0.0
+            self._adj = adjustment()
         self.seconds = 0.0
         self.n_tasks = 0
         self.n_routes_enumerated = 0
@@ -134,9 +131,9 @@ class Router:
         # rewards the routes of assigned trips and an unassigned vehicle gets none) and the
         # current plan (F + a: it is a trip like any other)
         nv = ep.n_vehicles
-        self.base_tot = np.array(ep.f_base, dtype=np.float64)
-        self.cur_tot = np.array(ep.f_cur, dtype=np.float64)
-        if self._adj_mode or self.adjust is not None:
+        self.base_tot = np.array(ep.base_cost, dtype=np.float64)
+        self.cur_tot = np.array(ep.current_cost, dtype=np.float64)
+        if self._adj.mode or self.adjust is not None:
             for v in range(nv):
                 if math.isfinite(self.cur_tot[v]):
                     self.cur_tot[v] += self.plan_adjust(v, ep.cur_free[v])
@@ -148,8 +145,8 @@ class Router:
         """Adjustment ``a`` of the plan ``prefix[v] + free``."""
         ep = self.ep
         full = ep.prefix[v] + tuple(free)
-        if self._adj_mode:
-            return float(self._adj[self._node_of(v, full)])
+        if self._adj.mode:
+            return float(self._adj.values[self._node_of(v, full)])
         if self.adjust is None:
             return 0.0
         ev = ep.eval_free(v, free)
@@ -159,10 +156,12 @@ class Router:
     def _node_of(self, v: int, full: tuple[Stop, ...]) -> int:
         """LN or IN of a full plan (mirrors :func:`kernels.route_adjust`)."""
         ep = self.ep
+        fleet, eto = ep.arrays.fleet, ep.arrays.road.edge_to
         if not full:
-            return int(ep.v_in[v]) if self._adj_mode == 2 and ep.v_in[v] >= 0 else int(ep.v_ln[v])
-        if self._adj_mode == 1:
-            return int(ep.eto[full[-1].edge])
+            idle = int(fleet.idle_node[v])
+            return idle if self._adj.mode == 2 and idle >= 0 else int(fleet.last_node[v])
+        if self._adj.mode == 1:
+            return int(eto[full[-1].edge])
         veh = ep.snapshot.vehicles[v]
         load = veh.load
         lastfull = -1
@@ -172,8 +171,8 @@ class Router:
             if load >= veh.capacity:
                 lastfull = j
         if lastfull >= 0:
-            return int(ep.eto[full[min(lastfull + 1, len(full) - 1)].edge])
-        return int(ep.eto[full[0].edge])
+            return int(eto[full[min(lastfull + 1, len(full) - 1)].edge])
+        return int(eto[full[0].edge])
 
     # ------------------------------------------------------------------ routing
     def route(self, veh: np.ndarray, req_ptr: np.ndarray, req: np.ndarray) -> Routed:
@@ -186,53 +185,41 @@ class Router:
         if k == 0:
             return empty_routed()
         t0 = time.perf_counter()
-        nstops = (ep.vb_ptr[veh + 1] - ep.vb_ptr[veh]) + 2 * (req_ptr[1:] - req_ptr[:-1])
+        vb_ptr = ep.arrays.base.ptr
+        nstops = (vb_ptr[veh + 1] - vb_ptr[veh]) + 2 * (req_ptr[1:] - req_ptr[:-1])
         ord_ptr = np.concatenate(([0], np.cumsum(nstops))).astype(np.int64)
-        tot = np.empty(k)
-        f = np.empty(k)
-        dur = np.empty(k)
-        order = np.empty(int(ord_ptr[-1]), dtype=np.int64)
+        tasks = Tasks(vehicle=veh, req_ptr=req_ptr, req=req, stop_ptr=ord_ptr)
+        out = SearchOut(tot=np.empty(k), cost=np.empty(k), duration=np.empty(k),
+                        order=np.empty(int(ord_ptr[-1]), dtype=np.int64))
         if self.adjust is not None:
-            self._route_generic(veh, req_ptr, req, ord_ptr, tot, f, dur, order)
+            self._route_generic(tasks, out)
         else:
-            self._search(
-                veh, req_ptr, req, ord_ptr, self.max_exh,
-                ep.v_t0, ep.v_tempty, ep.v_sn, ep.v_se, ep.v_sok, ep.v_load, ep.v_cap,
-                ep.v_cost0, ep.v_ln, ep.v_in,
-                ep.vb_ptr, ep.vb_edge, ep.vb_pax, ep.vb_pu, ep.vb_dir, ep.vb_dead,
-                ep.q_o, ep.q_d, ep.q_pax, ep.q_treq, ep.q_dir, ep.q_lp, ep.q_ld, ep.q_dmin,
-                ep.times, ep.efrom, ep.eto, ep.etime, ep.now,
-                ep.costs.w_s, ep.costs.v_s, ep.costs.o_s,
-                self._adj, self._adj_mode, self._adj_min,
-                tot, f, dur, order,
-            )
+            self._search(tasks, ep.arrays, self._adj, self.max_exh, out)
         self.seconds += time.perf_counter() - t0
         self.n_tasks += k
-        return Routed(veh, req_ptr, req, tot, f, dur, ord_ptr, order)
+        return Routed(veh, req_ptr, req, out.tot, out.cost, out.duration, ord_ptr, out.order)
 
-    def _route_generic(self, veh, req_ptr, req, ord_ptr, tot, f, dur, order) -> None:
+    def _route_generic(self, tasks: Tasks, out: SearchOut) -> None:
         """Enumerate every feasible order and pick the argmin of ``F + adjust``."""
         ep = self.ep
+        veh, req_ptr, req, ord_ptr = tasks.vehicle, tasks.req_ptr, tasks.req, tasks.stop_ptr
+        tot, f, dur, order = out.tot, out.cost, out.duration, out.order
         k = len(veh)
-        args_v = (ep.v_t0, ep.v_tempty, ep.v_sn, ep.v_se, ep.v_sok, ep.v_load, ep.v_cap,
-                  ep.v_cost0, ep.v_ln, ep.v_in,
-                  ep.vb_ptr, ep.vb_edge, ep.vb_pax, ep.vb_pu, ep.vb_dir, ep.vb_dead,
-                  ep.q_o, ep.q_d, ep.q_pax, ep.q_treq, ep.q_dir, ep.q_lp, ep.q_ld, ep.q_dmin,
-                  ep.times, ep.efrom, ep.eto, ep.etime, ep.now,
-                  ep.costs.w_s, ep.costs.v_s, ep.costs.o_s)
-        count = np.zeros(k, dtype=np.int64)
         zi = np.zeros(1, dtype=np.int64)
         zf = np.zeros(1)
-        self._enumerate(veh, req_ptr, req, ord_ptr, self.max_exh, False, zi, zi, *args_v,
-                        count, zi, zf, zf)
+        counted = EnumerateOut(count=np.zeros(k, dtype=np.int64), route_ptr=zi, block_ptr=zi,
+                               orders=zi, cost=zf, duration=zf)
+        self._enumerate(tasks, ep.arrays, self.max_exh, False, counted)
+        count = counted.count
         nst = ord_ptr[1:] - ord_ptr[:-1]
         route_ptr = np.concatenate(([0], np.cumsum(count))).astype(np.int64)
         blk_ptr = np.concatenate(([0], np.cumsum(count * nst))).astype(np.int64)
-        e_orders = np.zeros(max(int(blk_ptr[-1]), 1), dtype=np.int64)
         e_f = np.zeros(max(int(route_ptr[-1]), 1))
-        e_dur = np.zeros_like(e_f)
-        self._enumerate(veh, req_ptr, req, ord_ptr, self.max_exh, True, route_ptr, blk_ptr,
-                        *args_v, count, e_orders, e_f, e_dur)
+        filled = EnumerateOut(count=count, route_ptr=route_ptr, block_ptr=blk_ptr,
+                              orders=np.zeros(max(int(blk_ptr[-1]), 1), dtype=np.int64),
+                              cost=e_f, duration=np.zeros_like(e_f))
+        self._enumerate(tasks, ep.arrays, self.max_exh, True, filled)
+        e_orders, e_dur = filled.orders, filled.duration
         self.n_routes_enumerated += int(route_ptr[-1])
         vehicles = ep.snapshot.vehicles
         for j in range(k):

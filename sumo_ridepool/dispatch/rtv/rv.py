@@ -22,22 +22,30 @@ from .routing import Routed, Router
 
 
 @njit
-def _prefilter(q_o, q_treq, q_lp, q_ld, q_dmin, q_dir, q_pax, v_sn, v_se, v_sok, v_t0, v_cap,
-               times, efrom, etime, fill, out_v, out_q):
-    """Count (``fill`` False) or write the pairs that pass the prefilter, ``q``-major."""
+def _prefilter(pool, fleet, road, fill, out_v, out_q):
+    """Count (``fill`` False) or write the pairs that pass the prefilter, ``q``-major.
+
+    ``pool``, ``fleet``, ``road``: :class:`~.arrays.PoolArrays`, :class:`~.arrays.FleetArrays`,
+    :class:`~.arrays.RoadArrays`.
+    """
+    times, efrom, etime = road.times, road.edge_from, road.edge_time
+    v_sn, v_se, v_sok = fleet.start_node, fleet.start_edge, fleet.stop_here_ok
+    v_t0, v_cap = fleet.start_s, fleet.capacity
     n = 0
-    for q in range(len(q_o)):
-        o = q_o[q]
+    for q in range(len(pool.origin)):
+        o = pool.origin[q]
         fo = efrom[o]
+        treq, lp, ld = pool.request_s[q], pool.latest_pickup_s[q], pool.latest_dropoff_s[q]
+        min_ride = pool.min_detour_s[q] + pool.direct_s[q]
         for v in range(len(v_sn)):
-            if q_pax[q] > v_cap[v]:
+            if pool.passengers[q] > v_cap[v]:
                 continue
             if v_se[v] == o and v_sok[v]:
                 leg = 0.0
             else:
                 leg = np.float64(times[v_sn[v], fo]) + etime[o]
-            reach = max(v_t0[v] + leg, q_treq[q])
-            if reach <= q_lp[q] and reach + (q_dmin[q] + q_dir[q]) <= q_ld[q]:
+            reach = max(v_t0[v] + leg, treq)
+            if reach <= lp and reach + min_ride <= ld:
                 if fill:
                     out_v[n] = v
                     out_q[n] = q
@@ -57,13 +65,12 @@ def prefilter(ep: Epoch, *, compiled: bool = True) -> tuple[np.ndarray, np.ndarr
         z = np.zeros(0, dtype=np.int64)
         return z, z
     fn = _prefilter if compiled else pure(_prefilter)
-    args = (ep.q_o, ep.q_treq, ep.q_lp, ep.q_ld, ep.q_dmin, ep.q_dir, ep.q_pax, ep.v_sn,
-            ep.v_se, ep.v_sok, ep.v_t0, ep.v_cap, ep.times, ep.efrom, ep.etime)
+    arrays = ep.arrays
     z = np.zeros(0, dtype=np.int64)
-    n = fn(*args, False, z, z)
+    n = fn(arrays.pool, arrays.fleet, arrays.road, False, z, z)
     out_v = np.empty(n, dtype=np.int64)
     out_q = np.empty(n, dtype=np.int64)
-    fn(*args, True, out_v, out_q)
+    fn(arrays.pool, arrays.fleet, arrays.road, True, out_v, out_q)
     return out_v, out_q
 
 
@@ -73,16 +80,17 @@ def prefilter_numpy(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
     if nq == 0 or ep.n_vehicles == 0:
         z = np.zeros(0, dtype=np.int64)
         return z, z
-    o = ep.q_o
-    leg = (ep.times[ep.v_sn[None, :], ep.efrom[o][:, None]].astype(np.float64)
-           + ep.etime[o][:, None])
-    here = (ep.v_se[None, :] == o[:, None]) & ep.v_sok[None, :]
+    road, fleet, pool = ep.arrays.road, ep.arrays.fleet, ep.arrays.pool
+    o = pool.origin
+    leg = (road.times[fleet.start_node[None, :], road.edge_from[o][:, None]].astype(np.float64)
+           + road.edge_time[o][:, None])
+    here = (fleet.start_edge[None, :] == o[:, None]) & fleet.stop_here_ok[None, :]
     leg[here] = 0.0
-    reach = ep.v_t0[None, :] + leg
-    reach = np.maximum(reach, ep.q_treq[:, None])
-    ok = reach <= ep.q_lp[:, None]
-    ok &= reach + (ep.q_dmin + ep.q_dir)[:, None] <= ep.q_ld[:, None]
-    ok &= ep.q_pax[:, None] <= ep.v_cap[None, :]
+    reach = fleet.start_s[None, :] + leg
+    reach = np.maximum(reach, pool.request_s[:, None])
+    ok = reach <= pool.latest_pickup_s[:, None]
+    ok &= reach + (pool.min_detour_s + pool.direct_s)[:, None] <= pool.latest_dropoff_s[:, None]
+    ok &= pool.passengers[:, None] <= fleet.capacity[None, :]
     q, v = np.nonzero(ok)
     return v.astype(np.int64), q.astype(np.int64)
 
@@ -113,7 +121,7 @@ def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
         starts = np.flatnonzero(np.r_[True, fq_s[1:] != fq_s[:-1]])
         rank = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))
         keep = rank < k_keep
-        keep |= fv[order] == ep.q_cur[fq_s]
+        keep |= fv[order] == ep.arrays.pool.current_vehicle[fq_s]
         feas = feas[order[keep]]
     feas = feas[np.lexsort((routed.req[feas], routed.veh[feas]))]
     kept = routed.take(feas)
@@ -128,12 +136,13 @@ def shareable(ep: Epoch) -> np.ndarray:
     if nq < 2:
         return np.zeros((nq, nq), dtype=bool)
     net = ep.net
-    o, d = ep.q_o, ep.q_d
+    pool = ep.arrays.pool
+    o, d = pool.origin, pool.destination
     l_oo = net.loc_times(o[:, None], o[None, :]).astype(np.float64)
     l_od = net.loc_times(o[:, None], d[None, :]).astype(np.float64)
     l_do = net.loc_times(d[:, None], o[None, :]).astype(np.float64)
     l_dd = net.loc_times(d[:, None], d[None, :]).astype(np.float64)
-    treq, lp, ld = ep.q_treq, ep.q_lp, ep.q_ld
+    treq, lp, ld = pool.request_s, pool.latest_pickup_s, pool.latest_dropoff_s
     direct = np.diag(l_od)
     col = slice(None), None  # a along rows
     row = None, slice(None)  # b along columns

@@ -211,7 +211,7 @@ def build_trips(
     stats: dict[str, float] = {"n_trips_1": len(level1), "trip_budget_hits": 0,
                                "trip_candidates_dropped": 0, "trip_cap_hits": 0}
     size = 1
-    vcap = ep.v_cap
+    vcap = ep.arrays.fleet.capacity
     while size < max_size and len(levels[-1]):
         prev = levels[-1]
         v_ok = vcap >= size + 1
