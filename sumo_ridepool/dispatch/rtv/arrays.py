@@ -12,7 +12,8 @@ Who builds what (nowhere else):
   :class:`PoolArrays`): :func:`~.epoch.build_epoch`, once per epoch;
 * :class:`Adjustment`: :func:`adjustment` (called by :class:`~.routing.Router`);
 * :class:`Tasks`, :class:`SearchOut`, :class:`EnumerateOut`: :class:`~.routing.Router`;
-* :class:`Stops` (scratch of one task): :func:`~.kernels.scratch_stops`, inside the kernels.
+* :class:`Stops` and :class:`Start` (scratch of one task): :func:`~.kernels.scratch_stops` and
+  :func:`~.kernels.vehicle_start`, inside the kernels.
 
 numba compiles one specialisation per combination of field types, so every field has one
 fixed dtype (noted below); the builders convert. Times are seconds of simulation time (``_s``)
@@ -199,6 +200,26 @@ class EnumerateOut(NamedTuple):
     cost: np.ndarray
     #: float64 s per route: duration.
     duration: np.ndarray
+
+
+class Start(NamedTuple):
+    """Scratch: the scalars the search of one vehicle's task reads (its row of
+    :class:`FleetArrays` and the cost weights of :class:`EpochArrays`, same units)."""
+
+    start_s: float
+    empty_end_s: float
+    start_node: int
+    start_edge: int
+    stop_here_ok: bool
+    load: int
+    capacity: int
+    prefix_cost: float
+    last_node: int
+    idle_node: int
+    now_s: float
+    wait_cost: float
+    detour_cost: float
+    operator_cost: float
 
 
 class Stops(NamedTuple):

@@ -38,7 +38,11 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import njit
-from .arrays import Adjustment, Stops
+from .arrays import Adjustment, Start, Stops
+
+# A variable that starts at a constant and is passed to another kernel starts as ``np.int64(c)``
+# (not ``c``): numba's type inference would also compile the callee for the literal ``c``, a
+# second specialisation of it on the first run.
 
 #: Slack of the branch-and-bound ($, ~0.015 s of detour): above float32 rounding of the travel
 #: times, far below any real cost difference.
@@ -74,10 +78,19 @@ def scratch_stops(stop_ptr):
 
 
 @njit
-def assemble(arrays, tasks, k, stops):
-    """Fill ``stops`` with the free stops of task ``k``; return their number."""
-    base = arrays.base
-    pool = arrays.pool
+def vehicle_start(arrays, v):
+    """The :class:`~.arrays.Start` of vehicle ``v``."""
+    fleet = arrays.fleet
+    return Start(fleet.start_s[v], fleet.empty_end_s[v], fleet.start_node[v],
+                 fleet.start_edge[v], fleet.stop_here_ok[v], fleet.load[v], fleet.capacity[v],
+                 fleet.prefix_cost[v], fleet.last_node[v], fleet.idle_node[v], arrays.now_s,
+                 arrays.wait_cost, arrays.detour_cost, arrays.operator_cost)
+
+
+@njit
+def assemble(base, pool, tasks, k, stops):
+    """Fill ``stops`` with the free stops of task ``k`` (``base``, ``pool``:
+    :class:`~.arrays.BaseDropoffs`, :class:`~.arrays.PoolArrays`); return their number."""
     v = tasks.vehicle[k]
     n = 0
     for i in range(base.ptr[v], base.ptr[v + 1]):
@@ -143,31 +156,29 @@ def route_adjust(seq, m, lastfull, stops, road, adj, last_node, idle_node):
 
 
 @njit
-def eval_seq(seq, m, stops, pu, arrays, v, adj):
-    """Evaluate the order ``seq[:m]`` of vehicle ``v``'s task (``pu``: scratch of pickup
+def eval_seq(seq, m, stops, pu, road, start, adj):
+    """Evaluate the order ``seq[:m]`` of a task from ``start`` (``pu``: scratch of pickup
     times); return ``(tot, F, duration)``, ``tot = inf`` if infeasible."""
     inf = np.inf
-    fleet = arrays.fleet
-    road = arrays.road
-    now = arrays.now_s
-    o_s = arrays.operator_cost
-    tempty = fleet.empty_end_s[v]
-    ln = fleet.last_node[v]
-    idle = fleet.idle_node[v]
+    now = start.now_s
+    o_s = start.operator_cost
+    tempty = start.empty_end_s
+    ln = start.last_node
+    idle = start.idle_node
+    lastfull = np.int64(-1)
     if m == 0:
-        f = fleet.prefix_cost[v] + o_s * (tempty - now)
-        return f + route_adjust(seq, 0, -1, stops, road, adj, ln, idle), f, tempty - now
-    w_s = arrays.wait_cost
-    v_s = arrays.detour_cost
-    sn = fleet.start_node[v]
-    se = fleet.start_edge[v]
-    sok = fleet.stop_here_ok[v]
-    cap = fleet.capacity[v]
-    t = fleet.start_s[v]
-    prev = -1
-    load = fleet.load[v]
-    cost = fleet.prefix_cost[v]
-    lastfull = -1
+        f = start.prefix_cost + o_s * (tempty - now)
+        return f + route_adjust(seq, m, lastfull, stops, road, adj, ln, idle), f, tempty - now
+    w_s = start.wait_cost
+    v_s = start.detour_cost
+    sn = start.start_node
+    se = start.start_edge
+    sok = start.stop_here_ok
+    cap = start.capacity
+    t = start.start_s
+    prev = np.int64(-1)
+    load = start.load
+    cost = start.prefix_cost
     for i in range(m):
         c = seq[i]
         a = t + leg_time(road, prev, stops.edge[c], sn, se, sok)
@@ -195,8 +206,8 @@ def eval_seq(seq, m, stops, pu, arrays, v, adj):
 
 
 @njit
-def dfs(n, stops, arrays, v, adj, mode, best_order, e_orders, e_f, e_dur):
-    """Exhaustive search over the orders of the ``n`` free stops of vehicle ``v``'s task.
+def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):
+    """Exhaustive search over the orders of the ``n`` free stops of a task from ``start``.
 
     ``mode`` 0: best order by ``tot`` (branch-and-bound) into ``best_order``; returns
     ``(tot, F, duration, 1 or 0)``. ``mode`` 1: count the feasible orders (4th value).
@@ -204,22 +215,20 @@ def dfs(n, stops, arrays, v, adj, mode, best_order, e_orders, e_f, e_dur):
     and its ``F`` / duration into ``e_f[i]`` / ``e_dur[i]``.
     """
     inf = np.inf
-    road = arrays.road
-    fleet = arrays.fleet
-    now = arrays.now_s
-    w_s = arrays.wait_cost
-    v_s = arrays.detour_cost
-    o_s = arrays.operator_cost
-    t0 = fleet.start_s[v]
-    tempty = fleet.empty_end_s[v]
-    sn = fleet.start_node[v]
-    se = fleet.start_edge[v]
-    sok = fleet.stop_here_ok[v]
-    load0 = fleet.load[v]
-    cap = fleet.capacity[v]
-    cost0 = fleet.prefix_cost[v]
-    ln = fleet.last_node[v]
-    idle = fleet.idle_node[v]
+    now = start.now_s
+    w_s = start.wait_cost
+    v_s = start.detour_cost
+    o_s = start.operator_cost
+    t0 = start.start_s
+    tempty = start.empty_end_s
+    sn = start.start_node
+    se = start.start_edge
+    sok = start.stop_here_ok
+    load0 = start.load
+    cap = start.capacity
+    cost0 = start.prefix_cost
+    ln = start.last_node
+    idle = start.idle_node
     adj_min = adj.minimum
     # the stop fields read in the inner loops, bound once (by name)
     s_edge = stops.edge
@@ -237,7 +246,7 @@ def dfs(n, stops, arrays, v, adj, mode, best_order, e_orders, e_f, e_dur):
     count = 0
     if n == 0:
         f = cost0 + o_s * (tempty - now)
-        tot = f + route_adjust(best_order, 0, -1, stops, road, adj, ln, idle)
+        tot = f + route_adjust(best_order, n, np.int64(-1), stops, road, adj, ln, idle)
         if mode == 2:
             e_f[0] = f
             e_dur[0] = tempty - now
@@ -373,11 +382,10 @@ def insert_pair(cand, seq, m, i, j, pk, dk):
 
 
 @njit
-def insertion(n, stops, arrays, v, adj, best_order):
-    """Cheapest insertion of the trip's requests, in trip order, into the base drop-offs of
-    vehicle ``v`` (``n`` free stops); returns ``(tot, F, duration, 1 or 0)``."""
+def insertion(n, nb, stops, road, start, adj, best_order):
+    """Cheapest insertion of the trip's requests, in trip order, into the ``nb`` base
+    drop-offs (``n`` free stops); returns ``(tot, F, duration, 1 or 0)``."""
     inf = np.inf
-    nb = arrays.base.ptr[v + 1] - arrays.base.ptr[v]
     seq = np.empty(n, dtype=np.int64)
     cand = np.empty(n, dtype=np.int64)
     pu = np.zeros(n)
@@ -388,17 +396,17 @@ def insertion(n, stops, arrays, v, adj, best_order):
     best_f = inf
     best_dur = inf
     if m == n:
-        best, best_f, best_dur = eval_seq(seq, m, stops, pu, arrays, v, adj)
+        best, best_f, best_dur = eval_seq(seq, m, stops, pu, road, start, adj)
     while m < n:
         pk = m
         dk = m + 1
         best = inf
-        bi = -1
-        bj = -1
+        bi = np.int64(-1)
+        bj = np.int64(-1)
         for i in range(m + 1):
             for j in range(i + 1, m + 2):
                 insert_pair(cand, seq, m, i, j, pk, dk)
-                tot, f, dur = eval_seq(cand, m + 2, stops, pu, arrays, v, adj)
+                tot, f, dur = eval_seq(cand, m + 2, stops, pu, road, start, adj)
                 if tot < best:
                     best = tot
                     best_f = f
@@ -426,19 +434,24 @@ def search_batch(tasks, arrays, adj, max_exh, out):
     order = np.empty(len(stops.edge), dtype=np.int64)
     dummy_i = np.empty(0, dtype=np.int64)
     dummy_f = np.empty(0)
+    best_mode = np.int64(0)
+    base = arrays.base
     for k in range(len(tasks.vehicle)):
         v = tasks.vehicle[k]
-        n = assemble(arrays, tasks, k, stops)
+        n = assemble(base, arrays.pool, tasks, k, stops)
+        start = vehicle_start(arrays, v)
         if n <= max_exh:
-            tot, f, dur, ok = dfs(n, stops, arrays, v, adj, 0, order, dummy_i, dummy_f, dummy_f)
+            tot, f, dur, ok = dfs(n, stops, arrays.road, start, adj, best_mode, order, dummy_i,
+                                  dummy_f, dummy_f)
         else:
-            tot, f, dur, ok = insertion(n, stops, arrays, v, adj, order)
+            tot, f, dur, ok = insertion(n, base.ptr[v + 1] - base.ptr[v], stops, arrays.road,
+                                        start, adj, order)
         out.tot[k] = tot
         out.cost[k] = f
         out.duration[k] = dur
-        base = tasks.stop_ptr[k]
+        lo = tasks.stop_ptr[k]
         for i in range(n):
-            out.order[base + i] = order[i] if ok else -1
+            out.order[lo + i] = order[i] if ok else -1
 
 
 @njit
@@ -455,9 +468,11 @@ def enumerate_batch(tasks, arrays, max_exh, fill, out):
     stops = scratch_stops(tasks.stop_ptr)
     order = np.empty(len(stops.edge), dtype=np.int64)
     no_adj = Adjustment(np.zeros(1), np.int64(0), np.float64(0.0))
+    base = arrays.base
     for k in range(len(tasks.vehicle)):
         v = tasks.vehicle[k]
-        n = assemble(arrays, tasks, k, stops)
+        n = assemble(base, arrays.pool, tasks, k, stops)
+        start = vehicle_start(arrays, v)
         if fill:
             vo = out.orders[out.block_ptr[k]:]
             vf = out.cost[out.route_ptr[k]:]
@@ -470,9 +485,10 @@ def enumerate_batch(tasks, arrays, max_exh, fill, out):
         if fill:
             mode = 2
         if n <= max_exh:
-            tot, f, dur, cnt = dfs(n, stops, arrays, v, no_adj, mode, order, vo, vf, vd)
+            tot, f, dur, cnt = dfs(n, stops, arrays.road, start, no_adj, mode, order, vo, vf, vd)
         else:
-            tot, f, dur, cnt = insertion(n, stops, arrays, v, no_adj, order)
+            tot, f, dur, cnt = insertion(n, base.ptr[v + 1] - base.ptr[v], stops, arrays.road,
+                                         start, no_adj, order)
             if fill and cnt > 0:
                 for i in range(n):
                     vo[i] = order[i]

@@ -81,7 +81,7 @@ def join_level(veh, req, size, v_ok, share, fill, out_veh, out_req, out_a, out_b
     n = len(veh)
     count = 0
     key = np.empty(size + 1, dtype=np.int64)
-    i0 = 0
+    i0 = np.int64(0)  # not the literal 0: see the note in kernels.py
     while i0 < n:
         v = veh[i0]
         i1 = i0

@@ -11,9 +11,12 @@ import numpy as np
 import pytest
 from rtv_helpers import best_route_bf, context, grid, simulate
 
-from sumo_ridepool.dispatch.rtv import RTVDispatcher
+from sumo_ridepool.dispatch.rtv import NodeAdjustment, RTVDispatcher
+from sumo_ridepool.dispatch.rtv._jit import HAVE_NUMBA
 from sumo_ridepool.dispatch.rtv.epoch import build_epoch
+from sumo_ridepool.dispatch.rtv.kernels import enumerate_batch, search_batch
 from sumo_ridepool.dispatch.rtv.routing import Router
+from sumo_ridepool.dispatch.rtv.rv import _prefilter, prefilter
 from sumo_ridepool.model import Stop, StopKind
 
 
@@ -99,6 +102,52 @@ def test_numba_and_python_kernels_identical():
     b = Router(ep, 12, use_numba=False).route(veh, ptr, req)
     np.testing.assert_array_equal(a.tot, b.tot)
     np.testing.assert_array_equal(a.order, b.order)
+
+
+def _adjusted_routers(ep, max_exh, use_numba):
+    """Routers over every kernel path: plain, node adjustment at LN / IN, generic adjust."""
+    vals = np.random.default_rng(4).uniform(-0.5, 0.0, ep.net.n_nodes)
+    return [
+        Router(ep, max_exh, use_numba=use_numba),
+        Router(ep, max_exh, use_numba=use_numba, node_adj=NodeAdjustment(vals, "last")),
+        Router(ep, max_exh, use_numba=use_numba, node_adj=NodeAdjustment(vals, "idle")),
+        Router(ep, max_exh, use_numba=use_numba,
+               adjust=lambda veh, stops, ev: 0.01 * len(stops) - 1e-4 * ev.duration),
+    ]
+
+
+@pytest.mark.parametrize("max_exh", [12, 0])
+def test_numba_and_python_kernels_identical_on_every_path(max_exh):
+    """search_batch (with and without node adjustment) and enumerate_batch (generic adjust),
+    exhaustive and insertion: the compiled kernels and their Python source agree exactly."""
+    net, snaps = _states(3, n_epochs=3)
+    ep = build_epoch(snaps[-1], net, context(net).costs)
+    veh, ptr, req = _tasks(ep, 2)
+    n_feasible = 0
+    for fast, slow in zip(_adjusted_routers(ep, max_exh, True),
+                          _adjusted_routers(ep, max_exh, False)):
+        a, b = fast.route(veh, ptr, req), slow.route(veh, ptr, req)
+        for field in ("tot", "f", "dur", "order", "ord_ptr"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+        assert fast.n_routes_enumerated == slow.n_routes_enumerated
+        n_feasible += int(np.isfinite(a.tot).sum())
+    assert n_feasible > 20
+
+
+@pytest.mark.skipif(not HAVE_NUMBA or os.environ.get("NUMBA_DISABLE_JIT", "0") != "0",
+                    reason="numba is not importable or disabled")
+def test_one_compiled_specialisation_per_kernel():
+    """Every path hands the kernels the same argument types (arrays.py), so each top-level
+    kernel is compiled once: a second specialisation would double the first-run compile."""
+    net, snaps = _states(3, n_epochs=3)
+    ep = build_epoch(snaps[-1], net, context(net).costs)
+    veh, ptr, req = _tasks(ep, 2)
+    for max_exh in (12, 0):
+        for router in _adjusted_routers(ep, max_exh, True):
+            router.route(veh, ptr, req)
+    prefilter(ep, compiled=True)
+    for kernel in (search_batch, enumerate_batch, _prefilter):
+        assert len(kernel.signatures) == 1, (kernel.__name__, kernel.signatures)
 
 
 SCRIPT = """
