@@ -1,4 +1,5 @@
-"""One epoch's problem: the request pool, each vehicle's fixed part and the kernel arrays.
+"""One epoch's problem: the request pool, each vehicle's fixed part and the kernel arrays
+(:class:`~.arrays.EpochArrays`, built here and nowhere else).
 
 Reassignment (SPEC §2, paper §6.1)
 ----------------------------------
