@@ -18,10 +18,10 @@ import numpy as np
 import pandas as pd
 
 from sumo_ridepool.builtin import write_builtin
+from sumo_ridepool.compose import build_simulation, prepare
 from sumo_ridepool.config import load_scenario
 from sumo_ridepool.network import load_network
 from sumo_ridepool.requests import write_request_table
-from sumo_ridepool.simulation import Simulation, prepare
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     }), table)
     scn = load_scenario(folder / "default.sumocfg", base + [f'requests.file="{table}"'])
     t0 = time.perf_counter()
-    sim = Simulation(scn, args.out / "run", progress=False, overwrite=True)
+    sim = build_simulation(scn, args.out / "run", progress=False, overwrite=True)
     t_load = time.perf_counter() - t0
     summary = sim.run()
     ep = pd.read_parquet(args.out / "run" / "epochs.parquet")

@@ -22,9 +22,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenarios", nargs="+", type=Path)
     p.add_argument("--repeat", type=int, default=5)
     a = p.parse_args(argv)
+    from sumo_ridepool.compose import prepare
     from sumo_ridepool.config import load_scenario
     from sumo_ridepool.network import load_network
-    from sumo_ridepool.simulation import prepare
     from sumo_ridepool.traffic import reweight
 
     for cfg in a.scenarios:

@@ -137,7 +137,8 @@ def run_build(args: argparse.Namespace) -> int:
 def run_main(args: argparse.Namespace) -> int:
     """Run one scenario; print its run directory (stderr) and summary (JSON on stdout)."""
     from .builtin import builtin_scenario
-    from .simulation import default_out_dir, run_scenario
+    from .compose import run_scenario
+    from .simulation import default_out_dir
 
     overrides = list(args.overrides)
     if args.gui:

@@ -367,7 +367,7 @@ def sumo_command(
 ) -> list[str]:
     """The run's SUMO command line with its outputs redirected to ``out_dir``.
 
-    Built by the same :meth:`SumoMover.command` as the original run, from the run's sumocfg
+    Built by the same :meth:`SumoMover.command_line` as the original run, from the run's sumocfg
     (:func:`run_sumocfg`), seed and ``sumo.extra_args``. ``quit_on_end=False`` keeps an
     interactive sumo-gui open at the end of the replay.
     """
@@ -383,16 +383,7 @@ def sumo_command(
     seed = summary.get("sumo_seed")
     if isinstance(seed, int) and not isinstance(seed, bool):
         kwargs["seed"] = seed
-    mover = SumoMover(
-        None,
-        sumocfg,
-        out_dir,
-        gui=gui,
-        extra_args=list(extra),  # type: ignore[arg-type]
-        log_commands=False,
-        **kwargs,
-    )
-    cmd = mover.command()
+    cmd = SumoMover.command_line(sumocfg, out_dir, gui=gui, extra_args=list(extra), **kwargs)
     sumo = settings.get("sumo", {}) if isinstance(settings, dict) else {}
     if isinstance(sumo, dict) and sumo.get("mesosim") is True:  # the run used SUMO's meso model
         cmd += ["--mesosim", "true"]
@@ -727,10 +718,9 @@ def _run(
     window_size: tuple[int, int],
     progress: bool,
 ) -> None:
-    if gui:
-        import traci as tc
-    else:
-        import libsumo as tc
+    from .movers.sumo_mover import sumo_module
+
+    tc = sumo_module(gui=gui)
     with _env("DISPLAY", display):
         try:
             tc.start(cmd)

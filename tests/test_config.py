@@ -37,7 +37,7 @@ def test_bad_settings_name_key_and_file(tiny, override, pattern):
 
 
 def test_missing_files(tiny, tiny_dir, tmp_path, capsys):
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     prepare(tiny(), progress=False)  # the network exists; the request file will not
     with pytest.raises(ConfigError, match="scenario not found"):

@@ -9,14 +9,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import TINY
+
 from sumo_ridepool import replay as rp
 from sumo_ridepool.cli import main
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.config import ConfigError, load_scenario
 from sumo_ridepool.network import cache_dir, load_network
 from sumo_ridepool.requests import load_requests
-from sumo_ridepool.simulation import run_scenario
 
 PY = ["scenario.mover=python"]
 
@@ -117,7 +117,7 @@ def test_sumo_seed_follows_the_scenario_seed(sumo_run, tiny, tmp_path):
 # ---------------------------------------------------------------- 2 passengers, capacity
 def test_huge_and_infinite_passengers_are_refused(tiny, tmp_path):
     scn = tiny(*PY)
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     prepare(scn, progress=False)
     net = load_network(scn.net_file)
@@ -156,7 +156,7 @@ def test_capacity_is_counted_from_real_loads(tiny, tmp_path):
 def test_a_corrupt_or_wrong_cache_is_rebuilt_with_a_warning(tiny, damage, caplog, tmp_path,
                                                              monkeypatch):
     scn = tiny()
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     prepare(scn, progress=False)
     monkeypatch.setenv("SUMO_RIDEPOOL_CACHE", str(tmp_path / "cache"))
@@ -194,7 +194,7 @@ def test_builtin_recipe_does_not_generate_a_foreign_net(tiny_dir, tmp_path):
     (tmp_path / "x.toml").write_text((tiny_dir / "default.toml").read_text())
     (tmp_path / "x.sumocfg").write_text(
         (tiny_dir / "default.sumocfg").read_text().replace("default.net.xml", "typo.net.xml"))
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     with pytest.raises(ConfigError, match="typo.net.xml does not exist"):
         prepare(load_scenario(tmp_path / "x.sumocfg"), progress=False)
@@ -244,7 +244,7 @@ def test_requests_before_the_end_are_always_dispatched(tiny, tmp_path):
 # ---------------------------------------------------------------- 8 smaller ones
 def test_null_ids_and_edges_in_parquet_are_refused(tiny, tmp_path):
     scn = tiny()
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     prepare(scn, progress=False)
     net = load_network(scn.net_file)
@@ -260,7 +260,7 @@ def test_null_ids_and_edges_in_parquet_are_refused(tiny, tmp_path):
 
 
 def test_decoding_errors_name_the_line(tiny, tmp_path):
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     scn = tiny()
     prepare(scn, progress=False)

@@ -59,7 +59,7 @@ def test_requests_identical_under_cpu_load(tiny_dir, tmp_path):
 def test_summary_counts_every_time_limit_stop(tiny, tmp_path):
     """A zero wall-clock limit stops the ILP in every epoch with a model: each stop is counted
     in the epoch rows and summed in summary.json (the run stays valid on the warm start)."""
-    from sumo_ridepool.simulation import run_scenario
+    from sumo_ridepool.compose import run_scenario
 
     scn = tiny("dispatcher.name=rtv", "dispatcher.time_limit_s=0.0", "scenario.mover=python")
     s = run_scenario(scn, tmp_path / "run", progress=False)

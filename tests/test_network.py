@@ -48,7 +48,7 @@ def test_loc_time_and_paths():
 
 
 def test_sumo_net_cached_by_hash(tiny, monkeypatch):
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     scn = tiny()
     prepare(scn, progress=False)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from sumo_ridepool import replay as rp
-from sumo_ridepool.simulation import run_scenario
+from sumo_ridepool.compose import run_scenario
 
 
 @pytest.fixture(scope="module")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from sumo_ridepool.compose import prepare
 from sumo_ridepool.network import load_network
 from sumo_ridepool.requests import load_requests
-from sumo_ridepool.simulation import prepare
 
 
 @pytest.fixture

@@ -8,8 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from sumo_ridepool.compose import build_simulation, run_scenario
 from sumo_ridepool.model import DispatchResult, Stop, StopKind
-from sumo_ridepool.simulation import TIMING_KEYS, DispatchError, Simulation, run_scenario
+from sumo_ridepool.simulation import TIMING_KEYS, DispatchError
 
 
 def _max_load(req: pd.DataFrame) -> dict[int, int]:
@@ -134,8 +135,8 @@ class _DoubleBooker:
 
 
 def test_broken_dispatcher_is_caught(tiny, tmp_path):
-    sim = Simulation(tiny("scenario.mover=python"), tmp_path / "x", progress=False)
-    sim.dispatcher = _DoubleBooker()
+    sim = build_simulation(tiny("scenario.mover=python"), tmp_path / "x", progress=False,
+                           dispatcher=_DoubleBooker())
     with pytest.raises(DispatchError, match="planned in vehicles"):
         sim.run()
     # what was computed before the error is on disk
@@ -144,8 +145,49 @@ def test_broken_dispatcher_is_caught(tiny, tmp_path):
     assert partial["requests"] == partial["served"] + partial["rejected"] + partial["open"]
 
 
+class _FirstVehicleOnly:
+    """A fake dispatcher: serves each request alone in vehicle 0 when it is idle, rejects the rest."""
+
+    name = "first-vehicle-only"
+
+    def __init__(self):
+        self.calls = 0
+
+    def dispatch(self, snap):
+        self.calls += 1
+        res = DispatchResult()
+        v0 = snap.vehicles[0]
+        rest = list(snap.new)
+        if v0.idle and rest:
+            rid = rest.pop(0)
+            r = snap.requests[rid]
+            res.routes = {0: (Stop(rid, StopKind.PICKUP, r.origin),
+                              Stop(rid, StopKind.DROPOFF, r.destination))}
+        res.rejected = rest
+        res.reasons = dict.fromkeys(rest, "fake_busy")
+        return res
+
+
+def test_loop_runs_a_dispatcher_passed_in(tiny, tmp_path):
+    fake = _FirstVehicleOnly()
+    sim = build_simulation(tiny("scenario.mover=python", "fleet.size=2"), tmp_path / "f",
+                           progress=False, dispatcher=fake)
+    assert sim.dispatcher is fake and sim.anticipation is None
+    s = sim.run()
+    req = pd.read_parquet(tmp_path / "f" / "requests.parquet")
+    assert s["status"] == "complete" and fake.calls == len(pd.read_parquet(tmp_path / "f" / "epochs.parquet"))
+    assert s["dispatcher"] == "greedy"  # the settings' name is recorded; the loop ran the fake
+    served = req[req["status"] == "served"]
+    assert len(served) > 0 and set(served["vehicle"]) == {0}
+    assert (req.loc[req["status"] == "rejected", "reason"] == "fake_busy").all()
+    assert s["served"] + s["rejected"] + s["open"] == s["requests"] == len(req)
+    # vehicle 0 never carries two requests at once, vehicle 1 never moves
+    veh = pd.read_parquet(tmp_path / "f" / "vehicles.parquet")
+    assert s["max_onboard"] <= served["passengers"].max() and veh.loc[1, "occupied_s"] == 0
+
+
 def test_builtin_recipe_rebuilds_only_its_own_files(tiny, tmp_path):
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     scn = tiny("build.n_requests=30")
     prepare(scn, progress=False)

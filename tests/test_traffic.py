@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import sumolib
 
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.movers.python_mover import PythonMover
 from sumo_ridepool.movers.sumo_mover import SumoMover
 from sumo_ridepool.network import from_arrays, load_network
-from sumo_ridepool.simulation import run_scenario
 from sumo_ridepool.traffic import reweight
 
 

@@ -158,8 +158,8 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
         if task.get("isolate") == "process":
             _run_subprocess(task)
         else:
+            from ..compose import run_scenario
             from ..config import load_scenario
-            from ..simulation import run_scenario
 
             scn = load_scenario(task["scenario"], task["overrides"])
             run_scenario(scn, run_dir, progress=False, overwrite=True)
@@ -349,9 +349,9 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
     dict
         ``{run_id: error}`` of the runs that cannot start.
     """
+    from ..compose import prepare
     from ..config import load_scenario
     from ..network import load_network
-    from ..simulation import prepare
 
     errors: dict[str, str] = {}
     built: dict[str, str] = {}

@@ -7,6 +7,6 @@ static-travel-time setting). Both implement :class:`~sumo_ridepool.movers.base.M
 
 from __future__ import annotations
 
-from .base import Mover, StopEvent, VehicleColor, group_stops
+from .base import Mover, MoverStats, StopEvent, VehicleColor, group_stops
 
-__all__ = ["Mover", "StopEvent", "VehicleColor", "group_stops"]
+__all__ = ["Mover", "MoverStats", "StopEvent", "VehicleColor", "group_stops"]

@@ -50,6 +50,34 @@ class StopEvent:
     edge: int
 
 
+@dataclass(frozen=True, slots=True)
+class MoverStats:
+    """A mover's counters so far (``summary.json``; 0 where a mover has nothing to count).
+
+    Attributes
+    ----------
+    errors
+        Commands SUMO refused (``adapter_errors``).
+    teleports
+        SUMO teleports of fleet vehicles.
+    reinserted
+        Vehicles re-inserted after SUMO removed them (``vehicles_reinserted``).
+    collisions
+        Collisions SUMO reported.
+    router_fallbacks
+        Routes SUMO's router could not follow and the fallback took.
+    sumo_seconds
+        Wall-clock seconds spent inside SUMO (``sumo_s``).
+    """
+
+    errors: int = 0
+    teleports: int = 0
+    reinserted: int = 0
+    collisions: int = 0
+    router_fallbacks: int = 0
+    sumo_seconds: float = 0.0
+
+
 def group_stops(stops: Sequence[Stop]) -> list[tuple[int, int]]:
     """Merge consecutive stops on the same edge: ``[(edge, n_stops), ...]``.
 
@@ -103,6 +131,10 @@ class Mover(Protocol):
         Index = edge number of the dispatcher's network; one finite value > 0 per edge.
         A mover that measures nothing returns its static (planning) times.
         """
+        ...
+
+    def stats(self) -> MoverStats:
+        """The mover's counters so far."""
         ...
 
     def close(self) -> None:

@@ -14,7 +14,7 @@ from typing import Sequence
 import numpy as np
 
 from ..network import RoadNetwork
-from .base import StopEvent, VehicleColor
+from .base import MoverStats, StopEvent, VehicleColor
 
 
 @dataclass(slots=True)
@@ -157,6 +157,10 @@ class PythonMover:
     def edge_travel_times(self) -> np.ndarray:
         """The static edge times it drives (there is no traffic to measure)."""
         return self._static_time.copy()
+
+    def stats(self) -> MoverStats:
+        """Nothing to count: no SUMO behind this mover."""
+        return MoverStats()
 
     def close(self) -> None:
         """Nothing to flush."""

@@ -22,12 +22,24 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..network import RoadNetwork
-from .base import COLORS, StopEvent, VehicleColor
+from .base import COLORS, MoverStats, StopEvent, VehicleColor
 
 log = logging.getLogger(__name__)
 
 PARK_S = 1.0e7  # duration of the idle parking stop
 VTYPE = "rp_taxi"
+
+
+def sumo_module(*, gui: bool) -> Any:
+    """SUMO's control API: ``traci`` (a sumo-gui subprocess) or ``libsumo`` (in-process).
+
+    The only place the package imports either (the adapter and ``replay`` drive SUMO with it).
+    """
+    if gui:
+        import traci as tc
+    else:
+        import libsumo as tc
+    return tc
 
 
 class SumoError(RuntimeError):
@@ -98,11 +110,7 @@ class SumoMover:
         self._pois: set[int] = set()
         self._log_file = (self.out_dir / "commands.jsonl").open("w") if log_commands else None
         self.sumo_seconds = 0.0
-        if gui:
-            import traci as tc
-        else:
-            import libsumo as tc
-        self.tc = tc
+        self.tc = sumo_module(gui=gui)
 
     # ------------------------------------------------------------------ logging
     def _call(self, domain: str, method: str, *args: Any) -> Any:
@@ -112,13 +120,23 @@ class SumoMover:
 
     # ------------------------------------------------------------------ start / stop
     def command(self) -> list[str]:
-        """The SUMO command line used."""
+        """The SUMO command line used (:meth:`command_line` with this mover's settings)."""
+        return self.command_line(self.sumocfg, self.out_dir, gui=self.gui, seed=self.seed,
+                                 extra_args=self.extra_args)
+
+    @staticmethod
+    def command_line(sumocfg: Path, out_dir: Path, *, gui: bool = False, seed: int = 42,
+                     extra_args: Sequence[str] = ()) -> list[str]:
+        """The SUMO command line of a run of ``sumocfg`` writing its outputs into ``out_dir``.
+
+        ``replay`` rebuilds a run's command line with it (no mover, no SUMO started).
+        """
         import sumolib
 
-        binary = sumolib.checkBinary("sumo-gui" if self.gui else "sumo")
-        out = self.out_dir
+        binary = sumolib.checkBinary("sumo-gui" if gui else "sumo")
+        out = Path(out_dir)
         cmd = [
-            binary, "-c", str(self.sumocfg),
+            binary, "-c", str(sumocfg),
             "--step-length", "1",
             "--tripinfo-output", str(out / "tripinfo.xml"),
             "--tripinfo-output.write-unfinished", "true",
@@ -126,13 +144,13 @@ class SumoMover:
             "--log", str(out / "sumo.log"),
             "--no-step-log", "true",
             "--duration-log.disable", "true",
-            "--seed", str(self.seed),
+            "--seed", str(int(seed)),
             # a collision must not teleport a fleet vehicle past its stops (it is reported)
             "--collision.action", "warn",
         ]
-        if self.gui:
+        if gui:
             cmd += ["--start", "--quit-on-end"]
-        return cmd + self.extra_args
+        return cmd + list(extra_args)
 
     def start(self, start_edges: Sequence[int]) -> None:
         """Start SUMO and park one vehicle at the end of each start edge."""
@@ -163,6 +181,13 @@ class SumoMover:
             self._park(i, int(e))
             self._call("vehicle", "setColor", self._ids[i], COLORS[VehicleColor.IDLE])
         self.sumo_seconds += time.perf_counter() - t0
+
+    def stats(self) -> MoverStats:
+        """The adapter's counters so far (the meso mover shares them)."""
+        return MoverStats(errors=self.errors, teleports=self.teleports,
+                          reinserted=self.reinserted, collisions=self.collisions,
+                          router_fallbacks=self.router_fallbacks,
+                          sumo_seconds=self.sumo_seconds)
 
     def close(self) -> None:
         """Close SUMO (writes tripinfo/stop outputs) and the command log."""

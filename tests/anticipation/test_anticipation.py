@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -11,12 +10,13 @@ from scipy.stats import chisquare
 from sumo_ridepool.anticipation import Anticipation, AnticipationSettings
 from sumo_ridepool.anticipation.artificial import ArtificialRequests
 from sumo_ridepool.anticipation.nodes import idle_node, last_node
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.costs import CostParams
 from sumo_ridepool.dispatch import DispatchContext
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.model import Request, Snapshot, Stop, StopKind, VehicleState
 from sumo_ridepool.network import from_arrays
-from sumo_ridepool.simulation import TIMING_KEYS, run_scenario
+from sumo_ridepool.simulation import TIMING_KEYS
 
 P, D = StopKind.PICKUP, StopKind.DROPOFF
 

@@ -12,11 +12,11 @@ from test_anticipation import RTV_FAST, _kpis, fwd, line, req
 from sumo_ridepool.anticipation import Anticipation, AnticipationSettings
 from sumo_ridepool.anticipation.adaptive import RejectionController
 from sumo_ridepool.anticipation.plugin import reach_matrix
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.costs import CostParams
 from sumo_ridepool.dispatch import DispatchContext
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.model import Snapshot, Stop, StopKind, VehicleState
-from sumo_ridepool.simulation import run_scenario
 
 D = StopKind.DROPOFF
 

@@ -116,7 +116,7 @@ def test_links_demand_and_fleet(tmp_path):
     ensure_built(scn.settings, cfg.parent, sumocfg=cfg, progress=False)  # cached
     assert (gen / "mini.requests.csv").stat().st_mtime_ns == mtime
     # and it runs: the fleet inside the scenario's own background vehicle
-    from sumo_ridepool.simulation import run_scenario
+    from sumo_ridepool.compose import run_scenario
 
     s = run_scenario(scn, tmp_path / "run", progress=False)
     assert s["complete"] and s["served"] > 0 and s["adapter_errors"] == 0

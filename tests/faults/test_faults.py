@@ -17,13 +17,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
 from conftest import TINY
+
 from sumo_ridepool.cli import main
+from sumo_ridepool.compose import build_simulation, run_scenario
 from sumo_ridepool.config import load_scenario
 from sumo_ridepool.network import cache_dir
 from sumo_ridepool.report.data import ReportData
-from sumo_ridepool.simulation import Simulation, run_scenario
 
 LONG = TINY + ["build.n_requests=3000", "scenario.horizon_s=3600", "fleet.size=6"]
 
@@ -133,7 +133,7 @@ def test_unwritable_out_is_an_error_without_traceback(tiny_dir, tmp_path, capsys
 def test_two_writers_on_one_run_directory(tiny_dir, tmp_path, capsys):
     out = tmp_path / "run"
     scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python"])
-    first = Simulation(scn, out, progress=False)  # holds the lock
+    first = build_simulation(scn, out, progress=False)  # holds the lock
     args = [str(tiny_dir / "default.sumocfg"), "--quiet", "--overwrite", "--out", str(out)]
     assert main(args + sum((["--set", o] for o in TINY), [])) == 2
     assert "another run (pid" in capsys.readouterr().err

@@ -14,8 +14,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sumo_ridepool import replay as rp
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.config import load_scenario
-from sumo_ridepool.simulation import run_scenario
 
 
 @pytest.fixture(scope="module")

@@ -12,9 +12,9 @@ from fuzz_helpers import COUNT, EXAMPLES, TINY, check_run
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sumo_ridepool.compose import prepare, run_scenario
 from sumo_ridepool.network import load_network
 from sumo_ridepool.requests import MAX_PASSENGERS, REFUSAL_REASONS, load_requests
-from sumo_ridepool.simulation import prepare, run_scenario
 
 HORIZON = 900.0
 CAP = 3

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sumo_ridepool.cli import USER_ERRORS
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.config import SCHEMA, ConfigError, load_scenario
-from sumo_ridepool.simulation import run_scenario
 
 KEYS = [f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys
         if s not in ("build", "sumo") and f"{s}.{k}" not in ("requests.file", "scenario.mover")]

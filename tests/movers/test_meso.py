@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from sumo_ridepool.simulation import run_scenario
+from sumo_ridepool.compose import run_scenario
 
 
 def test_mesosim_serves_with_stops_and_rerouting(tiny, tmp_path):

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.network import load_network
 from sumo_ridepool.rates import zones as zmod
 from sumo_ridepool.rates.factory import make_rate
 from sumo_ridepool.rates.zones import compute_zones, read_zones_csv, write_zones_csv
-from sumo_ridepool.simulation import run_scenario
 
 
 @pytest.fixture

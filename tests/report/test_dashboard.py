@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from sumo_ridepool.cli import main as cli_main
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.report.dashboard import (
     STATES,
     fleet_status,
@@ -17,7 +18,6 @@ from sumo_ridepool.report.dashboard import (
     occupancy_distribution,
     requests_per_bin,
 )
-from sumo_ridepool.simulation import run_scenario
 
 
 def _req(rows):
@@ -54,10 +54,9 @@ def test_fleet_status_and_bins():
 
 
 def test_generation_rates_count_the_last_epoch(tiny):
+    from sumo_ridepool.compose import prepare
     from sumo_ridepool.network import load_network
     from sumo_ridepool.rates.zones import compute_zones
-
-    from sumo_ridepool.simulation import prepare
 
     scn = tiny()
     prepare(scn, progress=False)

@@ -9,9 +9,9 @@ import pandas as pd
 from conftest import TINY  # the top-level tests/conftest.py
 
 from sumo_ridepool.batch.sweep import flatten_settings, kpis
+from sumo_ridepool.compose import run_scenario
 from sumo_ridepool.config import load_scenario
 from sumo_ridepool.report import cli as report_cli
-from sumo_ridepool.simulation import run_scenario
 
 
 def test_report_writes_paired_differences(tiny_dir, tmp_path, capsys):
