@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .config import Scenario, load_scenario
+from .errors import ToolError
 from .network import cache_dir, load_network
 from .requests import write_request_table
 
@@ -102,7 +103,7 @@ def generate_grid(net_file: Path, n: int, length: float) -> None:
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         msg = f"netgenerate failed for {net_file}: {proc.stderr.strip()}"
-        raise RuntimeError(msg)
+        raise ToolError(msg)
 
 
 def generate_requests(scn: Scenario, out: Path) -> None:

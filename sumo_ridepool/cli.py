@@ -25,11 +25,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .config import ConfigError, load_scenario
+from .config import load_scenario
+from .errors import USER_ERRORS
 
 log = logging.getLogger(__name__)
 
-USER_ERRORS = (ConfigError, OSError, ValueError, KeyError, RuntimeError)
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 
 
@@ -228,7 +228,12 @@ def configure_logging(level: str, verbose: int = 0) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (errors are reported without a traceback)."""
+    """Entry point; returns the exit code.
+
+    A user error (:data:`~sumo_ridepool.errors.USER_ERRORS`: a bad setting, file or value, a
+    missing or failing external program) is one ``error: ...`` line on stderr and exit code 2;
+    anything else is a bug and propagates with its traceback (exit code 1 from ``__main__``).
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parse_args(argv)
     configure_logging(getattr(args, "log_level", "INFO"), getattr(args, "verbose", 0))

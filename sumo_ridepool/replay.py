@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import ToolError
+
 log = logging.getLogger(__name__)
 
 VIEW_ID = "View #0"
@@ -456,7 +458,7 @@ def virtual_display(size: tuple[int, int] = (1280, 800), timeout_s: float = 20.0
             "Xvfb is not installed (Debian: apt-get install -y xvfb); "
             "it is needed for headless screenshots"
         )
-        raise RuntimeError(msg)
+        raise ToolError(msg)
     r, w = os.pipe()
     proc = subprocess.Popen(
         [
@@ -490,7 +492,7 @@ def virtual_display(size: tuple[int, int] = (1280, 800), timeout_s: float = 20.0
                 break
         if not data.strip():
             msg = f"Xvfb did not start (exit code {proc.poll()})"
-            raise RuntimeError(msg)
+            raise ToolError(msg)
         yield f":{data.decode().strip()}"
     finally:
         os.close(r)
@@ -726,7 +728,7 @@ def _run(
             tc.start(cmd)
         except Exception as exc:  # libsumo/traci raise their own types
             msg = f"SUMO failed to start ({exc}); command: {' '.join(cmd)}"
-            raise RuntimeError(msg) from exc
+            raise ToolError(msg) from exc
     try:
         if gui:
             _fit_view(tc)
@@ -757,7 +759,7 @@ def _run(
             time.sleep(0.1)
         if not result.screenshot.is_file():
             msg = f"sumo-gui did not write the screenshot {result.screenshot}"
-            raise RuntimeError(msg)
+            raise ToolError(msg)
 
 
 # ---------------------------------------------------------------------- comparison

@@ -43,3 +43,28 @@ def test_build_command_and_force(tmp_path, capsys):
     assert req.stat().st_mtime_ns > before[0] and net.stat().st_mtime_ns > before[1]
     assert main(["build", str(tmp_path / "nope.sumocfg")]) == 2
     assert "scenario not found" in capsys.readouterr().err
+
+
+def test_sumo_refusing_its_arguments_is_one_error_line(tiny_dir, tmp_path, capsys):
+    from sumo_ridepool.cli import main
+
+    args = [str(tiny_dir / "default.sumocfg"), "--quiet", "--out", str(tmp_path / "run")]
+    for s in TINY + ["scenario.mover=sumo", 'sumo.extra_args=["--no-such-option", "1"]']:
+        args += ["--set", s]
+    assert main(args) == 2  # SumoError is a ToolError: the user's input, not a bug
+    err = capsys.readouterr().err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("error: SUMO failed to start") and "Traceback" not in err
+
+
+def test_a_bug_is_a_traceback_and_exit_code_1(tmp_path):
+    code = ("import sys, sumo_ridepool.cli as cli\n"
+            "def run_build(args):\n"
+            "    return {}['a bug']\n"
+            "cli.run_build = run_build\n"
+            "sys.exit(cli.main(['build', 'x.sumocfg']))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=tmp_path)
+    assert out.returncode == 1
+    assert "Traceback" in out.stderr and "KeyError: 'a bug'" in out.stderr
+    assert "error: " not in out.stderr.splitlines()[-1]

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ToolError
+
 #: Mean Earth radius (m) used for haversine lengths (IUGG).
 EARTH_RADIUS_M = 6_371_008.8
 
@@ -128,7 +130,7 @@ def run_tool(args: list[str], log_file: Path, *, what: str) -> float:
     if proc.returncode != 0:
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
         msg = f"{what} failed (exit {proc.returncode}); log {log_file}:\n{tail}"
-        raise RuntimeError(msg)
+        raise ToolError(msg)
     return dt
 
 

@@ -505,7 +505,7 @@ def _convert(
         say(progress, f"[graphml] {len(outside)} edges outside the SUMO-level SCC; rebuilding")
         keep &= ~np.isin(ids, sorted(outside))
     msg = f"{work['net']}: the strongly connected component did not stabilise in 5 rounds"
-    raise RuntimeError(msg)
+    raise ValueError(msg)
 
 
 def build_graphml_net(

@@ -383,7 +383,7 @@ def _convert(
         keep &= ~np.isin(g.edge_id.astype(str), sorted(outside))
     else:
         msg = f"{tmp_net}: the strongly connected component did not stabilise in 5 rounds"
-        raise RuntimeError(msg)
+        raise ValueError(msg)
     return keep, t_netconvert
 
 

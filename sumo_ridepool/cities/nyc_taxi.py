@@ -68,6 +68,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..errors import ToolError
 from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
 from .common import hash_inputs, say, write_json
@@ -307,7 +308,7 @@ def check_geo_support(net: RoadNetwork, *, progress: bool = True) -> None:
             "lon/lat snapping needs the Python package pyproj (sumolib's geo projection); "
             "install it with `pip install pyproj`"
         )
-        raise RuntimeError(msg)
+        raise ToolError(msg)
     if not net.sumo_net().hasGeoProj():
         msg = f"{net.net_file}: the net has no geo projection, so lon/lat cannot be snapped"
         raise ValueError(msg)

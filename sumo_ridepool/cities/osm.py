@@ -46,6 +46,7 @@ import subprocess
 import time
 from pathlib import Path
 
+from ..errors import ToolError
 from .common import count_warnings, run_tool, say, sumo_binary
 from .scc import prune_net_to_scc
 
@@ -106,7 +107,7 @@ def pbf_to_osm(pbf_file: Path, osm_file: Path) -> None:
         )
         if proc.returncode != 0:
             msg = f"osmium cat {pbf_file} failed: {proc.stderr.strip()}"
-            raise RuntimeError(msg)
+            raise ToolError(msg)
         return
     try:
         import osmium  # type: ignore[import-not-found]
@@ -115,7 +116,7 @@ def pbf_to_osm(pbf_file: Path, osm_file: Path) -> None:
             f"{pbf_file}: netconvert cannot read .osm.pbf; install osmium-tool (apt-get install "
             "osmium-tool) or the osmium Python module (pip install osmium), or pass OSM XML"
         )
-        raise RuntimeError(msg) from None
+        raise ToolError(msg) from None
     writer = osmium.SimpleWriter(str(osm_file))
     try:
         for obj in osmium.FileProcessor(str(pbf_file)):

@@ -76,8 +76,10 @@ def prune_net_to_scc(
 
     Raises
     ------
-    RuntimeError
-        If the net has no edge, netconvert fails, or it does not stabilise.
+    ValueError
+        If the net has no edge or it does not stabilise.
+    ToolError
+        If netconvert fails.
     """
     net_file = Path(net_file)
     removed = 0
@@ -85,7 +87,7 @@ def prune_net_to_scc(
         inside, outside = sumo_edge_scc(net_file)
         if not inside:
             msg = f"{net_file}: no edge left (empty strongly connected component)"
-            raise RuntimeError(msg)
+            raise ValueError(msg)
         if not outside:
             return removed
         say(progress, f"[{tag}] removing {len(outside)} edges outside the largest SCC")
@@ -109,4 +111,4 @@ def prune_net_to_scc(
         finally:
             keep_file.unlink(missing_ok=True)
     msg = f"{net_file}: the strongly connected component did not stabilise in {max_rounds} rounds"
-    raise RuntimeError(msg)
+    raise ValueError(msg)

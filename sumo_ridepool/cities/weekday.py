@@ -239,7 +239,7 @@ def generate_requests(model: ODKernelModel, net: RoadNetwork, polygon: str | Pat
         need -= len(got[-1])
     if need > 0:
         msg = f"could not draw {n} valid requests in {max_rounds} rounds ({redrawn})"
-        raise RuntimeError(msg)
+        raise ValueError(msg)
     od = pd.concat(got, ignore_index=True)
     times = np.sort(rng.uniform(0.0, float(window_s), size=n))
     table = pd.DataFrame({

@@ -21,6 +21,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..errors import ToolError
 from ..network import RoadNetwork
 from .base import COLORS, MoverStats, StopEvent, VehicleColor
 
@@ -42,7 +43,7 @@ def sumo_module(*, gui: bool) -> Any:
     return tc
 
 
-class SumoError(RuntimeError):
+class SumoError(ToolError):
     """SUMO could not be started or refused a command the adapter cannot recover from."""
 
 
