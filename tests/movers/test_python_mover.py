@@ -6,7 +6,7 @@ import numpy as np
 
 from sumo_ridepool.costs import CostParams, evaluate_route
 from sumo_ridepool.model import Request, Stop, StopKind, VehicleState
-from sumo_ridepool.movers import group_stops
+from sumo_ridepool.movers import MoverStats, group_stops
 from sumo_ridepool.movers.python_mover import PythonMover
 from sumo_ridepool.network import from_arrays
 
@@ -57,6 +57,7 @@ def test_arrivals_equal_route_evaluation_including_replans():
         stops = stops[sum(n for _, n in groups[:len(events)]):]
     assert not stops and n_checked == 5
     assert mover.distance_m()[0] > 0 and mover.distance_m()[1] == 0
+    assert mover.stats() == MoverStats()  # nothing to count without SUMO
 
 
 def test_reposition_and_parking():

@@ -101,3 +101,14 @@ def test_vehicle_that_leaves_the_net_is_put_back(tmp_path):
     assert len(ev) == 1 and ev[0].edge == target
     assert "rp0" in m.tc.vehicle.getIDList()
     m.close()
+    st = m.stats()  # what summary.json reads: the protocol's counters, not attribute probing
+    assert (st.reinserted, st.errors) == (1, m.errors) and st.sumo_seconds > 0
+
+
+def test_command_line_is_the_run_command_without_a_mover(tmp_path):
+    net, cfg = _net(tmp_path, internal=False)
+    m = SumoMover(net, cfg, tmp_path, seed=7, extra_args=["--threads", "1"], log_commands=False)
+    static = SumoMover.command_line(cfg, tmp_path, seed=7, extra_args=["--threads", "1"])
+    assert static == m.command()
+    assert static[static.index("--seed") + 1] == "7" and static[-2:] == ["--threads", "1"]
+    assert "--quit-on-end" in SumoMover.command_line(cfg, tmp_path, gui=True)
