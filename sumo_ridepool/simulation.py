@@ -22,12 +22,12 @@ import numpy as np
 import pandas as pd
 
 from .config import Scenario
-from .costs import CostParams
 from .model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleState
 from .movers.base import Mover, StopEvent, VehicleColor, group_stops
 from .network import RoadNetwork
 from .outputs import EpochWriter, onboard_profile, summarize, write_json, write_table
 from .requests import RequestTable
+from .settings import Settings
 
 log = logging.getLogger(__name__)
 
@@ -119,17 +119,15 @@ class Simulation:
         self.progress = progress
         self.status = "running"
         self.error = ""
-        s = scn.settings
+        self.settings = st = Settings.from_mapping(scn.settings)
         self.net = net
-        c = s["constraints"]
-        self.delta = float(c["delta_s"])
-        self.omega_w = float(c["omega_w_s"])
-        self.omega_d = float(c["omega_d_s"])
-        self.horizon = float(s["scenario"]["horizon_s"])
-        self.t_end = self.horizon + float(s["scenario"]["drain_s"])
-        self.costs = CostParams(**s["costs"])
+        c = st.constraints
+        self.delta, self.omega_w, self.omega_d = c.delta_s, c.omega_w_s, c.omega_d_s
+        self.horizon = st.scenario.horizon_s
+        self.t_end = self.horizon + st.scenario.drain_s
+        self.costs = st.costs
         self.table = table
-        self.sumo_seed = sumo_seed(int(s["scenario"]["seed"]))
+        self.sumo_seed = sumo_seed(st.scenario.seed)
         self.start_edges = np.asarray(start_edges, dtype=np.int64)
         self.anticipation = anticipation
         self.dispatcher = dispatcher
@@ -139,9 +137,9 @@ class Simulation:
         self._dist: np.ndarray | None = None  # odometers, read once when the run ends
         self.commands_logged: int | None = None
         self.commands_sha256: str | None = None
-        self.update_every = int(s["network"]["update_every_epochs"])  # traffic-aware times
+        self.update_every = st.network.update_every_epochs  # traffic-aware times (traffic.py)
         self.traffic_updates, self.traffic_update_s = 0, 0.0
-        self.draw = bool(s["sumo"]["draw_requests"] or s["sumo"]["gui"])
+        self.draw = st.sumo.draw_requests or st.sumo.gui
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0
 
@@ -164,7 +162,7 @@ class Simulation:
         self.r_reason_gap = np.full(n, np.nan)
         self.requests: dict[int, Request] = {}
         self.next_release = 0
-        cap = int(self.scn.settings["fleet"]["capacity"])
+        cap = self.settings.fleet.capacity
         self.veh = [_Vehicle(cap) for _ in range(len(self.start_edges))]
         self.counters = {"capacity_violations": 0, "dropped_by_dispatcher": 0,
                          "stop_edge_mismatch": 0, "double_assignment": 0}
@@ -543,11 +541,11 @@ class Simulation:
         if self.positions_rows:
             write_table(pd.concat(self.positions_rows, ignore_index=True),
                         self.out / "positions.parquet")
-        s = self.scn.settings
+        st = self.settings
         summary = summarize(req, veh, self.costs, refused_rows=len(self.table.refused),
                             omega_w=self.omega_w, omega_d=self.omega_d)
         prof = onboard_profile(req)
-        cap = int(s["fleet"]["capacity"])
+        cap = st.fleet.capacity
         counters = dict(self.counters)
         # capacity from what the vehicles really carried (pickup/drop-off times), not the plans
         counters["capacity_violations"] = int((prof["load"] > cap).sum())
@@ -560,10 +558,9 @@ class Simulation:
             "commands_logged": self.commands_logged, "commands_sha256": self.commands_sha256,
             "max_onboard": int(prof["load"].max()) if len(prof) else 0,
             **self.ilp,
-            "dispatcher": s["dispatcher"]["name"], "mover": s["scenario"]["mover"],
-            "anticipation": s["anticipation"].get("technique", "none"),
-            "seed": s["scenario"]["seed"], "fleet": len(self.veh),
-            "capacity": s["fleet"]["capacity"], "input_rows": len(self.table.accepted) + len(self.table.refused),
+            "dispatcher": st.dispatcher.name, "mover": st.scenario.mover,
+            "anticipation": st.technique, "seed": st.scenario.seed, "fleet": len(self.veh),
+            "capacity": st.fleet.capacity, "input_rows": len(self.table.accepted) + len(self.table.refused),
             "refused_by_reason": self.table.refused_counts(), **counters,
             "rejected_by_reason": self.rejected_reasons(),
             "adapter_errors": ms.errors, "teleports": ms.teleports,
@@ -574,7 +571,7 @@ class Simulation:
             "traffic_updates": self.traffic_updates, "traffic_update_s": self.traffic_update_s,
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": ms.sumo_seconds,
-            "wall_s": time.perf_counter() - self.t_wall0, "settings": s,
+            "wall_s": time.perf_counter() - self.t_wall0, "settings": self.scn.settings,
         })
         if self.anticipation is not None:  # counterfactual diagnostics (cf_*), if on
             summary.update(self.anticipation.summary())
