@@ -1,0 +1,353 @@
+"""Python API for notebooks and scripts: :func:`run`, :class:`Result`, :func:`sweep`.
+
+Built on the composition root (:mod:`sumo_ridepool.compose`): ``run`` is what
+``python -m sumo_ridepool [SCENARIO] --set section.key=value ...`` does, returning the run's
+tables instead of printing its summary. Settings are overridden with keyword arguments whose
+name is ``section__key`` (two underscores), e.g. ``fleet__size=20`` for ``--set fleet.size=20``;
+every key is in ``docs/scenario.md``. See ``docs/api.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .config import Scenario, load_scenario
+
+__all__ = ["CLI_KPIS", "Result", "run", "sweep"]
+
+#: The KPIs ``python -m sumo_ridepool`` prints (besides ``run_dir``), in its order.
+CLI_KPIS = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
+            "mean_wait_s", "mean_detour_s", "mean_delay_s", "vht_h", "users_cost",
+            "aposteriori_cost", "wall_s", "sumo_s", "dispatch_s")
+#: Tables of a finished run and the columns :meth:`Result.load` requires in each.
+TABLES: dict[str, tuple[str, ...]] = {
+    "requests": ("id", "request", "time_s", "status", "reason", "vehicle", "wait_s",
+                 "detour_s", "t_pickup", "t_dropoff", "passengers"),
+    "vehicles": ("vehicle", "vht_h", "distance_m"),
+    "epochs": ("epoch", "time_s"),
+    "refused": (),
+}
+#: Summary fields :meth:`Result.load` checks (type and consistency with the tables).
+_COUNTS = ("requests", "served", "rejected", "open", "fleet")
+
+
+def overrides_from_kwargs(overrides: Mapping[str, Any]) -> list[str]:
+    """``{"fleet__size": 20}`` → ``["fleet.size=20"]`` (the ``--set`` strings).
+
+    Raises
+    ------
+    ValueError
+        If a name is not ``section__key`` or a value cannot be a setting (NaN, a table).
+    """
+    from .batch.grid import toml_value
+
+    out = []
+    for name, value in overrides.items():
+        section, sep, key = name.partition("__")
+        if not sep or not section or not key:
+            msg = (f"override {name}={value!r}: name it section__key (two underscores), "
+                   "e.g. fleet__size=20 for --set fleet.size=20")
+            raise ValueError(msg)
+        if isinstance(value, Path):
+            value = str(value)
+        out.append(f"{section}.{key}={toml_value(value)}")
+    return out
+
+
+def _scenario(scenario: str | Path | Scenario | None, sets: list[str]) -> Scenario:
+    if isinstance(scenario, Scenario):
+        if sets:
+            msg = ("overrides need a scenario path (they are validated with the sidecar); "
+                   "pass the .sumocfg path, or give them to load_scenario")
+            raise ValueError(msg)
+        return scenario
+    if scenario is None:
+        from .builtin import builtin_scenario
+
+        return builtin_scenario(sets)
+    return load_scenario(scenario, sets)
+
+
+def run(scenario: str | Path | Scenario | None = None, out: str | Path | None = None, *,
+        progress: bool = False, overwrite: bool = False, **overrides: Any) -> Result:
+    """Run one scenario and return its outputs.
+
+    Parameters
+    ----------
+    scenario
+        A ``.sumocfg`` path (with its ``.toml`` sidecar), a loaded
+        :class:`~sumo_ridepool.config.Scenario`, or ``None`` for the built-in scenario.
+    out
+        Run directory (default ``runs/<scenario>-<time>``, as the CLI).
+    progress
+        Show the progress bar.
+    overwrite
+        Clear the outputs of an earlier run in ``out`` first.
+    **overrides
+        Settings as ``section__key=value`` (``fleet__size=20``, ``dispatcher__name="rtv"``).
+
+    Returns
+    -------
+    Result
+        The run's summary and tables (read back from the run directory).
+
+    Raises
+    ------
+    ValueError
+        On a bad setting or input file (``ConfigError`` is one), as the CLI's exit code 2.
+    """
+    from .compose import build_simulation
+    from .simulation import default_out_dir
+
+    scn = _scenario(scenario, overrides_from_kwargs(overrides))
+    run_dir = Path(out) if out is not None else default_out_dir(scn)
+    build_simulation(scn, run_dir, progress=progress, overwrite=overwrite).run()
+    return Result.load(run_dir)
+
+
+def _read_summary(run_dir: Path) -> dict[str, Any]:
+    path = run_dir / "summary.json"
+    if not run_dir.is_dir():
+        msg = f"{run_dir}: not a run directory"
+        raise FileNotFoundError(msg)
+    if not path.is_file():
+        msg = f"{path} does not exist (not a run directory, or the run never started)"
+        raise FileNotFoundError(msg)
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        msg = f"{path}: not valid JSON ({exc})"
+        raise ValueError(msg) from exc
+    if not isinstance(summary, dict):
+        msg = f"{path}: expected a JSON object, got {type(summary).__name__}"
+        raise ValueError(msg)  # noqa: TRY004 - a malformed file is bad input, not a bug
+    status = summary.get("status")
+    if status != "complete" or summary.get("complete") is not True:
+        msg = (f"{run_dir}: the run is not finished (status {status!r}); its tables are "
+               "partial, so Result.load refuses it (summary.json has what was computed)")
+        raise ValueError(msg)
+    for key in _COUNTS:
+        v = summary.get(key)
+        if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+            msg = f"{path}: {key} must be a non-negative integer, got {v!r}"
+            raise ValueError(msg)
+    for key in CLI_KPIS:
+        v = summary.get(key)
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            msg = f"{path}: {key} must be a number, got {v!r}"
+            raise ValueError(msg)  # noqa: TRY004 - a malformed file is bad input, not a bug
+    return summary
+
+
+def _read_table(run_dir: Path, name: str) -> pd.DataFrame:
+    path = run_dir / f"{name}.parquet"
+    if not path.is_file():
+        msg = f"{path} does not exist (a finished run writes it)"
+        raise FileNotFoundError(msg)
+    import pyarrow as pa
+
+    try:
+        df = pd.read_parquet(path)
+    except (OSError, ValueError, pa.ArrowException) as exc:  # a file that is not Parquet
+        msg = f"{path}: not a readable Parquet table ({type(exc).__name__}: {exc})"
+        raise ValueError(msg) from exc
+    missing = [c for c in TABLES[name] if c not in df.columns]
+    if missing:
+        msg = f"{path}: missing column(s) {', '.join(missing)}"
+        raise ValueError(msg)
+    return df
+
+
+@dataclass(frozen=True)
+class Result:
+    """A finished run: its summary, tables and run directory.
+
+    Attributes
+    ----------
+    run_dir
+        The run directory.
+    summary
+        ``summary.json`` (every KPI and counter, ``settings``; see ``docs/outputs.md``).
+    requests, vehicles, epochs, refused
+        ``requests.parquet``, ``vehicles.parquet``, ``epochs.parquet``, ``refused.parquet``.
+    """
+
+    run_dir: Path
+    summary: dict[str, Any]
+    requests: pd.DataFrame
+    vehicles: pd.DataFrame
+    epochs: pd.DataFrame
+    refused: pd.DataFrame
+
+    @classmethod
+    def load(cls, run_dir: str | Path) -> Result:
+        """Read a finished run directory (untrusted input: every file is checked).
+
+        Raises
+        ------
+        FileNotFoundError
+            If ``run_dir`` or one of its tables does not exist.
+        ValueError
+            If the run is not finished (``status`` not ``complete``), a file is malformed,
+            or the tables disagree with ``summary.json``.
+        """
+        run_dir = Path(run_dir)
+        summary = _read_summary(run_dir)
+        tables = {name: _read_table(run_dir, name) for name in TABLES}
+        req, veh = tables["requests"], tables["vehicles"]
+        checks = (
+            ("requests", len(req)),
+            ("served", int((req["status"] == "served").sum())),
+            ("rejected", int((req["status"] == "rejected").sum())),
+            ("open", int((req["status"] == "open").sum())),
+            ("fleet", len(veh)),
+        )
+        for key, n in checks:
+            if summary[key] != n:
+                msg = (f"{run_dir}: summary.json says {key} = {summary[key]} but the tables "
+                       f"have {n}: the files do not belong to one run")
+                raise ValueError(msg)
+        return cls(run_dir, summary, **tables)
+
+    def kpis(self) -> dict[str, Any]:
+        """The KPIs the CLI prints (:data:`CLI_KPIS`), same keys and values."""
+        return {k: self.summary[k] for k in CLI_KPIS}
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (f"Result({str(self.run_dir)!r}: {s['requests']} requests, {s['served']} served, "
+                f"{s['rejected']} rejected, mean wait {s['mean_wait_s']:.1f} s)")
+
+    # ------------------------------------------------------------------ figures
+    def _ax(self, ax: Any) -> Any:
+        if ax is not None:
+            return ax
+        from .report.dashboard import _fig
+
+        return _fig()[1]
+
+    def _settings(self, section: str) -> Mapping[str, Any]:
+        s = self.summary.get("settings")
+        sec = s.get(section) if isinstance(s, dict) else None
+        return sec if isinstance(sec, dict) else {}
+
+    def plot_fleet_status(self, ax: Any = None) -> Any:
+        """Vehicles per state over time (``positions.parquet``); returns the axes."""
+        from .report.dashboard import _draw_fleet, fleet_status
+
+        ax = self._ax(ax)
+        pos = _read_table_optional(self.run_dir, "positions")
+        _draw_fleet(ax, fleet_status(pos), int(self.summary["fleet"]))
+        return ax
+
+    def plot_occupancy(self, ax: Any = None) -> Any:
+        """Share of vehicle-time with 0, 1, ... passengers on board; returns the axes."""
+        from .report.dashboard import _draw_occupancy, occupancy_distribution
+
+        ax = self._ax(ax)
+        t_end = float(self.summary.get("simulated_until_s") or 0.0)
+        share = occupancy_distribution(self.requests, int(self.summary["fleet"]), t_end)
+        _draw_occupancy(ax, share, int(self.summary.get("capacity") or 0))
+        return ax
+
+    def plot_requests(self, ax: Any = None, bin_s: float | None = None) -> Any:
+        """Served/rejected/open requests per time bin (default: hours, 10 min under 2 h)."""
+        from .report.dashboard import _draw_per_bin, requests_per_bin
+
+        ax = self._ax(ax)
+        if bin_s is None:
+            horizon = float(self._settings("scenario").get("horizon_s") or 0.0)
+            bin_s = 3600.0 if horizon >= 7200 else 600.0
+        if not (isinstance(bin_s, (int, float)) and math.isfinite(bin_s) and bin_s > 0):
+            msg = f"bin_s must be a positive number of seconds, got {bin_s!r}"
+            raise ValueError(msg)
+        _draw_per_bin(ax, requests_per_bin(self.requests, float(bin_s)), float(bin_s))
+        return ax
+
+    def plot_wait(self, ax: Any = None) -> Any:
+        """Histogram of the served requests' waiting times (dashed: Ω_w); returns the axes."""
+        from .report.dashboard import _draw_hist
+
+        ax = self._ax(ax)
+        served = self.requests[self.requests["status"] == "served"]
+        _draw_hist(ax, served["wait_s"].to_numpy(float), "waiting time", "tab:orange",
+                   self._settings("constraints").get("omega_w_s"))
+        return ax
+
+    def plot_detour(self, ax: Any = None) -> Any:
+        """Histogram of the served requests' detours; returns the axes."""
+        from .report.dashboard import _draw_hist
+
+        ax = self._ax(ax)
+        served = self.requests[self.requests["status"] == "served"]
+        _draw_hist(ax, served["detour_s"].to_numpy(float),
+                   "detour (in-vehicle − direct time)", "tab:purple", None)
+        return ax
+
+    def dashboard(self, out: str | Path | None = None) -> Path:
+        """Write the single-run dashboard (``report`` command); return its HTML page."""
+        from .report.dashboard import write_dashboard
+        from .report.data import ReportData
+
+        data = ReportData.load(self.run_dir)
+        run_dir = str(data.table["run_dir"].iloc[0])
+        return write_dashboard(data, run_dir, Path(out or self.run_dir / "report")).html
+
+
+def _read_table_optional(run_dir: Path, name: str) -> pd.DataFrame:
+    path = run_dir / f"{name}.parquet"
+    if not path.is_file():
+        msg = f"{path} does not exist (positions are sampled every 5th epoch: a short run has none)"
+        raise FileNotFoundError(msg)
+    return pd.read_parquet(path)
+
+
+def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[Any]],
+          seeds: int | None = None, workers: int = 2, isolate: str = "process",
+          progress: bool = False, **overrides: Any) -> pd.DataFrame:
+    """Run a grid of variants of ``scenario`` (``sweep`` command) and return the sweep table.
+
+    Parameters
+    ----------
+    scenario
+        The ``.sumocfg``.
+    out
+        Sweep directory (a finished run in it is skipped when the sweep is run again).
+    grid
+        ``{axis: [values]}``; an axis is ``section.key`` or an alias of the ``sweep`` command
+        (``theta``, ``technique``, ...).
+    seeds
+        Replicates: adds ``scenario.seed`` = base seed + 0 .. seeds-1.
+    workers, isolate, progress
+        As the ``sweep`` command (``--workers``, ``--isolate``, progress bar).
+    **overrides
+        Settings of every run as ``section__key=value``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run (``sweep.parquet``): its settings, status and KPIs; ``run_dir`` is
+        relative to ``out`` (``Result.load(Path(out) / row.run_dir)`` reads a run).
+    """
+    from .batch.grid import Grid
+    from .batch.sweep import SweepConfig, run_sweep
+
+    base = overrides_from_kwargs(overrides)
+    base_scn = load_scenario(scenario, base)
+    g = Grid(base=base)
+    for name, values in grid.items():
+        if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
+            values = [values]
+        g.add_axis(name, list(values))
+    if seeds:
+        g.add_seeds(int(seeds), int(base_scn.settings["scenario"]["seed"]))
+    cfg = SweepConfig(Path(scenario), Path(out), g, workers=int(workers), isolate=isolate,
+                      progress=progress)
+    return run_sweep(cfg).table
