@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .callbacks import RunCallbacks
 from .config import ConfigError, Scenario, check_files
 from .costs import CostParams
 from .dispatch import DispatchContext, Dispatcher, make_dispatcher
@@ -98,8 +99,13 @@ def place_vehicles(scn: Scenario, net: RoadNetwork, rng: np.random.Generator) ->
     return rng.choice(net.largest_scc_edges(), size=fleet["size"], replace=True)
 
 
-def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, Any]:
-    """The scenario's dispatcher and its anticipation plug-in (``None`` when off)."""
+def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCallbacks]:
+    """The scenario's dispatcher and the run's callbacks.
+
+    With ``anticipation.technique`` on: an
+    :class:`~sumo_ridepool.anticipation.dispatcher.AnticipatingDispatcher` around the RTV
+    (built with the plug-in as its hooks), which is also the callbacks object.
+    """
     s = scn.settings
     c = s["constraints"]
     params = {k: v for k, v in s["dispatcher"].items() if k != "name"}
@@ -107,7 +113,6 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, Any]:
                           float(c["omega_d_s"]), float(c["delta_s"]),
                           seed=int(s["scenario"]["seed"]),
                           pickup_slack_s=float(c["pickup_slack_s"]), params=params)
-    anticipation = None
     from .anticipation.settings import AnticipationSettings
 
     technique = AnticipationSettings.from_mapping(s["anticipation"], str(scn.sidecar)).technique
@@ -118,9 +123,13 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, Any]:
             msg = (f"{scn.sidecar}: anticipation.technique = {technique!r} needs "
                    f"dispatcher.name = 'rtv' (got {s['dispatcher']['name']!r})")
             raise ValueError(msg)
+        from .anticipation.dispatcher import AnticipatingDispatcher
+
         anticipation = make_anticipation(s["anticipation"], s["rates"], ctx, scn)
-        ctx.hooks = anticipation
-    return make_dispatcher(s["dispatcher"]["name"], ctx), anticipation
+        inner = make_dispatcher(s["dispatcher"]["name"], ctx, hooks=anticipation)
+        wrapped = AnticipatingDispatcher(inner, anticipation)
+        return wrapped, wrapped
+    return make_dispatcher(s["dispatcher"]["name"], ctx), RunCallbacks()
 
 
 def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, Path | None]:
@@ -147,7 +156,8 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, 
 
 def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,
                      overwrite: bool = False, dispatcher: Dispatcher | None = None,
-                     mover: Mover | None = None) -> Simulation:
+                     mover: Mover | None = None,
+                     callbacks: RunCallbacks | None = None) -> Simulation:
     """Claim ``out_dir``, build every piece of the run, and return the (not yet run) loop.
 
     Parameters
@@ -165,6 +175,8 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
         Use this dispatcher instead of the scenario's (no anticipation plug-in is built).
     mover
         Use this mover instead of the scenario's.
+    callbacks
+        With ``dispatcher``: its :class:`~sumo_ridepool.callbacks.RunCallbacks` (default no-op).
     """
     t0 = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else default_out_dir(scn)
@@ -182,14 +194,13 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
         write_table(table.refused, out / "refused.parquet")
         rng = np.random.default_rng(int(s["scenario"]["seed"]))
         start_edges = place_vehicles(scn, net, rng)
-        anticipation = None
         if dispatcher is None:
-            dispatcher, anticipation = build_dispatcher(scn, net)
+            dispatcher, callbacks = build_dispatcher(scn, net)
         replay_sumocfg = None
         if mover is None:
             mover, replay_sumocfg = build_mover(scn, net, out)
         return Simulation(scn, out, lock=lock, net=net, table=table, start_edges=start_edges,
-                          dispatcher=dispatcher, mover=mover, anticipation=anticipation,
+                          dispatcher=dispatcher, mover=mover, callbacks=callbacks,
                           replay_sumocfg=replay_sumocfg, progress=progress, started=t0)
     except BaseException:
         lock.release()

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .callbacks import RunCallbacks
 from .config import Scenario
 from .model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleState
 from .movers.base import Mover, StopEvent, VehicleColor, group_stops
@@ -86,8 +87,8 @@ class Simulation:
         Decides every δ from a :class:`~sumo_ridepool.model.Snapshot`.
     mover
         Moves the vehicles (:class:`~sumo_ridepool.movers.base.Mover`).
-    anticipation
-        The anticipation plug-in of the dispatcher (``None``: off).
+    callbacks
+        Told to write its outputs and summary entries at every flush (default: no-op).
     replay_sumocfg
         Replay ``.sumocfg`` relative to ``out_dir`` (SUMO movers), recorded in the summary.
     progress
@@ -107,7 +108,7 @@ class Simulation:
         start_edges: np.ndarray,
         dispatcher: Any,
         mover: Mover,
-        anticipation: Any = None,
+        callbacks: RunCallbacks | None = None,
         replay_sumocfg: Path | None = None,
         progress: bool = True,
         started: float | None = None,
@@ -129,7 +130,7 @@ class Simulation:
         self.table = table
         self.sumo_seed = sumo_seed(st.scenario.seed)
         self.start_edges = np.asarray(start_edges, dtype=np.int64)
-        self.anticipation = anticipation
+        self.callbacks = callbacks if callbacks is not None else RunCallbacks()
         self.dispatcher = dispatcher
         self.mover = mover
         self.replay_sumocfg = replay_sumocfg
@@ -400,11 +401,7 @@ class Simulation:
                 new = self._release(t)
                 snap = self.snapshot(t, new)
                 t0 = time.perf_counter()
-                if self.anticipation is not None:
-                    self.anticipation.begin_epoch(snap)
                 res = self.dispatcher.dispatch(snap)
-                if self.anticipation is not None:
-                    self.anticipation.end_epoch(snap, res)
                 dt = time.perf_counter() - t0
                 self.dispatch_s += dt
                 for key in BUDGET_STATS:
@@ -536,8 +533,7 @@ class Simulation:
         write_table(req, self.out / "requests.parquet")
         write_table(veh, self.out / "vehicles.parquet")
         self.epochs.flush()
-        if self.anticipation is not None:
-            self.anticipation.write(self.out)
+        self.callbacks.write(self.out)
         if self.positions_rows:
             write_table(pd.concat(self.positions_rows, ignore_index=True),
                         self.out / "positions.parquet")
@@ -573,8 +569,7 @@ class Simulation:
             "sumo_s": ms.sumo_seconds,
             "wall_s": time.perf_counter() - self.t_wall0, "settings": self.scn.settings,
         })
-        if self.anticipation is not None:  # counterfactual diagnostics (cf_*), if on
-            summary.update(self.anticipation.summary())
+        summary.update(self.callbacks.summary())  # anticipation: counterfactual cf_*, if on
         write_json(summary, self.out / "summary.json")
         return summary
 

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from sumo_ridepool.callbacks import RunCallbacks
 from sumo_ridepool.compose import build_simulation, run_scenario
 from sumo_ridepool.model import DispatchResult, Stop, StopKind
 from sumo_ridepool.simulation import TIMING_KEYS, DispatchError
@@ -172,7 +173,7 @@ def test_loop_runs_a_dispatcher_passed_in(tiny, tmp_path):
     fake = _FirstVehicleOnly()
     sim = build_simulation(tiny("scenario.mover=python", "fleet.size=2"), tmp_path / "f",
                            progress=False, dispatcher=fake)
-    assert sim.dispatcher is fake and sim.anticipation is None
+    assert sim.dispatcher is fake and type(sim.callbacks) is RunCallbacks
     s = sim.run()
     req = pd.read_parquet(tmp_path / "f" / "requests.parquet")
     assert s["status"] == "complete" and fake.calls == len(pd.read_parquet(tmp_path / "f" / "epochs.parquet"))

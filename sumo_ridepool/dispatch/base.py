@@ -80,8 +80,11 @@ def available() -> list[str]:
     return sorted(_REGISTRY)
 
 
-def make_dispatcher(name: str, ctx: DispatchContext) -> Dispatcher:
-    """Instantiate the dispatcher ``name``.
+def make_dispatcher(name: str, ctx: DispatchContext, *, hooks: Any = None) -> Dispatcher:
+    """Instantiate the dispatcher ``name`` (with the anticipation ``hooks``, if given).
+
+    ``hooks`` (or ``ctx.hooks``) is passed as ``factory(ctx, hooks=...)``: only the RTV takes
+    them, and the composition root refuses anticipation with another dispatcher first.
 
     Raises
     ------
@@ -99,10 +102,7 @@ def make_dispatcher(name: str, ctx: DispatchContext) -> Dispatcher:
         except (ImportError, AttributeError) as exc:
             msg = f"dispatcher {name!r} is not available ({exc})"
             raise ValueError(msg) from exc
-    if ctx.hooks is None:
+    hooks = hooks if hooks is not None else ctx.hooks
+    if hooks is None:
         return factory(ctx)
-    try:
-        return factory(ctx, hooks=ctx.hooks)
-    except TypeError as exc:
-        msg = f"dispatcher {name!r} takes no anticipation hooks; use dispatcher.name = 'rtv' ({exc})"
-        raise ValueError(msg) from exc
+    return factory(ctx, hooks=hooks)
