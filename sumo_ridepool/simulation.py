@@ -4,7 +4,8 @@ The simulation owns the requests (who serves them, when they are picked up and d
 off); a :class:`~sumo_ridepool.movers.base.Mover` moves the vehicles; a dispatcher decides
 every δ from a plain :class:`~sumo_ridepool.model.Snapshot`. Every request ends served,
 rejected, or open at the end of the run, and every input row is either a request or a
-counted refused row.
+counted refused row. The run is put together by :mod:`sumo_ridepool.compose` (files,
+network, requests, vehicles, dispatcher, mover); this module only runs the loop.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import time
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -27,8 +28,10 @@ from .model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleSta
 from .movers.base import Mover, StopEvent, VehicleColor, group_stops
 from .network import RoadNetwork
 from .outputs import EpochWriter, onboard_profile, summarize, write_json, write_table
-from .requests import RequestTable
 from .settings import Settings
+
+if TYPE_CHECKING:  # the loop gets its inputs from the composition root (compose.py)
+    from .requests import RequestTable
 
 log = logging.getLogger(__name__)
 
