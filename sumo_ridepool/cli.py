@@ -105,29 +105,13 @@ def run_build(args: argparse.Namespace) -> int:
     """Build a scenario's derived files (the recipe of ``[build]``), then check them."""
     import time
 
-    from .config import check_files
+    from .compose import prepare
 
     scn = load_scenario(args.scenario, args.overrides)
-    recipe = scn.settings["build"]["recipe"]
     t0 = time.perf_counter()
-    if recipe == "builtin":
-        from .builtin import ensure_builtin
-
-        if args.force:  # remove the generated files (a file with a stamp is one of ours)
-            for f in (scn.net_file, scn.path(scn.settings["requests"]["file"])):
-                stamp = f.with_name(f.name + ".stamp.json")
-                if stamp.is_file():
-                    f.unlink(missing_ok=True)
-                    stamp.unlink()
-        ensure_builtin(scn)
-    elif recipe:
-        from .cities.build import ensure_built
-
-        ensure_built(scn.settings, scn.sidecar.parent, progress=not args.quiet,
-                     sumocfg=scn.sumocfg, force=args.force)
-    else:
+    if not scn.settings["build"]["recipe"]:
         log.info("%s: no [build] recipe: nothing to build, checking the files", scn.name)
-    check_files(scn)
+    prepare(scn, progress=not args.quiet, force=args.force)
     print(f"{scn.name}: network {scn.net_file} and requests "
           f"{scn.path(scn.settings['requests']['file'])} are ready "
           f"({time.perf_counter() - t0:.1f} s)")
@@ -136,6 +120,7 @@ def run_build(args: argparse.Namespace) -> int:
 
 def run_main(args: argparse.Namespace) -> int:
     """Run one scenario; print its run directory (stderr) and summary (JSON on stdout)."""
+    from .api import CLI_KPIS
     from .builtin import builtin_scenario
     from .compose import run_scenario
     from .simulation import default_out_dir
@@ -147,10 +132,7 @@ def run_main(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else default_out_dir(scn)
     print(f"run directory: {out}", file=sys.stderr, flush=True)
     summary = run_scenario(scn, out, progress=not args.quiet, overwrite=args.overwrite)
-    keys = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
-            "mean_wait_s", "mean_detour_s", "mean_delay_s", "vht_h", "users_cost",
-            "aposteriori_cost", "wall_s", "sumo_s", "dispatch_s")
-    print(json.dumps({"run_dir": str(out), **{k: summary[k] for k in keys}}, indent=2))
+    print(json.dumps({"run_dir": str(out), **{k: summary[k] for k in CLI_KPIS}}, indent=2))
     print(f"run directory: {out} (dashboard: python -m sumo_ridepool report {out})",
           file=sys.stderr)
     return 0

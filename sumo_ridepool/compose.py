@@ -34,8 +34,11 @@ __all__ = ["build_dispatcher", "build_mover", "build_simulation", "place_vehicle
            "run_scenario"]
 
 
-def prepare(scn: Scenario, progress: bool = True) -> None:
+def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> None:
     """Build a scenario's derived files (network, requests) if its recipe says how.
+
+    The one entry point of every recipe (``run``, ``build``, ``sweep``); ``force`` rebuilds the
+    derived files even when they are up to date (``build --force``).
 
     A recipe builds only its own derived files: a path the user gave on the command line
     (``--set requests.file=...``, ``--set fleet.placement_file=...``) must exist, and under
@@ -66,6 +69,12 @@ def prepare(scn: Scenario, progress: bool = True) -> None:
     if recipe == "builtin":
         from .builtin import ensure_builtin
 
+        if force:  # remove the generated files (a file with a stamp is one of ours)
+            for f in (scn.net_file, scn.path(scn.settings["requests"]["file"])):
+                stamp = f.with_name(f.name + ".stamp.json")
+                if stamp.is_file():
+                    f.unlink(missing_ok=True)
+                    stamp.unlink()
         ensure_builtin(scn)
     elif recipe:
         try:
@@ -73,7 +82,8 @@ def prepare(scn: Scenario, progress: bool = True) -> None:
         except ImportError as exc:  # pragma: no cover - cities ship with the package
             msg = f"{scn.sidecar}: build.recipe {recipe!r} needs sumo_ridepool.cities ({exc})"
             raise ValueError(msg) from exc
-        ensure_built(scn.settings, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg)
+        ensure_built(scn.settings, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg,
+                     force=force)
     check_files(scn)
 
 
