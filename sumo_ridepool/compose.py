@@ -47,7 +47,7 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
     sidecar file names. Anything else that does not exist is an error naming the key.
     """
     recipe = scn.settings["build"]["recipe"]
-    given = getattr(scn, "overridden", set())
+    given = scn.overridden
     for key in ("requests.file", "fleet.placement_file"):
         section, name = key.split(".")
         value = scn.settings[section][name]
