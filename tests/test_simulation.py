@@ -200,3 +200,28 @@ def test_builtin_recipe_rebuilds_only_its_own_files(tiny, tmp_path):
     mine.write_text("id,time_s,origin_edge,destination_edge\n")
     prepare(tiny(f'requests.file="{mine}"'), progress=False)  # a user's file is never touched
     assert mine.read_text() == "id,time_s,origin_edge,destination_edge\n"
+
+
+def test_loop_runs_a_mover_passed_in_and_reports_its_stats(tiny, tmp_path):
+    from sumo_ridepool.compose import prepare
+    from sumo_ridepool.movers import MoverStats
+    from sumo_ridepool.movers.python_mover import PythonMover
+    from sumo_ridepool.network import load_network
+
+    class _CountingMover(PythonMover):
+        """The python mover, with made-up adapter counters (what summary.json must show)."""
+
+        def stats(self):
+            return MoverStats(errors=2, teleports=7, reinserted=1, collisions=3,
+                              router_fallbacks=4, sumo_seconds=0.5)
+
+    scn = tiny("scenario.mover=sumo")  # the scenario's mover is not used: the fake is
+    prepare(scn, progress=False)
+    mover = _CountingMover(load_network(scn.net_file))
+    s = build_simulation(scn, tmp_path / "m", progress=False, mover=mover).run()
+    assert s["status"] == "complete" and s["served"] > 0
+    assert (s["adapter_errors"], s["teleports"], s["vehicles_reinserted"], s["collisions"],
+            s["router_fallbacks"], s["sumo_s"]) == (2, 7, 1, 3, 4, 0.5)
+    assert not (tmp_path / "m" / "commands.jsonl").exists()  # SUMO never started
+    ep = pd.read_parquet(tmp_path / "m" / "epochs.parquet")
+    assert (ep["sumo_s"] == 0.5).all()
