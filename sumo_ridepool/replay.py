@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import ToolError
+
 log = logging.getLogger(__name__)
 
 VIEW_ID = "View #0"
@@ -368,7 +370,7 @@ def sumo_command(
 ) -> list[str]:
     """The run's SUMO command line with its outputs redirected to ``out_dir``.
 
-    Built by the same :meth:`SumoMover.command` as the original run, from the run's sumocfg
+    Built by the same :meth:`SumoMover.command_line` as the original run, from the run's sumocfg
     (:func:`run_sumocfg`), seed and ``sumo.extra_args``. ``quit_on_end=False`` keeps an
     interactive sumo-gui open at the end of the replay.
     """
@@ -384,16 +386,7 @@ def sumo_command(
     seed = summary.get("sumo_seed")
     if isinstance(seed, int) and not isinstance(seed, bool):
         kwargs["seed"] = seed
-    mover = SumoMover(
-        None,
-        sumocfg,
-        out_dir,
-        gui=gui,
-        extra_args=list(extra),  # type: ignore[arg-type]
-        log_commands=False,
-        **kwargs,
-    )
-    cmd = mover.command()
+    cmd = SumoMover.command_line(sumocfg, out_dir, gui=gui, extra_args=list(extra), **kwargs)
     sumo = settings.get("sumo", {}) if isinstance(settings, dict) else {}
     if isinstance(sumo, dict) and sumo.get("mesosim") is True:  # the run used SUMO's meso model
         cmd += ["--mesosim", "true"]
@@ -466,7 +459,7 @@ def virtual_display(size: tuple[int, int] = (1280, 800), timeout_s: float = 20.0
             "Xvfb is not installed (Debian: apt-get install -y xvfb); "
             "it is needed for headless screenshots"
         )
-        raise RuntimeError(msg)
+        raise ToolError(msg)
     r, w = os.pipe()
     proc = subprocess.Popen(
         [
@@ -500,7 +493,7 @@ def virtual_display(size: tuple[int, int] = (1280, 800), timeout_s: float = 20.0
                 break
         if not data.strip():
             msg = f"Xvfb did not start (exit code {proc.poll()})"
-            raise RuntimeError(msg)
+            raise ToolError(msg)
         yield f":{data.decode().strip()}"
     finally:
         os.close(r)
@@ -728,16 +721,15 @@ def _run(
     window_size: tuple[int, int],
     progress: bool,
 ) -> None:
-    if gui:
-        import traci as tc
-    else:
-        import libsumo as tc
+    from .movers.sumo_mover import sumo_module
+
+    tc = sumo_module(gui=gui)
     with _env("DISPLAY", display):
         try:
             tc.start(cmd)
         except Exception as exc:  # libsumo/traci raise their own types
             msg = f"SUMO failed to start ({exc}); command: {' '.join(cmd)}"
-            raise RuntimeError(msg) from exc
+            raise ToolError(msg) from exc
     try:
         if gui:
             _fit_view(tc)
@@ -768,7 +760,7 @@ def _run(
             time.sleep(0.1)
         if not result.screenshot.is_file():
             msg = f"sumo-gui did not write the screenshot {result.screenshot}"
-            raise RuntimeError(msg)
+            raise ToolError(msg)
 
 
 # ---------------------------------------------------------------------- comparison

@@ -8,8 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from sumo_ridepool.callbacks import RunCallbacks
+from sumo_ridepool.compose import build_simulation, run_scenario
 from sumo_ridepool.model import DispatchResult, Stop, StopKind
-from sumo_ridepool.simulation import TIMING_KEYS, DispatchError, Simulation, run_scenario
+from sumo_ridepool.simulation import TIMING_KEYS, DispatchError
 
 
 def _max_load(req: pd.DataFrame) -> dict[int, int]:
@@ -134,8 +136,8 @@ class _DoubleBooker:
 
 
 def test_broken_dispatcher_is_caught(tiny, tmp_path):
-    sim = Simulation(tiny("scenario.mover=python"), tmp_path / "x", progress=False)
-    sim.dispatcher = _DoubleBooker()
+    sim = build_simulation(tiny("scenario.mover=python"), tmp_path / "x", progress=False,
+                           dispatcher=_DoubleBooker())
     with pytest.raises(DispatchError, match="planned in vehicles"):
         sim.run()
     # what was computed before the error is on disk
@@ -144,8 +146,49 @@ def test_broken_dispatcher_is_caught(tiny, tmp_path):
     assert partial["requests"] == partial["served"] + partial["rejected"] + partial["open"]
 
 
+class _FirstVehicleOnly:
+    """A fake dispatcher: serves each request alone in vehicle 0 when it is idle, rejects the rest."""
+
+    name = "first-vehicle-only"
+
+    def __init__(self):
+        self.calls = 0
+
+    def dispatch(self, snap):
+        self.calls += 1
+        res = DispatchResult()
+        v0 = snap.vehicles[0]
+        rest = list(snap.new)
+        if v0.idle and rest:
+            rid = rest.pop(0)
+            r = snap.requests[rid]
+            res.routes = {0: (Stop(rid, StopKind.PICKUP, r.origin),
+                              Stop(rid, StopKind.DROPOFF, r.destination))}
+        res.rejected = rest
+        res.reasons = dict.fromkeys(rest, "fake_busy")
+        return res
+
+
+def test_loop_runs_a_dispatcher_passed_in(tiny, tmp_path):
+    fake = _FirstVehicleOnly()
+    sim = build_simulation(tiny("scenario.mover=python", "fleet.size=2"), tmp_path / "f",
+                           progress=False, dispatcher=fake)
+    assert sim.dispatcher is fake and type(sim.callbacks) is RunCallbacks
+    s = sim.run()
+    req = pd.read_parquet(tmp_path / "f" / "requests.parquet")
+    assert s["status"] == "complete" and fake.calls == len(pd.read_parquet(tmp_path / "f" / "epochs.parquet"))
+    assert s["dispatcher"] == "greedy"  # the settings' name is recorded; the loop ran the fake
+    served = req[req["status"] == "served"]
+    assert len(served) > 0 and set(served["vehicle"]) == {0}
+    assert (req.loc[req["status"] == "rejected", "reason"] == "fake_busy").all()
+    assert s["served"] + s["rejected"] + s["open"] == s["requests"] == len(req)
+    # vehicle 0 never carries two requests at once, vehicle 1 never moves
+    veh = pd.read_parquet(tmp_path / "f" / "vehicles.parquet")
+    assert s["max_onboard"] <= served["passengers"].max() and veh.loc[1, "occupied_s"] == 0
+
+
 def test_builtin_recipe_rebuilds_only_its_own_files(tiny, tmp_path):
-    from sumo_ridepool.simulation import prepare
+    from sumo_ridepool.compose import prepare
 
     scn = tiny("build.n_requests=30")
     prepare(scn, progress=False)
@@ -157,3 +200,28 @@ def test_builtin_recipe_rebuilds_only_its_own_files(tiny, tmp_path):
     mine.write_text("id,time_s,origin_edge,destination_edge\n")
     prepare(tiny(f'requests.file="{mine}"'), progress=False)  # a user's file is never touched
     assert mine.read_text() == "id,time_s,origin_edge,destination_edge\n"
+
+
+def test_loop_runs_a_mover_passed_in_and_reports_its_stats(tiny, tmp_path):
+    from sumo_ridepool.compose import prepare
+    from sumo_ridepool.movers import MoverStats
+    from sumo_ridepool.movers.python_mover import PythonMover
+    from sumo_ridepool.network import load_network
+
+    class _CountingMover(PythonMover):
+        """The python mover, with made-up adapter counters (what summary.json must show)."""
+
+        def stats(self):
+            return MoverStats(errors=2, teleports=7, reinserted=1, collisions=3,
+                              router_fallbacks=4, sumo_seconds=0.5)
+
+    scn = tiny("scenario.mover=sumo")  # the scenario's mover is not used: the fake is
+    prepare(scn, progress=False)
+    mover = _CountingMover(load_network(scn.net_file))
+    s = build_simulation(scn, tmp_path / "m", progress=False, mover=mover).run()
+    assert s["status"] == "complete" and s["served"] > 0
+    assert (s["adapter_errors"], s["teleports"], s["vehicles_reinserted"], s["collisions"],
+            s["router_fallbacks"], s["sumo_s"]) == (2, 7, 1, 3, 4, 0.5)
+    assert not (tmp_path / "m" / "commands.jsonl").exists()  # SUMO never started
+    ep = pd.read_parquet(tmp_path / "m" / "epochs.parquet")
+    assert (ep["sumo_s"] == 0.5).all()
