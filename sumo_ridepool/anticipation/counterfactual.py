@@ -45,14 +45,10 @@ from typing import Any
 
 import numpy as np
 
-from ..dispatch.rtv.hooks import NodeAdjustment
+from ..dispatch.rtv.hooks import AssignmentHooks, NodeAdjustment
 from ..model import DispatchResult, Request, Snapshot, Stop, StopKind
 from ..network import RoadNetwork
 from .nodes import idle_node, last_node
-
-
-class _NoHooks:
-    """A hook object with no hook: the plain procedure (``hooks=None`` would use ctx.hooks)."""
 
 
 def final_plans(snap: Snapshot, res: DispatchResult) -> list[tuple[Stop, ...]]:
@@ -137,7 +133,7 @@ class Counterfactual:
         from ..dispatch.rtv import RTVDispatcher
 
         self.net = ctx.net
-        self.dispatcher = RTVDispatcher(ctx, hooks=_NoHooks())
+        self.dispatcher = RTVDispatcher(ctx, hooks=AssignmentHooks())
         self.rows: list[dict[str, float]] = []
 
     def epoch(self, snap: Snapshot, res: DispatchResult, adj: NodeAdjustment | None,

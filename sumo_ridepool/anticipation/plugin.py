@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..dispatch.base import DispatchContext
-from ..dispatch.rtv.hooks import NodeAdjustment
+from ..dispatch.rtv.hooks import AssignmentHooks, NodeAdjustment
 from ..model import DispatchResult, Request, Snapshot
 from ..rates import make_rate
 from ..rates.record import RateRecorder
@@ -61,8 +61,8 @@ def rate_parameters(rate: str, table: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in table.items() if k in own}
 
 
-class Anticipation:
-    """Rewards and/or artificial requests for one run.
+class Anticipation(AssignmentHooks):
+    """Rewards and/or artificial requests for one run (the RTV's hook object).
 
     Parameters
     ----------
@@ -81,6 +81,8 @@ class Anticipation:
     def __init__(self, settings: AnticipationSettings, rate_params: Mapping[str, Any],
                  ctx: DispatchContext, history: list[pd.DataFrame] | None = None) -> None:
         self.s = settings
+        # the paper tightens the RV pruning when artificial requests are on (§6.3.3)
+        self.max_vehicles_per_request = settings.prune_k if settings.artificial else 0
         self.ctx = ctx
         net = ctx.net
         params = rate_parameters(settings.rate, rate_params)
@@ -200,8 +202,6 @@ def make_anticipation(settings: Mapping[str, Any], rate_params: Mapping[str, Any
         history = load_history(files, scn.sidecar.parent, ctx,
                                float(scn.settings["scenario"]["horizon_s"]),
                                float(rate_params.get("history_snap_max_m", 200.0)))
-    if s.artificial and s.prune_k > 0:
-        ctx.params["max_vehicles_per_request"] = s.prune_k
     if rate_params.get("zones_file") and hasattr(scn, "path"):  # relative to the sidecar
         rate_params = {**rate_params, "zones_file": str(scn.path(str(rate_params["zones_file"])))}
     return Anticipation(s, rate_params, ctx, history)

@@ -12,6 +12,7 @@ from sumo_ridepool.compose import build_dispatcher, prepare
 from sumo_ridepool.costs import CostParams
 from sumo_ridepool.dispatch import DispatchContext
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
+from sumo_ridepool.dispatch.rtv.hooks import AssignmentHooks
 from sumo_ridepool.model import DispatchResult, Snapshot
 from sumo_ridepool.network import load_network
 
@@ -57,4 +58,5 @@ def test_composition_root_wraps_the_rtv_only_with_anticipation_on(tiny):
     assert isinstance(d, AnticipatingDispatcher) and cb is d
     assert isinstance(d.inner, RTVDispatcher) and d.inner.hooks is d.anticipation
     plain, cb = build_dispatcher(tiny("dispatcher.name=rtv"), net)
-    assert isinstance(plain, RTVDispatcher) and plain.hooks is None and type(cb) is RunCallbacks
+    assert isinstance(plain, RTVDispatcher) and type(plain.hooks) is AssignmentHooks  # no-op
+    assert type(cb) is RunCallbacks

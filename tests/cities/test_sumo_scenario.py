@@ -183,7 +183,7 @@ def test_bologna_run_with_background_traffic_replays_exactly(tmp_path):
     import argparse
 
     from sumo_ridepool import replay as rp
-    from sumo_ridepool.simulation import run_scenario
+    from sumo_ridepool.compose import run_scenario
 
     _, scn = _bologna(tmp_path, ["scenario.horizon_s=600", "scenario.drain_s=300",
                                  "network.update_every_epochs=2"])

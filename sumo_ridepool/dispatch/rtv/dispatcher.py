@@ -40,7 +40,8 @@ class RTVDispatcher:
         The run's context; ``ctx.params`` are :class:`RTVParams` fields.
     hooks
         Optional :class:`~sumo_ridepool.dispatch.rtv.hooks.AssignmentHooks` (rewards,
-        artificial requests). ``None``: ``ctx.hooks`` if set, else the plain procedure.
+        artificial requests). ``None``: ``ctx.hooks`` if set, else the plain procedure (the
+        no-op base class).
 
     Raises
     ------
@@ -53,7 +54,13 @@ class RTVDispatcher:
     def __init__(self, ctx: DispatchContext, hooks: AssignmentHooks | None = None) -> None:
         self.ctx = ctx
         self.params = RTVParams.from_mapping(ctx.params)
-        self.hooks = hooks if hooks is not None else getattr(ctx, "hooks", None)
+        if hooks is None:
+            hooks = ctx.hooks if ctx.hooks is not None else AssignmentHooks()
+        self.hooks = hooks
+        if not isinstance(self.hooks, AssignmentHooks):
+            msg = (f"RTVDispatcher hooks must be an AssignmentHooks (subclass), got "
+                   f"{type(self.hooks).__name__}")
+            raise TypeError(msg)
         self.epochs = 0
 
     # ------------------------------------------------------------------ main entry
@@ -64,9 +71,9 @@ class RTVDispatcher:
         p = self.params
         ctx = self.ctx
         hooks = self.hooks
-        extra = list(_call(hooks, "extra_requests", snapshot) or ())
-        node_adj: NodeAdjustment | None = _call(hooks, "node_adjustment", snapshot)
-        adjust = getattr(hooks, "adjust", None) if hooks is not None else None
+        extra = list(hooks.extra_requests(snapshot) or ())
+        node_adj: NodeAdjustment | None = hooks.node_adjustment(snapshot)
+        adjust = hooks.adjust
 
         t0 = time.perf_counter()
         ep = build_epoch(snapshot, ctx.net, ctx.costs, pickup_slack_s=ctx.pickup_slack_s,
@@ -76,7 +83,7 @@ class RTVDispatcher:
         t_epoch = time.perf_counter() - t0
 
         t0 = time.perf_counter()
-        k_keep = int(getattr(hooks, "max_vehicles_per_request", 0) or 0) if hooks else 0
+        k_keep = int(hooks.max_vehicles_per_request or 0)
         compiled = bool(p.use_numba and HAVE_NUMBA)
         level1, rv_stats, rv_count = rv_edges(ep, router, k_keep or p.k_vehicles, compiled=compiled)
         share = shareable(ep)
@@ -294,10 +301,3 @@ class RTVDispatcher:
         }
         return result
 
-
-def _call(hooks: Any, name: str, *args: Any) -> Any:
-    """``hooks.name(*args)`` if it exists, else ``None``."""
-    if hooks is None:
-        return None
-    fn = getattr(hooks, name, None)
-    return fn(*args) if fn is not None else None

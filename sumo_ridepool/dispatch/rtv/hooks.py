@@ -1,9 +1,10 @@
 """The one seam through which the anticipatory techniques (SPEC §3, §4) plug into the RTV.
 
-Pass an object to ``RTVDispatcher(ctx, hooks=...)``. Every method is optional: the dispatcher
-looks each one up with ``getattr`` and skips those that are missing. With ``hooks=None`` (or
-an object with none of them, or all returning "nothing") the result is exactly that of the
-plain procedure.
+Pass an :class:`AssignmentHooks` (a subclass overriding what it needs) to
+``RTVDispatcher(ctx, hooks=...)``. The base class is the plain procedure: every method is a
+no-op, so the dispatcher calls them all and never probes the object. With ``hooks=None`` (or
+a subclass whose methods all return "nothing") the result is exactly that of the plain
+procedure.
 
 ``extra_requests(snapshot) -> Sequence[Request]``
     Called once per epoch, first. The returned requests join the pool of the epoch: they take
@@ -39,10 +40,10 @@ plain procedure.
 
 ``max_vehicles_per_request`` (attribute, int)
     When > 0, replaces the dispatcher's RV pruning ``k`` (the paper tightens it with
-    artificial requests, §6.3.3). 0 or missing: the dispatcher's own setting.
+    artificial requests, §6.3.3). 0 (the default): the dispatcher's own setting.
 
-The dispatcher takes its hooks from ``RTVDispatcher(ctx, hooks=...)`` or, when that is
-``None``, from ``ctx.hooks`` (what :func:`~sumo_ridepool.dispatch.make_dispatcher` passes).
+The dispatcher takes its hooks from ``RTVDispatcher(ctx, hooks=...)`` (what
+:func:`~sumo_ridepool.dispatch.make_dispatcher` passes).
 
 How the adjustment enters
     For a vehicle ``v`` and a trip ``T`` with route ``pi``, the ILP cost is
@@ -57,10 +58,8 @@ How the adjustment enters
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
-
 import numpy as np
 
 from ...costs import RouteEval
@@ -91,17 +90,25 @@ class NodeAdjustment:
             raise ValueError(msg)
 
 
-class AssignmentHooks(Protocol):
-    """Typing aid for the hook object (every method optional, see the module docstring)."""
+class AssignmentHooks:
+    """The hook object: every hook a no-op (see the module docstring); subclass to plug in.
+
+    Attributes
+    ----------
+    max_vehicles_per_request
+        When > 0, replaces the dispatcher's RV pruning ``k``.
+    adjust
+        ``None`` (no generic adjustment), or a method ``adjust(vehicle, stops, route_eval)
+        -> float`` ($ added to the candidate plan's cost) defined by a subclass.
+    """
+
+    max_vehicles_per_request: int = 0
+    adjust: Callable[[VehicleState, tuple[Stop, ...], RouteEval], float] | None = None
 
     def extra_requests(self, snapshot: Snapshot) -> Sequence[Request]:
         """Requests added to this epoch's pool (artificial ones are stripped afterwards)."""
-        ...
+        return ()
 
     def node_adjustment(self, snapshot: Snapshot) -> NodeAdjustment | None:
         """Per-node adjustment at LN/IN for this epoch, or ``None``."""
-        ...
-
-    def adjust(self, vehicle: VehicleState, stops: tuple[Stop, ...], route_eval: RouteEval) -> float:
-        """$ added to the cost of the candidate plan ``stops`` of ``vehicle``."""
-        ...
+        return None

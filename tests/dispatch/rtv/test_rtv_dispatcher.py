@@ -18,7 +18,7 @@ from rtv_helpers import (
 )
 
 from sumo_ridepool.dispatch import make_dispatcher
-from sumo_ridepool.dispatch.rtv import NodeAdjustment, RTVDispatcher
+from sumo_ridepool.dispatch.rtv import AssignmentHooks, NodeAdjustment, RTVDispatcher
 from sumo_ridepool.dispatch.rtv import ilp as ilp_mod
 from sumo_ridepool.dispatch.rtv.epoch import build_epoch
 from sumo_ridepool.dispatch.rtv.routing import Router
@@ -118,7 +118,7 @@ def test_forced_timeout_falls_back_and_stays_valid(monkeypatch):
         assert res.stats["ilp_objective"] == pytest.approx(res.stats["ilp_warm_objective"])
 
 
-class _NoOp:
+class _NoOp(AssignmentHooks):
     """A hook that changes nothing."""
 
     def extra_requests(self, snapshot):
@@ -143,7 +143,7 @@ def test_no_hook_is_identity():
         def node_adjustment(self, snapshot):
             return zero
 
-    class ZeroGeneric:
+    class ZeroGeneric(AssignmentHooks):
         def adjust(self, vehicle, stops, route_eval):
             return 0.0
 
@@ -158,11 +158,11 @@ def test_node_adjustment_fast_path_equals_generic_adjust():
     for at in ("last", "idle"):
         adj = NodeAdjustment(vals, at)
 
-        class Fast:
+        class Fast(AssignmentHooks):
             def node_adjustment(self, snapshot):
                 return adj
 
-        class Slow:
+        class Slow(AssignmentHooks):
             def __init__(self):
                 self.d = None
 
@@ -206,7 +206,7 @@ def test_adjustment_changes_route_choice():
         vals = np.zeros(net.n_nodes)
         vals[cand[0]] = -100.0
 
-        class Pull:
+        class Pull(AssignmentHooks):
             def node_adjustment(self, snapshot):
                 return NodeAdjustment(vals, "last")
 
@@ -218,7 +218,7 @@ def test_adjustment_changes_route_choice():
     assert changed >= 1
 
 
-class _Artificial:
+class _Artificial(AssignmentHooks):
     """Adds two artificial requests every epoch (cheap to serve: penalty 3.09)."""
 
     def __init__(self, net):
@@ -285,3 +285,18 @@ def test_late_vehicle_keeps_current_plan_as_choice():
                                    for v in snap.vehicles])
     res = RTVDispatcher(context(net)).dispatch(late)
     check_contract(late, res)
+
+
+def test_hooks_must_be_an_assignment_hooks_object():
+    """No duck typing: a hook object without the base class is refused, not probed."""
+    net = grid(4, seed=12)
+
+    class Loose:
+        def node_adjustment(self, snapshot):
+            return None
+
+    with pytest.raises(TypeError, match="AssignmentHooks"):
+        RTVDispatcher(context(net), hooks=Loose())
+    base = AssignmentHooks()
+    assert base.extra_requests(None) == () and base.node_adjustment(None) is None
+    assert base.adjust is None and base.max_vehicles_per_request == 0
