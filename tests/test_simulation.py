@@ -59,6 +59,9 @@ def test_lifecycle_capacity_and_single_service(tiny, tmp_path, mover, dispatcher
         assert (tmp_path / "run" / "tripinfo.xml").stat().st_size > 0
         assert (tmp_path / "run" / "commands.jsonl").stat().st_size > 0
         assert s["stop_edge_mismatch"] == 0 and s["adapter_errors"] == 0
+    rej = req[req["status"] == "rejected"]
+    assert set(rej["reason"]) <= {"no_vehicle_in_reach", "no_feasible_vehicle"}
+    assert sum(s["rejected_by_reason"].values()) == s["rejected"]
     veh = pd.read_parquet(tmp_path / "run" / "vehicles.parquet")
     assert len(veh) == 4 and veh["vht_h"].sum() > 0
     ep = pd.read_parquet(tmp_path / "run" / "epochs.parquet")

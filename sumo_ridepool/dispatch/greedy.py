@@ -197,6 +197,9 @@ class GreedyInsertion:
                     best = (added, vid, ins[1], ins[0])
             if best is None:
                 result.rejected.append(rid)
+                # the RTV's names (dispatch/rtv/reasons.py) for the two ways greedy rejects
+                result.reasons[rid] = ("no_feasible_vehicle" if len(near)
+                                       else "no_vehicle_in_reach")
             else:
                 _, vid, stops, cost = best
                 plans[vid] = stops

@@ -147,3 +147,16 @@ def test_a_real_time_limit_is_reported_as_such():
     hit = res.stats.get("ilp_time_limit_hits", 0) or res.stats.get("ilp_fallback", 0)
     expected = ({"solver_time_limit", "solver_fallback"} if hit else {"ilp_preferred_others"})
     assert res.reasons[res.rejected[0]] in expected
+
+
+def test_greedy_baseline_names_its_two_reasons():
+    from sumo_ridepool.dispatch.greedy import GreedyInsertion
+
+    net = line()
+    far = request(net, 0, NOW, fwd(9), fwd(10), omega_w=120.0)  # 8 edges away: out of reach
+    # one seat at node 5: A (node 6 -> 7) is inserted first, then B (node 4 -> 1) does not fit
+    a = request(net, 1, NOW, fwd(6), fwd(7), omega_w=150.0)
+    b = request(net, 2, NOW, bwd(4), bwd(1), omega_w=150.0)
+    snap = Snapshot(NOW, [vehicle(0, fwd(5), cap=1, net=net)], {0: far, 1: a, 2: b}, [0, 1, 2])
+    res = GreedyInsertion(context(net)).dispatch(snap)
+    assert res.reasons == {0: "no_vehicle_in_reach", 2: "no_feasible_vehicle"}
