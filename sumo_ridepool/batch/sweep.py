@@ -44,6 +44,7 @@ baseline with a 95 % t interval over the seeds (:mod:`.paired`); a sweep varying
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -363,6 +364,9 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
         except Exception as exc:  # noqa: BLE001 - ConfigError and friends: this run is invalid
             errors[spec.run_id] = f"{type(exc).__name__}: {exc}"
             continue
+        if DAY in spec.values:
+            # the day axis names the table its recipe builds for that day: not a user's file
+            scn = dataclasses.replace(scn, overridden=scn.overridden - {"requests.file"})
         key = _build_key(scn.settings, scn.sumocfg)
         if key not in built:
             try:

@@ -94,3 +94,28 @@ def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, caplog):
     table = load_requests(req, net, horizon_s=3600, snap_max_m=150, max_passengers=3)
     assert len(table.accepted) + len(table.refused) == 800
     assert set(table.refused["reason"]) <= {"too_many_passengers", "unreachable"}
+
+
+def test_sweep_day_axis_builds_each_days_table(data, tmp_path):
+    """The day axis names a per-day requests.file for the recipe to build; the check that a
+    ``--set requests.file`` given by a user must exist does not apply to it."""
+    need_geo()
+    from sumo_ridepool.batch.grid import DayTemplate, Grid
+    from sumo_ridepool.batch.sweep import prepare_builds
+    from sumo_ridepool.config import load_scenario
+
+    cfg = _copy_scenario(tmp_path, "manhattan-weekday13", data_root=str(data))
+    side = cfg.with_suffix(".toml")
+    side.write_text(side.read_text().replace("n_requests = 7748", "n_requests = 300"))
+    grid = Grid(base=["scenario.mover=python"])
+    grid.add_grid_text("day=2013-01-16")
+    grid.day = DayTemplate.default(load_scenario(cfg).settings)
+    specs = list(grid.runs())
+    assert any(o.startswith("requests.file=") for o in specs[0].overrides)
+    errors = prepare_builds(specs, cfg, progress=False)
+    assert errors == {}
+    req = tmp_path / "networks" / "generated" / "manhattan-weekday13-2013-01-16.requests.parquet"
+    assert len(pd.read_parquet(req)) == 300
+    # a requests.file a user names on the command line is still never generated
+    grid2 = Grid(base=["requests.file='../networks/generated/nope.parquet'"])
+    assert "does not exist" in next(iter(prepare_builds(list(grid2.runs()), cfg, progress=False).values()))
