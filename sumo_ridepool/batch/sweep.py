@@ -339,7 +339,11 @@ def _zone_key(settings: dict[str, dict[str, Any]]) -> tuple[float, float] | None
     r = settings.get("rates", {})
     if r.get("zones_file"):  # the runs read their zones from that file
         return None
-    return float(r.get("t_max", 150.0)), float(r.get("time_limit", 300.0))
+    from ..rates.factory import DEFAULT_PARAMS
+
+    d = DEFAULT_PARAMS["rej_pf"]
+    return (float(r.get("t_max", d["t_max"])), float(r.get("time_limit", d["time_limit"])),
+            int(r.get("node_limit", d["node_limit"])))
 
 
 def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict[str, str]:
@@ -389,7 +393,7 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
             from ..rates.zones import compute_zones
 
             try:  # cached on disk: the runs read it instead of solving the ILP themselves
-                compute_zones(nets[key], t_max=zk[0], time_limit=zk[1])
+                compute_zones(nets[key], t_max=zk[0], time_limit=zk[1], node_limit=zk[2])
             except Exception as exc:  # noqa: BLE001 - the run itself will report it
                 log.warning("zones for %s could not be precomputed: %s", spec.run_id, exc)
             zones_done.add((key, zk))

@@ -23,9 +23,16 @@ def add_zones_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--time-limit",
         type=float,
-        default=300.0,
-        help="ILP time limit in seconds (300); not part of the cache key: zones are solved "
-        "once per network and t_M and reused (--refresh solves again and replaces them)",
+        default=3600.0,
+        help="wall-clock safety net of the ILP in seconds (3600); hitting it makes the zones "
+        "depend on the machine (a warning says so); not part of the cache key",
+    )
+    parser.add_argument(
+        "--node-limit",
+        type=int,
+        default=1000,
+        help="branch-and-bound node limit of the ILP (1000; 0: none): the deterministic "
+        "budget, part of the cache key with the network and t_M",
     )
     parser.add_argument(
         "--out",
@@ -79,6 +86,7 @@ def run_zones(args: argparse.Namespace) -> int:
             net,
             t_max=args.t_max,
             time_limit=args.time_limit,
+            node_limit=args.node_limit,
             threads=args.threads,
             use_cache=not args.no_cache,
             msg=args.verbose_solver,

@@ -17,7 +17,7 @@ from .smooth import SmoothRate
 from .zones import Zones, compute_zones, read_zones_csv
 
 _ZONE_DEFAULTS: Mapping[str, Any] = MappingProxyType(
-    {"t_max": 150.0, "time_limit": 300.0, "zones_file": ""}
+    {"t_max": 150.0, "time_limit": 3600.0, "node_limit": 1000, "zones_file": ""}
 )
 _PF_DEFAULTS: Mapping[str, Any] = MappingProxyType(
     {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS}
@@ -49,9 +49,11 @@ PARAM_DOCS: Mapping[str, str] = MappingProxyType(
         "floor": "particle filter: lower bound ε > 0 of the particles",
         "init_high": "particle filter: upper end of the uniform initial particles",
         "t_max": "zones: t_M (s), every node reachable from its zone centre within it",
-        "time_limit": "zones: HiGHS time limit (s) of the zones ILP when the zones are "
-        "computed (not part of the zones cache key: zones are built once per network and t_M; "
-        "`zones NET.net.xml --refresh --time-limit S` solves them again)",
+        "time_limit": "zones: HiGHS wall-clock safety net (s) of the zones ILP; hitting it "
+        "makes the zones machine-dependent (warned); not part of the zones cache key",
+        "node_limit": "zones: HiGHS branch-and-bound node limit of the zones ILP, the "
+        "deterministic budget (same zones on every machine); part of the cache key with the "
+        "network and t_M",
         "zones_file": "zones: node -> zone CSV of `python -m sumo_ridepool zones NET.net.xml` "
         "(columns node_id, zone[, center_node_id]), relative to the sidecar; '' = computed "
         "once per network and t_max and cached",
@@ -80,7 +82,16 @@ def _zones_for(
         net,
         t_max=positive_float(name, "t_max", p["t_max"]),
         time_limit=positive_float(name, "time_limit", p["time_limit"]),
+        node_limit=_node_limit(name, p["node_limit"]),
     )
+
+
+def _node_limit(rate: str, value: Any) -> int:
+    """``rates.node_limit``: an int >= 0."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        msg = f"rate {rate}: node_limit must be an integer >= 0, got {value!r}"
+        raise ValueError(msg)
+    return int(value)
 
 
 def make_rate(

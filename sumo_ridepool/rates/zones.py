@@ -210,10 +210,21 @@ def _warm_highs_class():
     import pulp
 
     class WarmHiGHS(pulp.HiGHS):  # type: ignore[misc, valid-type]
-        def __init__(self, start: dict | None = None, **kwargs) -> None:
+        def __init__(self, start: dict | None = None, node_limit: int = 0, **kwargs) -> None:
             super().__init__(**kwargs)
             self.start = start or {}
+            self.node_limit = int(node_limit)
             self.info: dict[str, float] = {}
+
+        def findSolutionValues(self, lp):  # noqa: N802 (pulp's name)
+            try:
+                return super().findSolutionValues(lp)
+            except KeyError:
+                # a status pulp does not map: the node limit (HiGHS kSolutionLimit). pulp has
+                # assigned the incumbent's values by then; compute_zones checks the cover.
+                from pulp import constants
+
+                return constants.LpStatusOptimal, constants.LpSolutionIntegerFeasible
 
         def callSolver(self, lp) -> None:  # noqa: N802 (pulp's name)
             if self.start:
@@ -231,6 +242,8 @@ def _warm_highs_class():
             # one global HiGHS scheduler per process: reset it so that this solve and later
             # ones (the RTV's, with threads=1) each get the thread count they ask for
             highspy.Highs.resetGlobalScheduler(True)
+            if self.node_limit > 0:  # the deterministic budget (the time limit is a safety net)
+                lp.solverModel.setOptionValue("mip_max_nodes", self.node_limit)
             lp.solverModel.run()
             info = lp.solverModel.getInfo()
             model = lp.solverModel
@@ -249,6 +262,7 @@ def solve_cover_ilp(
     cover: csc_matrix,
     *,
     time_limit: float = 300.0,
+    node_limit: int = 0,
     start: np.ndarray | None = None,
     threads: int | None = None,
     msg: bool = False,
@@ -261,6 +275,8 @@ def solve_cover_ilp(
         :func:`coverage` matrix.
     time_limit
         Solver time limit (s).
+    node_limit
+        HiGHS branch-and-bound node limit (``mip_max_nodes``; 0: none).
     start
         Centre node numbers of a feasible start (e.g. :func:`greedy_cover`).
     threads
@@ -292,7 +308,8 @@ def solve_cover_ilp(
         start_map = {x[c]: (1.0 if c in chosen else 0.0) for c in range(n)}
     silence_banner()
     solver = _warm_highs_class()(
-        start=start_map, msg=msg, timeLimit=float(time_limit), threads=threads
+        start=start_map, node_limit=node_limit, msg=msg, timeLimit=float(time_limit),
+        threads=threads,
     )
     prob.solve(solver)
     info: dict[str, float | str] = dict(solver.info)
@@ -318,8 +335,8 @@ def _matrix_hash(times: np.ndarray) -> str:
     return h.hexdigest()[:20]
 
 
-def _cache_file(times: np.ndarray, t_max: float) -> Path:
-    key = json.dumps([ZONES_CACHE_VERSION, _matrix_hash(times), float(t_max)])
+def _cache_file(times: np.ndarray, t_max: float, node_limit: int = 0) -> Path:
+    key = json.dumps([ZONES_CACHE_VERSION, _matrix_hash(times), float(t_max), int(node_limit)])
     return cache_dir() / f"zones-{hashlib.sha256(key.encode()).hexdigest()[:20]}.npz"
 
 
@@ -354,7 +371,8 @@ def compute_zones(
     net: RoadNetwork | np.ndarray,
     *,
     t_max: float = 150.0,
-    time_limit: float = 300.0,
+    time_limit: float = 3600.0,
+    node_limit: int = 1000,
     threads: int | None = None,
     use_cache: bool = True,
     msg: bool = False,
@@ -369,9 +387,13 @@ def compute_zones(
     t_max
         ``t_M`` (s): every node must be reachable from its centre within this time.
     time_limit
-        HiGHS time limit (s). On time-out the best incumbent is used (never worse than greedy).
-        Not part of the cache key: a cached result for (network, ``t_max``) is reused whatever
-        the time limit it was solved with.
+        HiGHS time limit (s): only a safety net, since where it stops depends on the machine
+        and its load (a warning says so when it is hit). On time-out the best incumbent is
+        used (never worse than greedy). Not part of the cache key.
+    node_limit
+        Deterministic budget: HiGHS stops after this many branch-and-bound nodes (0: none),
+        so the same network and ``t_max`` give the same zones on every machine. Part of the
+        cache key.
     threads
         HiGHS threads (``None``: HiGHS default).
     use_cache
@@ -402,7 +424,11 @@ def compute_zones(
             raise ValueError(msg_)
     t_max = float(t_max)
     time_limit = float(time_limit)
-    path = _cache_file(times, t_max) if use_cache else None
+    node_limit = int(node_limit)
+    if node_limit < 0:
+        msg_ = f"node_limit must be >= 0, got {node_limit}"
+        raise ValueError(msg_)
+    path = _cache_file(times, t_max, node_limit) if use_cache else None
     if path is not None and path.is_file() and not refresh:
         cached = _read_cache(path, times, t_max)
         if cached is not None:
@@ -411,16 +437,21 @@ def compute_zones(
 
     t0 = _time.perf_counter()
     log.info(
-        "zones: solving the set cover of %d nodes within t_M = %g s (HiGHS time limit %g s); "
-        "built once, reused by later runs on this network and t_M",
-        times.shape[0], t_max, time_limit,
+        "zones: solving the set cover of %d nodes within t_M = %g s (HiGHS node limit %d, "
+        "time limit %g s as a safety net); built once, reused by later runs on this network "
+        "and t_M", times.shape[0], t_max, node_limit, time_limit,
     )
     cover = coverage(times, t_max)
     greedy = greedy_cover(cover)
     centers, info = solve_cover_ilp(
-        cover, time_limit=time_limit, start=greedy, threads=threads, msg=msg
+        cover, time_limit=time_limit, node_limit=node_limit, start=greedy, threads=threads,
+        msg=msg,
     )
     status = str(info.get("status", "unknown"))
+    if status.lower().startswith("time limit"):
+        log.warning("zones ILP stopped at its wall-clock safety net (%g s) before the node "
+                    "limit: these zones depend on the machine's speed and load; raise "
+                    "rates.time_limit for a reproducible result", time_limit)
     bound = float(info.get("bound", math.nan))
     if centers is None or len(centers) > len(greedy):
         log.warning("zones ILP ended with %s and no better incumbent: greedy cover used", status)

@@ -106,7 +106,7 @@ class ReportOptions:
 
     strict: bool = False
     t_max: float | None = None
-    zones_time_limit: float = 300.0
+    zones_time_limit: float = 3600.0
     mismatch_window_s: float | None = None
     dpi: int = 110
 
@@ -362,10 +362,16 @@ class ReportData:
             t_max = float(
                 self.summary(run_dir).get("settings", {}).get("rates", {}).get("t_max", 150.0)
             )
-        key = ("zones", id(net), t_max)
-        if key not in self._cache:
+        rates = self.summary(run_dir).get("settings", {}).get("rates", {})
+        node_limit = rates.get("node_limit", 1000)
+        if isinstance(node_limit, bool) or not isinstance(node_limit, int) or node_limit < 0:
+            msg = f"{run_dir}/summary.json: settings.rates.node_limit must be an int >= 0"
+            raise ValueError(msg)
+        key = ("zones", id(net), t_max, node_limit)
+        if key not in self._cache:  # the same zones as the run's (same cache key)
             self._cache[key] = compute_zones(
-                net, t_max=t_max, time_limit=self.options.zones_time_limit
+                net, t_max=t_max, time_limit=self.options.zones_time_limit,
+                node_limit=node_limit,
             )
         return self._cache[key]
 

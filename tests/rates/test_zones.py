@@ -103,6 +103,20 @@ def test_cache_roundtrip(grid):
     assert not c.cached
 
 
+def test_node_limit_is_the_deterministic_budget_and_part_of_the_key(grid):
+    """The node limit shapes the result, so it keys the cache; the time limit does not."""
+    a = compute_zones(grid, t_max=45.0, node_limit=1)
+    b = compute_zones(grid, t_max=45.0, node_limit=1, time_limit=7.0)  # safety net only
+    assert not a.cached and b.cached
+    np.testing.assert_array_equal(a.centers, b.centers)
+    c = compute_zones(grid, t_max=45.0, node_limit=0)  # no node limit: another cache entry
+    assert not c.cached and c.n_zones <= a.n_zones
+    again = compute_zones(grid, t_max=45.0, node_limit=1, use_cache=False)  # same budget
+    np.testing.assert_array_equal(again.centers, a.centers)
+    with pytest.raises(ValueError, match="node_limit"):
+        compute_zones(grid, node_limit=-1)
+
+
 def test_bad_arguments(grid):
     with pytest.raises(ValueError, match="t_max"):
         compute_zones(grid, t_max=0)
