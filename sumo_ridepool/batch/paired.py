@@ -264,7 +264,7 @@ def compare(
         bk, bg = match[0]
         label = _label([c for c in groups if c not in context], [v for c, v in zip(groups, key) if c not in context])
         if ctx:
-            label += " | " + _label(list(ctx), list(ctx.values()))
+            label += "; " + _label(list(ctx), list(ctx.values()))
         base_label = _label([c for c in groups if c not in context], [v for c, v in zip(groups, bk) if c not in context])
         b = bg.drop_duplicates("_pair").set_index("_pair")
         m = g.drop_duplicates("_pair").set_index("_pair")

@@ -56,17 +56,17 @@ def test_compare_pairs_by_seed_within_the_context():
     axes = ["fleet.size", "anticipation.technique", "anticipation.theta", "scenario.seed"]
     out = compare(df, axes)
     assert set(out["comparison"]) == {
-        "technique=rewards, theta=2 | fleet.size=10", "technique=rewards, theta=2 | fleet.size=20",
-        "technique=rewards, theta=4 | fleet.size=10", "technique=rewards, theta=4 | fleet.size=20"}
+        "technique=rewards, theta=2; fleet.size=10", "technique=rewards, theta=2; fleet.size=20",
+        "technique=rewards, theta=4; fleet.size=10", "technique=rewards, theta=4; fleet.size=20"}
     rej = out[(out["metric"] == "rejection rate")].set_index("comparison")
-    r2 = rej.loc["technique=rewards, theta=2 | fleet.size=10"]
+    r2 = rej.loc["technique=rewards, theta=2; fleet.size=10"]
     assert r2["n_pairs"] == 6 and r2["mean_diff"] == pytest.approx(-1.0)  # pp
     assert r2["verdict"] == "lower" and r2["ci_high"] < 0 and r2["note"] == ""
-    assert rej.loc["technique=rewards, theta=4 | fleet.size=20", "verdict"] == "inside noise"
+    assert rej.loc["technique=rewards, theta=4; fleet.size=20", "verdict"] == "inside noise"
     vht = out[(out["metric"] == "VHT")].set_index("comparison")
-    assert vht.loc["technique=rewards, theta=4 | fleet.size=10", "mean_diff"] == pytest.approx(5.0)
-    assert vht.loc["technique=rewards, theta=4 | fleet.size=10", "rel_diff_pct"] == pytest.approx(
-        500.0 / vht.loc["technique=rewards, theta=4 | fleet.size=10", "baseline_mean"])
+    assert vht.loc["technique=rewards, theta=4; fleet.size=10", "mean_diff"] == pytest.approx(5.0)
+    assert vht.loc["technique=rewards, theta=4; fleet.size=10", "rel_diff_pct"] == pytest.approx(
+        500.0 / vht.loc["technique=rewards, theta=4; fleet.size=10", "baseline_mean"])
     # a constant metric: zero difference, zero-width interval containing 0
     w = out[out["metric"] == "mean wait"].iloc[0]
     assert w["mean_diff"] == 0 and w["verdict"] == "inside noise"
@@ -79,8 +79,8 @@ def test_missing_seeds_failed_runs_and_explicit_baseline(tmp_path):
     axes = ["fleet.size", "anticipation.technique", "anticipation.theta", "scenario.seed"]
     out = compare(df, axes)
     n = out[out["metric"] == "rejection rate"].set_index("comparison")["n_pairs"]
-    assert n["technique=rewards, theta=2 | fleet.size=10"] == 5
-    assert n["technique=rewards, theta=4 | fleet.size=10"] == 5
+    assert n["technique=rewards, theta=2; fleet.size=10"] == 5
+    assert n["technique=rewards, theta=4; fleet.size=10"] == 5
     # Θ = 2 as the baseline of Θ = 4 (and of technique none)
     f = parse_filters(["anticipation.theta=2"])
     out2 = compare(df, axes, baseline=f)
@@ -88,7 +88,9 @@ def test_missing_seeds_failed_runs_and_explicit_baseline(tmp_path):
     md = write_paired(df, axes, tmp_path)
     assert md is not None and (tmp_path / "paired.csv").is_file()
     text = md.read_text()
-    assert "inside noise" in text and "| technique=rewards, theta=2 | fleet.size=10 |" in text
+    assert "inside noise" in text and "| technique=rewards, theta=2; fleet.size=10 |" in text
+    rows = [ln for ln in text.splitlines() if ln.startswith("|")]
+    assert len({ln.count("|") for ln in rows}) == 1  # a context label adds no column
     assert len(pd.read_csv(tmp_path / "paired.csv")) == len(out)
     with pytest.raises(ValueError, match="COLUMN=VALUE"):
         parse_filters(["theta"])
@@ -117,7 +119,7 @@ def test_variants_are_methods_or_a_context():
     out = compare(df, ["variant", "anticipation.theta", "scenario.seed"])
     rej = out[out["metric"] == "rejection rate"].set_index("comparison")
     # each Ω bundle against its own Θ = 0 runs: -1 pp in both (not +-20 pp across bundles)
-    assert list(rej.index) == ["theta=2 | variant=w120", "theta=2 | variant=w300"]
+    assert list(rej.index) == ["theta=2; variant=w120", "theta=2; variant=w300"]
     assert rej["mean_diff"].tolist() == pytest.approx([-1.0, -1.0])
     m = pd.DataFrame([{"status": "done", "variant": v, "scenario.seed": s, "rejection_rate": r + s}
                       for s in range(3) for v, r in (("baseline", 1.0), ("rel", 0.5))])
@@ -143,3 +145,4 @@ def test_anticipation_sweeps_default_to_five_seeds(tiny_dir, capsys):
     cfg = sweep_mod.config_from_args(p.parse_args([str(tiny_dir / "default.sumocfg"),
                                                    "--grid", "fleet=1,2"]))
     assert "scenario.seed" not in cfg.grid.axes
+
