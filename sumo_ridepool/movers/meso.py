@@ -42,26 +42,8 @@ class MesoSumoMover(SumoMover):
 
     def start(self, start_edges: Sequence[int]) -> None:
         """Start SUMO; every vehicle starts idle, out of the network, at its start edge."""
-        tc = self.tc
-        try:
-            tc.start(self.command())
-        except Exception as exc:  # libsumo raises its own exception types
-            from .sumo_mover import SumoError
-
-            msg = f"SUMO failed to start with {self.sumocfg} ({exc}); see {self.out_dir / 'sumo.log'}"
-            raise SumoError(msg) from exc
-        t0 = time.perf_counter()
-        self._call("vehicletype", "copy", "DEFAULT_VEHTYPE", VTYPE)
-        self._call("vehicletype", "setSpeedDeviation", VTYPE, 0.0)
-        self._call("vehicletype", "setImperfection", VTYPE, 0.0)
+        t0 = self._start_sumo(start_edges)
         n = len(start_edges)
-        self._ids = [f"rp{i}" for i in range(n)]
-        self._index = {v: i for i, v in enumerate(self._ids)}
-        self._pending = [0] * n
-        self._repos = [False] * n
-        self._legs = [[] for _ in range(n)]
-        self._target = [(int(e), True) for e in start_edges]
-        self._last_road = [int(e) for e in start_edges]
         self._out = [True] * n
         self._color = [COLORS[VehicleColor.IDLE]] * n
         self._dist = np.zeros(n)

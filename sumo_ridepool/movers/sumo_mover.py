@@ -157,9 +157,25 @@ class SumoMover:
         """Start SUMO and park one vehicle at the end of each start edge."""
         import time
 
-        tc = self.tc
+        t0 = self._start_sumo(start_edges)
+        for i, e in enumerate(start_edges):
+            eid = self.net.edge_ids[int(e)]
+            self._call("route", "add", f"rp_start{i}", [eid])
+            self._call("vehicle", "add", self._ids[i], f"rp_start{i}", VTYPE, "0", "best", "stop", "0")
+            self._park(i, int(e))
+            self._call("vehicle", "setColor", self._ids[i], COLORS[VehicleColor.IDLE])
+        self.sumo_seconds += time.perf_counter() - t0
+
+    def _start_sumo(self, start_edges: Sequence[int]) -> float:
+        """Start SUMO, add the fleet's vehicle type and the per-vehicle bookkeeping.
+
+        Shared by the micro and meso movers (each then puts its vehicles in). Returns the
+        ``perf_counter`` at which SUMO had started (the adapter's time counts from there).
+        """
+        import time
+
         try:
-            tc.start(self.command())
+            self.tc.start(self.command())
         except Exception as exc:  # libsumo raises its own exception types
             msg = f"SUMO failed to start with {self.sumocfg} ({exc}); see {self.out_dir / 'sumo.log'}"
             raise SumoError(msg) from exc
@@ -175,13 +191,7 @@ class SumoMover:
         self._legs = [[] for _ in range(n)]
         self._target = [(int(e), True) for e in start_edges]
         self._last_road = [int(e) for e in start_edges]
-        for i, e in enumerate(start_edges):
-            eid = self.net.edge_ids[int(e)]
-            self._call("route", "add", f"rp_start{i}", [eid])
-            self._call("vehicle", "add", self._ids[i], f"rp_start{i}", VTYPE, "0", "best", "stop", "0")
-            self._park(i, int(e))
-            self._call("vehicle", "setColor", self._ids[i], COLORS[VehicleColor.IDLE])
-        self.sumo_seconds += time.perf_counter() - t0
+        return t0
 
     def stats(self) -> MoverStats:
         """The adapter's counters so far (the meso mover shares them)."""
