@@ -2,32 +2,15 @@
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
+from grid_helpers import grid
 
 from sumo_ridepool.costs import CostParams, evaluate_route, insertions
 from sumo_ridepool.dispatch import DispatchContext, make_dispatcher
 from sumo_ridepool.model import Request, Snapshot, Stop, StopKind, VehicleState
-from sumo_ridepool.network import from_arrays
 
 P, D = StopKind.PICKUP, StopKind.DROPOFF
-
-
-def grid(n=4, seed=0):
-    rng = np.random.default_rng(seed)
-    ids, ef, et, tt = [], [], [], []
-    for i, j in itertools.product(range(n), repeat=2):
-        u = i * n + j
-        for a, b in ((i, j + 1), (i + 1, j), (i, j - 1), (i - 1, j)):
-            if 0 <= a < n and 0 <= b < n:
-                ids.append(f"{u}-{a * n + b}")
-                ef.append(u)
-                et.append(a * n + b)
-                tt.append(float(rng.integers(20, 60)))
-    xy = np.array([(j, i) for i in range(n) for j in range(n)], float)
-    return from_arrays([str(k) for k in range(n * n)], xy, ids, ef, et, tt)
 
 
 def _request(net, i, t, o, d, ow=300.0, od=600.0):
