@@ -63,7 +63,7 @@ from .common import (
     sumo_version,
     write_json,
 )
-from .manhattan import netconvert_args
+from .manhattan import connection_table, netconvert_args
 from .scc import largest_scc_mask, sumo_edge_scc
 
 #: Bump when the conversion changes so cached nets are rebuilt.
@@ -403,18 +403,6 @@ def _write_plain(
                 f'length="{g.length[k]:.3f}" type="highway.{g.highway[k]}"{shape}/>\n'
             )
         fh.write("</edges>\n")
-
-
-def connection_table(net_file: Path) -> dict[str, dict[str, bool]]:
-    """For every edge: each edge leaving its end node -> whether SUMO connects them."""
-    import sumolib
-
-    net = sumolib.net.readNet(str(net_file), withInternal=False)
-    out: dict[str, dict[str, bool]] = {}
-    for e in net.getEdges(withInternal=False):
-        outs = {o.getID() for o in e.getOutgoing()}
-        out[e.getID()] = {o.getID(): o.getID() in outs for o in e.getToNode().getOutgoing()}
-    return out
 
 
 def completed_connections(

@@ -259,10 +259,11 @@ def _write_plain(
 
 def missing_turns(net_file: Path) -> list[tuple[str, str]]:
     """``(in_edge, out_edge)`` pairs meeting at a node that SUMO did not connect."""
-    return [(a, b) for a, outs in _turns(net_file).items() for b, ok in outs.items() if not ok]
+    table = connection_table(net_file)
+    return [(a, b) for a, outs in table.items() for b, ok in outs.items() if not ok]
 
 
-def _turns(net_file: Path) -> dict[str, dict[str, bool]]:
+def connection_table(net_file: Path) -> dict[str, dict[str, bool]]:
     """For every edge: each edge leaving its end node -> whether SUMO connects them."""
     import sumolib
 
@@ -352,7 +353,7 @@ def _convert(
         )
         # every movement of the data graph should exist in SUMO: add the turns netconvert left
         # out (e.g. a U-turn it judged impossible) with explicit connections
-        turns = _turns(tmp_net)
+        turns = connection_table(tmp_net)
         missing = [(a, b) for a, outs in turns.items() for b, ok in outs.items() if not ok]
         if missing:
             con_file = tmp_net.with_suffix(".con.xml")
