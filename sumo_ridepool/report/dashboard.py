@@ -248,11 +248,10 @@ def _draw_reasons(ax: Any, counts: pd.DataFrame, bin_s: float) -> None:
     scale = 3600.0 if bin_s >= 3600 else 60.0
     x = counts.index.to_numpy(float) / scale
     bottom = np.zeros(len(counts))
-    cmap = plt_cmap("tab10")
     for i, col in enumerate(counts.columns):
         v = counts[col].to_numpy(float)
         ax.bar(x, v, width=bin_s / scale * 0.85, bottom=bottom, align="edge",
-               color=cmap(i % 10), label=f"{col} ({int(v.sum())})")
+               color=f"C{i % 10}", label=f"{col} ({int(v.sum())})")
         bottom += v
     unit = "1 hour" if bin_s == 3600 else f"{bin_s / 60:g} min"
     ax.set_xlabel(f"request time ({'h' if scale == 3600 else 'min'}), bins of {unit}")
@@ -268,25 +267,17 @@ def _draw_reason_map(ax: Any, net: Any, requests: pd.DataFrame) -> None:
     reasons = rej["reason"].replace("", "unknown").to_numpy() if "reason" in rej else (
         np.full(len(rej), "unknown"))
     xy = np.asarray(net.node_xy)
-    cmap = plt_cmap("tab10")
     names = sorted(set(reasons.tolist()))
     # the same colours as the reasons-over-time panel (columns sorted by name there too)
     for i, name in enumerate(names):
         m = (reasons == name) & (nodes >= 0)
         if m.any():
             ax.scatter(xy[nodes[m], 0], xy[nodes[m], 1], s=spatial.dot_size(net) * 1.5,
-                       color=cmap(i % 10), label=f"{name} ({int(m.sum())})", linewidths=0,
+                       color=f"C{i % 10}", label=f"{name} ({int(m.sum())})", linewidths=0,
                        alpha=0.8, zorder=3)
     if names:
         ax.legend(fontsize=6, loc="best")
     ax.set_title(f"{len(rej)} rejected requests by origin and reason", fontsize=9)
-
-
-def plt_cmap(name: str) -> Any:
-    """A matplotlib colormap by name."""
-    import matplotlib
-
-    return matplotlib.colormaps[name]
 
 
 def _draw_rate(ax: Any, net: Any, values: np.ndarray, title: str) -> None:
