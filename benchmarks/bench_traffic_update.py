@@ -30,7 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     for cfg in a.scenarios:
         scn = load_scenario(cfg)
         prepare(scn, progress=False)
-        net = load_network(scn.net_file, vclass=scn.settings["network"]["vclass"])
+        net = load_network(scn.net_file, vclass=scn.settings["network"]["vclass"],
+                           turn_aware=scn.settings["network"]["turn_aware"])
         static = np.array(net.edge_time, dtype=np.float64)
         rng = np.random.default_rng(1)
         secs = []

@@ -197,7 +197,8 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
         netcfg = s["network"]
         net = load_network(scn.net_file, vclass=netcfg["vclass"],
                            time_factor=netcfg["time_factor"],
-                           edge_penalty_s=netcfg["edge_penalty_s"])
+                           edge_penalty_s=netcfg["edge_penalty_s"],
+                           turn_aware=netcfg["turn_aware"])
         table: RequestTable = load_requests(
             scn.path(s["requests"]["file"]), net, horizon_s=float(s["scenario"]["horizon_s"]),
             snap_max_m=s["requests"]["snap_max_m"], max_passengers=s["fleet"]["capacity"])

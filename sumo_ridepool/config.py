@@ -66,6 +66,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "time_factor": ((int, float), 1.0, _pos, "multiplies edge free-flow times"),
         "edge_penalty_s": ((int, float), 0.0, _nonneg, "seconds added to each edge time"),
         "update_every_epochs": (int, 0, _nonneg, "traffic-aware times: every N epochs re-weight edges with the mover's measured times and recompute the matrix (0 = static)"),
+        "turn_aware": (bool, False, None, "plan on SUMO's connections: split junctions where SUMO does not connect two edges for vclass (turn bans, missing U-turns), so the matrix is the exact turn-aware time SUMO's router finds; false = every movement at a junction is assumed allowed and the SUMO adapter routes around missing ones with SUMO's router"),
     },
     "fleet": {
         "size": (int, 50, _pos, "number of vehicles"),

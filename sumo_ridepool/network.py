@@ -11,6 +11,19 @@ a vehicle reaches ``to(e)`` through ``e``. The travel time between two locations
 with ``T`` the node x node shortest-path matrix (float32, seconds) and ``tt`` the edge travel
 times. Unreachable pairs are ``inf``. The *node* of a location (used for rates, zones and
 rewards) is ``to(e)``.
+
+Turns
+-----
+A node matrix assumes that every movement at a junction is allowed. Where SUMO does not connect
+an edge ``a`` to an edge ``b`` leaving the same junction (a turn ban, a missing U-turn),
+``load_network(turn_aware=True)`` splits that junction (:func:`split_junctions`): the edges
+entering it end at *entry nodes* (one per group of entering edges with the same allowed exits),
+the edges leaving it start at *exit nodes* (one per group with the same allowed entries), and a
+zero-time *junction arc* joins an entry node to an exit node exactly when the movement is
+allowed. The node matrix of that graph is the exact line-graph (edge x edge) shortest time,
+what SUMO's router finds, with the loc_time formula above unchanged. Junctions without a
+missing turn are not touched, so a network without turn bans is the same either way. Junction
+arcs are not edges: paths skip them.
 """
 
 from __future__ import annotations
@@ -28,7 +41,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 
 log = logging.getLogger(__name__)
 
-CACHE_VERSION = 4  # 4: meta (network hash, settings, array checksum)
+CACHE_VERSION = 5  # 4: meta (network hash, settings, array checksum); 5: junction arcs
 
 
 def cache_dir() -> Path:
@@ -72,6 +85,12 @@ class RoadNetwork:
         ``(n, n)`` int32 predecessor matrix of the shortest-path trees (``-9999`` none).
     net_file
         The ``.net.xml`` the network came from (``None`` for synthetic graphs).
+    missing_turns
+        ``(k, 2)`` edge pairs ``(a, b)`` with ``to(a) == from(b)`` (at the junction) that SUMO
+        does not connect.
+    arc_from, arc_to
+        Junction arcs of split junctions (zero time, no SUMO edge; see the module docstring):
+        empty unless the network was built turn-aware.
     """
 
     node_ids: list[str]
@@ -85,6 +104,8 @@ class RoadNetwork:
     predecessors: np.ndarray
     net_file: Path | None = None
     missing_turns: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int32))
+    arc_from: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
+    arc_to: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
     _edge_index: dict[str, int] = field(default_factory=dict, repr=False)
     _best_edge: dict[tuple[int, int], int] = field(default_factory=dict, repr=False)
     _missing: set = field(default_factory=set, repr=False)
@@ -92,21 +113,34 @@ class RoadNetwork:
 
     def __post_init__(self) -> None:
         self._edge_index = {e: i for i, e in enumerate(self.edge_ids)}
+        self.arc_from = np.asarray(self.arc_from, dtype=np.int32)
+        self.arc_to = np.asarray(self.arc_to, dtype=np.int32)
+        self.update_best_edges()
+        self._missing = set(map(tuple, self.missing_turns.tolist()))
+
+    def update_best_edges(self) -> None:
+        """Recompute the fastest edge of every node pair (after the edge times changed)."""
         best: dict[tuple[int, int], int] = {}
         for i, (u, w) in enumerate(zip(self.edge_from.tolist(), self.edge_to.tolist())):
             k = (u, w)
             if k not in best or self.edge_time[i] < self.edge_time[best[k]]:
                 best[k] = i
-        self._best_edge = best
-        self._missing = set(map(tuple, self.missing_turns.tolist()))
+        self._best_edge.clear()
+        self._best_edge.update(best)
 
     def turn_allowed(self, a: int, b: int) -> bool:
         """Whether SUMO has a connection from edge ``a`` to edge ``b`` (``to(a) == from(b)``).
 
-        The node matrix assumes every turn at a node is allowed; pairs SUMO does not connect
-        are listed in ``missing_turns`` (the adapter routes around them with SUMO's router).
+        Pairs SUMO does not connect are listed in ``missing_turns``. A turn-aware network's
+        paths never use one; otherwise the node matrix assumes every turn at a node is allowed
+        and the adapter routes around them with SUMO's router.
         """
         return (a, b) not in self._missing
+
+    @property
+    def turn_aware(self) -> bool:
+        """Whether junctions with missing turns were split (the matrix respects every turn)."""
+        return len(self.arc_from) > 0
 
     # ------------------------------------------------------------------ sizes and lookups
     @property
@@ -185,9 +219,14 @@ class RoadNetwork:
         if not nodes:
             msg = f"edge {self.edge_ids[b]} is unreachable from edge {self.edge_ids[a]}"
             raise ValueError(msg)
-        edges = [self._best_edge[(u, w)] for u, w in zip(nodes[:-1], nodes[1:])]
+        edges = self.node_path_edges(nodes)
         edges.append(b)
         return edges
+
+    def node_path_edges(self, nodes: list[int]) -> list[int]:
+        """Edges along a node path (the fastest edge of each step; junction arcs skipped)."""
+        best = self._best_edge
+        return [best[(u, w)] for u, w in zip(nodes[:-1], nodes[1:]) if (u, w) in best]
 
     # ------------------------------------------------------------------ geometry
     def sumo_net(self):
@@ -204,9 +243,9 @@ class RoadNetwork:
     def largest_scc_edges(self) -> np.ndarray:
         """Edge numbers whose both ends lie in the largest strongly connected component."""
         n = self.n_nodes
-        adj = csr_matrix(
-            (np.ones(self.n_edges), (self.edge_from, self.edge_to)), shape=(n, n)
-        )
+        f = np.concatenate([self.edge_from, self.arc_from])
+        t = np.concatenate([self.edge_to, self.arc_to])
+        adj = csr_matrix((np.ones(len(f)), (f, t)), shape=(n, n))
         _, labels = connected_components(adj, directed=True, connection="strong")
         big = np.bincount(labels).argmax()
         ok = (labels[self.edge_from] == big) & (labels[self.edge_to] == big)
@@ -214,12 +253,18 @@ class RoadNetwork:
 
 
 def all_pairs(
-    n: int, edge_from: np.ndarray, edge_to: np.ndarray, edge_time: np.ndarray
+    n: int, edge_from: np.ndarray, edge_to: np.ndarray, edge_time: np.ndarray, *,
+    arc_from: np.ndarray | None = None, arc_to: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """All-pairs shortest travel times and predecessors with scipy's Dijkstra.
 
-    Parallel edges keep their minimum time (``csr_matrix`` would sum duplicates).
+    Parallel edges keep their minimum time (``csr_matrix`` would sum duplicates). Junction
+    arcs (``arc_from``/``arc_to``, see :func:`split_junctions`) take zero time.
     """
+    if arc_from is not None and len(arc_from):
+        edge_from = np.concatenate([edge_from, np.asarray(arc_from, dtype=edge_from.dtype)])
+        edge_to = np.concatenate([edge_to, np.asarray(arc_to, dtype=edge_to.dtype)])
+        edge_time = np.concatenate([edge_time, np.zeros(len(arc_from), dtype=edge_time.dtype)])
     order = np.lexsort((edge_time, edge_to, edge_from))
     f, t, w = edge_from[order], edge_to[order], edge_time[order]
     first = np.ones(len(f), dtype=bool)
@@ -231,6 +276,89 @@ def all_pairs(
     return dist.astype(np.float32), pred.astype(np.int32)
 
 
+@dataclass(frozen=True, slots=True)
+class SplitGraph:
+    """A graph whose junctions with missing turns are split (:func:`split_junctions`)."""
+
+    node_ids: list[str]
+    node_xy: np.ndarray
+    edge_from: np.ndarray
+    edge_to: np.ndarray
+    arc_from: np.ndarray
+    arc_to: np.ndarray
+
+
+def split_junctions(
+    node_ids: list[str],
+    node_xy: np.ndarray,
+    edge_from: np.ndarray,
+    edge_to: np.ndarray,
+    missing_turns: np.ndarray,
+) -> SplitGraph:
+    """Split every junction with a missing turn into entry and exit nodes (module docstring).
+
+    At a junction ``J`` with entering edges ``I`` and leaving edges ``O``, the entering edges
+    are grouped by the set of leaving edges they may turn into and the leaving edges by the set
+    of entering edges that may turn into them; each group gets one node. A junction arc joins
+    an entry group to an exit group when its movements are allowed (all or none of a pair of
+    groups are, by construction). The first entry node keeps ``J``'s number and id, the others
+    are appended (ids ``J#in1``, ``J#out0``, ...) at ``J``'s coordinates. Junctions without a
+    missing turn keep their node.
+
+    Parameters
+    ----------
+    node_ids, node_xy, edge_from, edge_to
+        The junction graph.
+    missing_turns
+        ``(k, 2)`` edge pairs ``(a, b)``, ``edge_to[a] == edge_from[b]``, that are not allowed.
+
+    Raises
+    ------
+    ValueError
+        If a pair's edges do not meet at one junction.
+    """
+    ef = np.array(edge_from, dtype=np.int32)
+    et = np.array(edge_to, dtype=np.int32)
+    ids, xy = list(node_ids), [tuple(p) for p in np.asarray(node_xy, dtype=np.float64)]
+    banned = {(int(a), int(b)) for a, b in np.asarray(missing_turns).reshape(-1, 2)}
+    for a, b in banned:
+        if edge_to[a] != edge_from[b]:
+            msg = f"missing turn ({a}, {b}): edge {a} does not end where edge {b} starts"
+            raise ValueError(msg)
+    af: list[int] = []
+    at: list[int] = []
+    for j in sorted({int(edge_to[a]) for a, _ in banned}):
+        ins = np.flatnonzero(np.asarray(edge_to) == j).tolist()
+        outs = np.flatnonzero(np.asarray(edge_from) == j).tolist()
+        exits = {a: frozenset(b for b in outs if (a, b) not in banned) for a in ins}
+        entries = {b: frozenset(a for a in ins if (a, b) not in banned) for b in outs}
+        in_group: dict[frozenset, int] = {}
+        for a in ins:  # in edge order: deterministic numbering
+            if exits[a] not in in_group:
+                k = len(in_group)
+                in_group[exits[a]] = j if k == 0 else len(ids)
+                if k:
+                    ids.append(f"{ids[j]}#in{k}")
+                    xy.append(xy[j])
+            et[a] = in_group[exits[a]]
+        out_group: dict[frozenset, int] = {}
+        out_rep: dict[int, int] = {}
+        for b in outs:
+            if entries[b] not in out_group:
+                out_group[entries[b]] = len(ids)
+                out_rep[len(ids)] = b
+                ids.append(f"{ids[j]}#out{len(out_group) - 1}")
+                xy.append(xy[j])
+            ef[b] = out_group[entries[b]]
+        for allowed, u in in_group.items():
+            for w, b in out_rep.items():
+                if b in allowed:
+                    af.append(u)
+                    at.append(w)
+    return SplitGraph(ids, np.array(xy, dtype=np.float64).reshape(-1, 2), ef, et,
+                      np.array(af, dtype=np.int32), np.array(at, dtype=np.int32))
+
+
 def from_arrays(
     node_ids: list[str],
     node_xy: np.ndarray,
@@ -239,17 +367,34 @@ def from_arrays(
     edge_to: np.ndarray,
     edge_time: np.ndarray,
     edge_length: np.ndarray | None = None,
+    *,
+    missing_turns: np.ndarray | list | None = None,
+    turn_aware: bool = False,
 ) -> RoadNetwork:
-    """Build a :class:`RoadNetwork` from plain arrays (tests, synthetic graphs)."""
+    """Build a :class:`RoadNetwork` from plain arrays (tests, synthetic graphs).
+
+    ``missing_turns``: edge pairs ``(a, b)`` meeting at a junction that are not allowed; with
+    ``turn_aware`` their junctions are split (:func:`split_junctions`) so the matrix respects
+    them, else they are only recorded (:meth:`RoadNetwork.turn_allowed`).
+    """
     edge_from = np.asarray(edge_from, dtype=np.int32)
     edge_to = np.asarray(edge_to, dtype=np.int32)
     edge_time = np.asarray(edge_time, dtype=np.float32)
+    missing = np.asarray(missing_turns if missing_turns is not None else [],
+                         dtype=np.int32).reshape(-1, 2)
     if edge_length is None:
         edge_length = edge_time * 10.0
-    times, pred = all_pairs(len(node_ids), edge_from, edge_to, edge_time)
+    node_ids, node_xy = list(node_ids), np.asarray(node_xy, dtype=np.float64)
+    arc_from = arc_to = np.zeros(0, dtype=np.int32)
+    if turn_aware and len(missing):
+        g = split_junctions(node_ids, node_xy, edge_from, edge_to, missing)
+        node_ids, node_xy, edge_from, edge_to = g.node_ids, g.node_xy, g.edge_from, g.edge_to
+        arc_from, arc_to = g.arc_from, g.arc_to
+    times, pred = all_pairs(len(node_ids), edge_from, edge_to, edge_time,
+                            arc_from=arc_from, arc_to=arc_to)
     return RoadNetwork(
-        node_ids=list(node_ids),
-        node_xy=np.asarray(node_xy, dtype=np.float64),
+        node_ids=node_ids,
+        node_xy=node_xy,
         edge_ids=list(edge_ids),
         edge_from=edge_from,
         edge_to=edge_to,
@@ -257,6 +402,9 @@ def from_arrays(
         edge_length=np.asarray(edge_length, dtype=np.float32),
         times=times,
         predecessors=pred,
+        missing_turns=missing,
+        arc_from=arc_from,
+        arc_to=arc_to,
     )
 
 
@@ -266,6 +414,7 @@ def load_network(
     vclass: str = "passenger",
     time_factor: float = 1.0,
     edge_penalty_s: float = 0.0,
+    turn_aware: bool = False,
     use_cache: bool = True,
 ) -> RoadNetwork:
     """Load a SUMO network and its travel-time matrix (cached on disk by file hash).
@@ -280,6 +429,11 @@ def load_network(
         Multiplies every edge's free-flow time ``length / speed`` (calibration).
     edge_penalty_s
         Seconds added to every edge's time (calibration of junction/acceleration losses).
+    turn_aware
+        Split the junctions where SUMO does not connect two edges for ``vclass`` (no
+        connection from a lane ``vclass`` may use to one it may use), so the matrix never
+        turns where SUMO cannot (module docstring). Default: every movement at a junction is
+        assumed allowed and only the edge pairs without any connection are recorded.
     use_cache
         Read/write the matrix cache in :func:`cache_dir`.
 
@@ -300,8 +454,9 @@ def load_network(
         raise FileNotFoundError(msg)
     net_hash = file_hash(net_file)
     settings = {"vclass": vclass, "time_factor": float(time_factor),
-                "edge_penalty_s": float(edge_penalty_s)}
-    key = json.dumps([CACHE_VERSION, net_hash, vclass, float(time_factor), float(edge_penalty_s)])
+                "edge_penalty_s": float(edge_penalty_s), "turn_aware": bool(turn_aware)}
+    key = json.dumps([CACHE_VERSION, net_hash, vclass, float(time_factor), float(edge_penalty_s),
+                      bool(turn_aware)])
     cache_file = cache_dir() / f"net-{hashlib.sha256(key.encode()).hexdigest()[:20]}.npz"
     if use_cache and cache_file.is_file():
         net = _read_cache(cache_file, net_file, net_hash, settings)
@@ -340,20 +495,28 @@ def load_network(
         a = index.get(edge.getID())
         if a is None:
             continue
-        outs = {o.getID() for o in edge.getOutgoing()}
+        if turn_aware:  # a connection counts if vclass may use both of its lanes
+            outs = {o.getID() for o, conns in edge.getOutgoing().items()
+                    if any(c.getFromLane().allows(vclass) and c.getToLane().allows(vclass)
+                           for c in conns)}
+        else:
+            outs = {o.getID() for o in edge.getOutgoing()}
         for o in edge.getToNode().getOutgoing():
             b = index.get(o.getID())
             if b is not None and o.getID() not in outs:
                 missing.append((a, b))
-    net = from_arrays(node_ids, np.array(node_xy), edge_ids, ef, et, tt, ln)
+    net = from_arrays(node_ids, np.array(node_xy), edge_ids, ef, et, tt, ln,
+                      missing_turns=missing, turn_aware=turn_aware)
     net.net_file = net_file
     net._sumo_net = sumo_net
-    net.missing_turns = np.array(missing, dtype=np.int32).reshape(-1, 2)
-    net._missing = set(missing)
-    if missing:
+    if missing and turn_aware:
+        log.info("%s: %d turns between edges of one junction are not connected in SUMO for "
+                 "%s; %d junction arcs make the matrix respect them (%d nodes)",
+                 net_file.name, len(missing), vclass, len(net.arc_from), net.n_nodes)
+    elif missing:
         log.warning("%s: %d turns between edges of one node are not connected in SUMO; "
-                    "matrix times ignore them, the SUMO adapter routes around them",
-                    net_file.name, len(missing))
+                    "matrix times ignore them, the SUMO adapter routes around them "
+                    "(network.turn_aware = true respects them)", net_file.name, len(missing))
     if use_cache:
         _write_cache(cache_file, net, net_hash, settings)
     return net
@@ -361,7 +524,7 @@ def load_network(
 
 #: Arrays of a cached network (``times`` and ``predecessors`` are the expensive ones).
 CACHE_ARRAYS = ("node_ids", "node_xy", "edge_ids", "edge_from", "edge_to", "edge_time",
-                "edge_length", "times", "predecessors", "missing_turns")
+                "edge_length", "times", "predecessors", "missing_turns", "arc_from", "arc_to")
 
 
 def _checksum(arrays: dict[str, np.ndarray]) -> str:
@@ -381,6 +544,7 @@ def _write_cache(cache_file: Path, net: RoadNetwork, net_hash: str, settings: di
         "edge_ids": np.array(net.edge_ids), "edge_from": net.edge_from, "edge_to": net.edge_to,
         "edge_time": net.edge_time, "edge_length": net.edge_length, "times": net.times,
         "predecessors": net.predecessors, "missing_turns": net.missing_turns,
+        "arc_from": net.arc_from, "arc_to": net.arc_to,
     }
     meta = {"version": CACHE_VERSION, "net_hash": net_hash, "settings": settings,
             "checksum": _checksum(arrays)}
@@ -426,7 +590,8 @@ def _read_cache(
             edge_to=arrays["edge_to"], edge_time=arrays["edge_time"],
             edge_length=arrays["edge_length"], times=arrays["times"],
             predecessors=arrays["predecessors"], net_file=net_file,
-            missing_turns=arrays["missing_turns"],
+            missing_turns=arrays["missing_turns"], arc_from=arrays["arc_from"],
+            arc_to=arrays["arc_to"],
         )
     except Exception as exc:  # noqa: BLE001 - inconsistent arrays: rebuild
         log.warning("rebuilding the network cache %s: inconsistent (%s)", cache_file, exc)

@@ -33,12 +33,13 @@ class ScenarioSettings:
 
 @dataclass(frozen=True, slots=True)
 class NetworkSettings:
-    """``[network]``: vehicle class, time factor/penalty, traffic-aware re-weighting."""
+    """``[network]``: vehicle class, time factor/penalty, traffic-aware re-weighting, turns."""
 
     vclass: str
     time_factor: float
     edge_penalty_s: float
     update_every_epochs: int
+    turn_aware: bool
 
 
 @dataclass(frozen=True, slots=True)

@@ -71,14 +71,9 @@ def reweight(net: RoadNetwork, edge_time: np.ndarray) -> float:
     t0 = time.perf_counter()
     t = check_edge_times(net, edge_time)
     net.edge_time[:] = t.astype(net.edge_time.dtype)
-    times, pred = all_pairs(net.n_nodes, net.edge_from, net.edge_to, net.edge_time)
+    times, pred = all_pairs(net.n_nodes, net.edge_from, net.edge_to, net.edge_time,
+                            arc_from=net.arc_from, arc_to=net.arc_to)
     net.times[...] = times
     net.predecessors[...] = pred
-    best: dict[tuple[int, int], int] = {}
-    for i, (u, w) in enumerate(zip(net.edge_from.tolist(), net.edge_to.tolist())):
-        k = (u, w)
-        if k not in best or net.edge_time[i] < net.edge_time[best[k]]:
-            best[k] = i
-    net._best_edge.clear()
-    net._best_edge.update(best)
+    net.update_best_edges()
     return time.perf_counter() - t0

@@ -371,6 +371,11 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
         if DAY in spec.values:
             # the day axis names the table its recipe builds for that day: not a user's file
             scn = dataclasses.replace(scn, overridden=scn.overridden - {"requests.file"})
+        if any(o.startswith("build.") for o in spec.overrides):
+            # a run with its own build settings (e.g. a variant's build.seed) names the files
+            # its recipe builds with them: not a user's files
+            scn = dataclasses.replace(
+                scn, overridden=scn.overridden - {"requests.file", "fleet.placement_file"})
         key = _build_key(scn.settings, scn.sumocfg)
         if key not in built:
             try:
@@ -381,6 +386,7 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
                     vclass=nc["vclass"],
                     time_factor=nc["time_factor"],
                     edge_penalty_s=nc["edge_penalty_s"],
+                    turn_aware=nc["turn_aware"],
                 )
                 built[key] = ""
             except Exception as exc:  # noqa: BLE001

@@ -313,7 +313,7 @@ class SumoMover:
             return []
         if a == b:
             nodes = net.node_path(int(net.edge_to[a]), int(net.edge_from[a]))
-            leg = [net._best_edge[(u, w)] for u, w in zip(nodes[:-1], nodes[1:])] + [a]
+            leg = net.node_path_edges(nodes) + [a]
         else:
             leg = net.path_edges(a, b)
         prev = a

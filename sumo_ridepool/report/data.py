@@ -337,6 +337,7 @@ class ReportData:
                 vclass=nc.get("vclass", "passenger"),
                 time_factor=nc.get("time_factor", 1.0),
                 edge_penalty_s=nc.get("edge_penalty_s", 0.0),
+                turn_aware=bool(nc.get("turn_aware", False)),
             )
         return self._cache[key]
 
