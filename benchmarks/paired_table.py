@@ -10,6 +10,9 @@ the mean paired difference to the baseline run of the same unit (the baseline ro
 matching ``--baseline`` in every other ``--by`` column, or the only baseline row) with a 95 %
 Student-t confidence interval. ``late %`` is ``wait_violations / served``. ``--where COL=V1,V2``
 keeps only some rows (several sweeps can be given: their tables are concatenated).
+``--relative KPI`` adds a second table: the paired relative change of that KPI against the
+baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval, and the value
+of every unit.
 """
 
 from __future__ import annotations
@@ -54,6 +57,57 @@ def _same(a: object, b: str) -> bool:
         return str(a) == b
 
 
+def _prepare(df: pd.DataFrame, by: list[str], where: dict[str, list[str]] | None) -> pd.DataFrame:
+    df = df[df["status"] == "done"].copy()
+    for col, values in (where or {}).items():
+        df = df[df[col].map(lambda x, vs=values: any(_same(x, v) for v in vs))]
+    df["late_share"] = df["wait_violations"] / df["served"].where(df["served"] > 0)
+    for c in by:  # (pandas 3 keeps NaN through astype(str): an unset setting prints as "–")
+        df[c] = df[c].map(lambda x: "–" if pd.isna(x) else str(x)).astype(object)
+    return df
+
+
+def _paired(df: pd.DataFrame, by: list[str], baseline: dict[str, str]):
+    """``(key, group, baseline rows for it, is_baseline)`` for every ``--by`` group."""
+    def is_base(row: pd.Series) -> bool:
+        return all(_same(row[k], v) for k, v in baseline.items())
+
+    base = df[df.apply(is_base, axis=1)]
+    for key, g in df.groupby(by, sort=True):
+        key = key if isinstance(key, tuple) else (key,)
+        row = dict(zip(by, key))
+        b = base
+        for c in by:
+            if c not in baseline and base[c].nunique() > 1:
+                b = b[b[c] == row[c]]
+        yield key, g, b, is_base(pd.Series(row))
+
+
+def relative(
+    df: pd.DataFrame,
+    by: list[str],
+    baseline: dict[str, str],
+    pair: str,
+    kpi: str,
+    where: dict[str, list[str]] | None = None,
+) -> str:
+    """Markdown table of the paired relative change of ``kpi`` (see the module docstring)."""
+    df = _prepare(df, by, where)
+    name = KPIS[kpi][0]
+    lines = ["| " + " | ".join(by) + f" | relative change of {name}, % (95 % CI) | per "
+             f"{pair} | n |", "|" + "---|" * (len(by) + 3)]
+    for key, g, b, base in _paired(df, by, baseline):
+        if base:
+            continue
+        m = g.set_index(pair)[[kpi]].merge(b.set_index(pair)[[kpi]], left_index=True,
+                                           right_index=True, suffixes=("", "_base"))
+        r = (m[kpi] / m[f"{kpi}_base"] - 1.0) * 100.0
+        each = ", ".join(f"{u}: {v:+.1f}" for u, v in r.items())
+        lines.append("| " + " | ".join(key) + f" | {_ci(r.to_numpy(float))} | {each} | "
+                     f"{int(np.isfinite(r).sum())} |")
+    return "\n".join(lines)
+
+
 def table(
     df: pd.DataFrame,
     by: list[str],
@@ -63,28 +117,12 @@ def table(
     where: dict[str, list[str]] | None = None,
 ) -> str:
     """The markdown table (see the module docstring)."""
-    df = df[df["status"] == "done"].copy()
-    for col, values in (where or {}).items():
-        df = df[df[col].map(lambda x, vs=values: any(_same(x, v) for v in vs))]
-    df["late_share"] = df["wait_violations"] / df["served"].where(df["served"] > 0)
-    for c in by:  # (pandas 3 keeps NaN through astype(str): an unset setting prints as "–")
-        df[c] = df[c].map(lambda x: "–" if pd.isna(x) else str(x)).astype(object)
-
-    def is_base(row: pd.Series) -> bool:
-        return all(_same(row[k], v) for k, v in baseline.items())
-
-    base = df[df.apply(is_base, axis=1)]
+    df = _prepare(df, by, where)
     head = by + [f"{KPIS[k][0]}" for k in kpis] + [f"Δ {KPIS[k][0]} (95 % CI)" for k in kpis]
     lines = ["| " + " | ".join(head) + " | n |", "|" + "---|" * (len(head) + 1)]
-    for key, g in df.groupby(by, sort=True):
-        key = key if isinstance(key, tuple) else (key,)
-        row = dict(zip(by, key))
-        b = base
-        for c in by:
-            if c not in baseline and base[c].nunique() > 1:
-                b = b[b[c] == row[c]]
+    for key, g, b, base in _paired(df, by, baseline):
         means = [f"{g[k].mean() * KPIS[k][1]:.2f}" for k in kpis]
-        if is_base(pd.Series(row)):
+        if base:
             diffs = ["(baseline)"] * len(kpis)
         else:
             m = g.set_index(pair)[kpis].merge(
@@ -109,11 +147,16 @@ def main(argv: list[str] | None = None) -> int:
         help="keep only rows whose COL is one of the values",
     )
     p.add_argument("--kpis", nargs="+", default=list(KPIS), choices=list(KPIS))
+    p.add_argument("--relative", choices=list(KPIS), default=None, metavar="KPI",
+                   help="also print the paired relative change of this KPI")
     a = p.parse_args(argv)
     df = pd.concat([pd.read_parquet(d / "sweep.parquet") for d in a.sweep], ignore_index=True)
     baseline = dict(x.split("=", 1) for x in a.baseline)
     where = {w.split("=", 1)[0]: w.split("=", 1)[1].split(",") for w in a.where}
     print(table(df, a.by, baseline, a.pair, a.kpis, where))
+    if a.relative:
+        print()
+        print(relative(df, a.by, baseline, a.pair, a.relative, where))
     return 0
 
 

@@ -259,19 +259,22 @@ def all_pairs(
     """All-pairs shortest travel times and predecessors with scipy's Dijkstra.
 
     Parallel edges keep their minimum time (``csr_matrix`` would sum duplicates). Junction
-    arcs (``arc_from``/``arc_to``, see :func:`split_junctions`) take zero time.
+    arcs (``arc_from``/``arc_to``, see :func:`split_junctions`) take exactly zero time (an
+    explicitly stored zero is an arc for scipy's csgraph); they never share a node pair with
+    an edge (they leave entry nodes, which no edge leaves).
     """
-    if arc_from is not None and len(arc_from):
-        edge_from = np.concatenate([edge_from, np.asarray(arc_from, dtype=edge_from.dtype)])
-        edge_to = np.concatenate([edge_to, np.asarray(arc_to, dtype=edge_to.dtype)])
-        edge_time = np.concatenate([edge_time, np.zeros(len(arc_from), dtype=edge_time.dtype)])
     order = np.lexsort((edge_time, edge_to, edge_from))
     f, t, w = edge_from[order], edge_to[order], edge_time[order]
     first = np.ones(len(f), dtype=bool)
     first[1:] = (f[1:] != f[:-1]) | (t[1:] != t[:-1])
     # zero-time edges would vanish from a sparse matrix: give them a tiny positive weight
     w = np.maximum(w[first].astype(np.float64), 1e-6)
-    graph = csr_matrix((w, (f[first], t[first])), shape=(n, n))
+    f, t = f[first], t[first]
+    if arc_from is not None and len(arc_from):
+        f = np.concatenate([f, np.asarray(arc_from, dtype=f.dtype)])
+        t = np.concatenate([t, np.asarray(arc_to, dtype=t.dtype)])
+        w = np.concatenate([w, np.zeros(len(arc_from))])
+    graph = csr_matrix((w, (f, t)), shape=(n, n))
     dist, pred = dijkstra(graph, directed=True, return_predecessors=True)
     return dist.astype(np.float32), pred.astype(np.int32)
 

@@ -60,3 +60,91 @@ def test_sumo_net_cached_by_hash(tiny, monkeypatch):
     monkeypatch.setattr(sumolib.net, "readNet", lambda *a, **k: (_ for _ in ()).throw(AssertionError("cache miss")))
     b = load_network(scn.net_file)
     assert np.array_equal(a.times, b.times) and a.edge_ids == b.edge_ids
+
+
+# ---------------------------------------------------------------- turn-aware matrix
+def _line_graph_times(net, banned):
+    """Brute force: Dijkstra on the line graph (edge -> allowed next edge, weight = its time)."""
+    g = nx.DiGraph()
+    g.add_nodes_from(range(net.n_edges))
+    ends = {}
+    for a in range(net.n_edges):
+        ends.setdefault(int(net.edge_from[a]), [])
+    for a in range(net.n_edges):
+        for b in range(net.n_edges):
+            if net.node_ids[int(net.edge_to[a])].split("#")[0] == _junction(net, b) \
+                    and (a, b) not in banned:
+                g.add_edge(a, b, weight=float(net.edge_time[b]))
+    return {a: nx.single_source_dijkstra_path_length(g, a) for a in range(net.n_edges)}
+
+
+def _junction(net, b):
+    return net.node_ids[int(net.edge_from[b])].split("#")[0]
+
+
+def _ban_net(turn_aware):
+    # 0 -a-> 1 -b-> 2 and a detour 1 -c-> 3 -d-> 1; the straight turn a->b is banned, so from
+    # the end of a the way onto b is the loop c, d (the node matrix would drive a->b at once)
+    ef, et = [0, 1, 1, 3], [1, 2, 3, 1]
+    return from_arrays([f"n{i}" for i in range(4)], np.arange(8.0).reshape(4, 2),
+                       ["a", "b", "c", "d"], ef, et, [5.0, 7.0, 3.0, 2.0],
+                       missing_turns=[(0, 1)], turn_aware=turn_aware)
+
+
+def test_turn_ban_is_respected_by_a_turn_aware_matrix():
+    plain, aware = _ban_net(False), _ban_net(True)
+    assert plain.loc_time(0, 1) == 7.0 and plain.path_edges(0, 1) == [1]
+    assert not plain.turn_allowed(0, 1)  # recorded, but the node matrix drives it
+    assert aware.loc_time(0, 1) == 3.0 + 2.0 + 7.0
+    assert aware.path_edges(0, 1) == [2, 3, 1]
+    assert aware.loc_time(3, 1) == 7.0  # d -> b is allowed: straight on
+    assert aware.turn_aware and not plain.turn_aware
+    # junction 1 is split: entries {a} and {d} differ, exits {c} and {b} differ
+    assert aware.n_nodes == 4 + 3 and aware.node_ids[1] == "n1"
+    assert set(aware.node_ids[4:]) == {"n1#in1", "n1#out0", "n1#out1"}
+    assert np.allclose(aware.node_xy[4:], aware.node_xy[1])
+    assert len(aware.arc_from) == 3  # a->c, d->b, d->c (not a->b)
+    assert sorted(aware.largest_scc_edges().tolist()) == [2, 3]
+
+
+def test_turn_aware_matrix_equals_line_graph_dijkstra_on_random_graphs():
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        n, m = 7, 18
+        ef = rng.integers(0, n, size=m)
+        et = rng.integers(0, n, size=m)
+        tt = rng.uniform(1.0, 10.0, size=m).astype(np.float32)
+        pairs = [(a, b) for a in range(m) for b in range(m) if et[a] == ef[b]]
+        banned = [p for p in pairs if rng.random() < 0.35]
+        net = from_arrays([f"j{i}" for i in range(n)], np.zeros((n, 2)),
+                          [f"e{i}" for i in range(m)], ef, et, tt,
+                          missing_turns=banned, turn_aware=True)
+        ref = _line_graph_times(net, set(banned))
+        for a, b in itertools.product(range(m), repeat=2):
+            if a == b:
+                continue
+            want = ref[a].get(b, np.inf)
+            assert np.isclose(net.loc_time(a, b), want, rtol=1e-5, atol=1e-4), (a, b)
+            if np.isfinite(want):
+                path = [a] + net.path_edges(a, b)
+                assert all(net.turn_allowed(x, y) for x, y in zip(path[:-1], path[1:]))
+                assert all(net.edge_to[x] == net.edge_from[y] or
+                           _junction(net, y) == net.node_ids[int(net.edge_to[x])].split("#")[0]
+                           for x, y in zip(path[:-1], path[1:]))
+                assert np.isclose(sum(net.edge_time[e] for e in path[1:]), want, rtol=1e-5)
+
+
+def test_without_missing_turns_turn_aware_changes_nothing():
+    a = _toy()
+    ef, et, tt = a.edge_from, a.edge_to, a.edge_time
+    b = from_arrays(a.node_ids, a.node_xy, a.edge_ids, ef, et, tt, turn_aware=True)
+    assert b.n_nodes == a.n_nodes and not b.turn_aware
+    assert np.array_equal(a.times, b.times) and np.array_equal(a.predecessors, b.predecessors)
+
+
+def test_split_rejects_a_turn_between_edges_that_do_not_meet():
+    import pytest
+
+    with pytest.raises(ValueError, match="does not end where edge 2 starts"):
+        from_arrays(["x", "y", "z"], np.zeros((3, 2)), ["p", "q", "r"], [0, 1, 2], [1, 2, 0],
+                    [1.0, 1.0, 1.0], missing_turns=[(0, 2)], turn_aware=True)

@@ -39,6 +39,25 @@ def test_reweight_in_place_changes_paths():
     assert net.loc_time(6, 3) == 30
 
 
+def test_reweight_keeps_a_turn_aware_matrix_turn_aware():
+    # the square with the turn e0 -> e1 (0 -> 1 -> 3) banned: e1 can only be entered from e4
+    # (3 -> 1), so from the end of e6 (node 0) the way onto e1 is e2, e3, e4, e1
+    ef = [0, 1, 0, 2, 3, 3, 1, 2]
+    et = [1, 3, 2, 3, 1, 2, 0, 0]
+    tt = [10, 10, 15, 15, 10, 15, 10, 15]
+    net = from_arrays([f"n{i}" for i in range(4)], np.zeros((4, 2)),
+                      [f"e{i}" for i in range(8)], ef, et, tt, missing_turns=[(0, 1)],
+                      turn_aware=True)
+    assert net.path_edges(6, 1) == [2, 3, 4, 1] and net.loc_time(6, 1) == 50
+    t = np.array(net.edge_time, dtype=float)
+    t[3] = 60.0  # congestion on 2 -> 3, the only way to node 3 that is not banned
+    reweight(net, t)
+    path = [6] + net.path_edges(6, 1)
+    assert all(net.turn_allowed(a, b) for a, b in zip(path[:-1], path[1:]))
+    assert net.loc_time(6, 1) == pytest.approx(sum(t[e] for e in path[1:]))
+    assert net.loc_time(6, 1) == 15 + 60 + 10 + 10  # not e0, e1 (20 s, banned)
+
+
 def test_reweight_rejects_bad_times():
     net = _square()
     with pytest.raises(ValueError, match="shape"):

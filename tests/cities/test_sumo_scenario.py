@@ -174,11 +174,14 @@ def test_bologna_builds(tmp_path):
 
 
 @pytest.mark.data
-def test_bologna_run_with_background_traffic_replays_exactly(tmp_path):
+@pytest.mark.parametrize("turn_aware", [False, True])
+def test_bologna_run_with_background_traffic_replays_exactly(tmp_path, turn_aware):
     """A fleet run inside real traffic replays record for record (skips without data).
 
     Regression: the adapter's router fallback (``simulation.findRoute``) changes SUMO's
-    state; unlogged, the replay diverged (1,969 of 2,071 trip records differed).
+    state; unlogged, the replay diverged (1,969 of 2,071 trip records differed). With the
+    turn-aware matrix the adapter never needs SUMO's router: every planned path is one SUMO
+    can drive.
     """
     import argparse
 
@@ -186,9 +189,11 @@ def test_bologna_run_with_background_traffic_replays_exactly(tmp_path):
     from sumo_ridepool.compose import run_scenario
 
     _, scn = _bologna(tmp_path, ["scenario.horizon_s=600", "scenario.drain_s=300",
-                                 "network.update_every_epochs=2"])
+                                 "network.update_every_epochs=2",
+                                 f"network.turn_aware={str(turn_aware).lower()}"])
     s = run_scenario(scn, tmp_path / "run", progress=False)
-    assert s["status"] == "complete" and s["router_fallbacks"] > 0
+    assert s["status"] == "complete" and s["adapter_errors"] == 0
+    assert (s["router_fallbacks"] == 0) if turn_aware else (s["router_fallbacks"] > 0)
     ns = argparse.Namespace(run_dir=tmp_path / "run", headless=True, screenshot=None, at=None,
                             out=tmp_path / "rep", display=None, window_size="1280,800",
                             exaggeration=None, delay=0.0, quiet=True)
