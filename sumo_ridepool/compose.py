@@ -160,7 +160,8 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, 
         from .movers.meso import MesoSumoMover as cls
     mover = cls(net, scn.sumocfg, out_dir, dwell_s=dwell, gui=s["sumo"]["gui"],
                 extra_args=s["sumo"]["extra_args"], seed=sumo_seed(int(s["scenario"]["seed"])),
-                traffic_sample_s=SAMPLE_S if s["network"]["update_every_epochs"] else 0.0)
+                traffic_sample_s=SAMPLE_S if s["network"]["update_every_epochs"] else 0.0,
+                traffic_memory=s["network"]["traffic_memory"])
     return mover, replay_sumocfg
 
 

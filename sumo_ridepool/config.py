@@ -66,6 +66,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "time_factor": ((int, float), 1.0, _pos, "multiplies edge free-flow times"),
         "edge_penalty_s": ((int, float), 0.0, _nonneg, "seconds added to each edge time"),
         "update_every_epochs": (int, 0, _nonneg, "traffic-aware times: every N epochs re-weight edges with the mover's measured times and recompute the matrix (0 = static)"),
+        "traffic_memory": ((int, float), 1.0, _pos, "traffic-aware times: each new estimate of an edge's time is (seconds spent on it in the interval + M x previous estimate) / (traversals + M), M pseudo-traversals of memory (small = the last interval's mean, larger = smoother but slower to follow a change)"),
         "turn_aware": (bool, False, None, "plan on SUMO's connections: split junctions where SUMO does not connect two edges for vclass (turn bans, missing U-turns), so the matrix is the exact turn-aware time SUMO's router finds; false = every movement at a junction is assumed allowed and the SUMO adapter routes around missing ones with SUMO's router"),
     },
     "fleet": {

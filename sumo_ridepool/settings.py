@@ -39,6 +39,7 @@ class NetworkSettings:
     time_factor: float
     edge_penalty_s: float
     update_every_epochs: int
+    traffic_memory: float
     turn_aware: bool
 
 

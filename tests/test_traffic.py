@@ -133,6 +133,23 @@ def test_sumo_mover_measures_slow_traffic(tmp_path):
     assert t[parked] < static[parked] + 2.0  # before SUMO reports it stopped, not 240 s)
 
 
+def test_traffic_memory_weights_the_previous_estimate():
+    from sumo_ridepool.movers.sumo_mover import _TrafficMeter
+
+    net = _square()  # edge 0: 10 s, edge length 100 m (from_arrays: 10 m per second)
+    estimates = {}
+    for memory in (1.0, 3.0):
+        m = _TrafficMeter(net, 2.0, memory=memory)
+        m.seconds[0], m.metres[0] = 60.0, 200.0  # two traversals in 60 s: 30 s each
+        estimates[memory] = m.collect()
+        assert estimates[memory][1] == pytest.approx(10.0)  # nobody drove it: unchanged
+        assert m.seconds.sum() == 0 and m.metres.sum() == 0  # a new interval starts
+    assert estimates[1.0][0] == pytest.approx((60 + 10) / (2 + 1))
+    assert estimates[3.0][0] == pytest.approx((60 + 3 * 10) / (2 + 3))  # smoother: nearer 10
+    with pytest.raises(ValueError, match="> 0"):
+        _TrafficMeter(net, 2.0, memory=0.0)
+
+
 def test_sumo_mover_without_metering_returns_static(tmp_path):
     net, cfg = _grid(tmp_path)
     m = SumoMover(net, cfg, tmp_path, log_commands=False)

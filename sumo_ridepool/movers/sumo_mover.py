@@ -71,6 +71,8 @@ class SumoMover:
     traffic_sample_s
         Measure edge travel times every this many simulated seconds for
         :meth:`edge_travel_times` (0: measure nothing, return the static times).
+    traffic_memory
+        Pseudo-traversals of the previous estimate in each new one (see :class:`_TrafficMeter`).
     """
 
     def __init__(
@@ -85,9 +87,10 @@ class SumoMover:
         log_commands: bool = True,
         seed: int = 42,
         traffic_sample_s: float = 0.0,
+        traffic_memory: float = 1.0,
     ) -> None:
         self.net = net
-        self._traffic = _TrafficMeter(net, float(traffic_sample_s))
+        self._traffic = _TrafficMeter(net, float(traffic_sample_s), memory=float(traffic_memory))
         self.sumocfg = Path(sumocfg)
         self.out_dir = Path(out_dir)
         self.dwell_s = float(dwell_s)
@@ -451,13 +454,19 @@ class _TrafficMeter:
     at its end (waiting at a red light happens on the edge itself). With ``P = metres /
     length`` the number of traversals, the interval's mean traversal time is ``seconds / P``
     (SUMO's edgeData ``traveltime`` definition, junction time added). It is shrunk towards
-    the previous estimate by one pseudo-traversal, ``(seconds + prev) / (P + 1)``, so an edge
-    nobody drove keeps its previous time (the static time at the start).
+    the previous estimate by ``memory`` pseudo-traversals (``network.traffic_memory``,
+    default 1), ``(seconds + memory * prev) / (P + memory)``, so an edge nobody drove keeps
+    its previous time (the static time at the start); a larger memory smooths the noise of
+    short intervals (a queue at a red light) at the price of following changes more slowly.
     """
 
-    def __init__(self, net: RoadNetwork | None, sample_s: float) -> None:
+    def __init__(self, net: RoadNetwork | None, sample_s: float, *, memory: float = 1.0) -> None:
+        if not memory > 0:
+            msg = f"traffic memory must be > 0, got {memory!r}"
+            raise ValueError(msg)
         self.net = net  # (None when the adapter only builds a command line, e.g. for replay)
         self.sample_s = sample_s
+        self.memory = memory
         self.estimate = np.zeros(0)
         self.seconds = np.zeros(0)
         self.metres = np.zeros(0)
@@ -503,7 +512,8 @@ class _TrafficMeter:
         if self.net is None:
             return self.estimate.copy()
         passes = self.metres / self.length
-        self.estimate = (self.seconds + self.estimate) / (passes + 1.0)
+        k = self.memory
+        self.estimate = (self.seconds + k * self.estimate) / (passes + k)
         self.estimate = np.maximum(self.estimate, 1e-3)
         self.seconds[:] = 0.0
         self.metres[:] = 0.0
