@@ -6,6 +6,7 @@ import itertools
 
 import networkx as nx
 import numpy as np
+import pytest
 
 from sumo_ridepool.network import from_arrays, load_network
 
@@ -60,6 +61,9 @@ def test_sumo_net_cached_by_hash(tiny, monkeypatch):
     monkeypatch.setattr(sumolib.net, "readNet", lambda *a, **k: (_ for _ in ()).throw(AssertionError("cache miss")))
     b = load_network(scn.net_file)
     assert np.array_equal(a.times, b.times) and a.edge_ids == b.edge_ids
+    monkeypatch.undo()
+    c = load_network(scn.net_file, turn_aware=True)  # no missing turn: the same network
+    assert c.n_nodes == a.n_nodes and np.array_equal(a.times, c.times)
 
 
 # ---------------------------------------------------------------- turn-aware matrix
@@ -67,9 +71,6 @@ def _line_graph_times(net, banned):
     """Brute force: Dijkstra on the line graph (edge -> allowed next edge, weight = its time)."""
     g = nx.DiGraph()
     g.add_nodes_from(range(net.n_edges))
-    ends = {}
-    for a in range(net.n_edges):
-        ends.setdefault(int(net.edge_from[a]), [])
     for a in range(net.n_edges):
         for b in range(net.n_edges):
             if net.node_ids[int(net.edge_to[a])].split("#")[0] == _junction(net, b) \
@@ -143,8 +144,43 @@ def test_without_missing_turns_turn_aware_changes_nothing():
 
 
 def test_split_rejects_a_turn_between_edges_that_do_not_meet():
-    import pytest
-
     with pytest.raises(ValueError, match="does not end where edge 2 starts"):
         from_arrays(["x", "y", "z"], np.zeros((3, 2)), ["p", "q", "r"], [0, 1, 2], [1, 2, 0],
                     [1.0, 1.0, 1.0], missing_turns=[(0, 2)], turn_aware=True)
+
+
+@pytest.mark.data
+def test_turn_aware_bologna_matches_sumos_router_and_its_cache():
+    """On a real net with turn bans the matrix is SUMO's fastest path (skips without data)."""
+    import os
+    import random
+    from pathlib import Path
+
+    import sumolib
+
+    root = os.environ.get("SUMO_RIDEPOOL_DATA") or Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+    net_file = Path(root) / "sumo-bologna-acosta" / "acosta_buslanes.net.xml"
+    if not net_file.is_file():
+        pytest.skip(f"{net_file} not found")
+    plain = load_network(net_file, use_cache=False)
+    net = load_network(net_file, turn_aware=True)
+    assert len(net.missing_turns) > 0 and net.n_nodes > plain.n_nodes
+    cached = load_network(net_file, turn_aware=True)
+    assert np.array_equal(cached.times, net.times) and cached.n_nodes == net.n_nodes
+    assert np.array_equal(cached.arc_from, net.arc_from)
+    sumo = sumolib.net.readNet(str(net_file), withInternal=False)
+    rng = random.Random(3)
+    longer = 0
+    for _ in range(300):
+        a, b = rng.randrange(net.n_edges), rng.randrange(net.n_edges)
+        if a == b:
+            continue
+        path, _ = sumo.getFastestPath(sumo.getEdge(net.edge_ids[a]), sumo.getEdge(net.edge_ids[b]),
+                                      vClass="passenger")
+        if path is None:
+            assert np.isinf(net.loc_time(a, b))
+            continue
+        want = sum(e.getLength() / e.getSpeed() for e in path[1:])
+        assert net.loc_time(a, b) == pytest.approx(want, abs=1e-3)
+        longer += plain.loc_time(a, b) < want - 1e-3
+    assert longer > 0  # the node matrix underestimates some of them
