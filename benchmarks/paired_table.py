@@ -8,7 +8,8 @@ only). For every row and KPI it prints the mean over the paired units (``--pair`
 or the ``variant`` column for sweeps whose seeds are variants) and, for non-baseline rows,
 the mean paired difference to the baseline run of the same unit (the baseline row is the one
 matching ``--baseline`` in every other ``--by`` column, or the only baseline row) with a 95 %
-Student-t confidence interval. ``late %`` is ``wait_violations / served``. ``--where COL=V1,V2``
+Student-t confidence interval. ``late pickups %`` is ``wait_violations / served``, ``late
+delay %`` (``--kpis late_delay_share``) ``delay_violations / served``. ``--where COL=V1,V2``
 keeps only some rows (several sweeps can be given: their tables are concatenated).
 ``--relative KPI`` adds a second table: the paired relative change of that KPI against the
 baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval, and the value
@@ -32,7 +33,10 @@ KPIS = {
     "mean_wait_s": ("mean wait s", 1.0),
     "mean_delay_s": ("mean delay s", 1.0),
     "vht_h": ("VHT h", 1.0),
+    "late_delay_share": ("late delay %", 100.0),
 }
+#: The KPIs printed without ``--kpis``.
+DEFAULT_KPIS = ["rejection_rate", "late_share", "mean_wait_s", "mean_delay_s", "vht_h"]
 
 
 def _ci(d: np.ndarray) -> str:
@@ -62,6 +66,8 @@ def _prepare(df: pd.DataFrame, by: list[str], where: dict[str, list[str]] | None
     for col, values in (where or {}).items():
         df = df[df[col].map(lambda x, vs=values: any(_same(x, v) for v in vs))]
     df["late_share"] = df["wait_violations"] / df["served"].where(df["served"] > 0)
+    if "delay_violations" in df:
+        df["late_delay_share"] = df["delay_violations"] / df["served"].where(df["served"] > 0)
     for c in by:  # (pandas 3 keeps NaN through astype(str): an unset setting prints as "–")
         df[c] = df[c].map(lambda x: "–" if pd.isna(x) else str(x)).astype(object)
     return df
@@ -146,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         metavar="COL=V1,V2",
         help="keep only rows whose COL is one of the values",
     )
-    p.add_argument("--kpis", nargs="+", default=list(KPIS), choices=list(KPIS))
+    p.add_argument("--kpis", nargs="+", default=DEFAULT_KPIS, choices=list(KPIS))
     p.add_argument("--relative", choices=list(KPIS), default=None, metavar="KPI",
                    help="also print the paired relative change of this KPI")
     a = p.parse_args(argv)
