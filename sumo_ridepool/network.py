@@ -29,6 +29,7 @@ arcs are not edges: paths skip them.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import logging
 import os
@@ -226,7 +227,7 @@ class RoadNetwork:
     def node_path_edges(self, nodes: list[int]) -> list[int]:
         """Edges along a node path (the fastest edge of each step; junction arcs skipped)."""
         best = self._best_edge
-        return [best[(u, w)] for u, w in zip(nodes[:-1], nodes[1:]) if (u, w) in best]
+        return [best[p] for p in itertools.pairwise(nodes) if p in best]
 
     # ------------------------------------------------------------------ geometry
     def sumo_net(self):

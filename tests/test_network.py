@@ -128,10 +128,10 @@ def test_turn_aware_matrix_equals_line_graph_dijkstra_on_random_graphs():
             assert np.isclose(net.loc_time(a, b), want, rtol=1e-5, atol=1e-4), (a, b)
             if np.isfinite(want):
                 path = [a] + net.path_edges(a, b)
-                assert all(net.turn_allowed(x, y) for x, y in zip(path[:-1], path[1:]))
+                assert all(net.turn_allowed(x, y) for x, y in itertools.pairwise(path))
                 assert all(net.edge_to[x] == net.edge_from[y] or
                            _junction(net, y) == net.node_ids[int(net.edge_to[x])].split("#")[0]
-                           for x, y in zip(path[:-1], path[1:]))
+                           for x, y in itertools.pairwise(path))
                 assert np.isclose(sum(net.edge_time[e] for e in path[1:]), want, rtol=1e-5)
 
 
