@@ -122,6 +122,8 @@ class Simulation:
         self.lock = lock
         self.progress = progress
         self.status = "running"
+        self._stopping = False  # writing the final outputs: further signals are ignored
+        self._signal: int | None = None  # SIGINT/SIGTERM noted, acted on at the next safe point
         self.error = ""
         self.settings = st = Settings.from_mapping(scn.settings)
         self.net = net
@@ -350,25 +352,38 @@ class Simulation:
     def run(self) -> dict[str, Any]:
         """Run to the end; write every output; return the summary.
 
-        SIGTERM is handled like SIGINT (when called from the main thread): the outputs are
-        flushed with ``status = "interrupted"`` and :class:`RunInterrupted` (a
-        ``KeyboardInterrupt``) is raised. Any other error flushes with ``status = "failed"``.
+        SIGINT and SIGTERM are handled alike (when called from the main thread): the first
+        signal is noted and the loop stops at the next safe point of the epoch (after SUMO's
+        advance or after the dispatch), so it can never be swallowed by library code that
+        happens to run when it arrives; a second signal before that point stops at once.
+        The outputs are then flushed with ``status = "interrupted"`` and
+        :class:`RunInterrupted` (a ``KeyboardInterrupt``) is raised. Any other error flushes
+        with ``status = "failed"``.
         """
-        old_term = None
+        old: dict[int, Any] = {}
         if threading.current_thread() is threading.main_thread():
-            def _term(signum: int, frame: Any) -> None:
-                if getattr(self, "_stopping", False):
+            def _on_signal(signum: int, frame: Any) -> None:
+                if self._stopping:
                     return  # already writing the final outputs: a second signal must not cut them
-                msg = f"signal {signum}"
-                raise RunInterrupted(msg)
+                if self._signal is not None:
+                    msg = f"signal {signum}"
+                    raise RunInterrupted(msg)
+                self._signal = signum
 
-            old_term = signal.signal(signal.SIGTERM, _term)
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                old[sig] = signal.signal(sig, _on_signal)
         try:
             return self._run()
         finally:
-            if old_term is not None:
-                signal.signal(signal.SIGTERM, old_term)
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
             self.lock.release()
+
+    def _check_signal(self) -> None:
+        """Raise :class:`RunInterrupted` if SIGINT/SIGTERM arrived since the run started."""
+        if self._signal is not None:
+            msg = f"signal {self._signal}"
+            raise RunInterrupted(msg)
 
     def epoch_times(self) -> np.ndarray:
         """Decision times ``k·δ``: up to horizon + drain, and always one at or after the horizon.
@@ -398,6 +413,7 @@ class Simulation:
                 for ev in self.mover.advance(t):
                     self._on_event(ev)
                 self.t_stop = float(self.mover.time)
+                self._check_signal()
                 if self.update_every and k % self.update_every == 0:
                     from .traffic import reweight
 
@@ -413,6 +429,7 @@ class Simulation:
                     self.budget_counts[key] += int(res.stats.get(key, 0) or 0)
                 n_rej = self._apply(snap, res)
                 self._epoch_row(k, t, snap, res, dt, n_rej)
+                self._check_signal()
                 bar.update(1)
                 bar.set_postfix(t=f"{t:.0f}s", served=int((self.r_status == SERVED).sum()),
                                 rejected=self.cum_rejected, refresh=False)
