@@ -88,7 +88,8 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "p_w": ((int, float), 4.64, _nonneg, "$/h of waiting"),
         "p_v": ((int, float), 2.32, _nonneg, "$/h of detour"),
         "p_o": ((int, float), 3.48, _nonneg, "$/h of vehicle operation"),
-        "p_ko": ((int, float), 3.09, _nonneg, "$ per rejection"),
+        "p_ko": ((int, float), 3.09, _nonneg, "$ per rejection (a-posteriori costs; also the ILP's penalty unless ilp_p_ko is set)"),
+        "ilp_p_ko": ((int, float), 0, _nonneg, "$ per unassigned request in the assignment ILP only, e.g. a serve-first penalty (0 = p_ko, the paper); artificial requests get Γ·ilp_p_ko"),
     },
     "dispatcher": {"name": (str, "greedy", None, "greedy | rtv")},  # + free parameters
     "anticipation": {"technique": (str, "none", None, "none | rewards | artificial | both")},

@@ -35,13 +35,33 @@ class CostParams:
     p_o
         Operator's cost of one vehicle-hour ($/h).
     p_ko
-        Cost of one rejection ($).
+        Cost of one rejection ($): the paper's appendix value, used in the a-posteriori
+        costs (``users_cost``, ``aposteriori_cost``) and, unless ``ilp_p_ko`` is set, as the
+        assignment ILP's penalty for leaving a request unassigned.
+    ilp_p_ko
+        The assignment ILP's penalty for an unassigned request ($), when it should differ
+        from ``p_ko``: a large "serve first" penalty in the manner of Alonso-Mora et al.
+        (2017). ``0`` (the default) means ``p_ko``. Artificial requests are then penalised
+        with ``Γ · ilp_p_ko``. The a-posteriori costs always use ``p_ko``.
     """
 
     p_w: float = 4.64
     p_v: float = 2.32
     p_o: float = 3.48
     p_ko: float = 3.09
+    ilp_p_ko: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("p_w", "p_v", "p_o", "p_ko", "ilp_p_ko"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value < 0:
+                msg = f"costs.{name} must be a finite number >= 0, got {value!r}"
+                raise ValueError(msg)
+
+    @property
+    def ilp_penalty(self) -> float:
+        """The assignment ILP's penalty for an unassigned real request ($)."""
+        return self.ilp_p_ko if self.ilp_p_ko > 0 else self.p_ko
 
     @property
     def w_s(self) -> float:

@@ -185,7 +185,7 @@ class Simulation:
             t = float(self.r_time[i])
             r = Request(i, t, int(self.r_orig[i]), int(self.r_dest[i]), int(self.r_pax[i]),
                         float(self.r_direct[i]), t + self.omega_w,
-                        t + float(self.r_direct[i]) + self.omega_d, self.costs.p_ko)
+                        t + float(self.r_direct[i]) + self.omega_d, self.costs.ilp_penalty)
             self.requests[i] = r
         return r
 

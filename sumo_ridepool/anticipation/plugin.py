@@ -95,7 +95,7 @@ class Anticipation(AssignmentHooks):
         if settings.artificial:
             self.artificial = ArtificialRequests(
                 net, ctx.rng(salt=4242), m=settings.m, phi=settings.phi, gamma=settings.gamma,
-                p_ko=ctx.costs.p_ko, omega_w=ctx.omega_w, omega_d=ctx.omega_d,
+                p_ko=ctx.costs.ilp_penalty, omega_w=ctx.omega_w, omega_d=ctx.omega_d,
                 window_epochs=settings.dest_window_epochs, tolerance=settings.dest_tolerance)
         self._extra: list[Request] = []
         self._reach = reach_matrix(net, settings.smooth_t) if (

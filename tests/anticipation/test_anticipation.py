@@ -190,3 +190,17 @@ def test_rates_table_is_shared_between_rates():
     assert rate_parameters("gen_s", table) == {"psi": 2.0}
     with pytest.raises(ValueError, match="rates.tmax"):
         rate_parameters("gen_b", {"tmax": 1})
+
+
+def test_artificial_penalty_follows_the_ilp_penalty():
+    """Γ multiplies the ILP's penalty (costs.ilp_p_ko when set), not the a-posteriori p_KO."""
+    net = line(n=12)
+    for costs, expected in ((CostParams(), 0.02 * 3.09),
+                            (CostParams(ilp_p_ko=30.0), 0.02 * 30.0)):
+        ctx = DispatchContext(net, costs, 300.0, 600.0, 60.0, seed=1, params={})
+        a = Anticipation(AnticipationSettings(technique="artificial", rate="gen_b", gamma=0.02),
+                         {}, ctx)
+        rates = np.ones(net.n_nodes)
+        a.artificial.observe(np.array([120.0]))
+        out = a.artificial.draw(600.0, rates)
+        assert out and all(r.penalty == pytest.approx(expected) for r in out)
