@@ -22,7 +22,7 @@ log = logging.getLogger(__name__)
 #: Files and folders a run writes into its run directory (what ``--overwrite`` clears).
 RUN_OUTPUTS = (
     "requests.parquet", "refused.parquet", "vehicles.parquet", "epochs.parquet", "epochs.parts",
-    "positions.parquet", "rates.parquet", "summary.json", "commands.jsonl", "tripinfo.xml",
+    "positions.parquet", "rates.parquet", "alternatives.parquet", "summary.json", "commands.jsonl", "tripinfo.xml",
     "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "report",
 )
 #: Files a sweep keeps next to a run's outputs (never a reason to refuse the directory).

@@ -106,6 +106,7 @@ class Anticipation(AssignmentHooks):
         self.theta_now, self.gamma_now = settings.theta, settings.gamma
         self._adj: NodeAdjustment | None = None
         self.counterfactual = None  # built at the first epoch (ctx.params are final then)
+        self.alternatives = None  # likewise
 
     # ------------------------------------------------------------------ simulation side
     def begin_epoch(self, snap: Snapshot) -> None:
@@ -141,6 +142,12 @@ class Anticipation(AssignmentHooks):
             if self.counterfactual is None:
                 self.counterfactual = Counterfactual(self.ctx)
             stats.update(self.counterfactual.epoch(snap, result, self._adj, self._extra))
+        if self.s.alternatives:
+            from .alternatives import Alternatives
+
+            if self.alternatives is None:
+                self.alternatives = Alternatives(self.ctx)
+            stats.update(self.alternatives.epoch(snap, self._epoch))
         if stats:
             result.stats = {**result.stats, **stats}
 
@@ -149,11 +156,16 @@ class Anticipation(AssignmentHooks):
         out: dict[str, Any] = {}
         if self.counterfactual is not None:
             out.update(self.counterfactual.summary())
+        if self.alternatives is not None:
+            out.update(self.alternatives.summary())
         return out
 
     def write(self, out_dir: Path) -> None:
-        """Write ``rates.parquet`` (the rate per node and epoch, nonzero entries)."""
+        """Write ``rates.parquet`` (the rate per node and epoch, nonzero entries) and, with
+        the diagnostics on, ``alternatives.parquet``."""
         self.recorder.write(Path(out_dir) / "rates.parquet")
+        if self.alternatives is not None:
+            self.alternatives.write(Path(out_dir))
 
     # ------------------------------------------------------------------ RTV hooks
     def extra_requests(self, snapshot: Snapshot) -> list[Request]:

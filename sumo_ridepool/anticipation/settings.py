@@ -67,6 +67,14 @@ class AnticipationSettings:
         plans, stop orders, vehicle choices and rejections differ and the reward's share of
         the objective (see :mod:`sumo_ridepool.anticipation.counterfactual`). The run's own
         decisions are unchanged; dispatch time roughly doubles.
+    alternatives
+        Diagnostics: each epoch also enumerate, with a plain RTV, every feasible stop order of
+        every (vehicle, trip) candidate and write each pool request's alternatives (feasible
+        vehicles, trips, stop orders, distinct last nodes) to ``alternatives.parquet``, with
+        epoch means in ``epochs.parquet`` (``d_alt_*``) and run shares in ``summary.json``
+        (``alt_*``); see :mod:`sumo_ridepool.anticipation.alternatives`. The run's own
+        decisions are unchanged; the enumeration runs in Python (slow on big fleets). For the
+        baseline use ``technique = "rewards"`` with ``theta = 0`` (bit for bit the baseline).
     """
 
     technique: str = "none"
@@ -85,6 +93,7 @@ class AnticipationSettings:
     adapt_window_epochs: int = 10
     adapt_max: float = 4.0
     counterfactual: bool = False
+    alternatives: bool = False
 
     @property
     def rewards(self) -> bool:

@@ -1,0 +1,84 @@
+"""Per-request alternatives (anticipation.alternatives): counts on cases built by hand."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+from test_anticipation import D, _ctx, fwd, line, req
+
+from sumo_ridepool.anticipation.alternatives import Alternatives
+from sumo_ridepool.compose import run_scenario
+from sumo_ridepool.model import Request, Snapshot, Stop, VehicleState
+
+
+def _rows(alt: Alternatives) -> dict[int, dict]:
+    return {int(r["request"]): r for r in alt.frame().to_dict("records")}
+
+
+def test_two_idle_vehicles_one_request():
+    """Both vehicles can serve it, each with the one order (pickup, drop-off), both routes
+    ending at its destination: two vehicles, one distinct LN."""
+    net = line()
+    r = req(net, 0, 50, fwd(2), fwd(4))  # node 3 -> node 5
+    a = VehicleState(0, 3, fwd(1), 0.0, True, 2)
+    b = VehicleState(1, 3, fwd(5), 0.0, True, 6)
+    alt = Alternatives(_ctx(net, rebalance=False))
+    ep = alt.epoch(Snapshot(60.0, [a, b], {0: r}, new=[0]), 1)
+    row = _rows(alt)[0]
+    assert (row["feasible_vehicles"], row["feasible_trips"], row["feasible_routes"]) == (2, 2, 2)
+    assert row["single_order_trips"] == 2 and row["distinct_ln"] == 1
+    assert row["ln_at_destination"] == 1.0
+    assert ep["alt_one_ln_share"] == 1.0 and ep["alt_feasible_vehicles_mean"] == 2.0
+
+
+def test_a_passenger_on_board_gives_three_orders_and_two_last_nodes():
+    """A vehicle carrying a passenger to node 7 and a new request 3 -> 5: the drop-off of
+    the passenger can come before the pickup, between, or last (3 orders); the route ends
+    at the new request's destination (node 5) in the first two and at node 7 in the last."""
+    net = line()
+    onboard = Request(0, 0.0, fwd(0), fwd(6), 1, net.loc_time(fwd(0), fwd(6)), 1e9, 1e9, 3.09)
+    r = Request(1, 50.0, fwd(2), fwd(4), 1, net.loc_time(fwd(2), fwd(4)), 1e9, 1e9, 3.09)
+    veh = VehicleState(0, 3, fwd(1), 0.0, True, 2, onboard=(0,), stops=(Stop(0, D, fwd(6)),),
+                       load=1)
+    alt = Alternatives(_ctx(net, rebalance=False))
+    alt.epoch(Snapshot(60.0, [veh], {0: onboard, 1: r}, new=[1], pickup_time={0: 10.0}), 1)
+    rows = _rows(alt)
+    assert list(rows) == [1]  # the on-board passenger is not in the pool
+    row = rows[1]
+    assert (row["feasible_vehicles"], row["feasible_trips"], row["feasible_routes"]) == (1, 1, 3)
+    assert row["single_order_trips"] == 0 and row["distinct_ln"] == 2
+    assert row["ln_at_destination"] == pytest.approx(2 / 3)
+    s = alt.summary()
+    assert s["alt_single_order_trip_share"] == 0.0 and s["alt_one_ln_share"] == 0.0
+
+
+def test_a_request_out_of_reach_has_no_alternative():
+    net = line()
+    r = Request(0, 50.0, fwd(6), fwd(5), 1, 30.0, 50.0 + 40.0, 1e9, 3.09)  # 40 s to be picked up
+    veh = VehicleState(0, 3, fwd(0), 0.0, True, 1)
+    alt = Alternatives(_ctx(net, rebalance=False))
+    ep = alt.epoch(Snapshot(60.0, [veh], {0: r}, new=[0]), 1)
+    row = _rows(alt)[0]
+    assert row["feasible_vehicles"] == 0 and math.isnan(row["ln_at_destination"])
+    assert ep["alt_requests"] == 0 and alt.summary()["alt_no_feasible_share"] == 1.0
+
+
+def test_a_run_writes_alternatives_and_keeps_its_decisions(tiny, tmp_path):
+    """Θ = 0 rewards with the diagnostics: same KPIs as without, alternatives.parquet written."""
+    base = ["dispatcher.name=rtv", "scenario.mover=python", "anticipation.technique=rewards",
+            "anticipation.theta=0.0"]
+    off = run_scenario(tiny(*base), tmp_path / "off", progress=False)
+    on = run_scenario(tiny(*base, "anticipation.alternatives=true"), tmp_path / "on",
+                      progress=False)
+    for k in ("served", "rejected", "open", "vht_h", "mean_wait_s"):
+        assert on[k] == off[k]
+    alt = pd.read_parquet(tmp_path / "on" / "alternatives.parquet")
+    req = pd.read_parquet(tmp_path / "on" / "requests.parquet")
+    assert len(alt) > 0 and set(alt["request"]) <= set(req["request"])
+    assert (alt["feasible_routes"] >= alt["feasible_trips"]).all()
+    assert (alt["feasible_trips"] >= alt["feasible_vehicles"]).all()
+    assert 0 < on["alt_request_epochs"] == len(alt)
+    ep = pd.read_parquet(tmp_path / "on" / "epochs.parquet")
+    assert "d_alt_one_ln_share" in ep.columns
