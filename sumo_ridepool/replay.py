@@ -38,7 +38,6 @@ import logging
 import math
 import os
 import shutil
-import subprocess
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Sequence
@@ -445,64 +444,35 @@ def xvfb_available() -> bool:
 
 
 @contextmanager
-def virtual_display(size: tuple[int, int] = (1280, 800), timeout_s: float = 20.0) -> Iterator[str]:
-    """Run Xvfb on a free display for the duration of the block; yield ``":N"``.
+def virtual_display(size: tuple[int, int] = (1280, 800)) -> Iterator[str]:
+    """Run Xvfb on a free display (``pyvirtualdisplay``) for the block; yield ``":N"``.
+
+    The process environment is left alone (``DISPLAY`` is passed to sumo-gui explicitly).
 
     Raises
     ------
-    RuntimeError
+    ToolError
         If Xvfb is not installed or does not come up.
     """
-    binary = shutil.which("Xvfb")
-    if binary is None:
+    from pyvirtualdisplay import Display
+
+    if shutil.which("Xvfb") is None:
         msg = (
             "Xvfb is not installed (Debian: apt-get install -y xvfb); "
             "it is needed for headless screenshots"
         )
         raise ToolError(msg)
-    r, w = os.pipe()
-    proc = subprocess.Popen(
-        [
-            binary,
-            "-displayfd",
-            str(w),
-            "-screen",
-            "0",
-            f"{size[0]}x{size[1]}x24",
-            "-nolisten",
-            "tcp",
-        ],
-        pass_fds=(w,),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    os.close(w)
+    display = Display(backend="xvfb", size=size, color_depth=24, visible=False,
+                      manage_global_env=False, extra_args=["-nolisten", "tcp"])
     try:
-        deadline = time.monotonic() + timeout_s
-        data = b""
-        import select
-
-        while not data.endswith(b"\n") and time.monotonic() < deadline:
-            ready, _, _ = select.select([r], [], [], 0.2)
-            if ready:
-                chunk = os.read(r, 64)
-                if not chunk:
-                    break
-                data += chunk
-            if proc.poll() is not None:
-                break
-        if not data.strip():
-            msg = f"Xvfb did not start (exit code {proc.poll()})"
-            raise ToolError(msg)
-        yield f":{data.decode().strip()}"
+        display.start()
+    except Exception as exc:  # XStartError, XStartTimeoutError, OSError from pyvirtualdisplay
+        msg = f"Xvfb did not start: {exc}"
+        raise ToolError(msg) from exc
+    try:
+        yield f":{display.display}"
     finally:
-        os.close(r)
-        proc.terminate()
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        display.stop()
 
 
 @contextmanager

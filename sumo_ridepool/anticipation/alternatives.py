@@ -151,7 +151,7 @@ class Alternatives:
         feas = df[df["feasible_vehicles"] > 0]
         return {
             "alt_epochs": self.epochs,
-            "alt_request_epochs": int(len(df)),
+            "alt_request_epochs": len(df),
             "alt_no_feasible_share": float((df["feasible_vehicles"] == 0).mean()),
             "alt_feasible_vehicles_mean": float(feas["feasible_vehicles"].mean()),
             "alt_one_vehicle_share": float((feas["feasible_vehicles"] == 1).mean()),
