@@ -132,37 +132,46 @@ def generate_requests(scn: Scenario, out: Path) -> None:
     }), out)  # atomic: parallel runs never read half a file
 
 
-def _stamp_ok(path: Path, stamp: dict) -> bool:
+def _reusable(path: Path, params: dict, *, force: bool = False) -> bool:
     """Whether ``path`` can be used as it is.
 
-    A file without stamp is the user's own (e.g. ``--set requests.file=...``): never rebuilt.
-    A file with a stamp was generated here and is rebuilt when its settings changed.
+    A file without a build report (and without the report of earlier versions,
+    ``.stamp.json``) is the user's own (e.g. ``--set requests.file=...``): never rebuilt. A
+    file with one was generated here and is rebuilt when its settings changed, or with
+    ``force`` (:func:`~sumo_ridepool.cities.common.current_stamp`, the scheme of every recipe).
     """
-    sfile = path.with_name(path.name + ".stamp.json")
-    if path.is_file() and not sfile.is_file():
+    from .cities.common import current_stamp, hash_inputs, stamp_file
+
+    legacy = path.with_name(path.name + ".stamp.json")
+    if path.is_file() and not stamp_file(path).is_file() and not legacy.is_file():
         return True
-    return path.is_file() and json.loads(sfile.read_text()) == stamp
+    return current_stamp(stamp_file(path), hash_inputs([], params), path, force=force) is not None
 
 
-def _write_stamp(path: Path, stamp: dict) -> None:
-    path.with_name(path.name + ".stamp.json").write_text(json.dumps(stamp))
+def _write_report(path: Path, params: dict) -> None:
+    from .cities.common import hash_inputs, stamp_file, write_json
+
+    write_json(stamp_file(path), {"recipe": "builtin", "params": params,
+                                  "inputs_hash": hash_inputs([], params)})
+    legacy = path.with_name(path.name + ".stamp.json")
+    legacy.unlink(missing_ok=True)
 
 
-def ensure_builtin(scn: Scenario) -> None:
+def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     """Build the network and requests of a ``recipe = "builtin"`` scenario.
 
     Each derived file is rebuilt when the settings it was built from change (a
-    ``.stamp.json`` next to it records them).
+    ``<file>.build.json`` next to it records them).
     """
     b = scn.settings["build"]
     net_stamp = {"v": BUILTIN_VERSION, "grid": b["grid"], "grid_length_m": b["grid_length_m"]}
-    if not _stamp_ok(scn.net_file, net_stamp):
+    if not _reusable(scn.net_file, net_stamp, force=force):
         generate_grid(scn.net_file, int(b["grid"]), float(b["grid_length_m"]))
-        _write_stamp(scn.net_file, net_stamp)
+        _write_report(scn.net_file, net_stamp)
     req = scn.path(scn.settings["requests"]["file"])
     req_stamp = {**net_stamp, "n_requests": b["n_requests"], "hotspot_share": b["hotspot_share"],
                  "seed": b["seed"],
                  "horizon_s": scn.settings["scenario"]["horizon_s"]}
-    if not _stamp_ok(req, req_stamp):
+    if not _reusable(req, req_stamp, force=force):
         generate_requests(scn, req)
-        _write_stamp(req, req_stamp)
+        _write_report(req, req_stamp)

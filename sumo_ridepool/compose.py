@@ -69,13 +69,7 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
     if recipe == "builtin":
         from .builtin import ensure_builtin
 
-        if force:  # remove the generated files (a file with a stamp is one of ours)
-            for f in (scn.net_file, scn.path(scn.settings["requests"]["file"])):
-                stamp = f.with_name(f.name + ".stamp.json")
-                if stamp.is_file():
-                    f.unlink(missing_ok=True)
-                    stamp.unlink()
-        ensure_builtin(scn)
+        ensure_builtin(scn, force=force)
     elif recipe:
         try:
             from .cities.build import ensure_built

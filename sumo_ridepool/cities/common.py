@@ -93,6 +93,32 @@ def read_stamp(path: Path) -> dict[str, Any] | None:
         return None
 
 
+def stamp_file(target: Path) -> Path:
+    """The build report of a derived file: ``<target>.build.json`` next to it."""
+    return target.with_name(target.name + ".build.json")
+
+
+def current_stamp(stamp: Path, key: str, *targets: Path, force: bool = False) -> dict[str, Any] | None:
+    """The build report ``stamp`` when the files it describes can be reused as they are.
+
+    The one stamp scheme of every recipe: a derived file is reused when it exists and its
+    build report (JSON) records ``inputs_hash == key`` (:func:`hash_inputs` of the input
+    files and the build settings); otherwise (or with ``force``) it is rebuilt.
+
+    Returns
+    -------
+    dict or None
+        The report, or ``None`` when ``force`` is set, a target is missing, or the report is
+        missing, unreadable or records another hash.
+    """
+    if force or not all(Path(t).is_file() for t in targets):
+        return None
+    report = read_stamp(stamp)
+    if not report or report.get("inputs_hash") != key:
+        return None
+    return report
+
+
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write JSON atomically (temporary file + rename)."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
