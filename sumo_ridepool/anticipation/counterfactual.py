@@ -113,7 +113,7 @@ def reward_of(net: RoadNetwork, snap: Snapshot, res: DispatchResult,
         if not any(s.request in pool for s in plan):
             continue  # no trip chosen: no reward (hooks.py)
         a = float(adj.values[plan_node(net, snap, v, plan, adj.at, snap.requests)])
-        if getattr(adj, "relative", False):
+        if adj.relative:
             cur = snap.vehicles[v].stops
             a -= float(adj.values[plan_node(net, snap, v, cur, adj.at, snap.requests)])
         total -= a
