@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..dispatch.base import DispatchContext
-from ..dispatch.rtv.hooks import AssignmentHooks, NodeAdjustment
+from ..dispatch.rtv.hooks import AssignmentHooks, IdleValues, NodeAdjustment
 from ..model import DispatchResult, Request, Snapshot
 from ..rates import make_rate
 from ..rates.record import RateRecorder
@@ -179,12 +179,25 @@ class Anticipation(AssignmentHooks):
         ``relative``: the RTV subtracts the adjustment of the vehicle's current plan
         (``NodeAdjustment.relative``); adaptive: Θ of this epoch (``theta_now``).
         """
-        if not self.s.rewards or self.theta_now == 0:
+        if not (self.s.rewards and self.s.route_rewards) or self.theta_now == 0:
             return None
-        values = self.values if self._reach is None else self._reach @ self.values
+        values = self._reward_values()
         self._adj = NodeAdjustment(-self.theta_now * values, "last" if self.s.node == "ln" else "idle",
                                    relative=self.s.reward_form == "relative")
         return self._adj
+
+    def _reward_values(self) -> np.ndarray:
+        """``R`` per node as the reward uses it (the rate, or its sum within ``smooth_t``)."""
+        return self.values if self._reach is None else self._reach @ self.values
+
+    def idle_values(self, snapshot: Snapshot) -> IdleValues | None:
+        """Idle repositioning (``anticipation.idle_reposition``): ``Θ·R`` per node, the reward
+        a route ending there would earn, offered to the vehicles left idle (``None`` when off
+        or Θ = 0)."""
+        if not (self.s.rewards and self.s.idle_reposition) or self.theta_now == 0:
+            return None
+        values = np.maximum(self.theta_now * np.asarray(self._reward_values(), dtype=float), 0.0)
+        return IdleValues(values, self.s.reposition_max_s)
 
 
 def reach_matrix(net: Any, t_s: float):

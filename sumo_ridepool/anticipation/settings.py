@@ -67,6 +67,17 @@ class AnticipationSettings:
         plans, stop orders, vehicle choices and rejections differ and the reward's share of
         the objective (see :mod:`sumo_ridepool.anticipation.counterfactual`). The run's own
         decisions are unchanged; dispatch time roughly doubles.
+    idle_reposition
+        Beyond the paper (rewards only): the vehicles still idle after the assignment and the
+        rebalancing are moved towards the nodes where a route ending there would earn the
+        most reward, ``Θ·R(w) − p_O·t(v, w)`` (one vehicle per node, within
+        ``reposition_max_s``), instead of waiting where they are. The paper rewards only
+        vehicles that take a trip, so an idle vehicle is never steered.
+    reposition_max_s
+        Largest travel time (s) of such a move.
+    route_rewards
+        Whether the rewards enter the routes and the ILP (the paper's technique; default).
+        ``false`` with ``idle_reposition = true`` steers only the idle vehicles.
     alternatives
         Diagnostics: each epoch also enumerate, with a plain RTV, every feasible stop order of
         every (vehicle, trip) candidate and write each pool request's alternatives (feasible
@@ -94,6 +105,9 @@ class AnticipationSettings:
     adapt_max: float = 4.0
     counterfactual: bool = False
     alternatives: bool = False
+    idle_reposition: bool = False
+    reposition_max_s: float = 600.0
+    route_rewards: bool = True
 
     @property
     def rewards(self) -> bool:
@@ -151,6 +165,7 @@ class AnticipationSettings:
             (s.smooth_t >= 0, "smooth_t", ">= 0"),
             (s.adapt_window_epochs >= 1, "adapt_window_epochs", ">= 1"),
             (s.adapt_max >= 1, "adapt_max", ">= 1"),
+            (0 < s.reposition_max_s <= 1e7, "reposition_max_s", "in (0, 1e7] s"),
         ]
         for ok, key, what in checks:
             if not ok:

@@ -82,3 +82,18 @@ def test_a_run_writes_alternatives_and_keeps_its_decisions(tiny, tmp_path):
     assert 0 < on["alt_request_epochs"] == len(alt)
     ep = pd.read_parquet(tmp_path / "on" / "epochs.parquet")
     assert "d_alt_one_ln_share" in ep.columns
+
+
+def test_idle_reposition_moves_idle_vehicles_in_a_run(tiny, tmp_path):
+    """Rewards steering only the idle vehicles (route_rewards = false): some vehicles are
+    repositioned by the anticipation, and no route is rewarded."""
+    base = ["dispatcher.name=rtv", "scenario.mover=python", "anticipation.technique=rewards",
+            "anticipation.rate=gen_s", "anticipation.theta=6.0"]
+    s = run_scenario(tiny(*base, "anticipation.idle_reposition=true",
+                          "anticipation.route_rewards=false", "anticipation.counterfactual=true"),
+                     tmp_path / "idle", progress=False)
+    ep = pd.read_parquet(tmp_path / "idle" / "epochs.parquet")
+    assert ep["d_n_reposition_anticipatory"].sum() > 0
+    assert s["cf_reward_usd_total"] == 0.0  # no route earned a reward
+    assert s["cf_repositions_differ_total"] > 0
+    assert s["requests"] == s["served"] + s["rejected"] + s["open"]

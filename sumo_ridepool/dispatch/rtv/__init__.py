@@ -11,7 +11,7 @@ hook adjustment), :mod:`.rv` (RV/RR graphs, pruning), :mod:`.trips` (trips by si
 from __future__ import annotations
 
 from .dispatcher import RTVDispatcher
-from .hooks import AssignmentHooks, NodeAdjustment
+from .hooks import AssignmentHooks, IdleValues, NodeAdjustment
 from .params import RTVParams
 
-__all__ = ["AssignmentHooks", "NodeAdjustment", "RTVDispatcher", "RTVParams"]
+__all__ = ["AssignmentHooks", "IdleValues", "NodeAdjustment", "RTVDispatcher", "RTVParams"]

@@ -23,7 +23,7 @@ from ._jit import HAVE_NUMBA
 from .ilp import Columns, column_budget, greedy, objective, prune_dominated, solve, take
 from .params import RTVParams
 from .reasons import SolveOutcome, explain
-from .rebalance import rebalance
+from .rebalance import rebalance, reposition_to_values
 from .routing import Routed, Router
 from .rv import rv_edges, shareable
 from .trips import build_trips
@@ -136,6 +136,16 @@ class RTVDispatcher:
             n_idle = len(idle)
             origins = [ep.requests[r].origin for r in result.rejected]
             result.reposition.update(rebalance(ep, idle, origins))
+        n_anticipatory = 0
+        idle_values = hooks.idle_values(snapshot)
+        if idle_values is not None:
+            chosen_veh = set(cols.veh[sol.chosen].tolist())
+            left = [v.id for v in snapshot.vehicles
+                    if v.idle and v.id not in chosen_veh and v.id not in result.reposition]
+            moves = reposition_to_values(ep, left, idle_values.values, o_s=ctx.costs.o_s,
+                                         max_s=idle_values.max_s)
+            n_anticipatory = len(moves)
+            result.reposition.update(moves)
         t_reb = time.perf_counter() - t0
 
         self.epochs += 1
@@ -160,6 +170,7 @@ class RTVDispatcher:
             "n_rejected": len(result.rejected),
             "n_idle_rebalanceable": n_idle,
             "n_reposition": len(result.reposition),
+            "n_reposition_anticipatory": n_anticipatory,
             "t_setup_s": t_epoch,
             "t_rv_s": t_rv - t_rv_routes,
             "t_trips_s": t_trips,

@@ -38,6 +38,16 @@ procedure.
     feasible stop order of every (vehicle, trip) is enumerated and passed through Python
     (trips routed by the insertion heuristic contribute their single route).
 
+``idle_values(snapshot) -> IdleValues | None``
+    Anticipatory repositioning of idle vehicles (beyond the paper: the reward of a route
+    ending at a node, given to a vehicle that has no route). Return
+    ``IdleValues(values, max_s)`` with ``values[node]`` ($, >= 0) the worth of an idle vehicle
+    waiting at the node; after the assignment and the rebalancing to rejected origins, the
+    vehicles still idle are matched (``linear_sum_assignment``, one vehicle per node) to the
+    nodes reachable within ``max_s`` seconds, maximising ``values[w] - p_O * t(v, w)``, and a
+    vehicle stays where it is unless a node beats ``values`` at its own position. See
+    :func:`~sumo_ridepool.dispatch.rtv.rebalance.reposition_to_values`.
+
 ``max_vehicles_per_request`` (attribute, int)
     When > 0, replaces the dispatcher's RV pruning ``k`` (the paper tightens it with
     artificial requests, §6.3.3). 0 (the default): the dispatcher's own setting.
@@ -90,6 +100,27 @@ class NodeAdjustment:
             raise ValueError(msg)
 
 
+@dataclass(frozen=True)
+class IdleValues:
+    """Worth ($) of an idle vehicle waiting at each node, for anticipatory repositioning.
+
+    Attributes
+    ----------
+    values
+        ``(n_nodes,)`` $, >= 0.
+    max_s
+        Largest travel time (s) of a repositioning move.
+    """
+
+    values: np.ndarray
+    max_s: float = 600.0
+
+    def __post_init__(self) -> None:
+        if not self.max_s > 0:
+            msg = f"IdleValues.max_s must be > 0, got {self.max_s!r}"
+            raise ValueError(msg)
+
+
 class AssignmentHooks:
     """The hook object: every hook a no-op (see the module docstring); subclass to plug in.
 
@@ -111,4 +142,8 @@ class AssignmentHooks:
 
     def node_adjustment(self, snapshot: Snapshot) -> NodeAdjustment | None:
         """Per-node adjustment at LN/IN for this epoch, or ``None``."""
+        return None
+
+    def idle_values(self, snapshot: Snapshot) -> IdleValues | None:
+        """Worth of idle vehicles by node for anticipatory repositioning, or ``None`` (off)."""
         return None

@@ -5,6 +5,9 @@ real requests rejected in this epoch, at most one vehicle per origin and one ori
 vehicle, minimising the total travel time (``scipy.optimize.linear_sum_assignment`` on the
 rectangular time matrix; ``min(#vehicles, #origins)`` pairs). No capacity or time-window
 constraint applies; unreachable pairs are never chosen.
+
+:func:`reposition_to_values` (an anticipation hook, beyond the paper) then moves the vehicles
+still idle towards nodes where an idle vehicle is worth more.
 """
 
 from __future__ import annotations
@@ -57,4 +60,70 @@ def rebalance(ep: Epoch, idle: list[int], origins: list[int]) -> dict[int, int]:
     for i, j in zip(rows.tolist(), cols.tolist()):
         if finite[i, j]:
             out[int(veh[i])] = int(edges[j])
+    return out
+
+
+def node_edges(ep: Epoch) -> np.ndarray:
+    """One edge ending at each node (the lowest index; ``-1`` for a node nobody enters)."""
+    road = ep.arrays.road
+    n = ep.net.n_nodes
+    out = np.full(n, -1, dtype=np.int64)
+    eto = np.asarray(road.edge_to, dtype=np.int64)
+    order = np.argsort(eto, kind="stable")
+    first = np.unique(eto[order], return_index=True)
+    out[first[0]] = order[first[1]]
+    return out
+
+
+def reposition_to_values(ep: Epoch, idle: list[int], values: np.ndarray, *, o_s: float,
+                         max_s: float) -> dict[int, int]:
+    """``vehicle -> edge`` moving idle vehicles to nodes where they are worth more.
+
+    Each vehicle ``v`` may go to any node ``w`` reachable within ``max_s`` seconds, at most
+    one vehicle per node, maximising ``values[w] - o_s * t(v, w)`` summed over the vehicles
+    (``scipy.optimize.linear_sum_assignment``); each vehicle may also stay (its own node's
+    value, no cost), and does when no node does better. Deterministic: ties go to the lower
+    node index.
+
+    Parameters
+    ----------
+    ep
+        The epoch.
+    idle
+        Vehicles idle after the assignment and the rebalancing.
+    values
+        ``(n_nodes,)`` $ worth of an idle vehicle at each node (>= 0).
+    o_s
+        Operator cost per second of driving ($/s).
+    max_s
+        Largest travel time of a move (s).
+    """
+    if not idle:
+        return {}
+    values = np.asarray(values, dtype=np.float64)
+    edges_of = node_edges(ep)
+    cand = np.flatnonzero((values > 0) & (edges_of >= 0))
+    if len(cand) == 0:
+        return {}
+    veh = np.array(sorted(set(idle)), dtype=np.int64)
+    snap = ep.snapshot.vehicles
+    here = np.array([snap[v].next_node for v in veh.tolist()], dtype=np.int64)
+    t = travel_times(ep, veh, edges_of[cand])
+    gain = values[cand][None, :] - o_s * t
+    stay = values[here]
+    ok = np.isfinite(t) & (t <= max_s) & (gain > stay[:, None] + 1e-12)
+    ok &= cand[None, :] != here[:, None]
+    if not ok.any():
+        return {}
+    # columns: candidate nodes, then one "stay" column per vehicle (only its own)
+    nv = len(veh)
+    big = float(np.abs(gain[np.isfinite(gain)]).max(initial=0.0) + np.abs(stay).max() + 1.0) * 4
+    cost = np.full((nv, len(cand) + nv), big)
+    cost[:, : len(cand)] = np.where(ok, -gain, big)
+    cost[np.arange(nv), len(cand) + np.arange(nv)] = -stay
+    rows, cols = linear_sum_assignment(cost)
+    out = {}
+    for i, j in zip(rows.tolist(), cols.tolist()):
+        if j < len(cand) and ok[i, j]:
+            out[int(veh[i])] = int(edges_of[cand[j]])
     return out
