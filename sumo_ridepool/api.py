@@ -19,6 +19,7 @@ from typing import Any
 import pandas as pd
 
 from .config import Scenario, load_scenario
+from .settings import Settings
 
 __all__ = ["CLI_KPIS", "Result", "run", "sweep"]
 
@@ -347,7 +348,7 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
             values = [values]
         g.add_axis(name, list(values))
     if seeds:
-        g.add_seeds(int(seeds), int(base_scn.settings["scenario"]["seed"]))
+        g.add_seeds(int(seeds), Settings.from_mapping(base_scn.settings).scenario.seed)
     cfg = SweepConfig(Path(scenario), Path(out), g, workers=int(workers), isolate=isolate,
                       progress=progress)
     return run_sweep(cfg).table

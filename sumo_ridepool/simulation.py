@@ -66,6 +66,58 @@ class _Vehicle:
     acc: np.ndarray = field(default_factory=lambda: np.zeros(4))
 
 
+@dataclass(frozen=True)
+class RunParts:
+    """The loop's collaborators, built by the composition root (:mod:`sumo_ridepool.compose`).
+
+    Attributes
+    ----------
+    net
+        The dispatcher's road network.
+    table
+        The loaded request table (accepted and refused rows).
+    start_edges
+        Start edge (index into ``net``) of every vehicle; one per vehicle, at least one.
+    dispatcher
+        Decides every δ from a :class:`~sumo_ridepool.model.Snapshot`.
+    mover
+        Moves the vehicles (:class:`~sumo_ridepool.movers.base.Mover`).
+    callbacks
+        Told to write its outputs and summary entries at every flush (default: no-op).
+    replay_sumocfg
+        Replay ``.sumocfg`` relative to the run directory (SUMO movers), recorded in the
+        summary; ``None`` for movers that cannot be replayed.
+
+    Raises
+    ------
+    ValueError
+        If ``start_edges`` is empty, not one-dimensional or names an edge ``net`` lacks.
+    """
+
+    net: RoadNetwork
+    table: RequestTable
+    start_edges: np.ndarray
+    dispatcher: Any
+    mover: Mover
+    callbacks: RunCallbacks = field(default_factory=RunCallbacks)
+    replay_sumocfg: Path | None = None
+
+    def __post_init__(self) -> None:
+        edges = np.asarray(self.start_edges, dtype=np.int64)
+        if edges.ndim != 1 or len(edges) == 0:
+            msg = ("start_edges must be a non-empty 1-D array of edge indices, got shape "
+                   f"{edges.shape}")
+            raise ValueError(msg)
+        bad = (edges < 0) | (edges >= self.net.n_edges)
+        if bad.any():
+            msg = (f"start_edges: vehicle {int(np.flatnonzero(bad)[0])} starts on edge index "
+                   f"{int(edges[bad][0])}, the network has {self.net.n_edges} edges")
+            raise ValueError(msg)
+        object.__setattr__(self, "start_edges", edges)
+        if self.callbacks is None:
+            object.__setattr__(self, "callbacks", RunCallbacks())
+
+
 class Simulation:
     """One run of a scenario: the loop over epochs, given every piece it needs.
 
@@ -78,22 +130,10 @@ class Simulation:
         The loaded scenario (its settings).
     out_dir
         Run directory (claimed: ``lock`` is held).
+    parts
+        Network, requests, start edges, dispatcher, mover, callbacks (:class:`RunParts`).
     lock
         The run directory's lock; released when :meth:`run` ends.
-    net
-        The dispatcher's road network.
-    table
-        The loaded request table (accepted and refused rows).
-    start_edges
-        Start edge of every vehicle.
-    dispatcher
-        Decides every δ from a :class:`~sumo_ridepool.model.Snapshot`.
-    mover
-        Moves the vehicles (:class:`~sumo_ridepool.movers.base.Mover`).
-    callbacks
-        Told to write its outputs and summary entries at every flush (default: no-op).
-    replay_sumocfg
-        Replay ``.sumocfg`` relative to ``out_dir`` (SUMO movers), recorded in the summary.
     progress
         Show a progress bar.
     started
@@ -104,15 +144,9 @@ class Simulation:
         self,
         scn: Scenario,
         out_dir: Path,
+        parts: RunParts,
         *,
         lock: Any,
-        net: RoadNetwork,
-        table: RequestTable,
-        start_edges: np.ndarray,
-        dispatcher: Any,
-        mover: Mover,
-        callbacks: RunCallbacks | None = None,
-        replay_sumocfg: Path | None = None,
         progress: bool = True,
         started: float | None = None,
     ) -> None:
@@ -126,19 +160,19 @@ class Simulation:
         self._signal: int | None = None  # SIGINT/SIGTERM noted, acted on at the next safe point
         self.error = ""
         self.settings = st = Settings.from_mapping(scn.settings)
-        self.net = net
+        self.net = parts.net
         c = st.constraints
         self.delta, self.omega_w, self.omega_d = c.delta_s, c.omega_w_s, c.omega_d_s
         self.horizon = st.scenario.horizon_s
         self.t_end = self.horizon + st.scenario.drain_s
         self.costs = st.costs
-        self.table = table
+        self.table = parts.table
         self.sumo_seed = sumo_seed(st.scenario.seed)
-        self.start_edges = np.asarray(start_edges, dtype=np.int64)
-        self.callbacks = callbacks if callbacks is not None else RunCallbacks()
-        self.dispatcher = dispatcher
-        self.mover = mover
-        self.replay_sumocfg = replay_sumocfg
+        self.start_edges = parts.start_edges
+        self.callbacks = parts.callbacks
+        self.dispatcher = parts.dispatcher
+        self.mover = parts.mover
+        self.replay_sumocfg = parts.replay_sumocfg
         self.t_stop = 0.0
         self._dist: np.ndarray | None = None  # odometers, read once when the run ends
         self.commands_logged: int | None = None
