@@ -548,6 +548,54 @@ def _drive(
     return k
 
 
+@dataclass(frozen=True)
+class ReplayView:
+    """How sumo-gui shows a replay (ignored by a headless replay).
+
+    Attributes
+    ----------
+    display
+        An existing X display to use (for a screenshot: instead of Xvfb).
+    window_size
+        sumo-gui window size ``(width, height)`` in pixels for screenshots.
+    exaggeration
+        Vehicle (and POI) exaggeration of the view scheme, on top of a constant on-screen size
+        (``None``: :func:`default_exaggeration` of the fleet size).
+    delay_ms
+        sumo-gui delay per step (interactive replay).
+    keep_open
+        Interactive sumo-gui only: leave the window open at the end (no ``--quit-on-end``);
+        :func:`replay` returns when the user closes it.
+
+    Raises
+    ------
+    ValueError
+        If ``window_size`` is not two positive integers, ``exaggeration`` is not a positive
+        number or ``delay_ms`` is negative.
+    """
+
+    display: str | None = None
+    window_size: tuple[int, int] = (1280, 800)
+    exaggeration: float | None = None
+    delay_ms: float = 0.0
+    keep_open: bool = False
+
+    def __post_init__(self) -> None:
+        size = tuple(self.window_size)
+        if len(size) != 2 or not all(isinstance(v, int) and v >= 1 for v in size):
+            msg = f"window_size must be two positive integers (W, H), got {self.window_size!r}"
+            raise ValueError(msg)
+        object.__setattr__(self, "window_size", size)
+        if self.exaggeration is not None and not (
+            math.isfinite(self.exaggeration) and self.exaggeration > 0
+        ):
+            msg = f"exaggeration must be a positive number, got {self.exaggeration!r}"
+            raise ValueError(msg)
+        if not (math.isfinite(self.delay_ms) and self.delay_ms >= 0):
+            msg = f"delay_ms must be >= 0, got {self.delay_ms!r}"
+            raise ValueError(msg)
+
+
 def replay(
     run_dir: str | Path,
     out_dir: str | Path | None = None,
@@ -555,12 +603,8 @@ def replay(
     gui: bool = True,
     screenshot: str | Path | None = None,
     at: float | None = None,
-    display: str | None = None,
-    window_size: tuple[int, int] = (1280, 800),
-    exaggeration: float | None = None,
-    delay_ms: float = 0.0,
+    view: ReplayView | None = None,
     progress: bool = True,
-    keep_open: bool = False,
 ) -> ReplayResult:
     """Replay a run directory.
 
@@ -574,21 +618,12 @@ def replay(
         sumo-gui through traci (``True``) or libsumo headless (``False``).
     screenshot, at
         Write a PNG of the view at simulation time ``at`` (default: the end) and stop there.
-        Implies ``gui``; runs under Xvfb unless ``display`` is given.
-    display
-        An existing X display to use for the screenshot instead of Xvfb.
-    window_size
-        sumo-gui window size (pixels) for screenshots.
-    exaggeration
-        Vehicle (and POI) exaggeration of the view scheme, on top of a constant on-screen size
-        (default :func:`default_exaggeration` of the fleet size).
-    delay_ms
-        sumo-gui delay per step (interactive replay).
+        Implies ``gui``; runs under Xvfb unless ``view.display`` is given.
+    view
+        Display, window size, exaggeration, delay and keep-open of sumo-gui
+        (:class:`ReplayView`; default ``ReplayView()``).
     progress
         Show a progress bar over simulated time.
-    keep_open
-        Interactive sumo-gui only: leave the window open at the end (no ``--quit-on-end``);
-        the call returns when the user closes it.
 
     Returns
     -------
@@ -604,6 +639,8 @@ def replay(
         If SUMO does not start or Xvfb is needed and missing.
     """
     t0 = time.perf_counter()
+    view = view if view is not None else ReplayView()
+    display, window_size = view.display, view.window_size
     run_dir = Path(run_dir)
     summary = read_summary(run_dir)
     commands = read_commands(run_dir / "commands.jsonl")
@@ -627,13 +664,15 @@ def replay(
         if not 0 <= at <= t_end:
             msg = f"--at {at} is outside the run (0 .. {t_end})"
             raise ValueError(msg)
-    interactive = gui and screenshot is None and keep_open
+    interactive = gui and screenshot is None and view.keep_open
     cmd = sumo_command(summary, out, gui=gui, run_dir=run_dir, quit_on_end=not interactive)
     if gui:
+        exaggeration = view.exaggeration
         if exaggeration is None:
             exaggeration = default_exaggeration(int(summary.get("fleet", 0) or 0))
-        view = write_view_settings(out / "view.xml", exaggeration=exaggeration, delay_ms=delay_ms)
-        cmd += ["-g", str(view)]
+        settings = write_view_settings(out / "view.xml", exaggeration=exaggeration,
+                                       delay_ms=view.delay_ms)
+        cmd += ["-g", str(settings)]
         if screenshot is not None:
             cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
     result = ReplayResult(out_dir=out, command_line=cmd, log_intact=intact)
@@ -823,18 +862,21 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         msg = f"--window-size {args.window_size!r}: expected W,H"
         raise ValueError(msg) from exc
+    view = ReplayView(
+        display=args.display,
+        window_size=(w, h),
+        exaggeration=args.exaggeration,
+        delay_ms=args.delay,
+        keep_open=not args.headless and args.screenshot is None,
+    )
     res = replay(
         args.run_dir,
         args.out,
         gui=not args.headless,
         screenshot=args.screenshot,
         at=args.at,
-        display=args.display,
-        window_size=(w, h),
-        exaggeration=args.exaggeration,
-        delay_ms=args.delay,
+        view=view,
         progress=not args.quiet,
-        keep_open=not args.headless and args.screenshot is None,
     )
     if res.log_intact:
         how = "the log is the run's own, so the run got the same refusals"

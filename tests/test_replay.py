@@ -95,7 +95,12 @@ def test_screenshot_under_xvfb(run_dir, tmp_path):
         )
     shot = tmp_path / "shot.png"
     res = rp.replay(
-        run_dir, tmp_path / "gui", screenshot=shot, at=300, window_size=(640, 400), progress=False
+        run_dir,
+        tmp_path / "gui",
+        screenshot=shot,
+        at=300,
+        view=rp.ReplayView(window_size=(640, 400)),
+        progress=False,
     )
     assert res.screenshot == shot.resolve() and shot.stat().st_size > 1000
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -115,7 +120,9 @@ def test_gui_replay_through_traci_reproduces_the_run(run_dir, tmp_path):
             "Xvfb is not installed (Debian: apt-get install -y xvfb); sumo-gui needs a display"
         )
     with rp.virtual_display((640, 400)) as display:
-        res = rp.replay(run_dir, tmp_path / "gui", gui=True, display=display, progress=False)
+        res = rp.replay(
+            run_dir, tmp_path / "gui", gui=True, view=rp.ReplayView(display=display), progress=False
+        )
     assert res.screenshot is None and not res.refused
     assert "-g" in res.command_line and any("sumo-gui" in c for c in res.command_line)
     assert rp.compare_outputs(run_dir, tmp_path / "gui")["stops_differ"] == 0
