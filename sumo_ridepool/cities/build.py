@@ -53,7 +53,7 @@ from .nyc_taxi import import_inputs_hash, import_trips
 from .shenzhen import GRAPHML as SHENZHEN_GRAPHML
 from .shenzhen import build_shenzhen
 from .small_city import CITY_SEED, DEMAND_SPAN_S, build_small_city
-from .sumo_scenario import build_sumo_scenario
+from .sumo_scenario import UniformDemand, build_sumo_scenario
 
 RECIPES = ("manhattan", "small_city", "shenzhen", "sumo_scenario", "manhattan_weekday")
 
@@ -306,10 +306,7 @@ def _ensure_sumo_scenario(
         fleet_file = _resolve(scenario_dir, rel)
     t0 = time.perf_counter()
     say(progress, f"[build] SUMO scenario {folder} for {sumocfg.name}")
-    build_sumo_scenario(
-        source,
-        sumocfg,
-        _requests_file(sidecar, scenario_dir, "sumo_scenario"),
+    demand = UniformDemand(
         seed=int(_get(sidecar, "build", "seed", 1)),
         n_requests=int(_get(sidecar, "build", "n_requests", 600)),
         # the demand window is a build setting: a run overriding horizon_s must not rebuild it
@@ -319,6 +316,12 @@ def _ensure_sumo_scenario(
         vclass=str(_get(sidecar, "network", "vclass", "passenger")),
         fleet_file=fleet_file,
         fleet_size=int(_get(sidecar, "fleet", "size", 0)),
+    )
+    build_sumo_scenario(
+        source,
+        sumocfg,
+        _requests_file(sidecar, scenario_dir, "sumo_scenario"),
+        demand=demand,
         force=force,
         progress=progress,
     )

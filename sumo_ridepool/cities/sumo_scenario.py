@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import time
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -122,30 +123,89 @@ def vclass_edge_scc(net_file: str | Path, vclass: str = "passenger") -> list[str
     return [e.getID() for e, m in zip(edges, mask) if m]
 
 
-def generate_uniform_requests(
-    net_file: str | Path,
-    out_file: str | Path,
-    *,
-    seed: int = 1,
-    n_requests: int = 600,
-    horizon_s: float = 3600.0,
-    min_trip_m: float = 400.0,
-    vclass: str = "passenger",
-    fleet_file: str | Path | None = None,
-    fleet_size: int = 0,
-) -> pd.DataFrame:
-    """Draw the uniform demand of the module docstring and write it (CSV or Parquet).
+@dataclass(frozen=True)
+class UniformDemand:
+    """The seeded synthetic demand (and fleet start edges) of the module docstring.
+
+    Attributes
+    ----------
+    seed
+        Seed of every draw.
+    n_requests
+        Number of requests (>= 1).
+    horizon_s
+        Request times are uniform on ``[0, horizon_s)`` (> 0).
+    min_trip_m
+        Minimum straight-line distance between the mid-points of origin and destination edge.
+    vclass
+        Vehicle class whose connections define the usable edges.
+    fleet_file
+        Also write ``fleet_size`` start edges (``vehicle, edge``) here; ``None``: no fleet file.
+    fleet_size
+        Number of start edges drawn for ``fleet_file``.
 
     Raises
     ------
     ValueError
-        On bad parameters or a net too small for ``min_trip_m``.
+        If ``n_requests < 1``, ``horizon_s <= 0``, ``min_trip_m < 0`` or ``fleet_size < 0``.
+    """
+
+    seed: int = 1
+    n_requests: int = 600
+    horizon_s: float = 3600.0
+    min_trip_m: float = 400.0
+    vclass: str = "passenger"
+    fleet_file: str | Path | None = None
+    fleet_size: int = 0
+
+    def __post_init__(self) -> None:
+        if self.n_requests < 1 or self.horizon_s <= 0:
+            msg = (f"n_requests must be >= 1 and horizon_s > 0, got {self.n_requests}, "
+                   f"{self.horizon_s}")
+            raise ValueError(msg)
+        if self.min_trip_m < 0 or self.fleet_size < 0:
+            msg = (f"min_trip_m and fleet_size must be >= 0, got {self.min_trip_m}, "
+                   f"{self.fleet_size}")
+            raise ValueError(msg)
+
+    def params(self) -> dict[str, Any]:
+        """The parameters as hashed into the build stamp (``fleet_file`` as a string)."""
+        return {
+            "seed": int(self.seed),
+            "n_requests": int(self.n_requests),
+            "horizon_s": float(self.horizon_s),
+            "min_trip_m": float(self.min_trip_m),
+            "vclass": self.vclass,
+            "fleet_file": str(self.fleet_file or ""),
+            "fleet_size": int(self.fleet_size),
+        }
+
+
+def generate_uniform_requests(
+    net_file: str | Path, out_file: str | Path, demand: UniformDemand | None = None
+) -> pd.DataFrame:
+    """Draw the uniform demand of the module docstring and write it (CSV or Parquet).
+
+    Parameters
+    ----------
+    net_file
+        The SUMO network.
+    out_file
+        The request table to write.
+    demand
+        What to draw (default ``UniformDemand()``); with ``demand.fleet_file`` also the
+        fleet's start edges.
+
+    Raises
+    ------
+    ValueError
+        On a net too small for ``min_trip_m``.
     """
     from ..network import load_network
 
-    if n_requests < 1 or horizon_s <= 0:
-        msg = f"n_requests must be >= 1 and horizon_s > 0, got {n_requests}, {horizon_s}"
-        raise ValueError(msg)
+    d = demand if demand is not None else UniformDemand()
+    seed, n_requests, horizon_s, min_trip_m = d.seed, d.n_requests, d.horizon_s, d.min_trip_m
+    vclass, fleet_file, fleet_size = d.vclass, d.fleet_file, d.fleet_size
     net = load_network(net_file, vclass=vclass)
     edges = np.array([net.edge_index(e) for e in vclass_edge_scc(net_file, vclass)])
     sumo_net = net.sumo_net()
@@ -193,17 +253,26 @@ def build_sumo_scenario(
     sumocfg: str | Path,
     requests_file: str | Path,
     *,
-    seed: int = 1,
-    n_requests: int = 600,
-    horizon_s: float = 3600.0,
-    min_trip_m: float = 400.0,
-    vclass: str = "passenger",
-    fleet_file: str | Path | None = None,
-    fleet_size: int = 0,
+    demand: UniformDemand | None = None,
     force: bool = False,
     progress: bool = True,
 ) -> Path:
     """Link the scenario's files from ``source`` and draw its demand (cached).
+
+    Parameters
+    ----------
+    source
+        The data folder holding the scenario's files.
+    sumocfg
+        The scenario's ``.sumocfg``: every file it names becomes a link into ``source``.
+    requests_file
+        The request table to draw (its stamp ``<name>.build.json`` beside it).
+    demand
+        The demand (and fleet start edges) to draw (default ``UniformDemand()``).
+    force
+        Draw again even when the stamp says the table is up to date.
+    progress
+        Print what is done.
 
     Returns
     -------
@@ -219,16 +288,9 @@ def build_sumo_scenario(
     if net_file is None:
         msg = f"{sumocfg}: no <net-file>"
         raise ValueError(msg)
-    params: dict[str, Any] = {
-        "demand_version": DEMAND_VERSION,
-        "seed": int(seed),
-        "n_requests": int(n_requests),
-        "horizon_s": float(horizon_s),
-        "min_trip_m": float(min_trip_m),
-        "vclass": vclass,
-        "fleet_file": str(fleet_file or ""),
-        "fleet_size": int(fleet_size),
-    }
+    demand = demand if demand is not None else UniformDemand()
+    fleet_file = demand.fleet_file
+    params: dict[str, Any] = {"demand_version": DEMAND_VERSION, **demand.params()}
     key = hash_inputs([net_file.resolve()], params)
     stamp_file = requests_file.with_name(requests_file.name + ".build.json")
     stamp = read_stamp(stamp_file)
@@ -243,17 +305,7 @@ def build_sumo_scenario(
         say(progress, f"[sumo_scenario] {requests_file.name} is up to date")
         return requests_file
     t0 = time.perf_counter()
-    df = generate_uniform_requests(
-        net_file,
-        requests_file,
-        seed=seed,
-        n_requests=n_requests,
-        horizon_s=horizon_s,
-        min_trip_m=min_trip_m,
-        vclass=vclass,
-        fleet_file=fleet_file,
-        fleet_size=fleet_size,
-    )
+    df = generate_uniform_requests(net_file, requests_file, demand)
     write_json(
         stamp_file,
         {
