@@ -65,7 +65,7 @@ def real_trips(out: Path) -> tuple[Path, dict]:
     """Import the real trips of the scenario's 30-minute window into ``out`` (cached)."""
     from sumo_ridepool.cities.common import default_data_root
     from sumo_ridepool.cities.manhattan import DATA_FOLDER
-    from sumo_ridepool.cities.nyc_taxi import import_trips
+    from sumo_ridepool.cities.nyc_taxi import ImportWindow, TaxiImportOptions, import_trips
     from sumo_ridepool.config import load_scenario
 
     scn = load_scenario(SCENARIO)
@@ -81,10 +81,10 @@ def real_trips(out: Path) -> tuple[Path, dict]:
     dst = out / f"manhattan-real-{start:%H%M}-{(start + pd.Timedelta(seconds=window)):%H%M}.parquet"
     if not dst.is_file():
         print(f"[e2e] importing real trips {start} + {window:.0f} s from {taxi.name}", flush=True)
-        import_trips(taxi, scn.net_file, dst, window_start=start,
-                     window_end=start + pd.Timedelta(seconds=window),
-                     polygon=root / DATA_FOLDER / "nyc_poly.kml",
-                     snap_max_m=float(scn.settings["requests"]["snap_max_m"]), progress=False)
+        opts = TaxiImportOptions(polygon=root / DATA_FOLDER / "nyc_poly.kml",
+                                 snap_max_m=float(scn.settings["requests"]["snap_max_m"]))
+        import_trips(taxi, scn.net_file, dst, window=ImportWindow.of_length(start, window),
+                     options=opts, progress=False)
     info = {"source": str(taxi), "window_start": str(start), "window_s": window,
             "net_file": str(scn.net_file)}
     return dst, info

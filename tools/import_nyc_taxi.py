@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     a = p.parse_args(argv)
 
-    from sumo_ridepool.cities.nyc_taxi import import_trips
+    from sumo_ridepool.cities.nyc_taxi import ImportWindow, TaxiImportOptions, import_trips
 
     polygon = None
     if not a.no_polygon:
@@ -67,10 +67,8 @@ def main(argv: list[str] | None = None) -> int:
             a.trip_file,
             a.net,
             a.out,
-            window_start=a.start,
-            window_end=a.end,
-            polygon=polygon,
-            snap_max_m=a.snap_max_m,
+            window=ImportWindow(a.start, a.end),
+            options=TaxiImportOptions(polygon=polygon, snap_max_m=a.snap_max_m),
         )
     except (FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)

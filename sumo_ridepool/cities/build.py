@@ -49,7 +49,7 @@ import pandas as pd
 from .common import default_data_root, read_stamp, say
 from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
 from .manhattan import build_manhattan_net, net_name
-from .nyc_taxi import import_inputs_hash, import_trips
+from .nyc_taxi import ImportWindow, TaxiImportOptions, import_inputs_hash, import_trips
 from .shenzhen import GRAPHML as SHENZHEN_GRAPHML
 from .shenzhen import build_shenzhen
 from .small_city import CITY_SEED, DEMAND_SPAN_S, build_small_city
@@ -193,13 +193,14 @@ def _ensure_manhattan(
         taxi_file,
         built,
         requests_file,
-        window_start=start,
-        window_end=start + pd.Timedelta(seconds=horizon),
-        polygon=polygon,
-        snap_max_m=snap,
+        window=ImportWindow.of_length(start, horizon),
+        options=TaxiImportOptions(
+            polygon=polygon,
+            snap_max_m=snap,
+            allow_empty=bool(_get(sidecar, "build", "allow_empty_window", False)),
+        ),
         progress=progress,
         extra_counts={"inputs_hash": key},
-        allow_empty=bool(_get(sidecar, "build", "allow_empty_window", False)),
     )
     say(progress, f"[build] requests ready ({time.perf_counter() - t1:.1f} s)")
 

@@ -58,6 +58,7 @@ from __future__ import annotations
 import gzip
 import importlib.util
 import logging
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -329,19 +330,86 @@ def _dropper(reason: np.ndarray):
     return drop
 
 
+@dataclass(frozen=True)
+class ImportWindow:
+    """The pickup window of an import: ``[start, end)``, local time stamps as in the data.
+
+    Attributes
+    ----------
+    start, end
+        Window bounds (anything :class:`pandas.Timestamp` parses; stored as ``Timestamp``);
+        the imported ``time_s`` is measured from ``start``.
+
+    Raises
+    ------
+    ValueError
+        If a bound is not a time stamp or ``start`` is not before ``end``.
+    """
+
+    start: pd.Timestamp
+    end: pd.Timestamp
+
+    def __post_init__(self) -> None:
+        w0, w1 = pd.Timestamp(self.start), pd.Timestamp(self.end)
+        if pd.isna(w0) or pd.isna(w1) or not w0 < w1:
+            msg = f"window_start {w0} must be before window_end {w1}"
+            raise ValueError(msg)
+        object.__setattr__(self, "start", w0)
+        object.__setattr__(self, "end", w1)
+
+    @classmethod
+    def of_length(cls, start: str | pd.Timestamp, seconds: float) -> ImportWindow:
+        """``[start, start + seconds)``."""
+        w0 = pd.Timestamp(start)
+        return cls(w0, w0 + pd.Timedelta(seconds=float(seconds)))
+
+
+@dataclass(frozen=True)
+class TaxiImportOptions:
+    """Filters and limits of an import (:func:`import_trips`).
+
+    Attributes
+    ----------
+    polygon
+        Service area (``.kml`` or ``.geojson``); both trip ends must lie inside. ``None``: no
+        polygon filter.
+    snap_max_m
+        Maximum distance from a trip end to its edge (m, > 0).
+    chunksize
+        Rows read at a time (memory bound for multi-GB files; >= 1).
+    allow_empty
+        Write an empty table when no trip is kept (a warning is logged either way); by default
+        that is an error naming the window, since a run on it would simulate nothing.
+
+    Raises
+    ------
+    ValueError
+        If ``snap_max_m`` is not a positive number or ``chunksize < 1``.
+    """
+
+    polygon: str | Path | None = None
+    snap_max_m: float = 150.0
+    chunksize: int = 500_000
+    allow_empty: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.snap_max_m) and self.snap_max_m > 0):
+            msg = f"snap_max_m must be a positive number, got {self.snap_max_m!r}"
+            raise ValueError(msg)
+        if self.chunksize < 1:
+            msg = f"chunksize must be >= 1, got {self.chunksize!r}"
+            raise ValueError(msg)
+
+
 def import_trips(
     trip_file: str | Path,
     net: RoadNetwork | str | Path,
     out_file: str | Path,
     *,
-    window_start: str | pd.Timestamp,
-    window_end: str | pd.Timestamp,
-    polygon: str | Path | None = None,
-    snap_max_m: float = 150.0,
-    chunksize: int = 500_000,
+    window: ImportWindow,
+    options: TaxiImportOptions | None = None,
     progress: bool = True,
     extra_counts: dict[str, Any] | None = None,
-    allow_empty: bool = False,
 ) -> ImportResult:
     """Import one TLC trip file into a request table.
 
@@ -353,23 +421,16 @@ def import_trips(
         The geo-referenced network (or its ``.net.xml``) to snap to.
     out_file
         ``.csv`` or ``.parquet`` to write; the counts go to ``<stem>.counts.json`` beside it.
-    window_start, window_end
-        Keep pickups in ``[window_start, window_end)`` (local time stamps as in the data);
-        ``time_s`` is measured from ``window_start``.
-    polygon
-        Service area (``.kml`` or ``.geojson``); both trip ends must lie inside. ``None``: no
-        polygon filter.
-    snap_max_m
-        Maximum distance from a trip end to its edge.
-    chunksize
-        Rows read at a time (memory bound for multi-GB files).
+    window
+        Keep pickups in ``[window.start, window.end)``; ``time_s`` is measured from
+        ``window.start`` (:class:`ImportWindow`).
+    options
+        Polygon, snapping distance, chunk size and whether an empty result is allowed
+        (:class:`TaxiImportOptions`; default ``TaxiImportOptions()``: no polygon, 150 m).
     progress
         Print what is done and the counts.
     extra_counts
         More entries for the counts JSON (e.g. a cache key).
-    allow_empty
-        Write an empty table when no trip is kept (a warning is logged either way); by default
-        that is an error naming the window, since a run on it would simulate nothing.
 
     Returns
     -------
@@ -378,21 +439,20 @@ def import_trips(
     Raises
     ------
     FileNotFoundError, ValueError
-        Missing/unrecognised input, a bad window or output suffix, a net without geo projection,
-        or no trip kept in the window (unless ``allow_empty``).
+        Missing/unrecognised input, a bad output suffix, a net without geo projection, or no
+        trip kept in the window (unless ``options.allow_empty``).
     RuntimeError
         If pyproj is not installed (see :func:`check_geo_support`).
     """
     t_start = time.perf_counter()
+    opts = options if options is not None else TaxiImportOptions()
+    polygon, snap_max_m, allow_empty = opts.polygon, opts.snap_max_m, opts.allow_empty
     trip_file = Path(trip_file)
     out_file = Path(out_file)
     if out_file.suffix.lower() not in (".csv", ".parquet"):
         msg = f"{out_file}: output must end in .csv or .parquet"
         raise ValueError(msg)
-    w0, w1 = pd.Timestamp(window_start), pd.Timestamp(window_end)
-    if not w0 < w1:
-        msg = f"window_start {w0} must be before window_end {w1}"
-        raise ValueError(msg)
+    w0, w1 = window.start, window.end
     fmt = detect_format(trip_file)
     if isinstance(net, (str, Path)):
         net = load_network(net)
@@ -414,7 +474,7 @@ def import_trips(
         usecols=use,
         dtype=str,
         keep_default_na=False,
-        chunksize=chunksize,
+        chunksize=opts.chunksize,
         on_bad_lines="skip",
         engine="c",
         skip_blank_lines=True,

@@ -12,6 +12,8 @@ import pytest
 from sumo_ridepool.cities.nyc_taxi import (
     DROP_REASONS,
     OUTPUT_COLUMNS,
+    ImportWindow,
+    TaxiImportOptions,
     detect_format,
     import_trips,
     pickup_completeness,
@@ -55,10 +57,8 @@ def test_debs_counts_add_up(data, manhattan_road, tmp_path):
         data / SAMPLES / DEBS,
         manhattan_road,
         out,
-        window_start="2013-01-01 00:00:00",
-        window_end="2013-01-01 00:30:00",
-        polygon=_poly(data),
-        snap_max_m=150,
+        window=ImportWindow("2013-01-01 00:00:00", "2013-01-01 00:30:00"),
+        options=TaxiImportOptions(polygon=_poly(data), snap_max_m=150),
         progress=False,
     )
     _check_counts(res, 10004)
@@ -81,9 +81,8 @@ def test_foil_counts_add_up(data, manhattan_road, tmp_path):
         data / SAMPLES / FOIL,
         manhattan_road,
         tmp_path / "foil.requests.csv",
-        window_start="2013-01-01",
-        window_end="2013-02-01",
-        polygon=_poly(data),
+        window=ImportWindow("2013-01-01", "2013-02-01"),
+        options=TaxiImportOptions(polygon=_poly(data)),
         progress=False,
     )
     _check_counts(res, 999)
@@ -101,9 +100,8 @@ def test_table_loads_with_the_project_loader(data, manhattan_road, tmp_path):
         data / SAMPLES / FOIL,
         manhattan_road,
         tmp_path / "r.csv",
-        window_start="2013-01-13",
-        window_end="2013-01-14",
-        polygon=_poly(data),
+        window=ImportWindow("2013-01-13", "2013-01-14"),
+        options=TaxiImportOptions(polygon=_poly(data)),
         progress=False,
     )
     tab = load_requests(res.out_file, manhattan_road, horizon_s=86400)
@@ -177,9 +175,8 @@ def test_later_formats_and_every_reason(kind, data, manhattan_road, tmp_path):
         src,
         manhattan_road,
         tmp_path / f"{kind}.parquet",
-        window_start="2013-01-15 13:00:00",
-        window_end="2013-01-15 14:00:00",
-        polygon=_poly(data),
+        window=ImportWindow("2013-01-15 13:00:00", "2013-01-15 14:00:00"),
+        options=TaxiImportOptions(polygon=_poly(data)),
         progress=False,
     )
     _check_counts(res, len(rows))
@@ -202,11 +199,9 @@ def test_too_far_to_snap(data, manhattan_road, tmp_path):
         src,
         manhattan_road,
         tmp_path / "far.requests.csv",
-        window_start="2013-01-15 13:00",
-        window_end="2013-01-15 14:00",
-        snap_max_m=0.01,
+        window=ImportWindow("2013-01-15 13:00", "2013-01-15 14:00"),
+        options=TaxiImportOptions(snap_max_m=0.01, allow_empty=True),
         progress=False,
-        allow_empty=True,
     )
     assert res.counts["dropped"]["too_far_to_snap"] == 1 and res.counts["written"] == 0
 
@@ -217,13 +212,13 @@ def test_empty_window_is_refused_by_default(data, manhattan_road, tmp_path, capl
     src = tmp_path / "day.csv"
     src.write_text(header + "\n" + "\n".join(rows[:2]) + "\n")
     out = tmp_path / "empty.requests.csv"
-    kw = dict(window_start="2014-06-01 08:00", window_end="2014-06-01 09:00", progress=False)
+    kw = dict(window=ImportWindow("2014-06-01 08:00", "2014-06-01 09:00"), progress=False)
     with pytest.raises(ValueError, match=r"no trip kept.*build\.window_start.*allow_empty_window"):
         import_trips(src, manhattan_road, out, **kw)
     assert not out.exists()  # nothing written, nothing "ready"
     assert "EMPTY REQUEST WINDOW" in caplog.text
     caplog.clear()
-    res = import_trips(src, manhattan_road, out, allow_empty=True, **kw)
+    res = import_trips(src, manhattan_road, out, options=TaxiImportOptions(allow_empty=True), **kw)
     assert res.counts["written"] == 0 and res.counts["dropped"]["outside_window"] == 2
     assert out.is_file() and "EMPTY REQUEST WINDOW" in caplog.text
 
@@ -250,17 +245,31 @@ def test_bad_window_and_suffix(data, manhattan_road, tmp_path):
             data / SAMPLES / FOIL,
             manhattan_road,
             tmp_path / "x.csv",
-            window_start="2013-01-02",
-            window_end="2013-01-01",
+            window=ImportWindow("2013-01-02", "2013-01-01"),
         )
     with pytest.raises(ValueError, match=".csv or .parquet"):
         import_trips(
             data / SAMPLES / FOIL,
             manhattan_road,
             tmp_path / "x.json",
-            window_start="2013-01-01",
-            window_end="2013-01-02",
+            window=ImportWindow("2013-01-01", "2013-01-02"),
         )
+
+
+def test_window_and_options_validate():
+    w = ImportWindow.of_length("2013-01-01 00:00", 1800)
+    assert w.end - w.start == pd.Timedelta(minutes=30)
+    assert isinstance(ImportWindow("2013-01-01", "2013-01-02").start, pd.Timestamp)
+    with pytest.raises(ValueError, match="before"):
+        ImportWindow("", "2013-01-02")  # not a time stamp
+    with pytest.raises(ValueError, match="before"):
+        ImportWindow.of_length("2013-01-01", 0)
+    with pytest.raises(ValueError, match="snap_max_m"):
+        TaxiImportOptions(snap_max_m=0)
+    with pytest.raises(ValueError, match="snap_max_m"):
+        TaxiImportOptions(snap_max_m=float("nan"))
+    with pytest.raises(ValueError, match="chunksize"):
+        TaxiImportOptions(chunksize=0)
 
 
 def test_pickup_completeness():
