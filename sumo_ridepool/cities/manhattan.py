@@ -319,6 +319,69 @@ def netconvert_args(
     return args
 
 
+@dataclass(frozen=True)
+class ConversionOptions:
+    """How the wallar graph becomes a SUMO network (see the module docstring).
+
+    Attributes
+    ----------
+    junction_type
+        SUMO node type of every junction (one of :data:`JUNCTION_TYPES`).
+    lanes
+        Lanes per edge (>= 1).
+    internal_links
+        Build internal junction lanes (``False``: ``--no-internal-links``).
+
+    Raises
+    ------
+    ValueError
+        On an unknown junction type or ``lanes < 1``.
+    """
+
+    junction_type: str = "priority"
+    lanes: int = 1
+    internal_links: bool = False
+
+    def __post_init__(self) -> None:
+        if self.junction_type not in JUNCTION_TYPES:
+            msg = f"junction_type must be one of {JUNCTION_TYPES}, got {self.junction_type!r}"
+            raise ValueError(msg)
+        if self.lanes < 1:
+            msg = f"lanes must be >= 1, got {self.lanes}"
+            raise ValueError(msg)
+
+
+@dataclass(frozen=True)
+class WorkFiles:
+    """The conversion's work files, private to this process (renamed into place when done).
+
+    Attributes
+    ----------
+    nod, edg
+        Plain node and edge files.
+    log
+        netconvert's log.
+    net
+        The network netconvert writes.
+    """
+
+    nod: Path
+    edg: Path
+    log: Path
+    net: Path
+
+    @classmethod
+    def private(cls, out_dir: Path, stem: str) -> WorkFiles:
+        """Hidden files ``out_dir/.<stem>.<pid>.*`` (parallel builds do not collide)."""
+        pid = os.getpid()
+        return cls(*(out_dir / f".{stem}.{pid}.{ext}"
+                     for ext in ("nod.xml", "edg.xml", "netconvert.log", "net.xml")))
+
+    def all(self) -> tuple[Path, Path, Path, Path]:
+        """The four paths (nod, edg, log, net)."""
+        return (self.nod, self.edg, self.log, self.net)
+
+
 def _convert(
     g: WallarGraph,
     keep: np.ndarray,
@@ -326,17 +389,14 @@ def _convert(
     ti: np.ndarray,
     length: np.ndarray,
     speed: np.ndarray,
-    nod_file: Path,
-    edg_file: Path,
-    log_file: Path,
-    tmp_net: Path,
+    work: WorkFiles,
+    opts: ConversionOptions,
     *,
-    junction_type: str,
-    lanes: int,
-    internal_links: bool,
     progress: bool,
 ) -> tuple[np.ndarray, float]:
     """Write plain files and run netconvert until the SCC is stable; return kept edges, seconds."""
+    nod_file, edg_file, log_file, tmp_net = work.all()
+    junction_type, lanes, internal_links = opts.junction_type, opts.lanes, opts.internal_links
     t_netconvert = 0.0
     for round_no in range(1, 6):
         # largest SCC of the node graph of the edges still kept
@@ -441,12 +501,8 @@ def build_manhattan_net(
         If netconvert fails.
     """
     _check_day_hour(day, hour)
-    if junction_type not in JUNCTION_TYPES:
-        msg = f"junction_type must be one of {JUNCTION_TYPES}, got {junction_type!r}"
-        raise ValueError(msg)
-    if lanes < 1:
-        msg = f"lanes must be >= 1, got {lanes}"
-        raise ValueError(msg)
+    opts = ConversionOptions(junction_type=junction_type, lanes=lanes,
+                             internal_links=internal_links)
     data_dir = Path(data_dir)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -481,38 +537,20 @@ def build_manhattan_net(
     keep = np.ones(len(g.edge_id), dtype=bool)
     # work files are private to this process (parallel runs may build at the same time);
     # the finished files are renamed into place
-    pid = os.getpid()
-    nod_file = out_dir / f".{stem}.{pid}.nod.xml"
-    edg_file = out_dir / f".{stem}.{pid}.edg.xml"
-    log_file = out_dir / f".{stem}.{pid}.netconvert.log"
-    tmp_net = out_dir / f".{stem}.{pid}.net.xml"
+    work = WorkFiles.private(out_dir, stem)
     try:
-        keep, t_netconvert = _convert(
-            g,
-            keep,
-            fi,
-            ti,
-            length,
-            speed,
-            nod_file,
-            edg_file,
-            log_file,
-            tmp_net,
-            junction_type=junction_type,
-            lanes=lanes,
-            internal_links=internal_links,
-            progress=progress,
-        )
-        warnings = count_warnings(log_file)
+        keep, t_netconvert = _convert(g, keep, fi, ti, length, speed, work, opts,
+                                      progress=progress)
+        warnings = count_warnings(work.log)
         for tmp, final in (
-            (nod_file, f"{stem}.nod.xml"),
-            (edg_file, f"{stem}.edg.xml"),
-            (log_file, f"{stem}.netconvert.log"),
-            (tmp_net, f"{stem}.net.xml"),
+            (work.nod, f"{stem}.nod.xml"),
+            (work.edg, f"{stem}.edg.xml"),
+            (work.log, f"{stem}.netconvert.log"),
+            (work.net, f"{stem}.net.xml"),
         ):
             os.replace(tmp, out_dir / final)
     finally:
-        for tmp in (nod_file, edg_file, log_file, tmp_net):
+        for tmp in work.all():
             tmp.unlink(missing_ok=True)
 
     used = np.zeros(len(g.node_id), dtype=bool)
