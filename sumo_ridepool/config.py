@@ -55,7 +55,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "allow_empty_window": (bool, False, None, "build an empty request table when no trip falls in the window (default: refuse with an error)"),
         "grid": (int, 12, lambda n: n >= 2, "builtin: grid size (nodes per side)"),
         "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
-        "n_requests": (int, 600, _pos, "builtin/small_city: number of requests"),
+        "n_requests": (int, 600, _pos, "builtin/small_city/shenzhen/sumo_scenario/manhattan_weekday: number of generated requests"),
         "hotspot_share": ((int, float), 0.5, lambda x: 0 <= x <= 1, "builtin: share from hot spot"),
         "seed": (int, 1, _nonneg, "builtin/small_city/shenzhen/sumo_scenario: seed of the generated demand"),
         "graphml_file": (str, "", None, "shenzhen: OSMnx GraphML under data_root ('' = shenzhen-futian-osmnx/G.graphml)"),

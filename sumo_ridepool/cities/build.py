@@ -39,13 +39,16 @@ call only checks. Relative paths in the sidecar are relative to the scenario fol
 
 from __future__ import annotations
 
+import copy
 import time
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from ..config import SCHEMA
 from .common import default_data_root, read_stamp, say
 from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
 from .manhattan import build_manhattan_net, net_name
@@ -66,7 +69,13 @@ DOWNLOAD_HINT = (
 )
 
 
-def _get(sidecar: dict[str, Any], section: str, key: str, default: Any) -> Any:
+def _get(sidecar: Mapping[str, Any], section: str, key: str) -> Any:
+    """``[section] key`` of a (raw or validated) sidecar, else its default in ``config.SCHEMA``.
+
+    The schema is the one source of the defaults: a recipe given a raw sidecar builds what
+    the run (which validates the sidecar first) would build.
+    """
+    default = copy.deepcopy(SCHEMA[section][key][1])
     value = (sidecar.get(section) or {}).get(key, default)
     return default if value is None else value
 
@@ -99,14 +108,14 @@ def _resolve(scenario_dir: Path, value: str) -> Path:
 
 
 def _find_sumocfg(sidecar: dict[str, Any], scenario_dir: Path) -> Path | None:
-    name = _get(sidecar, "scenario", "name", "")
+    name = _get(sidecar, "scenario", "name")
     if name and (scenario_dir / f"{name}.sumocfg").is_file():
         return scenario_dir / f"{name}.sumocfg"
     return None
 
 
 def _data_root(sidecar: dict[str, Any], scenario_dir: Path) -> Path:
-    value = _get(sidecar, "build", "data_root", "")
+    value = _get(sidecar, "build", "data_root")
     if value:
         return _resolve(scenario_dir, value)
     return default_data_root()
@@ -126,12 +135,12 @@ def _ensure_manhattan(
     force: bool,
     progress: bool,
 ) -> None:
-    day = str(_get(sidecar, "build", "day", "week"))
-    hour = int(_get(sidecar, "build", "hour", 13))
+    day = str(_get(sidecar, "build", "day"))
+    hour = int(_get(sidecar, "build", "hour"))
     root = _data_root(sidecar, scenario_dir)
     wallar = root / MANHATTAN_FOLDER
     _need_folder(wallar, "recipe 'manhattan' (network)")
-    taxi_rel = _get(sidecar, "build", "taxi_file", "")
+    taxi_rel = _get(sidecar, "build", "taxi_file")
     if not taxi_rel:
         msg = "recipe 'manhattan': [build] taxi_file is empty; name the trip file under data_root"
         raise ValueError(msg)
@@ -140,7 +149,7 @@ def _ensure_manhattan(
     if not taxi_file.is_file():
         msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    req_rel = _get(sidecar, "requests", "file", "")
+    req_rel = _get(sidecar, "requests", "file")
     if not req_rel:
         msg = "recipe 'manhattan': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
@@ -163,14 +172,14 @@ def _ensure_manhattan(
     built = build_manhattan_net(wallar, net_file.parent, day, hour, force=force, progress=progress)
     say(progress, f"[build] network ready ({time.perf_counter() - t0:.1f} s)")
 
-    start = pd.Timestamp(_get(sidecar, "build", "window_start", ""))
+    start = pd.Timestamp(_get(sidecar, "build", "window_start"))
     if pd.isna(start):
         msg = "recipe 'manhattan': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
     # the import window is a build setting of its own: a run that overrides
     # scenario.horizon_s must not rebuild (overwrite) the request table other runs share
-    horizon = float(_get(sidecar, "build", "window_s", 0) or _get(sidecar, "scenario", "horizon_s", 3600))
-    snap = float(_get(sidecar, "requests", "snap_max_m", 150))
+    horizon = float(_get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s"))
+    snap = float(_get(sidecar, "requests", "snap_max_m"))
     polygon = wallar / "nyc_poly.kml"
     params = {
         "import_version": IMPORT_VERSION,
@@ -197,7 +206,7 @@ def _ensure_manhattan(
         options=TaxiImportOptions(
             polygon=polygon,
             snap_max_m=snap,
-            allow_empty=bool(_get(sidecar, "build", "allow_empty_window", False)),
+            allow_empty=bool(_get(sidecar, "build", "allow_empty_window")),
         ),
         progress=progress,
         extra_counts={"inputs_hash": key},
@@ -213,7 +222,7 @@ def _ensure_small_city(
     force: bool,
     progress: bool,
 ) -> None:
-    req_rel = _get(sidecar, "requests", "file", "")
+    req_rel = _get(sidecar, "requests", "file")
     if not req_rel:
         msg = "recipe 'small_city': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
@@ -229,7 +238,7 @@ def _ensure_small_city(
         net_file,
         requests_file,
         seed=CITY_SEED,
-        n_requests=int(_get(sidecar, "build", "n_requests", 311)),
+        n_requests=int(_get(sidecar, "build", "n_requests")),
         horizon_s=DEMAND_SPAN_S,
         force=force,
         progress=progress,
@@ -238,7 +247,7 @@ def _ensure_small_city(
 
 
 def _requests_file(sidecar: dict[str, Any], scenario_dir: Path, recipe: str) -> Path:
-    req_rel = _get(sidecar, "requests", "file", "")
+    req_rel = _get(sidecar, "requests", "file")
     if not req_rel:
         msg = f"recipe {recipe!r}: [requests] file is empty; name the request table to build"
         raise ValueError(msg)
@@ -254,7 +263,7 @@ def _ensure_shenzhen(
     progress: bool,
 ) -> None:
     root = _data_root(sidecar, scenario_dir)
-    rel = _get(sidecar, "build", "graphml_file", "") or SHENZHEN_GRAPHML
+    rel = _get(sidecar, "build", "graphml_file") or SHENZHEN_GRAPHML
     graphml = root / rel
     _need_folder(graphml.parent, "recipe 'shenzhen' (OSMnx GraphML)")
     if not graphml.is_file():
@@ -272,8 +281,8 @@ def _ensure_shenzhen(
         graphml,
         net_file,
         requests_file,
-        seed=int(_get(sidecar, "build", "seed", 1)),
-        n_requests=int(_get(sidecar, "build", "n_requests", 311)),
+        seed=int(_get(sidecar, "build", "seed")),
+        n_requests=int(_get(sidecar, "build", "n_requests")),
         horizon_s=DEMAND_SPAN_S,
         force=force,
         progress=progress,
@@ -289,7 +298,7 @@ def _ensure_sumo_scenario(
     force: bool,
     progress: bool,
 ) -> None:
-    folder = _get(sidecar, "build", "data_folder", "")
+    folder = _get(sidecar, "build", "data_folder")
     if not folder:
         msg = "recipe 'sumo_scenario': [build] data_folder is empty; name the folder under data_root"
         raise ValueError(msg)
@@ -299,8 +308,8 @@ def _ensure_sumo_scenario(
     source = _data_root(sidecar, scenario_dir) / folder
     _need_folder(source, f"recipe 'sumo_scenario' ({folder})")
     fleet_file = None
-    if _get(sidecar, "fleet", "placement", "random") == "file":
-        rel = _get(sidecar, "fleet", "placement_file", "")
+    if _get(sidecar, "fleet", "placement") == "file":
+        rel = _get(sidecar, "fleet", "placement_file")
         if not rel:
             msg = "recipe 'sumo_scenario': [fleet] placement = 'file' needs placement_file"
             raise ValueError(msg)
@@ -308,15 +317,15 @@ def _ensure_sumo_scenario(
     t0 = time.perf_counter()
     say(progress, f"[build] SUMO scenario {folder} for {sumocfg.name}")
     demand = UniformDemand(
-        seed=int(_get(sidecar, "build", "seed", 1)),
-        n_requests=int(_get(sidecar, "build", "n_requests", 600)),
+        seed=int(_get(sidecar, "build", "seed")),
+        n_requests=int(_get(sidecar, "build", "n_requests")),
         # the demand window is a build setting: a run overriding horizon_s must not rebuild it
         horizon_s=float(
-            _get(sidecar, "build", "window_s", 0) or _get(sidecar, "scenario", "horizon_s", 3600)
+            _get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s")
         ),
-        vclass=str(_get(sidecar, "network", "vclass", "passenger")),
+        vclass=str(_get(sidecar, "network", "vclass")),
         fleet_file=fleet_file,
-        fleet_size=int(_get(sidecar, "fleet", "size", 0)),
+        fleet_size=int(_get(sidecar, "fleet", "size")),
     )
     build_sumo_scenario(
         source,
@@ -342,7 +351,8 @@ def ensure_built(
     Parameters
     ----------
     sidecar
-        The parsed ``.toml`` (raw or validated; missing keys take the documented defaults).
+        The parsed ``.toml`` (raw or validated; a missing key takes its default in
+        :data:`~sumo_ridepool.config.SCHEMA`, as in a run).
     scenario_dir
         Folder of the sidecar: relative paths are resolved against it.
     progress
@@ -364,7 +374,7 @@ def ensure_built(
         If a SUMO tool fails.
     """
     scenario_dir = Path(scenario_dir).resolve()
-    recipe = _get(sidecar, "build", "recipe", "")
+    recipe = _get(sidecar, "build", "recipe")
     if not recipe:
         return
     if recipe not in RECIPES:

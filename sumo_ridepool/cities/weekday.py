@@ -257,21 +257,21 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
     from .build import DOWNLOAD_HINT, _data_root, _get, _need_folder, _resolve, sumocfg_net_file
     from .manhattan import DATA_FOLDER, build_manhattan_net, net_name
 
-    day = str(_get(sidecar, "build", "day", "week"))
-    hour_tt = int(_get(sidecar, "build", "hour", 13))
+    day = str(_get(sidecar, "build", "day"))
+    hour_tt = int(_get(sidecar, "build", "hour"))
     root = _data_root(sidecar, scenario_dir)
     wallar = root / DATA_FOLDER
     _need_folder(wallar, "recipe 'manhattan_weekday' (network)")
-    taxi = root / str(_get(sidecar, "build", "taxi_file", ""))
+    taxi = root / str(_get(sidecar, "build", "taxi_file"))
     if not taxi.is_file():
         msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    req_rel = _get(sidecar, "requests", "file", "")
+    req_rel = _get(sidecar, "requests", "file")
     if not req_rel:
         msg = "recipe 'manhattan_weekday': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
     out = _resolve(scenario_dir, req_rel)
-    start = pd.Timestamp(_get(sidecar, "build", "window_start", ""))
+    start = pd.Timestamp(_get(sidecar, "build", "window_start"))
     if pd.isna(start):
         msg = "recipe 'manhattan_weekday': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
@@ -281,11 +281,11 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
         msg = f"{sumocfg}: <net-file> is {net_file.name} but [build] day/hour build {expected}"
         raise ValueError(msg)
     built = build_manhattan_net(wallar, net_file.parent, day, hour_tt, force=force, progress=progress)
-    window_s = float(_get(sidecar, "build", "window_s", 0) or _get(sidecar, "scenario", "horizon_s", 3600))
+    window_s = float(_get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s"))
     params = {"generator_version": GENERATOR_VERSION, "hour": int(start.hour),
-              "n": int(_get(sidecar, "build", "n_requests", 7748)), "window_s": window_s,
-              "seed": draw_seed(int(_get(sidecar, "build", "seed", 1)), start),
-              "snap_max_m": float(_get(sidecar, "requests", "snap_max_m", 150))}
+              "n": int(_get(sidecar, "build", "n_requests")), "window_s": window_s,
+              "seed": draw_seed(int(_get(sidecar, "build", "seed")), start),
+              "snap_max_m": float(_get(sidecar, "requests", "snap_max_m"))}
     polygon = wallar / "nyc_poly.kml"
     built_path = Path(built)
     key = hash_inputs([taxi, built_path, polygon], params)

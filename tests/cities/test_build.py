@@ -136,3 +136,99 @@ def test_download_fails_clearly_without_network(tmp_path):
     assert proc.returncode == 1
     assert "cannot download" in proc.stderr and "no internet" in proc.stderr
     assert not list(tmp_path.rglob("*.csv"))
+
+
+# ------------------------------------------------------------------ defaults = config.SCHEMA
+class _Built(Exception):
+    """Raised by the stand-in builders once they have recorded their arguments."""
+
+
+def _minimal_sidecars(root):
+    """Per recipe: the fewest keys a sidecar needs (everything else takes its default)."""
+    (root / "manhattan-network-wallar").mkdir(parents=True)
+    (root / "manhattan-network-wallar" / "nyc_poly.kml").write_text("<kml/>")  # hashed only
+    (root / "taxi.csv").write_text("x\n")
+    (root / "shenzhen-futian-osmnx").mkdir()
+    (root / "shenzhen-futian-osmnx" / "G.graphml").write_text("<graphml/>")
+    (root / "bologna").mkdir()
+    taxi = {"data_root": str(root), "taxi_file": "taxi.csv", "window_start": "2013-01-15 13:00"}
+    return {
+        "manhattan": {"build": {"recipe": "manhattan", **taxi},
+                      "requests": {"file": "m.requests.csv"}},
+        "manhattan_weekday": {"build": {"recipe": "manhattan_weekday", **taxi},
+                              "requests": {"file": "w.requests.csv"}},
+        "small_city": {"build": {"recipe": "small_city"}, "requests": {"file": "s.requests.csv"}},
+        "shenzhen": {"build": {"recipe": "shenzhen", "data_root": str(root)},
+                     "requests": {"file": "z.requests.csv"}},
+        "sumo_scenario": {"build": {"recipe": "sumo_scenario", "data_root": str(root),
+                                    "data_folder": "bologna"},
+                          "requests": {"file": "b.requests.csv"},
+                          "fleet": {"placement": "file", "placement_file": "b.fleet.csv"}},
+    }
+
+
+def _recorded(monkeypatch, sidecar, scenario_dir):
+    """The arguments every builder of ``sidecar``'s recipe is called with."""
+    import sumo_ridepool.cities.build as b
+    import sumo_ridepool.cities.manhattan as m
+    import sumo_ridepool.cities.weekday as w
+
+    calls: dict = {}
+
+    def record(name, stop=False, ret=None):
+        def fn(*args, **kw):
+            calls[name] = (args, kw)
+            if stop:
+                raise _Built
+            return ret
+
+        return fn
+
+    net = scenario_dir / "manhattan-week-h13.net.xml"
+    net.write_text("<net/>")
+    monkeypatch.setattr(b, "build_manhattan_net", record("net", ret=net))
+    monkeypatch.setattr(m, "build_manhattan_net", record("net", ret=net))
+    monkeypatch.setattr(b, "import_trips", record("import", stop=True))
+    monkeypatch.setattr(b, "build_small_city", record("small_city", stop=True))
+    monkeypatch.setattr(b, "build_shenzhen", record("shenzhen", stop=True))
+    monkeypatch.setattr(b, "build_sumo_scenario", record("sumo_scenario", stop=True))
+    monkeypatch.setattr(w, "hash_inputs", record("weekday", stop=True))  # its parameters
+    cfg = scenario_dir / "x.sumocfg"
+    sumocfg = cfg if sidecar["build"]["recipe"] == "sumo_scenario" else None
+    with pytest.raises(_Built):
+        ensure_built(sidecar, scenario_dir, sumocfg=sumocfg, progress=False)
+    return calls
+
+
+@pytest.mark.parametrize(
+    "recipe", ["manhattan", "manhattan_weekday", "small_city", "shenzhen", "sumo_scenario"]
+)
+def test_recipe_defaults_are_the_schema_defaults(recipe, tmp_path, monkeypatch):
+    """A raw sidecar builds what the validated one (SCHEMA's defaults filled in) builds."""
+    from sumo_ridepool.config import SCHEMA, validate
+
+    raw = _minimal_sidecars(tmp_path / "data")[recipe]
+    validated = validate(json.loads(json.dumps(raw)), "minimal.toml")
+    got_raw = _recorded(monkeypatch, raw, tmp_path)
+    got_validated = _recorded(monkeypatch, validated, tmp_path)
+    assert got_raw == got_validated
+    (args, kw), = [v for k, v in got_raw.items() if k != "net"]
+    n_default = SCHEMA["build"]["n_requests"][1]
+    snap_default = float(SCHEMA["requests"]["snap_max_m"][1])
+    if recipe == "manhattan":
+        assert kw["options"].snap_max_m == snap_default
+        horizon = SCHEMA["scenario"]["horizon_s"][1]
+        assert (kw["window"].end - kw["window"].start).total_seconds() == horizon
+    elif recipe == "manhattan_weekday":
+        params = args[1]
+        assert (params["n"], params["snap_max_m"]) == (n_default, snap_default)
+    elif recipe == "sumo_scenario":
+        d = kw["demand"]
+        assert (d.n_requests, d.seed) == (n_default, SCHEMA["build"]["seed"][1])
+        assert d.fleet_size == SCHEMA["fleet"]["size"][1]
+        assert d.vclass == SCHEMA["network"]["vclass"][1]
+    else:
+        assert kw["n_requests"] == n_default
+    if "net" in got_raw:  # day and hour of the travel times
+        net_args, _ = got_raw["net"]
+        assert net_args[2:4] == (SCHEMA["build"]["day"][1], SCHEMA["build"]["hour"][1])
