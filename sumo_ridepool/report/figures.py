@@ -568,77 +568,97 @@ def _spatial_panels(data: ReportData, n: int):
     return _figure(n, 4.2, 4.2)
 
 
-def img_where_veh(data: ReportData, out: Path) -> FigureResult:
-    """``Img:WhereVeh``: vehicles per zone at the end of the horizon, method − baseline."""
-    res = FigureResult(
-        "Img:WhereVeh",
-        "Difference in vehicles per zone at the end of the "
-        "horizon (red: more with the method, blue: fewer), normalised",
-    )
+@dataclass(frozen=True)
+class ZoneDifference:
+    """Spec of a "method − baseline per zone" map (one panel per method, red/blue scale).
+
+    Attributes
+    ----------
+    label, title
+        The paper's label and what the figure shows.
+    value
+        ``value(data, net, zones, first_run, group)``: the group's per-zone value (mean over
+        its runs); the figure draws each method's value minus the baseline's.
+    colorbar
+        Colour bar label.
+    normalise
+        ``True``: draw Δ / max|Δ| on [-1, 1]; ``False``: Δ itself on [-max|Δ|, max|Δ|].
+    note
+        ``note(data, zones, first_run, max|Δ|)``: the figure's note (zones, scale).
+    """
+
+    label: str
+    title: str
+    value: Callable[[ReportData, Any, Any, str, Group], np.ndarray]
+    colorbar: str
+    normalise: bool
+    note: Callable[[ReportData, Any, str, float], str]
+
+
+def zone_difference(spec: ZoneDifference, data: ReportData, out: Path) -> FigureResult:
+    """Draw one :class:`ZoneDifference` figure from the :func:`comparison` of the runs."""
+    res = FigureResult(spec.label, spec.title)
     base, methods, res.notes = comparison(data)
     rows = pd.concat([base.rows] + [m.rows for m in methods])
     net = _same_network(data, rows)
     first = rows["run_dir"].iloc[0]
     zones = data.zones(first)
-    t = data.horizon(first)
-
-    def counts(g: Group) -> np.ndarray:
-        return np.mean(
-            [
-                spatial.vehicle_shares(net, zones, data.positions(d), t)[1]
-                for d in g.rows["run_dir"]
-            ],
-            axis=0,
-        )
-
-    b = counts(base)
-    diffs = [counts(m) - b for m in methods]
-    top = max(float(np.max(np.abs(d))) for d in diffs) or 1.0
-    fig, axes = _spatial_panels(data, len(methods))
-    sc = None
-    for ax, m, d in zip(axes, methods, diffs):
-        sc = spatial.draw_zone_values(ax, net, zones, d / top, cmap="bwr", vmin=-1, vmax=1)
-        ax.set_title(m.label, fontsize=9)
-    fig.colorbar(sc, ax=axes, shrink=0.8, label="Δ vehicles / max |Δ|")
-    when = spatial.snapshot(data.positions(first), t)[0]
-    res.notes.append(
-        f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); vehicles at t = {when:g} s; "
-        f"max |Δ| = {top:.2f} vehicles"
-    )
-    _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes, zones))
-    res.file = _save(fig, out, res.label, data.options.dpi)
-    return res
-
-
-def img_where_rej(data: ReportData, out: Path) -> FigureResult:
-    """``Img:WhereRej``: rejection rate per origin zone, method − baseline."""
-    res = FigureResult(
-        "Img:WhereRej",
-        "Difference in the rejection rate per origin zone "
-        "(red: more rejections with the method, blue: fewer), percentage points",
-    )
-    base, methods, res.notes = comparison(data)
-    rows = pd.concat([base.rows] + [m.rows for m in methods])
-    net = _same_network(data, rows)
-    zones = data.zones(rows["run_dir"].iloc[0])
-
-    def rate(g: Group) -> np.ndarray:
-        req = pd.concat([data.requests(d) for d in g.rows["run_dir"]], ignore_index=True)
-        return spatial.zone_rejection_rate(net, zones, req) * 100.0
-
-    b = rate(base)
-    diffs = [rate(m) - b for m in methods]
+    b = spec.value(data, net, zones, first, base)
+    diffs = [spec.value(data, net, zones, first, m) - b for m in methods]
     top = max([float(np.nanmax(np.abs(d))) for d in diffs if np.isfinite(d).any()] + [0.0]) or 1.0
     fig, axes = _spatial_panels(data, len(methods))
     sc = None
     for ax, m, d in zip(axes, methods, diffs):
-        sc = spatial.draw_zone_values(ax, net, zones, d, cmap="bwr", vmin=-top, vmax=top)
+        vals, lim = (d / top, 1.0) if spec.normalise else (d, top)
+        sc = spatial.draw_zone_values(ax, net, zones, vals, cmap="bwr", vmin=-lim, vmax=lim)
         ax.set_title(m.label, fontsize=9)
-    fig.colorbar(sc, ax=axes, shrink=0.8, label="Δ rejection rate (pp)")
-    res.notes.append(f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); max |Δ| = {top:.1f} pp")
+    fig.colorbar(sc, ax=axes, shrink=0.8, label=spec.colorbar)
+    res.notes.append(spec.note(data, zones, first, top))
     _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes, zones))
     res.file = _save(fig, out, res.label, data.options.dpi)
     return res
+
+
+def _vehicles_at_end(data: ReportData, net: Any, zones: Any, first: str, g: Group) -> np.ndarray:
+    t = data.horizon(first)
+    return np.mean(
+        [spatial.vehicle_shares(net, zones, data.positions(d), t)[1] for d in g.rows["run_dir"]],
+        axis=0,
+    )
+
+
+def _rejection_pp(data: ReportData, net: Any, zones: Any, first: str, g: Group) -> np.ndarray:
+    req = pd.concat([data.requests(d) for d in g.rows["run_dir"]], ignore_index=True)
+    return spatial.zone_rejection_rate(net, zones, req) * 100.0
+
+
+def _vehicles_note(data: ReportData, zones: Any, first: str, top: float) -> str:
+    when = spatial.snapshot(data.positions(first), data.horizon(first))[0]
+    return (f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); vehicles at t = {when:g} s; "
+            f"max |Δ| = {top:.2f} vehicles")
+
+
+def _rejection_note(data: ReportData, zones: Any, first: str, top: float) -> str:
+    return f"{zones.n_zones} zones (t_M = {zones.t_max:g} s); max |Δ| = {top:.1f} pp"
+
+
+ZONE_DIFFERENCES: tuple[ZoneDifference, ...] = (
+    ZoneDifference("Img:WhereVeh", "Difference in vehicles per zone at the end of the horizon "
+                   "(red: more with the method, blue: fewer), normalised", _vehicles_at_end,
+                   "Δ vehicles / max |Δ|", True, _vehicles_note),
+    ZoneDifference("Img:WhereRej", "Difference in the rejection rate per origin zone (red: more "
+                   "rejections with the method, blue: fewer), percentage points", _rejection_pp,
+                   "Δ rejection rate (pp)", False, _rejection_note),
+)
+
+
+def _zone_fig(spec: ZoneDifference) -> Callable[[ReportData, Path], FigureResult]:
+    def fn(data: ReportData, out: Path) -> FigureResult:
+        return zone_difference(spec, data, out)
+
+    fn.__doc__ = f"``{spec.label}``: {spec.title}."
+    fn.__name__ = "img_" + spec.label.split(":")[-1]
+    return fn
 
 
 def img_mismatch(data: ReportData, out: Path) -> FigureResult:
@@ -751,8 +771,7 @@ def img_paper_walking(data: ReportData, out: Path) -> FigureResult:
 FIGURES: tuple[tuple[str, Callable[[ReportData, Path], FigureResult]], ...] = (
     *((spec.label, _line(spec)) for spec in LINE_FIGURES),
     ("fig:RejInTime", fig_rej_in_time),
-    ("Img:WhereVeh", img_where_veh),
-    ("Img:WhereRej", img_where_rej),
+    *((spec.label, _zone_fig(spec)) for spec in ZONE_DIFFERENCES),
     ("Img:Mismatch", img_mismatch),
     ("Img:PaperWalking", img_paper_walking),
 )
