@@ -127,3 +127,14 @@ def test_gui_replay_through_traci_reproduces_the_run(run_dir, tmp_path):
     assert "-g" in res.command_line and any("sumo-gui" in c for c in res.command_line)
     assert rp.compare_outputs(run_dir, tmp_path / "gui")["stops_differ"] == 0
     assert rp.compare_outputs(run_dir, tmp_path / "gui")["tripinfo_differ"] == 0
+
+
+def test_replay_view_validates():
+    assert rp.ReplayView(window_size=[640, 400]).window_size == (640, 400)
+    for bad in ((0, 400), (640,), (640.5, 400)):
+        with pytest.raises(ValueError, match="window_size"):
+            rp.ReplayView(window_size=bad)
+    with pytest.raises(ValueError, match="exaggeration"):
+        rp.ReplayView(exaggeration=0)
+    with pytest.raises(ValueError, match="delay_ms"):
+        rp.ReplayView(delay_ms=-1)

@@ -228,3 +228,28 @@ def test_loop_runs_a_mover_passed_in_and_reports_its_stats(tiny, tmp_path):
     assert not (tmp_path / "m" / "commands.jsonl").exists()  # SUMO never started
     ep = pd.read_parquet(tmp_path / "m" / "epochs.parquet")
     assert (ep["sumo_s"] == 0.5).all()
+
+
+def test_run_parts_validate_start_edges():
+    """RunParts (the loop's collaborators) refuses start edges the network lacks."""
+    import itertools
+
+    from sumo_ridepool.network import from_arrays
+    from sumo_ridepool.simulation import RunParts
+
+    ids, ef, et = [], [], []
+    for u, v in itertools.permutations(range(3), 2):
+        ids.append(f"{u}-{v}")
+        ef.append(u)
+        et.append(v)
+    net = from_arrays(["0", "1", "2"], np.zeros((3, 2)), ids, ef, et, [10.0] * len(ids))
+    parts = RunParts(net=net, table=None, start_edges=[0, 5], dispatcher=None, mover=None,
+                     callbacks=None)
+    assert parts.start_edges.dtype == np.int64 and parts.start_edges.tolist() == [0, 5]
+    assert isinstance(parts.callbacks, RunCallbacks) and parts.replay_sumocfg is None
+    with pytest.raises(ValueError, match="vehicle 1 starts on edge index 6"):
+        RunParts(net=net, table=None, start_edges=[0, 6], dispatcher=None, mover=None)
+    with pytest.raises(ValueError, match="non-empty 1-D"):
+        RunParts(net=net, table=None, start_edges=[], dispatcher=None, mover=None)
+    with pytest.raises(ValueError, match="edge index -1"):
+        RunParts(net=net, table=None, start_edges=np.array([-1]), dispatcher=None, mover=None)

@@ -100,6 +100,8 @@ def test_bad_parameters(data, tmp_path):
         build_manhattan_net(folder, tmp_path, "week", 24)
     with pytest.raises(ValueError, match="junction_type"):
         build_manhattan_net(folder, tmp_path, junction_type="traffic_light")
+    with pytest.raises(ValueError, match="lanes must be >= 1"):
+        build_manhattan_net(folder, tmp_path, lanes=0)
     with pytest.raises(FileNotFoundError, match="points.csv"):
         build_manhattan_net(tmp_path / "nowhere", tmp_path)
 

@@ -196,3 +196,19 @@ def test_bologna_run_with_background_traffic_replays_exactly(tmp_path):
     cmp = rp.compare_outputs(tmp_path / "run", tmp_path / "rep")
     assert cmp["tripinfo"] > 2000  # background traffic included
     assert cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0
+
+
+def test_uniform_demand_validates_and_keeps_the_stamp_parameters():
+    from sumo_ridepool.cities.sumo_scenario import UniformDemand
+
+    # the stamp parameters (and so the cached tables' hashes) are those of the former keywords
+    assert UniformDemand(fleet_size=3).params() == {
+        "seed": 1, "n_requests": 600, "horizon_s": 3600.0, "min_trip_m": 400.0,
+        "vclass": "passenger", "fleet_file": "", "fleet_size": 3,
+    }
+    for bad in ({"n_requests": 0}, {"horizon_s": 0}):
+        with pytest.raises(ValueError, match="n_requests must be >= 1 and horizon_s > 0"):
+            UniformDemand(**bad)
+    for bad in ({"min_trip_m": -1}, {"fleet_size": -1}):
+        with pytest.raises(ValueError, match="min_trip_m and fleet_size must be >= 0"):
+            UniformDemand(**bad)
