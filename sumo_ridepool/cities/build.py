@@ -49,7 +49,7 @@ from typing import Any
 import pandas as pd
 
 from ..config import SCHEMA
-from .common import default_data_root, read_stamp, say
+from .common import current_stamp, default_data_root, say
 from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
 from .manhattan import build_manhattan_net, net_name
 from .nyc_taxi import ImportWindow, TaxiImportOptions, import_inputs_hash, import_trips
@@ -189,8 +189,8 @@ def _ensure_manhattan(
     }
     key = import_inputs_hash(taxi_file, built, polygon, params)
     counts_file = requests_file.with_suffix(".counts.json")
-    stamp = read_stamp(counts_file)
-    if not force and requests_file.is_file() and stamp and stamp.get("inputs_hash") == key:
+    stamp = current_stamp(counts_file, key, requests_file, force=force)
+    if stamp:
         say(
             progress,
             f"[build] requests {requests_file} are up to date ({stamp.get('written')} requests)",

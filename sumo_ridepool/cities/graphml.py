@@ -54,9 +54,9 @@ import numpy as np
 
 from .common import (
     count_warnings,
+    current_stamp,
     hash_inputs,
     haversine_m,
-    read_stamp,
     run_tool,
     say,
     sumo_binary,
@@ -552,8 +552,7 @@ def build_graphml_net(
         "netconvert": sumo_version(sumo_binary("netconvert")),
     }
     key = hash_inputs([graphml_file], params)
-    stamp = read_stamp(report_file)
-    if not force and net_file.is_file() and stamp and stamp.get("inputs_hash") == key:
+    if current_stamp(report_file, key, net_file, force=force):
         say(progress, f"[graphml] {net_file} is up to date (inputs hash {key})")
         return net_file
     t0 = time.perf_counter()

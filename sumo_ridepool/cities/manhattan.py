@@ -51,9 +51,9 @@ import pandas as pd
 from ..network import RoadNetwork, from_arrays
 from .common import (
     count_warnings,
+    current_stamp,
     hash_inputs,
     haversine_m,
-    read_stamp,
     run_tool,
     say,
     sumo_binary,
@@ -521,8 +521,7 @@ def build_manhattan_net(
         "netconvert": sumo_version(netconvert),
     }
     key = hash_inputs(input_files(data_dir, day), params)
-    stamp = read_stamp(report_file)
-    if not force and net_file.is_file() and stamp and stamp.get("inputs_hash") == key:
+    if current_stamp(report_file, key, net_file, force=force):
         say(progress, f"[manhattan] {net_file} is up to date (inputs hash {key})")
         return net_file
 

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .common import hash_inputs, read_stamp, say, write_json
+from .common import current_stamp, hash_inputs, read_stamp, say, stamp_file, write_json
 from .graphml import build_graphml_net
 from .small_city import (
     CLUSTER_SHARE,
@@ -87,9 +87,9 @@ def build_shenzhen(
         "intra_share": INTRA_CLUSTER_SHARE,
     }
     key = hash_inputs([], params)
-    stamp_file = requests_file.with_name(requests_file.name + ".build.json")
-    stamp = read_stamp(stamp_file)
-    if not force and requests_file.is_file() and stamp and stamp.get("inputs_hash") == key:
+    report = stamp_file(requests_file)
+    stamp = current_stamp(report, key, requests_file, force=force)
+    if stamp:
         say(
             progress,
             f"[shenzhen] {requests_file.name} is up to date ({stamp['requests']} requests)",
@@ -99,7 +99,7 @@ def build_shenzhen(
         net_file, requests_file, seed=seed, n_requests=n_requests, horizon_s=horizon_s
     )
     write_json(
-        stamp_file,
+        report,
         {
             "inputs_hash": key,
             "params": params,

@@ -34,7 +34,15 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from ..requests import write_request_table
-from .common import hash_inputs, read_stamp, run_tool, say, sumo_binary, sumo_version, write_json
+from .common import (
+    current_stamp,
+    hash_inputs,
+    run_tool,
+    say,
+    sumo_binary,
+    sumo_version,
+    write_json,
+)
 from .scc import prune_net_to_scc
 
 #: Bump when the generator changes so cached files are rebuilt.
@@ -240,14 +248,7 @@ def build_small_city(
         "netgenerate": sumo_version(sumo_binary("netgenerate")),
     }
     key = hash_inputs([], params)
-    stamp = read_stamp(report_file)
-    if (
-        not force
-        and net_file.is_file()
-        and requests_file.is_file()
-        and stamp
-        and stamp.get("inputs_hash") == key
-    ):
+    if current_stamp(report_file, key, net_file, requests_file, force=force):
         say(progress, f"[small_city] {net_file.name} and {requests_file.name} are up to date")
         return net_file, requests_file
     t0 = time.perf_counter()

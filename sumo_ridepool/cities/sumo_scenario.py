@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from ..requests import write_request_table
-from .common import hash_inputs, read_stamp, say, write_json
+from .common import current_stamp, hash_inputs, say, stamp_file, write_json
 
 #: Bump when the demand generator changes so cached tables are rebuilt.
 DEMAND_VERSION = 1
@@ -292,22 +292,15 @@ def build_sumo_scenario(
     fleet_file = demand.fleet_file
     params: dict[str, Any] = {"demand_version": DEMAND_VERSION, **demand.params()}
     key = hash_inputs([net_file.resolve()], params)
-    stamp_file = requests_file.with_name(requests_file.name + ".build.json")
-    stamp = read_stamp(stamp_file)
-    fleet_ok = fleet_file is None or Path(fleet_file).is_file()
-    if (
-        not force
-        and fleet_ok
-        and requests_file.is_file()
-        and stamp
-        and stamp.get("inputs_hash") == key
-    ):
+    report = stamp_file(requests_file)
+    fleet = () if fleet_file is None else (Path(fleet_file),)
+    if current_stamp(report, key, requests_file, *fleet, force=force):
         say(progress, f"[sumo_scenario] {requests_file.name} is up to date")
         return requests_file
     t0 = time.perf_counter()
     df = generate_uniform_requests(net_file, requests_file, demand)
     write_json(
-        stamp_file,
+        report,
         {
             "inputs_hash": key,
             "params": params,

@@ -45,7 +45,7 @@ import pandas as pd
 
 from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
-from .common import hash_inputs, read_stamp, say, write_json
+from .common import current_stamp, hash_inputs, say, write_json
 from .polygon import contains, read_polygons
 
 #: Columns of the header-less 2013 FOIL ``trip_data_*.csv`` sample.
@@ -290,8 +290,8 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
     built_path = Path(built)
     key = hash_inputs([taxi, built_path, polygon], params)
     counts_file = out.with_suffix(".counts.json")
-    stamp = read_stamp(counts_file)
-    if not force and out.is_file() and stamp and stamp.get("inputs_hash") == key:
+    stamp = current_stamp(counts_file, key, out, force=force)
+    if stamp:
         say(progress, f"[build] synthetic weekday {out} is up to date ({stamp.get('written')} requests)")
         return
     t0 = time.perf_counter()
