@@ -9,7 +9,6 @@ in the repository is the same scenario with ``build.recipe = "builtin"``.
 
 from __future__ import annotations
 
-import json
 import subprocess
 from pathlib import Path
 

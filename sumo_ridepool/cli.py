@@ -21,9 +21,9 @@ import importlib
 import json
 import logging
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from .config import load_scenario
 from .errors import USER_ERRORS

@@ -15,8 +15,8 @@ are the differences, and the operator term is ``p_O (L(pi) - L(pi_v))``.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 from .model import Request, Stop, StopKind, VehicleState
 from .network import RoadNetwork

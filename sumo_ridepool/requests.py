@@ -99,7 +99,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
             raise
         msg = f"{path}: cannot read request table ({exc})"
         raise ValueError(msg) from exc
-    except Exception as exc:  # noqa: BLE001 - pandas/pyarrow raise many types for broken files
+    except Exception as exc:
         msg = f"{path}: cannot read request table ({type(exc).__name__}: {exc})"
         raise ValueError(msg) from exc
     if df.columns.duplicated().any():

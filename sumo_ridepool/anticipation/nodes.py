@@ -9,7 +9,7 @@ functions are the reference for tests and for the generic ``adjust`` path.)
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from ..model import Request, Stop, StopKind, VehicleState
 from ..network import RoadNetwork

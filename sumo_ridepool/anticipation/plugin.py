@@ -12,8 +12,9 @@ their entries to the result's ``stats`` (``epochs.parquet`` columns ``d_a_*``, `
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pandas as pd

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any, Mapping
+from typing import Any
 
 from ..rates.base import RATE_NAMES
 
@@ -120,7 +121,7 @@ class AnticipationSettings:
         return self.technique in ("artificial", "both")
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], source: str = "[anticipation]") -> "AnticipationSettings":
+    def from_mapping(cls, data: Mapping[str, Any], source: str = "[anticipation]") -> AnticipationSettings:
         """Validate a settings table.
 
         Raises

@@ -8,8 +8,8 @@ a new route (as in SUMO), so its state is exactly the ``(edge, offset)`` the dis
 from __future__ import annotations
 
 import heapq
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 

@@ -27,8 +27,8 @@ from .smooth import SmoothRate
 from .zones import Zones, compute_zones, write_zones_csv
 
 __all__ = [
-    "RATE_NAMES",
     "DEFAULT_PARAMS",
+    "RATE_NAMES",
     "BasicRate",
     "HistoricalRate",
     "ParticleFilterRate",

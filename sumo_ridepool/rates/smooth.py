@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .basic import BasicRate
 from .base import check_time
+from .basic import BasicRate
 
 
 class SmoothRate:

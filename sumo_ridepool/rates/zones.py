@@ -216,7 +216,7 @@ def _warm_highs_class():
             self.node_limit = int(node_limit)
             self.info: dict[str, float] = {}
 
-        def findSolutionValues(self, lp):  # noqa: N802 (pulp's name)
+        def findSolutionValues(self, lp):
             try:
                 return super().findSolutionValues(lp)
             except KeyError:
@@ -226,7 +226,7 @@ def _warm_highs_class():
 
                 return constants.LpStatusOptimal, constants.LpSolutionIntegerFeasible
 
-        def callSolver(self, lp) -> None:  # noqa: N802 (pulp's name)
+        def callSolver(self, lp) -> None:
             if self.start:
                 sol = highspy.HighsSolution()
                 values = [0.0] * lp.solverModel.getNumCol()

@@ -406,7 +406,7 @@ def _rate_panels(data, run_dir, net, req, delta, horizon, seed, add, missing) ->
             + (f"; WARNING: {warn}" if warn and name == "gen_pf" else ""))
     path = Path(run_dir) / "rates.parquet"
     if path.is_file():
-        from ..rates.record import read_rates, rates_at
+        from ..rates.record import rates_at, read_rates
 
         frame, meta = read_rates(path)
         if not frame.empty:

@@ -17,9 +17,9 @@ import numpy as np
 
 from ...model import DispatchResult, Snapshot, Stop, StopKind
 from ..base import DispatchContext
+from ._jit import HAVE_NUMBA
 from .epoch import Epoch, build_epoch
 from .hooks import AssignmentHooks, NodeAdjustment
-from ._jit import HAVE_NUMBA
 from .ilp import Columns, column_budget, greedy, objective, prune_dominated, solve, take
 from .params import RTVParams
 from .reasons import SolveOutcome, explain
@@ -117,8 +117,8 @@ class RTVDispatcher:
             chosen[in_ilp[sol.chosen]] = True
             sol.chosen = chosen
         sol.stats["ilp_columns_cut"] = len(cols) - len(in_ilp)
-        sol.stats["ilp_column_budget_hits"] = int(len(np.unique(
-            cols.veh[np.setdiff1d(np.arange(len(cols)), in_ilp)])))
+        sol.stats["ilp_column_budget_hits"] = len(np.unique(
+            cols.veh[np.setdiff1d(np.arange(len(cols)), in_ilp)]))
 
         t0 = time.perf_counter()
         result = self._result(ep, router, levels, cols, origin, sol.chosen)
