@@ -12,14 +12,15 @@ their entries to the result's ``stats`` (``epochs.parquet`` columns ``d_a_*``, `
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from ..dispatch.base import DispatchContext
-from ..dispatch.rtv.hooks import AssignmentHooks, NodeAdjustment
+from ..dispatch.rtv.hooks import AssignmentHooks, IdleValues, NodeAdjustment
 from ..model import DispatchResult, Request, Snapshot
 from ..rates import make_rate
 from ..rates.record import RateRecorder
@@ -95,7 +96,7 @@ class Anticipation(AssignmentHooks):
         if settings.artificial:
             self.artificial = ArtificialRequests(
                 net, ctx.rng(salt=4242), m=settings.m, phi=settings.phi, gamma=settings.gamma,
-                p_ko=ctx.costs.p_ko, omega_w=ctx.omega_w, omega_d=ctx.omega_d,
+                p_ko=ctx.costs.ilp_penalty, omega_w=ctx.omega_w, omega_d=ctx.omega_d,
                 window_epochs=settings.dest_window_epochs, tolerance=settings.dest_tolerance)
         self._extra: list[Request] = []
         self._reach = reach_matrix(net, settings.smooth_t) if (
@@ -106,6 +107,7 @@ class Anticipation(AssignmentHooks):
         self.theta_now, self.gamma_now = settings.theta, settings.gamma
         self._adj: NodeAdjustment | None = None
         self.counterfactual = None  # built at the first epoch (ctx.params are final then)
+        self.alternatives = None  # likewise
 
     # ------------------------------------------------------------------ simulation side
     def begin_epoch(self, snap: Snapshot) -> None:
@@ -141,6 +143,12 @@ class Anticipation(AssignmentHooks):
             if self.counterfactual is None:
                 self.counterfactual = Counterfactual(self.ctx)
             stats.update(self.counterfactual.epoch(snap, result, self._adj, self._extra))
+        if self.s.alternatives:
+            from .alternatives import Alternatives
+
+            if self.alternatives is None:
+                self.alternatives = Alternatives(self.ctx)
+            stats.update(self.alternatives.epoch(snap, self._epoch))
         if stats:
             result.stats = {**result.stats, **stats}
 
@@ -149,11 +157,16 @@ class Anticipation(AssignmentHooks):
         out: dict[str, Any] = {}
         if self.counterfactual is not None:
             out.update(self.counterfactual.summary())
+        if self.alternatives is not None:
+            out.update(self.alternatives.summary())
         return out
 
     def write(self, out_dir: Path) -> None:
-        """Write ``rates.parquet`` (the rate per node and epoch, nonzero entries)."""
+        """Write ``rates.parquet`` (the rate per node and epoch, nonzero entries) and, with
+        the diagnostics on, ``alternatives.parquet``."""
         self.recorder.write(Path(out_dir) / "rates.parquet")
+        if self.alternatives is not None:
+            self.alternatives.write(Path(out_dir))
 
     # ------------------------------------------------------------------ RTV hooks
     def extra_requests(self, snapshot: Snapshot) -> list[Request]:
@@ -167,12 +180,25 @@ class Anticipation(AssignmentHooks):
         ``relative``: the RTV subtracts the adjustment of the vehicle's current plan
         (``NodeAdjustment.relative``); adaptive: Θ of this epoch (``theta_now``).
         """
-        if not self.s.rewards or self.theta_now == 0:
+        if not (self.s.rewards and self.s.route_rewards) or self.theta_now == 0:
             return None
-        values = self.values if self._reach is None else self._reach @ self.values
+        values = self._reward_values()
         self._adj = NodeAdjustment(-self.theta_now * values, "last" if self.s.node == "ln" else "idle",
                                    relative=self.s.reward_form == "relative")
         return self._adj
+
+    def _reward_values(self) -> np.ndarray:
+        """``R`` per node as the reward uses it (the rate, or its sum within ``smooth_t``)."""
+        return self.values if self._reach is None else self._reach @ self.values
+
+    def idle_values(self, snapshot: Snapshot) -> IdleValues | None:
+        """Idle repositioning (``anticipation.idle_reposition``): ``Θ·R`` per node, the reward
+        a route ending there would earn, offered to the vehicles left idle (``None`` when off
+        or Θ = 0)."""
+        if not (self.s.rewards and self.s.idle_reposition) or self.theta_now == 0:
+            return None
+        values = np.maximum(self.theta_now * np.asarray(self._reward_values(), dtype=float), 0.0)
+        return IdleValues(values, self.s.reposition_max_s)
 
 
 def reach_matrix(net: Any, t_s: float):
