@@ -11,7 +11,8 @@ that applies:
     its current passengers and fixed stops (capacity or ``Ω_w``/``Ω_d`` of someone on board).
 ``serving_costs_more_than_penalty``
     Feasible vehicles existed, but every trip holding the request costs more than rejecting
-    it (reduced cost ≥ 0: the Eq. 6 cost exceeds the rejection penalty ``p_KO``).
+    it (reduced cost ≥ 0: the Eq. 6 cost exceeds the ILP's rejection penalty, ``costs.ilp_p_ko``
+    or ``p_KO``).
     ``gap_usd`` = the cheapest single trip's cost minus the penalty.
 ``column_budget``
     Its trips existed but were cut by the deterministic per-vehicle column budget
