@@ -23,6 +23,8 @@ from ..dispatch.base import DispatchContext
 from ..dispatch.rtv.hooks import AssignmentHooks, IdleValues, NodeAdjustment
 from ..model import DispatchResult, Request, Snapshot
 from ..rates import make_rate
+from ..rates.historical import HistoricalRate
+from ..rates.particle import ParticleFilterRate
 from ..rates.record import RateRecorder
 from .adaptive import RejectionController
 from .artificial import ArtificialRequests
@@ -88,6 +90,8 @@ class Anticipation(AssignmentHooks):
         net = ctx.net
         params = rate_parameters(settings.rate, rate_params)
         self.rate = make_rate(settings.rate, net, seed=ctx.seed, params=params, history=history)
+        self._rate_zones = (self.rate.zones if isinstance(self.rate, (ParticleFilterRate, HistoricalRate))
+                            else None)  # zone-level rates: every node of a zone carries its rate
         self.recorder = RateRecorder(self.rate.name, net.n_nodes)
         self.values = np.zeros(net.n_nodes)
         self._rejected_nodes = np.zeros(0, dtype=np.int64)
@@ -107,6 +111,7 @@ class Anticipation(AssignmentHooks):
         self.theta_now, self.gamma_now = settings.theta, settings.gamma
         self._adj: NodeAdjustment | None = None
         self.counterfactual = None  # built at the first epoch (ctx.params are final then)
+        self._cover = None  # reach matrix of idle_objective = "coverage", built when first used
         self.alternatives = None  # likewise
 
     # ------------------------------------------------------------------ simulation side
@@ -197,8 +202,23 @@ class Anticipation(AssignmentHooks):
         or Θ = 0)."""
         if not (self.s.rewards and self.s.idle_reposition) or self.theta_now == 0:
             return None
+        if self.s.idle_objective == "coverage":
+            if self._cover is None:
+                self._cover = reach_matrix(self.ctx.net, self.s.cover_s)
+            demand = np.maximum(self.theta_now * self._node_demand(), 0.0)
+            return IdleValues(demand, self.s.reposition_max_s, cover=self._cover)
         values = np.maximum(self.theta_now * np.asarray(self._reward_values(), dtype=float), 0.0)
         return IdleValues(values, self.s.reposition_max_s)
+
+    def _node_demand(self) -> np.ndarray:
+        """The rate per node: a zone rate (given to every node of its zone) is divided by
+        the zone's number of nodes, so that summing over nodes counts each zone once."""
+        values = np.asarray(self.values, dtype=float)
+        zones = self._rate_zones
+        if zones is None:
+            return values
+        sizes = np.bincount(zones.node_zone, minlength=zones.n_zones).astype(float)
+        return values / np.maximum(sizes[zones.node_zone], 1.0)
 
 
 def reach_matrix(net: Any, t_s: float):

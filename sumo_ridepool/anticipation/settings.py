@@ -11,6 +11,7 @@ from ..rates.base import RATE_NAMES
 TECHNIQUES = ("none", "rewards", "artificial", "both")
 NODES = ("ln", "in")
 REWARD_FORMS = ("absolute", "relative", "smoothed")
+IDLE_OBJECTIVES = ("node", "coverage")
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,14 @@ class AnticipationSettings:
         vehicles that take a trip, so an idle vehicle is never steered.
     reposition_max_s
         Largest travel time (s) of such a move.
+    idle_objective
+        ``"node"`` (default): each idle vehicle is worth ``Θ·R(w)`` at the node it waits at
+        (one vehicle per node). ``"coverage"``: covering a node's demand is worth
+        ``Θ·R(u)`` once (``R`` per node: a zone rate is divided by the zone's node count); the
+        idle vehicles are placed greedily where they cover the most uncovered demand within
+        ``cover_s`` seconds, so they spread over the demand instead of gathering at its peak.
+    cover_s
+        Reach (s) of a waiting vehicle for ``idle_objective = "coverage"``.
     route_rewards
         Whether the rewards enter the routes and the ILP (the paper's technique; default).
         ``false`` with ``idle_reposition = true`` steers only the idle vehicles.
@@ -109,6 +118,8 @@ class AnticipationSettings:
     idle_reposition: bool = False
     reposition_max_s: float = 600.0
     route_rewards: bool = True
+    idle_objective: str = "node"
+    cover_s: float = 300.0
 
     @property
     def rewards(self) -> bool:
@@ -167,6 +178,8 @@ class AnticipationSettings:
             (s.adapt_window_epochs >= 1, "adapt_window_epochs", ">= 1"),
             (s.adapt_max >= 1, "adapt_max", ">= 1"),
             (0 < s.reposition_max_s <= 1e7, "reposition_max_s", "in (0, 1e7] s"),
+            (s.idle_objective in IDLE_OBJECTIVES, "idle_objective", f"one of {', '.join(IDLE_OBJECTIVES)}"),
+            (0 < s.cover_s <= 1e7, "cover_s", "in (0, 1e7] s"),
         ]
         for ok, key, what in checks:
             if not ok:

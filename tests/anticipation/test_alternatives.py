@@ -97,3 +97,18 @@ def test_idle_reposition_moves_idle_vehicles_in_a_run(tiny, tmp_path):
     assert s["cf_reward_usd_total"] == 0.0  # no route earned a reward
     assert s["cf_repositions_differ_total"] > 0
     assert s["requests"] == s["served"] + s["rejected"] + s["open"]
+
+
+def test_idle_coverage_in_a_run_with_zone_rates(tiny, tmp_path):
+    """Coverage placement with a particle-filter (zone) rate: vehicles are moved, and the
+    per-node demand counts each zone's rate once."""
+    from sumo_ridepool.anticipation.plugin import Anticipation  # noqa: F401 (import check)
+
+    base = ["dispatcher.name=rtv", "scenario.mover=python", "anticipation.technique=rewards",
+            "anticipation.rate=gen_pf", "anticipation.theta=6.0", "rates.t_max=60.0",
+            "anticipation.idle_reposition=true", "anticipation.route_rewards=false",
+            "anticipation.idle_objective=coverage", "anticipation.cover_s=120.0"]
+    s = run_scenario(tiny(*base), tmp_path / "cov", progress=False)
+    ep = pd.read_parquet(tmp_path / "cov" / "epochs.parquet")
+    assert ep["d_n_reposition_anticipatory"].sum() > 0
+    assert s["requests"] == s["served"] + s["rejected"] + s["open"]

@@ -23,7 +23,7 @@ from .hooks import AssignmentHooks, NodeAdjustment
 from .ilp import Columns, column_budget, greedy, objective, prune_dominated, solve, take
 from .params import RTVParams
 from .reasons import SolveOutcome, explain
-from .rebalance import rebalance, reposition_to_values
+from .rebalance import rebalance, reposition_to_cover, reposition_to_values
 from .routing import Routed, Router
 from .rv import rv_edges, shareable
 from .trips import build_trips
@@ -142,8 +142,12 @@ class RTVDispatcher:
             chosen_veh = set(cols.veh[sol.chosen].tolist())
             left = [v.id for v in snapshot.vehicles
                     if v.idle and v.id not in chosen_veh and v.id not in result.reposition]
-            moves = reposition_to_values(ep, left, idle_values.values, o_s=ctx.costs.o_s,
-                                         max_s=idle_values.max_s)
+            if idle_values.cover is None:
+                moves = reposition_to_values(ep, left, idle_values.values, o_s=ctx.costs.o_s,
+                                             max_s=idle_values.max_s)
+            else:
+                moves = reposition_to_cover(ep, left, idle_values.values, idle_values.cover,
+                                            o_s=ctx.costs.o_s, max_s=idle_values.max_s)
             n_anticipatory = len(moves)
             result.reposition.update(moves)
         t_reb = time.perf_counter() - t0

@@ -69,6 +69,7 @@ How the adjustment enters
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,6 +116,11 @@ class IdleValues:
 
     values: np.ndarray
     max_s: float = 600.0
+    #: ``None``: each vehicle is worth ``values`` at its node (one vehicle per node). A sparse
+    #: ``(n, n)`` 0/1 matrix, entry ``(w, u)`` = 1 when ``u`` is within reach of a vehicle
+    #: waiting at ``w``: coverage — ``values[u]`` is the worth of covering node ``u`` once,
+    #: and the vehicles are placed greedily where they cover the most uncovered worth.
+    cover: Any = None
 
     def __post_init__(self) -> None:
         if not self.max_s > 0:

@@ -127,3 +127,67 @@ def reposition_to_values(ep: Epoch, idle: list[int], values: np.ndarray, *, o_s:
         if j < len(cand) and ok[i, j]:
             out[int(veh[i])] = int(edges_of[cand[j]])
     return out
+
+
+def reposition_to_cover(ep: Epoch, idle: list[int], values: np.ndarray, cover, *, o_s: float,
+                        max_s: float) -> dict[int, int]:
+    """``vehicle -> edge`` placing idle vehicles where they cover the most uncovered worth.
+
+    A vehicle waiting at node ``w`` covers the nodes ``u`` with ``cover[w, u] = 1`` (within
+    reach); covering ``u`` is worth ``values[u]`` once. Greedy maximum coverage: at each step
+    the vehicle and node (its own node, or one within ``max_s`` seconds) with the largest
+    ``uncovered worth − o_s · t(v, w)`` is placed and what it covers is marked; a vehicle
+    moves only when its chosen node is not the one it is at. Deterministic (ties: the lowest
+    vehicle id, then the lowest node).
+
+    Parameters
+    ----------
+    ep
+        The epoch.
+    idle
+        Vehicles idle after the assignment and the rebalancing.
+    values
+        ``(n_nodes,)`` $ worth of covering each node (>= 0).
+    cover
+        ``(n_nodes, n_nodes)`` sparse 0/1 reach matrix (row: the vehicle's node).
+    o_s
+        Operator cost per second of driving ($/s).
+    max_s
+        Largest travel time of a move (s).
+    """
+    if not idle:
+        return {}
+    values = np.asarray(values, dtype=np.float64)
+    if not (values > 0).any():
+        return {}
+    edges_of = node_edges(ep)
+    nodes = np.flatnonzero(edges_of >= 0)
+    veh = np.array(sorted(set(idle)), dtype=np.int64)
+    snap = ep.snapshot.vehicles
+    here = np.array([snap[v].next_node for v in veh.tolist()], dtype=np.int64)
+    t = travel_times(ep, veh, edges_of[nodes])  # (n_idle, n_candidate_nodes)
+    move_cost = np.where(np.isfinite(t) & (t <= max_s), o_s * t, np.inf)
+    pos = {int(n): j for j, n in enumerate(nodes.tolist())}
+    for i, h in enumerate(here.tolist()):  # staying costs nothing
+        j = pos.get(int(h))
+        if j is not None:
+            move_cost[i, j] = 0.0
+    uncovered = values.copy()
+    left = np.ones(len(veh), dtype=bool)
+    out: dict[int, int] = {}
+    while left.any():
+        gain = np.asarray(cover @ uncovered, dtype=np.float64).ravel()[nodes]  # per node
+        score = gain[None, :] - move_cost
+        score[~left] = -np.inf
+        best = np.unravel_index(int(np.argmax(score)), score.shape)
+        i, j = int(best[0]), int(best[1])
+        if not np.isfinite(score[i, j]) or score[i, j] <= 0:
+            break  # nothing worth covering is left: the others stay where they are
+        left[i] = False
+        w = int(nodes[j])
+        if w != int(here[i]):
+            out[int(veh[i])] = int(edges_of[w])
+        covered = np.asarray(cover[w].toarray()).ravel() > 0 if hasattr(cover, "toarray") else (
+            np.asarray(cover[w]).ravel() > 0)
+        uncovered[covered] = 0.0
+    return out

@@ -89,3 +89,41 @@ def test_a_vehicle_at_the_best_node_stays_and_no_hook_means_no_move():
 def test_idle_values_must_have_a_positive_range():
     with pytest.raises(ValueError, match="max_s"):
         IdleValues(np.zeros(3), 0.0)
+
+
+def _reach(net, t_s):
+    from scipy import sparse
+
+    rows, cols = np.nonzero(np.asarray(net.times) <= t_s)
+    return sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(net.n_nodes,) * 2)
+
+
+def _cover_dispatch(net, vehicles, demand, reach_s, max_s=600.0):
+    class Cover(AssignmentHooks):
+        def idle_values(self, snapshot):
+            return IdleValues(np.asarray(demand, float), max_s, cover=_reach(net, reach_s))
+
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=1, params={})
+    return RTVDispatcher(ctx, hooks=Cover()).dispatch(Snapshot(60.0, vehicles, {}, new=[]))
+
+
+def test_coverage_spreads_idle_vehicles_over_the_demand():
+    """Demand at both ends of a line (nodes 0-1 and 6-7), two idle vehicles in the middle,
+    reach 30 s (a node and its neighbours): one vehicle covers each end, where the plain
+    per-node value would send both towards the same end."""
+    net = line(n=8)
+    demand = _hot(net, {0: 1.0, 1: 1.0, 6: 1.0, 7: 1.0})
+    a = VehicleState(0, 3, fwd(2), 0.0, True, 3)
+    b = VehicleState(1, 3, fwd(3), 0.0, True, 4)
+    res = _cover_dispatch(net, [a, b], demand, reach_s=30.0)
+    ends = sorted(int(net.edge_to[e]) for e in res.reposition.values())
+    assert len(ends) == 2 and ends[0] <= 1 and ends[1] >= 6
+    assert res.stats["n_reposition_anticipatory"] == 2
+
+
+def test_coverage_keeps_a_vehicle_that_already_covers_and_moves_none_for_no_demand():
+    net = line(n=8)
+    at1 = VehicleState(0, 3, fwd(0), 0.0, True, 1)  # covers nodes 0-2 where all demand is
+    assert _cover_dispatch(net, [at1], _hot(net, {0: 1.0, 1: 1.0}), 30.0).reposition == {}
+    b = VehicleState(0, 3, fwd(3), 0.0, True, 4)
+    assert _cover_dispatch(net, [b], np.zeros(net.n_nodes), 30.0).reposition == {}
