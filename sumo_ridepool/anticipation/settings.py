@@ -83,6 +83,8 @@ class AnticipationSettings:
         ``Θ·R(u)`` once (``R`` per node: a zone rate is divided by the zone's node count); the
         idle vehicles are placed greedily where they cover the most uncovered demand within
         ``cover_s`` seconds, so they spread over the demand instead of gathering at its peak.
+        Measured worse than ``"node"`` wherever tried (docs/fidelity.md §10, §13): covering
+        a dense cluster once leaves its demand to one vehicle.
     cover_s
         Reach (s) of a waiting vehicle for ``idle_objective = "coverage"``.
     route_rewards
