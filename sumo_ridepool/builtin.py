@@ -99,7 +99,7 @@ def generate_grid(net_file: Path, n: int, length: float) -> None:
     cmd = [sumolib.checkBinary("netgenerate"), "--grid", "--grid.number", str(n),
            "--grid.length", str(length), "--no-internal-links", "true",
            "--default.speed", "13.89", "--no-turnarounds.geometry", "false", "--tls.guess", "false", "-o", str(net_file)]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         msg = f"netgenerate failed for {net_file}: {proc.stderr.strip()}"
         raise ToolError(msg)
