@@ -149,7 +149,8 @@ def reposition_to_cover(ep: Epoch, idle: list[int], values: np.ndarray, cover, *
     values
         ``(n_nodes,)`` $ worth of covering each node (>= 0).
     cover
-        ``(n_nodes, n_nodes)`` sparse 0/1 reach matrix (row: the vehicle's node).
+        ``(n_nodes, n_nodes)`` 0/1 reach matrix, a ``scipy.sparse`` CSR matrix (row: the
+        vehicle's node).
     o_s
         Operator cost per second of driving ($/s).
     max_s
@@ -187,7 +188,5 @@ def reposition_to_cover(ep: Epoch, idle: list[int], values: np.ndarray, cover, *
         w = int(nodes[j])
         if w != int(here[i]):
             out[int(veh[i])] = int(edges_of[w])
-        covered = np.asarray(cover[w].toarray()).ravel() > 0 if hasattr(cover, "toarray") else (
-            np.asarray(cover[w]).ravel() > 0)
-        uncovered[covered] = 0.0
+        uncovered[cover[w].toarray().ravel() > 0] = 0.0
     return out
