@@ -46,7 +46,10 @@ procedure.
     vehicles still idle are matched (``linear_sum_assignment``, one vehicle per node) to the
     nodes reachable within ``max_s`` seconds, maximising ``values[w] - p_O * t(v, w)``, and a
     vehicle stays where it is unless a node beats ``values`` at its own position. See
-    :func:`~sumo_ridepool.dispatch.rtv.rebalance.reposition_to_values`.
+    :func:`~sumo_ridepool.dispatch.rtv.rebalance.reposition_to_values`. With
+    ``IdleValues(values, max_s, cover=reach)`` the vehicles are instead placed greedily where
+    they cover the most uncovered ``values`` within reach
+    (:func:`~sumo_ridepool.dispatch.rtv.rebalance.reposition_to_cover`).
 
 ``max_vehicles_per_request`` (attribute, int)
     When > 0, replaces the dispatcher's RV pruning ``k`` (the paper tightens it with
