@@ -84,15 +84,10 @@ class MesoSumoMover(SumoMover):
     # ------------------------------------------------------------------ stepping
     def advance(self, until: float) -> list[StopEvent]:
         """Step SUMO (1 s steps) up to ``until``; arrivals at route ends are the stops."""
-        tc = self.tc
         events: list[StopEvent] = []
         t0 = time.perf_counter()
         while self.time < until - 1e-9:
-            tc.simulationStep()
-            self.time = tc.simulation.getTime()
-            self.teleports += tc.simulation.getStartingTeleportNumber()
-            self.collisions += tc.simulation.getCollidingVehiclesNumber()
-            for vid in tc.simulation.getArrivedIDList():
+            for vid in self._step():
                 i = self._index.get(vid)
                 if i is not None:
                     ev = self._arrived(i)
@@ -109,13 +104,8 @@ class MesoSumoMover(SumoMover):
         self._dist[i] += self._odo0[i] + self._rest[i]
         self._odo0[i] = self._rest[i] = 0.0
         self._last_road[i] = target
-        if self._pending[i] > 0:
-            kind = "stop"
-            self._pending[i] -= 1
-        elif self._repos[i]:
-            kind = "reposition"
-            self._repos[i] = False
-        else:
+        kind = self._arrival_kind(i)
+        if kind is None:
             return None
         if kind == "stop" and self._legs[i]:
             nxt = self._legs[i].pop(0)

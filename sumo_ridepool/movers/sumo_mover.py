@@ -254,6 +254,26 @@ class SumoMover:
         ok = remaining >= brake or tc.vehicle.isStopped(vid)
         return e, float(net.edge_time[e]) * remaining / length, ok
 
+    def _step(self) -> list[str]:
+        """One SUMO step: the clock, teleport and collision counters; the ids that arrived."""
+        tc = self.tc
+        tc.simulationStep()
+        self.time = tc.simulation.getTime()
+        self.teleports += tc.simulation.getStartingTeleportNumber()
+        self.collisions += tc.simulation.getCollidingVehiclesNumber()
+        return tc.simulation.getArrivedIDList()
+
+    def _arrival_kind(self, i: int) -> str | None:
+        """What vehicle ``i`` reached: a planned ``"stop"``, its ``"reposition"`` target, or
+        ``None`` (nothing pending: e.g. the initial parking stop); consumes the pending one."""
+        if self._pending[i] > 0:
+            self._pending[i] -= 1
+            return "stop"
+        if self._repos[i]:
+            self._repos[i] = False
+            return "reposition"
+        return None
+
     # ------------------------------------------------------------------ protocol
     def advance(self, until: float) -> list[StopEvent]:
         """Step SUMO (1 s steps) up to ``until``; return the stop arrivals."""
@@ -263,11 +283,7 @@ class SumoMover:
         events: list[StopEvent] = []
         t0 = time.perf_counter()
         while self.time < until - 1e-9:
-            tc.simulationStep()
-            self.time = tc.simulation.getTime()
-            self.teleports += tc.simulation.getStartingTeleportNumber()
-            self.collisions += tc.simulation.getCollidingVehiclesNumber()
-            arrived = tc.simulation.getArrivedIDList()
+            arrived = self._step()
             for vid in arrived:
                 if vid in self._index:
                     self._reinsert(self._index[vid])
@@ -276,13 +292,8 @@ class SumoMover:
                 i = self._index.get(vid)
                 if i is None:
                     continue
-                if self._pending[i] > 0:
-                    kind = "stop"
-                    self._pending[i] -= 1
-                elif self._repos[i]:
-                    kind = "reposition"
-                    self._repos[i] = False
-                else:
+                kind = self._arrival_kind(i)
+                if kind is None:
                     continue  # the initial parking stop
                 cur = tc.vehicle.getStops(vid, 1)
                 t_arr = cur[0].arrival if cur and cur[0].arrival >= 0 else self.time
