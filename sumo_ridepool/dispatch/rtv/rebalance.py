@@ -75,6 +75,13 @@ def node_edges(ep: Epoch) -> np.ndarray:
     return out
 
 
+def _idle_positions(ep: Epoch, idle: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The idle vehicles (sorted ids) and the node each reaches next."""
+    veh = np.array(sorted(set(idle)), dtype=np.int64)
+    snap = ep.snapshot.vehicles
+    return veh, np.array([snap[v].next_node for v in veh.tolist()], dtype=np.int64)
+
+
 def reposition_to_values(ep: Epoch, idle: list[int], values: np.ndarray, *, o_s: float,
                          max_s: float) -> dict[int, int]:
     """``vehicle -> edge`` moving idle vehicles to nodes where they are worth more.
@@ -105,9 +112,7 @@ def reposition_to_values(ep: Epoch, idle: list[int], values: np.ndarray, *, o_s:
     cand = np.flatnonzero((values > 0) & (edges_of >= 0))
     if len(cand) == 0:
         return {}
-    veh = np.array(sorted(set(idle)), dtype=np.int64)
-    snap = ep.snapshot.vehicles
-    here = np.array([snap[v].next_node for v in veh.tolist()], dtype=np.int64)
+    veh, here = _idle_positions(ep, idle)
     t = travel_times(ep, veh, edges_of[cand])
     gain = values[cand][None, :] - o_s * t
     stay = values[here]
@@ -163,9 +168,7 @@ def reposition_to_cover(ep: Epoch, idle: list[int], values: np.ndarray, cover, *
         return {}
     edges_of = node_edges(ep)
     nodes = np.flatnonzero(edges_of >= 0)
-    veh = np.array(sorted(set(idle)), dtype=np.int64)
-    snap = ep.snapshot.vehicles
-    here = np.array([snap[v].next_node for v in veh.tolist()], dtype=np.int64)
+    veh, here = _idle_positions(ep, idle)
     t = travel_times(ep, veh, edges_of[nodes])  # (n_idle, n_candidate_nodes)
     move_cost = np.where(np.isfinite(t) & (t <= max_s), o_s * t, np.inf)
     pos = {int(n): j for j, n in enumerate(nodes.tolist())}
