@@ -90,8 +90,13 @@ class Anticipation(AssignmentHooks):
         net = ctx.net
         params = rate_parameters(settings.rate, rate_params)
         self.rate = make_rate(settings.rate, net, seed=ctx.seed, params=params, history=history)
-        self._rate_zones = (self.rate.zones if isinstance(self.rate, (ParticleFilterRate, HistoricalRate))
-                            else None)  # zone-level rates: every node of a zone carries its rate
+        # zone-level rates give every node of a zone its rate: the node count of each node's
+        # zone turns that into a per-node demand (idle_objective = "coverage")
+        self._zone_size = None
+        if isinstance(self.rate, (ParticleFilterRate, HistoricalRate)):
+            z = self.rate.zones
+            self._zone_size = np.maximum(
+                np.bincount(z.node_zone, minlength=z.n_zones).astype(float)[z.node_zone], 1.0)
         self.recorder = RateRecorder(self.rate.name, net.n_nodes)
         self.values = np.zeros(net.n_nodes)
         self._rejected_nodes = np.zeros(0, dtype=np.int64)
@@ -214,11 +219,7 @@ class Anticipation(AssignmentHooks):
         """The rate per node: a zone rate (given to every node of its zone) is divided by
         the zone's number of nodes, so that summing over nodes counts each zone once."""
         values = np.asarray(self.values, dtype=float)
-        zones = self._rate_zones
-        if zones is None:
-            return values
-        sizes = np.bincount(zones.node_zone, minlength=zones.n_zones).astype(float)
-        return values / np.maximum(sizes[zones.node_zone], 1.0)
+        return values if self._zone_size is None else values / self._zone_size
 
 
 def reach_matrix(net: Any, t_s: float):
