@@ -18,9 +18,19 @@ import numpy as np
 from ...model import DispatchResult, Snapshot, Stop, StopKind
 from ..base import DispatchContext
 from ._jit import HAVE_NUMBA
+from .decompose import solve_components
 from .epoch import Epoch, build_epoch
 from .hooks import AssignmentHooks, NodeAdjustment
-from .ilp import Columns, column_budget, greedy, objective, prune_dominated, solve, take
+from .ilp import (
+    Columns,
+    Solution,
+    column_budget,
+    greedy,
+    objective,
+    prune_dominated,
+    solve,
+    take,
+)
 from .params import RTVParams
 from .reasons import SolveOutcome, explain
 from .rebalance import rebalance, reposition_to_cover, reposition_to_values
@@ -105,13 +115,7 @@ class RTVDispatcher:
         nq = ep.n_pool
         nv = ep.n_vehicles
         x_greedy = greedy(cols, nv, nq, compiled=compiled)
-        x0 = x_keep if objective(cols, x_keep) < objective(cols, x_greedy) else x_greedy
-        # deterministic column budget: each vehicle's cheapest columns (and the warm start's)
-        in_ilp = column_budget(cols, x0, int(p.ilp_max_columns_per_vehicle or 0))
-        sub = take(cols, in_ilp) if len(in_ilp) < len(cols) else cols
-        sol = solve(sub, nv, nq, x0[in_ilp], solver=p.solver, time_limit_s=p.time_limit_s,
-                    mip_rel_gap=p.mip_rel_gap, seed=ctx.seed, presolve=p.ilp_presolve,
-                    max_nodes=int(p.ilp_max_nodes or 0))
+        in_ilp, sub, sol = self._solve(cols, x_keep, x_greedy, nv, nq)
         if sub is not cols:
             chosen = np.zeros(len(cols), dtype=bool)
             chosen[in_ilp[sol.chosen]] = True
@@ -190,6 +194,32 @@ class RTVDispatcher:
         stats["t_dispatch_cpu_s"] = time.process_time() - cpu_start  # load-independent cost
         result.stats = stats
         return result
+
+    # ------------------------------------------------------------------ ILP
+    def _solve(self, cols: Columns, x_keep: np.ndarray, x_greedy: np.ndarray, nv: int,
+               nq: int) -> tuple[np.ndarray, Columns, Solution]:
+        """The columns in the ILP (``in_ilp``, ``sub``) and its solution over ``sub``.
+
+        The warm start is the better of the current trips and the greedy packing (per
+        component with ``ilp_decompose``, see :mod:`.decompose`); the column budget keeps
+        its columns.
+        """
+        p, ctx = self.params, self.ctx
+        x0 = x_keep if objective(cols, x_keep) < objective(cols, x_greedy) else x_greedy
+        # deterministic column budget: each vehicle's cheapest columns (and the warm start's)
+        in_ilp = column_budget(cols, x0, int(p.ilp_max_columns_per_vehicle or 0))
+        sub = take(cols, in_ilp) if len(in_ilp) < len(cols) else cols
+        kw: dict[str, Any] = {"solver": p.solver, "time_limit_s": p.time_limit_s,
+                              "mip_rel_gap": p.mip_rel_gap, "seed": ctx.seed,
+                              "presolve": p.ilp_presolve, "max_nodes": int(p.ilp_max_nodes or 0)}
+        if not p.ilp_decompose:
+            return in_ilp, sub, solve(sub, nv, nq, x0[in_ilp], **kw)
+        kept = x_keep[in_ilp]
+        # a warm start with a column cut by the budget is replaced by x0 (always kept)
+        warm_keep = kept if kept.sum() == x_keep.sum() else x0[in_ilp]
+        warm_greedy = x_greedy[in_ilp] if x_greedy[in_ilp].sum() == x_greedy.sum() else x0[in_ilp]
+        return in_ilp, sub, solve_components(sub, nv, nq, (warm_keep, warm_greedy),
+                                             workers=p.threads, **kw)
 
     # ------------------------------------------------------------------ ILP columns
     def _columns(self, ep: Epoch, router: Router, levels: list[Routed]

@@ -322,7 +322,8 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, max_nodes, 
     status = h.modelStatusToString(h.getModelStatus())
     info = h.getInfo()
     stats.update(ilp_rows=nrows, ilp_nnz=len(index), ilp_status=status,
-                 ilp_gap=float(info.mip_gap), t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1,
+                 ilp_gap=float(info.mip_gap), ilp_bound=float(info.mip_dual_bound),
+                 t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1,
                  ilp_nodes=int(info.mip_node_count),
                  ilp_node_limit_hits=int(max_nodes > 0 and info.mip_node_count >= max_nodes))
     if info.primal_solution_status != 2:  # no feasible incumbent

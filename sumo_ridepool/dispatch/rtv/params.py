@@ -53,6 +53,14 @@ class RTVParams:
         HiGHS presolve (``"highs"`` solver only). Off by default: on these set-packing models
         (many columns, few rows) it costs more than it saves (measured 1.76 s vs 0.39 s for
         10k columns, same optimum) and HiGHS does not interrupt it at the time limit.
+    ilp_decompose
+        Solve the ILP by independent components of the request-trip-vehicle graph, largest
+        first, each warm-started from the better of the current trips and the greedy packing
+        on it (:mod:`.decompose`; the same optimum as the single ILP, ``ilp_components`` in
+        the epoch stats).
+    worker_threads
+        Threads for the route search and the ILP components (``0``: one per core). The
+        answer is the same for any value (independent tasks, assembled in a fixed order).
     rebalance
         Send vehicles idle before and after the assignment to the rejected origins.
     use_numba
@@ -71,6 +79,8 @@ class RTVParams:
     ilp_max_nodes: int | None = 500
     mip_rel_gap: float = 1e-4
     ilp_presolve: bool = False
+    ilp_decompose: bool = True
+    worker_threads: int = 1
     rebalance: bool = True
     use_numba: bool = True
 
@@ -119,7 +129,8 @@ class RTVParams:
         if self.max_trips_per_vehicle is not None and int(self.max_trips_per_vehicle) < 0:
             msg = f"max_trips_per_vehicle must be >= 0, got {self.max_trips_per_vehicle}"
             raise ValueError(msg)
-        for key in ("max_candidates_per_vehicle", "ilp_max_nodes", "ilp_max_columns_per_vehicle"):
+        for key in ("max_candidates_per_vehicle", "ilp_max_nodes", "ilp_max_columns_per_vehicle",
+                    "worker_threads"):
             val = getattr(self, key)
             if val is not None and (isinstance(val, bool) or int(val) != val or int(val) < 0):
                 msg = f"{key} must be an integer >= 0, got {val!r}"
@@ -143,6 +154,13 @@ class RTVParams:
     def trip_budget(self) -> int:
         """Candidates routed per vehicle and size, 0 = all."""
         return int(self.max_candidates_per_vehicle or 0)
+
+    @property
+    def threads(self) -> int:
+        """Worker threads (``worker_threads``, 0 = one per core)."""
+        import os
+
+        return int(self.worker_threads) or (os.cpu_count() or 1)
 
     @property
     def trip_cap(self) -> int:

@@ -111,11 +111,22 @@ def test_forced_timeout_falls_back_and_stays_valid(monkeypatch):
         raise RuntimeError("solver exploded")
 
     monkeypatch.setattr(ilp_mod, "_solve_highs", broken)
-    net, runs = _runs(6, {}, n_veh=4, n_new=5, n_epochs=3)
+    net, runs = _runs(6, {"ilp_decompose": False}, n_veh=4, n_new=5, n_epochs=3)
     for snap, res in runs:
         check_contract(snap, res)
         assert res.stats["ilp_fallback"] == 1
         assert res.stats["ilp_objective"] == pytest.approx(res.stats["ilp_warm_objective"])
+    # decomposed: a component the solver fails on keeps its warm start; components with
+    # mutually exclusive columns need no solver
+    net, runs = _runs(6, {}, n_veh=4, n_new=5, n_epochs=3)
+    n_solved = 0
+    for snap, res in runs:
+        check_contract(snap, res)
+        solved = res.stats["ilp_components_solved"]
+        n_solved += solved
+        assert res.stats["ilp_fallback"] == int(solved > 0)
+        assert res.stats["ilp_objective"] <= res.stats["ilp_warm_objective"] + 1e-9
+    assert n_solved > 0
 
 
 class _NoOp(AssignmentHooks):

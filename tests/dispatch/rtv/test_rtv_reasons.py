@@ -134,7 +134,7 @@ def test_solver_stops(monkeypatch, stats, reason):
         return sol
 
     monkeypatch.setattr(dispatcher_mod, "solve", stopped)
-    res = dispatch(net, [vehicle(0, fwd(5), cap=1, net=net)], [a, b])
+    res = dispatch(net, [vehicle(0, fwd(5), cap=1, net=net)], [a, b], ilp_decompose=False)
     assert res.rejected == [1]
     assert res.reasons[1] == reason
 

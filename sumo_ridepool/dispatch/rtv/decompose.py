@@ -1,0 +1,212 @@
+"""The assignment ILP by independent components of the request-trip-vehicle graph.
+
+Two columns interact only through a shared row: the same vehicle or a common request. The
+graph whose nodes are the vehicles and requests and whose edges join every column's vehicle
+to its requests (``scipy.sparse.csgraph.connected_components``) therefore splits the ILP of
+:mod:`.ilp` into independent set-packing problems, one per connected component, whose optima
+add up to the optimum of the whole: the objective is a sum over columns and every constraint
+lies inside one component.
+
+Each component is solved on its own, the largest (most columns) first:
+
+* a component whose columns share one vehicle or one request can choose at most one of
+  them, so its optimum is its cheapest column (ties: lowest index) - no solver call;
+* any other component goes to :func:`.ilp.solve`, warm-started with the better of the two
+  feasible packings restricted to it: the vehicles' current trips (the previous epoch's
+  assignment, where it is still a column) and the greedy packing. The comparison is per
+  component, so the warm start is never worse than the single ILP's.
+
+The deterministic budgets apply per component (``ilp_max_nodes`` nodes each, the same
+relative gap each, hence at most that gap overall); the wall-clock ``time_limit_s`` is the
+safety net of the whole epoch: each solve gets what is left of it, and a component left with
+no time keeps its warm start (counted as a time-limit hit). With a gap of 0 and no node or
+time limit reached the objective equals the single ILP's exactly
+(``tests/dispatch/rtv/test_rtv_decompose.py``); where the optimum is unique so does the
+assignment.
+
+Components are independent, so they may be solved by a pool of workers (``workers > 1``;
+threads: HiGHS releases the GIL while it solves); the answer is assembled by component
+index, identical to the serial one.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .ilp import Columns, Solution, objective, solve, take
+
+
+@dataclass(frozen=True)
+class Components:
+    """The columns grouped by component: component ``c`` holds columns
+    ``order[ptr[c]:ptr[c+1]]`` (ascending); components are sorted by size, largest first
+    (ties: the smallest column index first)."""
+
+    order: np.ndarray
+    ptr: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.ptr) - 1
+
+    def columns(self, c: int) -> np.ndarray:
+        """Column indices of component ``c`` (ascending)."""
+        return self.order[self.ptr[c] : self.ptr[c + 1]]
+
+
+def components(cols: Columns, n_veh: int, n_req: int) -> Components:
+    """Connected components of the request-trip-vehicle graph of ``cols``."""
+    n = len(cols)
+    if n == 0:
+        return Components(np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64))
+    sizes = (cols.ptr[1:] - cols.ptr[:-1]).astype(np.int64)
+    rows = np.repeat(cols.veh.astype(np.int64), sizes)
+    data = np.ones(len(rows), dtype=np.int8)
+    nodes = n_veh + n_req
+    graph = coo_matrix((data, (rows, n_veh + cols.req.astype(np.int64))), shape=(nodes, nodes))
+    _, label = connected_components(graph, directed=False)
+    col_label = label[cols.veh]
+    # relabel: by size descending, then by first column
+    uniq, first, count = np.unique(col_label, return_index=True, return_counts=True)
+    rank = np.lexsort((first, -count))
+    new = np.empty(len(uniq), dtype=np.int64)
+    new[rank] = np.arange(len(uniq))
+    comp = new[np.searchsorted(uniq, col_label)]
+    order = np.lexsort((np.arange(n), comp)).astype(np.int64)
+    ptr = np.concatenate(([0], np.cumsum(np.bincount(comp, minlength=len(uniq))))).astype(
+        np.int64)
+    return Components(order, ptr)
+
+
+def _trivial(cols: Columns, idx: np.ndarray) -> bool:
+    """One vehicle, or a request in every column: the columns are mutually exclusive."""
+    if len(idx) == 1 or np.all(cols.veh[idx] == cols.veh[idx[0]]):
+        return True
+    from .routing import _gather
+
+    reqs = _gather(cols.req, cols.ptr[idx], cols.ptr[idx + 1] - cols.ptr[idx])
+    return bool(np.bincount(reqs).max() == len(idx))
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One component to solve."""
+
+    index: int
+    cols: np.ndarray
+    warm: np.ndarray
+
+
+
+
+def solve_components(
+    cols: Columns,
+    n_veh: int,
+    n_req: int,
+    warm: tuple[np.ndarray, np.ndarray],
+    *,
+    workers: int = 1,
+    time_limit_s: float = 60.0,
+    **solve_kw: Any,
+) -> Solution:
+    """Solve the ILP component by component.
+
+    Parameters
+    ----------
+    cols, n_veh, n_req
+        As :func:`.ilp.solve`.
+    warm
+        Two feasible packings (0/1 over ``cols``): the current trips and the greedy one; each
+        component starts from the better of the two on it.
+    workers
+        Components solved at the same time (threads; 1 = in turn, same answer).
+    time_limit_s
+        Safety net of the whole call.
+    **solve_kw
+        Passed on to :func:`.ilp.solve` (``solver``, ``mip_rel_gap``, ``seed``, ...).
+
+    Returns
+    -------
+    Solution
+        As :func:`.ilp.solve`, over all of ``cols``; ``stats`` also has ``ilp_components``,
+        ``ilp_components_solved`` (the ones given to the solver), ``ilp_largest_component``
+        (its columns) and ``ilp_bound`` (the sum of the components' dual bounds).
+    """
+    t0 = time.perf_counter()
+    n = len(cols)
+    comp = components(cols, n_veh, n_req)
+    x_a, x_b = (np.asarray(w, dtype=bool) for w in warm)
+    chosen = np.zeros(n, dtype=bool)
+    x_warm = np.zeros(n, dtype=bool)
+    tasks: list[_Task] = []
+    for c in range(len(comp)):
+        idx = comp.columns(c)
+        wa, wb = x_a[idx], x_b[idx]
+        cost = cols.cost[idx]
+        w = wa if float(np.dot(cost, wa)) < float(np.dot(cost, wb)) else wb
+        x_warm[idx] = w
+        if _trivial(cols, idx):
+            best = idx[np.lexsort((idx, cost))[0]]
+            chosen[best] = cols.cost[best] < 0
+        else:
+            tasks.append(_Task(c, idx, w))
+    t_split = time.perf_counter() - t0
+    deadline = time.perf_counter() + float(time_limit_s)
+
+    def run(task: _Task) -> Solution:
+        left = deadline - time.perf_counter()
+        sub = take(cols, task.cols)
+        if left <= 0:
+            return Solution(task.warm.copy(), objective(sub, task.warm),
+                            {"ilp_status": "Time limit reached", "ilp_vars": len(sub)})
+        return solve(sub, n_veh, n_req, task.warm, time_limit_s=left, **solve_kw)
+
+    if workers > 1 and len(tasks) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=int(workers)) as pool:
+            sols = list(pool.map(run, tasks))
+    else:
+        sols = [run(t) for t in tasks]
+    for task, sol in zip(tasks, sols, strict=True):
+        chosen[task.cols[sol.chosen]] = True
+    stats = _merge_stats(cols, comp, chosen, sols, t_split, solve_kw)
+    stats["ilp_warm_objective"] = objective(cols, x_warm)
+    return Solution(chosen, objective(cols, chosen), stats)
+
+
+def _merge_stats(cols: Columns, comp: Components, chosen: np.ndarray, sols: list[Solution],
+                 t_split: float, solve_kw: dict[str, Any]) -> dict[str, float | int | str]:
+    """The epoch's ``ilp_*`` counters from the components'."""
+    obj = objective(cols, chosen)
+    trivial_obj = obj - sum(s.objective for s in sols)
+    bound = trivial_obj + sum(float(s.stats.get("ilp_bound", s.objective)) for s in sols)
+    statuses = [str(s.stats.get("ilp_status", "")) for s in sols]
+    bad = [st for st in statuses if st.lower() not in ("optimal", "empty")]
+
+    def total(key: str) -> float:
+        return sum(float(s.stats.get(key, 0) or 0) for s in sols)
+
+    def anyof(key: str) -> int:
+        return int(any(int(s.stats.get(key, 0) or 0) for s in sols))
+
+    return {
+        "ilp_solver": str(solve_kw.get("solver", "highs")), "ilp_vars": len(cols),
+        "ilp_rows": int(total("ilp_rows")), "ilp_nnz": int(total("ilp_nnz")),
+        "ilp_status": bad[0] if bad else ("Optimal" if len(cols) else "empty"),
+        "ilp_gap": abs(obj - bound) / max(abs(obj), 1e-9) if len(cols) else 0.0,
+        "ilp_objective": obj, "ilp_bound": bound,
+        "ilp_fallback": anyof("ilp_fallback"), "ilp_fallbacks": anyof("ilp_fallbacks"),
+        "ilp_time_limit_hits": int(any(st.lower().startswith("time limit") for st in statuses)),
+        "ilp_node_limit_hits": anyof("ilp_node_limit_hits"),
+        "ilp_nodes": int(total("ilp_nodes")),
+        "t_ilp_build_s": t_split + total("t_ilp_build_s"),
+        "t_ilp_solve_s": total("t_ilp_solve_s"),
+        "ilp_components": len(comp), "ilp_components_solved": len(sols),
+        "ilp_largest_component": int(comp.ptr[1] - comp.ptr[0]) if len(comp) else 0,
+    }

@@ -1,0 +1,122 @@
+"""The ILP by components of the request-trip-vehicle graph: the same optimum as the single ILP."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rtv_helpers import context, grid, simulate
+
+from sumo_ridepool.dispatch.rtv import RTVDispatcher
+from sumo_ridepool.dispatch.rtv.decompose import components, solve_components
+from sumo_ridepool.dispatch.rtv.ilp import Columns, greedy, objective, solve
+
+RECORDED = Path(__file__).with_name("data") / "ilp_epochs.npz"
+EXACT_ILP = {"mip_rel_gap": 0.0, "max_nodes": 0}
+
+
+def _cols(trips: list[tuple[int, tuple[int, ...], float]]) -> Columns:
+    veh = np.array([v for v, _, _ in trips], dtype=np.int64)
+    sizes = [len(t) for _, t, _ in trips]
+    req = np.array([r for _, t, _ in trips for r in t], dtype=np.int64)
+    cost = np.array([c for _, _, c in trips], dtype=np.float64)
+    return Columns(veh, np.concatenate(([0], np.cumsum(sizes))).astype(np.int64), req, cost)
+
+
+def random_columns(seed: int, *, blocks: int = 4, n_veh: int = 6, n_req: int = 8,
+                   per_block: int = 30) -> tuple[Columns, int, int]:
+    """Set-packing columns in ``blocks`` disjoint groups of vehicles and requests."""
+    rng = np.random.default_rng(seed)
+    trips = []
+    for b in range(blocks):
+        for _ in range(per_block):
+            size = int(rng.integers(1, 4))
+            reqs = tuple(sorted(int(x) + b * n_req for x in rng.choice(n_req, size, replace=False)))
+            trips.append((int(rng.integers(n_veh)) + b * n_veh, reqs,
+                          -float(rng.uniform(0.5, 4.0)) * size))
+    order = rng.permutation(len(trips))  # interleave the blocks
+    return _cols([trips[k] for k in order]), blocks * n_veh, blocks * n_req
+
+
+def test_components_group_columns_largest_first():
+    cols = _cols([(0, (0,), -1.0), (1, (1,), -1.0), (2, (1, 2), -2.0), (0, (3,), -1.0),
+                  (3, (4,), -1.0), (2, (5,), -1.0)])
+    comp = components(cols, 4, 6)
+    assert len(comp) == 3
+    assert comp.columns(0).tolist() == [1, 2, 5]  # vehicles 1, 2 share request 1
+    assert comp.columns(1).tolist() == [0, 3]  # vehicle 0
+    assert comp.columns(2).tolist() == [4]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_same_optimum_as_single_ilp(seed):
+    cols, nv, nq = random_columns(seed)
+    x0 = greedy(cols, nv, nq)
+    single = solve(cols, nv, nq, x0, **EXACT_ILP)
+    split = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), **EXACT_ILP)
+    assert single.stats["ilp_status"] == split.stats["ilp_status"] == "Optimal"
+    assert split.objective == pytest.approx(single.objective, abs=1e-9)
+    # continuous random costs: the optimum is unique, so is the assignment
+    assert np.array_equal(split.chosen, single.chosen)
+    assert split.stats["ilp_components"] == 4
+    assert split.stats["ilp_gap"] == pytest.approx(0.0, abs=1e-9)
+    # threads give the same answer
+    par = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), workers=2,
+                           **EXACT_ILP)
+    assert np.array_equal(par.chosen, split.chosen)
+
+
+def test_trivial_components_need_no_solver():
+    # one vehicle with three trips; one request wanted by two vehicles
+    cols = _cols([(0, (0,), -1.0), (0, (1,), -3.0), (0, (0, 1), -3.5),
+                  (1, (2,), -2.0), (2, (2,), -2.5)])
+    sol = solve_components(cols, 3, 3, (np.zeros(5, bool), np.zeros(5, bool)))
+    assert sol.stats["ilp_components"] == 2 and sol.stats["ilp_components_solved"] == 0
+    assert np.flatnonzero(sol.chosen).tolist() == [2, 4]
+    assert sol.objective == pytest.approx(-6.0)
+
+
+def test_no_time_left_keeps_the_warm_start():
+    cols, nv, nq = random_columns(1)
+    x0 = greedy(cols, nv, nq)
+    sol = solve_components(cols, nv, nq, (x0, x0), time_limit_s=0.0)
+    assert sol.stats["ilp_time_limit_hits"] == 1
+    assert np.array_equal(sol.chosen, x0)
+    assert sol.objective == pytest.approx(objective(cols, x0))
+
+
+@pytest.mark.skipif(not RECORDED.is_file(), reason="recorded epochs missing")
+def test_recorded_epochs_same_optimum():
+    """ILPs recorded from the built-in scenario (``record_ilp_epochs.py`` in this folder)."""
+    data = np.load(RECORDED)
+    n = int(data["n_epochs"])
+    split_any = False
+    for k in range(n):
+        cols = Columns(data[f"veh{k}"], data[f"ptr{k}"], data[f"req{k}"], data[f"cost{k}"])
+        nv, nq = (int(x) for x in data[f"shape{k}"])
+        x0 = greedy(cols, nv, nq)
+        single = solve(cols, nv, nq, x0, **EXACT_ILP)
+        split = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), **EXACT_ILP)
+        assert split.objective == pytest.approx(single.objective, abs=1e-7), k
+        split_any |= split.stats["ilp_components"] > 1
+    assert split_any
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_dispatcher_same_plans_with_and_without_decomposition(seed):
+    params = {"max_vehicles_per_request": 0, "max_candidates_per_vehicle": 0,
+              "ilp_max_nodes": 0, "mip_rel_gap": 0.0}
+    net = grid(8, seed=seed, lo=40.0, hi=100.0)  # sparse enough to split
+    runs = {}
+    for dec in (False, True):
+        d = RTVDispatcher(context(net, **params, ilp_decompose=dec))
+        runs[dec] = list(simulate(net, d, n_veh=10, n_new=10, n_epochs=4, seed=seed))
+    n_comp = n_solved = 0
+    for (_, a), (_, b) in zip(runs[False], runs[True], strict=True):
+        assert b.stats["ilp_objective"] == pytest.approx(a.stats["ilp_objective"], abs=1e-7)
+        assert sorted(a.rejected) == sorted(b.rejected)
+        assert a.routes == b.routes
+        n_comp = max(n_comp, b.stats["ilp_components"])
+        n_solved += b.stats["ilp_components_solved"]
+    assert n_comp > 1 and n_solved > 0
