@@ -43,7 +43,7 @@ TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
 #: cut the search and how often the wall-clock safety net or a fallback was used (0 = never)
 BUDGET_STATS = ("ilp_time_limit_hits", "ilp_node_limit_hits", "ilp_fallbacks",
                 "ilp_column_budget_hits", "trip_budget_hits", "trip_candidates_dropped",
-                "trip_cap_hits")
+                "trip_cap_hits", "rv_reach_dropped")
 
 
 class DispatchError(RuntimeError):

@@ -101,16 +101,18 @@ class SolveOutcome:
                    in_ilp=np.asarray(in_ilp, dtype=np.int64))
 
 
-def rv_counts(ep: Epoch, cand_q: np.ndarray, routed: Routed, feas: np.ndarray,
-              kept_idx: np.ndarray, base_tot: np.ndarray) -> RVCounts:
+def rv_counts(ep: Epoch, routed_q: np.ndarray, routed: Routed, feas: np.ndarray,
+              kept_idx: np.ndarray, base_tot: np.ndarray, *,
+              unrouted: tuple[np.ndarray, np.ndarray] | None = None,
+              cand_q: np.ndarray | None = None) -> RVCounts:
     """Per-request counts of the RV stage (see :func:`~.rv.rv_edges`).
 
     Parameters
     ----------
     ep
         The epoch.
-    cand_q
-        Request of every prefilter pair.
+    routed_q
+        Request of every routed prefilter pair.
     routed
         The routed prefilter pairs.
     feas
@@ -119,17 +121,24 @@ def rv_counts(ep: Epoch, cand_q: np.ndarray, routed: Routed, feas: np.ndarray,
         Indices into ``routed`` kept after pruning.
     base_tot
         Each vehicle's cost of its base plan.
+    unrouted
+        ``(veh, q)`` of the pairs the reach bound left unrouted (feasible, and pruned).
+    cand_q
+        Request of every prefilter pair (default: ``routed_q``, nothing unrouted).
     """
     nq = ep.n_pool
-    reachable = np.bincount(cand_q, minlength=nq)[:nq]
+    z = np.zeros(0, dtype=np.int64)
+    u_veh, u_q = unrouted if unrouted is not None else (z, z)
+    reachable = np.bincount(routed_q if cand_q is None else cand_q, minlength=nq)[:nq]
     fq = routed.req[feas]
-    feasible = np.bincount(fq, minlength=nq)[:nq]
+    feasible = np.bincount(np.r_[fq, u_q].astype(np.int64), minlength=nq)[:nq]
     single = np.full(nq, np.inf)
     if len(feas):
         np.minimum.at(single, fq, routed.tot[feas] - base_tot[routed.veh[feas]])
     pruned = np.setdiff1d(feas, kept_idx, assume_unique=True)
-    return RVCounts(reachable=reachable, feasible=feasible, pruned_veh=routed.veh[pruned],
-                    pruned_q=routed.req[pruned], single_cost=single)
+    return RVCounts(reachable=reachable, feasible=feasible,
+                    pruned_veh=np.r_[routed.veh[pruned], u_veh].astype(np.int64),
+                    pruned_q=np.r_[routed.req[pruned], u_q].astype(np.int64), single_cost=single)
 
 
 def explain(ep: Epoch, counts: RVCounts, cols: Columns, chosen: np.ndarray,

@@ -140,6 +140,11 @@ class Router:
         if node_adj is not None and node_adj.relative:  # relative rewards (anticipation/settings.py)
             self.base_tot += [self.plan_adjust(v, ep.cur_free[v]) for v in range(nv)]
 
+    @property
+    def plain_costs(self) -> bool:
+        """No hook adjusts the routes' costs (``tot = F``)."""
+        return not self._adj.mode and self.adjust is None
+
     # ------------------------------------------------------------------ adjustments
     def plan_adjust(self, v: int, free: tuple[Stop, ...]) -> float:
         """Adjustment ``a`` of the plan ``prefix[v] + free``."""

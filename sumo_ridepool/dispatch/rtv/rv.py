@@ -6,6 +6,14 @@
   and fixed requests included), found by the route search; its cost is the Eq. 6 cost of that
   trip. With ``max_vehicles_per_request = k > 0`` only the ``k`` cheapest vehicles of every
   request are kept (plus the request's current vehicle, for stability of reassignment).
+* Reach bound (exact, before any route search): for a vehicle with an empty plan the
+  single-request trip's cost grows strictly with its pickup time, which the prefilter has
+  already computed, so with pruning to ``k`` only the ``k`` idle vehicles of earliest
+  pickup (ties: lowest index, plus any within ``REACH_TIE_S``) can be among a request's
+  ``k`` cheapest; the others are dropped unrouted (``rv_reach_dropped``) and still counted
+  as feasible and pruned for the rejection reasons. It applies when no hook adjusts the
+  routes' costs. A cold epoch (the whole fleet idle) so routes ``k`` idle vehicles per
+  request instead of every one in reach.
 * Request-request edge ``(a, b)``: a vehicle appearing at the first origin at ``now`` could
   serve both (any of the 6 orders of the two pickups and drop-offs, windows only). It is a
   necessary condition for any vehicle to serve the pair, so using it to filter pairs is exact.
@@ -19,6 +27,10 @@ from ._jit import njit, pure
 from .epoch import Epoch
 from .reasons import RVCounts, rv_counts
 from .routing import Routed, Router
+
+#: Idle vehicles whose pickup time is within this (s) of the ``k``-th earliest are kept too
+#: (a float rounding of the costs can reorder near-ties; this keeps the bound exact).
+REACH_TIE_S = 1e-6
 
 
 @njit
@@ -105,12 +117,16 @@ def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
         The kept size-1 trips (sorted by vehicle, then request), counts, and the per-request
         counts that explain rejections (:mod:`~sumo_ridepool.dispatch.rtv.reasons`).
     """
-    veh, q = prefilter(ep, compiled=compiled)
-    n_cand = len(veh)
-    routed = router.route(veh, np.arange(n_cand + 1, dtype=np.int64), q)
+    veh_all, q_all = prefilter(ep, compiled=compiled)
+    n_cand = len(veh_all)
+    unrouted = np.zeros(n_cand, dtype=bool)
+    if k_keep > 0 and router.plain_costs:
+        unrouted = ~reach_bound(ep, veh_all, q_all, k_keep)
+    veh, q = veh_all[~unrouted], q_all[~unrouted]
+    routed = router.route(veh, np.arange(len(veh) + 1, dtype=np.int64), q)
     feas = np.flatnonzero(np.isfinite(routed.tot))
     feas_all = feas
-    n_feas = len(feas)
+    n_feas = len(feas) + int(unrouted.sum())
     if k_keep > 0 and n_feas:
         fv = routed.veh[feas]
         fq = routed.req[feas]
@@ -125,9 +141,47 @@ def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
         feas = feas[order[keep]]
     feas = feas[np.lexsort((routed.req[feas], routed.veh[feas]))]
     kept = routed.take(feas)
-    stats = {"n_rv_candidates": n_cand, "n_rv_feasible": n_feas, "n_rv_edges": len(kept)}
-    counts = rv_counts(ep, q, routed, feas_all, np.sort(feas), router.base_tot)
+    stats: dict[str, float] = {"n_rv_candidates": n_cand, "n_rv_feasible": n_feas,
+                               "n_rv_edges": len(kept), "rv_reach_dropped": int(unrouted.sum())}
+    counts = rv_counts(ep, q, routed, feas_all, np.sort(feas), router.base_tot,
+                       unrouted=(veh_all[unrouted], q_all[unrouted]), cand_q=q_all)
     return kept, stats, counts
+
+
+def empty_plan(ep: Epoch) -> np.ndarray:
+    """``(n_vehicles,)`` bool: no fixed prefix and no base drop-off (an idle, empty vehicle)."""
+    nb = np.diff(ep.arrays.base.ptr)
+    return (nb == 0) & np.fromiter((not p for p in ep.prefix), dtype=bool,
+                                   count=ep.n_vehicles)
+
+
+def reach_bound(ep: Epoch, veh: np.ndarray, q: np.ndarray, k: int) -> np.ndarray:
+    """Which prefilter pairs to route: every pair of a vehicle with a plan, and per request
+    the ``k`` empty vehicles of earliest pickup (ties: lowest index, and every one within
+    :data:`REACH_TIE_S` of the ``k``-th). Exact for the ``k``-cheapest pruning when no hook
+    adjusts the costs (module docstring)."""
+    keep = np.ones(len(veh), dtype=bool)
+    empty = empty_plan(ep)[veh]
+    if not empty.any():
+        return keep
+    road, fleet, pool = ep.arrays.road, ep.arrays.fleet, ep.arrays.pool
+    ie = np.flatnonzero(empty)
+    v, r = veh[ie], q[ie]
+    o = pool.origin[r]
+    leg = road.times[fleet.start_node[v], road.edge_from[o]].astype(np.float64) + \
+        road.edge_time[o]
+    leg[(fleet.start_edge[v] == o) & fleet.stop_here_ok[v]] = 0.0
+    dep = np.maximum(fleet.start_s[v] + leg, pool.request_s[r])
+    order = np.lexsort((v, dep, r))
+    rs = r[order]
+    starts = np.flatnonzero(np.r_[True, rs[1:] != rs[:-1]])
+    count = np.diff(np.r_[starts, len(rs)])
+    rank = np.arange(len(rs)) - np.repeat(starts, count)
+    # the k-th earliest pickup of each request (its last one if it has fewer)
+    kth = dep[order][np.repeat(starts + np.minimum(count, k) - 1, count)]
+    drop = (rank >= k) & (dep[order] > kth + REACH_TIE_S)
+    keep[ie[order[drop]]] = False
+    return keep
 
 
 def shareable(ep: Epoch) -> np.ndarray:
