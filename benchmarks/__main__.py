@@ -30,6 +30,8 @@ Usage::
     python -m benchmarks --only dispatch,meso --out runs/bench.json
     python -m benchmarks                      # everything (about 1.5 h on 2 cores)
     python -m benchmarks --report runs/bench.json   # its figures as Markdown tables
+    python -m benchmarks --only dispatch --compare runs/old.json   # run, then new / old
+    python -m benchmarks --report runs/new.json --compare runs/old.json   # two results
 """
 
 from __future__ import annotations
@@ -262,6 +264,102 @@ def report(result: dict) -> str:
     return "\n".join(lines)
 
 
+#: timing figures of each benchmark: (label, path into its JSON, kind); ``*`` = every element
+#: of a list (named by its ``case``/``mover``), kind ``cpu`` (load-independent) or ``wall``
+FIGURES: dict[str, tuple[tuple[str, tuple[str, ...], str], ...]] = {
+    "compile": (("compile", ("compile_s",), "wall"),),
+    "builtin": (("fresh caches", ("fresh_caches", "wall_s"), "wall"),
+                ("cached", ("warm_caches", "wall_s"), "wall"),
+                ("cached dispatch", ("warm_caches", "dispatch_s"), "wall")),
+    "dispatch": (("CPU p50", ("cases", "*", "dispatch_cpu_p50_s"), "cpu"),
+                 ("CPU p95", ("cases", "*", "dispatch_cpu_p95_s"), "cpu"),
+                 ("wall p95", ("cases", "*", "dispatch_p95_s"), "wall")),
+    "meso": (("micro SUMO", ("micro", "sumo_s"), "wall"),
+             ("micro dispatch", ("micro", "dispatch_s"), "wall"),
+             ("meso SUMO", ("meso", "sumo_s"), "wall"),
+             ("meso dispatch", ("meso", "dispatch_s"), "wall")),
+    "end_to_end": (("CPU", ("bench_end_to_end.json", "runs", "*", "cpu_s"), "cpu"),
+                   ("wall", ("bench_end_to_end.json", "runs", "*", "wall_s"), "wall")),
+}
+
+
+def _walk(node: object, path: tuple[str, ...], name: str) -> list[tuple[str, float]]:
+    """The numbers at ``path`` below ``node`` (``*`` expands a list)."""
+    if not path:
+        ok = isinstance(node, (int, float)) and not isinstance(node, bool)
+        return [(name, float(node))] if ok else []  # type: ignore[arg-type]
+    head, rest = path[0], path[1:]
+    if head == "*":
+        if not isinstance(node, list):
+            return []
+        out = []
+        for k, item in enumerate(node):
+            label = str(item.get("case") or item.get("mover") or k) if isinstance(item, dict) \
+                else str(k)
+            out += _walk(item, rest, f"{name} [{label}]")
+        return out
+    if not isinstance(node, dict) or head not in node:
+        return []
+    return _walk(node[head], rest, name)
+
+
+def figures(result: dict) -> dict[str, tuple[float, str]]:
+    """``"benchmark: figure" -> (seconds, kind)`` of a result JSON (see :data:`FIGURES`)."""
+    out: dict[str, tuple[float, str]] = {}
+    for bench, fig in result.get("benchmarks", {}).items():
+        if not isinstance(fig, dict):
+            continue
+        for label, path, kind in FIGURES.get(bench, ()):
+            for name, val in _walk(fig, path, f"{bench}: {label}"):
+                out[name] = (val, kind)
+    return out
+
+
+def compare(old: dict, new: dict, *, slower: float = 1.2) -> str:
+    """Markdown table of every figure in both results: old, new and new / old seconds
+    (``cpu`` figures first: they do not depend on the machine's load); ratios above
+    ``slower`` are marked."""
+    a, b = figures(old), figures(new)
+    both = sorted(set(a) & set(b), key=lambda k: (a[k][1] != "cpu", k))
+
+    def load(r: dict) -> str:
+        la = r.get("environment", {}).get("load_average", [float("nan")])
+        return f"{la[0]:.1f}" if la else "?"
+
+    lines = [f"Old: commit {old.get('environment', {}).get('git_commit', '?')[:7]}, load "
+             f"{load(old)}; new: commit {new.get('environment', {}).get('git_commit', '?')[:7]}"
+             f", load {load(new)}.", "",
+             "| figure | kind | old (s) | new (s) | new / old |", "|---|---|---|---|---|"]
+    for k in both:
+        (va, kind), (vb, _) = a[k], b[k]
+        ratio = vb / va if va > 0 else float("nan")
+        mark = " **slower**" if ratio > slower else ""
+        lines.append(f"| {k} | {kind} | {va:.3f} | {vb:.3f} | {ratio:.2f}{mark} |")
+    only = sorted(set(a) ^ set(b))
+    if only:
+        lines += ["", "In one result only: " + ", ".join(only)]
+    return "\n".join(lines)
+
+
+def _read_result(path: Path) -> dict:
+    """A result JSON.
+
+    Raises
+    ------
+    ValueError
+        If the file is unreadable or not a result of this runner.
+    """
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        msg = f"{path}: not a readable result JSON ({exc})"
+        raise ValueError(msg) from exc
+    if not isinstance(data, dict) or not isinstance(data.get("benchmarks"), dict):
+        msg = f"{path}: not a result of python -m benchmarks (no 'benchmarks' table)"
+        raise ValueError(msg)
+    return data
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
     ap.add_argument("--report", type=Path, default=None,
@@ -269,10 +367,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="short versions, long ones left out")
     ap.add_argument("--only", default="", help=f"comma list of: {', '.join(BENCHMARKS)}")
     ap.add_argument("--out", type=Path, default=None, help="the JSON of every figure")
+    ap.add_argument("--compare", type=Path, default=None, metavar="OLD.json",
+                    help="print each figure's seconds against this earlier result (new / old); "
+                         "with --report the result compared is that file, else this run's")
     args = ap.parse_args(argv)
-    if args.report is not None:
-        print(report(json.loads(args.report.read_text())))
-        return 0
+    try:
+        if args.report is not None:
+            res = _read_result(args.report)
+            print(compare(_read_result(args.compare), res) if args.compare else report(res))
+            return 0
+        old_result = _read_result(args.compare) if args.compare is not None else None
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     names = [n.strip() for n in args.only.split(",") if n.strip()] or [
         n for n in BENCHMARKS if not (args.quick and n in LONG)]
     unknown = [n for n in names if n not in BENCHMARKS]
@@ -302,6 +409,8 @@ def main(argv: list[str] | None = None) -> int:
             result["environment"]["load_average_end"] = list(os.getloadavg())
             out_file.write_text(json.dumps(result, indent=1, default=str))  # after each one
             print(f"[{name}] {status} in {fig['bench_wall_s']:.0f} s -> {out_file}", flush=True)
+    if old_result is not None:
+        print(compare(old_result, result))
     return 0 if all(b["status"] == "ok" for b in result["benchmarks"].values()) else 1
 
 
