@@ -14,8 +14,12 @@ a stopped vehicle crash the process (segmentation fault), ``vehicle.resume`` and
 * a new plan for a driving vehicle is ``vehicle.setRoute`` from its current edge (it has no
   stop to remove).
 
-Re-inserting a vehicle takes SUMO one step, so every intermediate stop lasts at least 1 s
-longer than in the micro model. The odometer adds up the driven routes (a vehicle that
+A leg's route starts on the edge after the stop's: meso inserts a vehicle at the start of
+its route's first edge (whatever position is asked for), so a route starting on the stop's
+edge would drive that edge a second time, ≈ 22 s per leg on Manhattan (measured with
+``benchmarks/calibrate_sumo.py --mesosim``: +22.3 s per leg before, +1.1 s after, slope
+1.000). Re-inserting a vehicle takes SUMO one step, so every intermediate stop lasts at
+least 1 s longer than in the micro model. The odometer adds up the driven routes (a vehicle that
 arrives is gone from SUMO with its own odometer).
 """
 
@@ -120,20 +124,23 @@ class MesoSumoMover(SumoMover):
     # ------------------------------------------------------------------ plans
     def _insert(self, i: int, cur: int, target: int, *, loop: bool, last: bool,
                 depart: float | None = None) -> None:
-        """Insert vehicle ``i`` at the end of edge ``cur`` with a route to ``target``."""
+        """Insert vehicle ``i``, standing at the end of edge ``cur``, with a route to
+        ``target``: on the start of the route's next edge (meso inserts a vehicle at the
+        start of its first edge whatever the position asked for, so a route starting on
+        ``cur`` would drive ``cur`` once more), or on ``cur`` if the route has no other."""
         net, vid = self.net, self._ids[i]
-        edges = [cur] + self._leg(cur, target, loop)
+        edges = [cur, *self._leg(cur, target, loop)]
         self._n_insert += 1
         rid = f"rp_leg{i}_{self._n_insert}"
-        self._call("route", "add", rid, [net.edge_ids[e] for e in edges])
-        pos = max(self._stop_pos(cur) - 0.1, 0.0)
+        self._call("route", "add", rid, [net.edge_ids[e] for e in (edges[1:] or edges)])
+        pos = 0.0 if len(edges) > 1 else max(self._stop_pos(cur) - 0.1, 0.0)
         when = "now" if depart is None or depart <= self.time else str(depart)
         self._call("vehicle", "add", vid, rid, VTYPE, when, "best", str(pos), "0")
         self._call("vehicle", "setColor", vid, self._color[i])
         self._out[i] = False
         self._target[i] = (target, last)
         self._odo0[i] = 0.0
-        self._rest[i] = self._route_length(edges[1:]) + 0.1
+        self._rest[i] = self._route_length(edges[1:]) + (0.0 if len(edges) > 1 else 0.1)
 
     def _reroute(self, i: int, cur: int, target: int, *, loop: bool, last: bool) -> None:
         """New route from the current edge of a driving vehicle."""

@@ -24,9 +24,10 @@ time limit reached the objective equals the single ILP's exactly
 (``tests/dispatch/rtv/test_rtv_decompose.py``); where the optimum is unique so does the
 assignment.
 
-Components are independent, so they may be solved by a pool of workers (``workers > 1``;
-threads: HiGHS releases the GIL while it solves); the answer is assembled by component
-index, identical to the serial one.
+The components are solved one after the other. On Manhattan the largest component holds
+95-99 % of the columns (``ilp_largest_component``), so solving the others at the same time
+could save at most the small rest; and :func:`.ilp.solve` resets HiGHS's process-wide task
+scheduler before every solve, which concurrent solves must not do.
 """
 
 from __future__ import annotations
@@ -110,7 +111,6 @@ def solve_components(
     n_req: int,
     warm: tuple[np.ndarray, np.ndarray],
     *,
-    workers: int = 1,
     time_limit_s: float = 60.0,
     **solve_kw: Any,
 ) -> Solution:
@@ -123,8 +123,6 @@ def solve_components(
     warm
         Two feasible packings (0/1 over ``cols``): the current trips and the greedy one; each
         component starts from the better of the two on it.
-    workers
-        Components solved at the same time (threads; 1 = in turn, same answer).
     time_limit_s
         Safety net of the whole call.
     **solve_kw
@@ -166,13 +164,7 @@ def solve_components(
                             {"ilp_status": "Time limit reached", "ilp_vars": len(sub)})
         return solve(sub, n_veh, n_req, task.warm, time_limit_s=left, **solve_kw)
 
-    if workers > 1 and len(tasks) > 1:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=int(workers)) as pool:
-            sols = list(pool.map(run, tasks))
-    else:
-        sols = [run(t) for t in tasks]
+    sols = [run(t) for t in tasks]
     for task, sol in zip(tasks, sols, strict=True):
         chosen[task.cols[sol.chosen]] = True
     stats = _merge_stats(cols, comp, chosen, sols, t_split, solve_kw)

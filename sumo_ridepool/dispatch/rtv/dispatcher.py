@@ -41,6 +41,28 @@ from .trips import build_trips
 log = logging.getLogger(__name__)
 
 
+class _CpuLaps:
+    """Process CPU seconds (every thread) of the dispatch stages, ``t_<stage>_cpu_s``."""
+
+    def __init__(self, start: float) -> None:
+        self.last = start
+        self.done = 0.0  # CPU already attributed elsewhere (the route search)
+        self.laps: dict[str, float] = {}
+
+    def lap(self, name: str, *, minus: float | None = None) -> None:
+        """Close stage ``name``; ``minus``: the route search's CPU so far (not this stage's)."""
+        now = time.process_time()
+        self.laps[name] = now - self.last
+        if minus is not None:
+            self.laps[name] -= minus - self.done
+            self.done = minus
+        self.last = now
+
+    def stats(self, *, routes: float) -> dict[str, float]:
+        """The stats entries (with the route search's own ``t_routes_cpu_s``)."""
+        return {**{f"t_{k}_cpu_s": v for k, v in self.laps.items()}, "t_routes_cpu_s": routes}
+
+
 class RTVDispatcher:
     """Request-trip-vehicle assignment with an ILP, reassignment and rebalancing.
 
@@ -89,8 +111,10 @@ class RTVDispatcher:
         ep = build_epoch(snapshot, ctx.net, ctx.costs, pickup_slack_s=ctx.pickup_slack_s,
                          extra=extra)
         router = Router(ep, p.exhaustive_max_stops, use_numba=p.use_numba, node_adj=node_adj,
-                        adjust=adjust)
+                        adjust=adjust, threads=p.threads)
         t_epoch = time.perf_counter() - t0
+        cpu = _CpuLaps(cpu_start)
+        cpu.lap("setup")
 
         t0 = time.perf_counter()
         k_keep = int(hooks.max_vehicles_per_request or 0)
@@ -99,11 +123,13 @@ class RTVDispatcher:
         share = shareable(ep)
         t_rv = time.perf_counter() - t0
         t_rv_routes = router.seconds
+        cpu.lap("rv", minus=router.cpu_seconds)
 
         t0 = time.perf_counter()
         levels, trip_stats = build_trips(ep, router, level1, share, int(p.max_trip_size),
                                          p.trip_cap, p.trip_budget, compiled=compiled)
         t_trips = time.perf_counter() - t0 - (router.seconds - t_rv_routes)
+        cpu.lap("trips", minus=router.cpu_seconds)
 
         t0 = time.perf_counter()
         cols, origin, x_keep = self._columns(ep, router, levels)
@@ -112,6 +138,7 @@ class RTVDispatcher:
         if len(keep) < n_cols:
             cols, origin, x_keep = take(cols, keep), origin[keep], x_keep[keep]
         t_cols = time.perf_counter() - t0
+        cpu.lap("columns")
         nq = ep.n_pool
         nv = ep.n_vehicles
         x_greedy = greedy(cols, nv, nq, compiled=compiled)
@@ -123,6 +150,7 @@ class RTVDispatcher:
         sol.stats["ilp_columns_cut"] = len(cols) - len(in_ilp)
         sol.stats["ilp_column_budget_hits"] = len(np.unique(
             cols.veh[np.setdiff1d(np.arange(len(cols)), in_ilp)]))
+        cpu.lap("ilp")
 
         t0 = time.perf_counter()
         result = self._result(ep, router, levels, cols, origin, sol.chosen)
@@ -130,6 +158,7 @@ class RTVDispatcher:
             ep, rv_count, cols, sol.chosen, SolveOutcome.from_stats(sol.stats, in_ilp),
             [ep.pool_index[rid] for rid in result.rejected])
         t_result = time.perf_counter() - t0
+        cpu.lap("result")
 
         t0 = time.perf_counter()
         n_idle = 0
@@ -155,6 +184,7 @@ class RTVDispatcher:
             n_anticipatory = len(moves)
             result.reposition.update(moves)
         t_reb = time.perf_counter() - t0
+        cpu.lap("rebalance")
 
         self.epochs += 1
         pool = ep.arrays.pool
@@ -190,6 +220,7 @@ class RTVDispatcher:
             "t_rebalance_s": t_reb,
         }
         stats.update(result.stats)
+        stats.update(cpu.stats(routes=router.cpu_seconds))
         stats["t_dispatch_s"] = time.perf_counter() - t_start
         stats["t_dispatch_cpu_s"] = time.process_time() - cpu_start  # load-independent cost
         result.stats = stats
@@ -218,8 +249,7 @@ class RTVDispatcher:
         # a warm start with a column cut by the budget is replaced by x0 (always kept)
         warm_keep = kept if kept.sum() == x_keep.sum() else x0[in_ilp]
         warm_greedy = x_greedy[in_ilp] if x_greedy[in_ilp].sum() == x_greedy.sum() else x0[in_ilp]
-        return in_ilp, sub, solve_components(sub, nv, nq, (warm_keep, warm_greedy),
-                                             workers=p.threads, **kw)
+        return in_ilp, sub, solve_components(sub, nv, nq, (warm_keep, warm_greedy), **kw)
 
     # ------------------------------------------------------------------ ILP columns
     def _columns(self, ep: Epoch, router: Router, levels: list[Routed]

@@ -59,8 +59,9 @@ class RTVParams:
         on it (:mod:`.decompose`; the same optimum as the single ILP, ``ilp_components`` in
         the epoch stats).
     worker_threads
-        Threads for the route search and the ILP components (``0``: one per core). The
-        answer is the same for any value (independent tasks, assembled in a fixed order).
+        Threads of the route search (``0``: one per core): the tasks are split into fixed
+        chunks routed at the same time (the compiled kernels release the GIL), so the answer
+        is the same for any value.
     rebalance
         Send vehicles idle before and after the assignment to the rejected origins.
     use_numba

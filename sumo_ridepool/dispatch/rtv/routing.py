@@ -25,6 +25,9 @@ from .kernels import enumerate_batch, search_batch
 
 AdjustFn = Callable[..., float]
 
+#: Tasks per chunk of the threaded route search (fixed: the chunks never depend on the load).
+CHUNK = 2048
+
 
 @dataclass
 class Routed:
@@ -98,6 +101,10 @@ class Router:
         Fast-path adjustment (or ``None``).
     adjust
         Generic adjustment callback (or ``None``); ignored when ``node_adj`` is given.
+    threads
+        Threads of the compiled search: a batch of tasks is cut into chunks of
+        :data:`CHUNK` tasks routed at the same time (the kernels hold no GIL); every task is
+        independent, so the result is the one of ``threads = 1``.
     """
 
     def __init__(
@@ -108,8 +115,11 @@ class Router:
         use_numba: bool = True,
         node_adj: NodeAdjustment | None = None,
         adjust: AdjustFn | None = None,
+        threads: int = 1,
     ) -> None:
         self.ep = ep
+        self.threads = max(int(threads), 1)
+        self.compiled = bool(use_numba and HAVE_NUMBA)
         self.max_exh = int(max_exh)
         compiled = use_numba and HAVE_NUMBA
         self._search = search_batch if compiled else pure(search_batch)
@@ -125,6 +135,7 @@ class Router:
         else:
             self._adj = adjustment()
         self.seconds = 0.0
+        self.cpu_seconds = 0.0  # process CPU (all threads) of the route search
         self.n_tasks = 0
         self.n_routes_enumerated = 0
         # reference costs: the empty trip (pi_base: F only, as the paper's c_A = c - Theta R
@@ -190,6 +201,7 @@ class Router:
         if k == 0:
             return empty_routed()
         t0 = time.perf_counter()
+        c0 = time.process_time()
         vb_ptr = ep.arrays.base.ptr
         nstops = (vb_ptr[veh + 1] - vb_ptr[veh]) + 2 * (req_ptr[1:] - req_ptr[:-1])
         ord_ptr = np.concatenate(([0], np.cumsum(nstops))).astype(np.int64)
@@ -198,11 +210,33 @@ class Router:
                         order=np.empty(int(ord_ptr[-1]), dtype=np.int64))
         if self.adjust is not None:
             self._route_generic(tasks, out)
+        elif self.threads > 1 and self.compiled and k > CHUNK:
+            self._search_threads(tasks, out)
         else:
             self._search(tasks, ep.arrays, self._adj, self.max_exh, out)
         self.seconds += time.perf_counter() - t0
+        self.cpu_seconds += time.process_time() - c0
         self.n_tasks += k
         return Routed(veh, req_ptr, req, out.tot, out.cost, out.duration, ord_ptr, out.order)
+
+    def _search_threads(self, tasks: Tasks, out: SearchOut) -> None:
+        """The compiled search on chunks of :data:`CHUNK` tasks, ``threads`` at a time."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        k = len(tasks.vehicle)
+        sp, rp = tasks.stop_ptr, tasks.req_ptr
+        arrays = self.ep.arrays
+
+        def run(lo: int) -> None:
+            hi = min(lo + CHUNK, k)
+            sub = Tasks(vehicle=tasks.vehicle[lo:hi], req_ptr=rp[lo : hi + 1] - rp[lo],
+                        req=tasks.req[rp[lo] : rp[hi]], stop_ptr=sp[lo : hi + 1] - sp[lo])
+            view = SearchOut(tot=out.tot[lo:hi], cost=out.cost[lo:hi],
+                             duration=out.duration[lo:hi], order=out.order[sp[lo] : sp[hi]])
+            self._search(sub, arrays, self._adj, self.max_exh, view)
+
+        with ThreadPoolExecutor(max_workers=self.threads) as pool:
+            list(pool.map(run, range(0, k, CHUNK)))
 
     def _route_generic(self, tasks: Tasks, out: SearchOut) -> None:
         """Enumerate every feasible order and pick the argmin of ``F + adjust``."""

@@ -61,10 +61,6 @@ def test_same_optimum_as_single_ilp(seed):
     assert np.array_equal(split.chosen, single.chosen)
     assert split.stats["ilp_components"] == 4
     assert split.stats["ilp_gap"] == pytest.approx(0.0, abs=1e-9)
-    # threads give the same answer
-    par = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), workers=2,
-                           **EXACT_ILP)
-    assert np.array_equal(par.chosen, split.chosen)
 
 
 def test_trivial_components_need_no_solver():
