@@ -215,8 +215,8 @@ def report(result: dict) -> str:
     if "dispatch" in b and "cases" in b["dispatch"]:
         lines += ["| case | fleet × cap | requests/min | dispatch wall p50 / p95 (s) | CPU p50 / "
                   "p95 (s) | ILP vars × rows (mean) | trips (mean) | peak RSS (MiB) | "
-                  "rejected / new | time-limit hits |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "rejected / new | time-limit hits | ILP CPU share | first epoch CPU (s) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in b["dispatch"]["cases"]:
             lines.append(
                 f"| {r['case']} | {r['vehicles']} × {r['capacity']} | {r['requests_per_epoch']} "
@@ -225,7 +225,8 @@ def report(result: dict) -> str:
                 f"{r.get('dispatch_cpu_p95_s', float('nan')):.2f} "
                 f"| {r['ilp_vars_mean']:.0f} × {r['ilp_rows_mean']:.0f} | {r['trips_mean']:.0f} "
                 f"| {r['peak_rss_mib']:.0f} | {r['rejection_rate']:.3f} "
-                f"| {r['ilp_time_limit_hits']} |")
+                f"| {r['ilp_time_limit_hits']} | {r.get('ilp_cpu_share', float('nan')):.2f} "
+                f"| {r.get('first_epoch_cpu_s', float('nan')):.2f} |")
         cmds = [re.sub(r" --summary-json \S+", "", r["command"]) for r in b["dispatch"]["cases"]]
         for r in b["dispatch"]["cases"]:  # the parameters of each case, from the bench itself
             if r["params"] and not all(p in r["command"] for p in r["params"]):

@@ -51,6 +51,10 @@ DATA_ROOT = default_data_root()  # $SUMO_RIDEPOOL_DATA, else ../shared/data
 DATA = DATA_ROOT / "manhattan-network-wallar"
 STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",
           "t_ilp_solve_s", "t_result_s", "t_rebalance_s", "t_dispatch_s")
+#: process CPU seconds of the stages (every thread; load-independent)
+CPU_STAGES = ("t_setup_cpu_s", "t_rv_cpu_s", "t_trips_cpu_s", "t_routes_cpu_s",
+              "t_columns_cpu_s", "t_ilp_cpu_s", "t_result_cpu_s", "t_rebalance_cpu_s",
+              "t_dispatch_cpu_s")
 
 
 def manhattan(hour: int = 13) -> RoadNetwork:
@@ -196,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     tot = np.array([r["t_dispatch_s"] for r in meas])
     print(f"\ndispatch seconds over {len(meas)} epochs: p50 {np.percentile(tot, 50):.2f}  "
           f"p95 {np.percentile(tot, 95):.2f}  max {tot.max():.2f}")
-    for k in STAGES:
+    for k in STAGES + CPU_STAGES:
         vals = np.array([float(r.get(k, 0.0)) for r in meas])
         print(f"  {k:16s} mean {vals.mean():6.3f}  p95 {np.percentile(vals, 95):6.3f}")
     for k in ("n_pool", "n_rv_edges", "n_rr_edges", "n_trips_1", "n_trips_2", "n_trips_3",
@@ -215,12 +219,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1, default=float))
     if args.summary_json:
-        args.summary_json.write_text(json.dumps(summarize(args, meas, rss), indent=1))
+        args.summary_json.write_text(json.dumps(summarize(args, meas, rss, first=rows[0]),
+                                                indent=1))
     return 0
 
 
-def summarize(args: argparse.Namespace, meas: list[dict], rss_mib: float) -> dict:
-    """The figures of the measured epochs (after the warm-up)."""
+def summarize(args: argparse.Namespace, meas: list[dict], rss_mib: float, *,
+              first: dict | None = None) -> dict:
+    """The figures of the measured epochs (after the warm-up); ``first``: the first epoch
+    (the whole fleet idle), reported apart."""
     def col(k):
         return np.array([float(r.get(k, 0) or 0) for r in meas])
 
@@ -234,6 +241,14 @@ def summarize(args: argparse.Namespace, meas: list[dict], rss_mib: float) -> dic
         "dispatch_cpu_p50_s": float(np.percentile(col("t_dispatch_cpu_s"), 50)),
         "dispatch_cpu_p95_s": float(np.percentile(col("t_dispatch_cpu_s"), 95)),
         "stage_mean_s": {k: float(col(k).mean()) for k in STAGES},
+        "stage_cpu_mean_s": {k: float(col(k).mean()) for k in CPU_STAGES},
+        "ilp_cpu_share": float(col("t_ilp_cpu_s").sum() / max(col("t_dispatch_cpu_s").sum(),
+                                                                1e-12)),
+        "first_epoch_cpu_s": float((first or meas[0]).get("t_dispatch_cpu_s", 0.0)),
+        "rv_reach_dropped": int(col("rv_reach_dropped").sum()),
+        "ilp_components_mean": float(col("ilp_components").mean()),
+        "ilp_largest_component_share": float(col("ilp_largest_component").sum()
+                                             / max(col("ilp_vars").sum(), 1.0)),
         "ilp_vars_mean": float(col("ilp_vars").mean()), "ilp_vars_max": int(col("ilp_vars").max()),
         "ilp_rows_mean": float(col("ilp_rows").mean()),
         "columns_mean": float(col("n_columns").mean()),

@@ -7,10 +7,18 @@ request is finished, at most ``--drain`` s later), and compares wall time, SUMO'
 seconds and the realised KPIs (``summary.json``) and, request by request, the realised waits
 and delays of the requests both runs served (``requests.parquet``).
 
+With ``--seeds 1,2,3,4,5`` both models run once per scenario seed (``scenario.seed``: the
+fleet's start positions; the requests are the real ones) into ``OUT/micro-<seed>`` and
+``OUT/meso-<seed>`` (a run directory that already holds a ``summary.json`` is read, not run
+again: ``--reuse``), and the paired differences meso − micro over the seeds are printed with
+their 95 % t intervals (``sumo_ridepool.batch.paired``) beside the goals of issue 21:
+rejection rate within 1 percentage point, mean wait within 5 s, wait violations within 20 %.
+
 Usage::
 
     python benchmarks/bench_meso.py                       # 600 s of requests
     python benchmarks/bench_meso.py --horizon 1800 --out runs/meso
+    python benchmarks/bench_meso.py --horizon 1800 --seeds 1,2,3,4,5 --out runs/meso5
 """
 
 from __future__ import annotations
@@ -48,6 +56,42 @@ def run(meso: bool, out: Path, horizon: float, drain: float, extra: list[str]) -
     return res
 
 
+def _summary(run_dir: Path, meso: bool, args: argparse.Namespace, seed: int) -> dict:
+    """The KPIs of one paired run (run unless ``--reuse`` finds its summary)."""
+    if not (args.reuse and (run_dir / "summary.json").is_file()):
+        run(meso, run_dir, args.horizon, args.drain, [*args.extra, f"scenario.seed={seed}"])
+    s = json.loads((run_dir / "summary.json").read_text())
+    return {k: s.get(k) for k in KPIS}
+
+
+def paired_seeds(args: argparse.Namespace, seeds: list[int]) -> dict:
+    """Both models on every seed; the paired differences meso − micro and the goals."""
+    from sumo_ridepool.batch.paired import paired_stat
+
+    rows = {m: [_summary(args.out / f"{m}-{s}", m == "meso", args, s) for s in seeds]
+            for m in ("micro", "meso")}
+    out: dict = {"seeds": seeds, "runs": rows, "paired": {}}
+    for k in ("rejection_rate", "mean_wait_s", "wait_violations", "delay_violations",
+              "mean_detour_s", "served", "sumo_s", "dispatch_s", "wall_s"):
+        st = paired_stat([r[k] for r in rows["micro"]], [r[k] for r in rows["meso"]])
+        out["paired"][k] = {"micro": st.base_mean, "meso": st.method_mean, "diff": st.mean,
+                            "low": st.low, "high": st.high}
+    pr = out["paired"]
+    wv = pr["wait_violations"]
+    out["goals"] = {
+        "rejections_within_1pp": abs(pr["rejection_rate"]["diff"]) <= 0.01,
+        "mean_wait_within_5s": abs(pr["mean_wait_s"]["diff"]) <= 5.0,
+        "wait_violations_within_20pct": abs(wv["diff"]) <= 0.2 * max(wv["micro"], 1e-9),
+    }
+    print(f"| {len(seeds)} paired seeds | micro | meso | meso − micro (95 % CI) |")
+    print("|---|---|---|---|")
+    for k, v in pr.items():
+        print(f"| {k} | {v['micro']:.3f} | {v['meso']:.3f} | {v['diff']:+.3f} "
+              f"[{v['low']:+.3f}, {v['high']:+.3f}] |")
+    print("goals:", json.dumps(out["goals"]))
+    return out
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizon", type=float, default=600.0)
@@ -55,7 +99,15 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_meso")
     ap.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--seeds", default="", help="comma list: paired runs on these seeds")
+    ap.add_argument("--reuse", action="store_true",
+                    help="with --seeds: read the run directories that already hold a summary")
     args = ap.parse_args(argv)
+    if args.seeds:
+        res = paired_seeds(args, [int(x) for x in args.seeds.split(",") if x.strip()])
+        if args.json:
+            args.json.write_text(json.dumps(res, indent=1))
+        return res
     out = {"horizon_s": args.horizon, "drain_s": args.drain, "extra": args.extra}
     for meso in (False, True):
         key = "meso" if meso else "micro"
