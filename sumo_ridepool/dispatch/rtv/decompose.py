@@ -16,6 +16,17 @@ Each component is solved on its own, the largest (most columns) first:
   assignment, where it is still a column) and the greedy packing. The comparison is per
   component, so the warm start is never worse than the single ILP's.
 
+With ``lp_start`` (``ilp_lp_start``) a component first gets its LP relaxation (HiGHS dual
+simplex, one thread: deterministic). The columns at 1 in the LP optimum are fixed and the
+small residual problem (the columns that touch none of their rows) is solved as an ILP: the
+two together are a third warm start, and the LP optimum is a bound, so when the best warm
+start is already within ``mip_rel_gap`` of it the component needs no branch-and-bound at
+all (the guarantee HiGHS gives, another solution within the gap). Measured on the cold
+4,000 x 6 epoch at 8x demand (31,929 columns in one component): LP 0.2 s CPU, 544 columns at
+1, 176 fractional, a residual of 2,931 columns; the fixed-and-residual start is 0.28 % from
+the LP bound, where the greedy start is 1.4 % away and HiGHS spent 10 s CPU at the root (cut
+rounds and sub-MIP heuristics) to find an incumbent within the 0.2 % gap.
+
 The deterministic budgets apply per component (``ilp_max_nodes`` nodes each, the same
 relative gap each, hence at most that gap overall); the wall-clock ``time_limit_s`` is the
 safety net of the whole epoch: each solve gets what is left of it, and a component left with
@@ -105,12 +116,94 @@ class _Task:
 
 
 
+def _lp(cols: Columns, n_veh: int) -> tuple[np.ndarray, float] | None:
+    """The LP relaxation's solution and optimum (``None`` unless solved to optimality)."""
+    import highspy
+
+    from ...highs import silence_banner
+    from .ilp import _matrix
+
+    n = len(cols)
+    start, index, nrows = _matrix(cols, n_veh)
+    silence_banner()
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("threads", 1)
+    h.setOptionValue("presolve", "off")
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n, nrows
+    lp.col_cost_ = np.ascontiguousarray(cols.cost, dtype=np.float64)
+    lp.col_lower_, lp.col_upper_ = np.zeros(n), np.ones(n)
+    lp.row_lower_, lp.row_upper_ = np.full(nrows, -highspy.kHighsInf), np.ones(nrows)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_, lp.a_matrix_.index_ = start, index
+    lp.a_matrix_.value_ = np.ones(len(index))
+    h.passModel(lp)
+    highspy.Highs.resetGlobalScheduler(True)
+    h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    return np.asarray(h.getSolution().col_value), float(h.getInfo().objective_function_value)
+
+
+def lp_fix_start(cols: Columns, n_veh: int, n_req: int, solve_kw: dict[str, Any]
+                 ) -> tuple[np.ndarray, float] | None:
+    """A packing from the LP relaxation (its columns at 1, plus the residual ILP's answer)
+    and the LP bound; ``None`` if the LP failed."""
+    from .ilp import greedy
+    from .routing import _gather
+
+    lp = _lp(cols, n_veh)
+    if lp is None:
+        return None
+    x_lp, bound = lp
+    ones = x_lp > 1.0 - 1e-6
+    sizes = cols.ptr[1:] - cols.ptr[:-1]
+    used_v = np.zeros(n_veh, dtype=bool)
+    used_v[cols.veh[ones]] = True
+    used_r = np.zeros(n_req, dtype=bool)
+    used_r[_gather(cols.req, cols.ptr[:-1][ones], sizes[ones])] = True
+    touch = used_v[cols.veh].copy()
+    np.logical_or.at(touch, np.repeat(np.arange(len(cols)), sizes), used_r[cols.req])
+    free = np.flatnonzero(~touch)
+    x = ones.copy()
+    if len(free):
+        res = take(cols, free)
+        sol = solve(res, n_veh, n_req, greedy(res, n_veh, n_req), **solve_kw)
+        x[free[sol.chosen]] = True
+    return x, bound
+
+
+def _solve_one(sub: Columns, n_veh: int, n_req: int, warm: np.ndarray, *, lp_start: bool,
+               time_limit_s: float, solve_kw: dict[str, Any]) -> Solution:
+    """One component: the LP start (with ``lp_start``), then the solver unless the start is
+    already within the gap of the LP bound."""
+    if not lp_start:
+        return solve(sub, n_veh, n_req, warm, time_limit_s=time_limit_s, **solve_kw)
+    t0 = time.perf_counter()
+    start = lp_fix_start(sub, n_veh, n_req, {**solve_kw, "time_limit_s": time_limit_s})
+    t_lp = time.perf_counter() - t0
+    if start is not None and objective(sub, start[0]) < objective(sub, warm):
+        warm = start[0]
+    obj = objective(sub, warm)
+    gap = float(solve_kw.get("mip_rel_gap", 1e-4))
+    if start is not None and obj - start[1] <= max(gap * abs(obj), 1e-9):
+        return Solution(warm.copy(), obj, {
+            "ilp_status": "Optimal", "ilp_vars": len(sub), "ilp_bound": start[1],
+            "ilp_warm_objective": obj, "t_ilp_solve_s": t_lp, "ilp_lp_closed": 1})
+    sol = solve(sub, n_veh, n_req, warm, time_limit_s=max(time_limit_s - t_lp, 0.0),
+                **solve_kw)
+    sol.stats["t_ilp_solve_s"] = float(sol.stats.get("t_ilp_solve_s", 0.0)) + t_lp
+    return sol
+
+
 def solve_components(
     cols: Columns,
     n_veh: int,
     n_req: int,
     warm: tuple[np.ndarray, np.ndarray],
     *,
+    lp_start: bool = False,
     time_limit_s: float = 60.0,
     **solve_kw: Any,
 ) -> Solution:
@@ -123,6 +216,8 @@ def solve_components(
     warm
         Two feasible packings (0/1 over ``cols``): the current trips and the greedy one; each
         component starts from the better of the two on it.
+    lp_start
+        Also start every component from its LP relaxation (module docstring).
     time_limit_s
         Safety net of the whole call.
     **solve_kw
@@ -162,7 +257,8 @@ def solve_components(
         if left <= 0:
             return Solution(task.warm.copy(), objective(sub, task.warm),
                             {"ilp_status": "Time limit reached", "ilp_vars": len(sub)})
-        return solve(sub, n_veh, n_req, task.warm, time_limit_s=left, **solve_kw)
+        return _solve_one(sub, n_veh, n_req, task.warm, lp_start=lp_start, time_limit_s=left,
+                          solve_kw=solve_kw)
 
     sols = [run(t) for t in tasks]
     for task, sol in zip(tasks, sols, strict=True):
@@ -200,5 +296,6 @@ def _merge_stats(cols: Columns, comp: Components, chosen: np.ndarray, sols: list
         "t_ilp_build_s": t_split + total("t_ilp_build_s"),
         "t_ilp_solve_s": total("t_ilp_solve_s"),
         "ilp_components": len(comp), "ilp_components_solved": len(sols),
+        "ilp_lp_closed": int(total("ilp_lp_closed")),
         "ilp_largest_component": int(comp.ptr[1] - comp.ptr[0]) if len(comp) else 0,
     }

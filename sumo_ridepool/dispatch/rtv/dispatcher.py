@@ -249,7 +249,8 @@ class RTVDispatcher:
         # a warm start with a column cut by the budget is replaced by x0 (always kept)
         warm_keep = kept if kept.sum() == x_keep.sum() else x0[in_ilp]
         warm_greedy = x_greedy[in_ilp] if x_greedy[in_ilp].sum() == x_greedy.sum() else x0[in_ilp]
-        return in_ilp, sub, solve_components(sub, nv, nq, (warm_keep, warm_greedy), **kw)
+        return in_ilp, sub, solve_components(sub, nv, nq, (warm_keep, warm_greedy),
+                                             lp_start=p.ilp_lp_start, **kw)
 
     # ------------------------------------------------------------------ ILP columns
     def _columns(self, ep: Epoch, router: Router, levels: list[Routed]

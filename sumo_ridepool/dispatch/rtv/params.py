@@ -58,6 +58,11 @@ class RTVParams:
         first, each warm-started from the better of the current trips and the greedy packing
         on it (:mod:`.decompose`; the same optimum as the single ILP, ``ilp_components`` in
         the epoch stats).
+    ilp_lp_start
+        With ``ilp_decompose``: also start each component from its LP relaxation (the
+        columns at 1 fixed, the residual solved as an ILP) and skip branch-and-bound where
+        that start is within ``mip_rel_gap`` of the LP bound (:mod:`.decompose`: the same
+        guarantee, possibly another solution within the gap; ``ilp_lp_closed`` counts them).
     worker_threads
         Threads of the route search (``0``: one per core): the tasks are split into fixed
         chunks routed at the same time (the compiled kernels release the GIL), so the answer
@@ -81,6 +86,7 @@ class RTVParams:
     mip_rel_gap: float = 1e-4
     ilp_presolve: bool = False
     ilp_decompose: bool = True
+    ilp_lp_start: bool = False
     worker_threads: int = 1
     rebalance: bool = True
     use_numba: bool = True

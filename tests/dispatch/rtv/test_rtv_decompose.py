@@ -63,6 +63,21 @@ def test_same_optimum_as_single_ilp(seed):
     assert split.stats["ilp_gap"] == pytest.approx(0.0, abs=1e-9)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_lp_start_same_optimum(seed):
+    cols, nv, nq = random_columns(seed, per_block=60)
+    x0 = greedy(cols, nv, nq)
+    single = solve(cols, nv, nq, x0, **EXACT_ILP)
+    lp = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), lp_start=True,
+                          **EXACT_ILP)
+    assert lp.objective == pytest.approx(single.objective, abs=1e-9)
+    assert np.array_equal(lp.chosen, single.chosen)
+    # with a gap the answer may differ, but within it of the optimum
+    loose = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), lp_start=True,
+                             mip_rel_gap=0.05, max_nodes=0)
+    assert loose.objective <= single.objective * (1 - 0.05) + 1e-9
+
+
 def test_trivial_components_need_no_solver():
     # one vehicle with three trips; one request wanted by two vehicles
     cols = _cols([(0, (0,), -1.0), (0, (1,), -3.0), (0, (0, 1), -3.5),
@@ -95,6 +110,9 @@ def test_recorded_epochs_same_optimum():
         single = solve(cols, nv, nq, x0, **EXACT_ILP)
         split = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), **EXACT_ILP)
         assert split.objective == pytest.approx(single.objective, abs=1e-7), k
+        lp = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), lp_start=True,
+                              **EXACT_ILP)
+        assert lp.objective == pytest.approx(single.objective, abs=1e-7), k
         split_any |= split.stats["ilp_components"] > 1
     assert split_any
 
@@ -105,12 +123,15 @@ def test_dispatcher_same_plans_with_and_without_decomposition(seed):
               "ilp_max_nodes": 0, "mip_rel_gap": 0.0}
     net = grid(8, seed=seed, lo=40.0, hi=100.0)  # sparse enough to split
     runs = {}
-    for dec in (False, True):
-        d = RTVDispatcher(context(net, **params, ilp_decompose=dec))
-        runs[dec] = list(simulate(net, d, n_veh=10, n_new=10, n_epochs=4, seed=seed))
+    for dec, lp in ((False, False), (True, False), (True, True)):
+        d = RTVDispatcher(context(net, **params, ilp_decompose=dec, ilp_lp_start=lp))
+        runs[dec, lp] = list(simulate(net, d, n_veh=10, n_new=10, n_epochs=4, seed=seed))
     n_comp = n_solved = 0
-    for (_, a), (_, b) in zip(runs[False], runs[True], strict=True):
-        assert b.stats["ilp_objective"] == pytest.approx(a.stats["ilp_objective"], abs=1e-7)
+    for (_, a), (_, b), (_, c) in zip(*runs.values(), strict=True):
+        for other in (b, c):
+            assert other.stats["ilp_objective"] == pytest.approx(a.stats["ilp_objective"],
+                                                                 abs=1e-7)
+        # decomposed: the same plans; the LP start may break a tie (equal cost) otherwise
         assert sorted(a.rejected) == sorted(b.rejected)
         assert a.routes == b.routes
         n_comp = max(n_comp, b.stats["ilp_components"])
