@@ -46,7 +46,6 @@ from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.model import Snapshot
 from sumo_ridepool.network import RoadNetwork
 
-
 DATA_ROOT = default_data_root()  # $SUMO_RIDEPOOL_DATA, else ../shared/data
 DATA = DATA_ROOT / "manhattan-network-wallar"
 STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",

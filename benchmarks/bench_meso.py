@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> dict:
     both = a.index[(a["status"] == "served") & b.reindex(a.index)["status"].eq("served")]
     dw = b.loc[both, "wait_s"] - a.loc[both, "wait_s"]
     dd = b.loc[both, "delay_s"] - a.loc[both, "delay_s"]
-    out["paired"] = {"served_by_both": int(len(both)),
+    out["paired"] = {"served_by_both": len(both),
                      "wait_diff_mean_s": float(dw.mean()), "wait_diff_abs_mean_s": float(dw.abs().mean()),
                      "delay_diff_mean_s": float(dd.mean()), "delay_diff_abs_mean_s": float(dd.abs().mean())}
     out["speedup_sumo_s"] = out["micro"]["sumo_s"] / max(out["meso"]["sumo_s"], 1e-9)

@@ -128,7 +128,7 @@ def _read_summary(run_dir: Path) -> dict[str, Any]:
         raise ValueError(msg) from exc
     if not isinstance(summary, dict):
         msg = f"{path}: expected a JSON object, got {type(summary).__name__}"
-        raise ValueError(msg)  # noqa: TRY004 - a malformed file is bad input, not a bug
+        raise ValueError(msg)  # a malformed file is bad input, not a bug
     status = summary.get("status")
     if status != "complete" or summary.get("complete") is not True:
         msg = (f"{run_dir}: the run is not finished (status {status!r}); its tables are "
@@ -143,7 +143,7 @@ def _read_summary(run_dir: Path) -> dict[str, Any]:
         v = summary.get(key)
         if not isinstance(v, (int, float)) or isinstance(v, bool):
             msg = f"{path}: {key} must be a number, got {v!r}"
-            raise ValueError(msg)  # noqa: TRY004 - a malformed file is bad input, not a bug
+            raise ValueError(msg)  # a malformed file is bad input, not a bug
     return summary
 
 

@@ -461,7 +461,7 @@ def import_trips(
     say(progress, f"[taxi] {trip_file.name}: format {fmt.name}, counting lines")
     rows_in = count_data_lines(trip_file, fmt.header)
 
-    dropped = {r: 0 for r in DROP_REASONS}
+    dropped = dict.fromkeys(DROP_REASONS, 0)
     kept: list[pd.DataFrame] = []
     rows_read = 0
     pax_defaulted = 0

@@ -208,7 +208,7 @@ class SumoMover:
         """Close SUMO (writes tripinfo/stop outputs) and the command log."""
         try:
             self.tc.close()
-        except Exception as exc:  # already closed or crashed: outputs as far as they got
+        except Exception as exc:  # noqa: BLE001 - already closed or crashed: outputs as far as they got
             log.warning("closing SUMO: %s", exc)
         if self._log_file is not None:
             self._log_file.close()

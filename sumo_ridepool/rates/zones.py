@@ -236,7 +236,7 @@ def _warm_highs_class():
                 sol.value_valid = True
                 try:
                     lp.solverModel.setSolution(sol)
-                except Exception as exc:  # pragma: no cover - highspy API differences
+                except Exception as exc:  # noqa: BLE001  # pragma: no cover - highspy API differences
                     log.warning("could not pass the greedy start to HiGHS: %s", exc)
             t0 = _time.perf_counter()
             # one global HiGHS scheduler per process: reset it so that this solve and later

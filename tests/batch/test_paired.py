@@ -9,7 +9,13 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from sumo_ridepool.batch.paired import compare, paired_stat, parse_filters, to_markdown, write_paired
+from sumo_ridepool.batch.paired import (
+    compare,
+    paired_stat,
+    parse_filters,
+    to_markdown,
+    write_paired,
+)
 
 
 def test_interval_matches_the_t_formula_and_a_paired_t_test():

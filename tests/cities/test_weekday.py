@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
-import logging
-
 import json
+import logging
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from sumo_ridepool.cities.build import ensure_built
-from sumo_ridepool.cities.weekday import ODKernelModel, draw_seed, loo_log_likelihood, read_weekday_trips
+from sumo_ridepool.cities.weekday import (
+    ODKernelModel,
+    draw_seed,
+    loo_log_likelihood,
+    read_weekday_trips,
+)
 
 from .conftest import need_geo
 from .test_build import _copy_scenario, _sidecar
@@ -71,7 +75,7 @@ def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, caplog):
     t = pd.read_parquet(req)
     counts = json.loads(req.with_suffix(".counts.json").read_text())
     assert len(t) == 800 == counts["written"] and counts["synthetic"] is True
-    assert t["time_s"].is_monotonic_increasing and 0 <= t["time_s"].min() and t["time_s"].max() < 3600
+    assert t["time_s"].is_monotonic_increasing and t["time_s"].min() >= 0 and t["time_s"].max() < 3600
     assert (t["origin_edge"] != t["destination_edge"]).all()
     assert counts["seed"] == [1, 20130115] and counts["bandwidth_m"] in (150.0, 200.0, 300.0, 400.0, 600.0, 800.0)
     mtime = req.stat().st_mtime_ns

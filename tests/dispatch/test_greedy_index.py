@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grid_helpers import grid
 
 from sumo_ridepool.costs import CostParams, best_insertion, evaluate_route
 from sumo_ridepool.dispatch import DispatchContext, make_dispatcher
 from sumo_ridepool.dispatch.greedy import first_leg_times, vehicle_arrays
 from sumo_ridepool.model import DispatchResult, Request, Snapshot, VehicleState
-from grid_helpers import grid
 
 
 def reference(ctx: DispatchContext, snapshot: Snapshot) -> DispatchResult:

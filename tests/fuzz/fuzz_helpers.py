@@ -13,9 +13,8 @@ import json
 import os
 from pathlib import Path
 
-from hypothesis import HealthCheck, settings
-
 import pandas as pd
+from hypothesis import HealthCheck, settings
 
 from sumo_ridepool.outputs import onboard_profile
 from sumo_ridepool.requests import REFUSAL_REASONS
