@@ -56,9 +56,8 @@ def overrides_from_kwargs(overrides: Mapping[str, Any]) -> list[str]:
             msg = (f"override {name}={value!r}: name it section__key (two underscores), "
                    "e.g. fleet__size=20 for --set fleet.size=20")
             raise ValueError(msg)
-        if isinstance(value, Path):
-            value = str(value)
-        out.append(f"{section}.{key}={toml_value(value)}")
+        text = str(value) if isinstance(value, Path) else value
+        out.append(f"{section}.{key}={toml_value(text)}")
     return out
 
 
@@ -344,9 +343,8 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     base_scn = load_scenario(scenario, base)
     g = Grid(base=base)
     for name, values in grid.items():
-        if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
-            values = [values]
-        g.add_axis(name, list(values))
+        one = isinstance(values, (str, bytes)) or not isinstance(values, Sequence)
+        g.add_axis(name, [values] if one else list(values))
     if seeds:
         g.add_seeds(int(seeds), Settings.from_mapping(base_scn.settings).scenario.seed)
     cfg = SweepConfig(Path(scenario), Path(out), g, workers=int(workers), isolate=isolate,

@@ -98,7 +98,8 @@ def generate_grid(net_file: Path, n: int, length: float) -> None:
     net_file.parent.mkdir(parents=True, exist_ok=True)
     cmd = [sumolib.checkBinary("netgenerate"), "--grid", "--grid.number", str(n),
            "--grid.length", str(length), "--no-internal-links", "true",
-           "--default.speed", "13.89", "--no-turnarounds.geometry", "false", "--tls.guess", "false", "-o", str(net_file)]
+           "--default.speed", "13.89", "--no-turnarounds.geometry", "false", "--tls.guess", "false",
+           "-o", str(net_file)]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         msg = f"netgenerate failed for {net_file}: {proc.stderr.strip()}"
@@ -106,7 +107,8 @@ def generate_grid(net_file: Path, n: int, length: float) -> None:
 
 
 def generate_requests(scn: Scenario, out: Path) -> None:
-    """Requests seeded by ``build.seed``: ``hotspot_share`` of origins near one corner, the rest uniform."""
+    """Requests seeded by ``build.seed``: ``hotspot_share`` of origins near one corner, the rest
+    uniform."""
     b = scn.settings["build"]
     net = load_network(scn.net_file)
     rng = np.random.default_rng([b["seed"], 7])

@@ -204,7 +204,9 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
         if mover is None:
             mover, replay_sumocfg = build_mover(scn, net, out)
         parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
-                         mover=mover, callbacks=callbacks, replay_sumocfg=replay_sumocfg)
+                         mover=mover,
+                         callbacks=callbacks if callbacks is not None else RunCallbacks(),
+                         replay_sumocfg=replay_sumocfg)
         return Simulation(scn, out, parts, lock=lock, progress=progress, started=t0)
     except BaseException:
         lock.release()

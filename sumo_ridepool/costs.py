@@ -197,9 +197,9 @@ def insertions(stops: Sequence[Stop], pickup: Stop, dropoff: Stop, first: int = 
     n = len(stops)
     base = list(stops)
     for i in range(first, n + 1):
-        with_pu = base[:i] + [pickup] + base[i:]
+        with_pu = [*base[:i], pickup, *base[i:]]
         for j in range(i + 1, n + 2):
-            yield with_pu[:j] + [dropoff] + with_pu[j:]
+            yield [*with_pu[:j], dropoff, *with_pu[j:]]
 
 
 def best_insertion(

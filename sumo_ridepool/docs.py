@@ -33,7 +33,8 @@ def _cell(text: str) -> str:
 def attribute_docs(cls: type) -> dict[str, str]:
     """The numpydoc ``Attributes`` section of ``cls``: name -> description (one line)."""
     doc = inspect.getdoc(cls) or ""
-    m = re.search(r"^Attributes\n-+\n(.*?)(?:\n\S[^\n]*\n-+\n|\Z)", doc, flags=re.DOTALL | re.MULTILINE)
+    m = re.search(r"^Attributes\n-+\n(.*?)(?:\n\S[^\n]*\n-+\n|\Z)", doc,
+                  flags=re.DOTALL | re.MULTILINE)
     out: dict[str, str] = {}
     if not m:
         return out

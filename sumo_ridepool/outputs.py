@@ -158,7 +158,7 @@ class EpochWriter:
             names = list(dict.fromkeys(k for r in rows for k in r if k != "extra"))
             fields = [pa.field(n, pa.int64() if n == "epoch" else
                                self._kind([r.get(n) for r in rows])) for n in names]
-            self._schema = pa.schema(fields + [pa.field("extra", pa.string())])
+            self._schema = pa.schema([*fields, pa.field("extra", pa.string())])
         cols: dict[str, list[Any]] = {f.name: [] for f in self._schema}
         for r in rows:
             extra: dict[str, Any] = {}

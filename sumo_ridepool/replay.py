@@ -241,7 +241,8 @@ def _parse_line(path: Path, k: int, text: str) -> Command:
         msg = (f"{path}:{k}: call {domain}.{method} is not one the SUMO adapter logs; "
                "refusing to replay it")
         raise ValueError(msg)
-    if len(args) != len(sig) or not all(_arg_ok(kind, a) for kind, a in zip(sig, args)):
+    if len(args) != len(sig) or not all(_arg_ok(kind, a)
+                                        for kind, a in zip(sig, args, strict=True)):
         msg = f"{path}:{k}: arguments of {domain}.{method} must be ({', '.join(sig)}), got {args!r}"
         raise ValueError(msg)
     return Command(float(t), domain, method, tuple(args), k)
@@ -318,8 +319,8 @@ def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
         if not parts or not all(p.is_file() for p in paths):
             continue
         names = []
-        for src in paths:
-            src = src.resolve()
+        for given in paths:
+            src = given.resolve()
             if src not in used:
                 name = src.name if src.name not in used.values() else f"{len(used)}_{src.name}"
                 used[src] = name
@@ -493,7 +494,7 @@ def _env(key: str, value: str | None) -> Iterator[None]:
 # ---------------------------------------------------------------------- replay
 def _args(cmd: Command) -> list[Any]:
     sig = ALLOWED_CALLS[(cmd.domain, cmd.method)]
-    return [tuple(a) if kind == "color" else a for kind, a in zip(sig, cmd.args)]
+    return [tuple(a) if kind == "color" else a for kind, a in zip(sig, cmd.args, strict=False)]
 
 
 def _function(tc: Any, cmd: Command) -> Any:
@@ -746,7 +747,7 @@ def _run(
             shot = Path(screenshot).resolve()
             shot.parent.mkdir(parents=True, exist_ok=True)
             shot.unlink(missing_ok=True)
-            _drive(tc, commands, float(at), result, progress)
+            _drive(tc, commands, float(at or 0.0), result, progress)
             try:
                 tc.gui.setSchema(VIEW_ID, SCHEME)
             except tc.TraCIException as exc:
@@ -805,7 +806,7 @@ def compare_outputs(a: str | Path, b: str | Path) -> dict[str, int]:
     for name, tag in (("tripinfo", "tripinfo"), ("stops", "stopinfo")):
         ra = _records(Path(a) / f"{name}.xml", tag)
         rb = _records(Path(b) / f"{name}.xml", tag)
-        differ = sum(x != y for x, y in zip(ra, rb)) + abs(len(ra) - len(rb))
+        differ = sum(x != y for x, y in zip(ra, rb, strict=False)) + abs(len(ra) - len(rb))
         out[name] = len(ra)
         out[f"{name}_differ"] = differ
     return out

@@ -208,7 +208,8 @@ def snap_points(
     reason = np.full(n, "", dtype=object)
     for i in range(n):
         x, y = sumo_net.convertLonLat2XY(float(lon[i]), float(lat[i]))
-        if not (xmin - max_dist_m <= x <= xmax + max_dist_m and ymin - max_dist_m <= y <= ymax + max_dist_m):
+        if not (xmin - max_dist_m <= x <= xmax + max_dist_m
+                and ymin - max_dist_m <= y <= ymax + max_dist_m):
             reason[i] = "outside_net"
             continue
         cands = sumo_net.getNeighboringEdges(x, y, max_dist_m, includeJunctions=False)

@@ -22,7 +22,8 @@ log = logging.getLogger(__name__)
 #: Files and folders a run writes into its run directory (what ``--overwrite`` clears).
 RUN_OUTPUTS = (
     "requests.parquet", "refused.parquet", "vehicles.parquet", "epochs.parquet", "epochs.parts",
-    "positions.parquet", "rates.parquet", "alternatives.parquet", "summary.json", "commands.jsonl", "tripinfo.xml",
+    "positions.parquet", "rates.parquet", "alternatives.parquet", "summary.json", "commands.jsonl",
+    "tripinfo.xml",
     "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "report",
 )
 #: Files a sweep keeps next to a run's outputs (never a reason to refuse the directory).
@@ -120,7 +121,7 @@ def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
     lock = RunLock(out)
     lock.acquire()
     try:
-        present = sorted(p.name for p in out.iterdir() if p.name not in SWEEP_FILES + (LOCK,))
+        present = sorted(p.name for p in out.iterdir() if p.name not in (*SWEEP_FILES, LOCK))
         if present:
             foreign = [n for n in present if n not in RUN_OUTPUTS and not n.endswith(".tmp")]
             if not overwrite:

@@ -305,12 +305,12 @@ class Simulation:
         return Snapshot(t, vehicles, requests, list(new), assigned, pickup)
 
     def _validate(self, snap: Snapshot, res: DispatchResult) -> dict[int, list[Stop]]:
-        plans = {v: list(veh.plan) for v, veh in enumerate(self.veh)}
-        for v, stops in res.routes.items():
+        plans: dict[int, list[Stop]] = {v: list(veh.plan) for v, veh in enumerate(self.veh)}
+        for v, route in res.routes.items():
             if not 0 <= v < len(self.veh):
                 msg = f"t={snap.time}: route for unknown vehicle {v}"
                 raise DispatchError(msg)
-            plans[v] = list(stops)
+            plans[v] = list(route)
         owner: dict[int, int] = {}
         for v, stops in plans.items():
             seen_pickup: set[int] = set()
@@ -320,7 +320,8 @@ class Simulation:
                     raise DispatchError(msg)
                 if owner.setdefault(s.request, v) != v:
                     self.counters["double_assignment"] += 1
-                    msg = f"t={snap.time}: request {s.request} planned in vehicles {owner[s.request]} and {v}"
+                    msg = (f"t={snap.time}: request {s.request} planned in vehicles "
+                           f"{owner[s.request]} and {v}")
                     raise DispatchError(msg)
                 if s.kind == StopKind.PICKUP:
                     if self.r_status[s.request] == ONBOARD:
@@ -340,7 +341,7 @@ class Simulation:
                 raise DispatchError(msg)
         return plans
 
-    def _apply(self, snap: Snapshot, res: DispatchResult) -> None:
+    def _apply(self, snap: Snapshot, res: DispatchResult) -> int:
         t = snap.time
         plans = self._validate(snap, res)
         owner = {s.request: v for v, stops in plans.items() for s in stops}
@@ -409,8 +410,8 @@ class Simulation:
         try:
             return self._run()
         finally:
-            for sig, handler in old.items():
-                signal.signal(sig, handler)
+            for signum, handler in old.items():
+                signal.signal(signum, handler)
             self.lock.release()
 
     def _check_signal(self) -> None:
@@ -529,8 +530,8 @@ class Simulation:
         if "ilp_status" in res.stats:
             self.ilp["ilp_epochs"] += 1
             self.ilp["ilp_fallbacks"] += int(bool(res.stats.get("ilp_fallback", 0)))
-            st = str(res.stats["ilp_status"]).lower()
-            self.ilp["ilp_not_optimal"] += int(st not in ("optimal", "empty"))
+            ilp_status = str(res.stats["ilp_status"]).lower()
+            self.ilp["ilp_not_optimal"] += int(ilp_status not in ("optimal", "empty"))
         self.epochs.add(row)
         edge, _, _ = self.mover.positions() if k % 5 == 0 else (None, None, None)
         if edge is not None:
@@ -565,7 +566,7 @@ class Simulation:
         """``reason -> count`` over the rejected requests (``summary.json``)."""
         rej = self.r_status == REJECTED
         names, n = np.unique(self.r_reason[rej].astype(str), return_counts=True)
-        return {str(k): int(v) for k, v in zip(names, n)}
+        return {str(k): int(v) for k, v in zip(names, n, strict=True)}
 
     def vehicle_frame(self) -> pd.DataFrame:
         """The ``vehicles.parquet`` table."""
@@ -613,7 +614,8 @@ class Simulation:
             **self.ilp,
             "dispatcher": st.dispatcher.name, "mover": st.scenario.mover,
             "anticipation": st.technique, "seed": st.scenario.seed, "fleet": len(self.veh),
-            "capacity": st.fleet.capacity, "input_rows": len(self.table.accepted) + len(self.table.refused),
+            "capacity": st.fleet.capacity,
+            "input_rows": len(self.table.accepted) + len(self.table.refused),
             "refused_by_reason": self.table.refused_counts(), **counters,
             "rejected_by_reason": self.rejected_reasons(),
             "adapter_errors": ms.errors, "teleports": ms.teleports,

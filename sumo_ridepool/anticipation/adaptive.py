@@ -32,7 +32,8 @@ class RejectionController:
 
     def __init__(self, *, window_epochs: int = 10, max_factor: float = 4.0) -> None:
         if window_epochs < 1 or max_factor < 1:
-            msg = f"window_epochs must be >= 1 and max_factor >= 1, got {window_epochs}, {max_factor}"
+            msg = (f"window_epochs must be >= 1 and max_factor >= 1, got {window_epochs}, "
+                   f"{max_factor}")
             raise ValueError(msg)
         self.max_factor = float(max_factor)
         self._recent: deque[tuple[int, int]] = deque(maxlen=int(window_epochs))

@@ -67,12 +67,13 @@ class _Recorder(AssignmentHooks):
         self.pool = pool
         self.tasks = {}
 
-    def adjust(self, vehicle: VehicleState, stops: tuple[Stop, ...],  # type: ignore[override]
+    def adjust(self, vehicle: VehicleState, stops: tuple[Stop, ...],
                route_eval: RouteEval) -> float:
         trip = frozenset(s.request for s in stops if s.request in self.pool)
         if trip:
             orders = self.tasks.setdefault((vehicle.id, trip), {})
-            orders[tuple((s.request, s.kind) for s in stops)] = int(self.net.edge_to[stops[-1].edge])
+            order = tuple((s.request, s.kind) for s in stops)
+            orders[order] = int(self.net.edge_to[stops[-1].edge])
         return 0.0
 
 
@@ -123,10 +124,11 @@ class Alternatives:
         n_req = one_vehicle = one_ln = 0
         vehicles = []
         for r in sorted(pool):
-            d = per.get(r)
-            if d is None:  # no feasible candidate at all
+            found = per.get(r)
+            if found is None:  # no feasible candidate at all
                 self.rows.append((epoch, snap.time, r, 0, 0, 0, 0, 0, math.nan))
                 continue
+            d = found
             share = d["dest"] / d["routes"] if d["routes"] else math.nan
             self.rows.append((epoch, snap.time, r, len(d["veh"]), d["trips"], d["routes"],
                               d["single"], len(d["ln"]), share))

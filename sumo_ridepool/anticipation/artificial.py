@@ -57,7 +57,7 @@ class ArtificialRequests:
         to_sorted = net.edge_to[edges][order]
         nodes, starts = np.unique(to_sorted, return_index=True)
         ends = np.append(starts[1:], len(order))
-        for u, a, b in zip(nodes.tolist(), starts.tolist(), ends.tolist()):
+        for u, a, b in zip(nodes.tolist(), starts.tolist(), ends.tolist(), strict=True):
             self._into[u] = edges[order[a:b]]
         self.node_ok = np.zeros(net.n_nodes, dtype=bool)
         self.node_ok[nodes] = True

@@ -70,7 +70,7 @@ def compare_results(snap: Snapshot, a: DispatchResult, b: DispatchResult) -> dic
     """Counts of differing decisions between two results for the same snapshot."""
     pa, pb = final_plans(snap, a), final_plans(snap, b)
     plans = orders = 0
-    for x, y in zip(pa, pb):
+    for x, y in zip(pa, pb, strict=False):
         if x != y:
             plans += 1
             if {(s.request, s.kind) for s in x} == {(s.request, s.kind) for s in y}:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -28,6 +28,10 @@ from ..rates.particle import ParticleFilterRate
 from ..rates.record import RateRecorder
 from .adaptive import RejectionController
 from .artificial import ArtificialRequests
+
+if TYPE_CHECKING:
+    from .alternatives import Alternatives
+    from .counterfactual import Counterfactual
 from .settings import AnticipationSettings
 
 RATE_SETTING_KEYS = ("history_files", "history_snap_max_m")
@@ -58,7 +62,8 @@ def rate_parameters(rate: str, table: Mapping[str, Any]) -> dict[str, Any]:
     known = set().union(*(set(p) for p in DEFAULT_PARAMS.values())) | set(RATE_SETTING_KEYS)
     unknown = sorted(set(table) - known)
     if unknown:
-        msg = f"unknown [rates] key(s) {', '.join('rates.' + k for k in unknown)}; known: {', '.join(sorted(known))}"
+        msg = (f"unknown [rates] key(s) {', '.join('rates.' + k for k in unknown)}; known: "
+               f"{', '.join(sorted(known))}")
         raise ValueError(msg)
     own = DEFAULT_PARAMS[rate.lower()]
     return {k: v for k, v in table.items() if k in own}
@@ -115,9 +120,10 @@ class Anticipation(AssignmentHooks):
         ) if settings.adaptive else None
         self.theta_now, self.gamma_now = settings.theta, settings.gamma
         self._adj: NodeAdjustment | None = None
-        self.counterfactual = None  # built at the first epoch (ctx.params are final then)
+        # built at the first epoch (ctx.params are final then)
+        self.counterfactual: Counterfactual | None = None
         self._cover = None  # reach matrix of idle_objective = "coverage", built when first used
-        self.alternatives = None  # likewise
+        self.alternatives: Alternatives | None = None  # likewise
 
     # ------------------------------------------------------------------ simulation side
     def begin_epoch(self, snap: Snapshot) -> None:
@@ -193,7 +199,8 @@ class Anticipation(AssignmentHooks):
         if not (self.s.rewards and self.s.route_rewards) or self.theta_now == 0:
             return None
         values = self._reward_values()
-        self._adj = NodeAdjustment(-self.theta_now * values, "last" if self.s.node == "ln" else "idle",
+        where = "last" if self.s.node == "ln" else "idle"
+        self._adj = NodeAdjustment(-self.theta_now * values, where,
                                    relative=self.s.reward_form == "relative")
         return self._adj
 

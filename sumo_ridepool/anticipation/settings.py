@@ -134,7 +134,8 @@ class AnticipationSettings:
         return self.technique in ("artificial", "both")
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], source: str = "[anticipation]") -> AnticipationSettings:
+    def from_mapping(cls, data: Mapping[str, Any],
+                     source: str = "[anticipation]") -> AnticipationSettings:
         """Validate a settings table.
 
         Raises
@@ -145,7 +146,8 @@ class AnticipationSettings:
         known = {f.name: f for f in fields(cls)}
         unknown = sorted(set(data) - set(known))
         if unknown:
-            msg = f"{source}: unknown key(s) {', '.join('anticipation.' + k for k in unknown)}; known: {', '.join(known)}"
+            msg = (f"{source}: unknown key(s) {', '.join('anticipation.' + k for k in unknown)}; "
+                   f"known: {', '.join(known)}")
             raise ValueError(msg)
         values: dict[str, Any] = {}
         for name, f in known.items():
@@ -180,7 +182,8 @@ class AnticipationSettings:
             (s.adapt_window_epochs >= 1, "adapt_window_epochs", ">= 1"),
             (s.adapt_max >= 1, "adapt_max", ">= 1"),
             (0 < s.reposition_max_s <= 1e7, "reposition_max_s", "in (0, 1e7] s"),
-            (s.idle_objective in IDLE_OBJECTIVES, "idle_objective", f"one of {', '.join(IDLE_OBJECTIVES)}"),
+            (s.idle_objective in IDLE_OBJECTIVES, "idle_objective",
+             f"one of {', '.join(IDLE_OBJECTIVES)}"),
             (0 < s.cover_s <= 1e7, "cover_s", "in (0, 1e7] s"),
         ]
         for ok, key, what in checks:
@@ -188,6 +191,7 @@ class AnticipationSettings:
                 msg = f"{source}: anticipation.{key} = {getattr(s, key)!r} must be {what}"
                 raise ValueError(msg)
         if s.artificial and not s.rate.lower().startswith("gen"):
-            msg = f"{source}: anticipation.rate = {s.rate!r}: artificial requests need a generation rate (gen_*)"
+            msg = (f"{source}: anticipation.rate = {s.rate!r}: artificial requests need a "
+                   "generation rate (gen_*)")
             raise ValueError(msg)
         return s

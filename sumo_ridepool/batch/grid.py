@@ -371,7 +371,7 @@ class Grid:
         specs: list[RunSpec] = []
         used: dict[str, int] = {}
         for combo in itertools.product(*(self.axes[n] for n in names)) if names else [()]:
-            values = dict(zip(names, combo))
+            values = dict(zip(names, combo, strict=True))
             settings: dict[str, Any] = {}
             for axis, value in values.items():
                 if axis == VARIANT:

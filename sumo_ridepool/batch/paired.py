@@ -96,7 +96,8 @@ class PairedStat:
         return "lower" if self.high < 0 else "higher"
 
 
-def paired_stat(base: Sequence[float], method: Sequence[float], *, level: float = LEVEL) -> PairedStat:
+def paired_stat(base: Sequence[float], method: Sequence[float], *,
+                level: float = LEVEL) -> PairedStat:
     """Mean of ``method − base`` over pairs with its t interval.
 
     Parameters
@@ -193,15 +194,14 @@ def _variant_is_method(df: pd.DataFrame, filters: Mapping[str, Any] | None) -> b
     return bool(df["variant"].astype(str).str.lower().isin(BASELINE_VARIANTS).any())
 
 
-def _label(cols: Sequence[str], key: tuple) -> str:
+def _label(cols: Sequence[str], key: Sequence) -> str:
     if not cols:
         return "method"
     parts = []
-    for c, v in zip(cols, key):
+    for c, v in zip(cols, key, strict=False):
         name = c.split(".", 1)[-1] if c.startswith("anticipation.") else c
-        if isinstance(v, float) and v.is_integer():
-            v = int(v)
-        parts.append(f"{name}={v}")
+        shown = int(v) if isinstance(v, float) and v.is_integer() else v
+        parts.append(f"{name}={shown}")
     return ", ".join(parts)
 
 
@@ -252,20 +252,22 @@ def compare(
     by_group = list(keyed.groupby(groups, dropna=False, sort=True)) if groups else [((), keyed)]
     base_groups = [(k if isinstance(k, tuple) else (k,), g) for k, g in by_group
                    if is_base.loc[g.index].all()]
-    for key, g in by_group:
-        key = key if isinstance(key, tuple) else (key,)
+    for group_key, g in by_group:
+        key = group_key if isinstance(group_key, tuple) else (group_key,)
         if is_base.loc[g.index].all():
             continue
-        ctx = {c: v for c, v in zip(groups, key) if c in context}
+        ctx = {c: v for c, v in zip(groups, key, strict=False) if c in context}
         match = [(bk, bg) for bk, bg in base_groups
-                 if all(str(dict(zip(groups, bk))[c]) == str(v) for c, v in ctx.items())]
+                 if all(str(dict(zip(groups, bk, strict=False))[c]) == str(v)
+                        for c, v in ctx.items())]
         if not match:
             continue
         bk, bg = match[0]
-        label = _label([c for c in groups if c not in context], [v for c, v in zip(groups, key) if c not in context])
+        free = [c for c in groups if c not in context]
+        label = _label(free, [v for c, v in zip(groups, key, strict=False) if c not in context])
         if ctx:
             label += "; " + _label(list(ctx), list(ctx.values()))
-        base_label = _label([c for c in groups if c not in context], [v for c, v in zip(groups, bk) if c not in context])
+        base_label = _label(free, [v for c, v in zip(groups, bk, strict=False) if c not in context])
         b = bg.drop_duplicates("_pair").set_index("_pair")
         m = g.drop_duplicates("_pair").set_index("_pair")
         common = sorted(set(b.index) & set(m.index))
@@ -276,7 +278,10 @@ def compare(
             mv = pd.to_numeric(m.loc[common, col], errors="coerce").to_numpy(float) * factor
             st = paired_stat(bv, mv, level=level)
             bm = st.base_mean
-            rel = (lambda x: 100.0 * x / bm if bm and math.isfinite(bm) else float("nan"))
+
+            def rel(x: float, bm: float = bm) -> float:
+                return 100.0 * x / bm if bm and math.isfinite(bm) else float("nan")
+
             rows.append({
                 "comparison": label, "baseline": base_label or "baseline", "metric": name,
                 "unit": unit, "n_pairs": st.n, "baseline_mean": bm, "method_mean": st.method_mean,
@@ -296,7 +301,7 @@ _COLUMNS = ["comparison", "baseline", "metric", "unit", "n_pairs", "baseline_mea
 def _pair_keys(df: pd.DataFrame, reps: Sequence[str]) -> list[str]:
     if not reps:
         return ["all"] * len(df)
-    return ["|".join(str(v) for v in vals) for vals in zip(*(df[c] for c in reps))]
+    return ["|".join(str(v) for v in vals) for vals in zip(*(df[c] for c in reps), strict=True)]
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -305,13 +310,14 @@ def _fmt(x: float, digits: int = 2) -> str:
 
 def to_markdown(paired: pd.DataFrame, level: float = LEVEL) -> str:
     """Markdown table of :func:`compare` (Δ = method − baseline)."""
-    pct = int(round(level * 100))
+    pct = round(level * 100)
     head = ["comparison", "vs", "metric", "pairs", "baseline", "method",
             f"Δ [{pct} % CI]", f"Δ % [{pct} % CI]", "verdict"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in paired.itertuples(index=False):
         delta = f"{_fmt(r.mean_diff)} [{_fmt(r.ci_low)}, {_fmt(r.ci_high)}] {r.unit}"
-        rel = f"{_fmt(r.rel_diff_pct, 1)} [{_fmt(r.rel_ci_low_pct, 1)}, {_fmt(r.rel_ci_high_pct, 1)}]"
+        rel = (f"{_fmt(r.rel_diff_pct, 1)} [{_fmt(r.rel_ci_low_pct, 1)}, "
+               f"{_fmt(r.rel_ci_high_pct, 1)}]")
         bm = f"{r.baseline_mean:.2f}" if math.isfinite(r.baseline_mean) else "–"
         mm = f"{r.method_mean:.2f}" if math.isfinite(r.method_mean) else "–"
         verdict = r.verdict + (f" ({r.note})" if r.note else "")

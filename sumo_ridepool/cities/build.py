@@ -1,4 +1,5 @@
-"""Build what a scenario's sidecar names: ``ensure_built`` (run loader and ``python -m sumo_ridepool build``).
+"""Build what a scenario's sidecar names: ``ensure_built`` (run loader and ``python -m
+sumo_ridepool build``).
 
 Recipes (``[build] recipe``)
 ----------------------------
@@ -300,7 +301,9 @@ def _ensure_sumo_scenario(
 ) -> None:
     folder = _get(sidecar, "build", "data_folder")
     if not folder:
-        msg = "recipe 'sumo_scenario': [build] data_folder is empty; name the folder under data_root"
+        msg = (
+            "recipe 'sumo_scenario': [build] data_folder is empty; name the folder under data_root"
+        )
         raise ValueError(msg)
     if sumocfg is None:
         msg = "recipe 'sumo_scenario' needs the scenario's .sumocfg (it names the files to link)"
@@ -396,4 +399,3 @@ def ensure_built(
         "sumo_scenario": _ensure_sumo_scenario,
     }[recipe]
     ensure(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
-

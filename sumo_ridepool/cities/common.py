@@ -71,8 +71,8 @@ def hash_inputs(files: Iterable[str | Path], params: dict[str, Any]) -> str:
         If one of the files is missing.
     """
     h = hashlib.sha256()
-    for f in files:
-        f = Path(f)
+    for name in files:
+        f = Path(name)
         if not f.is_file():
             msg = f"input file not found: {f}"
             raise FileNotFoundError(msg)
@@ -98,7 +98,9 @@ def stamp_file(target: Path) -> Path:
     return target.with_name(target.name + ".build.json")
 
 
-def current_stamp(stamp: Path, key: str, *targets: Path, force: bool = False) -> dict[str, Any] | None:
+def current_stamp(
+    stamp: Path, key: str, *targets: Path, force: bool = False
+) -> dict[str, Any] | None:
     """The build report ``stamp`` when the files it describes can be reused as they are.
 
     The one stamp scheme of every recipe: a derived file is reused when it exists and its
@@ -184,5 +186,6 @@ def haversine_m(
     from pyproj import Geod
 
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (lon1, lat1, lon2, lat2)))
-    _, _, dist = Geod(a=EARTH_RADIUS_M, f=0.0).inv(*(a.ravel() for a in arrays))
+    lo1, la1, lo2, la2 = (a.ravel() for a in arrays)
+    _, _, dist = Geod(a=EARTH_RADIUS_M, f=0.0).inv(lo1, la1, lo2, la2)
     return np.asarray(dist, dtype=float).reshape(arrays[0].shape)

@@ -238,7 +238,8 @@ def _write_plain(
     used_set = set(used.tolist())
     with open(nod_file, "w", encoding="utf-8") as fh:
         fh.write("<nodes>  <!-- wallar Manhattan graph, x=lon y=lat (WGS84) -->\n")
-        for nid, lon, lat in zip(graph.node_id.tolist(), graph.lon.tolist(), graph.lat.tolist()):
+        for nid, lon, lat in zip(graph.node_id.tolist(), graph.lon.tolist(), graph.lat.tolist(),
+                                 strict=True):
             if nid in used_set:
                 fh.write(
                     f'    <node id="{nid}" x="{lon:.6f}" y="{lat:.6f}" type="{junction_type}"/>\n'
@@ -283,7 +284,8 @@ def write_connections(pairs: list[tuple[str, str]], con_file: Path) -> None:
     """
     with open(con_file, "w", encoding="utf-8") as fh:
         fh.write("<connections>  <!-- turns netconvert omitted; the data graph allows them -->\n")
-        fh.writelines(f'    <connection from="{a}" to="{b}" fromLane="0" toLane="0"/>\n' for a, b in pairs)
+        fh.writelines(f'    <connection from="{a}" to="{b}" fromLane="0" toLane="0"/>\n'
+                      for a, b in pairs)
         fh.write("</connections>\n")
 
 

@@ -79,7 +79,7 @@ def read_kml(path: str | Path) -> list[Polygon]:
             if coords is None or not (coords.text or "").strip():
                 msg = f"{path}: polygon {k} {name} has no <coordinates>"
                 raise ValueError(msg)
-            rings[name].append(_ring(coords.text, f"{path} polygon {k} {name}"))
+            rings[name].append(_ring(coords.text or "", f"{path} polygon {k} {name}"))
         if not rings["outerBoundaryIs"]:
             msg = f"{path}: polygon {k} has no outerBoundaryIs"
             raise ValueError(msg)
@@ -147,5 +147,6 @@ def contains(polys: list[Polygon], lon: np.ndarray, lat: np.ndarray) -> np.ndarr
     lat = np.asarray(lat, dtype=float)
     area = shapely.union_all(polys)
     shapely.prepare(area)
-    inside = shapely.contains_xy(area, np.nan_to_num(lon, nan=np.inf), np.nan_to_num(lat, nan=np.inf))
+    inside = shapely.contains_xy(area, np.nan_to_num(lon, nan=np.inf),
+                                 np.nan_to_num(lat, nan=np.inf))
     return np.asarray(inside, dtype=bool) & np.isfinite(lon) & np.isfinite(lat)

@@ -52,7 +52,9 @@ def sumo_edge_scc(net_file: str | Path) -> tuple[set[str], set[str]]:
         len(edges), np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64)
     )
     ids = [e.getID() for e in edges]
-    return {i for i, m in zip(ids, mask) if m}, {i for i, m in zip(ids, mask) if not m}
+    return {i for i, m in zip(ids, mask, strict=True) if m}, {
+        i for i, m in zip(ids, mask, strict=True) if not m
+    }
 
 
 def prune_net_to_scc(

@@ -120,7 +120,7 @@ def vclass_edge_scc(net_file: str | Path, vclass: str = "passenger") -> list[str
     mask = largest_scc_mask(
         len(edges), np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64)
     )
-    return [e.getID() for e, m in zip(edges, mask) if m]
+    return [e.getID() for e, m in zip(edges, mask, strict=True) if m]
 
 
 @dataclass(frozen=True)
@@ -223,14 +223,15 @@ def generate_uniform_requests(
     for i in range(n_requests):
         o = int(rng.choice(len(edges), p=p))
         for _ in range(1000):
-            d = int(rng.choice(len(edges), p=p))
-            if d != o and np.hypot(*(mids[d] - mids[o])) >= min_trip_m:
+            dst = int(rng.choice(len(edges), p=p))
+            if dst != o and np.hypot(*(mids[dst] - mids[o])) >= min_trip_m:
                 break
         else:
-            msg = f"{net_file}: cannot draw a destination {min_trip_m} m from edge {net.edge_ids[edges[o]]}"
+            msg = (f"{net_file}: cannot draw a destination {min_trip_m} m from edge "
+                   f"{net.edge_ids[edges[o]]}")
             raise ValueError(msg)
         rows.append(
-            (i, round(float(times[i]), 1), net.edge_ids[edges[o]], net.edge_ids[edges[d]], 1)
+            (i, round(float(times[i]), 1), net.edge_ids[edges[o]], net.edge_ids[edges[dst]], 1)
         )
     df = pd.DataFrame(
         rows, columns=["id", "time_s", "origin_edge", "destination_edge", "passengers"]

@@ -64,7 +64,8 @@ M_PER_DEG_LAT = 110_574.0
 M_PER_DEG_LON_EQ = 111_320.0
 
 
-def read_weekday_trips(path: str | Path, polygon: str | Path, hour: int) -> tuple[pd.DataFrame, dict[str, int]]:
+def read_weekday_trips(path: str | Path, polygon: str | Path,
+                       hour: int) -> tuple[pd.DataFrame, dict[str, int]]:
     """The sample's weekday (non-holiday) trips with pickup in ``hour``, both ends in the polygon.
 
     Returns
@@ -88,7 +89,8 @@ def read_weekday_trips(path: str | Path, polygon: str | Path, hour: int) -> tupl
     df.columns = list(FOIL_COLUMNS)
     if df["pickup_datetime"].iloc[0].strip().lower() == "pickup_datetime":
         df = df.iloc[1:]
-    pu = pd.to_datetime(df["pickup_datetime"].str.strip(), format="%Y-%m-%d %H:%M:%S", errors="coerce")
+    pu = pd.to_datetime(df["pickup_datetime"].str.strip(), format="%Y-%m-%d %H:%M:%S",
+                        errors="coerce")
     num = {k: pd.to_numeric(df[c], errors="coerce").to_numpy(float) for k, c in (
         ("o_lon", "pickup_longitude"), ("o_lat", "pickup_latitude"),
         ("d_lon", "dropoff_longitude"), ("d_lat", "dropoff_latitude"))}
@@ -117,7 +119,8 @@ def read_weekday_trips(path: str | Path, polygon: str | Path, hour: int) -> tupl
     keep &= inside
     counts["fitted"] = int(keep.sum())
     trips = pd.DataFrame({"pickup": pu.to_numpy()[keep], **{k: v[keep] for k, v in num.items()},
-                          "passengers": np.maximum(np.nan_to_num(pax[keep], nan=1.0).round(), 1).astype(np.int64)})
+                          "passengers": np.maximum(np.nan_to_num(pax[keep], nan=1.0).round(),
+                                                   1).astype(np.int64)})
     return trips.reset_index(drop=True), counts
 
 
@@ -147,7 +150,8 @@ class ODKernelModel:
     scores: dict[float, float]
 
     @classmethod
-    def fit(cls, trips: pd.DataFrame, bandwidths: tuple[float, ...] = BANDWIDTHS_M) -> ODKernelModel:
+    def fit(cls, trips: pd.DataFrame,
+            bandwidths: tuple[float, ...] = BANDWIDTHS_M) -> ODKernelModel:
         """Fit to trips (``o_lon, o_lat, d_lon, d_lat, passengers``).
 
         Raises
@@ -170,7 +174,8 @@ class ODKernelModel:
     def to_xy(self, lon: Any, lat: Any) -> tuple[np.ndarray, np.ndarray]:
         """Local metres of lon/lat."""
         k = M_PER_DEG_LON_EQ * np.cos(np.radians(self.lat0))
-        return ((np.asarray(lon, float) - self.lon0) * k, (np.asarray(lat, float) - self.lat0) * M_PER_DEG_LAT)
+        return ((np.asarray(lon, float) - self.lon0) * k,
+                (np.asarray(lat, float) - self.lat0) * M_PER_DEG_LAT)
 
     def to_lonlat(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lon/lat of local metres."""
@@ -244,7 +249,8 @@ def generate_requests(model: ODKernelModel, net: RoadNetwork, polygon: str | Pat
     times = np.sort(rng.uniform(0.0, float(window_s), size=n))
     table = pd.DataFrame({
         "id": np.arange(n, dtype=np.int64), "time_s": times,
-        "origin_edge": od["origin_edge"].astype(str), "destination_edge": od["destination_edge"].astype(str),
+        "origin_edge": od["origin_edge"].astype(str),
+        "destination_edge": od["destination_edge"].astype(str),
         "origin_lon": od["o_lon"], "origin_lat": od["o_lat"],
         "destination_lon": od["d_lon"], "destination_lat": od["d_lat"],
         "passengers": od["passengers"].astype(np.int64)})
@@ -268,7 +274,8 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
         raise FileNotFoundError(msg)
     req_rel = _get(sidecar, "requests", "file")
     if not req_rel:
-        msg = "recipe 'manhattan_weekday': [requests] file is empty; name the request table to build"
+        msg = ("recipe 'manhattan_weekday': [requests] file is empty; name the request table to "
+               "build")
         raise ValueError(msg)
     out = _resolve(scenario_dir, req_rel)
     start = pd.Timestamp(_get(sidecar, "build", "window_start"))
@@ -280,9 +287,10 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
     if net_file.name != expected:
         msg = f"{sumocfg}: <net-file> is {net_file.name} but [build] day/hour build {expected}"
         raise ValueError(msg)
-    built = build_manhattan_net(wallar, net_file.parent, day, hour_tt, force=force, progress=progress)
+    built = build_manhattan_net(wallar, net_file.parent, day, hour_tt, force=force,
+                                progress=progress)
     window_s = float(_get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s"))
-    params = {"generator_version": GENERATOR_VERSION, "hour": int(start.hour),
+    params: dict[str, Any] = {"generator_version": GENERATOR_VERSION, "hour": int(start.hour),
               "n": int(_get(sidecar, "build", "n_requests")), "window_s": window_s,
               "seed": draw_seed(int(_get(sidecar, "build", "seed")), start),
               "snap_max_m": float(_get(sidecar, "requests", "snap_max_m"))}
@@ -292,7 +300,8 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
     counts_file = out.with_suffix(".counts.json")
     stamp = current_stamp(counts_file, key, out, force=force)
     if stamp:
-        say(progress, f"[build] synthetic weekday {out} is up to date ({stamp.get('written')} requests)")
+        say(progress, f"[build] synthetic weekday {out} is up to date ({stamp.get('written')} "
+                      "requests)")
         return
     t0 = time.perf_counter()
     trips, fit_counts = read_weekday_trips(taxi, polygon, params["hour"])

@@ -65,7 +65,7 @@ class Dispatcher(Protocol):
 
 
 # name -> "module:factory"; factories take a DispatchContext
-_REGISTRY: dict[str, str | Callable[[DispatchContext], Dispatcher]] = {
+_REGISTRY: dict[str, str | Callable[..., Dispatcher]] = {
     "greedy": "sumo_ridepool.dispatch.greedy:GreedyInsertion",
     "rtv": "sumo_ridepool.dispatch.rtv:RTVDispatcher",
 }

@@ -111,7 +111,7 @@ def cheapest_insertion(ctx: DispatchContext, v: VehicleState, stops: tuple[Stop,
             continue
         if pu_arr[i] + r.direct_s > r.latest_dropoff - slack + 1e-3:
             continue
-        with_pu = base[:i] + [pickup] + base[i:]
+        with_pu = [*base[:i], pickup, *base[i:]]
         # the drop-off must come before the first later stop that would lack the seat
         last = n + 1
         for m in range(i, n):
@@ -119,7 +119,7 @@ def cheapest_insertion(ctx: DispatchContext, v: VehicleState, stops: tuple[Stop,
                 last = m + 1
                 break
         for j in range(i + 1, last + 1):
-            cand = with_pu[:j] + [dropoff] + with_pu[j:]
+            cand = [*with_pu[:j], dropoff, *with_pu[j:]]
             ev = evaluate_route(net, v, cand, now, reqs, pickup_time, ctx.costs,
                                 pickup_slack_s=slack)
             if ev is not None and (best is None or ev.cost < best[0]):

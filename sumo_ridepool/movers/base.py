@@ -110,7 +110,8 @@ class Mover(Protocol):
         """``(edge, offset_s, stop_here_ok)`` per vehicle (see ``VehicleState``)."""
         ...
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]],
+                 reposition: int | None) -> None:
         """Replace the vehicle's stops with ``groups`` (or send it idle to ``reposition``)."""
         ...
 

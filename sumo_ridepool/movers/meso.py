@@ -38,7 +38,7 @@ class MesoSumoMover(SumoMover):
 
     def command(self) -> list[str]:
         """The SUMO command line used (the micro one plus ``--mesosim true``)."""
-        return super().command() + ["--mesosim", "true"]
+        return [*super().command(), "--mesosim", "true"]
 
     def start(self, start_edges: Sequence[int]) -> None:
         """Start SUMO; every vehicle starts idle, out of the network, at its start edge."""
@@ -122,7 +122,7 @@ class MesoSumoMover(SumoMover):
                 depart: float | None = None) -> None:
         """Insert vehicle ``i`` at the end of edge ``cur`` with a route to ``target``."""
         net, vid = self.net, self._ids[i]
-        edges = [cur] + self._leg(cur, target, loop)
+        edges = [cur, *self._leg(cur, target, loop)]
         self._n_insert += 1
         rid = f"rp_leg{i}_{self._n_insert}"
         self._call("route", "add", rid, [net.edge_ids[e] for e in edges])
@@ -138,7 +138,7 @@ class MesoSumoMover(SumoMover):
     def _reroute(self, i: int, cur: int, target: int, *, loop: bool, last: bool) -> None:
         """New route from the current edge of a driving vehicle."""
         tc, net, vid = self.tc, self.net, self._ids[i]
-        edges = [cur] + self._leg(cur, target, loop)
+        edges = [cur, *self._leg(cur, target, loop)]
         odo = max(float(tc.vehicle.getDistance(vid)), 0.0)
         length = float(net.edge_length[cur])
         here = length - self._pos(vid, length)
@@ -147,7 +147,8 @@ class MesoSumoMover(SumoMover):
         self._odo0[i] = odo
         self._rest[i] = here + self._route_length(edges[1:])
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]],
+                 reposition: int | None) -> None:
         """Apply a new plan: a route to the first stop group; the rest follow leg by leg."""
         t0 = time.perf_counter()
         i = vehicle
@@ -164,8 +165,9 @@ class MesoSumoMover(SumoMover):
                 self._insert(i, cur, targets[0], loop=False, last=len(targets) == 1)
                 self._legs[i] = targets[1:]
             else:
-                self._reroute(i, cur, targets[0], loop=not ok and targets[0] == cur,
-                              last=len(targets) == 1)
+                self._reroute(
+                    i, cur, targets[0], loop=not ok and targets[0] == cur, last=len(targets) == 1
+                )
                 self._legs[i] = targets[1:]
         except (self.tc.TraCIException, ValueError) as exc:
             self.errors += 1

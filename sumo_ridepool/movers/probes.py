@@ -11,6 +11,7 @@ import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -96,7 +97,7 @@ def measure_driven_times(
             libsumo.vehicletype.copy("DEFAULT_VEHTYPE", "probe")
             libsumo.vehicletype.setImperfection("probe", float(sigma))
             libsumo.vehicletype.setSpeedDeviation("probe", float(speed_dev))
-            rows = []
+            rows: list[dict[str, Any]] = []
             k = 0
             while len(rows) < n_pairs and k < 20 * n_pairs:
                 k += 1
@@ -133,7 +134,7 @@ def measure_driven_times(
         finally:
             libsumo.close()
         durations = {
-            t.get("id"): float(t.get("duration"))
+            t.get("id"): float(t.get("duration", "nan"))
             for t in ET.parse(tripinfo).getroot().iter("tripinfo")
         }
     df = pd.DataFrame(rows)

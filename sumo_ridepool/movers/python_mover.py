@@ -69,7 +69,7 @@ class PythonMover:
         events: list[StopEvent] = []
         heap = self._heap
         while heap and heap[0][0] <= until:
-            t, vid, ver = heapq.heappop(heap)
+            _t, vid, ver = heapq.heappop(heap)
             if ver != self._version[vid]:
                 continue
             v = self._veh[vid]
@@ -103,7 +103,8 @@ class PythonMover:
                 off[i] = max(seg.t_end - self.time, 0.0)
         return edge, off, np.ones(n, dtype=bool)
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]],
+                 reposition: int | None) -> None:
         """Replace the route of ``vehicle`` by one through ``groups`` (or to ``reposition``)."""
         net = self.net
         v = self._veh[vehicle]

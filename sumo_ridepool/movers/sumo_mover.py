@@ -165,7 +165,8 @@ class SumoMover:
         for i, e in enumerate(start_edges):
             eid = self.net.edge_ids[int(e)]
             self._call("route", "add", f"rp_start{i}", [eid])
-            self._call("vehicle", "add", self._ids[i], f"rp_start{i}", VTYPE, "0", "best", "stop", "0")
+            self._call("vehicle", "add", self._ids[i], f"rp_start{i}", VTYPE, "0", "best", "stop",
+                       "0")
             self._park(i, int(e))
             self._call("vehicle", "setColor", self._ids[i], COLORS[VehicleColor.IDLE])
         self.sumo_seconds += time.perf_counter() - t0
@@ -181,7 +182,8 @@ class SumoMover:
         try:
             self.tc.start(self.command())
         except Exception as exc:  # libsumo raises its own exception types
-            msg = f"SUMO failed to start with {self.sumocfg} ({exc}); see {self.out_dir / 'sumo.log'}"
+            msg = (f"SUMO failed to start with {self.sumocfg} ({exc}); see "
+                   f"{self.out_dir / 'sumo.log'}")
             raise SumoError(msg) from exc
         t0 = time.perf_counter()
         self._call("vehicletype", "copy", "DEFAULT_VEHTYPE", VTYPE)
@@ -208,7 +210,7 @@ class SumoMover:
         """Close SUMO (writes tripinfo/stop outputs) and the command log."""
         try:
             self.tc.close()
-        except Exception as exc:  # noqa: BLE001 - already closed or crashed: outputs as far as they got
+        except Exception as exc:  # noqa: BLE001 - closed or crashed: outputs as far as they got
             log.warning("closing SUMO: %s", exc)
         if self._log_file is not None:
             self._log_file.close()
@@ -328,7 +330,7 @@ class SumoMover:
             return []
         if a == b:
             nodes = net.node_path(int(net.edge_to[a]), int(net.edge_from[a]))
-            leg = net.node_path_edges(nodes) + [a]
+            leg = [*net.node_path_edges(nodes), a]
         else:
             leg = net.path_edges(a, b)
         prev = a
@@ -338,14 +340,15 @@ class SumoMover:
                 # logged: SUMO's router keeps state across queries, so a replay asks the same
                 found = self._call("simulation", "findRoute", net.edge_ids[a],
                                    net.edge_ids[b]).edges
-                if len(found) < 2 and not (a == b):
+                if len(found) < 2 and a != b:
                     msg = f"SUMO finds no route {net.edge_ids[a]} -> {net.edge_ids[b]}"
                     raise self.tc.TraCIException(msg)
                 return [net.edge_index(x) for x in found[1:]]
             prev = e
         return leg
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]],
+                 reposition: int | None) -> None:
         """Apply a new plan: a route to the first stop group; the rest follow leg by leg.
 
         SUMO binds a stop to the first occurrence of its edge on the remaining route, even
@@ -382,7 +385,7 @@ class SumoMover:
         """Route ``vehicle`` from edge ``cur`` to a stop at the end of ``target``."""
         net, vid = self.net, self._ids[vehicle]
         self._target[vehicle] = (target, last)
-        edges = [cur] + self._leg(cur, target, loop)
+        edges = [cur, *self._leg(cur, target, loop)]
         self._last_road[vehicle] = edges[-1]  # where it is if it ever leaves the net
         self._call("vehicle", "setRoute", vid, [net.edge_ids[e] for e in edges])
         self._call("vehicle", "setStop", vid, net.edge_ids[target], self._stop_pos(target),

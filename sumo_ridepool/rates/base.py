@@ -136,8 +136,8 @@ def node_array(nodes: np.ndarray | list[int] | None, n_nodes: int, what: str) ->
     if arr.ndim != 1:
         msg = f"{what}: expected a 1-D array of node numbers, got shape {arr.shape}"
         raise ValueError(msg)
-    if not np.issubdtype(arr.dtype, np.integer):
-        if not np.issubdtype(arr.dtype, np.floating) or not np.all(arr == np.round(arr)):
+    if not np.issubdtype(arr.dtype, np.integer) and (
+            not np.issubdtype(arr.dtype, np.floating) or not np.all(arr == np.round(arr))):
             msg = f"{what}: node numbers must be integers, got dtype {arr.dtype}"
             raise ValueError(msg)
     arr = arr.astype(np.int64)

@@ -113,7 +113,7 @@ class HistoricalRate:
     def window_rate(self, t0: float, t1: float) -> np.ndarray:
         """Mean per-zone count over the days in ``[t0, t1)`` (zone values, length M)."""
         total = np.zeros(self.zones.n_zones, dtype=np.float64)
-        for t, z in zip(self._times, self._zone_of):
+        for t, z in zip(self._times, self._zone_of, strict=True):
             lo, hi = np.searchsorted(t, [t0, t1], side="left")
             total += np.bincount(z[lo:hi], minlength=self.zones.n_zones)
         return total / self.days
@@ -125,5 +125,5 @@ class HistoricalRate:
             self._started = True
             self._last = t
             return np.zeros(self.n_nodes, dtype=np.float64)
-        t0, self._last = self._last, t
+        t0, self._last = float(self._last or 0.0), t
         return self.zones.spread(self.window_rate(t0, t))

@@ -81,7 +81,7 @@ class RateRecorder:
                 }
             )
         cols = [np.concatenate([p[i] for p in self._parts]) for i in range(4)]
-        return pd.DataFrame(dict(zip(COLUMNS, cols)))
+        return pd.DataFrame(dict(zip(COLUMNS, cols, strict=True)))
 
     def write(self, path: str | Path) -> Path:
         """Write the table to Parquet (metadata: ``rate``, ``n_nodes``)."""
@@ -206,7 +206,7 @@ def plot_rate_map(
     fig, ax = plt.subplots(figsize=(6, 8), facecolor="black")
     ax.set_facecolor("black")
     segs = np.stack([xy[net.edge_from], xy[net.edge_to]], axis=1)
-    ax.add_collection(LineCollection(segs, colors="#555555", linewidths=0.3, zorder=1))
+    ax.add_collection(LineCollection(segs, colors="#555555", linewidths=0.3, zorder=1))  # type: ignore[arg-type]
     order = np.argsort(rates, kind="stable")  # bright nodes on top
     sc = ax.scatter(
         xy[order, 0], xy[order, 1], c=rates[order], s=size, cmap=cmap, vmin=0.0, vmax=top,

@@ -209,7 +209,7 @@ def _warm_highs_class():
     import highspy
     import pulp
 
-    class WarmHiGHS(pulp.HiGHS):  # type: ignore[misc, valid-type]
+    class WarmHiGHS(pulp.HiGHS):
         def __init__(self, start: dict | None = None, node_limit: int = 0, **kwargs) -> None:
             super().__init__(**kwargs)
             self.start = start or {}
@@ -535,16 +535,19 @@ def read_zones_csv(net: RoadNetwork, path: str | Path) -> Zones:
         raise ValueError(msg) from exc
     missing = [c for c in ("node_id", "zone") if c not in df.columns]
     if missing:
-        msg = f"{path}: missing column(s) {', '.join(missing)} (expected node_id, zone, center_node_id)"
+        msg = (f"{path}: missing column(s) {', '.join(missing)} (expected node_id, zone, "
+               "center_node_id)")
         raise ValueError(msg)
     index = {nid: k for k, nid in enumerate(net.node_ids)}
     node_zone = np.full(net.n_nodes, -1, dtype=np.int64)
     centers: dict[int, int] = {}
     for row, (nid, zone, center) in enumerate(
-        zip(df["node_id"], df["zone"], df.get("center_node_id", [""] * len(df))), start=2
+        zip(df["node_id"], df["zone"], df.get("center_node_id", [""] * len(df)), strict=True),
+        start=2
     ):
         if nid not in index:
-            msg = f"{path}: row {row}: node_id {nid!r} is not a node of {net.net_file or 'the network'}"
+            msg = (f"{path}: row {row}: node_id {nid!r} is not a node of "
+                   f"{net.net_file or 'the network'}")
             raise ValueError(msg)
         try:
             z = int(zone)

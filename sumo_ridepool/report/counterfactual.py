@@ -20,7 +20,8 @@ from .figures import FigureResult, Skip, _figure, _save
 LABEL = "fig:Counterfactual"
 
 
-def _mean_curve(data: ReportData, rows: pd.DataFrame, col: str, cum: bool = False) -> pd.Series | None:
+def _mean_curve(data: ReportData, rows: pd.DataFrame, col: str,
+                cum: bool = False) -> pd.Series | None:
     curves = []
     for d in rows["run_dir"]:
         ep = data.epochs(d)
@@ -40,8 +41,8 @@ def fig_counterfactual(data: ReportData, out: Path) -> FigureResult:
     groups = list(df.groupby(keys, dropna=False, sort=True)) if keys else [((), df)]
     fig, axes = _figure(3, 4.3, 3.6)
     n_cf = 0
-    for k, (key, g) in enumerate(groups):
-        key = key if isinstance(key, tuple) else (key,)
+    for k, (group_key, g) in enumerate(groups):
+        key = group_key if isinstance(group_key, tuple) else (group_key,)
         label = series_label(keys, key) if keys else "runs"
         style = {"linestyle": "-" if k % 2 == 0 else ":", "linewidth": 1.6, "label": label,
                  "color": f"C{k % 10}"}
@@ -50,18 +51,21 @@ def fig_counterfactual(data: ReportData, out: Path) -> FigureResult:
             n_cf += 1
             axes[0].plot(plans.index, plans.to_numpy(), **style)
             rej = _mean_curve(data, g, "d_cf_rejections_differ", cum=True)
-            axes[1].plot(rej.index, rej.to_numpy(), **style)
+            if rej is not None:
+                axes[1].plot(rej.index, rej.to_numpy(), **style)
         cum = _mean_curve(data, g, "rejected_cum")
         if cum is not None:
             axes[2].plot(cum.index, cum.to_numpy(), **style)
     if n_cf == 0:
         raise Skip("no run has counterfactual diagnostics (anticipation.counterfactual = true)")
-    for ax, ylab in zip(axes, ("plans differing from the plain procedure",
-                               "rejections differing (accumulated)", "accumulated rejections")):
+    ylabels = ("plans differing from the plain procedure", "rejections differing (accumulated)",
+               "accumulated rejections")
+    for ax, ylab in zip(axes, ylabels, strict=False):
         ax.set_xlabel("iteration (epoch)")
         ax.set_ylabel(ylab)
         ax.grid(alpha=0.3)
     axes[2].legend(fontsize=7)
-    res.notes.append(f"{n_cf} of {len(groups)} groups with counterfactual diagnostics; mean over seeds")
+    res.notes.append(f"{n_cf} of {len(groups)} groups with counterfactual diagnostics; mean over "
+                     "seeds")
     res.file = _save(fig, out, LABEL, data.options.dpi)
     return res

@@ -157,7 +157,7 @@ def _draw_fleet(ax: Any, status: pd.DataFrame, fleet: int) -> None:
                      alpha=0.9, step="post")
     else:  # one sample: stacked bars
         bottom = np.zeros(len(t))
-        for name, color in zip(STATES, STATE_COLORS):
+        for name, color in zip(STATES, STATE_COLORS, strict=True):
             v = status[name].to_numpy(float)
             ax.bar(t, v, bottom=bottom, width=0.8, color=color, label=name)
             bottom += v
@@ -286,10 +286,11 @@ def _draw_rate(ax: Any, net: Any, values: np.ndarray, title: str) -> None:
     xy = np.asarray(net.node_xy, dtype=float)
     ax.set_facecolor("black")
     segs = np.stack([xy[net.edge_from], xy[net.edge_to]], axis=1)
-    ax.add_collection(LineCollection(segs, colors="#555555", linewidths=0.3, zorder=1))
+    ax.add_collection(LineCollection(segs, colors="#555555", linewidths=0.3, zorder=1))  # type: ignore[arg-type]
     order = np.argsort(values, kind="stable")
     top = float(values.max()) or 1.0
-    size = spatial.dot_size(net) * (1.0 + 9.0 * values[order] / top)  # few bright nodes stay visible
+    # few bright nodes stay visible
+    size = spatial.dot_size(net) * (1.0 + 9.0 * values[order] / top)
     sc = ax.scatter(xy[order, 0], xy[order, 1], c=values[order], cmap="inferno", vmin=0,
                     vmax=top, s=size, linewidths=0, zorder=2)
     ax.figure.colorbar(sc, ax=ax, shrink=0.7)
@@ -368,7 +369,8 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
         net = data.network(run_dir)
     except (FileNotFoundError, ValueError, KeyError, OSError) as exc:
         net = None
-        missing("dash_rejections", "Map of the rejections", f"the run's network is unreadable ({exc})")
+        missing("dash_rejections", "Map of the rejections", f"the run's network is unreadable "
+                                                            f"({exc})")
     if net is not None:
         add("dash_rejections", "Map of the rejections",
             lambda ax: _draw_rejections(ax, net, req),
@@ -394,7 +396,8 @@ def _rate_panels(data, run_dir, net, req, delta, horizon, seed, add, missing) ->
     warn = zone_warning(zones)
     at = (horizon // delta) * delta
     rates = generation_rates(net, req, zones, delta_s=delta, at_s=at, seed=seed)
-    names = {"gen_b": "Gen_B (basic)", "gen_s": "Gen_S (smooth)", "gen_pf": "Gen_PF (particle filter)"}
+    names = {"gen_b": "Gen_B (basic)", "gen_s": "Gen_S (smooth)", "gen_pf": "Gen_PF (particle "
+                                                                            "filter)"}
     for name, values in rates.items():
         add(f"dash_rate_{name}", f"{title}: {names[name]}",
             lambda ax, v=values, n=name: _draw_rate(
@@ -429,7 +432,7 @@ def _grid_png(draws: list, path: Path, dpi: int, title: str) -> Path | None:
     rows = -(-len(draws) // cols)
     fig = Figure(figsize=(5.0 * cols, 3.8 * rows), layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
-    for ax, (panel, fn) in zip(axes, draws):
+    for ax, (panel, fn) in zip(axes, draws, strict=False):
         fn(ax)
         ax.set_title(panel.title if not ax.get_title() else f"{panel.title}\n{ax.get_title()}",
                      fontsize=8)
@@ -473,7 +476,8 @@ def _write_html(path: Path, s: dict, run_dir: str, panels: list[Panel], grid: Pa
             parts.append(f"<figure><b>{e(p.title)}</b><figcaption>not drawn: {e(p.note)}"
                          "</figcaption></figure>")
         else:
-            parts.append(f"<figure><b>{e(p.title)}</b><img src='{e(p.file.name)}' alt='{e(p.title)}'>"
+            parts.append(f"<figure><b>{e(p.title)}</b><img src='{e(p.file.name)}' "
+                         f"alt='{e(p.title)}'>"
                          f"<figcaption>{e(p.note)}</figcaption></figure>")
     if grid is not None:
         parts.append(f"<p>All panels in one image: <a href='{e(grid.name)}'>{e(grid.name)}</a></p>")

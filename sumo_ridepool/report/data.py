@@ -239,7 +239,8 @@ class ReportData:
                        "its KPIs would be partial, so there is nothing to report")
             else:
                 msg = (f"{root}: no finished run to report on ({n_rows} rows, {n_failed} failed, "
-                       f"{int(status.isin(['interrupted', 'running', 'pending']).sum())} unfinished)")
+                       f"{int(status.isin(['interrupted', 'running', 'pending']).sum())} "
+                       "unfinished)")
             raise ValueError(msg)
         if "run_dir" in ok.columns:
             ok["run_dir"] = [
@@ -368,13 +369,13 @@ class ReportData:
         if isinstance(node_limit, bool) or not isinstance(node_limit, int) or node_limit < 0:
             msg = f"{run_dir}/summary.json: settings.rates.node_limit must be an int >= 0"
             raise ValueError(msg)
-        key = ("zones", id(net), t_max, node_limit)
-        if key not in self._cache:  # the same zones as the run's (same cache key)
-            self._cache[key] = compute_zones(
+        zkey = ("zones", id(net), t_max, node_limit)
+        if zkey not in self._cache:  # the same zones as the run's (same cache key)
+            self._cache[zkey] = compute_zones(
                 net, t_max=t_max, time_limit=self.options.zones_time_limit,
                 node_limit=node_limit,
             )
-        return self._cache[key]
+        return self._cache[zkey]
 
     def horizon(self, run_dir: str) -> float:
         """``scenario.horizon_s`` of a run."""
@@ -455,7 +456,7 @@ def infer_axes(df: pd.DataFrame, preferred: list[str] | None = None) -> list[str
             continue
         g = _groups(df[c])
         # a function of an axis already chosen (requests.file of a day, theta of a variant)
-        if any(len(set(zip(h, g))) == len(set(h)) for h in chosen):
+        if any(len(set(zip(h, g, strict=False))) == len(set(h)) for h in chosen):
             continue
         axes.append(c)
         chosen.append(g)
@@ -475,7 +476,7 @@ def series_label(cols: list[str], values: tuple) -> str:
     """Legend label of a series."""
     if not cols:
         return "all runs"
-    return ", ".join(label_value(c, v) for c, v in zip(cols, values))
+    return ", ".join(label_value(c, v) for c, v in zip(cols, values, strict=False))
 
 
 def finite(x: float) -> bool:

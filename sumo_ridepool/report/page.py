@@ -28,12 +28,12 @@ def kpi_table(data: ReportData, max_rows: int = 200) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     base = aggregate(df, keys, "rejection_rate") if keys else None
     groups = df.groupby(keys, dropna=False, sort=True) if keys else [((), df)]
-    for n, (key, g) in enumerate(groups):
+    for n, (group_key, g) in enumerate(groups):
         if n >= max_rows:
             lines.append(f"| … {len(base) - max_rows if base is not None else 0} more |")
             break
-        key = key if isinstance(key, tuple) else (key,)
-        cells = [label_value(k, v).split("=", 1)[-1] for k, v in zip(keys, key)]
+        key = group_key if isinstance(group_key, tuple) else (group_key,)
+        cells = [label_value(k, v).split("=", 1)[-1] for k, v in zip(keys, key, strict=False)]
         for col, _, factor, fmt in KPI_COLUMNS:
             v = pd.to_numeric(g[col], errors="coerce").mean() * factor if col in g else float("nan")
             cells.append(fmt.format(v) if pd.notna(v) else "–")

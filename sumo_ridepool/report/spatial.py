@@ -107,7 +107,7 @@ def draw_network(ax: Any, net: Any, color: str = "0.8", lw: float = 0.5) -> None
 
     xy = np.asarray(net.node_xy)
     segs = np.stack([xy[net.edge_from], xy[net.edge_to]], axis=1)
-    ax.add_collection(LineCollection(segs, colors=color, linewidths=lw, zorder=1))
+    ax.add_collection(LineCollection(segs, colors=color, linewidths=lw, zorder=1))  # type: ignore[arg-type]
     ax.set_aspect("equal")
     pad = 0.03 * max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), 1.0)
     ax.set_xlim(xy[:, 0].min() - pad, xy[:, 0].max() + pad)

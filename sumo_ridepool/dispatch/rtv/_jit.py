@@ -8,10 +8,11 @@ function keeps its Python source as ``.py_func``; :func:`pure` returns it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TypeVar
+from typing import Any, TypeVar, cast
 
 F = TypeVar("F", bound=Callable)
 
+_numba: Any
 try:  # pragma: no cover - depends on the environment
     import numba as _numba
 
@@ -25,7 +26,7 @@ def njit(func: F) -> F:
     """Compile ``func`` with ``numba.njit(cache=True)`` if numba is available."""
     if _numba is None:
         return func
-    return _numba.njit(cache=True, nogil=True)(func)
+    return cast(F, _numba.njit(cache=True, nogil=True)(func))
 
 
 def pure(func: Callable) -> Callable:

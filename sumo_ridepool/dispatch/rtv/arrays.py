@@ -189,7 +189,7 @@ class EnumerateOut(NamedTuple):
     """Output of :func:`~.kernels.enumerate_batch` (see there for the layout)."""
 
     #: int64 per task: number of feasible orders.
-    count: np.ndarray
+    count: np.ndarray  # type: ignore[assignment]  # the field shadows tuple.count
     #: int64 per task: its first route (``fill`` only).
     route_ptr: np.ndarray
     #: int64 per task: its first entry in ``orders`` (``fill`` only).

@@ -284,10 +284,7 @@ class RTVDispatcher:
             v = int(cols.veh[j])
             trip = tuple(cols.req[cols.ptr[j] : cols.ptr[j + 1]].tolist())
             served[list(trip)] = True
-            if li == -1:
-                free = ep.cur_free[v]
-            else:
-                free = ep.decode(v, trip, levels[li].stops(k))
+            free = ep.cur_free[v] if li == -1 else ep.decode(v, trip, levels[li].stops(k))
             new_plan[v] = ep.prefix[v] + free
         pool = ep.arrays.pool
         art_ids = {ep.pool[q] for q in np.flatnonzero(pool.artificial).tolist()}

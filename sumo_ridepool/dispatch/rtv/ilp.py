@@ -154,7 +154,7 @@ def prune_dominated(cols: Columns, *, compiled: bool = True) -> np.ndarray:
     col_idx = np.repeat(np.arange(n), sizes)
     pos = np.arange(len(cols.req)) - np.repeat(cols.ptr[:-1], sizes)
     pad[col_idx, pos] = cols.req
-    order = np.lexsort(tuple(pad[:, i] for i in range(w - 1, -1, -1)) + (sizes, cols.veh))
+    order = np.lexsort((*tuple(pad[:, i] for i in range(w - 1, -1, -1)), sizes, cols.veh))
     # group (vehicle, size) ranges in `order`, looked up for every (column, subset size)
     key = cols.veh[order] * (w + 1) + sizes[order]
     want = cols.veh[:, None] * (w + 1) + np.arange(w + 1)[None, :]
@@ -341,7 +341,7 @@ def _solve_pulp(cols, x0, solver, time_limit_s, gap, stats):
         xs = [prob.add_variable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
     else:  # pragma: no cover
         xs = [pulp.LpVariable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
-    prob += pulp.LpAffineExpression(zip(xs, cols.cost.tolist()))
+    prob += pulp.LpAffineExpression(zip(xs, cols.cost.tolist(), strict=False))
     by_v: dict[int, list] = {}
     by_r: dict[int, list] = {}
     ptr, req = cols.ptr.tolist(), cols.req.tolist()

@@ -57,7 +57,7 @@ def rebalance(ep: Epoch, idle: list[int], origins: list[int]) -> dict[int, int]:
     cost = np.where(finite, t, big)
     rows, cols = linear_sum_assignment(cost)
     out = {}
-    for i, j in zip(rows.tolist(), cols.tolist()):
+    for i, j in zip(rows.tolist(), cols.tolist(), strict=True):
         if finite[i, j]:
             out[int(veh[i])] = int(edges[j])
     return out
@@ -128,7 +128,7 @@ def reposition_to_values(ep: Epoch, idle: list[int], values: np.ndarray, *, o_s:
     cost[np.arange(nv), len(cand) + np.arange(nv)] = -stay
     rows, cols = linear_sum_assignment(cost)
     out = {}
-    for i, j in zip(rows.tolist(), cols.tolist()):
+    for i, j in zip(rows.tolist(), cols.tolist(), strict=True):
         if j < len(cand) and ok[i, j]:
             out[int(veh[i])] = int(edges_of[cand[j]])
     return out

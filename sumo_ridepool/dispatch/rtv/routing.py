@@ -137,7 +137,8 @@ class Router:
             for v in range(nv):
                 if math.isfinite(self.cur_tot[v]):
                     self.cur_tot[v] += self.plan_adjust(v, ep.cur_free[v])
-        if node_adj is not None and node_adj.relative:  # relative rewards (anticipation/settings.py)
+        # relative rewards (anticipation/settings.py)
+        if node_adj is not None and node_adj.relative:
             self.base_tot += [self.plan_adjust(v, ep.cur_free[v]) for v in range(nv)]
 
     # ------------------------------------------------------------------ adjustments
@@ -150,6 +151,7 @@ class Router:
         if self.adjust is None:
             return 0.0
         ev = ep.eval_free(v, free)
+        assert ev is not None  # a kernel-feasible order
         deps = ep.prefix_deps[v] + ev[2]
         return float(self.adjust(ep.snapshot.vehicles[v], full, RouteEval(ev[0], ev[1], deps)))
 
@@ -234,6 +236,7 @@ class Router:
                 seq = e_orders[blk_ptr[j] + i * n : blk_ptr[j] + (i + 1) * n]
                 free = ep.decode(v, trip, seq)
                 ev = ep.eval_free(v, free)
+                assert ev is not None and self.adjust is not None  # kernel-feasible; generic hook
                 full = ep.prefix[v] + free
                 deps = ep.prefix_deps[v] + ev[2]
                 a = float(self.adjust(vehicles[v], full, RouteEval(float(e_f[r]),

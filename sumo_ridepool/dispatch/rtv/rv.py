@@ -40,10 +40,7 @@ def _prefilter(pool, fleet, road, fill, out_v, out_q):
         for v in range(len(v_sn)):
             if pool.passengers[q] > v_cap[v]:
                 continue
-            if v_se[v] == o and v_sok[v]:
-                leg = 0.0
-            else:
-                leg = np.float64(times[v_sn[v], fo]) + etime[o]
+            leg = 0.0 if v_se[v] == o and v_sok[v] else np.float64(times[v_sn[v], fo]) + etime[o]
             reach = max(v_t0[v] + leg, treq)
             if reach <= lp and reach + min_ride <= ld:
                 if fill:
@@ -96,7 +93,7 @@ def prefilter_numpy(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
-             ) -> tuple[Routed, dict[str, float], RVCounts]:
+             ) -> tuple[Routed, dict[str, int], RVCounts]:
     """Feasible single-request trips, pruned to the ``k_keep`` cheapest vehicles per request.
 
     Returns
