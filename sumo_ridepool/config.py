@@ -41,33 +41,56 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "name": (str, "", None, "name used for the run directory"),
         "seed": (int, 1, _nonneg, "seed of every random choice"),
         "horizon_s": ((int, float), 3600, _pos, "requests with 0 <= time_s < horizon_s"),
-        "drain_s": ((int, float), 3600, _nonneg, "max seconds simulated after the horizon (the run stops once every request is finished)"),
+        "drain_s": ((int, float), 3600, _nonneg, "max seconds simulated after the horizon (the "
+                                                 "run stops once every request is finished)"),
         "mover": (str, "sumo", lambda s: s in ("sumo", "python"), "sumo | python"),
     },
     "build": {
-        "recipe": (str, "", None, "how derived files are built: builtin | manhattan | small_city | shenzhen | sumo_scenario"),
-        "data_root": (str, "", None, "shared data folder ('' = $SUMO_RIDEPOOL_DATA or ../shared/data)"),
+        "recipe": (str, "", None, "how derived files are built: builtin | manhattan | small_city "
+                                  "| shenzhen | sumo_scenario"),
+        "data_root": (str, "", None, "shared data folder ('' = $SUMO_RIDEPOOL_DATA or "
+                                     "../shared/data)"),
         "day": (str, "week", lambda s: s in ("week", "sat", "sun"), "day type of travel times"),
         "hour": (int, 13, lambda h: 0 <= h <= 23, "hour of travel times"),
         "taxi_file": (str, "", None, "taxi trip file under data_root"),
         "window_start": (str, "", None, "start of the request window (local time)"),
-        "window_s": ((int, float), 0, _nonneg, "length of the imported request window (0 = scenario.horizon_s)"),
-        "allow_empty_window": (bool, False, None, "build an empty request table when no trip falls in the window (default: refuse with an error)"),
+        "window_s": ((int, float), 0, _nonneg, "length of the imported request window (0 = "
+                                               "scenario.horizon_s)"),
+        "allow_empty_window": (bool, False, None, "build an empty request table when no trip "
+                                                  "falls in the window (default: refuse with an "
+                                                  "error)"),
         "grid": (int, 12, lambda n: n >= 2, "builtin: grid size (nodes per side)"),
         "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
-        "n_requests": (int, 600, _pos, "builtin/small_city/shenzhen/sumo_scenario/manhattan_weekday: number of generated requests"),
+        "n_requests": (int, 600, _pos, "builtin/small_city/shenzhen/sumo_scenario/"
+                       "manhattan_weekday: number of generated requests"),
         "hotspot_share": ((int, float), 0.5, lambda x: 0 <= x <= 1, "builtin: share from hot spot"),
-        "seed": (int, 1, _nonneg, "builtin/small_city/shenzhen/sumo_scenario: seed of the generated demand"),
-        "graphml_file": (str, "", None, "shenzhen: OSMnx GraphML under data_root ('' = shenzhen-futian-osmnx/G.graphml)"),
-        "data_folder": (str, "", None, "sumo_scenario: folder under data_root holding the SUMO scenario's files"),
+        "seed": (int, 1, _nonneg, "builtin/small_city/shenzhen/sumo_scenario: seed of the "
+                                  "generated demand"),
+        "graphml_file": (str, "", None, "shenzhen: OSMnx GraphML under data_root ('' = "
+                                        "shenzhen-futian-osmnx/G.graphml)"),
+        "data_folder": (str, "", None, "sumo_scenario: folder under data_root holding the SUMO "
+                                       "scenario's files"),
     },
     "network": {
         "vclass": (str, "passenger", None, "vehicle class an edge must allow"),
         "time_factor": ((int, float), 1.0, _pos, "multiplies edge free-flow times"),
         "edge_penalty_s": ((int, float), 0.0, _nonneg, "seconds added to each edge time"),
-        "update_every_epochs": (int, 0, _nonneg, "traffic-aware times: every N epochs re-weight edges with the mover's measured times and recompute the matrix (0 = static)"),
-        "traffic_memory": ((int, float), 1.0, _pos, "traffic-aware times: each new estimate of an edge's time is (seconds spent on it in the interval + M x previous estimate) / (traversals + M), M pseudo-traversals of memory (small = the last interval's mean, larger = smoother but slower to follow a change)"),
-        "turn_aware": (bool, False, None, "plan on SUMO's connections: split junctions where SUMO does not connect two edges for vclass (turn bans, missing U-turns), so the matrix is the exact turn-aware time SUMO's router finds; false = every movement at a junction is assumed allowed and the SUMO adapter routes around missing ones with SUMO's router"),
+        "update_every_epochs": (int, 0, _nonneg, "traffic-aware times: every N epochs re-weight "
+                                                 "edges with the mover's measured times and "
+                                                 "recompute the matrix (0 = static)"),
+        "traffic_memory": ((int, float), 1.0, _pos, "traffic-aware times: each new estimate of an "
+                                                    "edge's time is (seconds spent on it in the "
+                                                    "interval + M x previous estimate) / "
+                                                    "(traversals + M), M pseudo-traversals of "
+                                                    "memory (small = the last interval's mean, "
+                                                    "larger = smoother but slower to follow a "
+                                                    "change)"),
+        "turn_aware": (bool, False, None, "plan on SUMO's connections: split junctions where SUMO "
+                                          "does not connect two edges for vclass (turn bans, "
+                                          "missing U-turns), so the matrix is the exact "
+                                          "turn-aware time SUMO's router finds; false = every "
+                                          "movement at a junction is assumed allowed and the SUMO "
+                                          "adapter routes around missing ones with SUMO's router"),
     },
     "fleet": {
         "size": (int, 50, _pos, "number of vehicles"),
@@ -90,15 +113,19 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "p_w": ((int, float), 4.64, _nonneg, "$/h of waiting"),
         "p_v": ((int, float), 2.32, _nonneg, "$/h of detour"),
         "p_o": ((int, float), 3.48, _nonneg, "$/h of vehicle operation"),
-        "p_ko": ((int, float), 3.09, _nonneg, "$ per rejection (a-posteriori costs; also the ILP's penalty unless ilp_p_ko is set)"),
-        "ilp_p_ko": ((int, float), 0, _nonneg, "$ per unassigned request in the assignment ILP only, e.g. a serve-first penalty (0 = p_ko, the paper); artificial requests get Γ·ilp_p_ko"),
+        "p_ko": ((int, float), 3.09, _nonneg, "$ per rejection (a-posteriori costs; also the "
+                                              "ILP's penalty unless ilp_p_ko is set)"),
+        "ilp_p_ko": ((int, float), 0, _nonneg, "$ per unassigned request in the assignment ILP "
+                                               "only, e.g. a serve-first penalty (0 = p_ko, the "
+                                               "paper); artificial requests get Γ·ilp_p_ko"),
     },
     "dispatcher": {"name": (str, "greedy", None, "greedy | rtv")},  # + free parameters
     "anticipation": {"technique": (str, "none", None, "none | rewards | artificial | both")},
     "rates": {},
     "sumo": {
         "gui": (bool, False, None, "run in sumo-gui through traci"),
-        "mesosim": (bool, False, None, "SUMO's mesoscopic model (--mesosim): queues per edge segment, faster than the microscopic default"),
+        "mesosim": (bool, False, None, "SUMO's mesoscopic model (--mesosim): queues per edge "
+                                       "segment, faster than the microscopic default"),
         "extra_args": (list, [], None, "extra SUMO command-line options"),
         "draw_requests": (bool, False, None, "draw waiting requests as POIs"),
     },
@@ -197,11 +224,11 @@ def validate(
         return hits[0] if key is None and hits and section not in SCHEMA else source
 
     out: dict[str, dict[str, Any]] = {}
-    for section in data:
+    for section, values in data.items():
         if section not in SCHEMA:
             msg = f"{src(section)}: unknown section [{section}]; known: {', '.join(SCHEMA)}"
             raise ConfigError(msg)
-        if not isinstance(data[section], dict):
+        if not isinstance(values, dict):
             msg = f"{source}: [{section}] must be a table"
             raise ConfigError(msg)
     for section, keys in SCHEMA.items():
@@ -209,28 +236,8 @@ def validate(
         sec: dict[str, Any] = {}
         for key, (types, default, check, _doc) in keys.items():
             value = given.pop(key, copy.deepcopy(default))
-            if isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,)):
-                ok = False
-            else:
-                ok = isinstance(value, types)
-            where = src(section, key)
-            if not ok:
-                tname = " or ".join(t.__name__ for t in (types if isinstance(types, tuple) else (types,)))
-                msg = f"{where}: {section}.{key} must be {tname}, got {value!r}"
-                raise ConfigError(msg)
-            if isinstance(value, float) and not math.isfinite(value):
-                msg = f"{where}: {section}.{key} must be a finite number, got {value!r}"
-                raise ConfigError(msg)
-            if check is not None and not check(value):
-                msg = f"{where}: {section}.{key} = {value!r} is not allowed ({_doc})"
-                raise ConfigError(msg)
-            if key.endswith("_s") and isinstance(value, (int, float)) and value > MAX_TIME_S:
-                msg = f"{where}: {section}.{key} = {value!r} is more than {MAX_TIME_S:g} s"
-                raise ConfigError(msg)
-            bound = INT_BOUNDS.get(key)
-            if bound is not None and isinstance(value, int) and value > bound:
-                msg = f"{where}: {section}.{key} = {value!r} is more than {bound}"
-                raise ConfigError(msg)
+            _check_value(f"{section}.{key}", value, (types, default, check, _doc),
+                         src(section, key))
             sec[key] = value
         if given and section not in OPEN_SECTIONS:
             where = src(section, sorted(given)[0])
@@ -241,6 +248,31 @@ def validate(
         out[section] = sec
     _check_times(out, src)
     return out
+
+
+def _check_value(name: str, value: Any, spec: tuple, where: str) -> None:
+    """Type, finiteness, check function and bounds of one setting ``name`` (``section.key``)."""
+    types, _default, check, doc = spec
+    key = name.split(".", 1)[1]
+    allowed = types if isinstance(types, tuple) else (types,)
+    ok = False if isinstance(value, bool) and bool not in allowed else isinstance(value, types)
+    if not ok:
+        tname = " or ".join(t.__name__ for t in allowed)
+        msg = f"{where}: {name} must be {tname}, got {value!r}"
+        raise ConfigError(msg)
+    if isinstance(value, float) and not math.isfinite(value):
+        msg = f"{where}: {name} must be a finite number, got {value!r}"
+        raise ConfigError(msg)
+    if check is not None and not check(value):
+        msg = f"{where}: {name} = {value!r} is not allowed ({doc})"
+        raise ConfigError(msg)
+    if key.endswith("_s") and isinstance(value, (int, float)) and value > MAX_TIME_S:
+        msg = f"{where}: {name} = {value!r} is more than {MAX_TIME_S:g} s"
+        raise ConfigError(msg)
+    bound = INT_BOUNDS.get(key)
+    if bound is not None and isinstance(value, int) and value > bound:
+        msg = f"{where}: {name} = {value!r} is more than {bound}"
+        raise ConfigError(msg)
 
 
 def _check_times(out: dict[str, dict[str, Any]], src: Any) -> None:
@@ -388,14 +420,14 @@ def check_files(scn: Scenario) -> None:
         msg = f"{scn.sidecar}: requests.file {scn.path(req)} does not exist"
         raise ConfigError(msg)
     fleet = scn.settings["fleet"]
-    if fleet["placement"] == "file":
-        if not fleet["placement_file"] or not scn.path(fleet["placement_file"]).is_file():
+    if fleet["placement"] == "file" and (
+            not fleet["placement_file"] or not scn.path(fleet["placement_file"]).is_file()):
             msg = f"{scn.sidecar}: fleet.placement_file {fleet['placement_file']!r} does not exist"
             raise ConfigError(msg)
 
 
 def schema_markdown() -> str:
-    """The settings reference (``docs/scenario.md``): :func:`sumo_ridepool.docs.scenario_markdown`."""
+    """The settings reference (``docs/scenario.md``): see :mod:`sumo_ridepool.docs`."""
     from .docs import scenario_markdown
 
     return scenario_markdown()

@@ -35,8 +35,10 @@ import logging
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
@@ -122,7 +124,8 @@ class RoadNetwork:
     def update_best_edges(self) -> None:
         """Recompute the fastest edge of every node pair (after the edge times changed)."""
         best: dict[tuple[int, int], int] = {}
-        for i, (u, w) in enumerate(zip(self.edge_from.tolist(), self.edge_to.tolist())):
+        pairs = zip(self.edge_from.tolist(), self.edge_to.tolist(), strict=True)
+        for i, (u, w) in enumerate(pairs):
             k = (u, w)
             if k not in best or self.edge_time[i] < self.edge_time[best[k]]:
                 best[k] = i
@@ -367,10 +370,10 @@ def from_arrays(
     node_ids: list[str],
     node_xy: np.ndarray,
     edge_ids: list[str],
-    edge_from: np.ndarray,
-    edge_to: np.ndarray,
-    edge_time: np.ndarray,
-    edge_length: np.ndarray | None = None,
+    edge_from: ArrayLike,
+    edge_to: ArrayLike,
+    edge_time: ArrayLike,
+    edge_length: ArrayLike | None = None,
     *,
     missing_turns: np.ndarray | list | None = None,
     turn_aware: bool = False,
@@ -410,6 +413,29 @@ def from_arrays(
         arc_from=arc_from,
         arc_to=arc_to,
     )
+
+
+def _missing_turns(sumo_net: Any, edge_ids: list[str], *, vclass: str,
+                   turn_aware: bool) -> list[tuple[int, int]]:
+    """Pairs of used edges meeting at a node that SUMO does not connect (for ``vclass`` if
+    ``turn_aware``: a connection counts if ``vclass`` may use both of its lanes)."""
+    index = {e: i for i, e in enumerate(edge_ids)}
+    missing = []
+    for edge in sumo_net.getEdges(withInternal=False):
+        a = index.get(edge.getID())
+        if a is None:
+            continue
+        if turn_aware:
+            outs = {o.getID() for o, conns in edge.getOutgoing().items()
+                    if any(c.getFromLane().allows(vclass) and c.getToLane().allows(vclass)
+                           for c in conns)}
+        else:
+            outs = {o.getID() for o in edge.getOutgoing()}
+        for o in edge.getToNode().getOutgoing():
+            b = index.get(o.getID())
+            if b is not None and o.getID() not in outs:
+                missing.append((a, b))
+    return missing
 
 
 def load_network(
@@ -493,22 +519,7 @@ def load_network(
     if not edge_ids:
         msg = f"{net_file}: no edge allows vehicle class {vclass!r}"
         raise ValueError(msg)
-    index = {e: i for i, e in enumerate(edge_ids)}
-    missing = []
-    for edge in sumo_net.getEdges(withInternal=False):
-        a = index.get(edge.getID())
-        if a is None:
-            continue
-        if turn_aware:  # a connection counts if vclass may use both of its lanes
-            outs = {o.getID() for o, conns in edge.getOutgoing().items()
-                    if any(c.getFromLane().allows(vclass) and c.getToLane().allows(vclass)
-                           for c in conns)}
-        else:
-            outs = {o.getID() for o in edge.getOutgoing()}
-        for o in edge.getToNode().getOutgoing():
-            b = index.get(o.getID())
-            if b is not None and o.getID() not in outs:
-                missing.append((a, b))
+    missing = _missing_turns(sumo_net, edge_ids, vclass=vclass, turn_aware=turn_aware)
     net = from_arrays(node_ids, np.array(node_xy), edge_ids, ef, et, tt, ln,
                       missing_turns=missing, turn_aware=turn_aware)
     net.net_file = net_file
@@ -554,7 +565,8 @@ def _write_cache(cache_file: Path, net: RoadNetwork, net_hash: str, settings: di
             "checksum": _checksum(arrays)}
     tmp = cache_file.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
     try:
-        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
+        # numpy's stub types **kwds as the allow_pickle flag; the arrays are keyword arrays
+        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)  # type: ignore[arg-type]
         os.replace(tmp, cache_file)
     except OSError as exc:  # a full or read-only cache folder costs time, not the run
         log.warning("could not write the network cache %s (%s)", cache_file, exc)

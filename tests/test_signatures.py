@@ -81,7 +81,8 @@ def test_ruff_config_sets_the_same_limit():
     cfg = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
     lint = cfg["tool"]["ruff"]["lint"]
     assert lint["pylint"]["max-args"] == MAX_ARGS
-    assert "PLR0913" in lint.get("select", []) + lint.get("extend-select", [])
+    selected = lint.get("select", []) + lint.get("extend-select", [])
+    assert any(code in selected for code in ("PL", "PLR", "PLR0913"))
 
 
 SAMPLE = '''

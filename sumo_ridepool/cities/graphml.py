@@ -241,6 +241,28 @@ def _truthy(value: Any) -> bool:
     return str(value).strip().lower() in ("true", "1", "yes")
 
 
+def _load_graphml(graphml_file: Path) -> Any:
+    """The directed, unprojected (lon/lat) OSMnx multigraph of ``graphml_file``."""
+    import networkx as nx
+
+    if not graphml_file.is_file():
+        msg = f"GraphML file not found: {graphml_file}"
+        raise FileNotFoundError(msg)
+    try:
+        g = nx.read_graphml(graphml_file, force_multigraph=True)
+    except (ET.ParseError, nx.NetworkXError, ValueError, KeyError) as exc:
+        msg = f"{graphml_file}: not a readable GraphML graph ({exc})"
+        raise ValueError(msg) from exc
+    if not g.is_directed():
+        msg = f"{graphml_file}: the graph is undirected; OSMnx graphs are directed MultiDiGraphs"
+        raise ValueError(msg)
+    crs = str(g.graph.get("crs", "epsg:4326")).lower()
+    if crs not in ("epsg:4326", "wgs84", "+init=epsg:4326"):
+        msg = f"{graphml_file}: crs is {crs!r}; save the unprojected graph (EPSG:4326, lon/lat)"
+        raise ValueError(msg)
+    return g
+
+
 def read_graphml(
     graphml_file: str | Path, *, speeds_kmh: dict[str, float] | None = None
 ) -> DriveGraph:
@@ -265,24 +287,8 @@ def read_graphml(
         If it is not a GraphML graph, is projected (not lon/lat), or an element is malformed
         (the message names the node or edge).
     """
-    import networkx as nx
-
     graphml_file = Path(graphml_file)
-    if not graphml_file.is_file():
-        msg = f"GraphML file not found: {graphml_file}"
-        raise FileNotFoundError(msg)
-    try:
-        g = nx.read_graphml(graphml_file, force_multigraph=True)
-    except (ET.ParseError, nx.NetworkXError, ValueError, KeyError) as exc:
-        msg = f"{graphml_file}: not a readable GraphML graph ({exc})"
-        raise ValueError(msg) from exc
-    if not g.is_directed():
-        msg = f"{graphml_file}: the graph is undirected; OSMnx graphs are directed MultiDiGraphs"
-        raise ValueError(msg)
-    crs = str(g.graph.get("crs", "epsg:4326")).lower()
-    if crs not in ("epsg:4326", "wgs84", "+init=epsg:4326"):
-        msg = f"{graphml_file}: crs is {crs!r}; save the unprojected graph (EPSG:4326, lon/lat)"
-        raise ValueError(msg)
+    g = _load_graphml(graphml_file)
     speeds = {**DEFAULT_SPEED_KMH, **(speeds_kmh or {})}
     counts = {
         "nodes_in": g.number_of_nodes(),

@@ -401,6 +401,39 @@ class TaxiImportOptions:
             raise ValueError(msg)
 
 
+def _screen_chunk(c: dict[str, pd.Series], n: int, polys: Any,
+                  window: ImportWindow) -> tuple[pd.Series, dict[str, np.ndarray], np.ndarray]:
+    """Pickup/drop-off times, coordinates and the drop reason of each row of one chunk
+    (``""`` = kept), in the order of :data:`DROP_REASONS`'s checks."""
+    w0, w1 = window.start, window.end
+    pu = parse_times(c["pickup"])
+    do = parse_times(c["dropoff"])
+    coords = {f: _num(c[f]) for f in ("o_lon", "o_lat", "d_lon", "d_lat")}
+    reason = np.full(n, "", dtype=object)
+    drop = _dropper(reason)
+
+    bad_coord = np.zeros(n, dtype=bool)
+    for v in coords.values():
+        bad_coord |= ~np.isfinite(v)
+    drop(pu.isna().to_numpy() | bad_coord, "unparseable")
+    drop((do.isna() | (do < pu)).to_numpy(), "bad_time")
+    drop(((pu < w0) | (pu >= w1)).to_numpy(), "outside_window")
+    zero = np.zeros(n, dtype=bool)
+    for v in coords.values():
+        zero |= v == 0
+    drop(zero, "zero_coordinates")
+    if polys is not None:
+        todo = reason == ""
+        inside = np.zeros(n, dtype=bool)
+        if todo.any():
+            idx = np.flatnonzero(todo)
+            inside[idx] = contains(
+                polys, coords["o_lon"][idx], coords["o_lat"][idx]
+            ) & contains(polys, coords["d_lon"][idx], coords["d_lat"][idx])
+        drop(~inside, "outside_polygon")
+    return pu, coords, reason
+
+
 def import_trips(
     trip_file: str | Path,
     net: RoadNetwork | str | Path,
@@ -484,39 +517,12 @@ def import_trips(
         n = len(chunk)
         rows_read += n
         c = {f: chunk[i] for f, i in fmt.columns.items()}
-        pu = parse_times(c["pickup"])
-        do = parse_times(c["dropoff"])
-        coords = {f: _num(c[f]) for f in ("o_lon", "o_lat", "d_lon", "d_lat")}
-        reason = np.full(n, "", dtype=object)
-        drop = _dropper(reason)
-
-        bad_coord = np.zeros(n, dtype=bool)
-        for v in coords.values():
-            bad_coord |= ~np.isfinite(v)
-        drop(pu.isna().to_numpy() | bad_coord, "unparseable")
-        drop((do.isna() | (do < pu)).to_numpy(), "bad_time")
-        drop(((pu < w0) | (pu >= w1)).to_numpy(), "outside_window")
-        zero = np.zeros(n, dtype=bool)
-        for v in coords.values():
-            zero |= v == 0
-        drop(zero, "zero_coordinates")
-        if polys is not None:
-            todo = reason == ""
-            inside = np.zeros(n, dtype=bool)
-            if todo.any():
-                idx = np.flatnonzero(todo)
-                inside[idx] = contains(
-                    polys, coords["o_lon"][idx], coords["o_lat"][idx]
-                ) & contains(polys, coords["d_lon"][idx], coords["d_lat"][idx])
-            drop(~inside, "outside_polygon")
+        pu, coords, reason = _screen_chunk(c, n, polys, window)
         for r, k in pd.Series(reason[reason != ""]).value_counts().items():
             dropped[r] += int(k)
         ok = reason == ""
         if ok.any():
-            if "passengers" in c:
-                pax = _num(c["passengers"])[ok]
-            else:
-                pax = np.ones(int(ok.sum()))
+            pax = _num(c["passengers"])[ok] if "passengers" in c else np.ones(int(ok.sum()))
             pax_defaulted += int(np.isnan(pax).sum())
             pax = np.where(np.isnan(pax), 1.0, pax)
             pax_clipped += int((pax < 1).sum())

@@ -170,7 +170,7 @@ def _with_zero(treat: pd.DataFrame, base: pd.DataFrame, x: str, hue: list[str]) 
             continue
         add = base.copy()
         add[x] = 0.0
-        for c, v in zip(hue, key if isinstance(key, tuple) else (key,)):
+        for c, v in zip(hue, key if isinstance(key, tuple) else (key,), strict=False):
             add[c] = v
         parts.append(add)
     return pd.concat(parts, ignore_index=True)
@@ -178,7 +178,7 @@ def _with_zero(treat: pd.DataFrame, base: pd.DataFrame, x: str, hue: list[str]) 
 
 def _style(hue: list[str], values: tuple) -> dict[str, Any]:
     style: dict[str, Any] = {"linestyle": "-"}
-    for c, v in zip(hue, values):
+    for c, v in zip(hue, values, strict=False):
         if c == "anticipation.rate":
             style["linestyle"] = ":" if str(v).lower().startswith("rej") else "-"
         if c in ("variant", "anticipation.technique") and str(v).lower() in ("baseline", "none"):
@@ -236,16 +236,17 @@ def _kpi_lines(
     fig, axes = _figure(len(metrics), height=3.6 + 0.3 * len(caption or []))
     numeric = pd.api.types.is_numeric_dtype(df[x])
     cats = sorted(df[x].astype(str).unique()) if not numeric else []
-    for ax, metric in zip(axes, metrics):
+    for ax, metric in zip(axes, metrics, strict=False):
         name, factor = KPI[metric]
-        agg = aggregate(df, [x] + hue, metric, factor)
+        agg = aggregate(df, [x, *hue], metric, factor)
         groups = agg.groupby(hue, dropna=False, sort=True) if hue else [((), agg)]
-        for key, g in groups:
-            key = key if isinstance(key, tuple) else (key,)
-            g = g.sort_values(x)
+        for group_key, group in groups:
+            key = group_key if isinstance(group_key, tuple) else (group_key,)
+            g = group.sort_values(x)
             xs = g[x].to_numpy(float) if numeric else np.array([cats.index(str(v)) for v in g[x]])
             (line,) = ax.plot(
-                xs, g["mean"], marker="o", ms=4, label=series_label(hue, key) if hue else "all runs",
+                xs, g["mean"], marker="o", ms=4,
+                label=series_label(hue, key) if hue else "all runs",
                 **_style(hue, key),
             )
             if (g["count"] > 1).any():
@@ -275,7 +276,7 @@ def _kpi_lines(
     handles, labels = axes[0].get_legend_handles_labels()
     if handles:
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4),
-                   fontsize=7, title="shaded: ± 1 std over seeds" if (df.groupby([x] + hue,
+                   fontsize=7, title="shaded: ± 1 std over seeds" if (df.groupby([x, *hue],
                    dropna=False).size() > 1).any() else None, title_fontsize=7)
     _heading(fig, f"{label}: {suptitle}" if suptitle else label, list(caption or []))
     return _save(fig, out, label, data.options.dpi)
@@ -435,16 +436,10 @@ class Group:
     rows: pd.DataFrame
 
 
-def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
-    """The baseline runs and up to :data:`MAX_METHODS` method groups (see module docstring).
-
-    Raises
-    ------
-    Skip
-        If there is no baseline or no method to compare with it.
-    """
+def _baseline_mask(data: ReportData, notes: list[str]) -> pd.Series | None:
+    """Which runs are the baseline (a variant without anticipation, technique none, Θ = 0,
+    Γ = 0, or the first value of a generic axis); the choice is noted."""
     df = data.table
-    notes: list[str] = []
     vc, tc, th, ga = (
         data.col("variant"),
         data.col("technique"),
@@ -483,6 +478,21 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
         notes.append(
             f"generic sweep: baseline = {label_value(a, first)}, methods = the other values of {a}"
         )
+    return base_mask
+
+
+def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
+    """The baseline runs and up to :data:`MAX_METHODS` method groups (see module docstring).
+
+    Raises
+    ------
+    Skip
+        If there is no baseline or no method to compare with it.
+    """
+    df = data.table
+    notes: list[str] = []
+    th, ga = data.col("theta"), data.col("gamma")
+    base_mask = _baseline_mask(data, notes)
     if base_mask is None:
         raise Skip(
             "no baseline runs (variant/technique none, Θ = 0 or Γ = 0)"
@@ -498,19 +508,21 @@ def comparison(data: ReportData) -> tuple[Group, list[Group], list[str]]:
     rest = _keep(rest, data.col("node"), ("ln",), notes)
     rest = _keep(rest, data.col("rate"), PAPER_RATES, notes)
     groups: list[tuple[float, Group]] = []
-    for key, g in rest.groupby(method_cols, dropna=False) if method_cols else [((), rest)]:
-        key = key if isinstance(key, tuple) else (key,)
+    by_method = rest.groupby(method_cols, dropna=False) if method_cols else [((), rest)]
+    for group_key, group in by_method:
+        key = group_key if isinstance(group_key, tuple) else (group_key,)
+        g = group
         label = series_label(method_cols, key) if method_cols else "method"
         if params:
             score = g.groupby(params, dropna=False)["rejection_rate"].mean()
             best = score.idxmin()
             best = best if isinstance(best, tuple) else (best,)
             sel = np.ones(len(g), dtype=bool)
-            for c, v in zip(params, best):
+            for c, v in zip(params, best, strict=False):
                 sel &= (g[c] == v).to_numpy()
             g = g[sel]
             label = (label + ", " if method_cols else "") + ", ".join(
-                label_value(c, v) for c, v in zip(params, best)
+                label_value(c, v) for c, v in zip(params, best, strict=False)
             )
         groups.append((float(pd.to_numeric(g["rejection_rate"]).mean()), Group(label, g)))
     groups.sort(key=lambda t: t[0])
@@ -608,7 +620,7 @@ def zone_difference(spec: ZoneDifference, data: ReportData, out: Path) -> Figure
     top = max([float(np.nanmax(np.abs(d))) for d in diffs if np.isfinite(d).any()] + [0.0]) or 1.0
     fig, axes = _spatial_panels(data, len(methods))
     sc = None
-    for ax, m, d in zip(axes, methods, diffs):
+    for ax, m, d in zip(axes, methods, diffs, strict=False):
         vals, lim = (d / top, 1.0) if spec.normalise else (d, top)
         sc = spatial.draw_zone_values(ax, net, zones, vals, cmap="bwr", vmin=-lim, vmax=lim)
         ax.set_title(m.label, fontsize=9)
@@ -670,7 +682,7 @@ def img_mismatch(data: ReportData, out: Path) -> FigureResult:
     )
     try:
         base, methods, res.notes = comparison(data)
-        groups = [base] + methods
+        groups = [base, *methods]
     except Skip as why:
         groups = [Group("this run" if data.kind == "run" else "all runs", data.table)]
         res.notes = [f"no comparison ({why}): one panel"]
@@ -699,7 +711,7 @@ def img_mismatch(data: ReportData, out: Path) -> FigureResult:
     top = max(float(m.max()) for m in maps) or 1.0
     fig, axes = _spatial_panels(data, len(groups))
     sc = None
-    for ax, g, m in zip(axes, groups, maps):
+    for ax, g, m in zip(axes, groups, maps, strict=False):
         sc = spatial.draw_zone_values(ax, net, zones, m / top, cmap="inferno", vmin=0, vmax=1)
         ax.set_title(g.label, fontsize=9)
         ax.set_facecolor("0.15")

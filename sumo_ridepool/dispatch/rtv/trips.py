@@ -61,8 +61,26 @@ def _find(req, lo, hi, key, size):
 
 @njit
 def _same_prefix(req, a, b, size):
-    for i in range(size - 1):
+    for i in range(size - 1):  # noqa: SIM110 - numba compiles the loop, not all(generator)
         if req[a * size + i] != req[b * size + i]:
+            return False
+    return True
+
+
+@njit
+def _subsets_feasible(req, i0, i1, a, lb, size, key):
+    """Is every size-``size`` subset of ``trip a + [lb]`` that drops one prefix element of ``a``
+    a feasible trip of the vehicle (rows ``i0:i1``)?"""
+    la = req[a * size + size - 1]
+    for i in range(size - 1):  # the subsets dropping prefix element i
+        w = 0
+        for x in range(size - 1):
+            if x != i:
+                key[w] = req[a * size + x]
+                w += 1
+        key[w] = la
+        key[w + 1] = lb
+        if not _find(req, i0, i1, key, size):
             return False
     return True
 
@@ -102,18 +120,7 @@ def join_level(veh, req, size, v_ok, share, fill, out_veh, out_req, out_a, out_b
                     if size == 1:
                         ok = share[la, lb]
                     else:
-                        ok = True
-                        for i in range(size - 1):  # the subsets dropping prefix element i
-                            w = 0
-                            for x in range(size - 1):
-                                if x != i:
-                                    key[w] = req[a * size + x]
-                                    w += 1
-                            key[w] = la
-                            key[w + 1] = lb
-                            if not _find(req, i0, i1, key, size):
-                                ok = False
-                                break
+                        ok = _subsets_feasible(req, i0, i1, a, lb, size, key)
                     if ok:
                         if fill:
                             out_veh[count] = v
@@ -149,7 +156,7 @@ def candidates(
 
 def _rank_in_group(group: np.ndarray, *keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Order by ``(group, *keys)`` and the rank of every element within its group."""
-    order = np.lexsort(tuple(reversed(keys)) + (group,))
+    order = np.lexsort((*tuple(reversed(keys)), group))
     g = group[order]
     starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]]) if len(g) else np.zeros(0, int)
     rank = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))
