@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     for kv in args.param:
         k, _, v = kv.partition("=")
         params[k] = json.loads(v) if v not in ("highs", "cbc", "pulp-highs") else v
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=args.seed, params=params)
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, seed=args.seed, params=params)
     disp = RTVDispatcher(ctx)
     print("params:", disp.params)
     demand = (TaxiDemand(net, args.seed) if args.demand == "taxi" and not args.grid
@@ -256,7 +256,7 @@ def _compare_pulp(disp: RTVDispatcher, snap: Snapshot) -> None:
     """Time the ILP of one more epoch with each solver."""
     base = dict(disp.ctx.params)
     for solver in ("highs", "pulp-highs", "cbc"):
-        ctx = DispatchContext(disp.ctx.net, disp.ctx.costs, 300.0, 600.0, 60.0,
+        ctx = DispatchContext(disp.ctx.net, disp.ctx.costs, 300.0, 600.0,
                               params={**base, "solver": solver})
         st = RTVDispatcher(ctx).dispatch(snap).stats
         print(f"  {solver:10s} vars {st['ilp_vars']:6d} build {st['t_ilp_build_s']:.2f} s "

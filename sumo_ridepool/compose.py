@@ -113,7 +113,7 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCa
     st = Settings.from_mapping(scn.settings)
     c = st.constraints
     name = st.dispatcher.name
-    ctx = DispatchContext(net, st.costs, c.omega_w_s, c.omega_d_s, c.delta_s,
+    ctx = DispatchContext(net, st.costs, c.omega_w_s, c.omega_d_s,
                           seed=st.scenario.seed, pickup_slack_s=c.pickup_slack_s,
                           params=dict(st.dispatcher.params))
     from .anticipation.settings import AnticipationSettings

@@ -425,9 +425,3 @@ def check_files(scn: Scenario) -> None:
             msg = f"{scn.sidecar}: fleet.placement_file {fleet['placement_file']!r} does not exist"
             raise ConfigError(msg)
 
-
-def schema_markdown() -> str:
-    """The settings reference (``docs/scenario.md``): see :mod:`sumo_ridepool.docs`."""
-    from .docs import scenario_markdown
-
-    return scenario_markdown()

@@ -175,10 +175,6 @@ class RoadNetwork:
         """Whether ``edge_id`` is a usable edge."""
         return edge_id in self._edge_index
 
-    def loc_node(self, edge: int | np.ndarray) -> int | np.ndarray:
-        """Node of a location (the end node of its edge)."""
-        return self.edge_to[edge]
-
     # ------------------------------------------------------------------ travel times
     def loc_time(self, a: int, b: int) -> float:
         """Travel time (s) from a stop at the end of edge ``a`` to one at the end of ``b``."""

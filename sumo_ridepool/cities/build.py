@@ -40,17 +40,23 @@ call only checks. Relative paths in the sidecar are relative to the scenario fol
 
 from __future__ import annotations
 
-import copy
 import time
-import xml.etree.ElementTree as ET
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from ..config import SCHEMA
-from .common import current_stamp, default_data_root, say
+from .common import (
+    DOWNLOAD_HINT,
+    build_window_s,
+    current_stamp,
+    data_root_of,
+    need_folder,
+    resolve_path,
+    say,
+    sidecar_get,
+    sumocfg_net_file,
+)
 from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
 from .manhattan import build_manhattan_net, net_name
 from .nyc_taxi import ImportWindow, TaxiImportOptions, import_inputs_hash, import_trips
@@ -64,68 +70,11 @@ RECIPES = ("manhattan", "small_city", "shenzhen", "sumo_scenario", "manhattan_we
 #: Bump when the request import changes so cached tables are rebuilt.
 IMPORT_VERSION = 1
 
-DOWNLOAD_HINT = (
-    "get the data with `python tools/download_data.py --dest DATA_ROOT` (needs internet) or "
-    "point [build] data_root / $SUMO_RIDEPOOL_DATA at a folder that has it"
-)
-
-
-def _get(sidecar: Mapping[str, Any], section: str, key: str) -> Any:
-    """``[section] key`` of a (raw or validated) sidecar, else its default in ``config.SCHEMA``.
-
-    The schema is the one source of the defaults: a recipe given a raw sidecar builds what
-    the run (which validates the sidecar first) would build.
-    """
-    default = copy.deepcopy(SCHEMA[section][key][1])
-    value = (sidecar.get(section) or {}).get(key, default)
-    return default if value is None else value
-
-
-def sumocfg_net_file(sumocfg: Path) -> Path:
-    """The ``<net-file>`` of a ``.sumocfg``, resolved against its folder.
-
-    Raises
-    ------
-    ValueError
-        If the file cannot be parsed or names no net file.
-    """
-    try:
-        root = ET.parse(sumocfg).getroot()
-    except (ET.ParseError, OSError) as exc:
-        msg = f"{sumocfg}: not a readable SUMO configuration ({exc})"
-        raise ValueError(msg) from exc
-    for el in root.iter("net-file"):
-        value = (el.get("value") or "").split(",")[0].strip()
-        if value:
-            p = Path(value)
-            return p if p.is_absolute() else (sumocfg.parent / p).resolve()
-    msg = f"{sumocfg}: no <net-file> in the configuration"
-    raise ValueError(msg)
-
-
-def _resolve(scenario_dir: Path, value: str) -> Path:
-    p = Path(value).expanduser()
-    return p if p.is_absolute() else (scenario_dir / p).resolve()
-
-
 def _find_sumocfg(sidecar: dict[str, Any], scenario_dir: Path) -> Path | None:
-    name = _get(sidecar, "scenario", "name")
+    name = sidecar_get(sidecar, "scenario", "name")
     if name and (scenario_dir / f"{name}.sumocfg").is_file():
         return scenario_dir / f"{name}.sumocfg"
     return None
-
-
-def _data_root(sidecar: dict[str, Any], scenario_dir: Path) -> Path:
-    value = _get(sidecar, "build", "data_root")
-    if value:
-        return _resolve(scenario_dir, value)
-    return default_data_root()
-
-
-def _need_folder(folder: Path, what: str) -> None:
-    if not folder.is_dir():
-        msg = f"{what}: data folder {folder} not found; {DOWNLOAD_HINT}"
-        raise FileNotFoundError(msg)
 
 
 def _ensure_manhattan(
@@ -136,25 +85,25 @@ def _ensure_manhattan(
     force: bool,
     progress: bool,
 ) -> None:
-    day = str(_get(sidecar, "build", "day"))
-    hour = int(_get(sidecar, "build", "hour"))
-    root = _data_root(sidecar, scenario_dir)
+    day = str(sidecar_get(sidecar, "build", "day"))
+    hour = int(sidecar_get(sidecar, "build", "hour"))
+    root = data_root_of(sidecar, scenario_dir)
     wallar = root / MANHATTAN_FOLDER
-    _need_folder(wallar, "recipe 'manhattan' (network)")
-    taxi_rel = _get(sidecar, "build", "taxi_file")
+    need_folder(wallar, "recipe 'manhattan' (network)")
+    taxi_rel = sidecar_get(sidecar, "build", "taxi_file")
     if not taxi_rel:
         msg = "recipe 'manhattan': [build] taxi_file is empty; name the trip file under data_root"
         raise ValueError(msg)
     taxi_file = root / taxi_rel
-    _need_folder(taxi_file.parent, "recipe 'manhattan' (taxi trips)")
+    need_folder(taxi_file.parent, "recipe 'manhattan' (taxi trips)")
     if not taxi_file.is_file():
         msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    req_rel = _get(sidecar, "requests", "file")
+    req_rel = sidecar_get(sidecar, "requests", "file")
     if not req_rel:
         msg = "recipe 'manhattan': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
-    requests_file = _resolve(scenario_dir, req_rel)
+    requests_file = resolve_path(scenario_dir, req_rel)
 
     expected = f"{net_name(day, hour)}.net.xml"
     if sumocfg is not None:
@@ -173,14 +122,14 @@ def _ensure_manhattan(
     built = build_manhattan_net(wallar, net_file.parent, day, hour, force=force, progress=progress)
     say(progress, f"[build] network ready ({time.perf_counter() - t0:.1f} s)")
 
-    start = pd.Timestamp(_get(sidecar, "build", "window_start"))
+    start = pd.Timestamp(sidecar_get(sidecar, "build", "window_start"))
     if pd.isna(start):
         msg = "recipe 'manhattan': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
     # the import window is a build setting of its own: a run that overrides
     # scenario.horizon_s must not rebuild (overwrite) the request table other runs share
-    horizon = float(_get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s"))
-    snap = float(_get(sidecar, "requests", "snap_max_m"))
+    horizon = build_window_s(sidecar)
+    snap = float(sidecar_get(sidecar, "requests", "snap_max_m"))
     polygon = wallar / "nyc_poly.kml"
     params = {
         "import_version": IMPORT_VERSION,
@@ -207,7 +156,7 @@ def _ensure_manhattan(
         options=TaxiImportOptions(
             polygon=polygon,
             snap_max_m=snap,
-            allow_empty=bool(_get(sidecar, "build", "allow_empty_window")),
+            allow_empty=bool(sidecar_get(sidecar, "build", "allow_empty_window")),
         ),
         progress=progress,
         extra_counts={"inputs_hash": key},
@@ -223,11 +172,11 @@ def _ensure_small_city(
     force: bool,
     progress: bool,
 ) -> None:
-    req_rel = _get(sidecar, "requests", "file")
+    req_rel = sidecar_get(sidecar, "requests", "file")
     if not req_rel:
         msg = "recipe 'small_city': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
-    requests_file = _resolve(scenario_dir, req_rel)
+    requests_file = resolve_path(scenario_dir, req_rel)
     net_file = (
         sumocfg_net_file(sumocfg)
         if sumocfg is not None
@@ -239,7 +188,7 @@ def _ensure_small_city(
         net_file,
         requests_file,
         seed=CITY_SEED,
-        n_requests=int(_get(sidecar, "build", "n_requests")),
+        n_requests=int(sidecar_get(sidecar, "build", "n_requests")),
         horizon_s=DEMAND_SPAN_S,
         force=force,
         progress=progress,
@@ -248,11 +197,11 @@ def _ensure_small_city(
 
 
 def _requests_file(sidecar: dict[str, Any], scenario_dir: Path, recipe: str) -> Path:
-    req_rel = _get(sidecar, "requests", "file")
+    req_rel = sidecar_get(sidecar, "requests", "file")
     if not req_rel:
         msg = f"recipe {recipe!r}: [requests] file is empty; name the request table to build"
         raise ValueError(msg)
-    return _resolve(scenario_dir, req_rel)
+    return resolve_path(scenario_dir, req_rel)
 
 
 def _ensure_shenzhen(
@@ -263,10 +212,10 @@ def _ensure_shenzhen(
     force: bool,
     progress: bool,
 ) -> None:
-    root = _data_root(sidecar, scenario_dir)
-    rel = _get(sidecar, "build", "graphml_file") or SHENZHEN_GRAPHML
+    root = data_root_of(sidecar, scenario_dir)
+    rel = sidecar_get(sidecar, "build", "graphml_file") or SHENZHEN_GRAPHML
     graphml = root / rel
-    _need_folder(graphml.parent, "recipe 'shenzhen' (OSMnx GraphML)")
+    need_folder(graphml.parent, "recipe 'shenzhen' (OSMnx GraphML)")
     if not graphml.is_file():
         msg = f"recipe 'shenzhen': GraphML file {graphml} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
@@ -282,8 +231,8 @@ def _ensure_shenzhen(
         graphml,
         net_file,
         requests_file,
-        seed=int(_get(sidecar, "build", "seed")),
-        n_requests=int(_get(sidecar, "build", "n_requests")),
+        seed=int(sidecar_get(sidecar, "build", "seed")),
+        n_requests=int(sidecar_get(sidecar, "build", "n_requests")),
         horizon_s=DEMAND_SPAN_S,
         force=force,
         progress=progress,
@@ -299,7 +248,7 @@ def _ensure_sumo_scenario(
     force: bool,
     progress: bool,
 ) -> None:
-    folder = _get(sidecar, "build", "data_folder")
+    folder = sidecar_get(sidecar, "build", "data_folder")
     if not folder:
         msg = (
             "recipe 'sumo_scenario': [build] data_folder is empty; name the folder under data_root"
@@ -308,27 +257,25 @@ def _ensure_sumo_scenario(
     if sumocfg is None:
         msg = "recipe 'sumo_scenario' needs the scenario's .sumocfg (it names the files to link)"
         raise ValueError(msg)
-    source = _data_root(sidecar, scenario_dir) / folder
-    _need_folder(source, f"recipe 'sumo_scenario' ({folder})")
+    source = data_root_of(sidecar, scenario_dir) / folder
+    need_folder(source, f"recipe 'sumo_scenario' ({folder})")
     fleet_file = None
-    if _get(sidecar, "fleet", "placement") == "file":
-        rel = _get(sidecar, "fleet", "placement_file")
+    if sidecar_get(sidecar, "fleet", "placement") == "file":
+        rel = sidecar_get(sidecar, "fleet", "placement_file")
         if not rel:
             msg = "recipe 'sumo_scenario': [fleet] placement = 'file' needs placement_file"
             raise ValueError(msg)
-        fleet_file = _resolve(scenario_dir, rel)
+        fleet_file = resolve_path(scenario_dir, rel)
     t0 = time.perf_counter()
     say(progress, f"[build] SUMO scenario {folder} for {sumocfg.name}")
     demand = UniformDemand(
-        seed=int(_get(sidecar, "build", "seed")),
-        n_requests=int(_get(sidecar, "build", "n_requests")),
+        seed=int(sidecar_get(sidecar, "build", "seed")),
+        n_requests=int(sidecar_get(sidecar, "build", "n_requests")),
         # the demand window is a build setting: a run overriding horizon_s must not rebuild it
-        horizon_s=float(
-            _get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s")
-        ),
-        vclass=str(_get(sidecar, "network", "vclass")),
+        horizon_s=build_window_s(sidecar),
+        vclass=str(sidecar_get(sidecar, "network", "vclass")),
         fleet_file=fleet_file,
-        fleet_size=int(_get(sidecar, "fleet", "size")),
+        fleet_size=int(sidecar_get(sidecar, "fleet", "size")),
     )
     build_sumo_scenario(
         source,
@@ -377,7 +324,7 @@ def ensure_built(
         If a SUMO tool fails.
     """
     scenario_dir = Path(scenario_dir).resolve()
-    recipe = _get(sidecar, "build", "recipe")
+    recipe = sidecar_get(sidecar, "build", "recipe")
     if not recipe:
         return
     if recipe not in RECIPES:

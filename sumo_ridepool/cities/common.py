@@ -5,18 +5,21 @@ Nothing here holds state: every function takes what it needs and returns a value
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import logging
 import os
 import subprocess
 import time
-from collections.abc import Iterable
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..config import SCHEMA
 from ..errors import ToolError
 
 #: Mean Earth radius (m) used for haversine lengths (IUGG).
@@ -189,3 +192,67 @@ def haversine_m(
     lo1, la1, lo2, la2 = (a.ravel() for a in arrays)
     _, _, dist = Geod(a=EARTH_RADIUS_M, f=0.0).inv(lo1, la1, lo2, la2)
     return np.asarray(dist, dtype=float).reshape(arrays[0].shape)
+
+
+# --- shared by the recipes of build.py and weekday.py
+DOWNLOAD_HINT = (
+    "get the data with `python tools/download_data.py --dest DATA_ROOT` (needs internet) or "
+    "point [build] data_root / $SUMO_RIDEPOOL_DATA at a folder that has it"
+)
+
+
+def sidecar_get(sidecar: Mapping[str, Any], section: str, key: str) -> Any:
+    """``[section] key`` of a (raw or validated) sidecar, else its default in ``config.SCHEMA``.
+
+    The schema is the one source of the defaults: a recipe given a raw sidecar builds what
+    the run (which validates the sidecar first) would build.
+    """
+    default = copy.deepcopy(SCHEMA[section][key][1])
+    value = (sidecar.get(section) or {}).get(key, default)
+    return default if value is None else value
+
+
+def sumocfg_net_file(sumocfg: Path) -> Path:
+    """The ``<net-file>`` of a ``.sumocfg``, resolved against its folder.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be parsed or names no net file.
+    """
+    try:
+        root = ET.parse(sumocfg).getroot()
+    except (ET.ParseError, OSError) as exc:
+        msg = f"{sumocfg}: not a readable SUMO configuration ({exc})"
+        raise ValueError(msg) from exc
+    for el in root.iter("net-file"):
+        value = (el.get("value") or "").split(",")[0].strip()
+        if value:
+            p = Path(value)
+            return p if p.is_absolute() else (sumocfg.parent / p).resolve()
+    msg = f"{sumocfg}: no <net-file> in the configuration"
+    raise ValueError(msg)
+
+
+def resolve_path(scenario_dir: Path, value: str) -> Path:
+    p = Path(value).expanduser()
+    return p if p.is_absolute() else (scenario_dir / p).resolve()
+
+
+def data_root_of(sidecar: dict[str, Any], scenario_dir: Path) -> Path:
+    value = sidecar_get(sidecar, "build", "data_root")
+    if value:
+        return resolve_path(scenario_dir, value)
+    return default_data_root()
+
+
+def need_folder(folder: Path, what: str) -> None:
+    if not folder.is_dir():
+        msg = f"{what}: data folder {folder} not found; {DOWNLOAD_HINT}"
+        raise FileNotFoundError(msg)
+
+
+def build_window_s(sidecar: Mapping[str, Any]) -> float:
+    """The request window a recipe builds: ``build.window_s``, else ``scenario.horizon_s``."""
+    return float(sidecar_get(sidecar, "build", "window_s")
+                 or sidecar_get(sidecar, "scenario", "horizon_s"))

@@ -45,7 +45,19 @@ import pandas as pd
 
 from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
-from .common import current_stamp, hash_inputs, say, write_json
+from .common import (
+    DOWNLOAD_HINT,
+    build_window_s,
+    current_stamp,
+    data_root_of,
+    hash_inputs,
+    need_folder,
+    resolve_path,
+    say,
+    sidecar_get,
+    sumocfg_net_file,
+    write_json,
+)
 from .polygon import contains, read_polygons
 
 #: Columns of the header-less 2013 FOIL ``trip_data_*.csv`` sample.
@@ -260,25 +272,24 @@ def generate_requests(model: ODKernelModel, net: RoadNetwork, polygon: str | Pat
 def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None, *,
                    force: bool, progress: bool) -> None:
     """Recipe ``manhattan_weekday``: the Manhattan net and one synthetic weekday hour (cached)."""
-    from .build import DOWNLOAD_HINT, _data_root, _get, _need_folder, _resolve, sumocfg_net_file
     from .manhattan import DATA_FOLDER, build_manhattan_net, net_name
 
-    day = str(_get(sidecar, "build", "day"))
-    hour_tt = int(_get(sidecar, "build", "hour"))
-    root = _data_root(sidecar, scenario_dir)
+    day = str(sidecar_get(sidecar, "build", "day"))
+    hour_tt = int(sidecar_get(sidecar, "build", "hour"))
+    root = data_root_of(sidecar, scenario_dir)
     wallar = root / DATA_FOLDER
-    _need_folder(wallar, "recipe 'manhattan_weekday' (network)")
-    taxi = root / str(_get(sidecar, "build", "taxi_file"))
+    need_folder(wallar, "recipe 'manhattan_weekday' (network)")
+    taxi = root / str(sidecar_get(sidecar, "build", "taxi_file"))
     if not taxi.is_file():
         msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    req_rel = _get(sidecar, "requests", "file")
+    req_rel = sidecar_get(sidecar, "requests", "file")
     if not req_rel:
         msg = ("recipe 'manhattan_weekday': [requests] file is empty; name the request table to "
                "build")
         raise ValueError(msg)
-    out = _resolve(scenario_dir, req_rel)
-    start = pd.Timestamp(_get(sidecar, "build", "window_start"))
+    out = resolve_path(scenario_dir, req_rel)
+    start = pd.Timestamp(sidecar_get(sidecar, "build", "window_start"))
     if pd.isna(start):
         msg = "recipe 'manhattan_weekday': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
@@ -289,11 +300,11 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
         raise ValueError(msg)
     built = build_manhattan_net(wallar, net_file.parent, day, hour_tt, force=force,
                                 progress=progress)
-    window_s = float(_get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s"))
+    window_s = build_window_s(sidecar)
     params: dict[str, Any] = {"generator_version": GENERATOR_VERSION, "hour": int(start.hour),
-              "n": int(_get(sidecar, "build", "n_requests")), "window_s": window_s,
-              "seed": draw_seed(int(_get(sidecar, "build", "seed")), start),
-              "snap_max_m": float(_get(sidecar, "requests", "snap_max_m"))}
+              "n": int(sidecar_get(sidecar, "build", "n_requests")), "window_s": window_s,
+              "seed": draw_seed(int(sidecar_get(sidecar, "build", "seed")), start),
+              "snap_max_m": float(sidecar_get(sidecar, "requests", "snap_max_m"))}
     polygon = wallar / "nyc_poly.kml"
     built_path = Path(built)
     key = hash_inputs([taxi, built_path, polygon], params)

@@ -26,28 +26,21 @@ class DispatchContext:
         Cost parameters.
     omega_w, omega_d
         Maximum waiting time and maximum total delay (s).
-    delta_s
-        Epoch length (s).
     seed
         Seed for any random choice of the dispatcher.
     pickup_slack_s
         Margin kept on every time window (SUMO drives a little slower than the matrix).
     params
         Dispatcher-specific settings (the scenario's ``[dispatcher]`` table minus ``name``).
-    hooks
-        Anticipation plug-in (rewards / artificial requests) for dispatchers that accept one
-        (the RTV); ``None`` for the plain procedure.
     """
 
     net: RoadNetwork
     costs: CostParams
     omega_w: float
     omega_d: float
-    delta_s: float
     seed: int = 0
     pickup_slack_s: float = 0.0
     params: dict[str, Any] = field(default_factory=dict)
-    hooks: Any = None
 
     def rng(self, salt: int = 0) -> np.random.Generator:
         """A generator seeded from the run seed and ``salt``."""
@@ -84,7 +77,7 @@ def available() -> list[str]:
 def make_dispatcher(name: str, ctx: DispatchContext, *, hooks: Any = None) -> Dispatcher:
     """Instantiate the dispatcher ``name`` (with the anticipation ``hooks``, if given).
 
-    ``hooks`` (or ``ctx.hooks``) is passed as ``factory(ctx, hooks=...)``: only the RTV takes
+    ``hooks`` is passed as ``factory(ctx, hooks=...)``: only the RTV takes
     them, and the composition root refuses anticipation with another dispatcher first.
 
     Raises
@@ -103,7 +96,6 @@ def make_dispatcher(name: str, ctx: DispatchContext, *, hooks: Any = None) -> Di
         except (ImportError, AttributeError) as exc:
             msg = f"dispatcher {name!r} is not available ({exc})"
             raise ValueError(msg) from exc
-    hooks = hooks if hooks is not None else ctx.hooks
     if hooks is None:
         return factory(ctx)
     return factory(ctx, hooks=hooks)

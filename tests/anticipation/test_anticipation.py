@@ -60,7 +60,7 @@ def test_ln_and_in_on_the_paper_example():
 
 
 def _ctx(net, **params):
-    return DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=1, params=params)
+    return DispatchContext(net, CostParams(), 300.0, 600.0, seed=1, params=params)
 
 
 def _anticipation(net, ctx, hot_nodes, **kw):
@@ -197,7 +197,7 @@ def test_artificial_penalty_follows_the_ilp_penalty():
     net = line(n=12)
     for costs, expected in ((CostParams(), 0.02 * 3.09),
                             (CostParams(ilp_p_ko=30.0), 0.02 * 30.0)):
-        ctx = DispatchContext(net, costs, 300.0, 600.0, 60.0, seed=1, params={})
+        ctx = DispatchContext(net, costs, 300.0, 600.0, seed=1, params={})
         a = Anticipation(AnticipationSettings(technique="artificial", rate="gen_b", gamma=0.02),
                          {}, ctx)
         rates = np.ones(net.n_nodes)

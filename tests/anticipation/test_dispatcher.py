@@ -33,7 +33,7 @@ class _RejectAll:
 
 def test_wrapper_updates_rates_before_and_records_after_the_inner_dispatch(tmp_path):
     net = line()
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=1)
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, seed=1)
     a = Anticipation(AnticipationSettings(technique="rewards", rate="rej_b"), {}, ctx)
     inner = _RejectAll(a)
     d = AnticipatingDispatcher(inner, a)

@@ -22,7 +22,7 @@ D = StopKind.DROPOFF
 
 
 def _ctx(net):
-    return DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=1,
+    return DispatchContext(net, CostParams(), 300.0, 600.0, seed=1,
                            params={"rebalance": False})
 
 
@@ -129,8 +129,7 @@ def test_counterfactual_names_the_decision_the_reward_changed():
     snap = _busy_vs_idle(net)
     ctx = _ctx(net)
     a = _plugin(net, ctx, [0] * 10, theta=2.0, counterfactual=True)
-    ctx.hooks = a
-    res = RTVDispatcher(ctx).dispatch(snap)
+    res = RTVDispatcher(ctx, hooks=a).dispatch(snap)
     a.end_epoch(snap, res)
     st = res.stats
     assert st["cf_vehicle_choices_differ"] == 1  # request 1: vehicle 0 instead of 1
@@ -145,8 +144,7 @@ def test_counterfactual_names_the_decision_the_reward_changed():
     # a reward too small to matter: the counterfactual says nothing changed
     ctx2 = _ctx(net)
     b = _plugin(net, ctx2, [0] * 10, theta=1e-4, counterfactual=True)
-    ctx2.hooks = b
-    res2 = RTVDispatcher(ctx2).dispatch(snap)
+    res2 = RTVDispatcher(ctx2, hooks=b).dispatch(snap)
     b.end_epoch(snap, res2)
     assert res2.stats["cf_plans_differ"] == 0 and res2.stats["cf_changed"] == 0
     assert b.summary()["cf_epochs"] == 1 and b.summary()["cf_plans_differ_total"] == 0
@@ -163,8 +161,7 @@ def test_counterfactual_rejections_differ_when_only_the_reward_serves():
     assert RTVDispatcher(_ctx(net)).dispatch(snap).rejected == [1]
     ctx = _ctx(net)
     a = _plugin(net, ctx, [0] * 10, theta=1.0, counterfactual=True)
-    ctx.hooks = a
-    res = RTVDispatcher(ctx).dispatch(snap)
+    res = RTVDispatcher(ctx, hooks=a).dispatch(snap)
     a.end_epoch(snap, res)
     assert res.rejected == [] and res.stats["cf_rejections_differ"] == 1
     assert res.stats["cf_rejected"] == 1

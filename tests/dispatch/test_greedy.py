@@ -35,7 +35,7 @@ def test_greedy_picks_cheapest_feasible_insertion(seed):
         vehicles.append(VehicleState(v, 2, e, float(rng.uniform(0, 10)), True, int(net.edge_to[e]), stops=stops))
     reqs[1] = _request(net, 1, 50.0, int(rng.integers(ne)), int(rng.integers(ne)))
     snap = Snapshot(60.0, vehicles, reqs, new=[1], assigned={0: 0})
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0)
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0)
     res = make_dispatcher("greedy", ctx).dispatch(snap)
     # brute force
     best = None
@@ -58,13 +58,13 @@ def test_greedy_rejects_unreachable_in_time():
     veh = VehicleState(0, 2, 0, 0.0, True, int(net.edge_to[0]))
     r = _request(net, 5, 0.0, far, 3, ow=1.0)  # must be picked up within 1 s
     snap = Snapshot(0.0, [veh], {5: r}, new=[5])
-    res = make_dispatcher("greedy", DispatchContext(net, CostParams(), 1.0, 600.0, 60.0)).dispatch(snap)
+    res = make_dispatcher("greedy", DispatchContext(net, CostParams(), 1.0, 600.0)).dispatch(snap)
     assert res.rejected == [5] and res.routes == {}
 
 
 def test_unknown_parameter_is_an_error():
     net = grid()
     with pytest.raises(ValueError, match="no parameter"):
-        make_dispatcher("greedy", DispatchContext(net, CostParams(), 300, 600, 60, params={"k": 3}))
+        make_dispatcher("greedy", DispatchContext(net, CostParams(), 300, 600, params={"k": 3}))
     with pytest.raises(ValueError, match="unknown dispatcher"):
-        make_dispatcher("nope", DispatchContext(net, CostParams(), 300, 600, 60))
+        make_dispatcher("nope", DispatchContext(net, CostParams(), 300, 600))

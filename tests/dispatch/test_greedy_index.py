@@ -52,7 +52,7 @@ def test_indexed_greedy_equals_the_plain_loop(seed):
     net = grid(n=6, seed=seed)
     rng = np.random.default_rng(seed)
     ne = net.n_edges
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, pickup_slack_s=5.0)
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, pickup_slack_s=5.0)
     greedy = make_dispatcher("greedy", ctx)
     n_veh = 8
     vehicles = [VehicleState(v, 3, int(e), float(rng.uniform(0, 20)), bool(rng.random() < .8),

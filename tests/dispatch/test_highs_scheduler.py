@@ -41,6 +41,6 @@ def test_rtv_ilp_is_solved_after_the_zones_ilp():
         o, d = (int(x) for x in rng.choice(ne, 2, replace=False))
         direct = net.loc_time(o, d)
         reqs[i] = Request(i, 50.0, o, d, 1, direct, 350.0, 650.0 + direct, 3.09)
-    res = RTVDispatcher(DispatchContext(net, CostParams(), 300, 600, 60)).dispatch(
+    res = RTVDispatcher(DispatchContext(net, CostParams(), 300, 600)).dispatch(
         Snapshot(60.0, vehicles, reqs, new=list(reqs)))
     assert res.stats["ilp_status"] == "Optimal"

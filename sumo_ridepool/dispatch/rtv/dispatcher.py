@@ -40,8 +40,7 @@ class RTVDispatcher:
         The run's context; ``ctx.params`` are :class:`RTVParams` fields.
     hooks
         Optional :class:`~sumo_ridepool.dispatch.rtv.hooks.AssignmentHooks` (rewards,
-        artificial requests). ``None``: ``ctx.hooks`` if set, else the plain procedure (the
-        no-op base class).
+        artificial requests). ``None``: the plain procedure (the no-op base class).
 
     Raises
     ------
@@ -54,9 +53,7 @@ class RTVDispatcher:
     def __init__(self, ctx: DispatchContext, hooks: AssignmentHooks | None = None) -> None:
         self.ctx = ctx
         self.params = RTVParams.from_mapping(ctx.params)
-        if hooks is None:
-            hooks = ctx.hooks if ctx.hooks is not None else AssignmentHooks()
-        self.hooks = hooks
+        self.hooks = hooks if hooks is not None else AssignmentHooks()
         if not isinstance(self.hooks, AssignmentHooks):
             msg = (f"RTVDispatcher hooks must be an AssignmentHooks (subclass), got "
                    f"{type(self.hooks).__name__}")

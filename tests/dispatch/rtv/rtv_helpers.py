@@ -30,7 +30,7 @@ def grid(n: int = 4, seed: int = 0, lo: float = 20.0, hi: float = 60.0) -> RoadN
 def context(net: RoadNetwork, **params) -> DispatchContext:
     """A context with the paper's costs and Omega_w = 300 s, Omega_d = 600 s."""
     return DispatchContext(net=net, costs=CostParams(), omega_w=300.0, omega_d=600.0,
-                           delta_s=60.0, seed=0, params=dict(params))
+                           seed=0, params=dict(params))
 
 
 def request(net: RoadNetwork, rid: int, t: float, o: int, d: int, *, pax: int = 1,

@@ -36,7 +36,7 @@ class Values(AssignmentHooks):
 
 
 def _dispatch(net, vehicles, values, max_s=600.0):
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=1, params={})
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, seed=1, params={})
     return RTVDispatcher(ctx, hooks=Values(values, max_s)).dispatch(
         Snapshot(60.0, vehicles, {}, new=[]))
 
@@ -81,7 +81,7 @@ def test_a_vehicle_at_the_best_node_stays_and_no_hook_means_no_move():
     net = line()
     at6 = VehicleState(0, 3, fwd(5), 0.0, True, 6)
     assert _dispatch(net, [at6], _hot(net, {6: 1.0, 5: 0.5})).reposition == {}
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=1, params={})
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, seed=1, params={})
     b = VehicleState(0, 3, fwd(1), 0.0, True, 2)
     assert RTVDispatcher(ctx).dispatch(Snapshot(60.0, [b], {}, new=[])).reposition == {}
 
@@ -103,7 +103,7 @@ def _cover_dispatch(net, vehicles, demand, reach_s, max_s=600.0):
         def idle_values(self, snapshot):
             return IdleValues(np.asarray(demand, float), max_s, cover=_reach(net, reach_s))
 
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=1, params={})
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, seed=1, params={})
     return RTVDispatcher(ctx, hooks=Cover()).dispatch(Snapshot(60.0, vehicles, {}, new=[]))
 
 

@@ -254,12 +254,11 @@ def test_artificial_requests_never_returned():
     assert n_assigned > 0
 
 
-def test_hooks_from_context_and_registry():
+def test_hooks_through_the_registry():
     net = grid(4, seed=11)
-    ctx = context(net)
-    ctx.hooks = _Artificial(net)
-    d = make_dispatcher("rtv", ctx)
-    assert isinstance(d, RTVDispatcher) and d.hooks is ctx.hooks
+    hooks = _Artificial(net)
+    d = make_dispatcher("rtv", context(net), hooks=hooks)
+    assert isinstance(d, RTVDispatcher) and d.hooks is hooks
 
 
 def test_unknown_and_invalid_parameters():
