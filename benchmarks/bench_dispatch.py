@@ -46,7 +46,6 @@ from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.model import Snapshot
 from sumo_ridepool.network import RoadNetwork
 
-
 DATA_ROOT = default_data_root()  # $SUMO_RIDEPOOL_DATA, else ../shared/data
 DATA = DATA_ROOT / "manhattan-network-wallar"
 STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",
@@ -168,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     for kv in args.param:
         k, _, v = kv.partition("=")
         params[k] = json.loads(v) if v not in ("highs", "cbc", "pulp-highs") else v
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, seed=args.seed, params=params)
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, seed=args.seed, params=params)
     disp = RTVDispatcher(ctx)
     print("params:", disp.params)
     demand = (TaxiDemand(net, args.seed) if args.demand == "taxi" and not args.grid
@@ -272,7 +271,7 @@ def _compare_pulp(disp: RTVDispatcher, snap: Snapshot) -> None:
     """Time the ILP of one more epoch with each solver."""
     base = dict(disp.ctx.params)
     for solver in ("highs", "pulp-highs", "cbc"):
-        ctx = DispatchContext(disp.ctx.net, disp.ctx.costs, 300.0, 600.0, 60.0,
+        ctx = DispatchContext(disp.ctx.net, disp.ctx.costs, 300.0, 600.0,
                               params={**base, "solver": solver})
         st = RTVDispatcher(ctx).dispatch(snap).stats
         print(f"  {solver:10s} vars {st['ilp_vars']:6d} build {st['t_ilp_build_s']:.2f} s "

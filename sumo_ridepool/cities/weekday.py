@@ -45,7 +45,19 @@ import pandas as pd
 
 from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
-from .common import current_stamp, hash_inputs, say, write_json
+from .common import (
+    DOWNLOAD_HINT,
+    build_window_s,
+    current_stamp,
+    data_root_of,
+    hash_inputs,
+    need_folder,
+    resolve_path,
+    say,
+    sidecar_get,
+    sumocfg_net_file,
+    write_json,
+)
 from .polygon import contains, read_polygons
 
 #: Columns of the header-less 2013 FOIL ``trip_data_*.csv`` sample.
@@ -64,7 +76,8 @@ M_PER_DEG_LAT = 110_574.0
 M_PER_DEG_LON_EQ = 111_320.0
 
 
-def read_weekday_trips(path: str | Path, polygon: str | Path, hour: int) -> tuple[pd.DataFrame, dict[str, int]]:
+def read_weekday_trips(path: str | Path, polygon: str | Path,
+                       hour: int) -> tuple[pd.DataFrame, dict[str, int]]:
     """The sample's weekday (non-holiday) trips with pickup in ``hour``, both ends in the polygon.
 
     Returns
@@ -88,7 +101,8 @@ def read_weekday_trips(path: str | Path, polygon: str | Path, hour: int) -> tupl
     df.columns = list(FOIL_COLUMNS)
     if df["pickup_datetime"].iloc[0].strip().lower() == "pickup_datetime":
         df = df.iloc[1:]
-    pu = pd.to_datetime(df["pickup_datetime"].str.strip(), format="%Y-%m-%d %H:%M:%S", errors="coerce")
+    pu = pd.to_datetime(df["pickup_datetime"].str.strip(), format="%Y-%m-%d %H:%M:%S",
+                        errors="coerce")
     num = {k: pd.to_numeric(df[c], errors="coerce").to_numpy(float) for k, c in (
         ("o_lon", "pickup_longitude"), ("o_lat", "pickup_latitude"),
         ("d_lon", "dropoff_longitude"), ("d_lat", "dropoff_latitude"))}
@@ -117,7 +131,8 @@ def read_weekday_trips(path: str | Path, polygon: str | Path, hour: int) -> tupl
     keep &= inside
     counts["fitted"] = int(keep.sum())
     trips = pd.DataFrame({"pickup": pu.to_numpy()[keep], **{k: v[keep] for k, v in num.items()},
-                          "passengers": np.maximum(np.nan_to_num(pax[keep], nan=1.0).round(), 1).astype(np.int64)})
+                          "passengers": np.maximum(np.nan_to_num(pax[keep], nan=1.0).round(),
+                                                   1).astype(np.int64)})
     return trips.reset_index(drop=True), counts
 
 
@@ -147,7 +162,8 @@ class ODKernelModel:
     scores: dict[float, float]
 
     @classmethod
-    def fit(cls, trips: pd.DataFrame, bandwidths: tuple[float, ...] = BANDWIDTHS_M) -> ODKernelModel:
+    def fit(cls, trips: pd.DataFrame,
+            bandwidths: tuple[float, ...] = BANDWIDTHS_M) -> ODKernelModel:
         """Fit to trips (``o_lon, o_lat, d_lon, d_lat, passengers``).
 
         Raises
@@ -170,7 +186,8 @@ class ODKernelModel:
     def to_xy(self, lon: Any, lat: Any) -> tuple[np.ndarray, np.ndarray]:
         """Local metres of lon/lat."""
         k = M_PER_DEG_LON_EQ * np.cos(np.radians(self.lat0))
-        return ((np.asarray(lon, float) - self.lon0) * k, (np.asarray(lat, float) - self.lat0) * M_PER_DEG_LAT)
+        return ((np.asarray(lon, float) - self.lon0) * k,
+                (np.asarray(lat, float) - self.lat0) * M_PER_DEG_LAT)
 
     def to_lonlat(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lon/lat of local metres."""
@@ -244,7 +261,8 @@ def generate_requests(model: ODKernelModel, net: RoadNetwork, polygon: str | Pat
     times = np.sort(rng.uniform(0.0, float(window_s), size=n))
     table = pd.DataFrame({
         "id": np.arange(n, dtype=np.int64), "time_s": times,
-        "origin_edge": od["origin_edge"].astype(str), "destination_edge": od["destination_edge"].astype(str),
+        "origin_edge": od["origin_edge"].astype(str),
+        "destination_edge": od["destination_edge"].astype(str),
         "origin_lon": od["o_lon"], "origin_lat": od["o_lat"],
         "destination_lon": od["d_lon"], "destination_lat": od["d_lat"],
         "passengers": od["passengers"].astype(np.int64)})
@@ -254,24 +272,24 @@ def generate_requests(model: ODKernelModel, net: RoadNetwork, polygon: str | Pat
 def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None, *,
                    force: bool, progress: bool) -> None:
     """Recipe ``manhattan_weekday``: the Manhattan net and one synthetic weekday hour (cached)."""
-    from .build import DOWNLOAD_HINT, _data_root, _get, _need_folder, _resolve, sumocfg_net_file
     from .manhattan import DATA_FOLDER, build_manhattan_net, net_name
 
-    day = str(_get(sidecar, "build", "day"))
-    hour_tt = int(_get(sidecar, "build", "hour"))
-    root = _data_root(sidecar, scenario_dir)
+    day = str(sidecar_get(sidecar, "build", "day"))
+    hour_tt = int(sidecar_get(sidecar, "build", "hour"))
+    root = data_root_of(sidecar, scenario_dir)
     wallar = root / DATA_FOLDER
-    _need_folder(wallar, "recipe 'manhattan_weekday' (network)")
-    taxi = root / str(_get(sidecar, "build", "taxi_file"))
+    need_folder(wallar, "recipe 'manhattan_weekday' (network)")
+    taxi = root / str(sidecar_get(sidecar, "build", "taxi_file"))
     if not taxi.is_file():
         msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    req_rel = _get(sidecar, "requests", "file")
+    req_rel = sidecar_get(sidecar, "requests", "file")
     if not req_rel:
-        msg = "recipe 'manhattan_weekday': [requests] file is empty; name the request table to build"
+        msg = ("recipe 'manhattan_weekday': [requests] file is empty; name the request table to "
+               "build")
         raise ValueError(msg)
-    out = _resolve(scenario_dir, req_rel)
-    start = pd.Timestamp(_get(sidecar, "build", "window_start"))
+    out = resolve_path(scenario_dir, req_rel)
+    start = pd.Timestamp(sidecar_get(sidecar, "build", "window_start"))
     if pd.isna(start):
         msg = "recipe 'manhattan_weekday': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
@@ -280,19 +298,21 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
     if net_file.name != expected:
         msg = f"{sumocfg}: <net-file> is {net_file.name} but [build] day/hour build {expected}"
         raise ValueError(msg)
-    built = build_manhattan_net(wallar, net_file.parent, day, hour_tt, force=force, progress=progress)
-    window_s = float(_get(sidecar, "build", "window_s") or _get(sidecar, "scenario", "horizon_s"))
-    params = {"generator_version": GENERATOR_VERSION, "hour": int(start.hour),
-              "n": int(_get(sidecar, "build", "n_requests")), "window_s": window_s,
-              "seed": draw_seed(int(_get(sidecar, "build", "seed")), start),
-              "snap_max_m": float(_get(sidecar, "requests", "snap_max_m"))}
+    built = build_manhattan_net(wallar, net_file.parent, day, hour_tt, force=force,
+                                progress=progress)
+    window_s = build_window_s(sidecar)
+    params: dict[str, Any] = {"generator_version": GENERATOR_VERSION, "hour": int(start.hour),
+              "n": int(sidecar_get(sidecar, "build", "n_requests")), "window_s": window_s,
+              "seed": draw_seed(int(sidecar_get(sidecar, "build", "seed")), start),
+              "snap_max_m": float(sidecar_get(sidecar, "requests", "snap_max_m"))}
     polygon = wallar / "nyc_poly.kml"
     built_path = Path(built)
     key = hash_inputs([taxi, built_path, polygon], params)
     counts_file = out.with_suffix(".counts.json")
     stamp = current_stamp(counts_file, key, out, force=force)
     if stamp:
-        say(progress, f"[build] synthetic weekday {out} is up to date ({stamp.get('written')} requests)")
+        say(progress, f"[build] synthetic weekday {out} is up to date ({stamp.get('written')} "
+                      "requests)")
         return
     t0 = time.perf_counter()
     trips, fit_counts = read_weekday_trips(taxi, polygon, params["hour"])

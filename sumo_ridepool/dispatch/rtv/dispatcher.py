@@ -72,8 +72,7 @@ class RTVDispatcher:
         The run's context; ``ctx.params`` are :class:`RTVParams` fields.
     hooks
         Optional :class:`~sumo_ridepool.dispatch.rtv.hooks.AssignmentHooks` (rewards,
-        artificial requests). ``None``: ``ctx.hooks`` if set, else the plain procedure (the
-        no-op base class).
+        artificial requests). ``None``: the plain procedure (the no-op base class).
 
     Raises
     ------
@@ -86,9 +85,7 @@ class RTVDispatcher:
     def __init__(self, ctx: DispatchContext, hooks: AssignmentHooks | None = None) -> None:
         self.ctx = ctx
         self.params = RTVParams.from_mapping(ctx.params)
-        if hooks is None:
-            hooks = ctx.hooks if ctx.hooks is not None else AssignmentHooks()
-        self.hooks = hooks
+        self.hooks = hooks if hooks is not None else AssignmentHooks()
         if not isinstance(self.hooks, AssignmentHooks):
             msg = (f"RTVDispatcher hooks must be an AssignmentHooks (subclass), got "
                    f"{type(self.hooks).__name__}")
@@ -345,10 +342,7 @@ class RTVDispatcher:
             v = int(cols.veh[j])
             trip = tuple(cols.req[cols.ptr[j] : cols.ptr[j + 1]].tolist())
             served[list(trip)] = True
-            if li == -1:
-                free = ep.cur_free[v]
-            else:
-                free = ep.decode(v, trip, levels[li].stops(k))
+            free = ep.cur_free[v] if li == -1 else ep.decode(v, trip, levels[li].stops(k))
             new_plan[v] = ep.prefix[v] + free
         pool = ep.arrays.pool
         art_ids = {ep.pool[q] for q in np.flatnonzero(pool.artificial).tolist()}

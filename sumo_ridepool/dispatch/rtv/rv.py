@@ -52,10 +52,7 @@ def _prefilter(pool, fleet, road, fill, out_v, out_q):
         for v in range(len(v_sn)):
             if pool.passengers[q] > v_cap[v]:
                 continue
-            if v_se[v] == o and v_sok[v]:
-                leg = 0.0
-            else:
-                leg = np.float64(times[v_sn[v], fo]) + etime[o]
+            leg = 0.0 if v_se[v] == o and v_sok[v] else np.float64(times[v_sn[v], fo]) + etime[o]
             reach = max(v_t0[v] + leg, treq)
             if reach <= lp and reach + min_ride <= ld:
                 if fill:
@@ -108,7 +105,7 @@ def prefilter_numpy(ep: Epoch) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
-             ) -> tuple[Routed, dict[str, float], RVCounts]:
+             ) -> tuple[Routed, dict[str, int], RVCounts]:
     """Feasible single-request trips, pruned to the ``k_keep`` cheapest vehicles per request.
 
     Returns
@@ -141,8 +138,8 @@ def rv_edges(ep: Epoch, router: Router, k_keep: int, *, compiled: bool = True
         feas = feas[order[keep]]
     feas = feas[np.lexsort((routed.req[feas], routed.veh[feas]))]
     kept = routed.take(feas)
-    stats: dict[str, float] = {"n_rv_candidates": n_cand, "n_rv_feasible": n_feas,
-                               "n_rv_edges": len(kept), "rv_reach_dropped": int(unrouted.sum())}
+    stats: dict[str, int] = {"n_rv_candidates": n_cand, "n_rv_feasible": n_feas,
+                             "n_rv_edges": len(kept), "rv_reach_dropped": int(unrouted.sum())}
     counts = rv_counts(ep, q, routed, feas_all, np.sort(feas), router.base_tot,
                        unrouted=(veh_all[unrouted], q_all[unrouted]), cand_q=q_all)
     return kept, stats, counts
