@@ -116,8 +116,9 @@ class _Task:
 
 
 
-def _lp(cols: Columns, n_veh: int) -> tuple[np.ndarray, float] | None:
-    """The LP relaxation's solution and optimum (``None`` unless solved to optimality)."""
+def _lp(cols: Columns, n_veh: int) -> tuple[np.ndarray, float, int] | None:
+    """The LP relaxation's solution, optimum and rows (``None`` unless solved to
+    optimality)."""
     import highspy
 
     from ...highs import silence_banner
@@ -143,20 +144,21 @@ def _lp(cols: Columns, n_veh: int) -> tuple[np.ndarray, float] | None:
     h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
-    return np.asarray(h.getSolution().col_value), float(h.getInfo().objective_function_value)
+    return (np.asarray(h.getSolution().col_value), float(h.getInfo().objective_function_value),
+            nrows)
 
 
 def lp_fix_start(cols: Columns, n_veh: int, n_req: int, solve_kw: dict[str, Any]
-                 ) -> tuple[np.ndarray, float] | None:
-    """A packing from the LP relaxation (its columns at 1, plus the residual ILP's answer)
-    and the LP bound; ``None`` if the LP failed."""
+                 ) -> tuple[np.ndarray, float, int] | None:
+    """A packing from the LP relaxation (its columns at 1, plus the residual ILP's answer),
+    the LP bound and the model's rows; ``None`` if the LP failed."""
     from .ilp import greedy
     from .routing import _gather
 
     lp = _lp(cols, n_veh)
     if lp is None:
         return None
-    x_lp, bound = lp
+    x_lp, bound, nrows = lp
     ones = x_lp > 1.0 - 1e-6
     sizes = cols.ptr[1:] - cols.ptr[:-1]
     used_v = np.zeros(n_veh, dtype=bool)
@@ -171,7 +173,7 @@ def lp_fix_start(cols: Columns, n_veh: int, n_req: int, solve_kw: dict[str, Any]
         res = take(cols, free)
         sol = solve(res, n_veh, n_req, greedy(res, n_veh, n_req), **solve_kw)
         x[free[sol.chosen]] = True
-    return x, bound
+    return x, bound, nrows
 
 
 def _solve_one(sub: Columns, n_veh: int, n_req: int, warm: np.ndarray, *, lp_start: bool,
@@ -190,6 +192,7 @@ def _solve_one(sub: Columns, n_veh: int, n_req: int, warm: np.ndarray, *, lp_sta
     if start is not None and obj - start[1] <= max(gap * abs(obj), 1e-9):
         return Solution(warm.copy(), obj, {
             "ilp_status": "Optimal", "ilp_vars": len(sub), "ilp_bound": start[1],
+            "ilp_rows": start[2],
             "ilp_warm_objective": obj, "t_ilp_solve_s": t_lp, "ilp_lp_closed": 1})
     sol = solve(sub, n_veh, n_req, warm, time_limit_s=max(time_limit_s - t_lp, 0.0),
                 **solve_kw)
