@@ -47,7 +47,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,18 +90,16 @@ def real_trips(out: Path) -> tuple[Path, dict]:
 
 
 def resample_hour(real: Path, out: Path, n: int, seed: int, horizon: float) -> Path:
-    """``n`` requests: real OD pairs drawn with replacement, times uniform in [0, horizon)."""
+    """``n`` requests: real OD pairs drawn with replacement, times uniform in [0, horizon)
+    (:func:`sumo_ridepool.requests.resample_demand`, the library's resampling)."""
+    from sumo_ridepool.requests import resample_demand
+
     df = pd.read_parquet(real)
-    rng = np.random.default_rng(seed)
-    pick = rng.integers(0, len(df), n)
-    times = np.sort(rng.uniform(0.0, horizon, n)).round(1)
-    table = pd.DataFrame({
-        "id": [f"h{k}" for k in range(n)],
-        "time_s": times,
-        "origin_edge": df["origin_edge"].astype(str).to_numpy()[pick],
-        "destination_edge": df["destination_edge"].astype(str).to_numpy()[pick],
-        "passengers": df["passengers"].to_numpy()[pick] if "passengers" in df else 1,
-    })
+    cols = ["id", "time_s", "origin_edge", "destination_edge"]
+    base = df[cols].astype({"origin_edge": str, "destination_edge": str})
+    base["passengers"] = df["passengers"].to_numpy() if "passengers" in df else 1
+    table = resample_demand(base, n=n, seed=seed, window_s=horizon)
+    table["id"] = [f"h{k}" for k in range(n)]
     dst = out / f"manhattan-hour-{n}-seed{seed}.requests.parquet"
     tmp = dst.with_name(dst.name + ".tmp")
     table.to_parquet(tmp, index=False)

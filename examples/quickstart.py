@@ -19,9 +19,9 @@ import sumo_ridepool
 from sumo_ridepool.builtin import write_builtin
 
 #: The tiny scenario, as keyword overrides (section__key=value = --set section.key=value).
-TINY = {"build__grid": 5, "build__n_requests": 60, "scenario__horizon_s": 900,
-        "scenario__drain_s": 600, "fleet__size": 4, "scenario__mover": "python",
-        "scenario__seed": 3}
+TINY = {"build__grid": 5, "build__n_requests": 60, "build__window_s": 900,
+        "scenario__horizon_s": 900, "scenario__drain_s": 600, "fleet__size": 4,
+        "scenario__mover": "python", "scenario__seed": 3}
 
 
 def main(argv: list[str] | None = None) -> int:

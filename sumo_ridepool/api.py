@@ -19,7 +19,6 @@ from typing import Any
 import pandas as pd
 
 from .config import Scenario, load_scenario
-from .settings import Settings
 
 __all__ = ["CLI_KPIS", "Result", "run", "sweep"]
 
@@ -346,7 +345,7 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
         one = isinstance(values, (str, bytes)) or not isinstance(values, Sequence)
         g.add_axis(name, [values] if one else list(values))
     if seeds:
-        g.add_seeds(int(seeds), Settings.from_mapping(base_scn.settings).scenario.seed)
+        g.add_seeds(int(seeds), base_scn.st.scenario.seed)
     cfg = SweepConfig(Path(scenario), Path(out), g, workers=int(workers), isolate=isolate,
                       progress=progress)
     return run_sweep(cfg).table

@@ -21,6 +21,8 @@ from .network import cache_dir, load_network
 from .requests import write_request_table
 
 BUILTIN_VERSION = 3  # 3: the RTV dispatcher (was greedy)
+#: Span (s) of the built-in demand (500 requests in 30 min) unless ``build.window_s`` is set.
+WINDOW_S = 1800.0
 
 SUMOCFG = """<?xml version="1.0" encoding="UTF-8"?>
 <configuration>
@@ -109,17 +111,17 @@ def generate_grid(net_file: Path, n: int, length: float) -> None:
 def generate_requests(scn: Scenario, out: Path) -> None:
     """Requests seeded by ``build.seed``: ``hotspot_share`` of origins near one corner, the rest
     uniform."""
-    b = scn.settings["build"]
+    b = scn.st.build
     net = load_network(scn.net_file)
-    rng = np.random.default_rng([b["seed"], 7])
+    rng = np.random.default_rng([b.seed, 7])
     edges = net.largest_scc_edges()
     mid = (net.node_xy[net.edge_from[edges]] + net.node_xy[net.edge_to[edges]]) / 2
     span = net.node_xy.max(axis=0)
     hot_center = span * np.array([0.75, 0.7])
     near = edges[np.linalg.norm(mid - hot_center, axis=1) < 0.2 * span.max()]
-    n = int(b["n_requests"])
-    horizon = float(scn.settings["scenario"]["horizon_s"])
-    hot = rng.random(n) < b["hotspot_share"]
+    n = b.n_requests
+    horizon = demand_window_s(scn)
+    hot = rng.random(n) < b.hotspot_share
     orig = np.where(hot, rng.choice(near, n), rng.choice(edges, n))
     dest = rng.choice(edges, n)
     same = orig == dest
@@ -131,6 +133,12 @@ def generate_requests(scn: Scenario, out: Path) -> None:
         "destination_edge": [net.edge_ids[e] for e in dest],
         "passengers": 1,
     }), out)  # atomic: parallel runs never read half a file
+
+
+def demand_window_s(scn: Scenario) -> float:
+    """Span (s) of the generated demand: ``build.window_s``, else :data:`WINDOW_S`; never
+    ``scenario.horizon_s``, which only ends the request window of a run."""
+    return float(scn.st.build.window_s or WINDOW_S)
 
 
 def _reusable(path: Path, params: dict, *, force: bool = False) -> bool:
@@ -164,15 +172,16 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     Each derived file is rebuilt when the settings it was built from change (a
     ``<file>.build.json`` next to it records them).
     """
-    b = scn.settings["build"]
-    net_stamp = {"v": BUILTIN_VERSION, "grid": b["grid"], "grid_length_m": b["grid_length_m"]}
+    raw = scn.settings["build"]  # as written (the stamps of earlier builds hold these)
+    b = scn.st.build
+    net_stamp = {"v": BUILTIN_VERSION, "grid": raw["grid"], "grid_length_m": raw["grid_length_m"]}
     if not _reusable(scn.net_file, net_stamp, force=force):
-        generate_grid(scn.net_file, int(b["grid"]), float(b["grid_length_m"]))
+        generate_grid(scn.net_file, b.grid, b.grid_length_m)
         _write_report(scn.net_file, net_stamp)
-    req = scn.path(scn.settings["requests"]["file"])
-    req_stamp = {**net_stamp, "n_requests": b["n_requests"], "hotspot_share": b["hotspot_share"],
-                 "seed": b["seed"],
-                 "horizon_s": scn.settings["scenario"]["horizon_s"]}
+    req = scn.path(scn.st.requests.file)
+    req_stamp = {**net_stamp, "n_requests": raw["n_requests"],
+                 "hotspot_share": raw["hotspot_share"], "seed": raw["seed"],
+                 "window_s": demand_window_s(scn)}
     if not _reusable(req, req_stamp, force=force):
         generate_requests(scn, req)
         _write_report(req, req_stamp)

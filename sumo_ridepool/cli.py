@@ -109,11 +109,11 @@ def run_build(args: argparse.Namespace) -> int:
 
     scn = load_scenario(args.scenario, args.overrides)
     t0 = time.perf_counter()
-    if not scn.settings["build"]["recipe"]:
+    if not scn.st.build.recipe:
         log.info("%s: no [build] recipe: nothing to build, checking the files", scn.name)
     prepare(scn, progress=not args.quiet, force=args.force)
     print(f"{scn.name}: network {scn.net_file} and requests "
-          f"{scn.path(scn.settings['requests']['file'])} are ready "
+          f"{scn.path(scn.st.requests.file)} are ready "
           f"({time.perf_counter() - t0:.1f} s)")
     return 0
 

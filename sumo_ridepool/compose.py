@@ -12,6 +12,7 @@ A fake dispatcher or mover is a keyword argument of :func:`build_simulation`.
 
 from __future__ import annotations
 
+import logging
 import time
 from pathlib import Path
 from typing import Any
@@ -25,10 +26,11 @@ from .dispatch import DispatchContext, Dispatcher, make_dispatcher
 from .movers.base import Mover
 from .network import RoadNetwork, load_network
 from .outputs import write_table
-from .requests import RequestTable, load_requests
+from .requests import RequestTable, load_requests, scale_demand
 from .rundir import claim_run_dir
-from .settings import Settings
 from .simulation import RunParts, Simulation, default_out_dir, sumo_seed
+
+log = logging.getLogger(__name__)
 
 __all__ = ["build_dispatcher", "build_mover", "build_simulation", "place_vehicles", "prepare",
            "run_scenario"]
@@ -46,8 +48,8 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
     (``<sumocfg stem>.net.xml`` next to the ``.sumocfg``) and the request table the one the
     sidecar file names. Anything else that does not exist is an error naming the key.
     """
-    st = Settings.from_mapping(scn.settings)
-    recipe = st.build["recipe"]
+    st = scn.st
+    recipe = st.build.recipe
     given = scn.overridden
     for key, value in (("requests.file", st.requests.file),
                        ("fleet.placement_file", st.fleet.placement_file)):
@@ -76,14 +78,14 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
         except ImportError as exc:  # pragma: no cover - cities ship with the package
             msg = f"{scn.sidecar}: build.recipe {recipe!r} needs sumo_ridepool.cities ({exc})"
             raise ValueError(msg) from exc
-        ensure_built(scn.settings, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg,
+        ensure_built(st, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg,
                      force=force)
     check_files(scn)
 
 
 def place_vehicles(scn: Scenario, net: RoadNetwork, rng: np.random.Generator) -> np.ndarray:
     """Start edge of every vehicle: seeded random over the largest SCC, or from a file."""
-    fleet = Settings.from_mapping(scn.settings).fleet
+    fleet = scn.st.fleet
     if fleet.placement == "file":
         path = scn.path(fleet.placement_file)
         df = pd.read_csv(path, dtype=str)
@@ -110,25 +112,18 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCa
     :class:`~sumo_ridepool.anticipation.dispatcher.AnticipatingDispatcher` around the RTV
     (built with the plug-in as its hooks), which is also the callbacks object.
     """
-    st = Settings.from_mapping(scn.settings)
+    st = scn.st
     c = st.constraints
     name = st.dispatcher.name
+    params = st.dispatcher.rtv if name == "rtv" else dict(st.dispatcher.params)
     ctx = DispatchContext(net, st.costs, c.omega_w_s, c.omega_d_s,
                           seed=st.scenario.seed, pickup_slack_s=c.pickup_slack_s,
-                          params=dict(st.dispatcher.params))
-    from .anticipation.settings import AnticipationSettings
-
-    technique = AnticipationSettings.from_mapping(st.anticipation, str(scn.sidecar)).technique
-    if technique != "none":
+                          params=params)
+    if st.technique != "none":  # the settings refuse it without dispatcher.name = "rtv"
         from .anticipation import make_anticipation
-
-        if name != "rtv":
-            msg = (f"{scn.sidecar}: anticipation.technique = {technique!r} needs "
-                   f"dispatcher.name = 'rtv' (got {name!r})")
-            raise ValueError(msg)
         from .anticipation.dispatcher import AnticipatingDispatcher
 
-        anticipation = make_anticipation(dict(st.anticipation), dict(st.rates), ctx, scn)
+        anticipation = make_anticipation(st.anticipation, st.rates, ctx, scn)
         inner = make_dispatcher(name, ctx, hooks=anticipation)
         wrapped = AnticipatingDispatcher(inner, anticipation)
         return wrapped, wrapped
@@ -137,7 +132,7 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCa
 
 def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, Path | None]:
     """The scenario's mover and (SUMO movers) the replay ``.sumocfg`` relative to ``out_dir``."""
-    st = Settings.from_mapping(scn.settings)
+    st = scn.st
     dwell = st.constraints.dwell_s
     if st.scenario.mover == "python":
         from .movers.python_mover import PythonMover
@@ -186,7 +181,7 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
     out = Path(out_dir) if out_dir is not None else default_out_dir(scn)
     lock = claim_run_dir(out, overwrite=overwrite)
     try:
-        st = Settings.from_mapping(scn.settings)
+        st = scn.st
         prepare(scn, progress)
         net = load_network(scn.net_file, vclass=st.network.vclass,
                            time_factor=st.network.time_factor,
@@ -195,6 +190,12 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
         table: RequestTable = load_requests(
             scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
             snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
+        table = scale_demand(table, st.requests.scale, seed=st.scenario.seed,
+                             horizon_s=st.scenario.horizon_s)
+        late = int((table.refused["reason"] == "outside_horizon").sum())
+        if late:
+            log.warning("%d requests at or after scenario.horizon_s = %g s are left out "
+                        "(refused as outside_horizon)", late, st.scenario.horizon_s)
         write_table(table.refused, out / "refused.parquet")
         rng = np.random.default_rng(st.scenario.seed)
         start_edges = place_vehicles(scn, net, rng)

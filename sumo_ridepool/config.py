@@ -1,21 +1,28 @@
-"""Scenario settings: an ordinary SUMO ``.sumocfg`` plus one sidecar ``.toml`` next to it.
+"""Scenario files: an ordinary SUMO ``.sumocfg`` plus one sidecar ``.toml`` next to it.
 
-The sidecar holds every ridepooling setting (see ``docs/scenario.md`` for the full table).
-Unknown keys, wrong types and impossible values raise :class:`ConfigError` naming the key
-and the file. ``--set section.key=value`` overrides any key (the value is parsed as TOML, so
-``--set fleet.size=20`` is an integer and ``--set dispatcher.name=rtv`` a string).
+This module only reads files: the ``.sumocfg``, the sidecar and the ``--set`` overrides. What
+the settings are, their defaults, help texts and checks is :mod:`sumo_ridepool.settings`;
+:func:`load_scenario` validates them there once (:meth:`Settings.from_mapping`), before
+anything is built or written, and keeps the typed object as ``Scenario.st``. Unknown keys,
+wrong types and impossible values raise :class:`ConfigError` naming the key and the file
+(or the ``--set`` value). ``--set section.key=value`` overrides any key (the value is parsed
+as TOML, so ``--set fleet.size=20`` is an integer and ``--set dispatcher.name=rtv`` a
+string); the short names of :data:`~sumo_ridepool.settings.ALIASES` work too
+(``--set technique=rewards``).
 """
 
 from __future__ import annotations
 
-import copy
 import math
 import os
 import sys
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
+
+from .errors import ConfigError
+from .settings import ALIASES, SECTIONS, Settings, section_defaults
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -23,115 +30,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
-class ConfigError(ValueError):
-    """A setting is missing, unknown, of the wrong type or impossible."""
-
-
-def _pos(x: float) -> bool:
-    return x > 0
-
-
-def _nonneg(x: float) -> bool:
-    return x >= 0
-
-
-# section -> key -> (type(s), default, check or None, description)
-SCHEMA: dict[str, dict[str, tuple]] = {
-    "scenario": {
-        "name": (str, "", None, "name used for the run directory"),
-        "seed": (int, 1, _nonneg, "seed of every random choice"),
-        "horizon_s": ((int, float), 3600, _pos, "requests with 0 <= time_s < horizon_s"),
-        "drain_s": ((int, float), 3600, _nonneg, "max seconds simulated after the horizon (the "
-                                                 "run stops once every request is finished)"),
-        "mover": (str, "sumo", lambda s: s in ("sumo", "python"), "sumo | python"),
-    },
-    "build": {
-        "recipe": (str, "", None, "how derived files are built: builtin | manhattan | small_city "
-                                  "| shenzhen | sumo_scenario"),
-        "data_root": (str, "", None, "shared data folder ('' = $SUMO_RIDEPOOL_DATA or "
-                                     "../shared/data)"),
-        "day": (str, "week", lambda s: s in ("week", "sat", "sun"), "day type of travel times"),
-        "hour": (int, 13, lambda h: 0 <= h <= 23, "hour of travel times"),
-        "taxi_file": (str, "", None, "taxi trip file under data_root"),
-        "window_start": (str, "", None, "start of the request window (local time)"),
-        "window_s": ((int, float), 0, _nonneg, "length of the imported request window (0 = "
-                                               "scenario.horizon_s)"),
-        "allow_empty_window": (bool, False, None, "build an empty request table when no trip "
-                                                  "falls in the window (default: refuse with an "
-                                                  "error)"),
-        "grid": (int, 12, lambda n: n >= 2, "builtin: grid size (nodes per side)"),
-        "grid_length_m": ((int, float), 200, _pos, "builtin: grid edge length"),
-        "n_requests": (int, 600, _pos, "builtin/small_city/shenzhen/sumo_scenario/"
-                       "manhattan_weekday: number of generated requests"),
-        "hotspot_share": ((int, float), 0.5, lambda x: 0 <= x <= 1, "builtin: share from hot spot"),
-        "seed": (int, 1, _nonneg, "builtin/small_city/shenzhen/sumo_scenario: seed of the "
-                                  "generated demand"),
-        "graphml_file": (str, "", None, "shenzhen: OSMnx GraphML under data_root ('' = "
-                                        "shenzhen-futian-osmnx/G.graphml)"),
-        "data_folder": (str, "", None, "sumo_scenario: folder under data_root holding the SUMO "
-                                       "scenario's files"),
-    },
-    "network": {
-        "vclass": (str, "passenger", None, "vehicle class an edge must allow"),
-        "time_factor": ((int, float), 1.0, _pos, "multiplies edge free-flow times"),
-        "edge_penalty_s": ((int, float), 0.0, _nonneg, "seconds added to each edge time"),
-        "update_every_epochs": (int, 0, _nonneg, "traffic-aware times: every N epochs re-weight "
-                                                 "edges with the mover's measured times and "
-                                                 "recompute the matrix (0 = static)"),
-        "traffic_memory": ((int, float), 1.0, _pos, "traffic-aware times: each new estimate of an "
-                                                    "edge's time is (seconds spent on it in the "
-                                                    "interval + M x previous estimate) / "
-                                                    "(traversals + M), M pseudo-traversals of "
-                                                    "memory (small = the last interval's mean, "
-                                                    "larger = smoother but slower to follow a "
-                                                    "change)"),
-        "turn_aware": (bool, False, None, "plan on SUMO's connections: split junctions where SUMO "
-                                          "does not connect two edges for vclass (turn bans, "
-                                          "missing U-turns), so the matrix is the exact "
-                                          "turn-aware time SUMO's router finds; false = every "
-                                          "movement at a junction is assumed allowed and the SUMO "
-                                          "adapter routes around missing ones with SUMO's router"),
-    },
-    "fleet": {
-        "size": (int, 50, _pos, "number of vehicles"),
-        "capacity": (int, 3, _pos, "seats per vehicle"),
-        "placement": (str, "random", lambda s: s in ("random", "file"), "random | file"),
-        "placement_file": (str, "", None, "CSV with columns vehicle, edge"),
-    },
-    "requests": {
-        "file": (str, "", None, "request table (CSV/Parquet); see sumo_ridepool.requests"),
-        "snap_max_m": ((int, float), 200, _pos, "max distance to snap coordinates"),
-    },
-    "constraints": {
-        "delta_s": ((int, float), 60, _pos, "epoch length δ"),
-        "omega_w_s": ((int, float), 300, _pos, "maximum waiting time Ω_w"),
-        "omega_d_s": ((int, float), 600, _pos, "maximum total delay Ω_d"),
-        "pickup_slack_s": ((int, float), 0, _nonneg, "margin kept on every time window"),
-        "dwell_s": ((int, float), 0, _nonneg, "stop duration at pickups/drop-offs"),
-    },
-    "costs": {
-        "p_w": ((int, float), 4.64, _nonneg, "$/h of waiting"),
-        "p_v": ((int, float), 2.32, _nonneg, "$/h of detour"),
-        "p_o": ((int, float), 3.48, _nonneg, "$/h of vehicle operation"),
-        "p_ko": ((int, float), 3.09, _nonneg, "$ per rejection (a-posteriori costs; also the "
-                                              "ILP's penalty unless ilp_p_ko is set)"),
-        "ilp_p_ko": ((int, float), 0, _nonneg, "$ per unassigned request in the assignment ILP "
-                                               "only, e.g. a serve-first penalty (0 = p_ko, the "
-                                               "paper); artificial requests get Γ·ilp_p_ko"),
-    },
-    "dispatcher": {"name": (str, "greedy", None, "greedy | rtv")},  # + free parameters
-    "anticipation": {"technique": (str, "none", None, "none | rewards | artificial | both")},
-    "rates": {},
-    "sumo": {
-        "gui": (bool, False, None, "run in sumo-gui through traci"),
-        "mesosim": (bool, False, None, "SUMO's mesoscopic model (--mesosim): queues per edge "
-                                       "segment, faster than the microscopic default"),
-        "extra_args": (list, [], None, "extra SUMO command-line options"),
-        "draw_requests": (bool, False, None, "draw waiting requests as POIs"),
-    },
-}
-
-# sections whose keys are validated by the component that reads them
+#: sections whose tables hold only the keys given (the typed object has every default)
 OPEN_SECTIONS = ("dispatcher", "anticipation", "rates")
 
 
@@ -146,13 +45,17 @@ class Scenario:
     sidecar
         The ``.toml`` settings file.
     settings
-        Validated settings (every section of :data:`SCHEMA`, defaults filled in).
+        The validated settings as plain tables (the closed sections with every default;
+        ``dispatcher``, ``anticipation``, ``rates`` with the keys given): what
+        ``summary.json`` records.
     net_file
         The network named by the ``.sumocfg``.
     additional_files, route_files
         Background traffic / additionals named by the ``.sumocfg`` (may be empty).
     overridden
         ``section.key`` of every setting given with ``--set`` (not from the sidecar).
+    typed
+        The typed settings (``st``), built by :func:`load_scenario`.
     """
 
     sumocfg: Path
@@ -162,11 +65,19 @@ class Scenario:
     additional_files: list[Path]
     route_files: list[Path]
     overridden: frozenset[str] = frozenset()
+    typed: Settings | None = field(default=None, repr=False)
+
+    @property
+    def st(self) -> Settings:
+        """The typed, validated settings (:class:`~sumo_ridepool.settings.Settings`)."""
+        if self.typed is None:
+            self.typed = Settings.from_mapping(self.settings, str(self.sidecar))
+        return self.typed
 
     @property
     def name(self) -> str:
         """Scenario name."""
-        return self.settings["scenario"]["name"] or self.sumocfg.stem
+        return self.st.scenario.name or self.sumocfg.stem
 
     def path(self, value: str) -> Path:
         """Resolve a path setting relative to the sidecar's folder."""
@@ -175,12 +86,14 @@ class Scenario:
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:
-    """Parse ``section.key=value`` (value as TOML, bare words as strings)."""
-    if "=" not in text or "." not in text.split("=", 1)[0]:
-        msg = f"--set {text!r}: expected section.key=value, e.g. fleet.size=20"
+    """Parse ``section.key=value`` or ``alias=value`` (value as TOML, bare words as strings)."""
+    name = text.split("=", 1)[0].strip()
+    if "=" not in text or ("." not in name and name not in ALIASES):
+        msg = (f"--set {text!r}: expected section.key=value, e.g. fleet.size=20, or one of "
+               f"{', '.join(sorted(ALIASES))}=value")
         raise ConfigError(msg)
     dotted, raw = text.split("=", 1)
-    section, key = dotted.strip().split(".", 1)
+    section, key = ALIASES.get(dotted.strip(), dotted.strip()).split(".", 1)
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
@@ -188,128 +101,57 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     return section, key.strip(), value
 
 
-#: Upper bound of every time setting (s): about 115 days; beyond is a typo, not a scenario.
-MAX_TIME_S = 1.0e7
-#: Upper bounds of integer settings (beyond them a run cannot fit in memory or SUMO's int).
-INT_BOUNDS = {"seed": 2**31 - 1, "size": 100_000, "capacity": 1_000, "n_requests": 10_000_000,
-              "grid": 1_000}
-
-
 def validate(
     data: dict[str, Any], source: str, sources: dict[str, str] | None = None
 ) -> dict[str, dict[str, Any]]:
-    """Check ``data`` against :data:`SCHEMA` and fill in defaults.
-
-    Parameters
-    ----------
-    data
-        ``{section: {key: value}}``.
-    source
-        Where the settings come from (the sidecar file), named in every error.
-    sources
-        ``{"section.key": label}`` for settings from elsewhere (``--set``): their errors
-        name that label instead of ``source``.
+    """Validate ``data`` (:meth:`Settings.from_mapping`) and return it as plain tables.
 
     Raises
     ------
     ConfigError
         Naming the section, key and ``source`` file (or ``--set`` value).
     """
-    sources = sources or {}
+    Settings.from_mapping(data, source, sources)
+    return tables(data)
 
-    def src(section: str, key: str | None = None) -> str:
-        if key is not None and f"{section}.{key}" in sources:
-            return sources[f"{section}.{key}"]
-        hits = [v for k, v in sources.items() if k.startswith(f"{section}.")]
-        return hits[0] if key is None and hits and section not in SCHEMA else source
 
+def tables(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """The (validated) settings as ``Scenario.settings`` keeps them: closed sections with
+    every default filled in, ``dispatcher``/``anticipation``/``rates`` with the keys given."""
     out: dict[str, dict[str, Any]] = {}
-    for section, values in data.items():
-        if section not in SCHEMA:
-            msg = f"{src(section)}: unknown section [{section}]; known: {', '.join(SCHEMA)}"
-            raise ConfigError(msg)
-        if not isinstance(values, dict):
-            msg = f"{source}: [{section}] must be a table"
-            raise ConfigError(msg)
-    for section, keys in SCHEMA.items():
+    for section, cls in SECTIONS.items():
         given = dict(data.get(section, {}))
-        sec: dict[str, Any] = {}
-        for key, (types, default, check, _doc) in keys.items():
-            value = given.pop(key, copy.deepcopy(default))
-            _check_value(f"{section}.{key}", value, (types, default, check, _doc),
-                         src(section, key))
-            sec[key] = value
-        if given and section not in OPEN_SECTIONS:
-            where = src(section, sorted(given)[0])
-            msg = (f"{where}: unknown key(s) {', '.join(f'{section}.{k}' for k in sorted(given))}; "
-                   f"known: {', '.join(keys)}")
-            raise ConfigError(msg)
-        sec.update(given)
-        out[section] = sec
-    _check_times(out, src)
+        if section == "dispatcher":
+            out[section] = {"name": "greedy", **given}
+        elif section == "anticipation":
+            out[section] = {"technique": "none", **given}
+        elif section == "rates":
+            out[section] = given
+        else:
+            filled = {k: list(v) if isinstance(v, tuple) else v
+                      for k, v in section_defaults(cls).items()}
+            out[section] = {**filled, **given}
     return out
 
 
-def _check_value(name: str, value: Any, spec: tuple, where: str) -> None:
-    """Type, finiteness, check function and bounds of one setting ``name`` (``section.key``)."""
-    types, _default, check, doc = spec
-    key = name.split(".", 1)[1]
-    allowed = types if isinstance(types, tuple) else (types,)
-    ok = False if isinstance(value, bool) and bool not in allowed else isinstance(value, types)
-    if not ok:
-        tname = " or ".join(t.__name__ for t in allowed)
-        msg = f"{where}: {name} must be {tname}, got {value!r}"
-        raise ConfigError(msg)
-    if isinstance(value, float) and not math.isfinite(value):
-        msg = f"{where}: {name} must be a finite number, got {value!r}"
-        raise ConfigError(msg)
-    if check is not None and not check(value):
-        msg = f"{where}: {name} = {value!r} is not allowed ({doc})"
-        raise ConfigError(msg)
-    if key.endswith("_s") and isinstance(value, (int, float)) and value > MAX_TIME_S:
-        msg = f"{where}: {name} = {value!r} is more than {MAX_TIME_S:g} s"
-        raise ConfigError(msg)
-    bound = INT_BOUNDS.get(key)
-    if bound is not None and isinstance(value, int) and value > bound:
-        msg = f"{where}: {name} = {value!r} is more than {bound}"
-        raise ConfigError(msg)
+def schema_table() -> dict[str, dict[str, tuple]]:
+    """``section -> key -> (types, default, check, help)`` of the settings sections."""
+    import typing
 
-
-def _check_times(out: dict[str, dict[str, Any]], src: Any) -> None:
-    """Times validated against each other (δ against the horizon, windows against δ, ...).
-
-    An error names where either of the two settings was given (a ``--set`` value first).
-    """
-    c, sc = out["constraints"], out["scenario"]
-
-    def fail(key: str, other: str, text: str) -> None:
-        where = src(*key.split("."))
-        alt = src(*other.split("."))
-        if alt.startswith("--set") and not where.startswith("--set"):
-            where = alt
-        msg = f"{where}: {key} {text}"
-        raise ConfigError(msg)
-
-    if c["omega_d_s"] < c["omega_w_s"]:
-        fail("constraints.omega_d_s", "constraints.omega_w_s",
-             f"({c['omega_d_s']}) must be >= omega_w_s ({c['omega_w_s']})")
-    if sc["horizon_s"] < 1:
-        fail("scenario.horizon_s", "scenario.horizon_s",
-             f"= {sc['horizon_s']!r} must be at least 1 s")
-    if c["delta_s"] < 1:
-        fail("constraints.delta_s", "constraints.delta_s",
-             f"= {c['delta_s']!r} must be at least SUMO's step length (1 s)")
-    if c["delta_s"] > sc["horizon_s"]:
-        fail("constraints.delta_s", "scenario.horizon_s",
-             f"= {c['delta_s']!r} is longer than scenario.horizon_s ({sc['horizon_s']}): "
-             "no epoch would dispatch the requests")
-    if c["pickup_slack_s"] >= c["omega_w_s"]:
-        fail("constraints.pickup_slack_s", "constraints.omega_w_s",
-             f"= {c['pickup_slack_s']!r} must be less than omega_w_s ({c['omega_w_s']}): "
-             "no pickup would be feasible")
-    if c["dwell_s"] > c["omega_d_s"]:
-        fail("constraints.dwell_s", "constraints.omega_d_s",
-             f"= {c['dwell_s']!r} must not exceed omega_d_s ({c['omega_d_s']})")
+    out: dict[str, dict[str, tuple]] = {}
+    for section, cls in SECTIONS.items():
+        hints = typing.get_type_hints(cls)
+        rows = {}
+        for f in fields(cls):
+            if "help" not in f.metadata or (section == "dispatcher" and f.name != "name"):
+                continue
+            tp = hints[f.name]
+            types = (int, float) if tp is float else tp
+            rows[f.name] = (types, section_defaults(cls)[f.name], f.metadata.get("check"),
+                            f.metadata["help"])
+        out[section] = rows if section not in ("anticipation", "rates") else (
+            {"technique": rows["technique"]} if section == "anticipation" else {})
+    return out
 
 
 def read_sumocfg(path: Path) -> tuple[Path, list[Path], list[Path], float]:
@@ -395,12 +237,13 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
             raise ConfigError(msg)
         sec[key] = value
         sources[f"{section}.{key}"] = f"--set {item}"
-    settings = validate(data, str(sidecar), sources)
+    typed = Settings.from_mapping(data, str(sidecar), sources)
     net, adds, routes, step = read_sumocfg(sumocfg)
     if step != 1.0:
         msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
         raise ConfigError(msg)
-    return Scenario(sumocfg, sidecar, settings, net, adds, routes, frozenset(sources))
+    return Scenario(sumocfg, sidecar, tables(data), net, adds, routes, frozenset(sources),
+                    typed=typed)
 
 
 def check_files(scn: Scenario) -> None:
@@ -412,16 +255,20 @@ def check_files(scn: Scenario) -> None:
         if not p.is_file():
             msg = f"{scn.sumocfg}: file {p} does not exist"
             raise ConfigError(msg)
-    req = scn.settings["requests"]["file"]
+    req = scn.st.requests.file
     if not req:
         msg = f"{scn.sidecar}: requests.file is not set"
         raise ConfigError(msg)
     if not scn.path(req).is_file():
         msg = f"{scn.sidecar}: requests.file {scn.path(req)} does not exist"
         raise ConfigError(msg)
-    fleet = scn.settings["fleet"]
-    if fleet["placement"] == "file" and (
-            not fleet["placement_file"] or not scn.path(fleet["placement_file"]).is_file()):
-            msg = f"{scn.sidecar}: fleet.placement_file {fleet['placement_file']!r} does not exist"
-            raise ConfigError(msg)
+    fleet = scn.st.fleet
+    if fleet.placement == "file" and (
+            not fleet.placement_file or not scn.path(fleet.placement_file).is_file()):
+        msg = f"{scn.sidecar}: fleet.placement_file {fleet.placement_file!r} does not exist"
+        raise ConfigError(msg)
 
+
+#: ``section -> key -> (type(s), default, check, help)`` generated from the sections of
+#: :mod:`sumo_ridepool.settings` (kept for readers of the old table; the sections are the source).
+SCHEMA: dict[str, dict[str, tuple]] = schema_table()

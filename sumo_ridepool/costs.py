@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .model import Request, Stop, StopKind, VehicleState
 from .network import RoadNetwork
@@ -45,11 +45,20 @@ class CostParams:
         with ``Γ · ilp_p_ko``. The a-posteriori costs always use ``p_ko``.
     """
 
-    p_w: float = 4.64
-    p_v: float = 2.32
-    p_o: float = 3.48
-    p_ko: float = 3.09
-    ilp_p_ko: float = 0.0
+    # field metadata: the help text of docs/scenario.md (see sumo_ridepool.settings)
+    p_w: float = field(default=4.64, metadata={"help": "$/h of waiting", "rule": ">= 0",
+                                               "check": lambda x: x >= 0})
+    p_v: float = field(default=2.32, metadata={"help": "$/h of detour", "rule": ">= 0",
+                                               "check": lambda x: x >= 0})
+    p_o: float = field(default=3.48, metadata={"help": "$/h of vehicle operation",
+                                               "rule": ">= 0", "check": lambda x: x >= 0})
+    p_ko: float = field(default=3.09, metadata={
+        "help": "$ per rejection (a-posteriori costs; also the ILP's penalty unless ilp_p_ko "
+        "is set)", "rule": ">= 0", "check": lambda x: x >= 0})
+    ilp_p_ko: float = field(default=0.0, metadata={
+        "help": "$ per unassigned request in the assignment ILP only, e.g. a serve-first "
+        "penalty (0 = p_ko, the paper); artificial requests get Γ·ilp_p_ko", "rule": ">= 0",
+        "check": lambda x: x >= 0})
 
     def __post_init__(self) -> None:
         for name in ("p_w", "p_v", "p_o", "p_ko", "ilp_p_ko"):

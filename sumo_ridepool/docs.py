@@ -1,131 +1,104 @@
 """Generate ``docs/scenario.md``, the reference of every sidecar key.
 
 ``python -m sumo_ridepool.docs`` rewrites ``docs/scenario.md`` (``--check`` only compares and
-exits 1 on a difference; a test does the same). Sources: :data:`sumo_ridepool.config.SCHEMA`,
-the RTV dispatcher's :class:`~sumo_ridepool.dispatch.rtv.params.RTVParams`, the
-:class:`~sumo_ridepool.anticipation.settings.AnticipationSettings` and the rate parameters of
-:data:`sumo_ridepool.rates.factory.DEFAULT_PARAMS` (meanings in ``PARAM_DOCS``).
+exits 1 on a difference; a test does the same). The one source is the settings sections of
+:mod:`sumo_ridepool.settings` (:data:`~sumo_ridepool.settings.SECTIONS`): each field's type,
+default and help text.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import inspect
-import re
 import sys
+import typing
 from pathlib import Path
 from typing import Any
+
+from .settings import ALIASES, SECTIONS, RTVParams, section_defaults
 
 DOC_FILE = Path(__file__).resolve().parents[1] / "docs" / "scenario.md"
 HEADER = ["| key | type | default | meaning |", "|---|---|---|---|"]
 
-
-def _type_name(types: Any) -> str:
-    seq = types if isinstance(types, tuple) else (types,)
-    return "/".join(t.__name__ for t in seq)
+INTRO = {
+    "dispatcher": "`name` chooses the dispatcher: `greedy` (nearest feasible vehicle, no "
+                  "further keys) or `rtv` (Alonso-Mora RTV + ILP, keys below).",
+    "anticipation": "The anticipatory techniques of the paper (§3); they need "
+                    "`dispatcher.name = \"rtv\"`.",
+    "rates": "Parameters of the rate named by `anticipation.rate`; a table may hold those of "
+             "several rates (a sweep over the rate shares it). The rates column lists the "
+             "rates that take the key.",
+}
 
 
 def _cell(text: str) -> str:
     return " ".join(str(text).split()).replace("|", "\\|")
 
 
-def attribute_docs(cls: type) -> dict[str, str]:
-    """The numpydoc ``Attributes`` section of ``cls``: name -> description (one line)."""
-    doc = inspect.getdoc(cls) or ""
-    m = re.search(r"^Attributes\n-+\n(.*?)(?:\n\S[^\n]*\n-+\n|\Z)", doc,
-                  flags=re.DOTALL | re.MULTILINE)
-    out: dict[str, str] = {}
-    if not m:
-        return out
-    name = None
-    for line in m.group(1).splitlines():
-        if line and not line.startswith(" "):
-            name = line.strip()
-            out[name] = ""
-        elif name is not None and line.strip():
-            out[name] = (out[name] + " " + line.strip()).strip()
-    return out
+def _type_name(tp: Any) -> str:
+    if tp is float:
+        return "int/float"
+    if isinstance(tp, type):
+        return tp.__name__
+    return str(tp).replace("typing.", "")
 
 
-def dataclass_rows(cls: type, skip: tuple[str, ...] = ()) -> list[str]:
-    """One table row per field of a params dataclass (type, default, documented meaning)."""
-    docs = attribute_docs(cls)
+def section_rows(cls: type, *, rates: bool = False, skip: tuple[str, ...] = ()) -> list[str]:
+    """One table row per setting of a section (type or rates, default, help text)."""
+    hints = typing.get_type_hints(cls)
+    defaults = section_defaults(cls)
     rows = []
     for f in dataclasses.fields(cls):
-        if f.name in skip:
+        if "help" not in f.metadata or f.name in skip:
             continue
-        tname = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
-        rows.append(f"| `{f.name}` | {_cell(tname)} | `{f.default!r}` | "
-                    f"{_cell(docs.get(f.name, ''))} |")
-    return rows
-
-
-def _schema_rows(section: str) -> list[str]:
-    from .config import SCHEMA
-
-    return [f"| `{key}` | {_type_name(types)} | `{default!r}` | {_cell(doc)} |"
-            for key, (types, default, _check, doc) in SCHEMA[section].items()]
-
-
-def rate_rows() -> list[str]:
-    """``[rates]``: every parameter with the rates that take it."""
-    from .anticipation.plugin import RATE_SETTING_KEYS
-    from .rates.factory import DEFAULT_PARAMS, PARAM_DOCS
-
-    keys: dict[str, list[str]] = {}
-    defaults: dict[str, Any] = {}
-    for rate, params in DEFAULT_PARAMS.items():
-        for k, v in params.items():
-            keys.setdefault(k, []).append(rate)
-            defaults[k] = v
-    rows = [f"| `{k}` | {', '.join(rates)} | `{defaults[k]!r}` | {_cell(PARAM_DOCS.get(k, ''))} |"
-            for k, rates in keys.items()]
-    extra = {
-        "history_files": ("gen_h", "[]", "past days in the request-table format (required by "
-                          "gen_h), relative to the sidecar"),
-        "history_snap_max_m": ("gen_h", "200.0", "max snapping distance of the past days' "
-                               "coordinates"),
-    }
-    for k in RATE_SETTING_KEYS:
-        rates, default, doc = extra.get(k, ("", "", ""))
-        rows.append(f"| `{k}` | {rates} | `{default}` | {_cell(doc)} |")
+        second = ", ".join(f.metadata["rates"]) if rates else _cell(_type_name(hints[f.name]))
+        default = defaults[f.name]
+        shown = list(default) if isinstance(default, tuple) else default
+        rows.append(f"| `{f.name}` | {second} | `{shown!r}` | {_cell(f.metadata['help'])} |")
     return rows
 
 
 def scenario_markdown() -> str:
     """The text of ``docs/scenario.md``."""
-    from .anticipation.settings import AnticipationSettings
-    from .config import SCHEMA
-    from .dispatch.rtv.params import RTVParams
-
     lines = [
         "# Scenario settings (sidecar `.toml`)",
         "",
-        "Generated by `python -m sumo_ridepool.docs` from `sumo_ridepool.config.SCHEMA`, the RTV "
-        "dispatcher's `RTVParams`, `AnticipationSettings` and the rates' `DEFAULT_PARAMS`; do not "
-        "edit by hand (a test compares this file with the generator). Any key can be overridden "
-        "on the command line with `--set section.key=value` (the value is read as TOML).",
+        "Generated by `python -m sumo_ridepool.docs` from the settings sections of "
+        "`sumo_ridepool/settings.py`; do not edit by hand (a test compares this file with the "
+        "generator). Any key can be overridden on the command line with `--set "
+        "section.key=value` (the value is read as TOML) or in the Python API as "
+        "`section__key=value`. Every setting is validated when the scenario loads, before "
+        "anything is built or written: an unknown key, a wrong type or an impossible value is "
+        "an error naming the file (or the `--set` value) and the key.",
+        "",
+        "Short names (`run --set` and `sweep --set/--grid/--variant`): "
+        + ", ".join(f"`{k}` = `{v}`" for k, v in ALIASES.items()) + ".",
+        "",
+        "`scenario.horizon_s` is the end of the request window on every scenario: requests "
+        "with `time_s >= horizon_s` are left out (refused as `outside_horizon`, counted in "
+        "`refused.parquet` and `summary.json`, and a warning says how many); a recipe's demand "
+        "does not depend on it (`build.window_s`). Demand intensity is its own setting, "
+        "`requests.scale`: the request table resampled by that factor, seeded by "
+        "`scenario.seed`.",
+        "",
+        "**Adding a setting**: one field in its section class in `sumo_ridepool/settings.py`, "
+        "`name: type = setting(default, \"help text\", check=..., rule=\"...\")`; then run "
+        "`python -m sumo_ridepool.docs` to regenerate this file. Sidecars, `--set`, the API, "
+        "sweeps and this reference know it from there; consumers read it as "
+        "`scn.st.<section>.<name>`.",
         "",
     ]
-    for section in SCHEMA:
+    for section, cls in SECTIONS.items():
         lines += [f"## [{section}]", ""]
-        if section == "dispatcher":
-            lines += ["`name` chooses the dispatcher: `greedy` (nearest feasible vehicle, no "
-                      "further keys) or `rtv` (Alonso-Mora RTV + ILP, keys below).", ""]
-            lines += HEADER + _schema_rows(section) + dataclass_rows(RTVParams)
-        elif section == "anticipation":
-            lines += ["The anticipatory techniques of the paper (§3); they need "
-                      "`dispatcher.name = \"rtv\"`.", ""]
-            lines += HEADER + dataclass_rows(AnticipationSettings)
-        elif section == "rates":
-            lines += ["Parameters of the rate named by `anticipation.rate`; a table may hold "
-                      "those of several rates (a sweep over the rate shares it). The rates "
-                      "column lists the rates that take the key.", "",
-                      "| key | rates | default | meaning |", "|---|---|---|---|"]
-            lines += rate_rows()
+        if section in INTRO:
+            lines += [INTRO[section], ""]
+        if section == "rates":
+            lines += ["| key | rates | default | meaning |", "|---|---|---|---|"]
+            lines += section_rows(cls, rates=True)
+        elif section == "dispatcher":
+            lines += HEADER + section_rows(cls) + section_rows(RTVParams)
         else:
-            lines += HEADER + _schema_rows(section)
+            lines += HEADER + section_rows(cls)
         lines.append("")
     return "\n".join(lines)
 

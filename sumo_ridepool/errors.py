@@ -3,7 +3,7 @@
 The command line prints these as one ``error: ...`` line and exits 2; any other exception
 (``KeyError``, ``TypeError``, a plain ``RuntimeError`` ...) is a bug: traceback, exit 1.
 
-- :class:`ValueError` (and :class:`~sumo_ridepool.config.ConfigError`, a ``ValueError``):
+- :class:`ValueError` (and :class:`ConfigError`, a ``ValueError``):
   a bad setting, file content or value, raised on purpose with a message naming it.
 - :class:`OSError`: a file or folder that is missing, unreadable or not writable.
 - :class:`ToolError`: an external program (SUMO, sumo-gui, netconvert, netgenerate,
@@ -11,6 +11,10 @@ The command line prints these as one ``error: ...`` line and exits 2; any other 
 """
 
 from __future__ import annotations
+
+
+class ConfigError(ValueError):
+    """A setting is missing, unknown, of the wrong type or impossible (names file and key)."""
 
 
 class ToolError(RuntimeError):

@@ -345,6 +345,78 @@ def load_requests(
     return RequestTable(accepted=accepted, refused=refused, source=str(path))
 
 
+#: Half-width (s) of the time jitter of the extra copies drawn by :func:`resample_demand`.
+JITTER_S = 30.0
+
+
+def resample_demand(table: pd.DataFrame, *, n: int, seed: int | list[int],
+                    window_s: float | None = None, end_s: float | None = None) -> pd.DataFrame:
+    """``n`` requests resampled from ``table`` (any request table with ``id`` and ``time_s``).
+
+    Parameters
+    ----------
+    table
+        The demand to resample (its other columns are carried with each row).
+    n
+        Number of requests wanted.
+    seed
+        Seed of every draw (``numpy.random.default_rng(seed)``).
+    window_s
+        ``None`` (the run's ``requests.scale``): ``n <= len(table)`` keeps a random subset of
+        the rows (their times as they are); ``n > len(table)`` keeps every row and adds
+        ``n - len(table)`` rows drawn with replacement, each at its own time jittered by
+        ``U(-JITTER_S, JITTER_S)`` and clipped to ``[0, end_s)``. A number: the rows drawn
+        with replacement and new times uniform in ``[0, window_s)`` (the benchmarks' scaled
+        hours).
+    end_s
+        Upper bound of the jittered times (default: just after the table's last time).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Sorted by time; ids of added rows are ``<id>~<k>``.
+    """
+    rng = np.random.default_rng(seed)
+    m = len(table)
+    if m == 0 or n <= 0:
+        return table.iloc[:0].copy()
+    if window_s is not None:
+        pick = rng.integers(0, m, n)
+        times = np.sort(rng.uniform(0.0, window_s, n)).round(1)
+        out = table.iloc[pick].reset_index(drop=True)
+        out["time_s"] = times
+        out["id"] = [f"{i}~{k}" for k, i in enumerate(out["id"].astype(str))]
+        return out
+    if n <= m:
+        keep = np.sort(rng.choice(m, size=n, replace=False))
+        return table.iloc[keep].reset_index(drop=True)
+    extra = rng.integers(0, m, n - m)
+    copies = table.iloc[extra].reset_index(drop=True)
+    t = pd.to_numeric(copies["time_s"]).to_numpy(float)
+    hi = float(end_s) if end_s is not None else float(pd.to_numeric(table["time_s"]).max()) + 1.0
+    jitter = rng.uniform(-JITTER_S, JITTER_S, len(t))
+    copies["time_s"] = np.clip(np.round(t + jitter, 1), 0.0, max(hi - 0.1, 0.0))
+    copies["id"] = [f"{i}~{k}" for k, i in enumerate(copies["id"].astype(str))]
+    out = pd.concat([table, copies], ignore_index=True)
+    return out.sort_values("time_s", kind="stable", ignore_index=True)
+
+
+def scale_demand(table: RequestTable, scale: float, *, seed: int,
+                 horizon_s: float) -> RequestTable:
+    """The accepted requests resampled by ``scale`` (``requests.scale``; 1 = unchanged).
+
+    About ``scale × len(accepted)`` requests (:func:`resample_demand`, seeded by ``seed``;
+    added copies stay inside ``[0, horizon_s)``); refused rows are kept as they are.
+    """
+    if scale == 1:
+        return table
+    acc = table.accepted
+    n = round(scale * len(acc))
+    out = resample_demand(acc, n=n, seed=[int(seed), 0x5CA1E], end_s=horizon_s)
+    out = out.sort_values(["time_s", "row"], kind="stable", ignore_index=True)
+    return RequestTable(accepted=out, refused=table.refused, source=table.source)
+
+
 def write_request_table(df: pd.DataFrame, path: str | Path) -> Path:
     """Write a request table as Parquet (``.parquet``/``.pq``) or CSV, atomically.
 

@@ -28,7 +28,6 @@ from .model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleSta
 from .movers.base import Mover, StopEvent, VehicleColor, group_stops
 from .network import RoadNetwork
 from .outputs import EpochWriter, onboard_profile, summarize, write_json, write_table
-from .settings import Settings
 
 if TYPE_CHECKING:  # the loop gets its inputs from the composition root (compose.py)
     from .requests import RequestTable
@@ -159,7 +158,7 @@ class Simulation:
         self._stopping = False  # writing the final outputs: further signals are ignored
         self._signal: int | None = None  # SIGINT/SIGTERM noted, acted on at the next safe point
         self.error = ""
-        self.settings = st = Settings.from_mapping(scn.settings)
+        self.settings = st = scn.st
         self.net = parts.net
         c = st.constraints
         self.delta, self.omega_w, self.omega_d = c.delta_s, c.omega_w_s, c.omega_d_s

@@ -27,7 +27,8 @@ def _cache(tmp_path_factory):
 
 TINY = [
     "build.grid=5", "build.n_requests=60", "build.hotspot_share=0.5",
-    "scenario.horizon_s=900", "scenario.drain_s=600", "fleet.size=4",
+    "scenario.horizon_s=900", "build.window_s=900", "scenario.drain_s=600",
+    "fleet.size=4",
 ]
 
 

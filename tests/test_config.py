@@ -62,7 +62,7 @@ def test_cli_rejects_bad_override(tiny_dir, capsys):
 def test_settings_reference_is_current():
     from pathlib import Path
 
-    from sumo_ridepool.config import schema_markdown
+    from sumo_ridepool.docs import scenario_markdown
 
     doc = Path(__file__).resolve().parents[1] / "docs" / "scenario.md"
-    assert doc.read_text().strip() == schema_markdown().strip(), "regenerate docs/scenario.md"
+    assert doc.read_text().strip() == scenario_markdown().strip(), "regenerate docs/scenario.md"

@@ -7,8 +7,9 @@ from dataclasses import fields
 from sumo_ridepool.anticipation.settings import AnticipationSettings
 from sumo_ridepool.config import SCHEMA
 from sumo_ridepool.dispatch.rtv.params import RTVParams
-from sumo_ridepool.docs import DOC_FILE, attribute_docs, main, scenario_markdown
+from sumo_ridepool.docs import DOC_FILE, main, scenario_markdown
 from sumo_ridepool.rates.factory import DEFAULT_PARAMS, PARAM_DOCS
+from sumo_ridepool.settings import SECTIONS
 
 
 def test_committed_doc_is_generated():
@@ -27,8 +28,13 @@ def test_every_key_is_documented():
         assert f"| `{k}` |" in text, k
     # and has a meaning (no empty description cell)
     assert "|  |" not in text
-    assert set(attribute_docs(RTVParams)) == {f.name for f in fields(RTVParams)}
-    assert set(PARAM_DOCS) == {k for p in DEFAULT_PARAMS.values() for k in p}
+    # every setting is a field with its help text beside it (settings.py): nothing undocumented
+    for cls in [*SECTIONS.values(), RTVParams]:
+        for f in fields(cls):
+            if f.name in ("rtv", "params"):  # DispatcherSettings' typed RTV part and raw table
+                continue
+            assert f.metadata.get("help", "").strip(), (cls.__name__, f.name)
+    assert set(PARAM_DOCS) >= {k for p in DEFAULT_PARAMS.values() for k in p}
 
 
 def test_check_detects_a_stale_doc(tmp_path):

@@ -104,7 +104,7 @@ def test_a_copied_run_directory_replays(sumo_run, tmp_path):
 
 def test_sumo_seed_follows_the_scenario_seed(sumo_run, tiny, tmp_path):
     a = json.loads((sumo_run / "summary.json").read_text())
-    b = run_scenario(tiny("fleet.size=2", "scenario.seed=2", "scenario.horizon_s=120",
+    b = run_scenario(tiny("fleet.size=2", "scenario.seed=2", "scenario.horizon_s=120", "build.window_s=120",
                           "scenario.drain_s=0"), tmp_path / "b", progress=False)
     assert a["sumo_seed"] != b["sumo_seed"]
     assert f"--seed {b['sumo_seed']}" in " ".join(

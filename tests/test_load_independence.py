@@ -19,6 +19,7 @@ BUSY = "import time\nt = time.time()\nwhile time.time() - t < 600:\n    pass\n"
 
 OVERRIDES = [
     "build.grid=5", "build.n_requests=120", "build.hotspot_share=0.7", "scenario.horizon_s=900",
+    "build.window_s=900",
     "scenario.drain_s=600", "fleet.size=6", "dispatcher.name=rtv",
     "dispatcher.max_candidates_per_vehicle=4", "dispatcher.ilp_max_nodes=20",
 ]

@@ -10,11 +10,14 @@ from sumo_ridepool.config import OPEN_SECTIONS, SCHEMA
 from sumo_ridepool.settings import SECTIONS, Settings
 
 
-def test_every_closed_section_has_exactly_its_schema_keys():
-    closed = {name for name in SCHEMA if name not in OPEN_SECTIONS and name != "build"}
-    assert set(SECTIONS) == closed
+def test_every_section_is_one_class_and_the_schema_table_is_generated_from_it():
+    assert set(SECTIONS) == set(SCHEMA)
     for name, cls in SECTIONS.items():
+        if name in OPEN_SECTIONS:
+            continue
         assert {f.name for f in dataclasses.fields(cls)} == set(SCHEMA[name]), name
+        for f in dataclasses.fields(cls):
+            assert SCHEMA[name][f.name][3] == f.metadata["help"]
 
 
 def test_from_scenario_settings_is_typed_and_frozen(tiny):

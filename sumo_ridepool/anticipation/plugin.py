@@ -32,6 +32,7 @@ from .artificial import ArtificialRequests
 if TYPE_CHECKING:
     from .alternatives import Alternatives
     from .counterfactual import Counterfactual
+from ..settings import RatesSettings, Settings
 from .settings import AnticipationSettings
 
 RATE_SETTING_KEYS = ("history_files", "history_snap_max_m")
@@ -239,23 +240,29 @@ def reach_matrix(net: Any, t_s: float):
     return sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
 
 
-def make_anticipation(settings: Mapping[str, Any], rate_params: Mapping[str, Any],
-                      ctx: DispatchContext, scn: Any) -> Anticipation:
-    """Build the plug-in from the scenario's ``[anticipation]`` and ``[rates]`` tables.
+def make_anticipation(settings: AnticipationSettings | Mapping[str, Any],
+                      rates: RatesSettings | Mapping[str, Any], ctx: DispatchContext,
+                      scn: Any) -> Anticipation:
+    """Build the plug-in from the scenario's typed ``[anticipation]`` and ``[rates]`` sections
+    (plain tables are validated first, as the loader does).
 
     Also tightens the RTV's per-request vehicle pruning when artificial requests are on
     (``anticipation.prune_k``).
     """
-    s = AnticipationSettings.from_mapping(settings, str(getattr(scn, "sidecar", "[anticipation]")))
+    source = str(getattr(scn, "sidecar", "[anticipation]"))
+    s = (settings if isinstance(settings, AnticipationSettings)
+         else AnticipationSettings.from_mapping(settings, source))
+    if not isinstance(rates, RatesSettings):
+        rate_parameters(s.rate, rates)  # unknown keys
+        rates = Settings.from_mapping({"rates": dict(rates)}, source).rates
+    rate_params: dict[str, Any] = rates.for_rate(s.rate)
     history = None
     if s.rate.lower() == "gen_h":
-        files = list(rate_params.get("history_files", []))
-        if not files:
+        if not rates.history_files:
             msg = f"{getattr(scn, 'sidecar', '')}: rate gen_h needs rates.history_files (past days)"
             raise ValueError(msg)
-        history = load_history(files, scn.sidecar.parent, ctx,
-                               float(scn.settings["scenario"]["horizon_s"]),
-                               float(rate_params.get("history_snap_max_m", 200.0)))
+        history = load_history(list(rates.history_files), scn.sidecar.parent, ctx,
+                               float(scn.st.scenario.horizon_s), rates.history_snap_max_m)
     if rate_params.get("zones_file") and hasattr(scn, "path"):  # relative to the sidecar
         rate_params = {**rate_params, "zones_file": str(scn.path(str(rate_params["zones_file"])))}
     return Anticipation(s, rate_params, ctx, history)

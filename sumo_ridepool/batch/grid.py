@@ -42,26 +42,12 @@ from dataclasses import dataclass, field
 from pathlib import PurePosixPath
 from typing import Any
 
+from ..settings import ALIASES  # the one alias table of run --set and sweep (settings.py)
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
-
-ALIASES: dict[str, str] = {
-    "theta": "anticipation.theta",
-    "gamma": "anticipation.gamma",
-    "rate": "anticipation.rate",
-    "node": "anticipation.node",
-    "technique": "anticipation.technique",
-    "m": "anticipation.m",
-    "phi": "anticipation.phi",
-    "fleet": "fleet.size",
-    "capacity": "fleet.capacity",
-    "seed": "scenario.seed",
-    "dispatcher": "dispatcher.name",
-    "mover": "scenario.mover",
-}
-"""Short axis names and the settings key each stands for."""
 
 DAY = "day"
 VARIANT = "variant"

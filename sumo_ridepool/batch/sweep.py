@@ -380,13 +380,13 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
         if key not in built:
             try:
                 prepare(scn, progress=progress)
-                nc = scn.settings["network"]
+                nc = scn.st.network
                 nets[key] = load_network(
                     scn.net_file,
-                    vclass=nc["vclass"],
-                    time_factor=nc["time_factor"],
-                    edge_penalty_s=nc["edge_penalty_s"],
-                    turn_aware=nc["turn_aware"],
+                    vclass=nc.vclass,
+                    time_factor=nc.time_factor,
+                    edge_penalty_s=nc.edge_penalty_s,
+                    turn_aware=nc.turn_aware,
                 )
                 built[key] = ""
             except Exception as exc:  # noqa: BLE001
@@ -793,7 +793,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
         seeds = DEFAULT_ANTICIPATION_SEEDS  # paired intervals need replicates (issue 13)
         print(f"sweep: anticipation comparison without --seeds: {seeds} seeds", file=sys.stderr)
     if seeds:
-        grid.add_seeds(int(seeds), int(base_scn.settings["scenario"]["seed"]))
+        grid.add_seeds(int(seeds), base_scn.st.scenario.seed)
     if DAY in grid.axes:
         day = data.get("day") or {}
         grid.day = DayTemplate.default(

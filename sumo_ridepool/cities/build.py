@@ -27,7 +27,7 @@ Recipes (``[build] recipe``)
     An existing SUMO scenario under ``<data_root>/[build] data_folder`` (e.g. Bologna Andrea
     Costa) run as it is: every file the ``.sumocfg`` names in its own generated folder is a
     symbolic link to the file of that name in the data folder (nothing is copied), and a
-    seeded uniform demand of ``[build] n_requests`` over ``horizon_s`` (or ``window_s``) is
+    seeded uniform demand of ``[build] n_requests`` over ``window_s`` (default 1 h) is
     drawn on the edges a car can reach and leave, and, with ``[fleet] placement = "file"``,
     the fleet's start edges (``[build] seed``; :func:`~.sumo_scenario.build_sumo_scenario`).
 ``""`` (absent)
@@ -41,11 +41,14 @@ call only checks. Relative paths in the sidecar are relative to the scenario fol
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from ..settings import RECIPES as ALL_RECIPES
+from ..settings import Settings
 from .common import (
     DOWNLOAD_HINT,
     build_window_s,
@@ -54,7 +57,6 @@ from .common import (
     need_folder,
     resolve_path,
     say,
-    sidecar_get,
     sumocfg_net_file,
 )
 from .manhattan import DATA_FOLDER as MANHATTAN_FOLDER
@@ -65,32 +67,37 @@ from .shenzhen import build_shenzhen
 from .small_city import CITY_SEED, DEMAND_SPAN_S, build_small_city
 from .sumo_scenario import UniformDemand, build_sumo_scenario
 
-RECIPES = ("manhattan", "small_city", "shenzhen", "sumo_scenario", "manhattan_weekday")
+#: the recipes of this package (``builtin`` is sumo_ridepool.builtin); the settings know them all
+RECIPES = tuple(r for r in ALL_RECIPES if r != "builtin")
+
+#: Demand span (s) of a generated demand (sumo_scenario, manhattan_weekday) without
+#: ``build.window_s``: fixed, so that ``scenario.horizon_s`` only ends the request window.
+DEFAULT_WINDOW_S = 3600.0
 
 #: Bump when the request import changes so cached tables are rebuilt.
 IMPORT_VERSION = 1
 
-def _find_sumocfg(sidecar: dict[str, Any], scenario_dir: Path) -> Path | None:
-    name = sidecar_get(sidecar, "scenario", "name")
+def _find_sumocfg(st: Settings, scenario_dir: Path) -> Path | None:
+    name = st.scenario.name
     if name and (scenario_dir / f"{name}.sumocfg").is_file():
         return scenario_dir / f"{name}.sumocfg"
     return None
 
 
 def _ensure_manhattan(
-    sidecar: dict[str, Any],
+    st: Settings,
     scenario_dir: Path,
     sumocfg: Path | None,
     *,
     force: bool,
     progress: bool,
 ) -> None:
-    day = str(sidecar_get(sidecar, "build", "day"))
-    hour = int(sidecar_get(sidecar, "build", "hour"))
-    root = data_root_of(sidecar, scenario_dir)
+    day = str(st.build.day)
+    hour = int(st.build.hour)
+    root = data_root_of(st, scenario_dir)
     wallar = root / MANHATTAN_FOLDER
     need_folder(wallar, "recipe 'manhattan' (network)")
-    taxi_rel = sidecar_get(sidecar, "build", "taxi_file")
+    taxi_rel = st.build.taxi_file
     if not taxi_rel:
         msg = "recipe 'manhattan': [build] taxi_file is empty; name the trip file under data_root"
         raise ValueError(msg)
@@ -99,7 +106,7 @@ def _ensure_manhattan(
     if not taxi_file.is_file():
         msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    req_rel = sidecar_get(sidecar, "requests", "file")
+    req_rel = st.requests.file
     if not req_rel:
         msg = "recipe 'manhattan': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
@@ -122,14 +129,14 @@ def _ensure_manhattan(
     built = build_manhattan_net(wallar, net_file.parent, day, hour, force=force, progress=progress)
     say(progress, f"[build] network ready ({time.perf_counter() - t0:.1f} s)")
 
-    start = pd.Timestamp(sidecar_get(sidecar, "build", "window_start"))
+    start = pd.Timestamp(st.build.window_start)
     if pd.isna(start):
         msg = "recipe 'manhattan': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
     # the import window is a build setting of its own: a run that overrides
     # scenario.horizon_s must not rebuild (overwrite) the request table other runs share
-    horizon = build_window_s(sidecar)
-    snap = float(sidecar_get(sidecar, "requests", "snap_max_m"))
+    horizon = build_window_s(st)
+    snap = float(st.requests.snap_max_m)
     polygon = wallar / "nyc_poly.kml"
     params = {
         "import_version": IMPORT_VERSION,
@@ -156,7 +163,7 @@ def _ensure_manhattan(
         options=TaxiImportOptions(
             polygon=polygon,
             snap_max_m=snap,
-            allow_empty=bool(sidecar_get(sidecar, "build", "allow_empty_window")),
+            allow_empty=bool(st.build.allow_empty_window),
         ),
         progress=progress,
         extra_counts={"inputs_hash": key},
@@ -165,14 +172,14 @@ def _ensure_manhattan(
 
 
 def _ensure_small_city(
-    sidecar: dict[str, Any],
+    st: Settings,
     scenario_dir: Path,
     sumocfg: Path | None,
     *,
     force: bool,
     progress: bool,
 ) -> None:
-    req_rel = sidecar_get(sidecar, "requests", "file")
+    req_rel = st.requests.file
     if not req_rel:
         msg = "recipe 'small_city': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
@@ -188,7 +195,7 @@ def _ensure_small_city(
         net_file,
         requests_file,
         seed=CITY_SEED,
-        n_requests=int(sidecar_get(sidecar, "build", "n_requests")),
+        n_requests=int(st.build.n_requests),
         horizon_s=DEMAND_SPAN_S,
         force=force,
         progress=progress,
@@ -196,8 +203,8 @@ def _ensure_small_city(
     say(progress, f"[build] small city ready ({time.perf_counter() - t0:.1f} s)")
 
 
-def _requests_file(sidecar: dict[str, Any], scenario_dir: Path, recipe: str) -> Path:
-    req_rel = sidecar_get(sidecar, "requests", "file")
+def _requests_file(st: Settings, scenario_dir: Path, recipe: str) -> Path:
+    req_rel = st.requests.file
     if not req_rel:
         msg = f"recipe {recipe!r}: [requests] file is empty; name the request table to build"
         raise ValueError(msg)
@@ -205,21 +212,21 @@ def _requests_file(sidecar: dict[str, Any], scenario_dir: Path, recipe: str) -> 
 
 
 def _ensure_shenzhen(
-    sidecar: dict[str, Any],
+    st: Settings,
     scenario_dir: Path,
     sumocfg: Path | None,
     *,
     force: bool,
     progress: bool,
 ) -> None:
-    root = data_root_of(sidecar, scenario_dir)
-    rel = sidecar_get(sidecar, "build", "graphml_file") or SHENZHEN_GRAPHML
+    root = data_root_of(st, scenario_dir)
+    rel = st.build.graphml_file or SHENZHEN_GRAPHML
     graphml = root / rel
     need_folder(graphml.parent, "recipe 'shenzhen' (OSMnx GraphML)")
     if not graphml.is_file():
         msg = f"recipe 'shenzhen': GraphML file {graphml} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    requests_file = _requests_file(sidecar, scenario_dir, "shenzhen")
+    requests_file = _requests_file(st, scenario_dir, "shenzhen")
     net_file = (
         sumocfg_net_file(sumocfg)
         if sumocfg is not None
@@ -231,8 +238,8 @@ def _ensure_shenzhen(
         graphml,
         net_file,
         requests_file,
-        seed=int(sidecar_get(sidecar, "build", "seed")),
-        n_requests=int(sidecar_get(sidecar, "build", "n_requests")),
+        seed=int(st.build.seed),
+        n_requests=int(st.build.n_requests),
         horizon_s=DEMAND_SPAN_S,
         force=force,
         progress=progress,
@@ -241,14 +248,14 @@ def _ensure_shenzhen(
 
 
 def _ensure_sumo_scenario(
-    sidecar: dict[str, Any],
+    st: Settings,
     scenario_dir: Path,
     sumocfg: Path | None,
     *,
     force: bool,
     progress: bool,
 ) -> None:
-    folder = sidecar_get(sidecar, "build", "data_folder")
+    folder = st.build.data_folder
     if not folder:
         msg = (
             "recipe 'sumo_scenario': [build] data_folder is empty; name the folder under data_root"
@@ -257,11 +264,11 @@ def _ensure_sumo_scenario(
     if sumocfg is None:
         msg = "recipe 'sumo_scenario' needs the scenario's .sumocfg (it names the files to link)"
         raise ValueError(msg)
-    source = data_root_of(sidecar, scenario_dir) / folder
+    source = data_root_of(st, scenario_dir) / folder
     need_folder(source, f"recipe 'sumo_scenario' ({folder})")
     fleet_file = None
-    if sidecar_get(sidecar, "fleet", "placement") == "file":
-        rel = sidecar_get(sidecar, "fleet", "placement_file")
+    if st.fleet.placement == "file":
+        rel = st.fleet.placement_file
         if not rel:
             msg = "recipe 'sumo_scenario': [fleet] placement = 'file' needs placement_file"
             raise ValueError(msg)
@@ -269,18 +276,18 @@ def _ensure_sumo_scenario(
     t0 = time.perf_counter()
     say(progress, f"[build] SUMO scenario {folder} for {sumocfg.name}")
     demand = UniformDemand(
-        seed=int(sidecar_get(sidecar, "build", "seed")),
-        n_requests=int(sidecar_get(sidecar, "build", "n_requests")),
+        seed=int(st.build.seed),
+        n_requests=int(st.build.n_requests),
         # the demand window is a build setting: a run overriding horizon_s must not rebuild it
-        horizon_s=build_window_s(sidecar),
-        vclass=str(sidecar_get(sidecar, "network", "vclass")),
+        horizon_s=build_window_s(st, DEFAULT_WINDOW_S),
+        vclass=str(st.network.vclass),
         fleet_file=fleet_file,
-        fleet_size=int(sidecar_get(sidecar, "fleet", "size")),
+        fleet_size=int(st.fleet.size),
     )
     build_sumo_scenario(
         source,
         sumocfg,
-        _requests_file(sidecar, scenario_dir, "sumo_scenario"),
+        _requests_file(st, scenario_dir, "sumo_scenario"),
         demand=demand,
         force=force,
         progress=progress,
@@ -289,7 +296,7 @@ def _ensure_sumo_scenario(
 
 
 def ensure_built(
-    sidecar: dict,
+    settings: Settings | Mapping[str, Any],
     scenario_dir: Path,
     *,
     progress: bool = True,
@@ -300,9 +307,9 @@ def ensure_built(
 
     Parameters
     ----------
-    sidecar
-        The parsed ``.toml`` (raw or validated; a missing key takes its default in
-        :data:`~sumo_ridepool.config.SCHEMA`, as in a run).
+    settings
+        The scenario's typed settings (a plain ``{section: {key: value}}`` table is validated
+        first; a missing key takes its default, as in a run).
     scenario_dir
         Folder of the sidecar: relative paths are resolved against it.
     progress
@@ -324,7 +331,9 @@ def ensure_built(
         If a SUMO tool fails.
     """
     scenario_dir = Path(scenario_dir).resolve()
-    recipe = sidecar_get(sidecar, "build", "recipe")
+    st = (settings if isinstance(settings, Settings)
+          else Settings.from_mapping(settings, str(scenario_dir)))
+    recipe = st.build.recipe
     if not recipe:
         return
     if recipe not in RECIPES:
@@ -333,11 +342,11 @@ def ensure_built(
         )
         raise ValueError(msg)
     if sumocfg is None:
-        sumocfg = _find_sumocfg(sidecar, scenario_dir)
+        sumocfg = _find_sumocfg(st, scenario_dir)
     if recipe == "manhattan_weekday":  # synthetic weekday hour fitted to real trips (.weekday)
         from .weekday import ensure_weekday
 
-        ensure_weekday(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
+        ensure_weekday(st, scenario_dir, sumocfg, force=force, progress=progress)
         return
     ensure = {
         "manhattan": _ensure_manhattan,
@@ -345,4 +354,4 @@ def ensure_built(
         "shenzhen": _ensure_shenzhen,
         "sumo_scenario": _ensure_sumo_scenario,
     }[recipe]
-    ensure(sidecar, scenario_dir, sumocfg, force=force, progress=progress)
+    ensure(st, scenario_dir, sumocfg, force=force, progress=progress)

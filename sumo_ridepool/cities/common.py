@@ -5,7 +5,6 @@ Nothing here holds state: every function takes what it needs and returns a value
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import logging
@@ -13,14 +12,16 @@ import os
 import subprocess
 import time
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..config import SCHEMA
 from ..errors import ToolError
+
+if TYPE_CHECKING:
+    from ..settings import Settings
 
 #: Mean Earth radius (m) used for haversine lengths (IUGG).
 EARTH_RADIUS_M = 6_371_008.8
@@ -201,17 +202,6 @@ DOWNLOAD_HINT = (
 )
 
 
-def sidecar_get(sidecar: Mapping[str, Any], section: str, key: str) -> Any:
-    """``[section] key`` of a (raw or validated) sidecar, else its default in ``config.SCHEMA``.
-
-    The schema is the one source of the defaults: a recipe given a raw sidecar builds what
-    the run (which validates the sidecar first) would build.
-    """
-    default = copy.deepcopy(SCHEMA[section][key][1])
-    value = (sidecar.get(section) or {}).get(key, default)
-    return default if value is None else value
-
-
 def sumocfg_net_file(sumocfg: Path) -> Path:
     """The ``<net-file>`` of a ``.sumocfg``, resolved against its folder.
 
@@ -239,8 +229,9 @@ def resolve_path(scenario_dir: Path, value: str) -> Path:
     return p if p.is_absolute() else (scenario_dir / p).resolve()
 
 
-def data_root_of(sidecar: dict[str, Any], scenario_dir: Path) -> Path:
-    value = sidecar_get(sidecar, "build", "data_root")
+def data_root_of(st: Settings, scenario_dir: Path) -> Path:
+    """``build.data_root`` resolved against the scenario folder, else the default root."""
+    value = st.build.data_root
     if value:
         return resolve_path(scenario_dir, value)
     return default_data_root()
@@ -252,7 +243,9 @@ def need_folder(folder: Path, what: str) -> None:
         raise FileNotFoundError(msg)
 
 
-def build_window_s(sidecar: Mapping[str, Any]) -> float:
-    """The request window a recipe builds: ``build.window_s``, else ``scenario.horizon_s``."""
-    return float(sidecar_get(sidecar, "build", "window_s")
-                 or sidecar_get(sidecar, "scenario", "horizon_s"))
+def build_window_s(st: Settings, default_s: float | None = None) -> float:
+    """The request window a recipe builds: ``build.window_s``, else ``default_s`` (the
+    recipe's own demand span) or, for an import, ``scenario.horizon_s``."""
+    if st.build.window_s:
+        return float(st.build.window_s)
+    return float(default_s) if default_s is not None else float(st.scenario.horizon_s)

@@ -45,6 +45,7 @@ import pandas as pd
 
 from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
+from ..settings import Settings
 from .common import (
     DOWNLOAD_HINT,
     build_window_s,
@@ -54,7 +55,6 @@ from .common import (
     need_folder,
     resolve_path,
     say,
-    sidecar_get,
     sumocfg_net_file,
     write_json,
 )
@@ -269,27 +269,27 @@ def generate_requests(model: ODKernelModel, net: RoadNetwork, polygon: str | Pat
     return table, redrawn
 
 
-def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None, *,
+def ensure_weekday(st: Settings, scenario_dir: Path, sumocfg: Path | None, *,
                    force: bool, progress: bool) -> None:
     """Recipe ``manhattan_weekday``: the Manhattan net and one synthetic weekday hour (cached)."""
     from .manhattan import DATA_FOLDER, build_manhattan_net, net_name
 
-    day = str(sidecar_get(sidecar, "build", "day"))
-    hour_tt = int(sidecar_get(sidecar, "build", "hour"))
-    root = data_root_of(sidecar, scenario_dir)
+    day = str(st.build.day)
+    hour_tt = int(st.build.hour)
+    root = data_root_of(st, scenario_dir)
     wallar = root / DATA_FOLDER
     need_folder(wallar, "recipe 'manhattan_weekday' (network)")
-    taxi = root / str(sidecar_get(sidecar, "build", "taxi_file"))
+    taxi = root / str(st.build.taxi_file)
     if not taxi.is_file():
         msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {DOWNLOAD_HINT}"
         raise FileNotFoundError(msg)
-    req_rel = sidecar_get(sidecar, "requests", "file")
+    req_rel = st.requests.file
     if not req_rel:
         msg = ("recipe 'manhattan_weekday': [requests] file is empty; name the request table to "
                "build")
         raise ValueError(msg)
     out = resolve_path(scenario_dir, req_rel)
-    start = pd.Timestamp(sidecar_get(sidecar, "build", "window_start"))
+    start = pd.Timestamp(st.build.window_start)
     if pd.isna(start):
         msg = "recipe 'manhattan_weekday': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
@@ -300,11 +300,11 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
         raise ValueError(msg)
     built = build_manhattan_net(wallar, net_file.parent, day, hour_tt, force=force,
                                 progress=progress)
-    window_s = build_window_s(sidecar)
+    window_s = build_window_s(st, 3600.0)  # one hour unless build.window_s says otherwise
     params: dict[str, Any] = {"generator_version": GENERATOR_VERSION, "hour": int(start.hour),
-              "n": int(sidecar_get(sidecar, "build", "n_requests")), "window_s": window_s,
-              "seed": draw_seed(int(sidecar_get(sidecar, "build", "seed")), start),
-              "snap_max_m": float(sidecar_get(sidecar, "requests", "snap_max_m"))}
+              "n": int(st.build.n_requests), "window_s": window_s,
+              "seed": draw_seed(int(st.build.seed), start),
+              "snap_max_m": float(st.requests.snap_max_m)}
     polygon = wallar / "nyc_poly.kml"
     built_path = Path(built)
     key = hash_inputs([taxi, built_path, polygon], params)

@@ -31,7 +31,9 @@ class DispatchContext:
     pickup_slack_s
         Margin kept on every time window (SUMO drives a little slower than the matrix).
     params
-        Dispatcher-specific settings (the scenario's ``[dispatcher]`` table minus ``name``).
+        Dispatcher-specific settings: the RTV's typed
+        :class:`~sumo_ridepool.settings.RTVParams`, or for another dispatcher the keys of the
+        scenario's ``[dispatcher]`` table besides ``name``.
     """
 
     net: RoadNetwork
@@ -40,7 +42,7 @@ class DispatchContext:
     omega_d: float
     seed: int = 0
     pickup_slack_s: float = 0.0
-    params: dict[str, Any] = field(default_factory=dict)
+    params: Any = field(default_factory=dict)
 
     def rng(self, salt: int = 0) -> np.random.Generator:
         """A generator seeded from the run seed and ``salt``."""

@@ -27,8 +27,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-RATE_NAMES = ("gen_b", "rej_b", "gen_s", "rej_s", "gen_pf", "rej_pf", "gen_h")
-"""The seven rate variants of the paper, in its order."""
+from ..settings import RATE_NAMES  # noqa: F401 - re-exported: the paper's seven rates
 
 
 @runtime_checkable

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import fields
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
 from ..network import RoadNetwork
+from ..settings import RatesSettings
 from .base import RATE_NAMES, RateModel, merge_params, positive_float, positive_int
 from .basic import BasicRate
 from .historical import HistoricalRate
@@ -16,53 +18,20 @@ from .particle import ParticleFilterRate
 from .smooth import SmoothRate
 from .zones import Zones, compute_zones, read_zones_csv
 
-_ZONE_DEFAULTS: Mapping[str, Any] = MappingProxyType(
-    {"t_max": 150.0, "time_limit": 3600.0, "node_limit": 1000, "zones_file": ""}
-)
-_PF_DEFAULTS: Mapping[str, Any] = MappingProxyType(
-    {"eta": 100, "sigma2": 0.05, "floor": 1e-6, "init_high": 10.0, **_ZONE_DEFAULTS}
-)
-
 DEFAULT_PARAMS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
-    {
-        "gen_b": MappingProxyType({}),
-        "rej_b": MappingProxyType({}),
-        "gen_s": MappingProxyType({"psi": 1.0, "time_unit_s": 1.0}),
-        "rej_s": MappingProxyType({"psi": 1.0, "time_unit_s": 1.0}),
-        "gen_pf": _PF_DEFAULTS,
-        "rej_pf": _PF_DEFAULTS,
-        "gen_h": MappingProxyType({"days": 9, "start_time": None, **_ZONE_DEFAULTS}),
-    }
+    {rate: MappingProxyType(RatesSettings().for_rate(rate)) for rate in RATE_NAMES}
 )
-"""Parameters accepted by each rate and their defaults (paper glossary values).
+"""Parameters accepted by each rate and their defaults (paper glossary values), generated
+from :class:`~sumo_ridepool.settings.RatesSettings` (each field lists the rates that take it).
 
 ``t_max`` / ``time_limit`` configure the zones ILP when ``zones`` is not passed to
 :func:`make_rate` and ``zones_file`` is empty.
 """
 
 PARAM_DOCS: Mapping[str, str] = MappingProxyType(
-    {
-        "psi": "smooth rates: ψ of Gen_S/Rej_S = Σ_w R_B(w) / (ψ + t_V(u, w)), in time_unit_s",
-        "time_unit_s": "smooth rates: unit of t_V and ψ in seconds (1 = seconds, 60 = minutes)",
-        "eta": "particle filter: particles per zone η",
-        "sigma2": "particle filter: perturbation variance σ²",
-        "floor": "particle filter: lower bound ε > 0 of the particles",
-        "init_high": "particle filter: upper end of the uniform initial particles",
-        "t_max": "zones: t_M (s), every node reachable from its zone centre within it",
-        "time_limit": "zones: HiGHS wall-clock safety net (s) of the zones ILP; hitting it "
-        "makes the zones machine-dependent (warned); not part of the zones cache key",
-        "node_limit": "zones: HiGHS branch-and-bound node limit of the zones ILP, the "
-        "deterministic budget (same zones on every machine); part of the cache key with the "
-        "network and t_M",
-        "zones_file": "zones: node -> zone CSV of `python -m sumo_ridepool zones NET.net.xml` "
-        "(columns node_id, zone[, center_node_id]), relative to the sidecar; '' = computed "
-        "once per network and t_max and cached",
-        "days": "historical rate: |D|, the number of most recent past days averaged",
-        "start_time": "historical rate: start of the first window (s); unset = first epoch's "
-        "rate is 0",
-    }
+    {f.name: f.metadata["help"] for f in fields(RatesSettings)}
 )
-"""Meaning of every key of :data:`DEFAULT_PARAMS` (the ``[rates]`` reference in docs)."""
+"""Meaning of every ``[rates]`` key (the help texts of the settings section)."""
 
 
 def _zones_for(

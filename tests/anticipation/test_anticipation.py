@@ -142,7 +142,7 @@ def test_settings_errors():
 
 
 RTV_FAST = ["dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=40",
-            "scenario.horizon_s=600", "scenario.drain_s=600"]
+            "scenario.horizon_s=600", "build.window_s=600", "scenario.drain_s=600"]
 
 
 def _kpis(s):

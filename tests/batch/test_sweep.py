@@ -56,7 +56,7 @@ def test_2x2_sweep_table_and_restart(tiny_dir, tmp_path):
 
 
 def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
-    # fleet.size=0 is invalid (caught before submission); dispatcher 'bogus' fails in the worker
+    # fleet.size=0 and dispatcher 'bogus' are invalid settings: both caught before submission
     cfg = _cfg(
         tiny_dir,
         tmp_path / "sw",
@@ -70,7 +70,7 @@ def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
     ok = "fleet-2_dispatcher-greedy"
     assert t.loc[ok, "status"] == "done" and t.loc[ok, "served"] > 0 and res.ran == [ok]
     assert "unknown dispatcher 'bogus'" in t.loc["fleet-2_dispatcher-bogus", "error"]
-    assert t.loc["fleet-2_dispatcher-bogus", "ran"]  # it reached a worker
+    assert not t.loc["fleet-2_dispatcher-bogus", "ran"]  # refused when loaded: no worker ran it
     for rid in ("fleet-0_dispatcher-greedy", "fleet-0_dispatcher-bogus"):
         assert t.loc[rid, "status"] == "failed" and "fleet.size" in t.loc[rid, "error"]
     assert set(res.failed) == {
@@ -78,7 +78,7 @@ def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
         "fleet-0_dispatcher-greedy",
         "fleet-0_dispatcher-bogus",
     }
-    assert (tmp_path / "sw" / "runs" / "fleet-2_dispatcher-bogus" / "error.txt").is_file()
+    assert not (tmp_path / "sw" / "runs" / "fleet-2_dispatcher-bogus").exists()  # nothing written
     # the CLI exit code says some failed (only invalid runs here: nothing is submitted)
     args = argparse.Namespace(
         scenario=tiny_dir / "default.sumocfg",

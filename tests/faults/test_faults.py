@@ -25,7 +25,8 @@ from sumo_ridepool.config import load_scenario
 from sumo_ridepool.network import cache_dir
 from sumo_ridepool.report.data import ReportData
 
-LONG = TINY + ["build.n_requests=3000", "scenario.horizon_s=3600", "fleet.size=6"]
+LONG = TINY + ["build.n_requests=3000", "scenario.horizon_s=3600", "build.window_s=3600",
+                "fleet.size=6"]
 
 
 def _start(tiny_dir: Path, out: Path, *extra: str) -> subprocess.Popen:
@@ -154,7 +155,8 @@ def test_two_writers_on_one_run_directory(tiny_dir, tmp_path, capsys):
 
 def test_ilp_time_limit_falls_back_and_is_counted(tiny, tmp_path):
     s = run_scenario(tiny("dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=40",
-                          "scenario.horizon_s=600", "dispatcher.time_limit_s=1e-6"),
+                          "scenario.horizon_s=600", "build.window_s=600",
+                          "dispatcher.time_limit_s=1e-6"),
                      tmp_path / "r", progress=False)
     ep = pd.read_parquet(tmp_path / "r" / "epochs.parquet")
     statuses = ep["d_ilp_status"].astype(str)

@@ -39,7 +39,8 @@ COUNT = {"inputs": 0}
 #: The tiny scenario's overrides (as tests/conftest.py.TINY).
 TINY = [
     "build.grid=5", "build.n_requests=60", "build.hotspot_share=0.5",
-    "scenario.horizon_s=900", "scenario.drain_s=600", "fleet.size=4",
+    "scenario.horizon_s=900", "build.window_s=900", "scenario.drain_s=600",
+    "fleet.size=4",
 ]
 
 

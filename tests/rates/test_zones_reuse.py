@@ -73,7 +73,7 @@ def test_zones_csv_is_validated(grid, tmp_path, edit, match):
 
 
 RUN = ["dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=40",
-       "scenario.horizon_s=600", "scenario.drain_s=600", "anticipation.technique=rewards",
+       "scenario.horizon_s=600", "build.window_s=600", "scenario.drain_s=600", "anticipation.technique=rewards",
        "anticipation.rate=rej_pf", "anticipation.theta=2.0", "rates.t_max=60.0"]
 
 

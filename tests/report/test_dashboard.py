@@ -75,7 +75,7 @@ def test_generation_rates_count_the_last_epoch(tiny):
 
 
 RUN = ["dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=80",
-       "scenario.horizon_s=900", "scenario.drain_s=600", "anticipation.technique=rewards",
+       "scenario.horizon_s=900", "build.window_s=900", "scenario.drain_s=600", "anticipation.technique=rewards",
        "anticipation.rate=gen_b", "anticipation.theta=2.0", "fleet.size=3"]
 
 

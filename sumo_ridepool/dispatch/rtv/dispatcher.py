@@ -37,7 +37,8 @@ class RTVDispatcher:
     Parameters
     ----------
     ctx
-        The run's context; ``ctx.params`` are :class:`RTVParams` fields.
+        The run's context; ``ctx.params`` is the typed :class:`RTVParams` (or a mapping of
+        its fields, validated here).
     hooks
         Optional :class:`~sumo_ridepool.dispatch.rtv.hooks.AssignmentHooks` (rewards,
         artificial requests). ``None``: the plain procedure (the no-op base class).
@@ -52,7 +53,8 @@ class RTVDispatcher:
 
     def __init__(self, ctx: DispatchContext, hooks: AssignmentHooks | None = None) -> None:
         self.ctx = ctx
-        self.params = RTVParams.from_mapping(ctx.params)
+        p = ctx.params
+        self.params = p if isinstance(p, RTVParams) else RTVParams.from_mapping(p)
         self.hooks = hooks if hooks is not None else AssignmentHooks()
         if not isinstance(self.hooks, AssignmentHooks):
             msg = (f"RTVDispatcher hooks must be an AssignmentHooks (subclass), got "
