@@ -289,6 +289,21 @@ class RTVParams:
         "models (many columns, few rows) it costs more than it saves (measured 1.76 s vs "
         "0.39 s for 10k columns, same optimum) and HiGHS does not interrupt it at the time "
         "limit.")
+    ilp_decompose: bool = setting(
+        True, "Solve the ILP by independent components of the request-trip-vehicle graph, "
+        "largest first, each warm-started from the better of the current trips and the greedy "
+        "packing on it (sumo_ridepool.dispatch.rtv.decompose; the same optimum as the single "
+        "ILP, ilp_components in the epoch stats).")
+    ilp_lp_start: bool = setting(
+        False, "With ilp_decompose: also start each component from its LP relaxation (the "
+        "columns at 1 fixed, the residual solved as an ILP) and skip branch-and-bound where "
+        "that start is within mip_rel_gap of the LP bound (sumo_ridepool.dispatch.rtv."
+        "decompose: the same guarantee, possibly another solution within the gap; "
+        "ilp_lp_closed counts them).")
+    worker_threads: int = setting(
+        1, "Threads of the route search (0: one per core): the tasks are split into fixed "
+        "chunks routed at the same time (the compiled kernels release the GIL), so the answer "
+        "is the same for any value.", check=_nonneg, rule="an integer >= 0")
     rebalance: bool = setting(True, "Send vehicles idle before and after the assignment to "
                               "the rejected origins.")
     use_numba: bool = setting(True, "Use the compiled route-search kernels when numba is "
@@ -325,6 +340,13 @@ class RTVParams:
     def trip_budget(self) -> int:
         """Candidates routed per vehicle and size, 0 = all."""
         return int(self.max_candidates_per_vehicle or 0)
+
+    @property
+    def threads(self) -> int:
+        """Worker threads (``worker_threads``, 0 = one per core)."""
+        import os
+
+        return int(self.worker_threads) or (os.cpu_count() or 1)
 
     @property
     def trip_cap(self) -> int:
