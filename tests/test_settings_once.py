@@ -191,6 +191,7 @@ def test_one_alias_table_for_run_and_sweep():
     assert parse_override("technique=rewards") == ("anticipation", "technique", "rewards")
     assert parse_override("scale=2") == ("requests", "scale", 2)
     assert resolve_key("technique") == "anticipation.technique"
+    assert resolve_key("scale") == "requests.scale"  # a demand-intensity sweep axis
     v = Variant.parse("r:technique=rewards,theta=2")
     assert dict(v.settings) == {"anticipation.technique": "rewards", "anticipation.theta": 2}
     with pytest.raises(ConfigError, match=r"expected section\.key=value"):
