@@ -135,8 +135,13 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCa
     return make_dispatcher(name, ctx), RunCallbacks()
 
 
-def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, Path | None]:
-    """The scenario's mover and (SUMO movers) the replay ``.sumocfg`` relative to ``out_dir``."""
+def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path,
+                drt: Any = None) -> tuple[Mover, Path | None]:
+    """The scenario's mover and (SUMO movers) the replay ``.sumocfg`` relative to ``out_dir``.
+
+    ``drt`` (a DRT scenario, :class:`~sumo_ridepool.drt.DrtRun`): SUMO runs its configuration
+    (``scenario.mover = "taxi"``: the route files' persons and taxis, else the background only).
+    """
     st = Settings.from_mapping(scn.settings)
     dwell = st.constraints.dwell_s
     if st.scenario.mover == "python":
@@ -147,15 +152,26 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, 
     from .replay import bundle_inputs
     from .traffic import SAMPLE_S
 
-    replay_sumocfg = bundle_inputs(scn.sumocfg, out_dir).relative_to(out_dir)
+    sumocfg = drt.sumocfg if drt is not None else scn.sumocfg
+    replay_sumocfg = bundle_inputs(sumocfg, out_dir).relative_to(out_dir)
+    kwargs: dict[str, Any] = {
+        "dwell_s": dwell, "gui": st.sumo.gui, "extra_args": list(st.sumo.extra_args),
+        "seed": sumo_seed(st.scenario.seed),
+        "traffic_sample_s": SAMPLE_S if st.network.update_every_epochs else 0.0,
+        "traffic_memory": st.network.traffic_memory}
+    if st.scenario.mover == "taxi":
+        from .movers.taxi_mover import TaxiMover
+
+        if drt is None or st.sumo.mesosim:
+            msg = (f"{scn.sidecar}: scenario.mover = 'taxi' needs requests.from_routes = true "
+                   "(persons with taxi rides and taxis in the route files) and no sumo.mesosim")
+            raise ConfigError(msg)
+        return TaxiMover(net, sumocfg, out_dir, taxis=drt.taxis, persons=drt.persons,
+                         refused_persons=drt.refused_persons, **kwargs), replay_sumocfg
     cls = SumoMover
     if st.sumo.mesosim:
         from .movers.meso import MesoSumoMover as cls
-    mover = cls(net, scn.sumocfg, out_dir, dwell_s=dwell, gui=st.sumo.gui,
-                extra_args=list(st.sumo.extra_args), seed=sumo_seed(st.scenario.seed),
-                traffic_sample_s=SAMPLE_S if st.network.update_every_epochs else 0.0,
-                traffic_memory=st.network.traffic_memory)
-    return mover, replay_sumocfg
+    return cls(net, sumocfg, out_dir, **kwargs), replay_sumocfg
 
 
 def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,
@@ -192,17 +208,24 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
                            time_factor=st.network.time_factor,
                            edge_penalty_s=st.network.edge_penalty_s,
                            turn_aware=st.network.turn_aware)
-        table: RequestTable = load_requests(
-            scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
-            snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
+        drt = None
+        if st.requests.from_routes:  # a plain SUMO DRT scenario (sumo_ridepool.drt)
+            from .drt import prepare_run
+
+            drt = prepare_run(scn, net, out, taxi_device=st.scenario.mover == "taxi")
+            table: RequestTable = drt.table
+        else:
+            table = load_requests(
+                scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
+                snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
         write_table(table.refused, out / "refused.parquet")
         rng = np.random.default_rng(st.scenario.seed)
-        start_edges = place_vehicles(scn, net, rng)
+        start_edges = drt.start_edges if drt is not None else place_vehicles(scn, net, rng)
         if dispatcher is None:
             dispatcher, callbacks = build_dispatcher(scn, net)
         replay_sumocfg = None
         if mover is None:
-            mover, replay_sumocfg = build_mover(scn, net, out)
+            mover, replay_sumocfg = build_mover(scn, net, out, drt)
         parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
                          mover=mover, callbacks=callbacks, replay_sumocfg=replay_sumocfg)
         return Simulation(scn, out, parts, lock=lock, progress=progress, started=t0)

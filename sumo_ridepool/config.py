@@ -42,7 +42,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "seed": (int, 1, _nonneg, "seed of every random choice"),
         "horizon_s": ((int, float), 3600, _pos, "requests with 0 <= time_s < horizon_s"),
         "drain_s": ((int, float), 3600, _nonneg, "max seconds simulated after the horizon (the run stops once every request is finished)"),
-        "mover": (str, "sumo", lambda s: s in ("sumo", "python"), "sumo | python"),
+        "mover": (str, "sumo", lambda s: s in ("sumo", "python", "taxi"), "sumo | python | taxi (SUMO's taxi device: passengers are SUMO persons; needs requests.from_routes, see docs/drt.md)"),
     },
     "build": {
         "recipe": (str, "", None, "how derived files are built: builtin | manhattan | small_city | shenzhen | sumo_scenario"),
@@ -72,11 +72,12 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     "fleet": {
         "size": (int, 50, _pos, "number of vehicles"),
         "capacity": (int, 3, _pos, "seats per vehicle"),
-        "placement": (str, "random", lambda s: s in ("random", "file"), "random | file"),
+        "placement": (str, "random", lambda s: s in ("random", "file", "routes"), "random | file | routes (the route files' taxis: fleet.size and fleet.capacity from them, docs/drt.md)"),
         "placement_file": (str, "", None, "CSV with columns vehicle, edge"),
     },
     "requests": {
         "file": (str, "", None, "request table (CSV/Parquet); see sumo_ridepool.requests"),
+        "from_routes": (bool, False, None, "the requests are the persons with a taxi ride in the .sumocfg's route files (a plain SUMO DRT scenario, docs/drt.md); default true when requests.file is not set and the route files hold such persons"),
         "snap_max_m": ((int, float), 200, _pos, "max distance to snap coordinates"),
     },
     "constraints": {
@@ -126,6 +127,9 @@ class Scenario:
         Background traffic / additionals named by the ``.sumocfg`` (may be empty).
     overridden
         ``section.key`` of every setting given with ``--set`` (not from the sidecar).
+    drt
+        With ``requests.from_routes``: the taxi persons and taxis read from the route files
+        (:class:`~sumo_ridepool.drt.DrtDemand`), else ``None``.
     """
 
     sumocfg: Path
@@ -135,6 +139,7 @@ class Scenario:
     additional_files: list[Path]
     route_files: list[Path]
     overridden: frozenset[str] = frozenset()
+    drt: Any = None  # the route files' taxi persons and taxis (sumo_ridepool.drt.DrtDemand)
 
     @property
     def name(self) -> str:
@@ -339,21 +344,18 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
         msg = f"scenario not found: {sumocfg}"
         raise ConfigError(msg)
     sidecar = sidecar_for(sumocfg)
-    if not sidecar.is_file():
-        msg = f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to it"
-        raise ConfigError(msg)
-    raw = sidecar.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        msg = f"{sidecar}:{line}: not UTF-8 text ({exc.reason} at byte {exc.start})"
-        raise ConfigError(msg) from exc
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        msg = f"{sidecar}: invalid TOML ({exc})"
-        raise ConfigError(msg) from exc
+    if sidecar.is_file():
+        data = _read_sidecar(sidecar)
+    else:
+        from .drt import has_taxi_persons
+
+        _, _, routes0, _ = read_sumocfg(sumocfg)
+        if not has_taxi_persons(routes0):
+            msg = (f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to "
+                   "it (and its route files hold no person with a taxi ride, which would make "
+                   "it a plain SUMO DRT scenario, docs/drt.md)")
+            raise ConfigError(msg)
+        data = {}
     sources: dict[str, str] = {}
     for item in overrides or []:
         section, key, value = parse_override(item)
@@ -363,12 +365,53 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
             raise ConfigError(msg)
         sec[key] = value
         sources[f"{section}.{key}"] = f"--set {item}"
-    settings = validate(data, str(sidecar), sources)
     net, adds, routes, step = read_sumocfg(sumocfg)
+    drt = None
+    if _wants_drt(data, routes):
+        from .drt import DrtError, apply_drt_defaults, read_drt
+
+        try:
+            drt = read_drt(routes, [p for p in adds if p.is_file()])
+            apply_drt_defaults(data, drt, source=str(sidecar))
+        except DrtError as exc:
+            raise ConfigError(str(exc)) from exc
+    settings = validate(data, str(sidecar), sources)
     if step != 1.0:
         msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
         raise ConfigError(msg)
-    return Scenario(sumocfg, sidecar, settings, net, adds, routes, frozenset(sources))
+    return Scenario(sumocfg, sidecar, settings, net, adds, routes, frozenset(sources), drt=drt)
+
+
+def _read_sidecar(sidecar: Path) -> dict[str, Any]:
+    """The sidecar's TOML (errors name the file and, for bad bytes, the line)."""
+    raw = sidecar.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        msg = f"{sidecar}:{line}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+        raise ConfigError(msg) from exc
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = f"{sidecar}: invalid TOML ({exc})"
+        raise ConfigError(msg) from exc
+
+
+def _wants_drt(data: dict[str, Any], routes: list[Path]) -> bool:
+    """Requests from the route files: ``requests.from_routes`` given true, or not given with no
+    ``requests.file`` and route files holding a person with a taxi ride."""
+    req = data.get("requests", {})
+    if not isinstance(req, dict):
+        return False
+    given = req.get("from_routes")
+    if given is not None:
+        return given is True
+    if req.get("file"):
+        return False
+    from .drt import has_taxi_persons
+
+    return has_taxi_persons([p for p in routes if p.is_file()])
 
 
 def check_files(scn: Scenario) -> None:
@@ -381,6 +424,8 @@ def check_files(scn: Scenario) -> None:
             msg = f"{scn.sumocfg}: file {p} does not exist"
             raise ConfigError(msg)
     req = scn.settings["requests"]["file"]
+    if scn.settings["requests"].get("from_routes"):
+        return
     if not req:
         msg = f"{scn.sidecar}: requests.file is not set"
         raise ConfigError(msg)

@@ -126,6 +126,11 @@ class Snapshot:
         ``request -> vehicle`` for requests assigned but not yet picked up.
     pickup_time
         Actual pickup time of every on-board request.
+    committed
+        ``request -> vehicle`` for assigned requests the mover can no longer move or reject
+        (SUMO's taxi device: dispatched to the taxi, not yet picked up). A plan must keep each
+        with its vehicle (any order); the RTV's fixed next pickup and the greedy's
+        never-withdrawn assignments always do. Empty with the plain movers.
     """
 
     time: float
@@ -134,6 +139,7 @@ class Snapshot:
     new: list[int]
     assigned: dict[int, int] = field(default_factory=dict)
     pickup_time: dict[int, float] = field(default_factory=dict)
+    committed: dict[int, int] = field(default_factory=dict)
 
 
 @dataclass(slots=True)

@@ -55,9 +55,10 @@ class FleetSettings:
 
 @dataclass(frozen=True, slots=True)
 class RequestSettings:
-    """``[requests]``: the request table and the snapping distance."""
+    """``[requests]``: the request table (or the route files' taxi persons) and the snapping distance."""
 
     file: str
+    from_routes: bool
     snap_max_m: float
 
 

@@ -253,6 +253,9 @@ class Simulation:
             log.warning("t=%s: vehicle %s reported a stop with no plan", ev.time, ev.vehicle)
             return
         edge, count = groups[0]
+        if ev.count:  # the mover reports single stops (taxi device)
+            count = min(ev.count, len(veh.plan))
+            edge = veh.plan[0].edge
         if edge != ev.edge:
             self.counters["stop_edge_mismatch"] += 1
         self._touch(ev.vehicle, ev.time)
@@ -302,7 +305,9 @@ class Simulation:
         requests = {int(i): self._request(int(i)) for i in live}
         assigned = {int(i): int(self.r_vehicle[i]) for i in live if self.r_status[i] == ASSIGNED}
         pickup = {int(i): float(self.r_pickup[i]) for i in live if self.r_status[i] == ONBOARD}
-        return Snapshot(t, vehicles, requests, list(new), assigned, pickup)
+        committed = {int(i): int(v) for i, v in self.mover.committed().items()
+                     if int(i) in assigned}
+        return Snapshot(t, vehicles, requests, list(new), assigned, pickup, committed)
 
     def _validate(self, snap: Snapshot, res: DispatchResult) -> dict[int, list[Stop]]:
         plans = {v: list(veh.plan) for v, veh in enumerate(self.veh)}
@@ -334,6 +339,11 @@ class Simulation:
                 if not any(s.request == i and s.kind == StopKind.DROPOFF for s in stops):
                     msg = f"t={snap.time}: vehicle {v} plan drops on-board request {i}"
                     raise DispatchError(msg)
+        for i, v in snap.committed.items():
+            if owner.get(i) != v:
+                msg = (f"t={snap.time}: request {i} is committed to vehicle {v} (the mover cannot "
+                       f"withdraw it) but the plans {'move it to vehicle ' + str(owner[i]) if i in owner else 'drop it'}")
+                raise DispatchError(msg)
         for i in res.rejected:
             if i in owner:
                 msg = f"t={snap.time}: request {i} both rejected and planned in vehicle {owner[i]}"
@@ -367,6 +377,7 @@ class Simulation:
             self.r_status[i] = REJECTED
             self.r_vehicle[i] = -1
             self.requests.pop(i, None)
+            self.mover.reject(i)
             n_rej += 1
             if self.draw:
                 self.mover.mark_request(i, int(self.r_orig[i]), False)
@@ -378,7 +389,8 @@ class Simulation:
                 self._touch(v, t)
                 veh.plan = stops
                 veh.repositioning = repos is not None and not stops
-                self.mover.set_plan(v, group_stops(stops), repos if veh.repositioning else None)
+                self.mover.set_plan(v, group_stops(stops), repos if veh.repositioning else None,
+                                    stops=tuple(stops))
                 self._touch(v, t)
         return n_rej
 

@@ -43,12 +43,17 @@ class StopEvent:
         ``"stop"`` or ``"reposition"``.
     edge
         Edge where the vehicle stopped.
+    count
+        Stops of the plan this event completes: ``0`` = the whole next stop group (the plain
+        movers: one physical stop per group); the taxi-device mover reports each stop at its
+        own time (``1``), since SUMO boards the persons of one group one by one.
     """
 
     time: float
     vehicle: int
     kind: str
     edge: int
+    count: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,8 +115,24 @@ class Mover(Protocol):
         """``(edge, offset_s, stop_here_ok)`` per vehicle (see ``VehicleState``)."""
         ...
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
-        """Replace the vehicle's stops with ``groups`` (or send it idle to ``reposition``)."""
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None,
+                 *, stops: Sequence[Stop] = ()) -> None:
+        """Replace the vehicle's stops with ``groups`` (or send it idle to ``reposition``).
+
+        ``stops`` is the plan itself (``groups`` = :func:`group_stops` of it), for a mover that
+        needs the requests (the taxi-device mover); the plain movers use only ``groups``.
+        """
+        ...
+
+    def committed(self) -> dict[int, int]:
+        """``request -> vehicle`` of assigned requests the mover can no longer move or reject
+        (given to SUMO's taxi device); the simulation hands them to the dispatcher in
+        ``Snapshot.committed`` and refuses a plan that withdraws one. ``{}`` for the plain
+        movers, which can re-plan anything."""
+        ...
+
+    def reject(self, request: int) -> None:
+        """The request leaves the system unserved (SUMO persons: remove them); else no-op."""
         ...
 
     def set_color(self, vehicle: int, state: VehicleColor) -> None:

@@ -24,6 +24,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -147,7 +148,8 @@ class MesoSumoMover(SumoMover):
         self._odo0[i] = odo
         self._rest[i] = here + self._route_length(edges[1:])
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None,
+                 *, stops: Sequence[Any] = ()) -> None:
         """Apply a new plan: a route to the first stop group; the rest follow leg by leg."""
         t0 = time.perf_counter()
         i = vehicle

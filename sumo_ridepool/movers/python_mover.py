@@ -10,6 +10,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -103,7 +104,8 @@ class PythonMover:
                 off[i] = max(seg.t_end - self.time, 0.0)
         return edge, off, np.ones(n, dtype=bool)
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None,
+                 *, stops: Sequence[Any] = ()) -> None:
         """Replace the route of ``vehicle`` by one through ``groups`` (or to ``reposition``)."""
         net = self.net
         v = self._veh[vehicle]
@@ -146,6 +148,13 @@ class PythonMover:
 
     def set_color(self, vehicle: int, state: VehicleColor) -> None:
         """Nothing is drawn."""
+
+    def committed(self) -> dict[int, int]:
+        """Nothing is committed: every plan can be replaced."""
+        return {}
+
+    def reject(self, request: int) -> None:
+        """Nothing to remove (requests are not simulated)."""
 
     def mark_request(self, request: int, edge: int, show: bool) -> None:
         """Nothing is drawn."""

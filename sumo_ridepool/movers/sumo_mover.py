@@ -345,7 +345,8 @@ class SumoMover:
             prev = e
         return leg
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None,
+                 *, stops: Sequence[Any] = ()) -> None:
         """Apply a new plan: a route to the first stop group; the rest follow leg by leg.
 
         SUMO binds a stop to the first occurrence of its edge on the remaining route, even
@@ -417,6 +418,13 @@ class SumoMover:
             self._park(vehicle, last)
         except (self.tc.TraCIException, KeyError) as exc:
             log.warning("t=%s: could not park %s (%s)", self.time, vid, exc)
+
+    def committed(self) -> dict[int, int]:
+        """Nothing is committed: every plan can be replaced (plain vehicles, SPEC §8)."""
+        return {}
+
+    def reject(self, request: int) -> None:
+        """Nothing to remove (requests are not SUMO objects here)."""
 
     def set_color(self, vehicle: int, state: VehicleColor) -> None:
         """Colour the vehicle by state."""
