@@ -167,6 +167,8 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     if not _reusable(scn.net_file, net_stamp, force=force):
         generate_grid(scn.net_file, int(b["grid"]), float(b["grid_length_m"]))
         _write_report(scn.net_file, net_stamp)
+    if scn.settings["requests"].get("from_routes"):
+        return  # a DRT scenario: the requests are the persons of its route files
     req = scn.path(scn.settings["requests"]["file"])
     req_stamp = {**net_stamp, "n_requests": b["n_requests"], "hotspot_share": b["hotspot_share"],
                  "seed": b["seed"],

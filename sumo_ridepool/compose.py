@@ -79,11 +79,19 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
         ensure_built(scn.settings, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg,
                      force=force)
     check_files(scn)
+    if st.requests.from_routes:
+        from .drt import resolve
+
+        resolve(scn)  # route files a recipe built just now
 
 
 def place_vehicles(scn: Scenario, net: RoadNetwork, rng: np.random.Generator) -> np.ndarray:
     """Start edge of every vehicle: seeded random over the largest SCC, or from a file."""
     fleet = Settings.from_mapping(scn.settings).fleet
+    if fleet.placement == "routes":
+        msg = (f"{scn.sidecar}: fleet.placement = 'routes' takes the taxis of the route files "
+               "and needs requests.from_routes = true (docs/drt.md)")
+        raise ConfigError(msg)
     if fleet.placement == "file":
         path = scn.path(fleet.placement_file)
         df = pd.read_csv(path, dtype=str)

@@ -367,7 +367,8 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
         sources[f"{section}.{key}"] = f"--set {item}"
     net, adds, routes, step = read_sumocfg(sumocfg)
     drt = None
-    if _wants_drt(data, routes):
+    if _wants_drt(data, routes) and all(p.is_file() for p in routes):
+        # (route files a recipe still has to build: read in compose.prepare after the build)
         from .drt import DrtError, apply_drt_defaults, read_drt
 
         try:

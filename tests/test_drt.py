@@ -54,7 +54,7 @@ def _scenario(folder: Path, *, n: int = 16, taxis: int = 3, seed: int = 3,
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "sumo_ridepool", *args], capture_output=True,
-                          text=True, timeout=300)
+                          text=True, timeout=300, check=False)
 
 
 def _personinfo(path: Path) -> dict[str, dict[str, str]]:
@@ -162,7 +162,7 @@ def test_capacity_zero_is_an_error(grid, tmp_path):
 def test_no_taxi_person_without_sidecar_is_the_missing_sidecar_error(grid, tmp_path):
     walk = '<person id="w0" depart="5"><walk from="B1B2" to="C2C3"/></person>'
     cfg = _write(tmp_path / "s", TAXI_TYPE.format(cap=2) + TAXI + walk, grid)
-    with pytest.raises(ConfigError, match="settings file run.toml is missing"):
+    with pytest.raises(ConfigError, match=r"settings file run\.toml is missing"):
         load_scenario(cfg)
     with pytest.raises(DrtError, match="no person with a taxi stage"):
         read_drt([cfg.parent / "drt.rou.xml"])

@@ -307,6 +307,11 @@ def _ensure_sumo_scenario(
         raise ValueError(msg)
     source = _data_root(sidecar, scenario_dir) / folder
     _need_folder(source, f"recipe 'sumo_scenario' ({folder})")
+    if _get(sidecar, "requests", "from_routes"):  # a DRT scenario: its demand is in its routes
+        from .sumo_scenario import link_scenario_files
+
+        link_scenario_files(source, sumocfg)
+        return
     fleet_file = None
     if _get(sidecar, "fleet", "placement") == "file":
         rel = _get(sidecar, "fleet", "placement_file")
