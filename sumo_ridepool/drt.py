@@ -37,6 +37,10 @@ import pandas as pd
 #: ``personCapacity`` SUMO gives a passenger/taxi-class vehicle type that sets none.
 SUMO_DEFAULT_PERSON_CAPACITY = 4
 
+#: Metres a generated taxi departs before the end of its start edge (SUMO's idle taxi needs
+#: room to brake for its idling stop; 14.7 m was too little in Bologna).
+IDLE_ROOM_M = 25.0
+
 #: Top-level elements of a route file a taxi or a taxi person can be.
 _VEHICLE_TAGS = ("vehicle", "trip")
 _PERSON_TAGS = ("person",)
@@ -607,9 +611,11 @@ def write_drt_routes(path: Path, requests: pd.DataFrame, taxis: Sequence[tuple[s
 
     items: list[tuple[float, int, str]] = []
     for k, (tid, edge) in enumerate(taxis):
-        end = net.getEdge(str(edge)).getLength()  # parked at the end, as the plain mover's
+        # near the end (the plain mover parks there) with room for SUMO's idle stop: a taxi
+        # departing closer to the end finds no place to stop and leaves the network
+        pos = max(net.getEdge(str(edge)).getLength() - IDLE_ROOM_M, 0.0)
         items.append((0.0, k, f'    <vehicle id={quoteattr(tid)} type="rp_drt_taxi" depart="0" '
-                              f'departPos="{end:.2f}"><route edges={quoteattr(edge)}/></vehicle>'))
+                              f'departPos="{pos:.2f}"><route edges={quoteattr(edge)}/></vehicle>'))
     items += [(0.0, len(items) + k, el) for k, el in enumerate(background)]
     has_pax = "passengers" in requests.columns
     for k, r in enumerate(requests.itertuples(index=False)):

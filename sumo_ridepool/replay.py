@@ -73,6 +73,11 @@ ALLOWED_CALLS: dict[tuple[str, str], tuple[str, ...]] = {
     ("poi", "remove"): ("str",),
     ("edge", "adaptTraveltime"): ("str", "num"),  # traffic-aware times (router weights)
     ("simulation", "findRoute"): ("str", "str"),  # the adapter's router fallback (stateful)
+    # the taxi-device mover (movers/taxi_mover.py): taxis and persons of the route files
+    ("vehicle", "dispatchTaxi"): ("str", "edges"),  # taxi, reservation ids in stop order
+    ("vehicle", "setParameter"): ("str", "str", "str"),
+    ("vehicle", "changeTarget"): ("str", "str"),
+    ("person", "removeStages"): ("str",),
 }
 
 #: Largest number of edges in one logged route (a bound on the size of a hostile line).
@@ -181,8 +186,11 @@ def read_summary(run_dir: str | Path) -> dict[str, Any]:
     return data
 
 
-def read_commands(path: str | Path) -> list[Command]:
+def read_commands(path: str | Path, external: Sequence[str] = ()) -> list[Command]:
     """Parse ``commands.jsonl`` (one ``[time, domain, method, args]`` array per line).
+
+    ``external``: vehicle ids the run's route files define (the taxis of a DRT run,
+    ``summary.json`` ``external_vehicles``) that calls may name besides those the log adds.
 
     Raises
     ------
@@ -197,7 +205,7 @@ def read_commands(path: str | Path) -> list[Command]:
         raise FileNotFoundError(msg)
     out: list[Command] = []
     last = -math.inf
-    vehicles: set[str] = set()
+    vehicles: set[str] = {v for v in external if isinstance(v, str)}
     routes: set[str] = set()
     with path.open("rb") as fh:
         for k, raw in enumerate(fh, start=1):
@@ -502,7 +510,8 @@ def _function(tc: Any, cmd: Command) -> Any:
         msg = f"commands.jsonl:{cmd.line}: call {cmd.domain}.{cmd.method} is not allowed"
         raise ValueError(msg)
     domain = {"vehicle": tc.vehicle, "vehicletype": tc.vehicletype, "route": tc.route,
-              "poi": tc.poi, "edge": tc.edge, "simulation": tc.simulation}[cmd.domain]
+              "poi": tc.poi, "edge": tc.edge, "simulation": tc.simulation,
+              "person": tc.person}[cmd.domain]
     return getattr(domain, cmd.method)
 
 
@@ -643,7 +652,9 @@ def replay(
     display, window_size = view.display, view.window_size
     run_dir = Path(run_dir)
     summary = read_summary(run_dir)
-    commands = read_commands(run_dir / "commands.jsonl")
+    external = summary.get("external_vehicles") or []
+    commands = read_commands(run_dir / "commands.jsonl",
+                             external if isinstance(external, list) else [])
     out = Path(out_dir) if out_dir is not None else run_dir / "replay"
     out.mkdir(parents=True, exist_ok=True)
     if out.resolve() == run_dir.resolve():

@@ -631,6 +631,7 @@ class Simulation:
             "adapter_errors": ms.errors, "teleports": ms.teleports,
             "vehicles_reinserted": ms.reinserted, "collisions": ms.collisions,
             "router_fallbacks": ms.router_fallbacks,
+            **({"external_vehicles": list(ms.external_vehicles)} if ms.external_vehicles else {}),
             **self.budget_counts,
             "simulated_until_s": float(self.t_stop),
             "traffic_updates": self.traffic_updates, "traffic_update_s": self.traffic_update_s,

@@ -202,3 +202,84 @@ def test_bad_persons_are_refused_with_reasons(grid, tmp_path):
     assert info["p0"]["vehicle"] == "taxi0"
     # a refused person is removed from SUMO (never left waiting for a taxi)
     assert all(info.get(p, {}).get("vehicle", "NULL") == "NULL" for p in ("p1", "p2", "p3"))
+
+
+def test_anticipation_with_idle_repositioning_on_taxis(grid, tmp_path):
+    folder = tmp_path / "s"
+    folder.mkdir()
+    (folder / "grid.net.xml").symlink_to(grid / "grid.net.xml")
+    cfg = _scenario(folder, n=12, taxis=3)
+    out = tmp_path / "run"
+    proc = _cli(str(cfg), "--out", str(out), "--set", "dispatcher.name=rtv",
+                "--set", "anticipation.technique=rewards", "--set", "anticipation.rate=gen_s",
+                "--set", "anticipation.theta=1.0", "--set", "anticipation.idle_reposition=true",
+                "--set", "anticipation.route_rewards=false")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["anticipation"] == "rewards" and summary["status"] == "complete"
+    req = pd.read_parquet(out / "requests.parquet")
+    assert set(req["status"]) <= {"served", "rejected", "open"}
+    calls = [json.loads(line) for line in (out / "commands.jsonl").read_text().splitlines()]
+    assert any(c[2] == "changeTarget" for c in calls)  # idle taxis were repositioned
+    veh = pd.read_parquet(out / "vehicles.parquet")
+    assert veh["repositioning_s"].sum() > 0
+    info = _personinfo(out / "tripinfo.xml")
+    for row in req[req["status"] == "served"].itertuples():
+        assert abs(info[row.id]["waiting"] - row.wait_s) <= 1.0
+
+
+def test_replay_of_a_taxi_run_reproduces_persons(grid, tmp_path):
+    folder = tmp_path / "s"
+    folder.mkdir()
+    (folder / "grid.net.xml").symlink_to(grid / "grid.net.xml")
+    cfg = _scenario(folder, n=8)
+    out = tmp_path / "run"
+    assert _cli(str(cfg), "--out", str(out), "--set", "dispatcher.name=rtv").returncode == 0
+    rep = tmp_path / "replay"
+    proc = _cli("replay", str(out), "--headless", "--out", str(rep))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "0 refused" in proc.stdout + proc.stderr
+    a, b = _personinfo(out / "tripinfo.xml"), _personinfo(rep / "tripinfo.xml")
+    assert a and a == b  # every person waits, boards and rides as in the run
+
+
+def test_export_of_the_builtin_scenario_reproduces_it_under_the_plain_mover(tiny_dir, tmp_path):
+    from sumo_ridepool.compose import run_scenario
+    from sumo_ridepool.drt import export_scenario
+
+    tiny = ["build.grid=5", "build.n_requests=30", "scenario.horizon_s=600",
+            "scenario.drain_s=300", "fleet.size=3"]
+    src = load_scenario(tiny_dir / "default.sumocfg", tiny)
+    base = run_scenario(src, tmp_path / "base", progress=False)
+    info = export_scenario(src, tmp_path / "drt" / "tiny-drt")
+    assert info["requests"] == 30 and info["taxis"] == 3
+    drt = load_scenario(tmp_path / "drt" / "tiny-drt.sumocfg",
+                        ["build.grid=5", "scenario.mover=sumo", "dispatcher.name=greedy"])
+    assert drt.settings["fleet"]["size"] == 3
+    got = run_scenario(drt, tmp_path / "plain", progress=False)
+    for key in ("served", "rejected", "open", "mean_wait_s", "vht_h"):
+        assert got[key] == pytest.approx(base[key]), key
+
+
+def test_a_plan_withdrawing_a_committed_request_is_refused():
+    from sumo_ridepool.model import Snapshot, Stop, StopKind
+    from sumo_ridepool.simulation import DispatchError, Simulation
+
+    class _Veh:
+        def __init__(self, plan: list) -> None:
+            self.plan, self.onboard = plan, []
+
+    class _Sim:
+        def __init__(self) -> None:
+            self.veh = [_Veh([Stop(0, StopKind.PICKUP, 1), Stop(0, StopKind.DROPOFF, 2)]),
+                        _Veh([])]
+            self.r_status = np.array([2], dtype=np.int8)  # ASSIGNED
+            self.counters = {"double_assignment": 0}
+
+    from sumo_ridepool.dispatch.base import DispatchResult
+
+    snap = Snapshot(60.0, [], {0: None}, [], assigned={0: 0}, committed={0: 0})
+    moved = DispatchResult(routes={0: (), 1: (Stop(0, StopKind.PICKUP, 1),
+                                              Stop(0, StopKind.DROPOFF, 2))})
+    with pytest.raises(DispatchError, match="committed to vehicle 0"):
+        Simulation._validate(_Sim(), snap, moved)

@@ -80,6 +80,8 @@ def link_scenario_files(source: Path, sumocfg: Path) -> list[Path]:
     """
     targets = []
     for path in sumocfg_files(sumocfg):
+        if path.exists() and not path.is_symlink():
+            continue  # the user's own file (e.g. a DRT scenario's taxi route file) wins
         target = (source / path.name).resolve()
         if not target.is_file():
             msg = f"{sumocfg} names {path.name}, which is not in the data folder {source}"

@@ -74,6 +74,9 @@ class MoverStats:
         Routes SUMO's router could not follow and the fallback took.
     sumo_seconds
         Wall-clock seconds spent inside SUMO (``sumo_s``).
+    external_vehicles
+        SUMO ids of fleet vehicles the route files define (the taxi-device mover's taxis):
+        ``summary.json`` lists them so a replay accepts the logged calls on them.
     """
 
     errors: int = 0
@@ -82,6 +85,7 @@ class MoverStats:
     collisions: int = 0
     router_fallbacks: int = 0
     sumo_seconds: float = 0.0
+    external_vehicles: tuple[str, ...] = ()
 
 
 def group_stops(stops: Sequence[Stop]) -> list[tuple[int, int]]:

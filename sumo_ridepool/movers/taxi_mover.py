@@ -38,6 +38,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -45,7 +46,7 @@ import numpy as np
 
 from ..model import Stop, StopKind
 from ..network import RoadNetwork
-from .base import COLORS, StopEvent, VehicleColor
+from .base import COLORS, MoverStats, StopEvent, VehicleColor
 from .sumo_mover import PARK_S, SumoError, SumoMover
 
 log = logging.getLogger(__name__)
@@ -86,6 +87,8 @@ class TaxiMover(SumoMover):
         self._reservation: dict[int, str] = {}
         self._ready: set[int] = set()  # taxis whose stop durations are set
         self._dirty: set[int] = set()  # taxis whose committed plan may have changed
+        self._types: dict[str, str] = {}  # taxi -> its vType (for a re-insertion)
+        self._present: set[str] = set()  # vehicle ids in the network after the last step
 
     # ------------------------------------------------------------------ start
     def start(self, start_edges: Sequence[int]) -> None:
@@ -121,6 +124,10 @@ class TaxiMover(SumoMover):
             self._call("vehicle", "setParameter", vid, key, str(self.dwell_s))
 
     # ------------------------------------------------------------------ protocol
+    def stats(self) -> MoverStats:
+        """The adapter's counters, and the taxis' ids (a replay may name them)."""
+        return replace(super().stats(), external_vehicles=tuple(self.taxis))
+
     def committed(self) -> dict[int, int]:
         """``request -> vehicle`` of every request given to SUMO and not yet picked up."""
         return {r: v for v, sent in enumerate(self._sent) for r in sent}
@@ -183,8 +190,8 @@ class TaxiMover(SumoMover):
                 return  # not reserved yet: tried again after the next step
             order.append(rid)
         vid = self._ids[vehicle]
-        if vid not in set(self.tc.vehicle.getIDList()):
-            return  # not departed yet: tried again after the next step
+        if vid not in self._present:
+            return  # not in the network (yet): tried again after the next step
         self._dirty.discard(vehicle)
         try:
             if vehicle not in self._ready:
@@ -249,7 +256,16 @@ class TaxiMover(SumoMover):
         t0 = time.perf_counter()
         events: list[StopEvent] = []
         while self.time < until - 1e-9:
-            self._step()
+            arrived = self._step()
+            if not self._types:
+                for vid in self._ids:
+                    if vid in set(self.tc.vehicle.getIDList()):
+                        self._types[vid] = self.tc.vehicle.getTypeID(vid)
+            for vid in arrived:
+                if vid in self._index:
+                    self._reinsert_taxi(self._index[vid])
+            self._present = set(self.tc.vehicle.getIDList())
+            self._traffic.step(self.tc, self.time, arrived)
             self._drop_refused()
             for v in range(len(self._ids)):
                 if self._plan[v] or self._repos[v]:
@@ -272,6 +288,8 @@ class TaxiMover(SumoMover):
                     self.net.edge_ids[self._last_road[v]]:
                 self._repos[v] = False
                 return [StopEvent(now, v, "reposition", self._last_road[v])]
+            return []
+        if vid not in self._present:
             return []
         inside = set(tc.vehicle.getPersonIDList(vid))
         for p in inside:
@@ -310,5 +328,33 @@ class TaxiMover(SumoMover):
         return max(self._last_in[p] for p in persons)
 
     def positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Current (edge, offset_s, stop_here_ok) of every taxi."""
+        """Current (edge, offset_s, stop_here_ok) of every taxi (one not in the network yet,
+        e.g. its insertion delayed by traffic: parked at the end of its start edge)."""
+        self._present = set(self.tc.vehicle.getIDList())
         return super().positions()
+
+    def _where(self, i: int) -> tuple[int, float, bool]:
+        if self._ids[i] not in self._present:
+            return self._last_road[i], 0.0, True
+        return super()._where(i)
+
+    def _reinsert_taxi(self, i: int) -> None:
+        """Put back a taxi that left the network (SUMO's idle taxi found no place to stop)."""
+        vid = self._ids[i]
+        self.reinserted += 1
+        where = self._last_road[i]
+        log.warning("t=%s: taxi %s left the network at %s; re-inserted there", self.time, vid,
+                    self.net.edge_ids[where])
+        rid = f"rp_back{i}_{self.reinserted}"
+        try:
+            self._call("route", "add", rid, [self.net.edge_ids[where]])
+            self._call("vehicle", "add", vid, rid, self._types.get(vid, "DEFAULT_VEHTYPE"),
+                       "now", "best", "base", "0")
+        except self.tc.TraCIException as exc:
+            self.errors += 1
+            log.warning("t=%s: could not re-insert %s (%s)", self.time, vid, exc)
+            return
+        self._ready.discard(i)
+        self._sumo_plan[i] = []
+        if self._plan[i]:
+            self._dirty.add(i)
