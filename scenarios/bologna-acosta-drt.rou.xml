@@ -3,16 +3,16 @@
     <vType id="rp_drt_taxi" vClass="taxi" personCapacity="4" sigma="0" speedDev="0">
         <param key="has.taxi.device" value="true"/>
     </vType>
-    <vehicle id="taxi0" type="rp_drt_taxi" depart="0" departPos="87.48"><route edges="218"/></vehicle>
-    <vehicle id="taxi1" type="rp_drt_taxi" depart="0" departPos="167.62"><route edges="138"/></vehicle>
-    <vehicle id="taxi2" type="rp_drt_taxi" depart="0" departPos="371.11"><route edges="153"/></vehicle>
-    <vehicle id="taxi3" type="rp_drt_taxi" depart="0" departPos="157.55"><route edges="57[0]"/></vehicle>
-    <vehicle id="taxi4" type="rp_drt_taxi" depart="0" departPos="53.26"><route edges="14"/></vehicle>
-    <vehicle id="taxi5" type="rp_drt_taxi" depart="0" departPos="112.89"><route edges="24"/></vehicle>
-    <vehicle id="taxi6" type="rp_drt_taxi" depart="0" departPos="86.33"><route edges="67"/></vehicle>
-    <vehicle id="taxi7" type="rp_drt_taxi" depart="0" departPos="109.68"><route edges="44"/></vehicle>
-    <vehicle id="taxi8" type="rp_drt_taxi" depart="0" departPos="93.32"><route edges="36"/></vehicle>
-    <vehicle id="taxi9" type="rp_drt_taxi" depart="0" departPos="202.63"><route edges="159"/></vehicle>
+    <trip id="taxi0" type="rp_drt_taxi" depart="0" departPos="87.48"><stop lane="218_0" triggered="person"/></trip>
+    <trip id="taxi1" type="rp_drt_taxi" depart="0" departPos="167.62"><stop lane="138_0" triggered="person"/></trip>
+    <trip id="taxi2" type="rp_drt_taxi" depart="0" departPos="371.11"><stop lane="153_0" triggered="person"/></trip>
+    <trip id="taxi3" type="rp_drt_taxi" depart="0" departPos="157.55"><stop lane="57[0]_0" triggered="person"/></trip>
+    <trip id="taxi4" type="rp_drt_taxi" depart="0" departPos="53.26"><stop lane="14_0" triggered="person"/></trip>
+    <trip id="taxi5" type="rp_drt_taxi" depart="0" departPos="112.89"><stop lane="24_0" triggered="person"/></trip>
+    <trip id="taxi6" type="rp_drt_taxi" depart="0" departPos="86.33"><stop lane="67_0" triggered="person"/></trip>
+    <trip id="taxi7" type="rp_drt_taxi" depart="0" departPos="109.68"><stop lane="44_0" triggered="person"/></trip>
+    <trip id="taxi8" type="rp_drt_taxi" depart="0" departPos="93.32"><stop lane="36_0" triggered="person"/></trip>
+    <trip id="taxi9" type="rp_drt_taxi" depart="0" departPos="202.63"><stop lane="159_0" triggered="person"/></trip>
     <person id="0" depart="21.00" departPos="227.63"><ride from="160" to="24" lines="taxi"/></person>
     <person id="1" depart="25.50" departPos="137.89"><ride from="24" to="191" lines="taxi"/></person>
     <person id="2" depart="60.20" departPos="144.73"><ride from="32" to="197" lines="taxi"/></person>

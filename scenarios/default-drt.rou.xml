@@ -3,31 +3,31 @@
     <vType id="rp_drt_taxi" vClass="taxi" personCapacity="3" sigma="0" speedDev="0">
         <param key="has.taxi.device" value="true"/>
     </vType>
-    <vehicle id="taxi0" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="F6F5"/></vehicle>
-    <vehicle id="taxi1" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="G10H10"/></vehicle>
-    <vehicle id="taxi2" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="I9H9"/></vehicle>
-    <vehicle id="taxi3" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="L1K1"/></vehicle>
-    <vehicle id="taxi4" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="A4B4"/></vehicle>
-    <vehicle id="taxi5" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="B9A9"/></vehicle>
-    <vehicle id="taxi6" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="J6J7"/></vehicle>
-    <vehicle id="taxi7" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="L11L10"/></vehicle>
-    <vehicle id="taxi8" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="D10D9"/></vehicle>
-    <vehicle id="taxi9" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="D8C8"/></vehicle>
-    <vehicle id="taxi10" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="K1J1"/></vehicle>
-    <vehicle id="taxi11" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="F10F9"/></vehicle>
-    <vehicle id="taxi12" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="D3C3"/></vehicle>
-    <vehicle id="taxi13" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="J7J6"/></vehicle>
-    <vehicle id="taxi14" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="D11E11"/></vehicle>
-    <vehicle id="taxi15" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="E9E8"/></vehicle>
-    <vehicle id="taxi16" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="H5I5"/></vehicle>
-    <vehicle id="taxi17" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="G5F5"/></vehicle>
-    <vehicle id="taxi18" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="B1B0"/></vehicle>
-    <vehicle id="taxi19" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="A3A4"/></vehicle>
-    <vehicle id="taxi20" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="K11L11"/></vehicle>
-    <vehicle id="taxi21" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="I8J8"/></vehicle>
-    <vehicle id="taxi22" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="J8J9"/></vehicle>
-    <vehicle id="taxi23" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="G3G4"/></vehicle>
-    <vehicle id="taxi24" type="rp_drt_taxi" depart="0" departPos="175.00"><route edges="J5K5"/></vehicle>
+    <trip id="taxi0" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="F6F5_0" triggered="person"/></trip>
+    <trip id="taxi1" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="G10H10_0" triggered="person"/></trip>
+    <trip id="taxi2" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="I9H9_0" triggered="person"/></trip>
+    <trip id="taxi3" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="L1K1_0" triggered="person"/></trip>
+    <trip id="taxi4" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="A4B4_0" triggered="person"/></trip>
+    <trip id="taxi5" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="B9A9_0" triggered="person"/></trip>
+    <trip id="taxi6" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="J6J7_0" triggered="person"/></trip>
+    <trip id="taxi7" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="L11L10_0" triggered="person"/></trip>
+    <trip id="taxi8" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="D10D9_0" triggered="person"/></trip>
+    <trip id="taxi9" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="D8C8_0" triggered="person"/></trip>
+    <trip id="taxi10" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="K1J1_0" triggered="person"/></trip>
+    <trip id="taxi11" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="F10F9_0" triggered="person"/></trip>
+    <trip id="taxi12" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="D3C3_0" triggered="person"/></trip>
+    <trip id="taxi13" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="J7J6_0" triggered="person"/></trip>
+    <trip id="taxi14" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="D11E11_0" triggered="person"/></trip>
+    <trip id="taxi15" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="E9E8_0" triggered="person"/></trip>
+    <trip id="taxi16" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="H5I5_0" triggered="person"/></trip>
+    <trip id="taxi17" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="G5F5_0" triggered="person"/></trip>
+    <trip id="taxi18" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="B1B0_0" triggered="person"/></trip>
+    <trip id="taxi19" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="A3A4_0" triggered="person"/></trip>
+    <trip id="taxi20" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="K11L11_0" triggered="person"/></trip>
+    <trip id="taxi21" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="I8J8_0" triggered="person"/></trip>
+    <trip id="taxi22" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="J8J9_0" triggered="person"/></trip>
+    <trip id="taxi23" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="G3G4_0" triggered="person"/></trip>
+    <trip id="taxi24" type="rp_drt_taxi" depart="0" departPos="175.00"><stop lane="J5K5_0" triggered="person"/></trip>
     <person id="r0" depart="2.90" departPos="200.00"><ride from="H7I7" to="I8I7" lines="taxi"/></person>
     <person id="r1" depart="4.20" departPos="200.00"><ride from="F9F8" to="L10L11" lines="taxi"/></person>
     <person id="r2" depart="5.10" departPos="200.00"><ride from="K11L11" to="L3L4" lines="taxi"/></person>

@@ -253,6 +253,11 @@ def _start_edge(path: Path, el: Any, routes: dict[str, str]) -> str:
             return edge
     if _attr(el, "from"):
         return _attr(el, "from")
+    if el.hasChild("stop"):  # a taxi waiting on a stop (SUMO's DRT examples)
+        stop = el.getChild("stop")[0]
+        edge = _attr(stop, "edge") or _attr(stop, "lane").rsplit("_", 1)[0]
+        if edge:
+            return edge
     msg = f"{path}: taxi {el.id!r} has no route, route id or from edge to start on"
     raise DrtError(msg)
 
@@ -613,9 +618,13 @@ def write_drt_routes(path: Path, requests: pd.DataFrame, taxis: Sequence[tuple[s
     for k, (tid, edge) in enumerate(taxis):
         # near the end (the plain mover parks there) with room for SUMO's idle stop: a taxi
         # departing closer to the end finds no place to stop and leaves the network
-        pos = max(net.getEdge(str(edge)).getLength() - IDLE_ROOM_M, 0.0)
-        items.append((0.0, k, f'    <vehicle id={quoteattr(tid)} type="rp_drt_taxi" depart="0" '
-                              f'departPos="{pos:.2f}"><route edges={quoteattr(edge)}/></vehicle>'))
+        e = net.getEdge(str(edge))
+        pos = max(e.getLength() - IDLE_ROOM_M, 0.0)
+        lane = next((ln for ln in e.getLanes() if ln.allows("taxi")), e.getLanes()[0])
+        # SUMO's DRT form (drtOnline's too): a trip waiting on a person-triggered stop
+        items.append((0.0, k, f'    <trip id={quoteattr(tid)} type="rp_drt_taxi" depart="0" '
+                              f'departPos="{pos:.2f}"><stop lane={quoteattr(lane.getID())} '
+                              'triggered="person"/></trip>'))
     items += [(0.0, len(items) + k, el) for k, el in enumerate(background)]
     has_pax = "passengers" in requests.columns
     for k, r in enumerate(requests.itertuples(index=False)):
