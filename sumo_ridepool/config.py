@@ -42,7 +42,9 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "seed": (int, 1, _nonneg, "seed of every random choice"),
         "horizon_s": ((int, float), 3600, _pos, "requests with 0 <= time_s < horizon_s"),
         "drain_s": ((int, float), 3600, _nonneg, "max seconds simulated after the horizon (the run stops once every request is finished)"),
-        "mover": (str, "sumo", lambda s: s in ("sumo", "python", "taxi"), "sumo | python | taxi (SUMO's taxi device: passengers are SUMO persons; needs requests.from_routes, see docs/drt.md)"),
+        "mover": (str, "sumo", lambda s: s in ("sumo", "python", "taxi"),
+                  "sumo | python | taxi (SUMO's taxi device: passengers are SUMO persons; "
+                  "needs requests.from_routes, see docs/drt.md)"),
     },
     "build": {
         "recipe": (str, "", None, "how derived files are built: builtin | manhattan | small_city | shenzhen | sumo_scenario"),
@@ -72,12 +74,17 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     "fleet": {
         "size": (int, 50, _pos, "number of vehicles"),
         "capacity": (int, 3, _pos, "seats per vehicle"),
-        "placement": (str, "random", lambda s: s in ("random", "file", "routes"), "random | file | routes (the route files' taxis: fleet.size and fleet.capacity from them, docs/drt.md)"),
+        "placement": (str, "random", lambda s: s in ("random", "file", "routes"),
+                      "random | file | routes (the route files' taxis: fleet.size and "
+                      "fleet.capacity from them, docs/drt.md)"),
         "placement_file": (str, "", None, "CSV with columns vehicle, edge"),
     },
     "requests": {
         "file": (str, "", None, "request table (CSV/Parquet); see sumo_ridepool.requests"),
-        "from_routes": (bool, False, None, "the requests are the persons with a taxi ride in the .sumocfg's route files (a plain SUMO DRT scenario, docs/drt.md); default true when requests.file is not set and the route files hold such persons"),
+        "from_routes": (bool, False, None,
+                        "the requests are the persons with a taxi ride in the .sumocfg's route "
+                        "files (a plain SUMO DRT scenario, docs/drt.md); default true when "
+                        "requests.file is not set and the route files hold such persons"),
         "snap_max_m": ((int, float), 200, _pos, "max distance to snap coordinates"),
     },
     "constraints": {

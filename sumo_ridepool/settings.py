@@ -55,7 +55,7 @@ class FleetSettings:
 
 @dataclass(frozen=True, slots=True)
 class RequestSettings:
-    """``[requests]``: the request table (or the route files' taxi persons) and the snapping distance."""
+    """``[requests]``: the request table (or the route files' taxi persons), snapping distance."""
 
     file: str
     from_routes: bool

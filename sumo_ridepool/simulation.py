@@ -339,11 +339,7 @@ class Simulation:
                 if not any(s.request == i and s.kind == StopKind.DROPOFF for s in stops):
                     msg = f"t={snap.time}: vehicle {v} plan drops on-board request {i}"
                     raise DispatchError(msg)
-        for i, v in snap.committed.items():
-            if owner.get(i) != v:
-                msg = (f"t={snap.time}: request {i} is committed to vehicle {v} (the mover cannot "
-                       f"withdraw it) but the plans {'move it to vehicle ' + str(owner[i]) if i in owner else 'drop it'}")
-                raise DispatchError(msg)
+        _check_committed(snap, owner)
         for i in res.rejected:
             if i in owner:
                 msg = f"t={snap.time}: request {i} both rejected and planned in vehicle {owner[i]}"
@@ -642,6 +638,16 @@ class Simulation:
         summary.update(self.callbacks.summary())  # anticipation: counterfactual cf_*, if on
         write_json(summary, self.out / "summary.json")
         return summary
+
+
+def _check_committed(snap: Snapshot, owner: dict[int, int]) -> None:
+    """Every committed request stays planned in its vehicle (``Snapshot.committed``)."""
+    for i, v in snap.committed.items():
+        if owner.get(i) != v:
+            what = f"move it to vehicle {owner[i]}" if i in owner else "drop it"
+            msg = (f"t={snap.time}: request {i} is committed to vehicle {v} (the mover cannot "
+                   f"withdraw it) but the plans {what}")
+            raise DispatchError(msg)
 
 
 def default_out_dir(scn: Scenario) -> Path:
