@@ -1,6 +1,6 @@
 """SUMO's own RTV dispatcher (``tools/drt/drtOnline.py``) and ours on ONE person/taxi route file.
 
-One plain SUMO DRT scenario is written into ``OUT/scenario`` (``sumo_ridepool.drt.export_scenario``,
+One plain SUMO DRT scenario is written into ``OUT/scenario`` (``sumo_ridepool.drt_export``,
 the tool ``tools/drt_scenario.py`` of the shipped examples), from the built-in city: the
 ``--grid`` x ``--grid`` grid of 200 m blocks (netgenerate), ``--requests`` requests over
 ``--horizon`` s from the built-in generator (seed ``--seed``), ``--vehicles`` vehicles of
@@ -80,7 +80,8 @@ sys.path.insert(0, str(ROOT))
 
 from sumo_ridepool.builtin import write_builtin
 from sumo_ridepool.config import load_scenario
-from sumo_ridepool.drt import export_scenario, read_drt
+from sumo_ridepool.drt import read_drt
+from sumo_ridepool.drt_export import export_scenario
 from sumo_ridepool.network import load_network
 
 OMEGA_W = 300

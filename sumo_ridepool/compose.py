@@ -121,7 +121,7 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCa
     st = Settings.from_mapping(scn.settings)
     c = st.constraints
     name = st.dispatcher.name
-    ctx = DispatchContext(net, st.costs, c.omega_w_s, c.omega_d_s, c.delta_s,
+    ctx = DispatchContext(net, st.costs, c.omega_w_s, c.omega_d_s,
                           seed=st.scenario.seed, pickup_slack_s=c.pickup_slack_s,
                           params=dict(st.dispatcher.params))
     from .anticipation.settings import AnticipationSettings
@@ -218,9 +218,12 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
                            turn_aware=st.network.turn_aware)
         drt = None
         if st.requests.from_routes:  # a plain SUMO DRT scenario (sumo_ridepool.drt)
-            from .drt import prepare_run
+            from .drt import RunLimits, prepare_run
 
-            drt = prepare_run(scn, net, out, taxi_device=st.scenario.mover == "taxi")
+            limits = RunLimits(st.scenario.horizon_s, st.requests.snap_max_m, st.fleet.capacity,
+                               st.network.vclass, tuple(st.sumo.extra_args))
+            drt = prepare_run(scn, net, out, taxi_device=st.scenario.mover == "taxi",
+                              limits=limits)
             table: RequestTable = drt.table
         else:
             table = load_requests(
@@ -235,7 +238,9 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
         if mover is None:
             mover, replay_sumocfg = build_mover(scn, net, out, drt)
         parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
-                         mover=mover, callbacks=callbacks, replay_sumocfg=replay_sumocfg)
+                         mover=mover,
+                         callbacks=callbacks if callbacks is not None else RunCallbacks(),
+                         replay_sumocfg=replay_sumocfg)
         return Simulation(scn, out, parts, lock=lock, progress=progress, started=t0)
     except BaseException:
         lock.release()

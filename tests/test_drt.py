@@ -245,7 +245,7 @@ def test_replay_of_a_taxi_run_reproduces_persons(grid, tmp_path):
 
 def test_export_of_the_builtin_scenario_reproduces_it_under_the_plain_mover(tiny_dir, tmp_path):
     from sumo_ridepool.compose import run_scenario
-    from sumo_ridepool.drt import export_scenario
+    from sumo_ridepool.drt_export import export_scenario
 
     tiny = ["build.grid=5", "build.n_requests=30", "scenario.horizon_s=600",
             "scenario.drain_s=300", "fleet.size=3"]

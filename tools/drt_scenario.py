@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Write a project scenario as a plain SUMO DRT scenario (persons with taxi rides + taxis).
 
-Thin CLI over :func:`sumo_ridepool.drt.export_scenario`: the scenario's requests (its
+Thin CLI over :func:`sumo_ridepool.drt_export.export_scenario`: the scenario's requests (its
 request table, built by its recipe if needed) become ``<person>`` elements with a
 ``<ride lines="taxi"/>``, its fleet (placed as a run with ``scenario.seed`` places it)
 ``<vehicle>`` taxis with the taxi device; the ``.sumocfg`` keeps the source's net and
@@ -23,7 +23,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sumo_ridepool.config import load_scenario
-from sumo_ridepool.drt import export_scenario
+from sumo_ridepool.drt_export import export_scenario
 
 
 def main(argv: list[str] | None = None) -> int:

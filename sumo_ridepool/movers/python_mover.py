@@ -70,7 +70,7 @@ class PythonMover:
         events: list[StopEvent] = []
         heap = self._heap
         while heap and heap[0][0] <= until:
-            t, vid, ver = heapq.heappop(heap)
+            _t, vid, ver = heapq.heappop(heap)
             if ver != self._version[vid]:
                 continue
             v = self._veh[vid]

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grid_helpers import grid
 
 from sumo_ridepool.costs import CostParams, best_insertion, evaluate_route
 from sumo_ridepool.dispatch import DispatchContext, make_dispatcher
 from sumo_ridepool.dispatch.greedy import first_leg_times, vehicle_arrays
 from sumo_ridepool.model import DispatchResult, Request, Snapshot, VehicleState
-from grid_helpers import grid
 
 
 def reference(ctx: DispatchContext, snapshot: Snapshot) -> DispatchResult:
@@ -52,7 +52,7 @@ def test_indexed_greedy_equals_the_plain_loop(seed):
     net = grid(n=6, seed=seed)
     rng = np.random.default_rng(seed)
     ne = net.n_edges
-    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, pickup_slack_s=5.0)
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, pickup_slack_s=5.0)
     greedy = make_dispatcher("greedy", ctx)
     n_veh = 8
     vehicles = [VehicleState(v, 3, int(e), float(rng.uniform(0, 20)), bool(rng.random() < .8),

@@ -111,11 +111,22 @@ def test_forced_timeout_falls_back_and_stays_valid(monkeypatch):
         raise RuntimeError("solver exploded")
 
     monkeypatch.setattr(ilp_mod, "_solve_highs", broken)
-    net, runs = _runs(6, {}, n_veh=4, n_new=5, n_epochs=3)
+    net, runs = _runs(6, {"ilp_decompose": False}, n_veh=4, n_new=5, n_epochs=3)
     for snap, res in runs:
         check_contract(snap, res)
         assert res.stats["ilp_fallback"] == 1
         assert res.stats["ilp_objective"] == pytest.approx(res.stats["ilp_warm_objective"])
+    # decomposed: a component the solver fails on keeps its warm start; components with
+    # mutually exclusive columns need no solver
+    net, runs = _runs(6, {}, n_veh=4, n_new=5, n_epochs=3)
+    n_solved = 0
+    for snap, res in runs:
+        check_contract(snap, res)
+        solved = res.stats["ilp_components_solved"]
+        n_solved += solved
+        assert res.stats["ilp_fallback"] == int(solved > 0)
+        assert res.stats["ilp_objective"] <= res.stats["ilp_warm_objective"] + 1e-9
+    assert n_solved > 0
 
 
 class _NoOp(AssignmentHooks):
@@ -254,12 +265,11 @@ def test_artificial_requests_never_returned():
     assert n_assigned > 0
 
 
-def test_hooks_from_context_and_registry():
+def test_hooks_through_the_registry():
     net = grid(4, seed=11)
-    ctx = context(net)
-    ctx.hooks = _Artificial(net)
-    d = make_dispatcher("rtv", ctx)
-    assert isinstance(d, RTVDispatcher) and d.hooks is ctx.hooks
+    hooks = _Artificial(net)
+    d = make_dispatcher("rtv", context(net), hooks=hooks)
+    assert isinstance(d, RTVDispatcher) and d.hooks is hooks
 
 
 def test_unknown_and_invalid_parameters():
