@@ -428,6 +428,11 @@ def write_background_routes(route_files: list[Path], drt: DrtDemand, out: Path, 
     return out
 
 
+def _is_output(tag: str) -> bool:
+    """A ``.sumocfg`` option naming a file SUMO writes (``*-output*``, logs, state saves)."""
+    return "output" in tag or tag in ("log", "message-log", "error-log", "save-state.files")
+
+
 def write_sumocfg(sumocfg: Path, out: Path, *, route_files: list[Path] | None,
                   taxi_device: bool) -> Path:
     """The run's SUMO configuration: ``sumocfg`` with absolute file names, and
@@ -439,8 +444,8 @@ def write_sumocfg(sumocfg: Path, out: Path, *, route_files: list[Path] | None,
     root = tree.getroot()
     for el in root.iter():
         value = el.get("value")
-        if not value or el.tag in ("device.taxi.dispatch-algorithm",):
-            continue
+        if not value or el.tag in ("device.taxi.dispatch-algorithm",) or _is_output(el.tag):
+            continue  # outputs stay relative: written into the run directory, never elsewhere
         parts = [v.strip() for v in value.split(",") if v.strip()]
         paths = [Path(v) if Path(v).is_absolute() else sumocfg.parent / v for v in parts]
         if parts and all(p.is_file() for p in paths):

@@ -283,3 +283,19 @@ def test_a_plan_withdrawing_a_committed_request_is_refused():
                                               Stop(0, StopKind.DROPOFF, 2))})
     with pytest.raises(DispatchError, match="committed to vehicle 0"):
         Simulation._validate(_Sim(), snap, moved)
+
+
+def test_run_sumocfg_keeps_outputs_inside_the_run_directory(grid, tmp_path):
+    from sumo_ridepool.drt import write_sumocfg
+
+    folder = tmp_path / "s"
+    cfg = _write(folder, TAXI_TYPE.format(cap=2) + TAXI + PERSON, grid)
+    (folder / "fcd.xml").write_text("<old/>")  # an output of an earlier SUMO run of the user
+    cfg.write_text(cfg.read_text().replace(
+        "</configuration>", '<output><fcd-output value="fcd.xml"/></output></configuration>'))
+    out = write_sumocfg(cfg, tmp_path / "run" / "drt" / "run.sumocfg", route_files=None,
+                        taxi_device=True)
+    text = out.read_text()
+    assert 'value="fcd.xml"' in text  # relative to the run's copy, not the user's file
+    assert str((folder / "grid.net.xml").resolve()) in text
+    assert 'device.taxi.dispatch-algorithm value="traci"' in text

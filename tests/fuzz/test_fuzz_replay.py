@@ -98,6 +98,7 @@ def test_fuzzed_logs_are_refused_with_the_line_or_are_safe(real_log, tmp_path_fa
 
 def test_the_replay_never_resolves_names_on_the_sumo_module():
     # only the domains of the allow-list, as attributes of the SUMO module's domain objects
-    assert {d for d, _ in rp.ALLOWED_CALLS} == {"vehicle", "vehicletype", "route", "poi", "edge", "simulation"}
+    assert {d for d, _ in rp.ALLOWED_CALLS} == {"vehicle", "vehicletype", "route", "poi", "edge",
+                                               "simulation", "person"}
     src = Path(rp.__file__).read_text()
     assert "getattr(getattr(tc" not in src and "getattr(tc," not in src
