@@ -299,3 +299,21 @@ def test_run_sumocfg_keeps_outputs_inside_the_run_directory(grid, tmp_path):
     assert 'value="fcd.xml"' in text  # relative to the run's copy, not the user's file
     assert str((folder / "grid.net.xml").resolve()) in text
     assert 'device.taxi.dispatch-algorithm value="traci"' in text
+
+
+def test_a_group_sharing_a_ride_is_one_request_of_its_size(grid, tmp_path):
+    group = ('<person id="g1" depart="5" departPos="200"><ride from="B1B2" to="C2C3" '
+             'lines="taxi" group="fam"/></person>'
+             '<person id="g2" depart="5" departPos="200"><ride from="B1B2" to="C2C3" '
+             'lines="taxi" group="fam"/></person>')
+    cfg = _write(tmp_path / "s", TAXI_TYPE.format(cap=3) + TAXI + group, grid)
+    out = tmp_path / "run"
+    proc = _cli(str(cfg), "--out", str(out), "--set", "dispatcher.name=rtv")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    req = pd.read_parquet(out / "requests.parquet")
+    assert list(req["id"]) == ["g1"] and int(req["passengers"].iloc[0]) == 2
+    assert req["status"].iloc[0] == "served"
+    info = _personinfo(out / "tripinfo.xml")
+    for p in ("g1", "g2"):  # both rode the taxi, boarding when the request was picked up
+        assert info[p]["vehicle"] == "taxi0"
+        assert abs(info[p]["depart"] - req["t_pickup"].iloc[0]) <= 1.0
