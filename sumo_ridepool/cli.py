@@ -112,8 +112,10 @@ def run_build(args: argparse.Namespace) -> int:
     if not scn.settings["build"]["recipe"]:
         log.info("%s: no [build] recipe: nothing to build, checking the files", scn.name)
     prepare(scn, progress=not args.quiet, force=args.force)
-    print(f"{scn.name}: network {scn.net_file} and requests "
-          f"{scn.path(scn.settings['requests']['file'])} are ready "
+    req = scn.settings["requests"]
+    what = ("the taxi persons of its route files" if req.get("from_routes")
+            else scn.path(req["file"]))
+    print(f"{scn.name}: network {scn.net_file} and requests {what} are ready "
           f"({time.perf_counter() - t0:.1f} s)")
     return 0
 
