@@ -125,6 +125,7 @@ def build_scenario(args: argparse.Namespace, out: Path) -> dict:
     src_dir = out / "source"
     cfg = write_builtin(src_dir, dispatcher="rtv")
     build = [f"build.grid={args.grid}", f"build.n_requests={args.requests}",
+             f"build.window_s={args.horizon}",
              f"build.seed={args.seed}", f"scenario.horizon_s={args.horizon}",
              f"scenario.drain_s={args.drain}", f"scenario.seed={args.seed}",
              f"fleet.size={args.vehicles}", f"fleet.capacity={CAPACITY}",

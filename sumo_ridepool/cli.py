@@ -109,12 +109,11 @@ def run_build(args: argparse.Namespace) -> int:
 
     scn = load_scenario(args.scenario, args.overrides)
     t0 = time.perf_counter()
-    if not scn.settings["build"]["recipe"]:
+    if not scn.st.build.recipe:
         log.info("%s: no [build] recipe: nothing to build, checking the files", scn.name)
     prepare(scn, progress=not args.quiet, force=args.force)
-    req = scn.settings["requests"]
-    what = ("the taxi persons of its route files" if req.get("from_routes")
-            else scn.path(req["file"]))
+    req = scn.st.requests
+    what = "the taxi persons of its route files" if req.from_routes else scn.path(req.file)
     print(f"{scn.name}: network {scn.net_file} and requests {what} are ready "
           f"({time.perf_counter() - t0:.1f} s)")
     return 0

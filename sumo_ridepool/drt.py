@@ -475,6 +475,7 @@ def resolve(scn: Any) -> None:
     fleet = scn.settings["fleet"]
     if fleet["placement"] == "routes":
         fleet["size"], fleet["capacity"] = len(scn.drt.taxis), scn.drt.capacity
+        scn.typed = None  # the typed settings are rebuilt from the tables
 
 
 def apply_drt_defaults(data: dict[str, Any], drt: DrtDemand, *, source: str) -> None:

@@ -60,10 +60,9 @@ def export_scenario(scn: Any, out: Path, *, progress: bool = False) -> dict[str,
     from .compose import place_vehicles, prepare
     from .network import load_network
     from .requests import load_requests
-    from .settings import Settings
 
     prepare(scn, progress)
-    st = Settings.from_mapping(scn.settings)
+    st = scn.st
     net = load_network(scn.net_file, vclass=st.network.vclass, turn_aware=st.network.turn_aware)
     table = load_requests(scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
                           snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)

@@ -247,8 +247,8 @@ def test_export_of_the_builtin_scenario_reproduces_it_under_the_plain_mover(tiny
     from sumo_ridepool.compose import run_scenario
     from sumo_ridepool.drt_export import export_scenario
 
-    tiny = ["build.grid=5", "build.n_requests=30", "scenario.horizon_s=600",
-            "scenario.drain_s=300", "fleet.size=3"]
+    tiny = ["build.grid=5", "build.n_requests=30", "build.window_s=600",
+            "scenario.horizon_s=600", "scenario.drain_s=300", "fleet.size=3"]
     src = load_scenario(tiny_dir / "default.sumocfg", tiny)
     base = run_scenario(src, tmp_path / "base", progress=False)
     info = export_scenario(src, tmp_path / "drt" / "tiny-drt")
