@@ -127,7 +127,9 @@ class ScenarioSettings:
         check=_pos, rule="> 0")
     drain_s: float = setting(3600, "max seconds simulated after the horizon (the run stops "
                              "once every request is finished)", check=_nonneg, rule=">= 0")
-    mover: str = setting("sumo", "sumo | python", check=_one_of("sumo", "python"))
+    mover: str = setting("sumo", "sumo | python | taxi (SUMO's taxi device: passengers are "
+                         "SUMO persons, the fleet SUMO taxis; needs requests.from_routes, "
+                         "docs/drt.md)", check=_one_of("sumo", "python", "taxi"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -198,15 +200,22 @@ class FleetSettings:
                         rule="in 1..100000")
     capacity: int = setting(3, "seats per vehicle", check=_int_at_most(1000, 1),
                             rule="in 1..1000")
-    placement: str = setting("random", "random | file", check=_one_of("random", "file"))
+    placement: str = setting("random", "random | file | routes (the route files' taxis: "
+                             "fleet.size and fleet.capacity from them, docs/drt.md)",
+                             check=_one_of("random", "file", "routes"))
     placement_file: str = setting("", "CSV with columns vehicle, edge")
 
 
 @dataclass(frozen=True, slots=True)
 class RequestSettings:
-    """``[requests]``: the request table, the snapping distance and the demand scale."""
+    """``[requests]``: the request table (or the route files' taxi persons), the snapping
+    distance and the demand scale."""
 
     file: str = setting("", "request table (CSV/Parquet); see sumo_ridepool.requests")
+    from_routes: bool = setting(
+        False, "the requests are the persons with a taxi ride in the .sumocfg's route files (a "
+        "plain SUMO DRT scenario, docs/drt.md); default true when requests.file is not set "
+        "and the route files hold such persons")
     snap_max_m: float = setting(200, "max distance to snap coordinates", check=_pos,
                                 rule="> 0")
     scale: float = setting(

@@ -266,6 +266,11 @@ def _ensure_sumo_scenario(
         raise ValueError(msg)
     source = data_root_of(st, scenario_dir) / folder
     need_folder(source, f"recipe 'sumo_scenario' ({folder})")
+    if st.requests.from_routes:  # a DRT scenario: its demand is in its routes
+        from .sumo_scenario import link_scenario_files
+
+        link_scenario_files(source, sumocfg)
+        return
     fleet_file = None
     if st.fleet.placement == "file":
         rel = st.fleet.placement_file
