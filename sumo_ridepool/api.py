@@ -73,7 +73,9 @@ def _scenario(scenario: str | Path | Scenario | None, sets: list[str]) -> Scenar
         from .builtin import builtin_scenario
 
         return builtin_scenario(sets)
-    return load_scenario(scenario, sets)
+    from .catalog import resolve_scenario
+
+    return load_scenario(resolve_scenario(scenario), sets)
 
 
 def run(scenario: str | Path | Scenario | None = None, out: str | Path | None = None, *,
@@ -340,6 +342,9 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     from .batch.grid import Grid
     from .batch.sweep import SweepConfig, run_sweep
 
+    from .catalog import resolve_scenario
+
+    scenario = resolve_scenario(scenario)
     base = overrides_from_kwargs(overrides)
     base_scn = load_scenario(scenario, base)
     g = Grid(base=base)

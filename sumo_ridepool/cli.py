@@ -8,6 +8,8 @@ Commands (``python -m sumo_ridepool COMMAND --help`` explains every option)::
     python -m sumo_ridepool sweep SCENARIO.sumocfg --grid ...  # batch runs (Dask)
     python -m sumo_ridepool report DIR                         # figures / single-run dashboard
     python -m sumo_ridepool replay RUN_DIR                     # replay a run in sumo-gui
+    python -m sumo_ridepool scenarios [copy NAME DIR]          # the shipped scenarios
+    python -m sumo_ridepool data [list | fetch NAME]           # the public data sets
 
 ``run`` is the default: ``python -m sumo_ridepool`` runs the built-in scenario and
 ``python -m sumo_ridepool scenarios/x.sumocfg`` runs that scenario. Progress and warnings go
@@ -71,6 +73,10 @@ COMMANDS: tuple[Command, ...] = (
             "single-run dashboard, or the paper's figures of a sweep"),
     Command("replay", "sumo_ridepool.replay", "add_arguments", "run",
             "replay a saved run in sumo-gui (or headless)"),
+    Command("scenarios", "sumo_ridepool.catalog", "add_arguments", "run",
+            "list the shipped scenarios, or copy one to edit it"),
+    Command("data", "sumo_ridepool.datasets", "add_arguments", "run",
+            "list the public data sets, or download one (pinned checksums)"),
 )
 COMMAND_NAMES = tuple(c.name for c in COMMANDS)
 DEFAULT_COMMAND = "run"
@@ -78,7 +84,8 @@ DEFAULT_COMMAND = "run"
 
 def add_run_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of the ``run`` command."""
-    p.add_argument("scenario", nargs="?", help="SUMO .sumocfg with a .toml sidecar next to it "
+    p.add_argument("scenario", nargs="?", help="SUMO .sumocfg with a .toml sidecar next to it, "
+                   "or the name of a shipped scenario (python -m sumo_ridepool scenarios) "
                    "(default: the built-in 12 x 12 grid scenario)")
     p.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<time>); "
                    "must be new or empty unless --overwrite")
@@ -93,7 +100,8 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_build_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``build``."""
-    p.add_argument("scenario", help="SUMO .sumocfg with a .toml sidecar next to it")
+    p.add_argument("scenario", help="SUMO .sumocfg with a .toml sidecar next to it, or the "
+                   "name of a shipped scenario")
     p.add_argument("--force", action="store_true",
                    help="rebuild the derived files even if they are up to date")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -105,9 +113,10 @@ def run_build(args: argparse.Namespace) -> int:
     """Build a scenario's derived files (the recipe of ``[build]``), then check them."""
     import time
 
+    from .catalog import resolve_scenario
     from .compose import prepare
 
-    scn = load_scenario(args.scenario, args.overrides)
+    scn = load_scenario(resolve_scenario(args.scenario), args.overrides)
     t0 = time.perf_counter()
     if not scn.settings["build"]["recipe"]:
         log.info("%s: no [build] recipe: nothing to build, checking the files", scn.name)
@@ -122,13 +131,15 @@ def run_main(args: argparse.Namespace) -> int:
     """Run one scenario; print its run directory (stderr) and summary (JSON on stdout)."""
     from .api import CLI_KPIS
     from .builtin import builtin_scenario
+    from .catalog import resolve_scenario
     from .compose import run_scenario
     from .simulation import default_out_dir
 
     overrides = list(args.overrides)
     if args.gui:
         overrides.append("sumo.gui=true")
-    scn = load_scenario(args.scenario, overrides) if args.scenario else builtin_scenario(overrides)
+    scn = (load_scenario(resolve_scenario(args.scenario), overrides) if args.scenario
+           else builtin_scenario(overrides))
     out = Path(args.out) if args.out is not None else default_out_dir(scn)
     print(f"run directory: {out}", file=sys.stderr, flush=True)
     summary = run_scenario(scn, out, progress=not args.quiet, overwrite=args.overwrite)

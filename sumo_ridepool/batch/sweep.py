@@ -756,6 +756,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
     ValueError
         On missing scenario or invalid grid.
     """
+    from ..catalog import resolve_scenario
     from ..config import load_scenario
 
     data = load_sweep_file(args.file) if args.file else {}
@@ -763,6 +764,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
     if scenario is None:
         msg = "no scenario: give SCENARIO.sumocfg or 'scenario' in the sweep file"
         raise ValueError(msg)
+    scenario = resolve_scenario(scenario)
     base = [_alias_override(o) for o in list(data.get("set", [])) + list(args.overrides)]
     base_scn = load_scenario(scenario, base)
     grid = Grid(base=base)

@@ -34,7 +34,8 @@ Recipes (``[build] recipe``)
 
 All recipes are cached (input hashes in ``*.build.json`` / ``*.counts.json``): a second
 call only checks. Relative paths in the sidecar are relative to the scenario folder;
-``data_root = ""`` means ``$SUMO_RIDEPOOL_DATA`` or ``../shared/data`` relative to the repo.
+``data_root = ""`` means ``$SUMO_RIDEPOOL_DATA``, else the per-user data folder, else
+``../shared/data`` next to a checkout (:func:`~.common.default_data_root`).
 """
 
 from __future__ import annotations
@@ -64,8 +65,9 @@ RECIPES = ("manhattan", "small_city", "shenzhen", "sumo_scenario", "manhattan_we
 IMPORT_VERSION = 1
 
 DOWNLOAD_HINT = (
-    "get the data with `python tools/download_data.py --dest DATA_ROOT` (needs internet) or "
-    "point [build] data_root / $SUMO_RIDEPOOL_DATA at a folder that has it"
+    "get the data with `python -m sumo_ridepool data fetch NAME` (needs internet; "
+    "`python -m sumo_ridepool data list` names the data sets and where they are looked for) "
+    "or point [build] data_root / $SUMO_RIDEPOOL_DATA at a folder that has it"
 )
 
 
@@ -121,9 +123,20 @@ def _data_root(sidecar: dict[str, Any], scenario_dir: Path) -> Path:
     return default_data_root()
 
 
+def download_hint(folder: Path) -> str:
+    """:data:`DOWNLOAD_HINT` naming the data set of ``folder`` (or a parent) where known."""
+    from ..datasets import DATASETS
+
+    names = {d.name for d in DATASETS}
+    for part in (folder, *folder.parents):
+        if part.name in names:
+            return DOWNLOAD_HINT.replace("fetch NAME", f"fetch {part.name}")
+    return DOWNLOAD_HINT
+
+
 def _need_folder(folder: Path, what: str) -> None:
     if not folder.is_dir():
-        msg = f"{what}: data folder {folder} not found; {DOWNLOAD_HINT}"
+        msg = f"{what}: data folder {folder} not found; {download_hint(folder)}"
         raise FileNotFoundError(msg)
 
 
@@ -147,7 +160,7 @@ def _ensure_manhattan(
     taxi_file = root / taxi_rel
     _need_folder(taxi_file.parent, "recipe 'manhattan' (taxi trips)")
     if not taxi_file.is_file():
-        msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {DOWNLOAD_HINT}"
+        msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {download_hint(taxi_file)}"
         raise FileNotFoundError(msg)
     req_rel = _get(sidecar, "requests", "file")
     if not req_rel:
@@ -267,7 +280,7 @@ def _ensure_shenzhen(
     graphml = root / rel
     _need_folder(graphml.parent, "recipe 'shenzhen' (OSMnx GraphML)")
     if not graphml.is_file():
-        msg = f"recipe 'shenzhen': GraphML file {graphml} not found; {DOWNLOAD_HINT}"
+        msg = f"recipe 'shenzhen': GraphML file {graphml} not found; {download_hint(graphml)}"
         raise FileNotFoundError(msg)
     requests_file = _requests_file(sidecar, scenario_dir, "shenzhen")
     net_file = (

@@ -31,14 +31,49 @@ def repo_root() -> Path:
     return Path(__file__).resolve().parents[2]
 
 
+def checkout_root() -> Path | None:
+    """The repository root when the package runs from a checkout (``pyproject.toml`` next
+    to the package), else ``None`` (an installed package: the folder above it is the
+    installation's, never a data location)."""
+    root = repo_root()
+    return root if (root / "pyproject.toml").is_file() and (root / "scenarios").is_dir() else None
+
+
+def user_data_root() -> Path:
+    """The per-user data folder (``platformdirs.user_data_dir``, e.g.
+    ``~/.local/share/sumo_ridepool/data`` on Linux; ``$XDG_DATA_HOME`` moves it)."""
+    import platformdirs
+
+    return Path(platformdirs.user_data_dir("sumo_ridepool", appauthor=False)) / "data"
+
+
+def data_root_candidates() -> list[tuple[str, Path]]:
+    """Where the shared data folder is looked for, in order: ``(how, folder)``.
+
+    ``$SUMO_RIDEPOOL_DATA`` (only it when set), else the per-user data folder, then
+    ``../shared/data`` next to a checkout (not for an installed package).
+    """
+    env = os.environ.get(DATA_ENV)
+    if env:
+        return [(f"${DATA_ENV}", Path(env).expanduser())]
+    out = [("per-user data folder", user_data_root())]
+    root = checkout_root()
+    if root is not None:
+        out.append(("../shared/data next to the checkout",
+                    (root / ".." / "shared" / "data").resolve()))
+    return out
+
+
 def default_data_root(data_root: str | Path | None = None) -> Path:
     """Resolve the shared data folder.
 
     Parameters
     ----------
     data_root
-        Explicit folder; ``None`` or ``""`` means ``$SUMO_RIDEPOOL_DATA`` if set, else
-        ``../shared/data`` relative to the repository root.
+        Explicit folder; ``None`` or ``""`` means ``$SUMO_RIDEPOOL_DATA`` if set, else the
+        first of :func:`data_root_candidates` that exists and is not empty (the per-user
+        data folder, then ``../shared/data`` next to a checkout), else the per-user folder
+        (where ``python -m sumo_ridepool data fetch`` puts the data sets).
 
     Returns
     -------
@@ -47,10 +82,11 @@ def default_data_root(data_root: str | Path | None = None) -> Path:
     """
     if data_root:
         return Path(data_root).expanduser()
-    env = os.environ.get(DATA_ENV)
-    if env:
-        return Path(env).expanduser()
-    return (repo_root() / ".." / "shared" / "data").resolve()
+    candidates = data_root_candidates()
+    for _how, folder in candidates:
+        if folder.is_dir() and any(folder.iterdir()):
+            return folder
+    return candidates[0][1]
 
 
 def say(progress: bool, msg: str) -> None:

@@ -254,7 +254,7 @@ def generate_requests(model: ODKernelModel, net: RoadNetwork, polygon: str | Pat
 def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | None, *,
                    force: bool, progress: bool) -> None:
     """Recipe ``manhattan_weekday``: the Manhattan net and one synthetic weekday hour (cached)."""
-    from .build import DOWNLOAD_HINT, _data_root, _get, _need_folder, _resolve, sumocfg_net_file
+    from .build import _data_root, _get, _need_folder, _resolve, download_hint, sumocfg_net_file
     from .manhattan import DATA_FOLDER, build_manhattan_net, net_name
 
     day = str(_get(sidecar, "build", "day"))
@@ -264,7 +264,7 @@ def ensure_weekday(sidecar: dict[str, Any], scenario_dir: Path, sumocfg: Path | 
     _need_folder(wallar, "recipe 'manhattan_weekday' (network)")
     taxi = root / str(_get(sidecar, "build", "taxi_file"))
     if not taxi.is_file():
-        msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {DOWNLOAD_HINT}"
+        msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {download_hint(taxi)}"
         raise FileNotFoundError(msg)
     req_rel = _get(sidecar, "requests", "file")
     if not req_rel:

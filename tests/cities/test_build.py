@@ -60,7 +60,8 @@ def test_missing_data_names_folder(tmp_path):
     with pytest.raises(FileNotFoundError) as exc:
         ensure_built(_sidecar(cfg), cfg.parent, progress=False)
     msg = str(exc.value)
-    assert "manhattan-network-wallar" in msg and "tools/download_data.py" in msg
+    assert "manhattan-network-wallar" in msg
+    assert "python -m sumo_ridepool data fetch manhattan-network-wallar" in msg
 
 
 def test_unknown_and_empty_recipe(tmp_path):
