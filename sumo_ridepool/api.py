@@ -10,6 +10,7 @@ every key is in ``docs/scenario.md``. See ``docs/api.md``.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -22,6 +23,8 @@ from .config import Scenario, load_scenario
 from .settings import Settings
 
 __all__ = ["CLI_KPIS", "Result", "run", "sweep"]
+
+log = logging.getLogger(__name__)
 
 #: The KPIs ``python -m sumo_ridepool`` prints (besides ``run_dir``), in its order.
 CLI_KPIS = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
@@ -337,10 +340,19 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     -------
     pandas.DataFrame
         One row per run (``sweep.parquet``): its settings, status and KPIs; ``run_dir`` is
-        relative to ``out`` (``Result.load(Path(out) / row.run_dir)`` reads a run).
+        relative to ``out`` (``Result.load(Path(out) / row.run_dir)`` reads a run). Some
+        failed runs are logged as a warning (the first one's error) and kept in the table.
+
+    Raises
+    ------
+    sumo_ridepool.batch.sweep.SweepFailedError
+        If every run failed (the message is the first failure's; ``.table`` has them all).
+    ValueError
+        On an invalid grid or setting, or ``isolate="worker"`` from a script without a
+        main guard (worker processes would re-import it).
     """
     from .batch.grid import Grid
-    from .batch.sweep import SweepConfig, run_sweep
+    from .batch.sweep import SweepConfig, SweepFailedError, all_failed_message, run_sweep
 
     from .catalog import resolve_scenario
 
@@ -356,4 +368,12 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
         g.add_seeds(int(seeds), Settings.from_mapping(base_scn.settings).scenario.seed)
     cfg = SweepConfig(Path(scenario), Path(out), g, workers=int(workers), isolate=isolate,
                       progress=progress)
-    return run_sweep(cfg).table
+    res = run_sweep(cfg)
+    every = all_failed_message(res)
+    if every:
+        raise SweepFailedError(every, res.table)
+    if res.failed:
+        rid, err = next(iter(res.failed.items()))
+        log.warning("%d of %d runs of the sweep failed (sweep.parquet column 'error'); "
+                    "first, %s: %s", len(res.failed), len(res.table), rid, err)
+    return res.table

@@ -26,7 +26,7 @@ RUN_OUTPUTS = (
     "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "report",
 )
 #: Files a sweep keeps next to a run's outputs (never a reason to refuse the directory).
-SWEEP_FILES = ("run.json", "run.log", "error.txt")
+SWEEP_FILES = ("run.json", "run.log", "error.txt", "run.pid")
 LOCK = ".lock"
 
 

@@ -7,9 +7,11 @@ axes, aliases, variants and the day axis), or ``--file sweep.toml`` holding the 
 
 Execution
 ---------
-- Default: a Dask ``LocalCluster`` with ``processes=True``, ``threads_per_worker=1`` and
-  ``--workers`` processes (default 2), or ``--scheduler ADDRESS`` for an existing cluster (its
-  workers must see the same paths and have this package installed).
+- Default: a Dask ``LocalCluster(processes=False)`` with ``--workers`` threads (default 2)
+  that start the run subprocesses (nothing re-imports the caller: a plain script without a
+  main guard or a notebook works), or with ``--isolate worker`` ``processes=True``,
+  ``threads_per_worker=1`` and ``--workers`` processes, or ``--scheduler ADDRESS`` for an
+  existing cluster (its workers must see the same paths and have this package installed).
 - Each task runs its simulation in a fresh ``python -m sumo_ridepool`` subprocess
   (``--isolate process``, the default): libsumo holds one simulation per process, a crash
   (e.g. a segfault in SUMO) fails that run only, and no process-wide state can leak from one
@@ -49,6 +51,7 @@ import json
 import logging
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -201,6 +204,34 @@ _CHILD = (
 
 #: Exit code of a run interrupted by SIGINT/SIGTERM (the CLI's).
 INTERRUPTED_RC = 130
+#: Process id of a running run subprocess, in its run directory.
+RUN_PID = "run.pid"
+
+
+class SweepFailedError(RuntimeError):
+    """Every run of a sweep failed (:func:`sumo_ridepool.sweep`); the first failure's
+    message is the error's.
+
+    Attributes
+    ----------
+    table
+        The sweep table (``sweep.parquet``), with every run's ``error``.
+    """
+
+    def __init__(self, message: str, table: pd.DataFrame) -> None:
+        super().__init__(message)
+        self.table = table
+
+
+def all_failed_message(res: SweepResult) -> str | None:
+    """``"all N runs failed; first: ..."`` when no run of the sweep is done, else ``None``."""
+    t = res.table
+    if t.empty or "status" not in t.columns or (t["status"] == "done").any():
+        return None
+    failed = t[t["status"] != "done"]
+    first = failed.iloc[0]
+    return (f"all {len(t)} runs of the sweep failed; first, {first['run_id']}: "
+            f"{first.get('error') or first['status']}")
 
 
 class RunInterruptedError(RuntimeError):
@@ -227,11 +258,15 @@ def _run_subprocess(task: dict[str, Any]) -> None:
     with log_file.open("w") as fh:
         proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, text=True,
                                 start_new_session=True)
+        pid_file = Path(task["run_dir"]) / RUN_PID
+        pid_file.write_text(f"{proc.pid}\n")  # the sweep stops it if it is interrupted
         try:
             proc.wait()
         except BaseException:
             _kill_group(proc)
             raise
+        finally:
+            pid_file.unlink(missing_ok=True)
     if proc.returncode != 0:
         err = log_file.read_text(errors="replace")
         lines = [ln for ln in err.strip().splitlines() if ln.strip()]
@@ -371,6 +406,14 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
         if DAY in spec.values:
             # the day axis names the table its recipe builds for that day: not a user's file
             scn = dataclasses.replace(scn, overridden=scn.overridden - {"requests.file"})
+        if scn.settings["build"].get("recipe"):
+            # a sweep's own requests.file (docs/batch.md: when it changes the horizon) that
+            # does not exist yet is the file the recipe builds for these settings; an existing
+            # file without a build report stays the user's (never rebuilt)
+            new = {k for k, v in (("requests.file", scn.settings["requests"]["file"]),
+                                  ("fleet.placement_file", scn.settings["fleet"]["placement_file"]))
+                   if v and not scn.path(v).exists()}
+            scn = dataclasses.replace(scn, overridden=scn.overridden - new)
         if any(o.startswith("build.") for o in spec.overrides):
             # a run with its own build settings (e.g. a variant's build.seed) names the files
             # its recipe builds with them: not a user's files
@@ -464,7 +507,36 @@ def write_sweep_table(df: pd.DataFrame, out: Path) -> None:
 
 
 # ---------------------------------------------------------------------- the sweep
+#: Matches the main guard of a script (``if __name__ == "__main__":``).
+_MAIN_GUARD = re.compile(r"""__name__\s*==\s*['"]__main__['"]""")
+
+
+def unguarded_script() -> str | None:
+    """The running script's path if it has no ``if __name__ == "__main__":`` guard.
+
+    Worker *processes* re-import the main script (multiprocessing's spawn): without the
+    guard the script's sweep starts again in every worker. ``None`` for a notebook, an
+    interactive session or a guarded script.
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if not path:
+        return None
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return None
+    return None if _MAIN_GUARD.search(text) else str(path)
+
+
 def _client(cfg: SweepConfig):
+    """A Dask client: the scheduler's, else a local cluster.
+
+    With ``isolate = "process"`` every run is a subprocess, so the local cluster is threads
+    in this process (``--workers`` threads: at most that many runs at once); nothing
+    re-imports the caller, so a plain script without a main guard or a notebook works. With
+    ``isolate = "worker"`` the runs need worker processes.
+    """
     import dask
     from dask.distributed import Client, LocalCluster
 
@@ -473,16 +545,53 @@ def _client(cfg: SweepConfig):
     if cfg.workers < 1:
         msg = f"--workers must be >= 1, got {cfg.workers}"
         raise ValueError(msg)
+    threads = cfg.isolation() == "process"
+    if not threads:
+        script = unguarded_script()
+        if script is not None:
+            msg = (f"{script}: sweep(isolate='worker') starts worker processes, which re-import "
+                   "this script; put the sweep under `if __name__ == \"__main__\":` or use "
+                   "isolate='process' (the default)")
+            raise ValueError(msg)
     # a crashed worker fails its run; it is not re-run on another worker
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         cluster = LocalCluster(
-            n_workers=cfg.workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",
+            n_workers=1 if threads else cfg.workers,
+            threads_per_worker=cfg.workers if threads else 1,
+            processes=not threads,
+            dashboard_address=None if threads else ":0",
             silence_logs=logging.ERROR,
         )
     return Client(cluster), cluster
+
+
+def _stop_runs(out: Path, run_ids: list[str]) -> None:
+    """SIGTERM the run subprocesses still going (their ``run.pid``), e.g. after Ctrl-C."""
+    for rid in run_ids:
+        pid_file = out / "runs" / rid / RUN_PID
+        try:
+            pid = int(pid_file.read_text().strip())
+            cmdline = Path(f"/proc/{pid}/cmdline")
+            if cmdline.exists() and b"sumo_ridepool" not in cmdline.read_bytes():
+                continue  # not our run any more (pid reused)
+            os.killpg(pid, signal.SIGTERM)
+        except (OSError, ValueError):
+            continue
+
+
+def _record(result: SweepResult, rid: str, res: dict[str, Any], bar: Any) -> dict[str, Any]:
+    """Note a finished task in ``result``; return its status entry. A failure is written
+    above the progress bar, or logged as a warning without one (``bar`` is ``None``)."""
+    if res["status"] in ("failed", "interrupted"):
+        result.failed[rid] = res["error"]
+        if bar is not None:
+            bar.write(f"run {rid} {res['status']}: {res['error']}")
+        else:
+            log.warning("run %s %s: %s", rid, res["status"], res["error"])
+    else:
+        result.ran.append(rid)
+    return {"status": res["status"], "ran": True, "error": res.get("error", ""),
+            "worker_pid": res.get("pid"), "task_s": res.get("seconds")}
 
 
 def run_sweep(cfg: SweepConfig) -> SweepResult:
@@ -545,7 +654,7 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
     for rid, err in invalid.items():
         status[rid] = {"status": "failed", "ran": False, "error": err}
         result.failed[rid] = err
-        log.info("run %s cannot start: %s", rid, err)
+        log.warning("run %s cannot start: %s", rid, err)
     submit = [s for s in todo if s.run_id not in invalid]
     for spec in submit:
         run_dir = out / "runs" / spec.run_id
@@ -598,19 +707,7 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
                     res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
                     err_file = out / "runs" / rid / "error.txt"
                     err_file.write_text(res["error"] + "\n")
-                status[rid] = {
-                    "status": res["status"],
-                    "ran": True,
-                    "error": res.get("error", ""),
-                    "worker_pid": res.get("pid"),
-                    "task_s": res.get("seconds"),
-                }
-                if res["status"] in ("failed", "interrupted"):
-                    result.failed[rid] = res["error"]
-                    bar.write(f"run {rid} {res['status']}: {res['error']}")
-                    log.info("run %s failed: %s", rid, res["error"])
-                else:
-                    result.ran.append(rid)
+                status[rid] = _record(result, rid, res, bar if cfg.progress else None)
                 bar.update(1)
                 bar.set_postfix(failed=len(result.failed), refresh=False)
                 if time.monotonic() - last_flush > 10.0:
@@ -621,6 +718,7 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
             for f in futures:
                 if not f.done():
                     f.cancel()
+            _stop_runs(out, [s.run_id for s in submit if s.run_id not in status])
             client.close()
             if cluster is not None:
                 cluster.close()
@@ -838,6 +936,9 @@ def run(args: argparse.Namespace) -> int:
     )
     for rid, err in res.failed.items():
         print(f"  failed {rid}: {err}")
+    every = all_failed_message(res)
+    if every:
+        print(f"error: {every}", file=sys.stderr)
     print(f"table: {Path(cfg.out) / 'sweep.parquet'} (+ sweep.csv)")
     if (Path(cfg.out) / "paired.md").is_file():
         print(f"paired differences: {Path(cfg.out) / 'paired.md'} (+ paired.csv)")
@@ -848,6 +949,7 @@ __all__ = [
     "SEED_KEY",
     "VARIANT",
     "SweepConfig",
+    "SweepFailedError",
     "SweepResult",
     "add_arguments",
     "config_from_args",
