@@ -10,6 +10,7 @@ Commands (``python -m sumo_ridepool COMMAND --help`` explains every option)::
     python -m sumo_ridepool replay RUN_DIR                     # replay a run in sumo-gui
     python -m sumo_ridepool scenarios [copy NAME DIR]          # the shipped scenarios
     python -m sumo_ridepool data [list | fetch NAME]           # the public data sets
+    python -m sumo_ridepool cache [list | clean]               # the on-disk cache
 
 ``run`` is the default: ``python -m sumo_ridepool`` runs the built-in scenario and
 ``python -m sumo_ridepool scenarios/x.sumocfg`` runs that scenario. Progress and warnings go
@@ -77,6 +78,8 @@ COMMANDS: tuple[Command, ...] = (
             "list the shipped scenarios, or copy one to edit it"),
     Command("data", "sumo_ridepool.datasets", "add_arguments", "run",
             "list the public data sets, or download one (pinned checksums)"),
+    Command("cache", "sumo_ridepool.cache", "add_arguments", "run",
+            "list the cache (matrices, zones) or clean it"),
 )
 COMMAND_NAMES = tuple(c.name for c in COMMANDS)
 DEFAULT_COMMAND = "run"

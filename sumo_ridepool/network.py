@@ -46,7 +46,8 @@ CACHE_VERSION = 5  # 4: meta (network hash, settings, array checksum); 5: juncti
 
 
 def cache_dir() -> Path:
-    """Return the on-disk cache folder (``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``)."""
+    """Return the on-disk cache folder (``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``;
+    :mod:`sumo_ridepool.cache` lists, cleans and bounds it)."""
     root = os.environ.get("SUMO_RIDEPOOL_CACHE")
     path = Path(root) if root else Path.home() / ".cache" / "sumo_ridepool"
     path.mkdir(parents=True, exist_ok=True)
@@ -465,6 +466,9 @@ def load_network(
     if use_cache and cache_file.is_file():
         net = _read_cache(cache_file, net_file, net_hash, settings)
         if net is not None:
+            from .cache import touch
+
+            touch(cache_file)  # last use: the cache evicts the least recently used first
             log.info("network %s loaded from cache %s", net_file.name, cache_file)
             return net
     import sumolib
@@ -550,8 +554,9 @@ def _write_cache(cache_file: Path, net: RoadNetwork, net_hash: str, settings: di
         "predecessors": net.predecessors, "missing_turns": net.missing_turns,
         "arc_from": net.arc_from, "arc_to": net.arc_to,
     }
+    # net_file: what `cache list` shows (not checked: the hash is)
     meta = {"version": CACHE_VERSION, "net_hash": net_hash, "settings": settings,
-            "checksum": _checksum(arrays)}
+            "checksum": _checksum(arrays), "net_file": str(net.net_file)}
     tmp = cache_file.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
     try:
         np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
@@ -559,6 +564,10 @@ def _write_cache(cache_file: Path, net: RoadNetwork, net_hash: str, settings: di
     except OSError as exc:  # a full or read-only cache folder costs time, not the run
         log.warning("could not write the network cache %s (%s)", cache_file, exc)
         tmp.unlink(missing_ok=True)
+        return
+    from .cache import enforce_limit
+
+    enforce_limit(keep=cache_file, root=cache_file.parent)
 
 
 def _read_cache(

@@ -56,7 +56,8 @@ def test_docs_name_commands():
     assert len(COMMANDS) >= 15
     used = {(_clean(c) or ["run"])[0] for _, c in COMMANDS}
     # every command is shown somewhere (a scenario path first means 'run')
-    assert {"zones", "build", "sweep", "report", "replay", "scenarios", "data"} <= used
+    assert {"zones", "build", "sweep", "report", "replay", "scenarios", "data",
+            "cache"} <= used
 
 
 @pytest.mark.parametrize(("where", "cmd"), COMMANDS, ids=[f"{w}:{c[:60]}" for w, c in COMMANDS])

@@ -432,6 +432,9 @@ def compute_zones(
     if path is not None and path.is_file() and not refresh:
         cached = _read_cache(path, times, t_max)
         if cached is not None:
+            from ..cache import touch
+
+            touch(path)  # last use: the cache evicts the least recently used first
             log.info("zones: %d zones (t_M = %g s) read from cache %s", cached.n_zones, t_max, path)
             return cached
 
@@ -486,10 +489,16 @@ def compute_zones(
             "bound": zones.bound,
             "greedy_zones": zones.greedy_zones,
             "time_limit": zones.time_limit,
+            # what `cache list` shows
+            "t_max": t_max, "node_limit": node_limit, "n_nodes": int(times.shape[0]),
+            "net_file": str(getattr(net, "net_file", "") or ""),
         }
         tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")  # parallel runs never share it
         np.savez(tmp, centers=zones.centers, meta=np.array(json.dumps(meta)))
         tmp.replace(path)
+        from ..cache import enforce_limit
+
+        enforce_limit(keep=path, root=path.parent)
         log.info("zones: %d zones (%s) in %.1f s, cached as %s", zones.n_zones, zones.status,
                  seconds, path)
     return zones
