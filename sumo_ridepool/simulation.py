@@ -168,6 +168,9 @@ class Simulation:
         self.costs = st.costs
         self.table = parts.table
         self.sumo_seed = sumo_seed(st.scenario.seed)
+        from .version import code_version
+
+        self.code = code_version()  # summary.json: package version, commit, dirty flag
         self.start_edges = parts.start_edges
         self.callbacks = parts.callbacks
         self.dispatcher = parts.dispatcher
@@ -604,7 +607,7 @@ class Simulation:
         counters["capacity_violations"] = int((prof["load"] > cap).sum())
         ms = self.mover.stats()
         summary.update({
-            "status": status, "error": self.error,
+            "status": status, "error": self.error, **self.code,
             "complete": complete, "scenario": self.scn.name, "sumocfg": str(self.scn.sumocfg),
             "replay_sumocfg": str(self.replay_sumocfg) if self.replay_sumocfg else None,
             "sumo_seed": self.sumo_seed,

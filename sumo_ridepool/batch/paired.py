@@ -332,7 +332,12 @@ def write_paired(table: pd.DataFrame, axes: Sequence[str], out: Path, *,
     paired.to_csv(tmp, index=False)
     tmp.replace(out / "paired.csv")
     md = out / "paired.md"
-    md.write_text("# Paired differences (method − baseline, same seeds)\n\n"
+    from ..version import mixed_code
+
+    mixed = mixed_code(table)
+    warn = (f"**WARNING: {mixed}; the differences mix code changes with the settings "
+            "compared.**\n\n") if mixed else ""
+    md.write_text("# Paired differences (method − baseline, same seeds)\n\n" + warn
                   + to_markdown(paired) + "\n\n" + _LEGEND)
     return md
 

@@ -54,6 +54,7 @@ def make_report(
     only: list[str] | None = None,
     progress: bool = False,
     baseline: dict[str, str] | None = None,
+    allow_mixed_code: bool = False,
 ) -> Report:
     """Build every figure (or those in ``only``) of a run or sweep directory.
 
@@ -72,14 +73,27 @@ def make_report(
     baseline
         Column → value filters of the baseline runs of ``paired.md`` (default: technique
         none / Θ = 0, see :mod:`sumo_ridepool.batch.paired`).
+    allow_mixed_code
+        Report a sweep whose runs come from different code (:mod:`sumo_ridepool.version`),
+        marking ``index.md`` and ``paired.md``, instead of refusing it.
 
     Raises
     ------
     FileNotFoundError, ValueError
-        If ``path`` holds no finished run; an unknown label in ``only``.
+        If ``path`` holds no finished run; an unknown label in ``only``; a sweep whose runs
+        come from different code (unless ``allow_mixed_code``).
     """
     t0 = time.perf_counter()
     data = ReportData.load(path, options)
+    from ..version import mixed_code
+
+    mixed = mixed_code(data.table) if data.kind == "sweep" else None
+    if mixed and not allow_mixed_code:
+        msg = (f"{path}: {mixed}; rerun the older runs (delete their run directories and run "
+               "the sweep again) or pass --allow-mixed-code to mark the report instead")
+        raise ValueError(msg)
+    if mixed:
+        log.warning("%s: %s (marked in index.md and paired.md)", path, mixed)
     folder = Path(out) if out is not None else data.root / "report"
     folder.mkdir(parents=True, exist_ok=True)
     from .counterfactual import LABEL as CF_LABEL
@@ -112,6 +126,10 @@ def make_report(
 
     rep.paired = write_paired(data.table, data.axes, folder, baseline=baseline)
     rep.index = write_index(data, rep.figures, folder)
+    if mixed:
+        text = rep.index.read_text(encoding="utf-8")
+        head, _, rest = text.partition("\n")
+        rep.index.write_text(f"{head}\n\n**WARNING: {mixed}.**\n{rest}", encoding="utf-8")
     rep.seconds = time.perf_counter() - t0
     return rep
 
@@ -152,6 +170,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="baseline runs of paired.md (default technique none or Θ = 0), e.g. variant=base",
     )
     p.add_argument("--dpi", type=int, default=110, help="resolution of the PNGs (110)")
+    p.add_argument("--allow-mixed-code", action="store_true",
+                   help="report a sweep whose runs come from different code (version, commit, "
+                   "dirty flag in summary.json), marked as such, instead of refusing it")
     p.add_argument("--quiet", action="store_true", help="no line per figure")
 
 
@@ -165,7 +186,8 @@ def run(args: argparse.Namespace) -> int:
     from ..batch.paired import parse_filters
 
     rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet,
-                      baseline=parse_filters(getattr(args, "baseline", None) or []) or None)
+                      baseline=parse_filters(getattr(args, "baseline", None) or []) or None,
+                      allow_mixed_code=getattr(args, "allow_mixed_code", False))
     n = sum(r.file is not None for r in rep.figures)
     print(
         f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}"
