@@ -433,6 +433,14 @@ class Simulation:
                 int(np.ceil(self.horizon / self.delta - 1e-9)))
         return self.delta * np.arange(1, n + 1)
 
+    def _kernels_pending(self) -> bool:
+        """Whether the RTV dispatcher's numba kernels still compile in this process."""
+        if self.settings.dispatcher.name != "rtv":
+            return False
+        from .dispatch.rtv._jit import rtv_kernels_pending
+
+        return rtv_kernels_pending()
+
     def _run(self) -> dict[str, Any]:
         from tqdm import tqdm
 
@@ -442,6 +450,9 @@ class Simulation:
         self.flush(status="running")
         bar = tqdm(total=n_epochs, unit="epoch", disable=not self.progress,
                    desc=f"{self.scn.name} [{self.dispatcher.name}]")
+        compiling = self.progress and self._kernels_pending()
+        if compiling:  # the first epoch compiles the numba kernels: no ETA from it
+            bar.set_postfix_str("compiling (once)")
         t = 0.0
         try:
             self.mover.start([int(e) for e in self.start_edges])
@@ -467,12 +478,19 @@ class Simulation:
                 n_rej = self._apply(snap, res)
                 self._epoch_row(k, t, snap, res, dt, n_rej)
                 self._check_signal()
-                bar.update(1)
+                if compiling:  # restart the clock: the ETA comes from the compiled epochs
+                    bar.reset(total=n_epochs)
+                    compiling = False
+                    bar.update(k)
+                else:
+                    bar.update(1)
                 bar.set_postfix(t=f"{t:.0f}s", served=int((self.r_status == SERVED).sum()),
                                 rejected=self.cum_rejected, refresh=False)
                 if k % 10 == 0:
                     self.flush(status="running")
                 if t >= self.horizon and self._nothing_live():
+                    bar.total = k  # every epoch run is counted: the bar ends at 100 %
+                    bar.refresh()
                     break  # every request is finished: the rest of the drain is idle time
             else:
                 if self.mover.time < self.t_end:

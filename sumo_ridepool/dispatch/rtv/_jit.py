@@ -7,7 +7,8 @@ function keeps its Python source as ``.py_func``; :func:`pure` returns it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from types import ModuleType
 from typing import TypeVar
 
 F = TypeVar("F", bound=Callable)
@@ -31,3 +32,21 @@ def njit(func: F) -> F:
 def pure(func: Callable) -> Callable:
     """The pure-Python version of a (possibly compiled) kernel."""
     return getattr(func, "py_func", func)
+
+
+def pending_compilation(modules: Iterable[ModuleType]) -> bool:
+    """Whether a compiled kernel of ``modules`` has not run in this process yet: its first
+    call compiles it (or loads numba's on-disk cache), which makes the first epoch slow."""
+    if _numba is None:
+        return False
+    from numba.core.registry import CPUDispatcher
+
+    return any(isinstance(obj, CPUDispatcher) and not obj.signatures
+               for mod in modules for obj in vars(mod).values())
+
+
+def rtv_kernels_pending() -> bool:
+    """:func:`pending_compilation` of the RTV dispatcher's kernel modules."""
+    from . import kernels, routing, rv, trips
+
+    return pending_compilation((kernels, routing, rv, trips))
