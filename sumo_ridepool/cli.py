@@ -140,6 +140,9 @@ def run_main(args: argparse.Namespace) -> int:
 
     overrides = list(args.overrides)
     if args.gui:
+        from .display import require_display
+
+        require_display("--gui", "run without --gui (headless, in-process libsumo)")
         overrides.append("sumo.gui=true")
     scn = (load_scenario(resolve_scenario(args.scenario), overrides) if args.scenario
            else builtin_scenario(overrides))

@@ -438,6 +438,17 @@ def write_view_settings(path: Path, *, exaggeration: float = 1.0, delay_ms: floa
 
 
 # ---------------------------------------------------------------------- X display
+def _no_display() -> bool:
+    """Whether sumo-gui has no display here; without Xvfb either, an error saying what to do."""
+    from .display import display_problem, require_display
+
+    if display_problem() is None:
+        return False
+    if not xvfb_available():
+        require_display("replay in sumo-gui", "use --headless (libsumo, compares the outputs)")
+    return True
+
+
 def xvfb_available() -> bool:
     """Whether the ``Xvfb`` binary is on the PATH."""
     return shutil.which("Xvfb") is not None
@@ -676,7 +687,11 @@ def replay(
         if screenshot is not None:
             cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
     result = ReplayResult(out_dir=out, command_line=cmd, log_intact=intact)
-    if gui and screenshot is not None and display is None:
+    if gui and screenshot is None and display is None and _no_display():
+        log.warning("no X display: replaying in sumo-gui under a virtual display (Xvfb), "
+                    "nothing is shown; --headless compares the outputs, --screenshot saves "
+                    "a picture")
+    if gui and display is None and (screenshot is not None or _no_display()):
         with virtual_display(window_size) as disp:
             _run(
                 cmd,

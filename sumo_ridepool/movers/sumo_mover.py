@@ -178,6 +178,11 @@ class SumoMover:
         """
         import time
 
+        if self.gui:  # sumo-gui without a display: say so now, not after TraCI's retries
+            from ..display import require_display
+
+            require_display("sumo-gui (--gui / sumo.gui = true)",
+                            "run without --gui (headless, in-process libsumo)")
         try:
             self.tc.start(self.command())
         except Exception as exc:  # libsumo raises its own exception types
