@@ -11,8 +11,8 @@ import time
 import pytest
 
 from sumo_ridepool import replay as replay_mod
-from sumo_ridepool.config import load_scenario
 from sumo_ridepool.compose import run_scenario
+from sumo_ridepool.config import load_scenario
 from sumo_ridepool.display import display_problem
 from sumo_ridepool.errors import ToolError
 
