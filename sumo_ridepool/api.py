@@ -298,7 +298,8 @@ class Result:
         return ax
 
     def dashboard(self, out: str | Path | None = None) -> Path:
-        """Write the single-run dashboard (``report`` command); return its HTML page."""
+        """Write the single-run dashboard (``report`` command) into ``out`` (default
+        ``RUN_DIR/report``); return the path of its ``dashboard.html``."""
         from .report.dashboard import write_dashboard
         from .report.data import ReportData
 

@@ -82,13 +82,23 @@ def write_builtin(folder: Path, dispatcher: str = "rtv") -> Path:
     return cfg
 
 
+def is_builtin(scn: Scenario) -> bool:
+    """Whether ``scn`` is the built-in scenario (its files in the cache, not the user's)."""
+    folder = scn.sidecar.parent
+    return folder.name.startswith("builtin-v") and folder.parent == cache_dir()
+
+
 def builtin_scenario(overrides: list[str] | None = None) -> Scenario:
     """Load (writing it first if needed) the built-in scenario from the cache."""
     folder = cache_dir() / f"builtin-v{BUILTIN_VERSION}"
     cfg = folder / "default.sumocfg"
     if not cfg.is_file():
         write_builtin(folder)
-    return load_scenario(cfg, overrides)
+    try:
+        return load_scenario(cfg, overrides)
+    except ValueError as exc:  # name the built-in scenario, not its copy in the cache
+        text = str(exc).replace(str(folder / "default.toml"), "the built-in scenario")
+        raise type(exc)(text) from exc
 
 
 def generate_grid(net_file: Path, n: int, length: float) -> None:

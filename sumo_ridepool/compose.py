@@ -34,6 +34,23 @@ __all__ = ["build_dispatcher", "build_mover", "build_simulation", "place_vehicle
            "run_scenario"]
 
 
+def where(scn: Scenario, *keys: str) -> str:
+    """Where settings ``keys`` come from, for an error message: the ``--set`` values that gave
+    them, else the sidecar file (the built-in scenario is named as such, not by the copy of
+    its sidecar in the cache)."""
+    given = [k for k in keys if k in scn.overridden]
+    if given:
+        return ", ".join(f"--set {k}={_setting(scn, k)!r}" for k in given)
+    from .builtin import is_builtin
+
+    return "the built-in scenario" if is_builtin(scn) else str(scn.sidecar)
+
+
+def _setting(scn: Scenario, key: str) -> Any:
+    section, _, name = key.partition(".")
+    return scn.settings.get(section, {}).get(name)
+
+
 def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> None:
     """Build a scenario's derived files (network, requests) if its recipe says how.
 
@@ -63,7 +80,8 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
             raise ConfigError(msg)
         req = scn.path(st.requests.file) if st.requests.file else None
         if req is not None and not req.is_file() and req.name != f"{stem}.requests.csv":
-            msg = (f"{scn.sidecar}: requests.file {req} does not exist, and the builtin recipe "
+            msg = (f"{where(scn, 'requests.file')}: requests.file {req} does not exist, and "
+                   "the builtin recipe "
                    f"only derives a request table named {stem}.requests.csv")
             raise ConfigError(msg)
     if recipe == "builtin":
@@ -78,7 +96,14 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
             raise ValueError(msg) from exc
         ensure_built(scn.settings, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg,
                      force=force)
-    check_files(scn)
+    try:
+        check_files(scn)
+    except ConfigError as exc:  # the built-in scenario is named as such, not by its cache copy
+        from .builtin import is_builtin
+
+        if not is_builtin(scn):
+            raise
+        raise ConfigError(str(exc).replace(str(scn.sidecar), "the built-in scenario")) from exc
 
 
 def place_vehicles(scn: Scenario, net: RoadNetwork, rng: np.random.Generator) -> np.ndarray:
@@ -123,8 +148,9 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCa
         from .anticipation import make_anticipation
 
         if name != "rtv":
-            msg = (f"{scn.sidecar}: anticipation.technique = {technique!r} needs "
-                   f"dispatcher.name = 'rtv' (got {name!r})")
+            msg = (f"{where(scn, 'anticipation.technique', 'dispatcher.name')}: "
+                   f"anticipation.technique = {technique!r} needs dispatcher.name = 'rtv' "
+                   f"(got {name!r})")
             raise ValueError(msg)
         from .anticipation.dispatcher import AnticipatingDispatcher
 

@@ -75,7 +75,8 @@ def test_run_returns_the_tables_of_the_run(tiny_dir, tmp_path):
     ax = r.plot_requests(bin_s=300)
     assert sum(p.get_height() for p in ax.patches) == len(r.requests)
     assert r.plot_occupancy().patches and r.plot_detour().patches
-    assert r.dashboard(tmp_path / "dash").is_file()
+    page = r.dashboard(tmp_path / "dash")  # docs/api.md: the path of dashboard.html
+    assert page == tmp_path / "dash" / "dashboard.html" and page.is_file()
     with pytest.raises(ValueError, match="bin_s"):
         r.plot_requests(bin_s=-1)
 

@@ -80,3 +80,4 @@ def test_replay_gui_without_display(sumo_run, tmp_path, monkeypatch, caplog):
     replay_mod.replay(sumo_run, tmp_path / "r2", progress=False)
     assert seen["display"] == ":93" and seen["gui"] is True
     assert "virtual display (Xvfb)" in caplog.text
+

@@ -339,6 +339,7 @@ def _ensure_sumo_scenario(
         vclass=str(_get(sidecar, "network", "vclass")),
         fleet_file=fleet_file,
         fleet_size=int(_get(sidecar, "fleet", "size")),
+        turn_aware=bool(_get(sidecar, "network", "turn_aware")),
     )
     build_sumo_scenario(
         source,

@@ -143,6 +143,10 @@ class UniformDemand:
         Also write ``fleet_size`` start edges (``vehicle, edge``) here; ``None``: no fleet file.
     fleet_size
         Number of start edges drawn for ``fleet_file``.
+    turn_aware
+        ``network.turn_aware`` of the scenario: the network is loaded as the run loads it (its
+        matrix cache is the run's, and no warning suggests a setting the sidecar has). The
+        drawn edges do not depend on it (not in :meth:`params`).
 
     Raises
     ------
@@ -157,6 +161,7 @@ class UniformDemand:
     vclass: str = "passenger"
     fleet_file: str | Path | None = None
     fleet_size: int = 0
+    turn_aware: bool = False
 
     def __post_init__(self) -> None:
         if self.n_requests < 1 or self.horizon_s <= 0:
@@ -206,7 +211,7 @@ def generate_uniform_requests(
     d = demand if demand is not None else UniformDemand()
     seed, n_requests, horizon_s, min_trip_m = d.seed, d.n_requests, d.horizon_s, d.min_trip_m
     vclass, fleet_file, fleet_size = d.vclass, d.fleet_file, d.fleet_size
-    net = load_network(net_file, vclass=vclass)
+    net = load_network(net_file, vclass=vclass, turn_aware=d.turn_aware)
     edges = np.array([net.edge_index(e) for e in vclass_edge_scc(net_file, vclass)])
     sumo_net = net.sumo_net()
     mids = np.array(

@@ -156,11 +156,14 @@ def _bologna(tmp_path, overrides=()):
 
 
 @pytest.mark.data
-def test_bologna_builds(tmp_path):
+def test_bologna_builds(tmp_path, caplog):
     """The shipped Bologna scenario links the real files and draws its demand (skips without data)."""
     root, scn = _bologna(tmp_path)
     scn_dir = scn.sumocfg.parent
+    assert scn.settings["network"]["turn_aware"] is True
     ensure_built(scn.settings, scn_dir, sumocfg=scn.sumocfg, progress=False)
+    # its sidecar sets network.turn_aware: no warning suggesting it (issue 22)
+    assert "turn_aware = true respects them" not in caplog.text
     assert scn.net_file.resolve() == (root / "sumo-bologna-acosta" / "acosta_buslanes.net.xml")
     assert [p.name for p in scn.route_files] == ["acosta.rou.xml", "acosta_busses.rou.xml"]
     from sumo_ridepool.network import load_network

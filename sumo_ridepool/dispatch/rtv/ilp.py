@@ -10,7 +10,7 @@ objective and are left out by the caller.
 
 Solvers: ``"highs"`` builds the model directly with highspy's API (numpy arrays, no Python
 loop per variable) and warm-starts it with ``setSolution``; ``"pulp-highs"`` uses
-``pulp.HiGHS`` (no warm start in pulp); ``"cbc"`` uses ``pulp.PULP_CBC_CMD`` with
+``pulp.HiGHS`` (no warm start in pulp); ``"cbc"`` uses ``pulp.COIN_CMD`` (:func:`cbc_binary`) with
 ``warmStart``. On a time-out the incumbent is used; with no incumbent (or any solver error) the
 caller's fallback (the greedy assignment) is returned. Nothing here raises.
 
@@ -24,6 +24,7 @@ removes columns that can never be needed (exact).
 from __future__ import annotations
 
 import logging
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -56,6 +57,32 @@ class Solution:
     objective: float
     stats: dict[str, float | int | str] = field(default_factory=dict)
 
+
+
+def cbc_binary() -> str:
+    """The CBC executable for ``pulp.COIN_CMD`` (PuLP's supported CBC interface; its
+    ``PULP_CBC_CMD`` is deprecated for PuLP 4.0): ``cbc`` on the PATH (``pip install
+    'pulp[cbc]'`` provides one), else the binary PuLP 3 bundles.
+
+    Raises
+    ------
+    ToolError
+        If there is neither.
+    """
+    import shutil
+
+    found = shutil.which("cbc")
+    if found:
+        return found
+    from pulp.apis import coin_api
+
+    bundled = getattr(coin_api, "pulp_cbc_path", None)
+    if bundled and os.path.isfile(bundled) and os.access(bundled, os.X_OK):
+        return str(bundled)
+    from ...errors import ToolError
+
+    msg = "dispatcher solver 'cbc' needs the CBC binary: pip install 'pulp[cbc]' (or use highs)"
+    raise ToolError(msg)
 
 def objective(cols: Columns, x: np.ndarray) -> float:
     """Reduced objective of a 0/1 vector."""
@@ -361,8 +388,9 @@ def _solve_pulp(cols, x0, solver, time_limit_s, gap, stats):
     if solver == "cbc":
         for j, xv in enumerate(x0.tolist()):
             xs[j].setInitialValue(1 if xv else 0)
-        cmd = pulp.PULP_CBC_CMD(msg=False, timeLimit=max(float(time_limit_s), 0.01),
-                                gapRel=float(gap), warmStart=True, threads=1)
+        cmd = pulp.COIN_CMD(path=cbc_binary(), msg=False,
+                            timeLimit=max(float(time_limit_s), 0.01), gapRel=float(gap),
+                            warmStart=True, threads=1)
     else:
         silence_banner()
         cmd = pulp.HiGHS(msg=False, timeLimit=float(time_limit_s), gapRel=float(gap))

@@ -33,7 +33,7 @@ class RTVParams:
         :mod:`.trips`). Every vehicle and size it cuts is counted (``trip_budget_hits``).
     solver
         ``"highs"`` (highspy's API directly, default), ``"pulp-highs"`` (``pulp.HiGHS``) or
-        ``"cbc"`` (``pulp.PULP_CBC_CMD``).
+        ``"cbc"`` (``pulp.COIN_CMD`` with CBC on the PATH or PuLP's bundled binary).
     time_limit_s
         Wall-clock safety net of the ILP solver per epoch. It should never
         shape a decision (the run would then depend on the machine's load): the ILP is

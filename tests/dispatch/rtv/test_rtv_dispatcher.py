@@ -55,7 +55,11 @@ def test_rtv_ilp_matches_brute_force(seed):
 
 @pytest.mark.parametrize("solver", ["highs", "pulp-highs", "cbc"])
 def test_solvers_agree(solver):
-    net, runs = _runs(4, {**EXACT, "solver": solver}, n_veh=4, n_new=4, n_epochs=3)
+    import warnings
+
+    with warnings.catch_warnings():  # cbc: the supported interface (PULP_CBC_CMD is deprecated)
+        warnings.simplefilter("error", DeprecationWarning)
+        net, runs = _runs(4, {**EXACT, "solver": solver}, n_veh=4, n_new=4, n_epochs=3)
     _, ref = _runs(4, EXACT, n_veh=4, n_new=4, n_epochs=3)
     for (_, a), (_, b) in zip(runs, ref):
         assert a.stats["ilp_objective"] == pytest.approx(b.stats["ilp_objective"], abs=1e-7)
