@@ -264,17 +264,19 @@ class Result:
         return ax
 
     def plot_requests(self, ax: Any = None, bin_s: float | None = None) -> Any:
-        """Served/rejected/open requests per time bin (default: hours, 10 min under 2 h)."""
-        from .report.dashboard import _draw_per_bin, requests_per_bin
+        """Served/rejected/open requests per time bin (default: hours, 10 min under 2 h, or
+        a shorter width dividing the horizon; a bin is cut at the horizon)."""
+        from .report.dashboard import _draw_per_bin, requests_per_bin, time_bin
 
         ax = self._ax(ax)
+        horizon = float(self._settings("scenario").get("horizon_s") or 0.0)
         if bin_s is None:
-            horizon = float(self._settings("scenario").get("horizon_s") or 0.0)
-            bin_s = 3600.0 if horizon >= 7200 else 600.0
+            bin_s = time_bin(horizon)
         if not (isinstance(bin_s, (int, float)) and math.isfinite(bin_s) and bin_s > 0):
             msg = f"bin_s must be a positive number of seconds, got {bin_s!r}"
             raise ValueError(msg)
-        _draw_per_bin(ax, requests_per_bin(self.requests, float(bin_s)), float(bin_s))
+        _draw_per_bin(ax, requests_per_bin(self.requests, float(bin_s)), float(bin_s),
+                      horizon or None)
         return ax
 
     def plot_wait(self, ax: Any = None) -> Any:

@@ -17,6 +17,7 @@ from .dashboard import Dashboard, write_dashboard
 from .data import ReportData, ReportOptions
 from .figures import FIGURES, FigureResult, build_figure
 from .page import write_index
+from .paper import source_lines, write_caption
 
 log = logging.getLogger(__name__)
 
@@ -119,6 +120,10 @@ def make_report(
         t1 = time.perf_counter()
         res = build_figure(label, fn, data, folder)
         rep.figures.append(res)
+        if res.file is not None:
+            write_caption(res.file, title=res.title, notes=res.notes, label=label,
+                          source=source_lines(data),
+                          command=f"python -m sumo_ridepool report {data.root}")
         if progress:
             what = res.file.name if res.file else f"skipped: {res.skipped}"
             print(f"  {label:<24} {what} ({time.perf_counter() - t1:.1f} s)", flush=True)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import html
 import logging
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -107,6 +108,39 @@ def occupancy_distribution(requests: pd.DataFrame, fleet: int, t_end: float) -> 
     return time_at / time_at.sum()
 
 
+#: Bin widths (s) tried, longest first, so that the bins tile the horizon.
+BIN_CHOICES = (3600.0, 1800.0, 1200.0, 900.0, 600.0, 300.0, 120.0, 60.0)
+
+
+def time_bin(horizon: float) -> float:
+    """Bin width of the per-time panels: an hour from a 2-h horizon on, else 10 min, or the
+    longest shorter width of :data:`BIN_CHOICES` that divides the horizon (so no last bin
+    runs past it and seems to halve the demand); the preferred width when none does."""
+    preferred = 3600.0 if horizon >= 7200 else 600.0
+    for b in BIN_CHOICES:
+        if b <= preferred and horizon > 0 and math.isclose(horizon % b, 0.0, abs_tol=1e-6):
+            return b
+    return preferred
+
+
+def _bin_unit(bin_s: float) -> str:
+    return "1 hour" if bin_s == 3600 else f"{bin_s / 60:g} min"
+
+
+def _widths(starts: np.ndarray, bin_s: float, horizon: float | None) -> np.ndarray:
+    """Bar widths (s): a bin is cut at the horizon (a partial bin is drawn partial)."""
+    if horizon is None or horizon <= 0:
+        return np.full(len(starts), bin_s)
+    return np.clip(horizon - starts, 0.0, bin_s)
+
+
+def _legend_outside(ax: Any, fontsize: float = 7) -> None:
+    """The legend right of the axes: it never covers a bar (constrained layout makes room)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  borderaxespad=0.0, frameon=False)
+
+
 def requests_per_bin(requests: pd.DataFrame, bin_s: float) -> pd.DataFrame:
     """Requests per bin of request time: index bin start (s), columns served/rejected/open."""
     b = (requests["time_s"] // bin_s * bin_s).rename("bin")
@@ -164,7 +198,7 @@ def _draw_fleet(ax: Any, status: pd.DataFrame, fleet: int) -> None:
     ax.set_xlabel("time (min); sampled every 5th epoch (positions.parquet)")
     ax.set_ylabel(f"vehicles (fleet {fleet})")
     ax.set_ylim(0, max(fleet, 1))
-    ax.legend(fontsize=7, loc="upper right")
+    _legend_outside(ax)
     ax.grid(alpha=0.3)
 
 
@@ -179,10 +213,12 @@ def _draw_occupancy(ax: Any, share: np.ndarray, capacity: int) -> None:
     ax.grid(alpha=0.3, axis="y")
 
 
-def _draw_per_bin(ax: Any, counts: pd.DataFrame, bin_s: float) -> None:
+def _draw_per_bin(ax: Any, counts: pd.DataFrame, bin_s: float,
+                  horizon: float | None = None) -> None:
     scale = 3600.0 if bin_s >= 3600 else 60.0
-    x = counts.index.to_numpy(float) / scale
-    w = bin_s / scale * 0.85
+    starts = counts.index.to_numpy(float)
+    widths = _widths(starts, bin_s, horizon)
+    x, w = starts / scale, widths / scale * 0.9
     bottom = np.zeros(len(counts))
     for col, color in (("served", "tab:green"), ("rejected", "tab:red"), ("open", "0.6")):
         v = counts[col].to_numpy(float)
@@ -190,10 +226,18 @@ def _draw_per_bin(ax: Any, counts: pd.DataFrame, bin_s: float) -> None:
             continue
         ax.bar(x, v, width=w, bottom=bottom, align="edge", color=color, label=col)
         bottom += v
-    unit = "1 hour" if bin_s == 3600 else f"{bin_s / 60:g} min"
-    ax.set_xlabel(f"request time ({'h' if scale == 3600 else 'min'}), bins of {unit}")
+    unit = _bin_unit(bin_s)
+    partial = widths < bin_s - 1e-9
+    label = f"request time ({'h' if scale == 3600 else 'min'}), bins of {unit}"
+    if partial.any():
+        label += f"; last bin {widths[partial][-1] / 60:g} min (cut at the horizon)"
+    ax.set_xlabel(label)
     ax.set_ylabel(f"requests per {unit.removeprefix('1 ')}")
-    ax.legend(fontsize=7)
+    if len(bottom):
+        ax.set_ylim(0, max(float(bottom.max()), 1.0) * 1.08)
+    if horizon:
+        ax.set_xlim(0, horizon / scale)
+    _legend_outside(ax)
     ax.grid(alpha=0.3, axis="y")
 
 
@@ -240,23 +284,27 @@ def rejection_reasons_per_bin(requests: pd.DataFrame, bin_s: float) -> pd.DataFr
     return rej.groupby([b, reason.rename("reason")]).size().unstack(fill_value=0)
 
 
-def _draw_reasons(ax: Any, counts: pd.DataFrame, bin_s: float) -> None:
+def _draw_reasons(ax: Any, counts: pd.DataFrame, bin_s: float,
+                  horizon: float | None = None) -> None:
     if counts.empty:
         ax.text(0.5, 0.5, "no rejected request", ha="center", va="center",
                 transform=ax.transAxes)
         return
     scale = 3600.0 if bin_s >= 3600 else 60.0
-    x = counts.index.to_numpy(float) / scale
+    starts = counts.index.to_numpy(float)
+    x, w = starts / scale, _widths(starts, bin_s, horizon) / scale * 0.9
     bottom = np.zeros(len(counts))
     for i, col in enumerate(counts.columns):
         v = counts[col].to_numpy(float)
-        ax.bar(x, v, width=bin_s / scale * 0.85, bottom=bottom, align="edge",
+        ax.bar(x, v, width=w, bottom=bottom, align="edge",
                color=f"C{i % 10}", label=f"{col} ({int(v.sum())})")
         bottom += v
-    unit = "1 hour" if bin_s == 3600 else f"{bin_s / 60:g} min"
+    unit = _bin_unit(bin_s)
     ax.set_xlabel(f"request time ({'h' if scale == 3600 else 'min'}), bins of {unit}")
     ax.set_ylabel("rejected requests")
-    ax.legend(fontsize=6)
+    if horizon:
+        ax.set_xlim(0, horizon / scale)
+    _legend_outside(ax, fontsize=6)
     ax.grid(alpha=0.3, axis="y")
 
 
@@ -320,12 +368,19 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
     panels: list[Panel] = []
     draws: list[tuple[Panel, Any]] = []  # (panel, function drawing it on an axis)
 
+    from .paper import save_vector, source_lines, write_caption
+
+    source = source_lines(data)
+
     def add(key: str, title: str, fn: Any, note: str) -> None:
         p = Panel(key, title, note=note)
         fig, ax = _fig()
         fn(ax)
         p.file = out / f"{key}.png"
         fig.savefig(p.file, dpi=dpi)
+        save_vector(fig, p.file)  # + PDF/SVG and a caption file (report/paper.py)
+        write_caption(p.file, title=title, notes=[note], source=source,
+                      command=f"python -m sumo_ridepool report {data.root}")
         panels.append(p)
         draws.append((p, fn))
 
@@ -345,14 +400,14 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
     add("dash_occupancy", "Occupancy distribution",
         lambda ax: _draw_occupancy(ax, share, capacity),
         f"from the pickups and drop-offs of the served requests over [0, {t_end:g} s]")
-    bin_s = 3600.0 if horizon >= 7200 else 600.0
+    bin_s = time_bin(horizon)
     counts = requests_per_bin(req, bin_s)
-    add("dash_per_hour", "Served and rejected requests per "
-        + ("hour" if bin_s == 3600 else "10 min (horizon under 2 h)"),
-        lambda ax: _draw_per_bin(ax, counts, bin_s), f"{len(req)} requests by request time")
+    add("dash_per_hour", f"Served and rejected requests per {_bin_unit(bin_s).removeprefix('1 ')}",
+        lambda ax: _draw_per_bin(ax, counts, bin_s, horizon),
+        f"{len(req)} requests by request time")
     reasons = rejection_reasons_per_bin(req, bin_s)
     add("dash_reasons", "Why requests were rejected, over time",
-        lambda ax: _draw_reasons(ax, reasons, bin_s),
+        lambda ax: _draw_reasons(ax, reasons, bin_s, horizon),
         "reason recorded where the rejection happened (docs/outputs.md, rejection reasons)")
     served = req[req["status"] == "served"]
     c = settings.get("constraints", {})
@@ -377,17 +432,18 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
             lambda ax: _draw_reason_map(ax, net, req), "origin node of every rejected request, "
             "coloured by its reason")
         _rate_panels(data, run_dir, net, req, delta, horizon, int(s.get("seed") or 1), add, missing)
-    grid = _grid_png(draws, out / "dashboard.png", dpi, title=f"{s.get('scenario', '')}: {run_dir}")
+    grid = _grid_png(draws, out / "dashboard.png", dpi,
+                     title=f"{s.get('scenario', '')}: run {Path(run_dir).name}")
     page = _write_html(out / "dashboard.html", s, run_dir, panels, grid)
     return Dashboard(page, grid, panels)
 
 
 def _rate_panels(data, run_dir, net, req, delta, horizon, seed, add, missing) -> None:
-    title = "Img:GenRates"
+    title = "Generation rate"
     try:
         zones = data.zones(run_dir)
     except (ValueError, FileNotFoundError) as exc:
-        missing("dash_genrates", f"{title}: generation rates", f"no zones ({exc})")
+        missing("dash_genrates", "Generation rates", f"no zones ({exc})")
         return
     from .figures import zone_warning
 
@@ -396,7 +452,7 @@ def _rate_panels(data, run_dir, net, req, delta, horizon, seed, add, missing) ->
     rates = generation_rates(net, req, zones, delta_s=delta, at_s=at, seed=seed)
     names = {"gen_b": "Gen_B (basic)", "gen_s": "Gen_S (smooth)", "gen_pf": "Gen_PF (particle filter)"}
     for name, values in rates.items():
-        add(f"dash_rate_{name}", f"{title}: {names[name]}",
+        add(f"dash_rate_{name}", f"{title} {names[name]}",
             lambda ax, v=values, n=name: _draw_rate(
                 ax, net, v, f"{names[n]}, last epoch t = {at:g} s"
                 + (f"\nWARNING: {warn}" if warn and n == "gen_pf" else "")),

@@ -30,6 +30,7 @@ page entry says so.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +38,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+
+log = logging.getLogger(__name__)
 
 ROLE_COLUMNS: dict[str, tuple[str, ...]] = {
     "theta": ("anticipation.theta",),
@@ -83,6 +86,18 @@ NOT_AXES = {
     "sumo.gui",
     "sumo.draw_requests",
 }
+
+
+#: Smallest ``t_M`` (s) :meth:`ReportData.zones` goes down to for a map with enough zones.
+MIN_MAP_T_MAX = 20.0
+#: Rates that use zones (a run with one of them is drawn on its own zones).
+ZONE_RATES = ("gen_pf", "rej_pf", "gen_h")
+
+
+def _used_zones(summary: dict[str, Any]) -> bool:
+    """Whether the run's anticipation used particle-filter zones (then the maps use them)."""
+    a = (summary.get("settings") or {}).get("anticipation") or {}
+    return a.get("technique", "none") != "none" and str(a.get("rate", "")).lower() in ZONE_RATES
 
 
 @dataclass
@@ -370,11 +385,29 @@ class ReportData:
             raise ValueError(msg)
         key = ("zones", id(net), t_max, node_limit)
         if key not in self._cache:  # the same zones as the run's (same cache key)
-            self._cache[key] = compute_zones(
-                net, t_max=t_max, time_limit=self.options.zones_time_limit,
-                node_limit=node_limit,
-            )
+            zones = compute_zones(net, t_max=t_max, time_limit=self.options.zones_time_limit,
+                                  node_limit=node_limit)
+            if self.options.t_max is None and not _used_zones(s):
+                zones = self._enough_zones(net, zones, node_limit)
+            self._cache[key] = zones
         return self._cache[key]
+
+    def _enough_zones(self, net: Any, zones: Any, node_limit: int) -> Any:
+        """Zones for a map, for a run that used none: ``t_M`` halved (down to
+        :data:`MIN_MAP_T_MAX` s) until there are ``MIN_ZONES`` (a small network such as the
+        built-in grid has 2 zones at 150 s, and its zone maps would be one colour)."""
+        from ..rates.zones import compute_zones
+        from .figures import MIN_ZONES
+
+        t_max = float(zones.t_max)
+        while zones.n_zones < MIN_ZONES and t_max / 2 >= MIN_MAP_T_MAX:
+            t_max /= 2
+            zones = compute_zones(net, t_max=t_max, time_limit=self.options.zones_time_limit,
+                                  node_limit=node_limit)
+        if zones.t_max != self.options.t_max:
+            log.info("zone maps: t_M = %g s gives %d zones on this network (the run used no "
+                     "zones; --t-max fixes it)", zones.t_max, zones.n_zones)
+        return zones
 
     def horizon(self, run_dir: str) -> float:
         """``scenario.horizon_s`` of a run."""

@@ -104,8 +104,12 @@ def _figure(n: int, width: float = 4.3, height: float = 3.6):
 
 
 def _save(fig: Any, out: Path, label: str, dpi: int) -> Path:
+    """The PNG (with its heading), and the paper-ready PDF/SVG without it (:mod:`.paper`)."""
+    from .paper import save_vector
+
     path = out / file_name(label)
     fig.savefig(path, dpi=dpi)
+    save_vector(fig, path)
     return path
 
 
