@@ -169,16 +169,19 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, 
         from .movers.python_mover import PythonMover
 
         return PythonMover(net, dwell_s=dwell), None
-    from .movers.sumo_mover import SumoMover
-    from .replay import bundle_inputs
+    from .movers.sumo_mover import SumoMover, output_args
+    from .replay import bundle_inputs, write_gui_sumocfg
     from .traffic import SAMPLE_S
 
     replay_sumocfg = bundle_inputs(scn.sumocfg, out_dir).relative_to(out_dir)
+    write_gui_sumocfg(out_dir / replay_sumocfg, out_dir)  # RUN_DIR/run.sumocfg for sumo-gui
     cls = SumoMover
     if st.sumo.mesosim:
         from .movers.meso import MesoSumoMover as cls
+    # sumo.outputs: SUMO's own outputs, file names fixed inside the run directory
+    extra = output_args(out_dir, st.sumo.outputs) + list(st.sumo.extra_args)
     mover = cls(net, scn.sumocfg, out_dir, dwell_s=dwell, gui=st.sumo.gui,
-                extra_args=list(st.sumo.extra_args), seed=sumo_seed(st.scenario.seed),
+                extra_args=extra, seed=sumo_seed(st.scenario.seed),
                 traffic_sample_s=SAMPLE_S if st.network.update_every_epochs else 0.0,
                 traffic_memory=st.network.traffic_memory)
     return mover, replay_sumocfg

@@ -331,6 +331,26 @@ def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
     return out
 
 
+#: The configuration beside a run's outputs that opens its network and inputs in sumo-gui.
+GUI_SUMOCFG = "run.sumocfg"
+
+
+def write_gui_sumocfg(bundled: Path, run_dir: Path) -> Path:
+    """Write ``RUN_DIR/run.sumocfg``: the bundled configuration (:func:`bundle_inputs`) with
+    its files named relative to the run directory, so ``sumo-gui -c RUN_DIR/run.sumocfg``
+    opens the run's network and inputs (the fleet's moves are in ``commands.jsonl``:
+    ``replay`` shows them)."""
+    tree = ET.parse(bundled)
+    folder = bundled.parent.relative_to(run_dir)
+    for el in tree.getroot().iter():
+        value = el.get("value")
+        if value and all((bundled.parent / v.strip()).is_file() for v in value.split(",")):
+            el.set("value", ",".join(f"{folder.as_posix()}/{v.strip()}" for v in value.split(",")))
+    out = Path(run_dir) / GUI_SUMOCFG
+    tree.write(out, encoding="UTF-8", xml_declaration=True)
+    return out
+
+
 def _link_or_copy(src: Path, dst: Path) -> None:
     dst.unlink(missing_ok=True)
     try:

@@ -23,7 +23,11 @@ log = logging.getLogger(__name__)
 RUN_OUTPUTS = (
     "requests.parquet", "refused.parquet", "vehicles.parquet", "epochs.parquet", "epochs.parts",
     "positions.parquet", "rates.parquet", "alternatives.parquet", "summary.json", "commands.jsonl", "tripinfo.xml",
-    "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "report",
+    "stops.xml", "sumo.log", "view.xml", "sumo_inputs", "replay", "report", "run.sumocfg",
+    # sumo.outputs (movers.sumo_mover.SUMO_OUTPUTS)
+    "fcd.xml", "emission.xml", "sumo_summary.xml", "edgedata.xml", "lanedata.xml",
+    "vehroutes.xml", "queue.xml", "netstate.xml", "lanechange.xml", "collisions.xml",
+    "statistics.xml",
 )
 #: Files a sweep keeps next to a run's outputs (never a reason to refuse the directory).
 SWEEP_FILES = ("run.json", "run.log", "error.txt", "run.pid")

@@ -74,12 +74,13 @@ class ConstraintSettings:
 
 @dataclass(frozen=True, slots=True)
 class SumoSettings:
-    """``[sumo]``: GUI, mesoscopic model, extra arguments, request markers."""
+    """``[sumo]``: GUI, mesoscopic model, extra arguments, request markers, SUMO's outputs."""
 
     gui: bool
     mesosim: bool
     extra_args: tuple[str, ...]
     draw_requests: bool
+    outputs: tuple[str, ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,7 +107,7 @@ def _section(name: str, values: Mapping[str, Any]) -> Any:
         typ = SCHEMA[name][f.name][0]
         if typ == (int, float):
             v = float(v)
-        elif f.name == "extra_args":
+        elif f.name in ("extra_args", "outputs"):
             v = tuple(str(a) for a in v)
         out[f.name] = v
     return cls(**out)

@@ -29,6 +29,40 @@ from .base import COLORS, MoverStats, StopEvent, VehicleColor
 log = logging.getLogger(__name__)
 
 PARK_S = 1.0e7  # duration of the idle parking stop
+
+#: ``sumo.outputs`` names -> (SUMO option, file written into the run directory). The file
+#: names are fixed here, so a setting can never make SUMO write outside the run directory.
+SUMO_OUTPUTS: dict[str, tuple[str, str]] = {
+    "fcd": ("--fcd-output", "fcd.xml"),
+    "emission": ("--emission-output", "emission.xml"),
+    "summary": ("--summary-output", "sumo_summary.xml"),
+    "edgedata": ("--edgedata-output", "edgedata.xml"),
+    "lanedata": ("--lanedata-output", "lanedata.xml"),
+    "vehroute": ("--vehroute-output", "vehroutes.xml"),
+    "queue": ("--queue-output", "queue.xml"),
+    "netstate": ("--netstate-dump", "netstate.xml"),
+    "lanechange": ("--lanechange-output", "lanechange.xml"),
+    "collision": ("--collision-output", "collisions.xml"),
+    "statistic": ("--statistic-output", "statistics.xml"),
+}
+
+
+def output_args(out_dir: Path, names: Sequence[str]) -> list[str]:
+    """SUMO options writing the outputs ``names`` (``sumo.outputs``) into ``out_dir``.
+
+    Raises
+    ------
+    ValueError
+        On a name that is not in :data:`SUMO_OUTPUTS`.
+    """
+    args: list[str] = []
+    for name in names:
+        if name not in SUMO_OUTPUTS:
+            msg = f"sumo.outputs: unknown output {name!r}; known: {', '.join(SUMO_OUTPUTS)}"
+            raise ValueError(msg)
+        option, file_name = SUMO_OUTPUTS[name]
+        args += [option, str(Path(out_dir) / file_name)]
+    return args
 VTYPE = "rp_taxi"
 
 
