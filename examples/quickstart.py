@@ -3,8 +3,8 @@
     python examples/quickstart.py [--workdir DIR]
 
 Writes the built-in scenario's files into DIR (a 5 x 5 grid, 60 requests, 4 vehicles; the
-python mover: 5-14 s wall measured on 2 busy cores, docs/api.md), runs it with ``sumo_ridepool.run``, prints the KPIs the CLI
-prints (JSON on stdout) and saves two figures next to the run. The test suite runs it
+python mover: 5-14 s wall measured on 2 busy cores, docs/api.md), runs it with
+``sumo_ridepool.run``, prints the KPIs the CLI prints (JSON on stdout) and saves two figures next to the run. The test suite runs it
 (tests/test_api.py) and checks that the CLI prints the same KPIs for the same scenario and seed.
 """
 

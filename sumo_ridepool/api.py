@@ -356,7 +356,6 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     """
     from .batch.grid import Grid
     from .batch.sweep import SweepConfig, SweepFailedError, all_failed_message, run_sweep
-
     from .catalog import resolve_scenario
 
     scenario = resolve_scenario(scenario)

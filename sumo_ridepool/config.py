@@ -101,7 +101,10 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "mesosim": (bool, False, None, "SUMO's mesoscopic model (--mesosim): queues per edge segment, faster than the microscopic default"),
         "extra_args": (list, [], None, "extra SUMO command-line options"),
         "draw_requests": (bool, False, None, "draw waiting requests as POIs"),
-        "outputs": (list, [], lambda v: all(x in SUMO_OUTPUT_NAMES for x in v), "SUMO's own outputs written into the run directory (sumo mover): any of fcd, emission, summary (sumo_summary.xml), edgedata, lanedata, vehroute, queue, netstate, lanechange, collision, statistic"),
+        "outputs": (list, [], lambda v: all(x in SUMO_OUTPUT_NAMES for x in v),
+                    "SUMO's own outputs written into the run directory (sumo mover): any of "
+                    "fcd, emission, summary (sumo_summary.xml), edgedata, lanedata, vehroute, "
+                    "queue, netstate, lanechange, collision, statistic"),
     },
 }
 
