@@ -91,7 +91,7 @@ def _meta(path: Path) -> dict:
     try:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
-    except Exception:  # an unreadable entry is listed as such
+    except Exception:  # noqa: BLE001 - an unreadable entry is listed as such
         return {"unreadable": True}
     return meta if isinstance(meta, dict) else {}
 

@@ -34,7 +34,8 @@ Run directories are ``DIR/runs/<run_id>``; a run whose ``summary.json`` says
 by a signal, or whose ``summary.json`` does not say ``complete``, gets ``status =
 interrupted``; the others go on. With ``isolate = "process"`` every run is a subprocess in
 its own process group, writing its output to ``run.log``; it is stopped with the sweep and,
-on Linux, gets SIGTERM (and flushes as interrupted) if the worker that started it dies. The table ``DIR/sweep.parquet`` (+ ``sweep.csv``) has one row per run:
+on Linux, gets SIGTERM (and flushes as interrupted) if the worker that started it dies. The
+table ``DIR/sweep.parquet`` (+ ``sweep.csv``) has one row per run:
 ``run_id, status, ran`` (executed by this invocation), ``error, run_dir, worker_pid,
 task_s``, one column per axis, every summary KPI and every setting
 flattened as ``section.key``. ``DIR/sweep.json`` records the sweep itself. At the end,
@@ -46,6 +47,7 @@ baseline with a 95 % t interval over the seeds (:mod:`.paired`); a sweep varying
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import logging
@@ -74,6 +76,9 @@ else:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 ZONE_RATES = ("gen_pf", "rej_pf", "gen_h")
+#: Overrides a request build depends on: with one, a sweep's requests.file / placement_file
+#: name what its recipe builds for those settings (otherwise they must exist).
+BUILD_INPUTS = ("build.", "scenario.horizon_s=")
 FIRST_COLUMNS = ("run_id", "status", "ran", "error", "run_dir", "worker_pid", "task_s")
 
 
@@ -285,10 +290,8 @@ def _kill_group(proc: subprocess.Popen) -> None:
     except ProcessLookupError:
         return
     except subprocess.TimeoutExpired:
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
         proc.wait()
 
 
@@ -364,7 +367,7 @@ def _build_key(settings: dict[str, dict[str, Any]], sumocfg: Path) -> str:
     )
 
 
-def _zone_key(settings: dict[str, dict[str, Any]]) -> tuple[float, float] | None:
+def _zone_key(settings: dict[str, dict[str, Any]]) -> tuple[float, float, int] | None:
     a = settings.get("anticipation", {})
     if (
         a.get("technique", "none") == "none"
@@ -396,7 +399,7 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
     errors: dict[str, str] = {}
     built: dict[str, str] = {}
     nets: dict[str, Any] = {}
-    zones_done: set[tuple[str, tuple[float, float]]] = set()
+    zones_done: set[tuple[str, tuple[float, float, int]]] = set()
     for spec in specs:
         try:
             scn = load_scenario(scenario, spec.overrides)
@@ -406,17 +409,10 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
         if DAY in spec.values:
             # the day axis names the table its recipe builds for that day: not a user's file
             scn = dataclasses.replace(scn, overridden=scn.overridden - {"requests.file"})
-        if scn.settings["build"].get("recipe"):
-            # a sweep's own requests.file (docs/batch.md: when it changes the horizon) that
-            # does not exist yet is the file the recipe builds for these settings; an existing
-            # file without a build report stays the user's (never rebuilt)
-            new = {k for k, v in (("requests.file", scn.settings["requests"]["file"]),
-                                  ("fleet.placement_file", scn.settings["fleet"]["placement_file"]))
-                   if v and not scn.path(v).exists()}
-            scn = dataclasses.replace(scn, overridden=scn.overridden - new)
-        if any(o.startswith("build.") for o in spec.overrides):
-            # a run with its own build settings (e.g. a variant's build.seed) names the files
-            # its recipe builds with them: not a user's files
+        if any(o.startswith(BUILD_INPUTS) for o in spec.overrides):
+            # a run with its own build settings (e.g. a variant's build.seed) or its own
+            # horizon (the request tables are built for it) names the files its recipe builds
+            # with them: not a user's files (docs/batch.md)
             scn = dataclasses.replace(
                 scn, overridden=scn.overridden - {"requests.file", "fleet.placement_file"})
         key = _build_key(scn.settings, scn.sumocfg)
@@ -579,19 +575,43 @@ def _stop_runs(out: Path, run_ids: list[str]) -> None:
             continue
 
 
-def _record(result: SweepResult, rid: str, res: dict[str, Any], bar: Any) -> dict[str, Any]:
-    """Note a finished task in ``result``; return its status entry. A failure is written
-    above the progress bar, or logged as a warning without one (``bar`` is ``None``)."""
+def _skip_finished(specs: list[RunSpec], out: Path, status: dict[str, dict[str, Any]],
+                   result: SweepResult) -> list[RunSpec]:
+    """The runs still to do; the finished ones are marked done (not run again)."""
+    todo = []
+    for spec in specs:
+        if is_finished(out / "runs" / spec.run_id, spec.overrides):
+            status[spec.run_id] = {"status": "done", "ran": False}
+            result.skipped.append(spec.run_id)
+        else:
+            todo.append(spec)
+    return todo
+
+
+def _record_finished(fut: Any, rid: str, out: Path, status: dict[str, dict[str, Any]],
+                     result: SweepResult, bar: Any) -> None:
+    """Record one finished future (a lost worker counts as a failed run)."""
+    try:
+        res = fut.result()
+    except Exception as exc:  # noqa: BLE001 - the worker died or was lost
+        res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+        err_file = out / "runs" / rid / "error.txt"
+        err_file.write_text(res["error"] + "\n")
+    status[rid] = {
+        "status": res["status"],
+        "ran": True,
+        "error": res.get("error", ""),
+        "worker_pid": res.get("pid"),
+        "task_s": res.get("seconds"),
+    }
     if res["status"] in ("failed", "interrupted"):
         result.failed[rid] = res["error"]
-        if bar is not None:
+        if bar is not None:  # above the progress bar, else a logged warning
             bar.write(f"run {rid} {res['status']}: {res['error']}")
         else:
             log.warning("run %s %s: %s", rid, res["status"], res["error"])
     else:
         result.ran.append(rid)
-    return {"status": res["status"], "ran": True, "error": res.get("error", ""),
-            "worker_pid": res.get("pid"), "task_s": res.get("seconds")}
 
 
 def run_sweep(cfg: SweepConfig) -> SweepResult:
@@ -621,10 +641,10 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
     axes = list(cfg.grid.axes)
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
-    meta = {
+    meta: dict[str, Any] = {
         "scenario": str(scenario),
         "axes": axes,
-        "grid": {k: v for k, v in cfg.grid.axes.items()},
+        "grid": dict(cfg.grid.axes.items()),
         "variants": {v.name: dict(v.settings) for v in cfg.grid.variants},
         "day": vars(cfg.grid.day) if cfg.grid.day else None,
         "base_overrides": cfg.grid.base,
@@ -638,13 +658,7 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
 
     status: dict[str, dict[str, Any]] = {}
     result = SweepResult(table=pd.DataFrame())
-    todo = []
-    for spec in specs:
-        if is_finished(out / "runs" / spec.run_id, spec.overrides):
-            status[spec.run_id] = {"status": "done", "ran": False}
-            result.skipped.append(spec.run_id)
-        else:
-            todo.append(spec)
+    todo = _skip_finished(specs, out, status, result)
     if cfg.progress and result.skipped:
         print(
             f"sweep: {len(result.skipped)} of {len(specs)} runs already finished, skipped",
@@ -697,17 +711,11 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
                         execute_run, task, key=f"run-{spec.run_id}-{token}", pure=False, retries=0
                     )
                 )
-            rid_of = {f.key: s.run_id for f, s in zip(futures, submit)}
+            rid_of = {f.key: s.run_id for f, s in zip(futures, submit, strict=True)}
             last_flush = time.monotonic()
             for fut in as_completed(futures):
-                rid = rid_of[fut.key]
-                try:
-                    res = fut.result()
-                except Exception as exc:  # noqa: BLE001 - the worker died or was lost
-                    res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-                    err_file = out / "runs" / rid / "error.txt"
-                    err_file.write_text(res["error"] + "\n")
-                status[rid] = _record(result, rid, res, bar if cfg.progress else None)
+                _record_finished(fut, rid_of[fut.key], out, status, result,
+                                 bar if cfg.progress else None)
                 bar.update(1)
                 bar.set_postfix(failed=len(result.failed), refresh=False)
                 if time.monotonic() - last_flush > 10.0:
@@ -870,8 +878,8 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
         grid.add_axis(name, values if isinstance(values, list) else [values])
     for text in args.grid:
         grid.add_grid_text(text)
-    for v in data.get("variant", []) or []:
-        v = dict(v)
+    for entry in data.get("variant", []) or []:
+        v = dict(entry)
         name = v.pop("name", "")
         grid.add_variant(Variant.make(name, v))
     for text in args.variant:

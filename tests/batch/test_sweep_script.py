@@ -69,7 +69,8 @@ def test_own_requests_file_when_changing_the_horizon(tmp_path, tiny_dir):
     own = tmp_path / "h300" / "default.requests.csv"  # the builtin recipe keeps the name
     table = sumo_ridepool.sweep(
         tiny_dir / "default.sumocfg", tmp_path / "sw", grid={"fleet.size": [2, 3]},
-        requests__file=str(own), **{**TINY, "scenario__horizon_s": 300})
+        requests__file=str(own), scenario__horizon_s=300, scenario__drain_s=300,
+        scenario__mover="python")  # no build.* override: the horizon alone makes it built
     assert list(table["status"]) == ["done", "done"]
     assert own.is_file()
     times = pd.read_csv(own)["time_s"]

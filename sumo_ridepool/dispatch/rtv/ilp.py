@@ -181,7 +181,7 @@ def prune_dominated(cols: Columns, *, compiled: bool = True) -> np.ndarray:
     col_idx = np.repeat(np.arange(n), sizes)
     pos = np.arange(len(cols.req)) - np.repeat(cols.ptr[:-1], sizes)
     pad[col_idx, pos] = cols.req
-    order = np.lexsort(tuple(pad[:, i] for i in range(w - 1, -1, -1)) + (sizes, cols.veh))
+    order = np.lexsort((*tuple(pad[:, i] for i in range(w - 1, -1, -1)), sizes, cols.veh))
     # group (vehicle, size) ranges in `order`, looked up for every (column, subset size)
     key = cols.veh[order] * (w + 1) + sizes[order]
     want = cols.veh[:, None] * (w + 1) + np.arange(w + 1)[None, :]
@@ -349,7 +349,8 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, max_nodes, 
     status = h.modelStatusToString(h.getModelStatus())
     info = h.getInfo()
     stats.update(ilp_rows=nrows, ilp_nnz=len(index), ilp_status=status,
-                 ilp_gap=float(info.mip_gap), t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1,
+                 ilp_gap=float(info.mip_gap), ilp_bound=float(info.mip_dual_bound),
+                 t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1,
                  ilp_nodes=int(info.mip_node_count),
                  ilp_node_limit_hits=int(max_nodes > 0 and info.mip_node_count >= max_nodes))
     if info.primal_solution_status != 2:  # no feasible incumbent
@@ -368,7 +369,7 @@ def _solve_pulp(cols, x0, solver, time_limit_s, gap, stats):
         xs = [prob.add_variable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
     else:  # pragma: no cover
         xs = [pulp.LpVariable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
-    prob += pulp.LpAffineExpression(zip(xs, cols.cost.tolist()))
+    prob += pulp.LpAffineExpression(zip(xs, cols.cost.tolist(), strict=False))
     by_v: dict[int, list] = {}
     by_r: dict[int, list] = {}
     ptr, req = cols.ptr.tolist(), cols.req.tolist()
