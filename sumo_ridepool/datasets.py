@@ -177,7 +177,6 @@ def fetch(name: str, dest: Path | None = None, *, mirror: str | None = None) -> 
 
     ds = dataset(name)
     folder = (dest if dest is not None else fetch_destination()) / ds.name
-    folder.mkdir(parents=True, exist_ok=True)
     for f in ds.files:
         url = _url(f, ds, mirror)
         try:

@@ -151,7 +151,9 @@ def test_data_root_order(tmp_path, monkeypatch):
     user = tmp_path / "xdg" / "sumo_ridepool" / "data"
     checkout = (ROOT / ".." / "shared" / "data").resolve()
     assert default_data_root() == (checkout if checkout.is_dir() else user)
-    (user / "x").mkdir(parents=True)  # a per-user folder with data comes first
+    (user / "x").mkdir(parents=True)  # an empty data set folder (a failed fetch) does not count
+    assert default_data_root() == (checkout if checkout.is_dir() else user)
+    (user / "x" / "f.csv").write_text("1\n")  # a per-user folder with data comes first
     assert default_data_root() == user
     monkeypatch.setenv("SUMO_RIDEPOOL_DATA", str(tmp_path / "env"))
     assert default_data_root() == tmp_path / "env"

@@ -74,7 +74,7 @@ def default_data_root(data_root: str | Path | None = None) -> Path:
     ----------
     data_root
         Explicit folder; ``None`` or ``""`` means ``$SUMO_RIDEPOOL_DATA`` if set, else the
-        first of :func:`data_root_candidates` that exists and is not empty (the per-user
+        first of :func:`data_root_candidates` that holds a data set (the per-user
         data folder, then ``../shared/data`` next to a checkout), else the per-user folder
         (where ``python -m sumo_ridepool data fetch`` puts the data sets).
 
@@ -87,9 +87,19 @@ def default_data_root(data_root: str | Path | None = None) -> Path:
         return Path(data_root).expanduser()
     candidates = data_root_candidates()
     for _how, folder in candidates:
-        if folder.is_dir() and any(folder.iterdir()):
+        if _holds_data(folder):
             return folder
     return candidates[0][1]
+
+
+def _holds_data(folder: Path) -> bool:
+    """Whether ``folder`` has a data set: a sub-folder with a file (an empty folder left by a
+    failed download does not hide ``../shared/data``)."""
+    try:
+        return folder.is_dir() and any(
+            sub.is_dir() and any(f.is_file() for f in sub.iterdir()) for sub in folder.iterdir())
+    except OSError:
+        return False
 
 
 def say(progress: bool, msg: str) -> None:
