@@ -12,7 +12,7 @@ def test_builtin_config_error_names_the_set_not_the_cache_file(tmp_path):
     env = {**os.environ, "SUMO_RIDEPOOL_CACHE": str(tmp_path / "cache")}
     for sets, start in (
         (["anticipation.technique=rewards", "dispatcher.name=greedy"],
-         "error: --set anticipation.technique='rewards', --set dispatcher.name='greedy': "),
+         "error: --set anticipation.technique=rewards: "),
         (["fleet.placement=file"], "error: the built-in scenario: fleet.placement_file"),
     ):
         args = [sys.executable, "-m", "sumo_ridepool", "--quiet"]

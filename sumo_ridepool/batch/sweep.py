@@ -78,7 +78,7 @@ log = logging.getLogger(__name__)
 ZONE_RATES = ("gen_pf", "rej_pf", "gen_h")
 #: Overrides a request build depends on: with one, a sweep's requests.file / placement_file
 #: name what its recipe builds for those settings (otherwise they must exist).
-BUILD_INPUTS = ("build.", "scenario.horizon_s=")
+BUILD_INPUTS = ("build.",)
 FIRST_COLUMNS = ("run_id", "status", "ran", "error", "run_dir", "worker_pid", "task_s")
 
 
@@ -410,22 +410,21 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
             # the day axis names the table its recipe builds for that day: not a user's file
             scn = dataclasses.replace(scn, overridden=scn.overridden - {"requests.file"})
         if any(o.startswith(BUILD_INPUTS) for o in spec.overrides):
-            # a run with its own build settings (e.g. a variant's build.seed) or its own
-            # horizon (the request tables are built for it) names the files its recipe builds
-            # with them: not a user's files (docs/batch.md)
+            # a run with its own build settings (e.g. a variant's build.seed or build.window_s)
+            # names the files its recipe builds with them: not a user's files (docs/batch.md)
             scn = dataclasses.replace(
                 scn, overridden=scn.overridden - {"requests.file", "fleet.placement_file"})
         key = _build_key(scn.settings, scn.sumocfg)
         if key not in built:
             try:
                 prepare(scn, progress=progress)
-                nc = scn.settings["network"]
+                nc = scn.st.network
                 nets[key] = load_network(
                     scn.net_file,
-                    vclass=nc["vclass"],
-                    time_factor=nc["time_factor"],
-                    edge_penalty_s=nc["edge_penalty_s"],
-                    turn_aware=nc["turn_aware"],
+                    vclass=nc.vclass,
+                    time_factor=nc.time_factor,
+                    edge_penalty_s=nc.edge_penalty_s,
+                    turn_aware=nc.turn_aware,
                 )
                 built[key] = ""
             except Exception as exc:  # noqa: BLE001
@@ -889,7 +888,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
         seeds = DEFAULT_ANTICIPATION_SEEDS  # paired intervals need replicates (issue 13)
         print(f"sweep: anticipation comparison without --seeds: {seeds} seeds", file=sys.stderr)
     if seeds:
-        grid.add_seeds(int(seeds), int(base_scn.settings["scenario"]["seed"]))
+        grid.add_seeds(int(seeds), base_scn.st.scenario.seed)
     if DAY in grid.axes:
         day = data.get("day") or {}
         grid.day = DayTemplate.default(
