@@ -188,6 +188,8 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     if not _reusable(scn.net_file, net_stamp, force=force):
         generate_grid(scn.net_file, b.grid, b.grid_length_m)
         _write_report(scn.net_file, net_stamp)
+    if scn.st.requests.from_routes:
+        return  # a DRT scenario: the requests are the persons of its route files
     req = scn.path(scn.st.requests.file)
     req_stamp = {**net_stamp, "n_requests": raw["n_requests"],
                  "hotspot_share": raw["hotspot_share"], "seed": raw["seed"],

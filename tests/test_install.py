@@ -26,7 +26,8 @@ from sumo_ridepool.datasets import DATASETS, dataset, fetch
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = Path(os.environ.get("SUMO_RIDEPOOL_DATA", ROOT / ".." / "shared" / "data"))
 TINY = ["--set", "build.grid=4", "--set", "build.n_requests=20", "--set", "fleet.size=3",
-        "--set", "scenario.horizon_s=300", "--set", "scenario.drain_s=300",
+        "--set", "scenario.horizon_s=300", "--set", "build.window_s=300",
+        "--set", "scenario.drain_s=300",
         "--set", "dispatcher.name=greedy", "--set", "scenario.mover=python", "--quiet"]
 
 
