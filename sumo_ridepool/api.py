@@ -10,6 +10,7 @@ every key is in ``docs/scenario.md``. See ``docs/api.md``.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -21,6 +22,8 @@ import pandas as pd
 from .config import Scenario, load_scenario
 
 __all__ = ["CLI_KPIS", "Result", "run", "sweep"]
+
+log = logging.getLogger(__name__)
 
 #: The KPIs ``python -m sumo_ridepool`` prints (besides ``run_dir``), in its order.
 CLI_KPIS = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
@@ -71,7 +74,9 @@ def _scenario(scenario: str | Path | Scenario | None, sets: list[str]) -> Scenar
         from .builtin import builtin_scenario
 
         return builtin_scenario(sets)
-    return load_scenario(scenario, sets)
+    from .catalog import resolve_scenario
+
+    return load_scenario(resolve_scenario(scenario), sets)
 
 
 def run(scenario: str | Path | Scenario | None = None, out: str | Path | None = None, *,
@@ -257,17 +262,19 @@ class Result:
         return ax
 
     def plot_requests(self, ax: Any = None, bin_s: float | None = None) -> Any:
-        """Served/rejected/open requests per time bin (default: hours, 10 min under 2 h)."""
-        from .report.dashboard import _draw_per_bin, requests_per_bin
+        """Served/rejected/open requests per time bin (default: hours, 10 min under 2 h, or
+        a shorter width dividing the horizon; a bin is cut at the horizon)."""
+        from .report.dashboard import _draw_per_bin, requests_per_bin, time_bin
 
         ax = self._ax(ax)
+        horizon = float(self._settings("scenario").get("horizon_s") or 0.0)
         if bin_s is None:
-            horizon = float(self._settings("scenario").get("horizon_s") or 0.0)
-            bin_s = 3600.0 if horizon >= 7200 else 600.0
+            bin_s = time_bin(horizon)
         if not (isinstance(bin_s, (int, float)) and math.isfinite(bin_s) and bin_s > 0):
             msg = f"bin_s must be a positive number of seconds, got {bin_s!r}"
             raise ValueError(msg)
-        _draw_per_bin(ax, requests_per_bin(self.requests, float(bin_s)), float(bin_s))
+        _draw_per_bin(ax, requests_per_bin(self.requests, float(bin_s)), float(bin_s),
+                      horizon or None)
         return ax
 
     def plot_wait(self, ax: Any = None) -> Any:
@@ -291,7 +298,8 @@ class Result:
         return ax
 
     def dashboard(self, out: str | Path | None = None) -> Path:
-        """Write the single-run dashboard (``report`` command); return its HTML page."""
+        """Write the single-run dashboard (``report`` command) into ``out`` (default
+        ``RUN_DIR/report``); return the path of its ``dashboard.html``."""
         from .report.dashboard import write_dashboard
         from .report.data import ReportData
 
@@ -333,11 +341,22 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     -------
     pandas.DataFrame
         One row per run (``sweep.parquet``): its settings, status and KPIs; ``run_dir`` is
-        relative to ``out`` (``Result.load(Path(out) / row.run_dir)`` reads a run).
+        relative to ``out`` (``Result.load(Path(out) / row.run_dir)`` reads a run). Some
+        failed runs are logged as a warning (the first one's error) and kept in the table.
+
+    Raises
+    ------
+    sumo_ridepool.batch.sweep.SweepFailedError
+        If every run failed (the message is the first failure's; ``.table`` has them all).
+    ValueError
+        On an invalid grid or setting, or ``isolate="worker"`` from a script without a
+        main guard (worker processes would re-import it).
     """
     from .batch.grid import Grid
-    from .batch.sweep import SweepConfig, run_sweep
+    from .batch.sweep import SweepConfig, SweepFailedError, all_failed_message, run_sweep
+    from .catalog import resolve_scenario
 
+    scenario = resolve_scenario(scenario)
     base = overrides_from_kwargs(overrides)
     base_scn = load_scenario(scenario, base)
     g = Grid(base=base)
@@ -348,4 +367,12 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
         g.add_seeds(int(seeds), base_scn.st.scenario.seed)
     cfg = SweepConfig(Path(scenario), Path(out), g, workers=int(workers), isolate=isolate,
                       progress=progress)
-    return run_sweep(cfg).table
+    res = run_sweep(cfg)
+    every = all_failed_message(res)
+    if every:
+        raise SweepFailedError(every, res.table)
+    if res.failed:
+        rid, err = next(iter(res.failed.items()))
+        log.warning("%d of %d runs of the sweep failed (sweep.parquet column 'error'); "
+                    "first, %s: %s", len(res.failed), len(res.table), rid, err)
+    return res.table

@@ -36,6 +36,23 @@ __all__ = ["build_dispatcher", "build_mover", "build_simulation", "place_vehicle
            "run_scenario"]
 
 
+def where(scn: Scenario, *keys: str) -> str:
+    """Where settings ``keys`` come from, for an error message: the ``--set`` values that gave
+    them, else the sidecar file (the built-in scenario is named as such, not by the copy of
+    its sidecar in the cache)."""
+    given = [k for k in keys if k in scn.overridden]
+    if given:
+        return ", ".join(f"--set {k}={_setting(scn, k)!r}" for k in given)
+    from .builtin import is_builtin
+
+    return "the built-in scenario" if is_builtin(scn) else str(scn.sidecar)
+
+
+def _setting(scn: Scenario, key: str) -> Any:
+    section, _, name = key.partition(".")
+    return scn.settings.get(section, {}).get(name)
+
+
 def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> None:
     """Build a scenario's derived files (network, requests) if its recipe says how.
 
@@ -65,7 +82,8 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
             raise ConfigError(msg)
         req = scn.path(st.requests.file) if st.requests.file else None
         if req is not None and not req.is_file() and req.name != f"{stem}.requests.csv":
-            msg = (f"{scn.sidecar}: requests.file {req} does not exist, and the builtin recipe "
+            msg = (f"{where(scn, 'requests.file')}: requests.file {req} does not exist, and "
+                   "the builtin recipe "
                    f"only derives a request table named {stem}.requests.csv")
             raise ConfigError(msg)
     if recipe == "builtin":
@@ -80,7 +98,14 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
             raise ValueError(msg) from exc
         ensure_built(st, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg,
                      force=force)
-    check_files(scn)
+    try:
+        check_files(scn)
+    except ConfigError as exc:  # the built-in scenario is named as such, not by its cache copy
+        from .builtin import is_builtin
+
+        if not is_builtin(scn):
+            raise
+        raise ConfigError(str(exc).replace(str(scn.sidecar), "the built-in scenario")) from exc
     if st.requests.from_routes:
         from .drt import resolve
 
@@ -151,14 +176,17 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path,
         from .movers.python_mover import PythonMover
 
         return PythonMover(net, dwell_s=dwell), None
-    from .movers.sumo_mover import SumoMover
-    from .replay import bundle_inputs
+    from .movers.sumo_mover import SumoMover, output_args
+    from .replay import bundle_inputs, write_gui_sumocfg
     from .traffic import SAMPLE_S
 
     sumocfg = drt.sumocfg if drt is not None else scn.sumocfg
     replay_sumocfg = bundle_inputs(sumocfg, out_dir).relative_to(out_dir)
+    write_gui_sumocfg(out_dir / replay_sumocfg, out_dir)  # RUN_DIR/run.sumocfg for sumo-gui
+    # sumo.outputs: SUMO's own outputs, file names fixed inside the run directory
+    extra = output_args(out_dir, st.sumo.outputs) + list(st.sumo.extra_args)
     kwargs: dict[str, Any] = {
-        "dwell_s": dwell, "gui": st.sumo.gui, "extra_args": list(st.sumo.extra_args),
+        "dwell_s": dwell, "gui": st.sumo.gui, "extra_args": extra,
         "seed": sumo_seed(st.scenario.seed),
         "traffic_sample_s": SAMPLE_S if st.network.update_every_epochs else 0.0,
         "traffic_memory": st.network.traffic_memory}

@@ -340,6 +340,26 @@ def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
     return out
 
 
+#: The configuration beside a run's outputs that opens its network and inputs in sumo-gui.
+GUI_SUMOCFG = "run.sumocfg"
+
+
+def write_gui_sumocfg(bundled: Path, run_dir: Path) -> Path:
+    """Write ``RUN_DIR/run.sumocfg``: the bundled configuration (:func:`bundle_inputs`) with
+    its files named relative to the run directory, so ``sumo-gui -c RUN_DIR/run.sumocfg``
+    opens the run's network and inputs (the fleet's moves are in ``commands.jsonl``:
+    ``replay`` shows them)."""
+    tree = ET.parse(bundled)
+    folder = bundled.parent.relative_to(run_dir)
+    for el in tree.getroot().iter():
+        value = el.get("value")
+        if value and all((bundled.parent / v.strip()).is_file() for v in value.split(",")):
+            el.set("value", ",".join(f"{folder.as_posix()}/{v.strip()}" for v in value.split(",")))
+    out = Path(run_dir) / GUI_SUMOCFG
+    tree.write(out, encoding="UTF-8", xml_declaration=True)
+    return out
+
+
 def _link_or_copy(src: Path, dst: Path) -> None:
     dst.unlink(missing_ok=True)
     try:
@@ -447,6 +467,17 @@ def write_view_settings(path: Path, *, exaggeration: float = 1.0, delay_ms: floa
 
 
 # ---------------------------------------------------------------------- X display
+def _no_display() -> bool:
+    """Whether sumo-gui has no display here; without Xvfb either, an error saying what to do."""
+    from .display import display_problem, require_display
+
+    if display_problem() is None:
+        return False
+    if not xvfb_available():
+        require_display("replay in sumo-gui", "use --headless (libsumo, compares the outputs)")
+    return True
+
+
 def xvfb_available() -> bool:
     """Whether the ``Xvfb`` binary is on the PATH."""
     return shutil.which("Xvfb") is not None
@@ -688,7 +719,11 @@ def replay(
         if screenshot is not None:
             cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
     result = ReplayResult(out_dir=out, command_line=cmd, log_intact=intact)
-    if gui and screenshot is not None and display is None:
+    if gui and screenshot is None and display is None and _no_display():
+        log.warning("no X display: replaying in sumo-gui under a virtual display (Xvfb), "
+                    "nothing is shown; --headless compares the outputs, --screenshot saves "
+                    "a picture")
+    if gui and display is None and (screenshot is not None or _no_display()):
         with virtual_display(window_size) as disp:
             _run(
                 cmd,

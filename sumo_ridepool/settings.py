@@ -80,6 +80,11 @@ ALIASES: Mapping[str, str] = MappingProxyType({
 })
 
 
+#: ``sumo.outputs`` names (their SUMO options and files: ``movers.sumo_mover.SUMO_OUTPUTS``).
+SUMO_OUTPUT_NAMES = ("fcd", "emission", "summary", "edgedata", "lanedata", "vehroute", "queue",
+                     "netstate", "lanechange", "collision", "statistic")
+
+
 def setting(default: Any, help: str, *, check: Callable[[Any], bool] | None = None,
             rule: str = "", **meta: Any) -> Any:
     """A settings field: its default, help text and optional check (see the module docstring).
@@ -240,13 +245,18 @@ class ConstraintSettings:
 
 @dataclass(frozen=True, slots=True)
 class SumoSettings:
-    """``[sumo]``: GUI, mesoscopic model, extra arguments, request markers."""
+    """``[sumo]``: GUI, mesoscopic model, extra arguments, request markers, SUMO's outputs."""
 
     gui: bool = setting(False, "run in sumo-gui through traci")
     mesosim: bool = setting(False, "SUMO's mesoscopic model (--mesosim): queues per edge "
                             "segment, faster than the microscopic default")
     extra_args: tuple[str, ...] = setting((), "extra SUMO command-line options")
     draw_requests: bool = setting(False, "draw waiting requests as POIs")
+    outputs: tuple[str, ...] = setting(
+        (), "SUMO's own outputs written into the run directory under fixed names (sumo "
+        "mover; docs/outputs.md): any of " + ", ".join(SUMO_OUTPUT_NAMES),
+        check=lambda v: all(x in SUMO_OUTPUT_NAMES for x in v),
+        rule="a list of " + ", ".join(SUMO_OUTPUT_NAMES))
 
 
 @dataclass(frozen=True)
@@ -274,7 +284,8 @@ class RTVParams:
         "sumo_ridepool.dispatch.rtv.trips). Every vehicle and size it cuts is counted "
         "(trip_budget_hits).", check=_optional_nonneg, rule="an integer >= 0")
     solver: str = setting("highs", "\"highs\" (highspy's API directly, default), "
-                          "\"pulp-highs\" (pulp.HiGHS) or \"cbc\" (pulp.PULP_CBC_CMD).",
+                          "\"pulp-highs\" (pulp.HiGHS) or \"cbc\" (pulp.COIN_CMD with "
+                          "CBC on the PATH or PuLP's bundled binary).",
                           check=_one_of(*SOLVERS), rule="one of " + ", ".join(SOLVERS))
     time_limit_s: float = setting(
         60.0, "Wall-clock safety net of the ILP solver per epoch. It should never shape a "

@@ -50,10 +50,10 @@ import pandas as pd
 from ..settings import RECIPES as ALL_RECIPES
 from ..settings import Settings
 from .common import (
-    DOWNLOAD_HINT,
     build_window_s,
     current_stamp,
     data_root_of,
+    download_hint,
     need_folder,
     resolve_path,
     say,
@@ -104,7 +104,7 @@ def _ensure_manhattan(
     taxi_file = root / taxi_rel
     need_folder(taxi_file.parent, "recipe 'manhattan' (taxi trips)")
     if not taxi_file.is_file():
-        msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {DOWNLOAD_HINT}"
+        msg = f"recipe 'manhattan': taxi file {taxi_file} not found; {download_hint(taxi_file)}"
         raise FileNotFoundError(msg)
     req_rel = st.requests.file
     if not req_rel:
@@ -224,7 +224,7 @@ def _ensure_shenzhen(
     graphml = root / rel
     need_folder(graphml.parent, "recipe 'shenzhen' (OSMnx GraphML)")
     if not graphml.is_file():
-        msg = f"recipe 'shenzhen': GraphML file {graphml} not found; {DOWNLOAD_HINT}"
+        msg = f"recipe 'shenzhen': GraphML file {graphml} not found; {download_hint(graphml)}"
         raise FileNotFoundError(msg)
     requests_file = _requests_file(st, scenario_dir, "shenzhen")
     net_file = (
@@ -288,6 +288,7 @@ def _ensure_sumo_scenario(
         vclass=str(st.network.vclass),
         fleet_file=fleet_file,
         fleet_size=int(st.fleet.size),
+        turn_aware=bool(st.network.turn_aware),
     )
     build_sumo_scenario(
         source,
