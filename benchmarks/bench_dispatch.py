@@ -38,7 +38,7 @@ sys.path.insert(0, str(ROOT / "tests" / "dispatch" / "rtv"))
 
 from rtv_helpers import advance, request, vehicle
 
-from sumo_ridepool.cities.common import default_data_root
+from sumo_ridepool.datadirs import default_data_root
 from sumo_ridepool.cities.manhattan import read_wallar_graph, wallar_network
 from sumo_ridepool.costs import CostParams
 from sumo_ridepool.dispatch.base import DispatchContext

@@ -62,7 +62,7 @@ STAGES = ("d_t_setup_s", "d_t_rv_s", "d_t_trips_s", "d_t_routes_s", "d_t_columns
 
 def real_trips(out: Path) -> tuple[Path, dict]:
     """Import the real trips of the scenario's 30-minute window into ``out`` (cached)."""
-    from sumo_ridepool.cities.common import default_data_root
+    from sumo_ridepool.datadirs import default_data_root
     from sumo_ridepool.cities.manhattan import DATA_FOLDER
     from sumo_ridepool.cities.nyc_taxi import ImportWindow, TaxiImportOptions, import_trips
     from sumo_ridepool.config import load_scenario

@@ -1,6 +1,6 @@
 """The on-disk cache: what is in it, cleaning it, and its size bound.
 
-The cache folder (:func:`~sumo_ridepool.network.cache_dir`: ``$SUMO_RIDEPOOL_CACHE`` or
+The cache folder (:func:`cache_dir`: ``$SUMO_RIDEPOOL_CACHE`` or
 ``~/.cache/sumo_ridepool``) holds travel-time matrices (``net-*.npz``, one per network file
 and network settings: 134 MB for Manhattan), particle-filter zones (``zones-*.npz``, one per
 matrix, ``t_M`` and node limit) and the built-in scenario (``builtin-v*/``). Every entry
@@ -58,6 +58,15 @@ class CacheEntry:
     what: str
     size: int
     last_used: float
+
+
+def cache_dir() -> Path:
+    """Return the on-disk cache folder (``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``),
+    created if missing; this module lists, cleans and bounds it."""
+    root = os.environ.get("SUMO_RIDEPOOL_CACHE")
+    path = Path(root) if root else Path.home() / ".cache" / "sumo_ridepool"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 def max_bytes() -> float:
@@ -125,8 +134,6 @@ def _size(path: Path) -> int:
 
 def entries(root: Path | None = None) -> list[CacheEntry]:
     """Every entry of the cache folder, least recently used first."""
-    from .network import cache_dir
-
     root = cache_dir() if root is None else root
     out = []
     for p in root.iterdir():
@@ -216,8 +223,6 @@ def _fmt(e: CacheEntry) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``cache list`` / ``cache clean``."""
-    from .network import cache_dir
-
     root = cache_dir()
     limit = max_bytes()
     bound = "no bound" if limit == float("inf") else f"bound {limit / 1e6:.0f} MB"

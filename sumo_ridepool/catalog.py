@@ -19,7 +19,7 @@ import logging
 from importlib import resources
 from pathlib import Path
 
-from .cities.common import checkout_root
+from .datadirs import checkout_root
 
 log = logging.getLogger(__name__)
 

@@ -4,7 +4,7 @@
 ``python -m sumo_ridepool data fetch NAME`` downloads one from its upstream source (a pinned
 commit of a public repository) with :mod:`pooch`, checks every file against its pinned
 SHA-256 and prints the folder it filled. The data location is
-:func:`~sumo_ridepool.cities.common.default_data_root`: ``$SUMO_RIDEPOOL_DATA``, else the
+:func:`~sumo_ridepool.datadirs.default_data_root`: ``$SUMO_RIDEPOOL_DATA``, else the
 per-user data folder (``platformdirs``), else ``../shared/data`` next to a checkout; ``fetch``
 writes into ``$SUMO_RIDEPOOL_DATA`` or the per-user folder (``--dest`` chooses another).
 
@@ -20,7 +20,7 @@ import logging
 from dataclasses import dataclass
 from pathlib import Path
 
-from .cities.common import data_root_candidates, default_data_root, user_data_root
+from .datadirs import data_root_candidates, default_data_root, user_data_root
 from .errors import ToolError
 
 log = logging.getLogger(__name__)

@@ -42,18 +42,11 @@ from numpy.typing import ArrayLike
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
+from .cache import cache_dir, enforce_limit, touch
+
 log = logging.getLogger(__name__)
 
 CACHE_VERSION = 5  # 4: meta (network hash, settings, array checksum); 5: junction arcs
-
-
-def cache_dir() -> Path:
-    """Return the on-disk cache folder (``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``;
-    :mod:`sumo_ridepool.cache` lists, cleans and bounds it)."""
-    root = os.environ.get("SUMO_RIDEPOOL_CACHE")
-    path = Path(root) if root else Path.home() / ".cache" / "sumo_ridepool"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def file_hash(path: str | Path) -> str:
@@ -488,8 +481,6 @@ def load_network(
     if use_cache and cache_file.is_file():
         net = _read_cache(cache_file, net_file, net_hash, settings)
         if net is not None:
-            from .cache import touch
-
             touch(cache_file)  # last use: the cache evicts the least recently used first
             log.info("network %s loaded from cache %s", net_file.name, cache_file)
             return net
@@ -573,8 +564,6 @@ def _write_cache(cache_file: Path, net: RoadNetwork, net_hash: str, settings: di
         log.warning("could not write the network cache %s (%s)", cache_file, exc)
         tmp.unlink(missing_ok=True)
         return
-    from .cache import enforce_limit
-
     enforce_limit(keep=cache_file, root=cache_file.parent)
 
 

@@ -445,9 +445,9 @@ class Simulation:
         """Whether the RTV dispatcher's numba kernels still compile in this process."""
         if self.settings.dispatcher.name != "rtv":
             return False
-        from .dispatch.rtv._jit import rtv_kernels_pending
+        from .dispatch.rtv.dispatcher import kernels_pending
 
-        return rtv_kernels_pending()
+        return kernels_pending()
 
     def _run(self) -> dict[str, Any]:
         from tqdm import tqdm

@@ -33,8 +33,8 @@ def _git(root: Any, *args: str) -> str | None:
 
 def code_version() -> dict[str, Any]:
     """``{code_version, code_commit, code_dirty}`` of the running package."""
-    from . import __version__
-    from .cities.common import checkout_root
+    from ._version import __version__
+    from .datadirs import checkout_root
 
     root = checkout_root()
     commit = _git(root, "rev-parse", "HEAD") if root is not None else None

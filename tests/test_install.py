@@ -145,7 +145,7 @@ def test_copy_refuses_to_overwrite_edits(tmp_path):
 
 
 def test_data_root_order(tmp_path, monkeypatch):
-    from sumo_ridepool.cities.common import default_data_root
+    from sumo_ridepool.datadirs import default_data_root
 
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "xdg"))
     monkeypatch.delenv("SUMO_RIDEPOOL_DATA", raising=False)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sumo_ridepool.cities.common import default_data_root
+from sumo_ridepool.datadirs import default_data_root
 
 
 def main(argv: list[str] | None = None) -> int:

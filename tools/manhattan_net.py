@@ -17,7 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sumo_ridepool.cities.common import default_data_root, repo_root
+from sumo_ridepool.datadirs import default_data_root, repo_root
 from sumo_ridepool.cities.manhattan import (
     DATA_FOLDER,
     DAYS,

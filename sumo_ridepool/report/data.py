@@ -88,6 +88,9 @@ NOT_AXES = {
 }
 
 
+#: Fewest zones a zone map should have (fewer: a one-colour map, warned about).
+MIN_ZONES = 3
+
 #: Smallest ``t_M`` (s) :meth:`ReportData.zones` goes down to for a map with enough zones.
 MIN_MAP_T_MAX = 20.0
 #: Rates that use zones (a run with one of them is drawn on its own zones).
@@ -398,7 +401,6 @@ class ReportData:
         :data:`MIN_MAP_T_MAX` s) until there are ``MIN_ZONES`` (a small network such as the
         built-in grid has 2 zones at 150 s, and its zone maps would be one colour)."""
         from ..rates.zones import compute_zones
-        from .figures import MIN_ZONES
 
         t_max = float(zones.t_max)
         while zones.n_zones < MIN_ZONES and t_max / 2 >= MIN_MAP_T_MAX:

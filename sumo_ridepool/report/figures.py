@@ -40,7 +40,15 @@ import numpy as np
 import pandas as pd
 
 from . import spatial
-from .data import ROLE_COLUMNS, ReportData, aggregate, axis_label, label_value, series_label
+from .data import (
+    MIN_ZONES,
+    ROLE_COLUMNS,
+    ReportData,
+    aggregate,
+    axis_label,
+    label_value,
+    series_label,
+)
 
 log = logging.getLogger(__name__)
 
@@ -199,8 +207,6 @@ def _heading(fig: Any, title: str, notes: list[str]) -> None:
     lines = [textwrap.fill(title, width)] + [textwrap.fill("NOTE: " + n, width) for n in notes]
     fig.suptitle("\n".join(lines), fontsize=8 if notes else 9)
 
-
-MIN_ZONES = 3
 
 
 def zone_warning(zones: Any) -> str:

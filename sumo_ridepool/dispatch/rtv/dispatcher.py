@@ -17,7 +17,8 @@ import numpy as np
 
 from ...model import DispatchResult, Snapshot, Stop, StopKind
 from ..base import DispatchContext
-from ._jit import HAVE_NUMBA
+from . import kernels, routing, rv, trips
+from ._jit import HAVE_NUMBA, pending_compilation
 from .decompose import solve_components
 from .epoch import Epoch, build_epoch
 from .hooks import AssignmentHooks, NodeAdjustment
@@ -37,6 +38,13 @@ from .rebalance import rebalance, reposition_to_cover, reposition_to_values
 from .routing import Routed, Router
 from .rv import rv_edges, shareable
 from .trips import build_trips
+
+
+def kernels_pending() -> bool:
+    """Whether a numba kernel of the RTV dispatcher has not run in this process yet
+    (:func:`._jit.pending_compilation` of its kernel modules)."""
+    return pending_compilation((kernels, routing, rv, trips))
+
 
 log = logging.getLogger(__name__)
 
