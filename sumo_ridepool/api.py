@@ -299,7 +299,11 @@ class Result:
 
         data = ReportData.load(self.run_dir)
         run_dir = str(data.table["run_dir"].iloc[0])
-        return write_dashboard(data, run_dir, Path(out or self.run_dir / "report")).html
+        if out is None:
+            from .rundir import own_folder
+
+            out = own_folder(self.run_dir / "report")
+        return write_dashboard(data, run_dir, Path(out)).html
 
 
 def _read_table_optional(run_dir: Path, name: str) -> pd.DataFrame:

@@ -147,11 +147,14 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, 
     from .replay import bundle_inputs
     from .traffic import SAMPLE_S
 
-    replay_sumocfg = bundle_inputs(scn.sumocfg, out_dir).relative_to(out_dir)
+    # SUMO reads the run's checked copy of its inputs (sumo_options: no option or input file
+    # makes it write outside the run directory)
+    bundled = bundle_inputs(scn.sumocfg, out_dir)
+    replay_sumocfg = bundled.relative_to(out_dir)
     cls = SumoMover
     if st.sumo.mesosim:
         from .movers.meso import MesoSumoMover as cls
-    mover = cls(net, scn.sumocfg, out_dir, dwell_s=dwell, gui=st.sumo.gui,
+    mover = cls(net, bundled, out_dir, dwell_s=dwell, gui=st.sumo.gui,
                 extra_args=list(st.sumo.extra_args), seed=sumo_seed(st.scenario.seed),
                 traffic_sample_s=SAMPLE_S if st.network.update_every_epochs else 0.0,
                 traffic_memory=st.network.traffic_memory)
@@ -203,8 +206,14 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
         replay_sumocfg = None
         if mover is None:
             mover, replay_sumocfg = build_mover(scn, net, out)
+        digests = None
+        if replay_sumocfg is not None:
+            from .replay import input_digests
+
+            digests = input_digests(out / replay_sumocfg.parent)
         parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
-                         mover=mover, callbacks=callbacks, replay_sumocfg=replay_sumocfg)
+                         mover=mover, callbacks=callbacks, replay_sumocfg=replay_sumocfg,
+                         sumo_inputs_sha256=digests)
         return Simulation(scn, out, parts, lock=lock, progress=progress, started=t0)
     except BaseException:
         lock.release()

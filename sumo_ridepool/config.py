@@ -35,10 +35,25 @@ def _nonneg(x: float) -> bool:
     return x >= 0
 
 
+def plain_name(name: str) -> bool:
+    """Whether ``name`` is a name, never a path: no folder separator, not ``.``/``..``, no
+    control character, at most 100 characters (it names ``runs/<name>-<time>``)."""
+    return (0 < len(name) <= 100 and name.strip(".") != "" and "/" not in name
+            and "\\" not in name and all(ord(c) >= 32 for c in name))
+
+
+def _sumo_args(args: list[Any]) -> bool:
+    """``sumo.extra_args``: options that write no file (raises ValueError naming the option)."""
+    from .sumo_options import check_args
+
+    check_args(args, source="sumo.extra_args")
+    return True
+
+
 # section -> key -> (type(s), default, check or None, description)
 SCHEMA: dict[str, dict[str, tuple]] = {
     "scenario": {
-        "name": (str, "", None, "name used for the run directory"),
+        "name": (str, "", lambda s: s == "" or plain_name(s), "name used for the run directory (a name: no '/', no '..')"),
         "seed": (int, 1, _nonneg, "seed of every random choice"),
         "horizon_s": ((int, float), 3600, _pos, "requests with 0 <= time_s < horizon_s"),
         "drain_s": ((int, float), 3600, _nonneg, "max seconds simulated after the horizon (the run stops once every request is finished)"),
@@ -99,7 +114,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     "sumo": {
         "gui": (bool, False, None, "run in sumo-gui through traci"),
         "mesosim": (bool, False, None, "SUMO's mesoscopic model (--mesosim): queues per edge segment, faster than the microscopic default"),
-        "extra_args": (list, [], None, "extra SUMO command-line options"),
+        "extra_args": (list, [], lambda a: _sumo_args(a), "extra SUMO command-line options; only options that write no file (sumo_ridepool.sumo_options.ALLOWED)"),
         "draw_requests": (bool, False, None, "draw waiting requests as POIs"),
     },
 }
@@ -221,7 +236,12 @@ def validate(
             if isinstance(value, float) and not math.isfinite(value):
                 msg = f"{where}: {section}.{key} must be a finite number, got {value!r}"
                 raise ConfigError(msg)
-            if check is not None and not check(value):
+            try:
+                allowed = check is None or check(value)
+            except ValueError as exc:  # a check that says why (sumo.extra_args)
+                msg = f"{where}: {exc}"
+                raise ConfigError(msg) from exc
+            if not allowed:
                 msg = f"{where}: {section}.{key} = {value!r} is not allowed ({_doc})"
                 raise ConfigError(msg)
             if key.endswith("_s") and isinstance(value, (int, float)) and value > MAX_TIME_S:

@@ -145,6 +145,9 @@ class ReplayResult:
     log_intact
         Whether ``commands.jsonl`` has the number of calls and the SHA-256 the run recorded in
         ``summary.json`` (``None`` for runs that recorded neither).
+    inputs_intact
+        Whether every file of ``sumo_inputs/`` has the SHA-256 the run recorded
+        (``sumo_inputs_sha256``; ``None`` for runs that recorded none).
     """
 
     out_dir: Path
@@ -155,6 +158,34 @@ class ReplayResult:
     wall_s: float = 0.0
     command_line: list[str] = field(default_factory=list)
     log_intact: bool | None = None
+    inputs_intact: bool | None = None
+
+
+def claim_replay_dir(out: Path, run_dir: Path, *, default: bool) -> None:
+    """Make the replay's output folder: new or empty, never the run directory.
+
+    The default ``RUN_DIR/replay`` is the replay's own folder: an earlier replay's folder is
+    removed (a symbolic link there is unlinked, never followed). A folder the user named
+    with ``--out`` must be new or empty, so a replay never mixes its outputs with others.
+
+    Raises
+    ------
+    ValueError
+        If ``out`` is the run directory or a non-empty folder given with ``--out``.
+    """
+    if out.resolve() == run_dir.resolve():
+        msg = "--out must differ from the run directory (the replay would overwrite its outputs)"
+        raise ValueError(msg)
+    if default:
+        if out.is_symlink() or (out.exists() and not out.is_dir()):
+            out.unlink()
+        elif out.is_dir():
+            shutil.rmtree(out)
+    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+        msg = (f"replay --out {out} is not an empty folder; give a new or empty one (the "
+               "replay's outputs are never mixed with other files)")
+        raise ValueError(msg)
+    out.mkdir(parents=True, exist_ok=True)
 
 
 # ---------------------------------------------------------------------- reading a run
@@ -293,41 +324,96 @@ def end_time(summary: dict[str, Any], commands: Sequence[Command]) -> float:
 BUNDLE = "sumo_inputs"
 
 
-def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
-    """Copy a run's SUMO inputs into ``RUN_DIR/sumo_inputs`` so the run directory replays anywhere.
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    import hashlib
 
-    Every ``value`` of the ``.sumocfg`` that names existing files (net, additional, route,
-    weight files, ...) is hard-linked (copied across file systems) next to a rewritten copy of
-    the configuration that names them relatively. Returns that configuration's path.
-    """
-    sumocfg = Path(sumocfg)
-    dest = Path(run_dir) / BUNDLE
-    dest.mkdir(parents=True, exist_ok=True)
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def input_digests(bundle: str | Path) -> dict[str, str]:
+    """``{name: sha256}`` of every file of a run's ``sumo_inputs/`` (``summary.json``)."""
+    bundle = Path(bundle)
+    return {p.name: file_sha256(p) for p in sorted(bundle.iterdir())
+            if p.is_file() and not p.is_symlink()}
+
+
+def _parse_config(sumocfg: Path) -> ET.ElementTree:
+    from .sumo_options import sanitize_config
+
     try:
         tree = ET.parse(sumocfg)
     except (ET.ParseError, OSError) as exc:
         msg = f"{sumocfg}: not a readable SUMO configuration ({exc})"
         raise ValueError(msg) from exc
+    sanitize_config(tree.getroot(), source=str(sumocfg))
+    return tree
+
+
+def _check_written_names(dest: Path, tree: ET.ElementTree) -> None:
+    """Route and additional files may only name bare output files that are not inputs."""
+    from .sumo_options import INPUT_FILE_OPTIONS, SCANNED_INPUTS, check_output_names
+
+    inputs = {el.get("value", "") for el in tree.getroot().iter() if el.tag in INPUT_FILE_OPTIONS}
+    names = {v.strip() for value in inputs for v in value.split(",") if v.strip()}
+    names |= {"tripinfo.xml", "stops.xml", "sumo.log", "view.xml", "commands.jsonl"}
+    for el in tree.getroot().iter():
+        if el.tag in SCANNED_INPUTS:
+            for v in el.get("value", "").split(","):
+                if v.strip():
+                    check_output_names(dest / v.strip(), names)
+
+
+def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
+    """Copy a run's SUMO inputs into ``RUN_DIR/sumo_inputs`` so the run directory replays anywhere.
+
+    The configuration is untrusted input (:mod:`sumo_ridepool.sumo_options`): it may name its
+    input files (net, route, additional, weight files: hard-linked, copied across file
+    systems, next to a rewritten copy of the configuration naming them by bare name) and
+    options that write no file; an output option is refused, and a route or additional file
+    may only name bare output file names (written next to the copies, inside the run
+    directory). Returns the rewritten configuration's path: the run and its replays start
+    SUMO with it.
+
+    Raises
+    ------
+    ValueError
+        If the configuration is unreadable, names an output option or a file that does not
+        exist, or an input file names an output outside the folder.
+    """
+    from .sumo_options import INPUT_FILE_OPTIONS
+
+    sumocfg = Path(sumocfg)
+    dest = Path(run_dir) / BUNDLE
+    tree = _parse_config(sumocfg)
+    dest.mkdir(parents=True, exist_ok=True)
     used: dict[Path, str] = {}
     for el in tree.getroot().iter():
-        value = el.get("value")
-        if not value:
+        if el.tag not in INPUT_FILE_OPTIONS:
             continue
-        parts = [v.strip() for v in value.split(",") if v.strip()]
-        paths = [Path(v) if Path(v).is_absolute() else sumocfg.parent / v for v in parts]
-        if not parts or not all(p.is_file() for p in paths):
-            continue
+        parts = [v.strip() for v in el.get("value", "").split(",") if v.strip()]
         names = []
-        for src in paths:
+        for v in parts:
+            src = Path(v) if Path(v).is_absolute() else sumocfg.parent / v
+            if not src.is_file():
+                msg = f"{sumocfg}: <{el.tag}> names {v!r}, which does not exist"
+                raise ValueError(msg)
             src = src.resolve()
             if src not in used:
-                name = src.name if src.name not in used.values() else f"{len(used)}_{src.name}"
+                name = src.name
+                if name in used.values() or name == sumocfg.name:
+                    name = f"{len(used)}_{src.name}"
                 used[src] = name
                 _link_or_copy(src, dest / name)
             names.append(used[src])
         el.set("value", ",".join(names))
     out = dest / sumocfg.name
     tree.write(out, encoding="UTF-8", xml_declaration=True)
+    _check_written_names(dest, tree)
     return out
 
 
@@ -339,55 +425,107 @@ def _link_or_copy(src: Path, dst: Path) -> None:
         shutil.copy2(src, dst)
 
 
-def run_sumocfg(run_dir: Path, summary: dict[str, Any]) -> Path:
-    """The SUMO configuration to replay a run with.
-
-    The run's own copy (``summary["replay_sumocfg"]``, relative to the run directory, see
-    :func:`bundle_inputs`) so a moved or copied run directory replays; runs made before the
-    copy existed fall back to the absolute ``summary["sumocfg"]``.
-    """
+def _bundled_config(run_dir: Path, summary: dict[str, Any]) -> Path | None:
+    """``RUN_DIR/sumo_inputs/<name>.sumocfg`` of ``summary["replay_sumocfg"]`` (or ``None``)."""
     rel = summary.get("replay_sumocfg")
-    if isinstance(rel, str) and rel:
-        p = Path(rel)
-        if p.is_absolute() or ".." in p.parts:
-            msg = f"{run_dir}/summary.json: replay_sumocfg {rel!r} must be inside the run directory"
-            raise ValueError(msg)
-        if (run_dir / p).is_file():
-            return run_dir / p
+    if rel is None or rel == "":
+        return None
+    p = Path(rel) if isinstance(rel, str) else None
+    if p is None or p.is_absolute() or len(p.parts) != 2 or p.parts[0] != BUNDLE:
+        msg = (f"{run_dir}/summary.json: replay_sumocfg {rel!r} must be "
+               f"{BUNDLE}/<name>.sumocfg inside the run directory")
+        raise ValueError(msg)
+    bundle = run_dir / BUNDLE
+    if bundle.is_symlink() or (run_dir / p).is_symlink():
+        msg = f"{run_dir}: {rel} or {BUNDLE}/ is a symbolic link; a run's inputs are its own files"
+        raise ValueError(msg)
+    if not (run_dir / p).is_file():
         msg = f"{run_dir}: the run's copy of its SUMO inputs {rel} is missing"
         raise FileNotFoundError(msg)
-    sumocfg = summary.get("sumocfg") or ""
-    if not isinstance(sumocfg, str) or not sumocfg or not Path(sumocfg).is_file():
-        msg = f"the run's SUMO configuration {sumocfg!r} does not exist any more"
-        raise FileNotFoundError(msg)
-    return Path(sumocfg)
+    return run_dir / p
+
+
+def stage_inputs(run_dir: Path, summary: dict[str, Any], out_dir: Path) -> tuple[Path, list[str]]:
+    """Copy a run's SUMO inputs into ``out_dir/sumo_inputs`` for a replay; check them.
+
+    The run's ``sumo_inputs/`` (or, for runs older than it, the scenario ``summary.json``
+    names) is untrusted: its configuration is checked as :func:`bundle_inputs` does (input
+    files and options that write no file only), every input must be a regular file of the
+    folder (no link, no path), and the copies are what SUMO reads, so whatever a route or
+    additional file makes SUMO write lands inside ``out_dir``.
+
+    Returns
+    -------
+    (Path, list of str)
+        The configuration to start SUMO with, and the inputs whose SHA-256 differs from the
+        one recorded in ``summary.json`` (``sumo_inputs_sha256``; empty if all match or none
+        was recorded).
+    """
+    from .sumo_options import INPUT_FILE_OPTIONS
+
+    cfg = _bundled_config(run_dir, summary)
+    if cfg is None:
+        sumocfg = summary.get("sumocfg") or ""
+        if not isinstance(sumocfg, str) or not sumocfg or not Path(sumocfg).is_file():
+            msg = f"the run's SUMO configuration {sumocfg!r} does not exist any more"
+            raise FileNotFoundError(msg)
+        return bundle_inputs(Path(sumocfg), out_dir), []
+    tree = _parse_config(cfg)
+    dest = out_dir / BUNDLE
+    dest.mkdir(parents=True, exist_ok=True)
+    names = [cfg.name]
+    for el in tree.getroot().iter():
+        if el.tag not in INPUT_FILE_OPTIONS:
+            continue
+        for v in (x.strip() for x in el.get("value", "").split(",")):
+            src = cfg.parent / v
+            if not v or "/" in v or "\\" in v or v in (".", "..") or not src.is_file() \
+                    or src.is_symlink():
+                msg = (f"{cfg}: <{el.tag}> {v!r} must be a file of {run_dir / BUNDLE} "
+                       "(a bare name, not a link)")
+                raise ValueError(msg)
+            if v not in names:
+                names.append(v)
+                shutil.copyfile(src, dest / v)
+    recorded = summary.get("sumo_inputs_sha256")
+    changed: list[str] = []
+    if isinstance(recorded, dict) and recorded:
+        changed = [n for n in names if recorded.get(n) != file_sha256(cfg.parent / n)]
+    out = dest / cfg.name
+    tree.write(out, encoding="UTF-8", xml_declaration=True)
+    _check_written_names(dest, tree)
+    return out, changed
 
 
 def sumo_command(
     summary: dict[str, Any], out_dir: Path, *, gui: bool, run_dir: Path | None = None,
-    quit_on_end: bool = True,
+    quit_on_end: bool = True, sumocfg: Path | None = None,
 ) -> list[str]:
     """The run's SUMO command line with its outputs redirected to ``out_dir``.
 
-    Built by the same :meth:`SumoMover.command_line` as the original run, from the run's sumocfg
-    (:func:`run_sumocfg`), seed and ``sumo.extra_args``. ``quit_on_end=False`` keeps an
-    interactive sumo-gui open at the end of the replay.
+    Built by the same :meth:`SumoMover.command_line` as the original run, from the run's
+    inputs staged into ``out_dir`` (:func:`stage_inputs`, unless ``sumocfg`` names the staged
+    configuration already), its seed and ``sumo.extra_args`` (checked against
+    :data:`sumo_ridepool.sumo_options.ALLOWED`: a run directory cannot add an option that
+    writes a file). ``quit_on_end=False`` keeps an interactive sumo-gui open at the end.
     """
     from .movers.sumo_mover import SumoMover
+    from .sumo_options import check_args
 
-    sumocfg = run_sumocfg(Path(run_dir) if run_dir is not None else Path("."), summary)
+    run_dir = Path(run_dir) if run_dir is not None else Path(".")
+    if sumocfg is None:
+        sumocfg, _ = stage_inputs(run_dir, summary, Path(out_dir))
     settings = summary.get("settings", {})
-    extra = settings.get("sumo", {}).get("extra_args", []) if isinstance(settings, dict) else []
-    if not (isinstance(extra, list) and all(isinstance(a, str) for a in extra)):
-        msg = f"summary.json: settings.sumo.extra_args must be a list of strings, got {extra!r}"
-        raise ValueError(msg)
+    sumo = settings.get("sumo", {}) if isinstance(settings, dict) else {}
+    sumo = sumo if isinstance(sumo, dict) else {}
+    extra = check_args(sumo.get("extra_args", []),
+                       source=f"{run_dir / 'summary.json'}: settings.sumo.extra_args")
     kwargs: dict[str, Any] = {}
     seed = summary.get("sumo_seed")
     if isinstance(seed, int) and not isinstance(seed, bool):
         kwargs["seed"] = seed
-    cmd = SumoMover.command_line(sumocfg, out_dir, gui=gui, extra_args=list(extra), **kwargs)
-    sumo = settings.get("sumo", {}) if isinstance(settings, dict) else {}
-    if isinstance(sumo, dict) and sumo.get("mesosim") is True:  # the run used SUMO's meso model
+    cmd = SumoMover.command_line(sumocfg, out_dir, gui=gui, extra_args=extra, **kwargs)
+    if sumo.get("mesosim") is True:  # the run used SUMO's meso model
         cmd += ["--mesosim", "true"]
     if not quit_on_end:
         cmd = [a for a in cmd if a != "--quit-on-end"]
@@ -645,10 +783,13 @@ def replay(
     summary = read_summary(run_dir)
     commands = read_commands(run_dir / "commands.jsonl")
     out = Path(out_dir) if out_dir is not None else run_dir / "replay"
-    out.mkdir(parents=True, exist_ok=True)
-    if out.resolve() == run_dir.resolve():
-        msg = "--out must differ from the run directory (the replay would overwrite its outputs)"
-        raise ValueError(msg)
+    claim_replay_dir(out, run_dir, default=out_dir is None)
+    sumocfg, changed = stage_inputs(run_dir, summary, out)
+    recorded = summary.get("sumo_inputs_sha256")
+    inputs_intact = (not changed) if isinstance(recorded, dict) and recorded else None
+    if changed:
+        log.warning("%s: %s differ from the files the run recorded (sumo_inputs_sha256); the "
+                    "replay is not the run", run_dir, ", ".join(changed))
     t_end = end_time(summary, commands)
     intact = None
     if "commands_sha256" in summary:
@@ -665,7 +806,8 @@ def replay(
             msg = f"--at {at} is outside the run (0 .. {t_end})"
             raise ValueError(msg)
     interactive = gui and screenshot is None and view.keep_open
-    cmd = sumo_command(summary, out, gui=gui, run_dir=run_dir, quit_on_end=not interactive)
+    cmd = sumo_command(summary, out, gui=gui, run_dir=run_dir, quit_on_end=not interactive,
+                       sumocfg=sumocfg)
     if gui:
         exaggeration = view.exaggeration
         if exaggeration is None:
@@ -675,7 +817,8 @@ def replay(
         cmd += ["-g", str(settings)]
         if screenshot is not None:
             cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
-    result = ReplayResult(out_dir=out, command_line=cmd, log_intact=intact)
+    result = ReplayResult(out_dir=out, command_line=cmd, log_intact=intact,
+                          inputs_intact=inputs_intact)
     if gui and screenshot is not None and display is None:
         with virtual_display(window_size) as disp:
             _run(
@@ -878,6 +1021,8 @@ def run(args: argparse.Namespace) -> int:
         view=view,
         progress=not args.quiet,
     )
+    if res.inputs_intact is False:
+        print("WARNING: the run's sumo_inputs/ were changed after the run; this is not the run")
     if res.log_intact:
         how = "the log is the run's own, so the run got the same refusals"
     elif res.log_intact is None:
@@ -898,5 +1043,5 @@ def run(args: argparse.Namespace) -> int:
             f"stops: {cmp['stops_differ']} of {cmp['stops']} differ"
         )
         same = cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0
-        return 0 if same and res.log_intact is not False else 1
+        return 0 if same and res.log_intact is not False and res.inputs_intact is not False else 1
     return 0

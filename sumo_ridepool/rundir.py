@@ -142,3 +142,23 @@ def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
         lock.release()
         raise
     return lock
+
+
+def own_folder(folder: Path) -> Path:
+    """Create ``folder`` (a folder the program owns inside a run directory, e.g. ``report``).
+
+    A symbolic link in its place, or in place of a file inside it, is removed (the link, never
+    its target) with a warning: what a run directory holds is data, and the program never
+    writes through a link out of it.
+    """
+    folder = Path(folder)
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        log.warning("%s: removing a %s in the place of the program's own folder",
+                    folder, "symbolic link" if folder.is_symlink() else "file")
+        folder.unlink()
+    folder.mkdir(parents=True, exist_ok=True)
+    for p in folder.iterdir():
+        if p.is_symlink():
+            log.warning("%s: removing a symbolic link (never written through)", p)
+            p.unlink()
+    return folder

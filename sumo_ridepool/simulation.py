@@ -87,6 +87,9 @@ class RunParts:
     replay_sumocfg
         Replay ``.sumocfg`` relative to the run directory (SUMO movers), recorded in the
         summary; ``None`` for movers that cannot be replayed.
+    sumo_inputs_sha256
+        ``{file: sha256}`` of the run's ``sumo_inputs/`` (recorded in the summary, checked
+        by replay), ``None`` without them.
 
     Raises
     ------
@@ -101,6 +104,7 @@ class RunParts:
     mover: Mover
     callbacks: RunCallbacks = field(default_factory=RunCallbacks)
     replay_sumocfg: Path | None = None
+    sumo_inputs_sha256: dict[str, str] | None = None
 
     def __post_init__(self) -> None:
         edges = np.asarray(self.start_edges, dtype=np.int64)
@@ -173,6 +177,7 @@ class Simulation:
         self.dispatcher = parts.dispatcher
         self.mover = parts.mover
         self.replay_sumocfg = parts.replay_sumocfg
+        self.sumo_inputs_sha256 = parts.sumo_inputs_sha256
         self.t_stop = 0.0
         self._dist: np.ndarray | None = None  # odometers, read once when the run ends
         self.commands_logged: int | None = None
@@ -607,6 +612,7 @@ class Simulation:
             "status": status, "error": self.error,
             "complete": complete, "scenario": self.scn.name, "sumocfg": str(self.scn.sumocfg),
             "replay_sumocfg": str(self.replay_sumocfg) if self.replay_sumocfg else None,
+            "sumo_inputs_sha256": self.sumo_inputs_sha256,
             "sumo_seed": self.sumo_seed,
             "commands_logged": self.commands_logged, "commands_sha256": self.commands_sha256,
             "max_onboard": int(prof["load"].max()) if len(prof) else 0,
@@ -632,8 +638,22 @@ class Simulation:
 
 
 def default_out_dir(scn: Scenario) -> Path:
-    """``runs/<scenario>-<timestamp>`` in the current folder."""
-    return Path("runs") / f"{scn.name}-{datetime.now():%Y%m%d-%H%M%S}"
+    """``runs/<scenario>-<timestamp>`` in the current folder.
+
+    Raises
+    ------
+    ValueError
+        If the scenario's name is not a plain name (a folder, ``..``: it would put the run
+        elsewhere; the settings refuse such a ``scenario.name`` already).
+    """
+    from .config import plain_name
+
+    name = scn.name
+    if not plain_name(name):
+        msg = (f"scenario name {name!r} is not a plain name (no '/', no '..'); it names the "
+               "run directory runs/<name>-<time>")
+        raise ValueError(msg)
+    return Path("runs") / f"{name}-{datetime.now():%Y%m%d-%H%M%S}"
 
 
 def sumo_seed(seed: int) -> int:

@@ -49,7 +49,7 @@ def test_sumo_refusing_its_arguments_is_one_error_line(tiny_dir, tmp_path, capsy
     from sumo_ridepool.cli import main
 
     args = [str(tiny_dir / "default.sumocfg"), "--quiet", "--out", str(tmp_path / "run")]
-    for s in TINY + ["scenario.mover=sumo", 'sumo.extra_args=["--no-such-option", "1"]']:
+    for s in TINY + ["scenario.mover=sumo", 'sumo.extra_args=["--default.carfollowmodel", "NoSuchModel"]']:
         args += ["--set", s]
     assert main(args) == 2  # SumoError is a ToolError: the user's input, not a bug
     err = capsys.readouterr().err

@@ -80,8 +80,13 @@ def make_report(
     """
     t0 = time.perf_counter()
     data = ReportData.load(path, options)
-    folder = Path(out) if out is not None else data.root / "report"
-    folder.mkdir(parents=True, exist_ok=True)
+    if out is not None:
+        folder = Path(out)
+        folder.mkdir(parents=True, exist_ok=True)
+    else:  # inside the run or sweep directory (data): never through a link out of it
+        from ..rundir import own_folder
+
+        folder = own_folder(data.root / "report")
     from .counterfactual import LABEL as CF_LABEL
     from .counterfactual import fig_counterfactual
 
