@@ -9,7 +9,6 @@ every key is in ``docs/scenario.md``. See ``docs/api.md``.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -19,25 +18,10 @@ from typing import Any
 import pandas as pd
 
 from .config import Scenario, load_scenario
+from .rundata import CLI_KPIS, TABLES
 from .settings import Settings
 
-__all__ = ["CLI_KPIS", "Result", "run", "sweep"]
-
-#: The KPIs ``python -m sumo_ridepool`` prints (besides ``run_dir``), in its order.
-CLI_KPIS = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
-            "mean_wait_s", "mean_detour_s", "mean_delay_s", "vht_h", "users_cost",
-            "aposteriori_cost", "wall_s", "sumo_s", "dispatch_s")
-#: Tables of a finished run and the columns :meth:`Result.load` requires in each.
-TABLES: dict[str, tuple[str, ...]] = {
-    "requests": ("id", "request", "time_s", "status", "reason", "vehicle", "wait_s",
-                 "detour_s", "t_pickup", "t_dropoff", "passengers"),
-    "vehicles": ("vehicle", "vht_h", "distance_m"),
-    "epochs": ("epoch", "time_s"),
-    "refused": (),
-}
-#: Summary fields :meth:`Result.load` checks (type and consistency with the tables).
-_COUNTS = ("requests", "served", "rejected", "open", "fleet")
-
+__all__ = ["CLI_KPIS", "TABLES", "Result", "run", "sweep"]
 
 def overrides_from_kwargs(overrides: Mapping[str, Any]) -> list[str]:
     """``{"fleet__size": 20}`` → ``["fleet.size=20"]`` (the ``--set`` strings).
@@ -60,6 +44,33 @@ def overrides_from_kwargs(overrides: Mapping[str, Any]) -> list[str]:
             value = str(value)
         out.append(f"{section}.{key}={toml_value(value)}")
     return out
+
+
+def check_arguments(*, scenario: Any = None, out: Any = None, **flags: Any) -> None:
+    """Refuse API arguments of the wrong type with a :class:`TypeError`-free message.
+
+    ``scenario`` must be ``None``, a path (``str`` / ``os.PathLike``) or a
+    :class:`~sumo_ridepool.config.Scenario`; ``out`` ``None`` or a path; every flag a
+    ``bool``.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument and the type it got (the CLI's exit code 2).
+    """
+    import os
+
+    if not (scenario is None or isinstance(scenario, (str, os.PathLike, Scenario))):
+        msg = (f"scenario must be a .sumocfg path, a Scenario or None, got "
+               f"{type(scenario).__name__} {scenario!r:.60}")
+        raise ValueError(msg)
+    if not (out is None or isinstance(out, (str, os.PathLike))):
+        msg = f"out must be a folder path or None, got {type(out).__name__} {out!r:.60}"
+        raise ValueError(msg)
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            msg = f"{name} must be True or False, got {type(value).__name__} {value!r:.60}"
+            raise ValueError(msg)
 
 
 def _scenario(scenario: str | Path | Scenario | None, sets: list[str]) -> Scenario:
@@ -102,68 +113,17 @@ def run(scenario: str | Path | Scenario | None = None, out: str | Path | None = 
     Raises
     ------
     ValueError
-        On a bad setting or input file (``ConfigError`` is one), as the CLI's exit code 2.
+        On a bad setting or input file (``ConfigError`` is one), as the CLI's exit code 2,
+        or an argument of the wrong type (``run(123)``, ``overwrite="no"``).
     """
     from .compose import build_simulation
     from .simulation import default_out_dir
 
+    check_arguments(scenario=scenario, out=out, progress=progress, overwrite=overwrite)
     scn = _scenario(scenario, overrides_from_kwargs(overrides))
     run_dir = Path(out) if out is not None else default_out_dir(scn)
     build_simulation(scn, run_dir, progress=progress, overwrite=overwrite).run()
     return Result.load(run_dir)
-
-
-def _read_summary(run_dir: Path) -> dict[str, Any]:
-    path = run_dir / "summary.json"
-    if not run_dir.is_dir():
-        msg = f"{run_dir}: not a run directory"
-        raise FileNotFoundError(msg)
-    if not path.is_file():
-        msg = f"{path} does not exist (not a run directory, or the run never started)"
-        raise FileNotFoundError(msg)
-    try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        msg = f"{path}: not valid JSON ({exc})"
-        raise ValueError(msg) from exc
-    if not isinstance(summary, dict):
-        msg = f"{path}: expected a JSON object, got {type(summary).__name__}"
-        raise ValueError(msg)  # noqa: TRY004 - a malformed file is bad input, not a bug
-    status = summary.get("status")
-    if status != "complete" or summary.get("complete") is not True:
-        msg = (f"{run_dir}: the run is not finished (status {status!r}); its tables are "
-               "partial, so Result.load refuses it (summary.json has what was computed)")
-        raise ValueError(msg)
-    for key in _COUNTS:
-        v = summary.get(key)
-        if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-            msg = f"{path}: {key} must be a non-negative integer, got {v!r}"
-            raise ValueError(msg)
-    for key in CLI_KPIS:
-        v = summary.get(key)
-        if not isinstance(v, (int, float)) or isinstance(v, bool):
-            msg = f"{path}: {key} must be a number, got {v!r}"
-            raise ValueError(msg)  # noqa: TRY004 - a malformed file is bad input, not a bug
-    return summary
-
-
-def _read_table(run_dir: Path, name: str) -> pd.DataFrame:
-    path = run_dir / f"{name}.parquet"
-    if not path.is_file():
-        msg = f"{path} does not exist (a finished run writes it)"
-        raise FileNotFoundError(msg)
-    import pyarrow as pa
-
-    try:
-        df = pd.read_parquet(path)
-    except (OSError, ValueError, pa.ArrowException) as exc:  # a file that is not Parquet
-        msg = f"{path}: not a readable Parquet table ({type(exc).__name__}: {exc})"
-        raise ValueError(msg) from exc
-    missing = [c for c in TABLES[name] if c not in df.columns]
-    if missing:
-        msg = f"{path}: missing column(s) {', '.join(missing)}"
-        raise ValueError(msg)
-    return df
 
 
 @dataclass(frozen=True)
@@ -199,22 +159,15 @@ class Result:
             If the run is not finished (``status`` not ``complete``), a file is malformed,
             or the tables disagree with ``summary.json``.
         """
+        import os
+
+        from .rundata import check_run
+
+        if not isinstance(run_dir, (str, os.PathLike)):
+            msg = f"run_dir must be a folder path, got {type(run_dir).__name__} {run_dir!r:.60}"
+            raise ValueError(msg)
         run_dir = Path(run_dir)
-        summary = _read_summary(run_dir)
-        tables = {name: _read_table(run_dir, name) for name in TABLES}
-        req, veh = tables["requests"], tables["vehicles"]
-        checks = (
-            ("requests", len(req)),
-            ("served", int((req["status"] == "served").sum())),
-            ("rejected", int((req["status"] == "rejected").sum())),
-            ("open", int((req["status"] == "open").sum())),
-            ("fleet", len(veh)),
-        )
-        for key, n in checks:
-            if summary[key] != n:
-                msg = (f"{run_dir}: summary.json says {key} = {summary[key]} but the tables "
-                       f"have {n}: the files do not belong to one run")
-                raise ValueError(msg)
+        summary, tables = check_run(run_dir)
         return cls(run_dir, summary, **tables)
 
     def kpis(self) -> dict[str, Any]:
@@ -344,6 +297,15 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     from .batch.grid import Grid
     from .batch.sweep import SweepConfig, run_sweep
 
+    check_arguments(scenario=scenario, out=out, progress=progress)
+    if isinstance(scenario, Scenario) or out is None:
+        msg = "sweep needs a .sumocfg path and an out folder"
+        raise ValueError(msg)
+    for name, value in (("workers", workers), ("seeds", seeds)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                  or value < (1 if name == "workers" else 0)):
+            msg = f"{name} must be a positive integer, got {value!r:.60}"
+            raise ValueError(msg)
     base = overrides_from_kwargs(overrides)
     base_scn = load_scenario(scenario, base)
     g = Grid(base=base)

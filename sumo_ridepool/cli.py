@@ -217,13 +217,44 @@ def main(argv: list[str] | None = None) -> int:
     anything else is a bug and propagates with its traceback (exit code 1 from ``__main__``).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parse_args(argv)
-    configure_logging(getattr(args, "log_level", "INFO"), getattr(args, "verbose", 0))
+    command = normalize_argv(argv)[0]
     try:
+        args = parse_args(argv)
+        configure_logging(getattr(args, "log_level", "INFO"), getattr(args, "verbose", 0))
         return int(args.runner(args) or 0)
     except KeyboardInterrupt:
         print("interrupted: outputs written so far are kept", file=sys.stderr)
         return 130
     except USER_ERRORS as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_message(str(exc))}", file=sys.stderr)
         return 2
+    except (MemoryError, ImportError) as exc:
+        print(f"error: {resource_message(command, exc)}", file=sys.stderr)
+        return 2
+
+
+def resource_message(command: str, exc: BaseException) -> str:
+    """What ran out: memory (``MemoryError``) or a module that could not be loaded.
+
+    Under a memory limit (``ulimit -v``) an import of a native library fails with an
+    ``ImportError`` (it cannot be mapped): the message says both possible causes.
+    """
+    text = one_message(str(exc))
+    if isinstance(exc, MemoryError):
+        return (f"'{command}' ran out of memory (MemoryError{': ' if text else ''}{text}); "
+                "give it more memory or a smaller input")
+    name = getattr(exc, "name", None) or "a module"
+    return (f"'{command}' could not import {name} ({text}); under a memory limit this means "
+            "memory ran out, else the installation is incomplete")
+
+
+#: Longest error message printed whole (a huge value in a file is cut in the middle).
+MAX_MESSAGE = 2000
+
+
+def one_message(text: str) -> str:
+    """``text`` cut in the middle if longer than :data:`MAX_MESSAGE` characters."""
+    if len(text) <= MAX_MESSAGE:
+        return text
+    head, tail = text[: MAX_MESSAGE * 2 // 3], text[-MAX_MESSAGE // 3:]
+    return f"{head} ... [{len(text) - len(head) - len(tail)} characters cut] ... {tail}"

@@ -169,13 +169,27 @@ def parse_override(text: str) -> tuple[str, str, Any]:
         raise ConfigError(msg)
     dotted, raw = text.split("=", 1)
     section, key = dotted.strip().split(".", 1)
+    if len(raw) > MAX_SIDECAR_BYTES:
+        msg = f"--set {dotted}=...: the value is {len(raw)} characters long (a setting, not data)"
+        raise ConfigError(msg)
     try:
-        value = tomllib.loads(f"v = {raw}")["v"]
+        parsed = tomllib.loads(f"v = {raw}")
     except tomllib.TOMLDecodeError:
-        value = raw
+        parsed = {"v": raw}
+    except RecursionError as exc:
+        msg = f"--set {dotted}=...: the value is nested too deeply"
+        raise ConfigError(msg) from exc
+    value = parsed["v"]
+    if set(parsed) != {"v"} or (isinstance(value, str) and value is raw
+                                and any(ord(c) < 32 and c != "\t" for c in raw)):
+        msg = (f"--set {text!r}: the value is not one TOML value (a line break or a second "
+               "key after it); give one value per --set")
+        raise ConfigError(msg)
     return section, key.strip(), value
 
 
+#: Largest sidecar (and ``--set`` value) accepted: settings, not data.
+MAX_SIDECAR_BYTES = 1_000_000
 #: Upper bound of every time setting (s): about 115 days; beyond is a typo, not a scenario.
 MAX_TIME_S = 1.0e7
 #: Upper bounds of integer settings (beyond them a run cannot fit in memory or SUMO's int).
@@ -362,6 +376,10 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
     if not sidecar.is_file():
         msg = f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to it"
         raise ConfigError(msg)
+    if sidecar.stat().st_size > MAX_SIDECAR_BYTES:
+        msg = (f"{sidecar}: {sidecar.stat().st_size} bytes; a settings file is at most "
+               f"{MAX_SIDECAR_BYTES} bytes")
+        raise ConfigError(msg)
     raw = sidecar.read_bytes()
     try:
         text = raw.decode("utf-8")
@@ -373,6 +391,9 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = f"{sidecar}: invalid TOML ({exc})"
+        raise ConfigError(msg) from exc
+    except RecursionError as exc:
+        msg = f"{sidecar}: TOML nested too deeply to be settings"
         raise ConfigError(msg) from exc
     sources: dict[str, str] = {}
     for item in overrides or []:

@@ -35,6 +35,7 @@ import logging
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -236,9 +237,7 @@ class RoadNetwork:
             if self.net_file is None:
                 msg = "this network was not built from a SUMO .net.xml file"
                 raise ValueError(msg)
-            import sumolib
-
-            self._sumo_net = sumolib.net.readNet(str(self.net_file), withInternal=False)
+            self._sumo_net = read_sumo_net(self.net_file)
         return self._sumo_net
 
     def largest_scc_edges(self) -> np.ndarray:
@@ -412,6 +411,31 @@ def from_arrays(
     )
 
 
+def read_sumo_net(net_file: str | Path) -> Any:
+    """``sumolib.net.readNet`` of an untrusted file: a bad file is a :class:`ValueError`.
+
+    A truncated, empty or malformed ``.net.xml`` (or ``.net.xml.gz``) makes sumolib raise
+    whatever its parser meets (``SAXParseException``, ``KeyError`` of a missing attribute,
+    ``EOFError`` of a cut gzip stream ...); every such error is one message naming the file.
+    """
+    import xml.sax
+    import zlib
+
+    import sumolib
+
+    try:
+        return sumolib.net.readNet(str(net_file), withInternal=False)
+    except xml.sax.SAXParseException as exc:
+        msg = (f"{net_file}:{exc.getLineNumber()}: not a well-formed SUMO network "
+               f"({exc.getMessage()}); truncated or not XML?")
+        raise ValueError(msg) from exc
+    except (KeyError, ValueError, AttributeError, IndexError, TypeError, EOFError,
+            zlib.error) as exc:
+        msg = (f"{net_file}: not a readable SUMO network (sumolib failed on it: "
+               f"{type(exc).__name__}: {exc})")
+        raise ValueError(msg) from exc
+
+
 def load_network(
     net_file: str | Path,
     *,
@@ -467,9 +491,7 @@ def load_network(
         if net is not None:
             log.info("network %s loaded from cache %s", net_file.name, cache_file)
             return net
-    import sumolib
-
-    sumo_net = sumolib.net.readNet(str(net_file), withInternal=False)
+    sumo_net = read_sumo_net(net_file)
     node_ids: list[str] = []
     node_index: dict[str, int] = {}
     node_xy: list[tuple[float, float]] = []

@@ -37,10 +37,17 @@ def sumo_module(*, gui: bool) -> Any:
 
     The only place the package imports either (the adapter and ``replay`` drive SUMO with it).
     """
-    if gui:
-        import traci as tc
-    else:
-        import libsumo as tc
+    try:
+        if gui:
+            import traci as tc
+        else:
+            import libsumo as tc
+    except ImportError as exc:
+        what = "traci (sumo-gui)" if gui else "libsumo"
+        msg = (f"{what} is not importable ({exc}); install SUMO's Python packages "
+               "(pip install eclipse-sumo libsumo, same version), or run without SUMO with "
+               "--set scenario.mover=python")
+        raise ToolError(msg) from exc
     return tc
 
 

@@ -201,6 +201,11 @@ class ReportData:
         """
         root = Path(path).resolve()
         options = options or ReportOptions()
+        if (root / "sweep.parquet").is_file() and (root / "summary.json").exists():
+            msg = (f"{root}: holds both sweep.parquet and summary.json: a run and a sweep were "
+                   "written into one directory, so neither can be trusted; report on a "
+                   "directory holding one of them")
+            raise ValueError(msg)
         if (root / "sweep.parquet").is_file():
             raw = pd.read_parquet(root / "sweep.parquet")
             kind = "sweep"
@@ -209,7 +214,9 @@ class ReportData:
             if meta.is_file():
                 meta_axes = list(json.loads(meta.read_text()).get("axes", []))
         elif (root / "summary.json").is_file():
-            summary = json.loads((root / "summary.json").read_text())
+            from ..rundata import check_run
+
+            summary, _ = check_run(root)  # the same check as Result.load
             row = {
                 "run_id": root.name,
                 "status": _run_status(summary),

@@ -1,0 +1,253 @@
+"""The fault campaign of issue 23: no traceback, no silent result.
+
+Each test is one fault found by the campaign: it must end in one clear ``error:`` line with
+exit code 2 (or a ValueError naming the file / argument from the API), never a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sumo_ridepool.config import ConfigError, load_scenario, parse_override
+from sumo_ridepool.network import load_network
+
+TINY = [
+    "build.grid=5", "build.n_requests=60", "build.hotspot_share=0.5",
+    "scenario.horizon_s=900", "scenario.drain_s=600", "fleet.size=4",
+]
+PY = ["scenario.mover=python"]
+SHORT = ["fleet.size=2", "scenario.horizon_s=240", "scenario.drain_s=120"]
+
+
+def _cli(args: list[str], capsys) -> tuple[int, str]:
+    from sumo_ridepool.cli import main
+
+    code = main(args)
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    return code, err
+
+
+@pytest.fixture(scope="module")
+def built(tiny_dir, tmp_path_factory) -> Path:
+    from sumo_ridepool.compose import prepare
+
+    prepare(load_scenario(tiny_dir / "default.sumocfg", TINY), progress=False)
+    return tiny_dir
+
+
+def _copy_with_net(built: Path, tmp_path: Path, net: bytes) -> Path:
+    folder = tmp_path / "scn"
+    shutil.copytree(built, folder)
+    (folder / "default.net.xml").write_bytes(net)
+    return folder
+
+
+# ------------------------------------------------------------- net.xml: run and zones
+@pytest.mark.parametrize("how", ["truncated", "empty", "no_version", "bad_number", "not_xml"])
+def test_a_broken_network_is_one_error(built, tmp_path, capsys, how):
+    good = (built / "default.net.xml").read_bytes()
+    net = {
+        "truncated": good[: len(good) // 3],
+        "empty": b"",
+        "no_version": b'<net><edge id="a" from="x" to="y"><lane id="a_0" index="0" '
+                      b'length="9" speed="1" shape="0,0 1,1"/></edge></net>',
+        "bad_number": good.replace(b'speed="', b'speed="zz', 1),
+        "not_xml": b"\x89PNG\r\n\x1a\n binary",
+    }[how]
+    folder = _copy_with_net(built, tmp_path, net)
+    with pytest.raises(ValueError, match=r"default\.net\.xml"):
+        load_network(folder / "default.net.xml", use_cache=False)
+    args = [str(folder / "default.sumocfg"), "--quiet", "--out", str(tmp_path / "run")]
+    for s in TINY + PY:
+        args += ["--set", s]
+    code, err = _cli(args, capsys)
+    assert code == 2 and "default.net.xml" in err.splitlines()[-1]
+    code, err = _cli(["zones", str(folder / "default.net.xml"), "--t-max", "60"], capsys)
+    assert code == 2 and "default.net.xml" in err
+
+
+def test_a_truncated_gzip_network_is_one_error(built, tmp_path):
+    import gzip
+
+    data = gzip.compress((built / "default.net.xml").read_bytes())
+    path = tmp_path / "x.net.xml.gz"
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="not a readable SUMO network"):
+        load_network(path, use_cache=False)
+
+
+# ------------------------------------------------------------- TOML
+def test_deeply_nested_and_huge_sidecars_are_one_error(built, tmp_path):
+    folder = tmp_path / "s"
+    shutil.copytree(built, folder)
+    side = folder / "default.toml"
+    base = side.read_text()
+    side.write_text(base + "\nx = " + "[" * 50_000 + "]" * 50_000 + "\n")
+    with pytest.raises(ConfigError, match="nested too deeply"):
+        load_scenario(folder / "default.sumocfg")
+    side.write_text(base + '\n[build]\ndata_root = "' + "a" * 2_000_000 + '"\n')
+    with pytest.raises(ConfigError, match="at most"):
+        load_scenario(folder / "default.sumocfg")
+    with pytest.raises(ConfigError, match="nested too deeply"):
+        parse_override("a.b=" + "[" * 50_000 + "]" * 50_000)
+
+
+def test_a_huge_value_is_cut_in_the_error_message(built, capsys):
+    code, err = _cli([str(built / "default.sumocfg"), "--quiet", "--set",
+                      'scenario.name="' + "a" * 100_000 + '"'], capsys)
+    assert code == 2 and len(err) < 5000 and "characters cut" in err
+
+
+@pytest.mark.parametrize("text", ["fleet.size=1\nfleet.capacity = 9", "dispatcher.name=rtv\nx",
+                                  "dispatcher.name=a\x00b"])
+def test_a_multi_line_set_value_is_refused(text):
+    with pytest.raises(ConfigError, match="not one TOML value"):
+        parse_override(text)
+
+
+def test_a_multi_line_toml_string_is_one_value():
+    assert parse_override('a.b="""x\ny"""') == ("a", "b", "x\ny")
+    assert parse_override('sumo.extra_args=["--threads",\n "1"]')[2] == ["--threads", "1"]
+
+
+# ------------------------------------------------------------- libsumo, memory, imports
+def test_libsumo_not_importable_is_a_tool_error(monkeypatch, built, tmp_path, capsys):
+    from sumo_ridepool.errors import ToolError
+    from sumo_ridepool.movers.sumo_mover import sumo_module
+
+    monkeypatch.setitem(sys.modules, "libsumo", None)  # "import libsumo" raises ImportError
+    with pytest.raises(ToolError, match="libsumo is not importable"):
+        sumo_module(gui=False)
+    args = [str(built / "default.sumocfg"), "--quiet", "--out", str(tmp_path / "run")]
+    for s in TINY:
+        args += ["--set", s]
+    code, err = _cli(args, capsys)
+    assert code == 2 and "libsumo is not importable" in err and "scenario.mover=python" in err
+
+
+@pytest.mark.parametrize(("exc", "words"), [
+    (MemoryError(), "ran out of memory"),
+    (ImportError("failed to map segment from shared object", name="numpy"),
+     "could not import numpy"),
+])
+def test_memory_and_import_errors_say_what_ran_out(monkeypatch, capsys, exc, words):
+    from sumo_ridepool import cli
+
+    def boom(_args):
+        raise exc
+
+    monkeypatch.setattr(cli, "run_build", boom)
+    code, err = _cli(["build", "x.sumocfg"], capsys)
+    assert code == 2 and words in err and "'build'" in err
+
+
+def test_a_low_memory_limit_is_one_error_line(built, tmp_path):
+    """Under ``ulimit -v`` 180 MB the program cannot even import its libraries."""
+    code = ("import resource, runpy, sys\n"
+            "resource.setrlimit(resource.RLIMIT_AS, (180 * 2**20, 180 * 2**20))\n"
+            "sys.argv = ['sumo_ridepool', 'build', sys.argv[1]]\n"
+            "runpy.run_module('sumo_ridepool', run_name='__main__')\n")
+    out = subprocess.run([sys.executable, "-c", code, str(built / "default.sumocfg")],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                         check=False)
+    assert "Traceback" not in out.stderr
+    if out.returncode != 0:  # the limit was hit (else the machine maps lazily enough)
+        assert out.returncode == 2 and out.stderr.startswith("error: ")
+        assert "memory" in out.stderr
+
+
+# ------------------------------------------------------------- report on a wrong shape
+@pytest.fixture(scope="module")
+def py_run(built, tmp_path_factory) -> Path:
+    from sumo_ridepool.compose import run_scenario
+
+    out = tmp_path_factory.mktemp("pyrun") / "run"
+    run_scenario(load_scenario(built / "default.sumocfg", TINY + PY + SHORT), out,
+                 progress=False)
+    return out
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    ({"settings": [1, 2]}, "settings must be an object"),
+    ({"settings": {"scenario": 5}}, "settings must be an object"),
+    ({"served": "10"}, "served must be a non-negative integer"),
+    ({"status": {"x": 1}}, "not finished"),
+    ({"mean_wait_s": [1]}, "mean_wait_s must be a number"),
+    ({"sumocfg": 12}, "sumocfg must be text"),
+    ({"requests": 0}, "the files do not belong to one run"),
+    ({"refused_rows": 7}, "refused_rows"),
+])
+def test_report_on_a_wrong_shaped_summary_is_one_error(py_run, tmp_path, capsys, change, words):
+    from sumo_ridepool.api import Result
+
+    run = tmp_path / "run"
+    shutil.copytree(py_run, run)
+    s = json.loads((run / "summary.json").read_text())
+    s.update(change)
+    (run / "summary.json").write_text(json.dumps(s))
+    code, err = _cli(["report", str(run), "--quiet"], capsys)
+    assert code == 2 and words in err
+    with pytest.raises(ValueError, match=words):  # the same check as Result.load
+        Result.load(run)
+
+
+def test_report_and_result_load_refuse_a_removed_row(py_run, tmp_path, capsys):
+    import pandas as pd
+
+    from sumo_ridepool.api import Result
+
+    run = tmp_path / "run"
+    shutil.copytree(py_run, run)
+    req = pd.read_parquet(run / "requests.parquet")
+    req.iloc[1:].to_parquet(run / "requests.parquet")
+    code, err = _cli(["report", str(run), "--quiet"], capsys)
+    assert code == 2 and "do not belong to one run" in err
+    with pytest.raises(ValueError, match="do not belong to one run"):
+        Result.load(run)
+
+
+def test_report_refuses_a_directory_that_is_a_run_and_a_sweep(py_run, tmp_path, capsys):
+    import pandas as pd
+
+    run = tmp_path / "run"
+    shutil.copytree(py_run, run)
+    pd.DataFrame({"status": ["done"], "run_dir": ["."]}).to_parquet(run / "sweep.parquet")
+    code, err = _cli(["report", str(run), "--quiet"], capsys)
+    assert code == 2 and "both sweep.parquet and summary.json" in err
+
+
+# ------------------------------------------------------------- the Python API's types
+@pytest.mark.parametrize(("args", "kwargs", "words"), [
+    ((123,), {}, "scenario must be"),
+    ((b"x.sumocfg",), {}, "scenario must be"),
+    ((["a"],), {}, "scenario must be"),
+    ((None, 5), {}, "out must be"),
+    ((None, "o"), {"overwrite": "no"}, "overwrite must be True or False"),
+    ((None, "o"), {"progress": 1}, "progress must be True or False"),
+])
+def test_api_arguments_of_the_wrong_type_are_value_errors(tmp_path, monkeypatch, args, kwargs,
+                                                          words):
+    import sumo_ridepool
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match=words):
+        sumo_ridepool.run(*args, **kwargs)
+    assert list(tmp_path.iterdir()) == []  # refused before anything is created
+
+
+def test_api_setting_of_the_wrong_type_names_it(built, tmp_path):
+    import sumo_ridepool
+
+    with pytest.raises(ValueError, match=r"fleet\.size must be int, got 'ten'"):
+        sumo_ridepool.run(built / "default.sumocfg", tmp_path / "o", fleet__size="ten")
+    with pytest.raises(ValueError, match="run_dir must be a folder path"):
+        sumo_ridepool.Result.load(123)
+    with pytest.raises(ValueError, match="workers must be a positive integer"):
+        sumo_ridepool.sweep(built / "default.sumocfg", tmp_path / "sw", grid={}, workers="2")
