@@ -12,6 +12,7 @@ A fake dispatcher or mover is a keyword argument of :func:`build_simulation`.
 
 from __future__ import annotations
 
+import logging
 import time
 from pathlib import Path
 from typing import Any
@@ -24,11 +25,20 @@ from .config import ConfigError, Scenario, check_files
 from .dispatch import DispatchContext, Dispatcher, make_dispatcher
 from .movers.base import Mover
 from .network import RoadNetwork, load_network
-from .outputs import write_table
+from .outputs import write_json, write_table
 from .requests import RequestTable, load_requests
 from .rundir import claim_run_dir
 from .settings import Settings
-from .simulation import RunParts, Simulation, default_out_dir, sumo_seed
+from .simulation import (
+    RunParts,
+    Simulation,
+    default_out_dir,
+    interrupt_on_signals,
+    setup_summary,
+    sumo_seed,
+)
+
+log = logging.getLogger(__name__)
 
 __all__ = ["build_dispatcher", "build_mover", "build_simulation", "place_vehicles", "prepare",
            "run_scenario"]
@@ -189,35 +199,53 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
     out = Path(out_dir) if out_dir is not None else default_out_dir(scn)
     lock = claim_run_dir(out, overwrite=overwrite)
     try:
-        st = Settings.from_mapping(scn.settings)
-        prepare(scn, progress)
-        net = load_network(scn.net_file, vclass=st.network.vclass,
-                           time_factor=st.network.time_factor,
-                           edge_penalty_s=st.network.edge_penalty_s,
-                           turn_aware=st.network.turn_aware)
-        table: RequestTable = load_requests(
-            scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
-            snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
-        write_table(table.refused, out / "refused.parquet")
-        rng = np.random.default_rng(st.scenario.seed)
-        start_edges = place_vehicles(scn, net, rng)
-        if dispatcher is None:
-            dispatcher, callbacks = build_dispatcher(scn, net)
-        replay_sumocfg = None
-        if mover is None:
-            mover, replay_sumocfg = build_mover(scn, net, out)
-        digests = None
-        if replay_sumocfg is not None:
-            from .replay import input_digests
-
-            digests = input_digests(out / replay_sumocfg.parent)
-        parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
-                         mover=mover, callbacks=callbacks, replay_sumocfg=replay_sumocfg,
-                         sumo_inputs_sha256=digests)
-        return Simulation(scn, out, parts, lock=lock, progress=progress, started=t0)
-    except BaseException:
+        # the status file exists before setup starts, and a stop signal during the setup is an
+        # interruption (summary.json says so, exit code 130), not a silent death
+        write_json(setup_summary(scn, "running"), out / "summary.json")
+        with interrupt_on_signals():
+            return _build(scn, out, lock, progress=progress, started=t0, dispatcher=dispatcher,
+                          mover=mover, callbacks=callbacks)
+    except BaseException as exc:
+        status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
+        try:
+            write_json(setup_summary(scn, status, f"{type(exc).__name__}: {exc}"),
+                       out / "summary.json")
+        except OSError as exc2:
+            log.warning("%s: could not write the setup's status (%s)", out, exc2)
         lock.release()
         raise
+
+
+def _build(scn: Scenario, out: Path, lock: Any, *, progress: bool, started: float,
+           dispatcher: Dispatcher | None, mover: Mover | None,
+           callbacks: RunCallbacks | None) -> Simulation:
+    """The setup of :func:`build_simulation` in the claimed run directory ``out``."""
+    st = Settings.from_mapping(scn.settings)
+    prepare(scn, progress)
+    net = load_network(scn.net_file, vclass=st.network.vclass,
+                       time_factor=st.network.time_factor,
+                       edge_penalty_s=st.network.edge_penalty_s,
+                       turn_aware=st.network.turn_aware)
+    table: RequestTable = load_requests(
+        scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
+        snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
+    write_table(table.refused, out / "refused.parquet")
+    rng = np.random.default_rng(st.scenario.seed)
+    start_edges = place_vehicles(scn, net, rng)
+    if dispatcher is None:
+        dispatcher, callbacks = build_dispatcher(scn, net)
+    replay_sumocfg = None
+    if mover is None:
+        mover, replay_sumocfg = build_mover(scn, net, out)
+    digests = None
+    if replay_sumocfg is not None:
+        from .replay import input_digests
+
+        digests = input_digests(out / replay_sumocfg.parent)
+    parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
+                     mover=mover, callbacks=callbacks, replay_sumocfg=replay_sumocfg,
+                     sumo_inputs_sha256=digests)
+    return Simulation(scn, out, parts, lock=lock, progress=progress, started=started)
 
 
 def run_scenario(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,

@@ -46,18 +46,42 @@ import pyarrow.parquet as pq
 from .costs import CostParams
 
 
+def write_failed(path: Path, tmp: Path, exc: OSError) -> OSError:
+    """The error of a failed atomic write, naming ``path``; the temporary file is removed."""
+    try:
+        tmp.unlink(missing_ok=True)
+    except OSError:  # the folder became read-only: nothing more to clean
+        pass
+    why = exc.strerror or str(exc)
+    return OSError(exc.errno, f"could not write {path} ({why})")
+
+
 def write_table(df: pd.DataFrame, path: Path) -> None:
-    """Write ``df`` as Parquet atomically (a killed run never leaves half a file)."""
+    """Write ``df`` as Parquet atomically (a killed run never leaves half a file).
+
+    Raises
+    ------
+    OSError
+        Naming ``path`` (disk full, file size limit, read-only folder); no temporary file
+        is left behind.
+    """
     tmp = path.with_suffix(".tmp")
-    df.to_parquet(tmp, index=False)
-    tmp.replace(path)
+    try:
+        df.to_parquet(tmp, index=False)
+        tmp.replace(path)
+    except OSError as exc:
+        raise write_failed(path, tmp, exc) from exc
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:
-    """Write strict JSON atomically (NaN and ±inf become ``null``)."""
+    """Write strict JSON atomically (NaN and ±inf become ``null``); errors as :func:`write_table`."""
     tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(strict_json(data), indent=2, allow_nan=False))
-    tmp.replace(path)
+    text = json.dumps(strict_json(data), indent=2, allow_nan=False)
+    try:
+        tmp.write_text(text)
+        tmp.replace(path)
+    except OSError as exc:
+        raise write_failed(path, tmp, exc) from exc
 
 
 def strict_json(x: Any) -> Any:
@@ -175,8 +199,11 @@ class EpochWriter:
         self.parts.mkdir(parents=True, exist_ok=True)
         part = self.parts / f"part-{self._n_parts:05d}.parquet"
         tmp = part.with_name(part.name + f".tmp{os.getpid()}")
-        pq.write_table(table, tmp)
-        os.replace(tmp, part)
+        try:
+            pq.write_table(table, tmp)
+            os.replace(tmp, part)
+        except OSError as exc:
+            raise write_failed(part, tmp, exc) from exc
         self._n_parts += 1
 
     def close(self) -> None:
@@ -184,10 +211,13 @@ class EpochWriter:
         self.flush()
         if self._n_parts:
             tmp = self.path.with_name(self.path.name + f".tmp{os.getpid()}")
-            with pq.ParquetWriter(tmp, self._schema) as writer:
-                for k in range(self._n_parts):
-                    writer.write_table(pq.read_table(self.parts / f"part-{k:05d}.parquet"))
-            os.replace(tmp, self.path)
+            try:
+                with pq.ParquetWriter(tmp, self._schema) as writer:
+                    for k in range(self._n_parts):
+                        writer.write_table(pq.read_table(self.parts / f"part-{k:05d}.parquet"))
+                os.replace(tmp, self.path)
+            except OSError as exc:
+                raise write_failed(self.path, tmp, exc) from exc
             shutil.rmtree(self.parts, ignore_errors=True)
         elif not self.path.exists():  # a run with no epoch still gets a readable (empty) table
             write_table(pd.DataFrame({"epoch": pd.Series([], dtype="int64")}), self.path)

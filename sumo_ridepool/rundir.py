@@ -88,8 +88,22 @@ class RunLock:
     def release(self) -> None:
         """Remove the lock file (if this process holds it)."""
         if self.held:
-            self.path.unlink(missing_ok=True)
             self.held = False
+            try:
+                self.path.unlink(missing_ok=True)
+            except OSError as exc:  # a read-only folder: the next run takes a dead pid's lock
+                log.warning("%s: could not remove the lock (%s)", self.path, exc)
+
+
+def _failed_setup(out: Path) -> bool:
+    """Whether ``out`` holds only what a run left that failed or was stopped in its setup
+    (``summary.json`` ``phase = "setup"``: nothing was computed)."""
+    try:
+        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return (isinstance(summary, dict) and summary.get("phase") == "setup"
+            and summary.get("status") in ("failed", "interrupted"))
 
 
 def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
@@ -102,7 +116,8 @@ def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
     overwrite
         Clear the outputs of an earlier run in ``out`` first (``--overwrite``). Only a run's
         own files (:data:`RUN_OUTPUTS`) are ever deleted: a folder holding anything else is
-        refused even then.
+        refused even then. A directory left by a run that failed or was stopped in its setup
+        (nothing computed) is cleared without it, so the same command can be run again.
 
     Raises
     ------
@@ -123,6 +138,9 @@ def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
         present = sorted(p.name for p in out.iterdir() if p.name not in SWEEP_FILES + (LOCK,))
         if present:
             foreign = [n for n in present if n not in RUN_OUTPUTS and not n.endswith(".tmp")]
+            if not foreign and _failed_setup(out):
+                log.info("%s: reusing the directory of a run that failed in its setup", out)
+                overwrite = True
             if not overwrite:
                 msg = (f"--out {out} is not empty ({', '.join(present[:5])}"
                        f"{', ...' if len(present) > 5 else ''}); give an empty or new directory, "

@@ -14,6 +14,8 @@ import logging
 import signal
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -51,7 +53,36 @@ class DispatchError(RuntimeError):
 
 
 class RunInterrupted(KeyboardInterrupt):
-    """The run got SIGTERM (handled like SIGINT: outputs flushed, ``status = interrupted``)."""
+    """The run got SIGTERM or SIGHUP (handled like SIGINT: outputs flushed,
+    ``status = interrupted``)."""
+
+
+#: Signals that stop a run like Ctrl-C: SIGINT, SIGTERM (kill) and SIGHUP (terminal closed).
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                     if hasattr(signal, name))
+
+
+@contextmanager
+def interrupt_on_signals() -> Iterator[None]:
+    """While the block runs (setup), a stop signal raises :class:`RunInterrupted` at once.
+
+    Only in the main thread (elsewhere signals cannot be handled); the previous handlers
+    are restored afterwards.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def _raise(signum: int, frame: Any) -> None:
+        msg = f"signal {signum} during setup"
+        raise RunInterrupted(msg)
+
+    old = {sig: signal.signal(sig, _raise) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 @dataclass
@@ -185,6 +216,7 @@ class Simulation:
         self.update_every = st.network.update_every_epochs  # traffic-aware times (traffic.py)
         self.traffic_updates, self.traffic_update_s = 0, 0.0
         self.draw = st.sumo.draw_requests or st.sumo.gui
+        self._last_summary: dict[str, Any] = setup_summary(scn, "running")
         self._init_records()
         self.setup_s = time.perf_counter() - self.t_wall0
 
@@ -391,7 +423,7 @@ class Simulation:
     def run(self) -> dict[str, Any]:
         """Run to the end; write every output; return the summary.
 
-        SIGINT and SIGTERM are handled alike (when called from the main thread): the first
+        SIGINT, SIGTERM and SIGHUP are handled alike (when called from the main thread): the first
         signal is noted and the loop stops at the next safe point of the epoch (after SUMO's
         advance or after the dispatch), so it can never be swallowed by library code that
         happens to run when it arrives; a second signal before that point stops at once.
@@ -409,7 +441,7 @@ class Simulation:
                     raise RunInterrupted(msg)
                 self._signal = signum
 
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            for sig in STOP_SIGNALS:
                 old[sig] = signal.signal(sig, _on_signal)
         try:
             return self._run()
@@ -441,11 +473,11 @@ class Simulation:
         times = self.epoch_times()
         n_epochs = len(times)
         self.t_stop = 0.0
-        self.flush(status="running")
         bar = tqdm(total=n_epochs, unit="epoch", disable=not self.progress,
                    desc=f"{self.scn.name} [{self.dispatcher.name}]")
         t = 0.0
         try:
+            self.flush(status="running")
             self.mover.start([int(e) for e in self.start_edges])
             for k in range(1, n_epochs + 1):
                 t = float(times[k - 1])
@@ -480,6 +512,9 @@ class Simulation:
                 if self.mover.time < self.t_end:
                     for ev in self.mover.advance(self.t_end):
                         self._on_event(ev)
+            self._finish(t)
+            self.t_stop = float(max(t, self.mover.time)) if n_epochs else float(self.mover.time)
+            return self.flush(status="complete")
         except BaseException as exc:
             self._stopping = True
             interrupted = isinstance(exc, (KeyboardInterrupt, SystemExit))
@@ -488,14 +523,29 @@ class Simulation:
             self.t_stop = float(self.mover.time)
             try:
                 self._finish(t)
+            except Exception as exc2:  # noqa: BLE001 - e.g. the disk is still full
+                log.warning("finishing the run after %s: %s", self.error, exc2)
             finally:
-                self.flush(status=self.status)  # a failed or interrupted run keeps what it computed
+                self._final_flush()  # a failed or interrupted run keeps what it computed
             raise
         finally:
             bar.close()
-        self._finish(t)
-        self.t_stop = float(max(t, self.mover.time)) if n_epochs else float(self.mover.time)
-        return self.flush(status="complete")
+
+    def _final_flush(self) -> None:
+        """Flush with the failed/interrupted status; if a table cannot be written (disk full,
+        read-only folder), still write ``summary.json`` saying so (the last summary, updated)."""
+        try:
+            self.flush(status=self.status)
+            return
+        except Exception as exc:  # noqa: BLE001 - the status must be written whatever failed
+            self.error += f"; the final outputs could not be written: {exc}"
+        summary = dict(self._last_summary)
+        summary.update({"status": self.status, "error": self.error, "complete": False,
+                        "simulated_until_s": float(self.t_stop)})
+        try:
+            write_json(summary, self.out / "summary.json")
+        except OSError as exc:
+            log.error("%s: could not write the run's status either (%s)", self.out, exc)
 
     def _finish(self, t: float) -> None:
         if self._dist is not None:
@@ -576,6 +626,8 @@ class Simulation:
         """The ``vehicles.parquet`` table."""
         acc = np.array([v.acc for v in self.veh]).reshape(-1, 4)
         dist = self._dist if self._dist is not None else np.zeros(len(self.veh))
+        if len(dist) != len(self.veh):  # the mover never started (a failure before epoch 1)
+            dist = np.full(len(self.veh), np.nan)
         edge = [self.net.edge_ids[int(e)] for e in self.start_edges]
         return pd.DataFrame({
             "vehicle": np.arange(len(self.veh)), "start_edge": edge,
@@ -633,8 +685,20 @@ class Simulation:
             "wall_s": time.perf_counter() - self.t_wall0, "settings": self.scn.settings,
         })
         summary.update(self.callbacks.summary())  # anticipation: counterfactual cf_*, if on
+        self._last_summary = summary
         write_json(summary, self.out / "summary.json")
         return summary
+
+
+def setup_summary(scn: Scenario, status: str, error: str = "") -> dict[str, Any]:
+    """``summary.json`` of a run still in its setup (written before anything is loaded).
+
+    ``phase = "setup"``: nothing was computed yet; a run directory holding only such a
+    failed or interrupted setup is reused by the next run (:func:`~.rundir.claim_run_dir`).
+    """
+    return {"status": status, "complete": False, "phase": "setup", "error": error,
+            "scenario": scn.name, "sumocfg": str(scn.sumocfg), "simulated_until_s": 0.0,
+            "settings": scn.settings}
 
 
 def default_out_dir(scn: Scenario) -> Path:

@@ -61,7 +61,7 @@ def _lifecycle(out: Path) -> dict:
     return s
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_signal_mid_run_flushes_an_interrupted_run(tiny_dir, tmp_path, sig):
     out = tmp_path / "run"
     proc = _start(tiny_dir, out)
@@ -195,3 +195,86 @@ def test_killing_a_sweep_worker_stops_its_run_subprocess(tiny_dir, tmp_path):
     from sumo_ridepool.batch.sweep import is_finished
 
     assert not is_finished(run_dir, LONG)
+
+
+# ---------------------------------------------------------------- issue 23
+SLOW_SETUP = ("import sys, time, runpy\n"
+              "import sumo_ridepool.compose as c\n"
+              "real = c.load_network\n"
+              "def slow(*a, **k):\n"
+              "    print('setup', file=sys.stderr, flush=True)\n"
+              "    time.sleep(60)\n"
+              "    return real(*a, **k)\n"
+              "c.load_network = slow\n"
+              "sys.argv = ['sumo_ridepool'] + sys.argv[1:]\n"
+              "runpy.run_module('sumo_ridepool', run_name='__main__')\n")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+def test_a_signal_during_setup_is_an_interrupted_run(tiny_dir, tmp_path, sig):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-c", SLOW_SETUP, str(tiny_dir / "default.sumocfg"), "--out",
+           str(out), "--quiet"]
+    for o in TINY + ["scenario.mover=python"]:
+        cmd += ["--set", o]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lines = [proc.stderr.readline().strip()]
+    while lines[-1] != "setup" and len(lines) < 20 and proc.poll() is None:
+        lines.append(proc.stderr.readline().strip())
+    assert lines[-1] == "setup", lines  # in the setup, after the claim
+    s = json.loads((out / "summary.json").read_text())  # written before the setup started
+    assert s["status"] == "running" and s["phase"] == "setup"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and s["phase"] == "setup" and s["complete"] is False
+    assert not (out / ".lock").exists()
+    # nothing was computed: the same command runs again in the same directory
+    args = [str(tiny_dir / "default.sumocfg"), "--out", str(out), "--quiet"]
+    for o in TINY + ["scenario.mover=python"]:
+        args += ["--set", o]
+    assert main(args) == 0
+    assert json.loads((out / "summary.json").read_text())["status"] == "complete"
+
+
+def test_a_setup_failure_says_failed_and_the_rerun_is_not_refused(tiny_dir, tmp_path, capsys):
+    out = tmp_path / "run"
+    args = [str(tiny_dir / "default.sumocfg"), "--out", str(out), "--quiet"]
+    for o in TINY + ["scenario.mover=python", "requests.snap_max_m=1"]:
+        args += ["--set", o]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("id,time_s,origin_x\n1,2,3\n")  # no usable columns: an error in the setup
+    code = main([*args, "--set", f"requests.file={json.dumps(str(bad))}"])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and s["phase"] == "setup" and "bad.csv" in s["error"]
+    assert main(args) == 0  # the same directory is reused: nothing was computed in it
+
+
+FSIZE_RUN = ("import resource, runpy, sys\n"
+             "lim = int(sys.argv.pop(1))\n"
+             "resource.setrlimit(resource.RLIMIT_FSIZE, (lim, lim))\n"
+             "sys.argv = ['sumo_ridepool'] + sys.argv[1:]\n"
+             "runpy.run_module('sumo_ridepool', run_name='__main__')\n")
+
+
+def test_a_write_failure_mid_run_ends_failed_naming_the_file(tiny_dir, tmp_path):
+    """A file size limit (as a full disk) hit by a growing table: status failed, the file
+    named, no temporary file and no lock left, exit code 2."""
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-c", FSIZE_RUN, "90000", str(tiny_dir / "default.sumocfg"),
+           "--out", str(out), "--quiet"]
+    for o in LONG + ["scenario.mover=python"]:
+        cmd += ["--set", o]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and "could not write" in proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and "could not write" in s["error"]
+    assert str(out) in s["error"] and ".lock" not in s["error"]
+    assert s["simulated_until_s"] > 0 and "phase" not in s  # mid-run, not in the setup
+    left = [p.name for p in out.rglob("*") if ".tmp" in p.name or p.name == ".lock"]
+    assert left == []
