@@ -17,7 +17,7 @@ column                 required  meaning
 When both an edge and coordinates are given, the edge wins. Rows that cannot become a request
 are *refused* with one of :data:`REFUSAL_REASONS` and written to ``refused.parquet`` of the run.
 A null (Parquet) or empty (CSV) id or edge is a missing field; ``passengers`` must be a whole
-number written as such (``2``, ``2.0``) between 1 and :data:`MAX_PASSENGERS` (``inf``,
+number written as such (``2``, ``2.0``; not ``1e0`` or ``+2``) between 1 and :data:`MAX_PASSENGERS` (``inf``,
 ``1e400`` or ``99999999999999999999`` are refused as unparseable, never cast). A CSV must be
 UTF-8; a byte that is not is an error naming the line.
 """
@@ -25,6 +25,7 @@ UTF-8; a byte that is not is an error naming the line.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -102,6 +103,8 @@ def read_table(path: str | Path) -> pd.DataFrame:
     except Exception as exc:
         msg = f"{path}: cannot read request table ({type(exc).__name__}: {exc})"
         raise ValueError(msg) from exc
+    if path.suffix.lower() not in (".parquet", ".pq"):
+        _check_csv_header(path)
     if df.columns.duplicated().any():
         dup = sorted(set(df.columns[df.columns.duplicated()].astype(str)))
         msg = f"{path}: duplicate column(s) {', '.join(dup)}"
@@ -114,6 +117,20 @@ def read_table(path: str | Path) -> pd.DataFrame:
         msg = f"{path}: missing column(s) {', '.join(missing)}; see sumo_ridepool.requests"
         raise ValueError(msg)
     return df
+
+
+def _check_csv_header(path: Path) -> None:
+    """Refuse a CSV whose header names a column twice (pandas would rename the second)."""
+    import csv
+
+    with path.open(encoding="utf-8", newline="") as fh:
+        header = next(csv.reader(fh), [])
+    from collections import Counter
+
+    dup = sorted(h for h, k in Counter(header).items() if k > 1)
+    if dup:
+        msg = f"{path}:1: duplicate column(s) {', '.join(dup)}; each column must be named once"
+        raise ValueError(msg)
 
 
 def _check_utf8(path: Path) -> None:
@@ -140,11 +157,17 @@ def _check_utf8(path: Path) -> None:
             raise ValueError(msg)
 
 
-def _text(col: pd.Series) -> np.ndarray:
-    """A column as stripped text; nulls (None, NaN, NaT, pd.NA) become ``""``."""
+def _text(col: pd.Series, *, strip: bool = True) -> np.ndarray:
+    """A column as text; nulls (None, NaN, NaT, pd.NA) and blank text become ``""``.
+
+    ``strip=False`` keeps the text as written (ids and edge ids: ``"e1 "`` is not ``"e1"``,
+    so an edge id with a stray space is an unknown edge, never silently another one).
+    """
     null = col.isna().to_numpy()
-    out = col.astype(str).str.strip().to_numpy(dtype=object)
-    out[null] = ""
+    text = col.astype(str)
+    stripped = text.str.strip()
+    out = (stripped if strip else text).to_numpy(dtype=object)
+    out[null | (stripped == "").to_numpy()] = ""
     return out
 
 
@@ -163,14 +186,15 @@ def parse_count(col: pd.Series, *, upper: int) -> tuple[np.ndarray, np.ndarray]:
             continue
         if isinstance(v, (int, np.integer)):
             x: float | int = int(v)
-        else:
-            try:
-                x = float(str(v).strip())
-            except ValueError:
+        elif isinstance(v, (float, np.floating)):  # a float column (Parquet): 2.0 is 2
+            if not np.isfinite(v) or v != round(v):
                 continue
-            if not np.isfinite(x) or x != round(x):
+            x = int(v)
+        else:  # text is a whole number written as digits (2 or 2.0): not 1e0, +2, 0x2
+            m = re.fullmatch(r"([0-9]{1,6})(\.0*)?", str(v).strip())
+            if m is None:
                 continue
-            x = int(x)
+            x = int(m.group(1))
         if 1 <= x <= upper:
             vals[i] = x
             ok[i] = True
@@ -271,7 +295,7 @@ def load_requests(
         reason[m] = why
         detail[m] = what
 
-    ids = _text(df["id"])
+    ids = _text(df["id"], strip=False)
     refuse(ids == "", "missing_field", "id")
     dup = pd.Series(ids).duplicated(keep="first").to_numpy()
     refuse(dup, "duplicate_id", "id")
@@ -291,7 +315,7 @@ def load_requests(
         e = np.full(n, -1, dtype=np.int64)
         has_edge = np.zeros(n, dtype=bool)
         if f"{end}_edge" in df.columns:
-            col = _text(df[f"{end}_edge"])
+            col = _text(df[f"{end}_edge"], strip=False)
             has_edge = col != ""
             for i in np.flatnonzero(has_edge):
                 if net.has_edge(col[i]):

@@ -672,7 +672,12 @@ class Simulation:
             "dispatcher": st.dispatcher.name, "mover": st.scenario.mover,
             "anticipation": st.technique, "seed": st.scenario.seed, "fleet": len(self.veh),
             "capacity": st.fleet.capacity, "input_rows": len(self.table.accepted) + len(self.table.refused),
-            "refused_by_reason": self.table.refused_counts(), **counters,
+            "refused_by_reason": self.table.refused_counts(),
+            # rows outside [0, horizon) are valid input the run does not cover, not bad input
+            "refused_outside_horizon": self.table.refused_counts().get("outside_horizon", 0),
+            "refused_bad_input": len(self.table.refused)
+            - self.table.refused_counts().get("outside_horizon", 0),
+            **counters,
             "rejected_by_reason": self.rejected_reasons(),
             "adapter_errors": ms.errors, "teleports": ms.teleports,
             "vehicles_reinserted": ms.reinserted, "collisions": ms.collisions,

@@ -251,3 +251,63 @@ def test_api_setting_of_the_wrong_type_names_it(built, tmp_path):
         sumo_ridepool.Result.load(123)
     with pytest.raises(ValueError, match="workers must be a positive integer"):
         sumo_ridepool.sweep(built / "default.sumocfg", tmp_path / "sw", grid={}, workers="2")
+
+
+# ------------------------------------------------------------- silent results in the inputs
+def test_a_duplicated_csv_column_is_an_error(built, tmp_path):
+    from sumo_ridepool.requests import load_requests
+
+    net = load_network(built / "default.net.xml")
+    a, b = net.edge_ids[net.largest_scc_edges()[0]], net.edge_ids[net.largest_scc_edges()[1]]
+    path = tmp_path / "r.csv"
+    path.write_text(f"id,time_s,origin_edge,destination_edge,time_s\n1,5,{a},{b},700\n")
+    with pytest.raises(ValueError, match=r"r\.csv:1: duplicate column\(s\) time_s"):
+        load_requests(path, net, horizon_s=900)
+
+
+def test_edge_ids_and_passengers_are_taken_as_written(built, tmp_path):
+    from sumo_ridepool.requests import load_requests
+
+    net = load_network(built / "default.net.xml")
+    e = net.largest_scc_edges()
+    a, b = net.edge_ids[e[0]], net.edge_ids[e[1]]
+    rows = [f"1,5,{a} ,{b},1", f"2,5,{a},{b},1e0", f"3,5,{a},{b},+2", f"4,5,{a},{b},2",
+            f"5,5,{a},{b},2.0", f"6,5,{a},{b},0x2", f"7,950,{a},{b},1", f"8,x,{a},{b},1"]
+    path = tmp_path / "r.csv"
+    path.write_text("id,time_s,origin_edge,destination_edge,passengers\n" + "\n".join(rows))
+    table = load_requests(path, net, horizon_s=900, max_passengers=3)
+    ref = table.refused.set_index("id")
+    assert ref.loc["1", "reason"] == "unknown_edge" and ref.loc["1", "detail"].endswith(f"{a} ")
+    assert ref.loc["2", "reason"] == ref.loc["3", "reason"] == "unparseable"
+    assert ref.loc["6", "reason"] == "unparseable"
+    assert sorted(table.accepted["id"]) == ["4", "5"]
+    assert table.accepted["passengers"].tolist() == [2, 2]
+    assert ref.loc["7", "reason"] == "outside_horizon" and ref.loc["8", "reason"] == "unparseable"
+
+
+def test_refused_rows_separate_outside_horizon_from_bad_input(built, tmp_path):
+    from sumo_ridepool.compose import run_scenario
+
+    net = load_network(built / "default.net.xml")
+    e = net.largest_scc_edges()
+    a, b = net.edge_ids[e[0]], net.edge_ids[e[1]]
+    path = tmp_path / "r.csv"
+    path.write_text("id,time_s,origin_edge,destination_edge\n"
+                    f"1,5,{a},{b}\n2,5000,{a},{b}\n3,6000,{a},{b}\n4,7,nope,{b}\n")
+    s = run_scenario(load_scenario(built / "default.sumocfg",
+                                   [*TINY, *PY, f"requests.file={json.dumps(str(path))}"]),
+                     tmp_path / "run", progress=False)
+    assert s["refused_rows"] == 3
+    assert s["refused_outside_horizon"] == 2 and s["refused_bad_input"] == 1
+
+
+def test_sweep_out_into_a_run_directory_is_refused(py_run, built, tmp_path):
+    import sumo_ridepool
+
+    run = tmp_path / "run"
+    shutil.copytree(py_run, run)
+    before = sorted(p.name for p in run.iterdir())
+    with pytest.raises(ValueError, match="is a run directory"):
+        sumo_ridepool.sweep(built / "default.sumocfg", run, grid={"fleet.size": [1]},
+                            workers=1, isolate="worker", **{"scenario__mover": "python"})
+    assert sorted(p.name for p in run.iterdir()) == before

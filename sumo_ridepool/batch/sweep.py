@@ -510,6 +510,10 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
     isolate = cfg.isolation()
     specs = cfg.grid.runs()
     axes = list(cfg.grid.axes)
+    if (out / "summary.json").exists() or (out / ".lock").exists():
+        msg = (f"--out {out} is a run directory (it holds summary.json or a run's lock); a sweep "
+               "needs its own directory (new, or an earlier sweep's)")
+        raise ValueError(msg)
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
     meta = {
