@@ -2,7 +2,8 @@
 
 ``python benchmarks/bench_greedy_scale.py --rows 200000 --out /tmp/greedy_scale`` writes the
 built-in scenario into ``--out``, a request table of ``--rows`` uniform random trips over its
-horizon (seeded), and runs it with the greedy dispatcher and the matrix (python) mover. It
+horizon (seeded), and runs it with the greedy dispatcher and the matrix (python) mover
+(``--fleet 10 --horizon 600``: the hopeless backlog of issue 23, 333 requests/s). It
 prints (and writes ``bench_greedy_scale.json``) the load time, the dispatch seconds of the
 first epoch and of the whole run, and the rate in new requests dispatched per second.
 """
@@ -35,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     folder = args.out / "scenario"
     write_builtin(folder)
-    base = ["scenario.mover=python", f"fleet.size={args.fleet}",
+    base = ["scenario.mover=python", f"fleet.size={args.fleet}", "dispatcher.name=greedy",
             f"scenario.horizon_s={args.horizon}", "scenario.drain_s=600"]
     prepare(load_scenario(folder / "default.sumocfg", base), progress=False)
     net = load_network(folder / "default.net.xml")
@@ -56,6 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     sim = build_simulation(scn, args.out / "run", progress=False, overwrite=True)
     t_load = time.perf_counter() - t0
     summary = sim.run()
+    if summary["status"] != "complete":  # a failed run gives no figure
+        print(f"the run did not complete (status {summary['status']}): no figure")
+        return 1
     ep = pd.read_parquet(args.out / "run" / "epochs.parquet")
     first = ep.iloc[0]
     res = {

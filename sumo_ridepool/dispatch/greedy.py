@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -64,43 +65,110 @@ def _max_speed(ctx: DispatchContext) -> float:
     return float(speed.max()) * 1.01 + 1e-3 if len(speed) else math.inf
 
 
-def cheapest_insertion(ctx: DispatchContext, v: VehicleState, stops: tuple[Stop, ...],
-                       r: Request, now: float, reqs, pickup_time) -> tuple | None:
-    """Cheapest feasible insertion of ``r`` into ``stops`` (as :func:`~..costs.best_insertion`).
+#: Rounding margin (s) of the slack prune: a position is skipped only when it is late by more.
+_EPS_TIME = 1e-3
 
-    Positions where the pickup is late or has no free seat are skipped without evaluating
-    the route; every route tried is evaluated by :func:`evaluate_route`, in the same order.
+
+def _first_late(slack_k: list[float]) -> int:
+    """Index of the first stop already late by more than the margin, else ``n``."""
+    for k, sl in enumerate(slack_k):
+        if sl < -_EPS_TIME:
+            return k
+    return len(slack_k)
+
+
+def _suffix_min(slack_k: list[float]) -> list[float]:
+    """``min(slack_k[i:])`` for every ``i`` (``inf`` past the end)."""
+    out = [math.inf] * (len(slack_k) + 1)
+    for k in range(len(slack_k) - 1, -1, -1):
+        out[k] = min(slack_k[k], out[k + 1])
+    return out
+
+
+def _delay_lb(net, stops, i: int, o: int, t_pickup: float, t_stop: float) -> float:
+    """Delay of existing stop ``i`` when the pickup at ``o`` is inserted just before it.
+
+    Every later stop is delayed at least as much (shortest paths obey the triangle
+    inequality and vehicles never wait), and a drop-off inserted anywhere adds to it.
     """
-    net, slack = ctx.net, ctx.pickup_slack_s
+    e = stops[i].edge
+    leg = 0.0 if e == o else float(net.times[net.edge_to[o], net.edge_from[e]] + net.edge_time[e])
+    return t_pickup + leg - t_stop
+
+
+@dataclass(frozen=True)
+class PlanProfile:
+    """What every insertion into one plan shares (computed once per plan and epoch).
+
+    Attributes
+    ----------
+    arrivals
+        Arrival at each stop of the plan (the prefix sums of :func:`evaluate_route`).
+    loads
+        Load before each stop (``loads[n]``: after the last).
+    suffix_slack
+        ``min`` over the stops from ``i`` on of deadline − arrival (``inf`` past the end).
+    late
+        Whether a stop is late already (by more than the rounding margin): no insertion is
+        feasible then, since every route keeps that stop at least as late.
+    """
+
+    arrivals: tuple[float, ...]
+    loads: tuple[int, ...]
+    suffix_slack: tuple[float, ...]
+    late: bool
+
+
+def plan_profile(net, v: VehicleState, stops: tuple[Stop, ...], now: float, reqs,
+                 slack: float) -> PlanProfile:
+    """The :class:`PlanProfile` of ``stops`` for vehicle ``v`` at ``now``."""
     times, efrom, eto, etime = net.times, net.edge_from, net.edge_to, net.edge_time
-    n = len(stops)
-    o = r.origin
-    late = r.latest_pickup - slack
-    # arrival at each existing stop and load after it (prefix of evaluate_route's sums)
-    t = now
-    load = v.load
-    prev = -1
-    pu_arr = []  # arrival at the pickup if inserted before stop i (i = 0..n)
-    loads = [load]  # load before stop i
-    for k in range(n + 1):
-        if prev < 0:
-            a = t + first_leg(net, v, o)
-        elif o != prev:
-            a = t + float(times[eto[prev], efrom[o]] + etime[o])
-        else:
-            a = t
-        pu_arr.append(a)
-        if k == n:
-            break
-        e = stops[k].edge
+    t, load, prev = now, v.load, -1
+    arr: list[float] = []
+    loads = [load]
+    slack_k: list[float] = []
+    for st in stops:
+        e = st.edge
         if prev < 0:
             t += first_leg(net, v, e)
         elif e != prev:
             t += float(times[eto[prev], efrom[e]] + etime[e])
         prev = e
-        sr = reqs[stops[k].request]
-        load += sr.passengers if stops[k].kind == StopKind.PICKUP else -sr.passengers
+        sr = reqs[st.request]
+        is_pu = st.kind == StopKind.PICKUP
+        load += sr.passengers if is_pu else -sr.passengers
         loads.append(load)
+        arr.append(t)
+        slack_k.append((sr.latest_pickup if is_pu else sr.latest_dropoff) - slack - t)
+    late = _first_late(slack_k) < len(stops)
+    return PlanProfile(tuple(arr), tuple(loads), tuple(_suffix_min(slack_k)), late)
+
+
+def cheapest_insertion(ctx: DispatchContext, v: VehicleState, stops: tuple[Stop, ...],
+                       r: Request, now: float, reqs, pickup_time,
+                       profile: PlanProfile | None = None) -> tuple | None:
+    """Cheapest feasible insertion of ``r`` into ``stops`` (as :func:`~..costs.best_insertion`).
+
+    Positions where the pickup is late or has no free seat, or where the pickup alone
+    delays a later stop past its window (the plan's slack, :class:`PlanProfile`), are
+    skipped without evaluating the route; every route tried is evaluated by
+    :func:`evaluate_route`, in the same order, so the decision is the exhaustive one.
+    """
+    net, slack = ctx.net, ctx.pickup_slack_s
+    times, efrom, eto, etime = net.times, net.edge_from, net.edge_to, net.edge_time
+    if profile is None:
+        profile = plan_profile(net, v, stops, now, reqs, slack)
+    if profile.late:
+        return None  # a stop of the plan is late already: every route with it is refused
+    n = len(stops)
+    o = r.origin
+    late = r.latest_pickup - slack
+    arr, loads, suffix = profile.arrivals, profile.loads, profile.suffix_slack
+    pu_arr = [now + first_leg(net, v, o)]  # arrival at the pickup inserted before stop i
+    for k in range(n):
+        prev = stops[k].edge
+        pu_arr.append(arr[k] if o == prev else
+                      arr[k] + float(times[eto[prev], efrom[o]] + etime[o]))
     cap = v.capacity - r.passengers
     pickup = Stop(r.id, StopKind.PICKUP, o)
     dropoff = Stop(r.id, StopKind.DROPOFF, r.destination)
@@ -111,6 +179,8 @@ def cheapest_insertion(ctx: DispatchContext, v: VehicleState, stops: tuple[Stop,
             continue
         if pu_arr[i] + r.direct_s > r.latest_dropoff - slack + 1e-3:
             continue
+        if i < n and _delay_lb(net, stops, i, o, pu_arr[i], arr[i]) > suffix[i] + _EPS_TIME:
+            continue  # the pickup alone makes a later stop late (every drop-off adds to it)
         with_pu = base[:i] + [pickup] + base[i:]
         # the drop-off must come before the first later stop that would lack the seat
         last = n + 1
@@ -153,6 +223,7 @@ class GreedyInsertion:
         base_cost: dict[int, float] = {}
         result = DispatchResult()
         n_cand = n_tried = 0
+        profiles: dict[int, PlanProfile] = {}
         tree = cKDTree(net.node_xy[v_node]) if len(v_node) else None
         w_s = ctx.costs.w_s
         for rid in sorted(snapshot.new, key=lambda r: (reqs[r].t_request, r)):
@@ -188,8 +259,15 @@ class GreedyInsertion:
                     ev = evaluate_route(net, v, plans[vid], now, reqs, snapshot.pickup_time,
                                         ctx.costs, check_windows=False)
                     base_cost[vid] = ev.cost if ev is not None else 0.0
+                prof = profiles.get(vid)
+                if prof is None:
+                    prof = profiles[vid] = plan_profile(net, v, plans[vid], now, reqs,
+                                                        ctx.pickup_slack_s)
+                if prof.late:
+                    continue
                 n_tried += 1
-                ins = cheapest_insertion(ctx, v, plans[vid], r, now, reqs, snapshot.pickup_time)
+                ins = cheapest_insertion(ctx, v, plans[vid], r, now, reqs, snapshot.pickup_time,
+                                         prof)
                 if ins is None:
                     continue
                 added = ins[0] - base_cost[vid]
@@ -203,6 +281,7 @@ class GreedyInsertion:
             else:
                 _, vid, stops, cost = best
                 plans[vid] = stops
+                profiles.pop(vid, None)  # the plan changed
                 base_cost[vid] = cost
                 result.routes[vid] = stops
         result.stats = {

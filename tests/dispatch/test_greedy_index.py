@@ -47,14 +47,16 @@ def reference(ctx: DispatchContext, snapshot: Snapshot) -> DispatchResult:
     return res
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_indexed_greedy_equals_the_plain_loop(seed):
+@pytest.mark.parametrize(("seed", "n_veh", "per_epoch"),
+                         [(s, 8, 25) for s in range(6)] + [(s, 3, 120) for s in range(3)])
+def test_indexed_greedy_equals_the_plain_loop(seed, n_veh, per_epoch):
+    """Also on a hopeless backlog (3 vehicles, 120 requests a minute: long plans with little
+    slack, where the slack prune skips most positions)."""
     net = grid(n=6, seed=seed)
     rng = np.random.default_rng(seed)
     ne = net.n_edges
     ctx = DispatchContext(net, CostParams(), 300.0, 600.0, 60.0, pickup_slack_s=5.0)
     greedy = make_dispatcher("greedy", ctx)
-    n_veh = 8
     vehicles = [VehicleState(v, 3, int(e), float(rng.uniform(0, 20)), bool(rng.random() < .8),
                              int(net.edge_to[e])) for v, e in enumerate(rng.integers(ne, size=n_veh))]
     reqs: dict[int, Request] = {}
@@ -63,7 +65,7 @@ def test_indexed_greedy_equals_the_plain_loop(seed):
     for epoch in range(1, 4):  # plans grow over epochs: later insertions go into long plans
         now = 60.0 * epoch
         new = []
-        for _ in range(25):
+        for _ in range(per_epoch):
             o, d = (int(x) for x in rng.integers(ne, size=2))
             if o == d:
                 continue
