@@ -49,3 +49,33 @@ def test_write_json_is_strict(tmp_path):
                tmp_path / "s.json")
     text = (tmp_path / "s.json").read_text()
     assert json.loads(text) == {"a": None, "b": [None, 1], "c": 3} and "NaN" not in text
+
+
+def _tables():
+    req = pd.DataFrame({
+        "status": ["served", "served", "rejected", "open"],
+        "wait_s": [60.0, 120.0, np.nan, np.nan],
+        "detour_s": [30.0, 0.0, np.nan, np.nan],
+    })
+    veh = pd.DataFrame({"vht_h": [0.5, 1.5], "distance_m": [1000.0, 2500.0]})
+    return req, veh
+
+
+def test_aposteriori_cost_is_users_cost_plus_rejections_plus_operator_vht():
+    """Eq. 5: Σ_served (p_w·wait + p_v·detour) + p_KO·rejected + p_O·VHT, each term checked."""
+    from sumo_ridepool.costs import CostParams
+    from sumo_ridepool.outputs import summarize
+
+    req, veh = _tables()
+    costs = CostParams(p_w=3600.0, p_v=7200.0, p_o=10.0, p_ko=100.0)  # $/s: 1, 2; $/h: 10
+    s = summarize(req, veh, costs, refused_rows=0, omega_w=300.0, omega_d=600.0)
+    users = 1.0 * (60 + 120) + 2.0 * (30 + 0)
+    assert s["vht_h"] == 2.0
+    assert s["aposteriori_cost"] == users + 100.0 * 1 + 10.0 * 2.0
+    assert s["users_cost"] == (users + 100.0) / 4
+    # the operator term alone: p_O doubles -> + p_O·VHT, the users' cost is unchanged
+    s2 = summarize(req, veh, CostParams(p_w=3600.0, p_v=7200.0, p_o=20.0, p_ko=100.0),
+                   refused_rows=0, omega_w=300.0, omega_d=600.0)
+    assert s2["aposteriori_cost"] - s["aposteriori_cost"] == 10.0 * 2.0
+    assert s2["users_cost"] == s["users_cost"]
+    assert s["mean_wait_s"] == 90.0 and s["mean_detour_s"] == 15.0 and s["distance_km"] == 3.5

@@ -206,3 +206,45 @@ def test_compiled_prefilter_equals_numpy_form(compiled):
     assert 0 < len(v1) < ep.n_vehicles * ep.n_pool
     np.testing.assert_array_equal(v1, v2)
     np.testing.assert_array_equal(q1, q2)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_prefilter_equals_numpy_form_where_every_constraint_binds(compiled):
+    """Seats, the drop-off window and a request not yet made bind, not only the pickup window:
+    each one alone refuses some pair, and the two forms still agree pair by pair."""
+    from sumo_ridepool.dispatch.rtv.epoch import build_epoch
+    from sumo_ridepool.dispatch.rtv.rv import prefilter, prefilter_numpy
+
+    net = grid(5, seed=2)
+    snap = random_snapshot(net, 12, 40, seed=7)
+    ep = build_epoch(snap, net, context(net).costs)
+    rng = np.random.default_rng(3)
+    pool, fleet, road = ep.arrays.pool, ep.arrays.fleet, ep.arrays.road
+    nq, nv = ep.n_pool, ep.n_vehicles
+    pool.passengers[:] = rng.integers(1, 4, nq)
+    fleet.capacity[:] = rng.integers(1, 4, nv)
+    # the drop-off window: tight for a third of the requests
+    tight = rng.random(nq) < 0.35
+    pool.latest_dropoff_s[tight] = (pool.latest_pickup_s[tight]
+                                    - rng.uniform(0, 0.5, tight.sum()) * pool.direct_s[tight])
+    # requests made later than some vehicles could be there (reach = request time)
+    late = rng.random(nq) < 0.3
+    pool.request_s[late] += rng.uniform(0, 200, late.sum())
+    v1, q1 = prefilter(ep, compiled=compiled)
+    v2, q2 = prefilter_numpy(ep)
+    np.testing.assert_array_equal(v1, v2)
+    np.testing.assert_array_equal(q1, q2)
+    # every constraint is the only reason for refusing some pair
+    o = pool.origin
+    leg = (road.times[fleet.start_node[None, :], road.edge_from[o][:, None]].astype(float)
+           + road.edge_time[o][:, None])
+    leg[(fleet.start_edge[None, :] == o[:, None]) & fleet.stop_here_ok[None, :]] = 0.0
+    reach = np.maximum(fleet.start_s[None, :] + leg, pool.request_s[:, None])
+    pick = reach <= pool.latest_pickup_s[:, None]
+    drop = reach + (pool.min_detour_s + pool.direct_s)[:, None] <= pool.latest_dropoff_s[:, None]
+    seat = pool.passengers[:, None] <= fleet.capacity[None, :]
+    assert (~seat & pick & drop).any() and (seat & pick & ~drop).any()
+    assert (seat & ~pick & drop).any()
+    waited = pool.request_s[:, None] > fleet.start_s[None, :] + leg  # reach = the request time
+    assert (waited & seat & pick & drop).any()
+    assert 0 < len(v1) < nv * nq
