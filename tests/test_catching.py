@@ -73,7 +73,7 @@ def test_a_plan_dropping_off_before_the_pickup_is_refused(tiny, tmp_path):
     import json
 
     out = tmp_path / "run"
-    with pytest.raises(DispatchError, match="drops off .* before picking it up"):
+    with pytest.raises(DispatchError, match=r"drops off .* before picking it up"):
         run_scenario(tiny(*CUT), out, progress=False, dispatcher=_DropBeforePickup())
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "failed" and "before picking it up" in s["error"]

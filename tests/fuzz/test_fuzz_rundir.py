@@ -112,6 +112,23 @@ def tamperings(draw):
     return edits
 
 
+def _apply_file(run: Path, kind: str, arg, victim: Path) -> None:
+    """A symbolic link out (to the victim folder or its file), or an edited input file."""
+    if kind == "edit_input":
+        net = run / "sumo_inputs" / "default.net.xml"
+        if net.is_file() and not net.is_symlink():
+            data = net.read_bytes()
+            net.unlink()  # break the hard link to the scenario's own net first
+            net.write_bytes(data[:arg] + b"<!-- x -->" + data[arg:])
+        return
+    p = run / arg
+    if p.is_dir() and not p.is_symlink():
+        shutil.rmtree(p)
+    elif p.exists() or p.is_symlink():
+        p.unlink()
+    p.symlink_to(victim / "file.xml" if kind == "link_file" else victim)
+
+
 def _apply(run: Path, edits, victim: Path) -> None:
     s = json.loads((run / "summary.json").read_text())
     cfg = run / "sumo_inputs" / "default.sumocfg"
@@ -135,24 +152,13 @@ def _apply(run: Path, edits, victim: Path) -> None:
                 "</configuration>", f'<{arg[0]} value="{fill(arg[1])}"/></configuration>'))
         elif kind == "additional" and cfg.is_file() and not cfg.is_symlink():
             tag, attr, value = arg
-            extra = f' key="device.ssm.file"' if tag == "param" else ' id="e"'
+x
             (run / "sumo_inputs" / "z.add.xml").write_text(
                 f'<additional><{tag}{extra} {attr}="{fill(value)}"/></additional>')
             cfg.write_text(cfg.read_text().replace(
                 "</input>", '<additional-files value="z.add.xml"/></input>'))
-        elif kind in ("link_file", "link_dir"):
-            p = run / arg
-            if p.is_dir() and not p.is_symlink():
-                shutil.rmtree(p)
-            elif p.exists() or p.is_symlink():
-                p.unlink()
-            p.symlink_to(victim / "file.xml" if kind == "link_file" else victim)
-        elif kind == "edit_input":
-            net = run / "sumo_inputs" / "default.net.xml"
-            if net.is_file() and not net.is_symlink():
-                data = net.read_bytes()
-                net.unlink()  # break the hard link to the scenario's own net first
-                net.write_bytes(data[:arg] + b"<!-- x -->" + data[arg:])
+        elif kind in ("link_file", "link_dir", "edit_input"):
+            _apply_file(run, kind, arg, victim)
     if (run / "summary.json").is_file() and not (run / "summary.json").is_symlink():
         (run / "summary.json").write_text(json.dumps(s))
 
