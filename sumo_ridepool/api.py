@@ -19,9 +19,9 @@ import pandas as pd
 
 from .config import Scenario, load_scenario
 from .rundata import CLI_KPIS, TABLES
-from .settings import Settings
 
 __all__ = ["CLI_KPIS", "TABLES", "Result", "run", "sweep"]
+
 
 def overrides_from_kwargs(overrides: Mapping[str, Any]) -> list[str]:
     """``{"fleet__size": 20}`` → ``["fleet.size=20"]`` (the ``--set`` strings).
@@ -40,9 +40,8 @@ def overrides_from_kwargs(overrides: Mapping[str, Any]) -> list[str]:
             msg = (f"override {name}={value!r}: name it section__key (two underscores), "
                    "e.g. fleet__size=20 for --set fleet.size=20")
             raise ValueError(msg)
-        if isinstance(value, Path):
-            value = str(value)
-        out.append(f"{section}.{key}={toml_value(value)}")
+        text = str(value) if isinstance(value, Path) else value
+        out.append(f"{section}.{key}={toml_value(text)}")
     return out
 
 
@@ -310,11 +309,10 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     base_scn = load_scenario(scenario, base)
     g = Grid(base=base)
     for name, values in grid.items():
-        if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
-            values = [values]
-        g.add_axis(name, list(values))
+        one = isinstance(values, (str, bytes)) or not isinstance(values, Sequence)
+        g.add_axis(name, [values] if one else list(values))
     if seeds:
-        g.add_seeds(int(seeds), Settings.from_mapping(base_scn.settings).scenario.seed)
+        g.add_seeds(int(seeds), base_scn.st.scenario.seed)
     cfg = SweepConfig(Path(scenario), Path(out), g, workers=int(workers), isolate=isolate,
                       progress=progress)
     return run_sweep(cfg).table

@@ -30,7 +30,6 @@ from .model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleSta
 from .movers.base import Mover, StopEvent, VehicleColor, group_stops
 from .network import RoadNetwork
 from .outputs import EpochWriter, onboard_profile, summarize, write_json, write_table
-from .settings import Settings
 
 if TYPE_CHECKING:  # the loop gets its inputs from the composition root (compose.py)
     from .requests import RequestTable
@@ -45,7 +44,7 @@ TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
 #: cut the search and how often the wall-clock safety net or a fallback was used (0 = never)
 BUDGET_STATS = ("ilp_time_limit_hits", "ilp_node_limit_hits", "ilp_fallbacks",
                 "ilp_column_budget_hits", "trip_budget_hits", "trip_candidates_dropped",
-                "trip_cap_hits")
+                "trip_cap_hits", "rv_reach_dropped")
 
 
 class DispatchError(RuntimeError):
@@ -194,7 +193,7 @@ class Simulation:
         self._stopping = False  # writing the final outputs: further signals are ignored
         self._signal: int | None = None  # SIGINT/SIGTERM noted, acted on at the next safe point
         self.error = ""
-        self.settings = st = Settings.from_mapping(scn.settings)
+        self.settings = st = scn.st
         self.net = parts.net
         c = st.constraints
         self.delta, self.omega_w, self.omega_d = c.delta_s, c.omega_w_s, c.omega_d_s
@@ -342,12 +341,12 @@ class Simulation:
         return Snapshot(t, vehicles, requests, list(new), assigned, pickup)
 
     def _validate(self, snap: Snapshot, res: DispatchResult) -> dict[int, list[Stop]]:
-        plans = {v: list(veh.plan) for v, veh in enumerate(self.veh)}
-        for v, stops in res.routes.items():
+        plans: dict[int, list[Stop]] = {v: list(veh.plan) for v, veh in enumerate(self.veh)}
+        for v, route in res.routes.items():
             if not 0 <= v < len(self.veh):
                 msg = f"t={snap.time}: route for unknown vehicle {v}"
                 raise DispatchError(msg)
-            plans[v] = list(stops)
+            plans[v] = list(route)
         owner: dict[int, int] = {}
         for v, stops in plans.items():
             seen_pickup: set[int] = set()
@@ -357,7 +356,8 @@ class Simulation:
                     raise DispatchError(msg)
                 if owner.setdefault(s.request, v) != v:
                     self.counters["double_assignment"] += 1
-                    msg = f"t={snap.time}: request {s.request} planned in vehicles {owner[s.request]} and {v}"
+                    msg = (f"t={snap.time}: request {s.request} planned in vehicles "
+                           f"{owner[s.request]} and {v}")
                     raise DispatchError(msg)
                 if s.kind == StopKind.PICKUP:
                     if self.r_status[s.request] == ONBOARD:
@@ -377,7 +377,7 @@ class Simulation:
                 raise DispatchError(msg)
         return plans
 
-    def _apply(self, snap: Snapshot, res: DispatchResult) -> None:
+    def _apply(self, snap: Snapshot, res: DispatchResult) -> int:
         t = snap.time
         plans = self._validate(snap, res)
         owner = {s.request: v for v, stops in plans.items() for s in stops}
@@ -446,8 +446,8 @@ class Simulation:
         try:
             return self._run()
         finally:
-            for sig, handler in old.items():
-                signal.signal(sig, handler)
+            for signum, handler in old.items():
+                signal.signal(signum, handler)
             self.lock.release()
 
     def _check_signal(self) -> None:
@@ -584,8 +584,8 @@ class Simulation:
         if "ilp_status" in res.stats:
             self.ilp["ilp_epochs"] += 1
             self.ilp["ilp_fallbacks"] += int(bool(res.stats.get("ilp_fallback", 0)))
-            st = str(res.stats["ilp_status"]).lower()
-            self.ilp["ilp_not_optimal"] += int(st not in ("optimal", "empty"))
+            ilp_status = str(res.stats["ilp_status"]).lower()
+            self.ilp["ilp_not_optimal"] += int(ilp_status not in ("optimal", "empty"))
         self.epochs.add(row)
         edge, _, _ = self.mover.positions() if k % 5 == 0 else (None, None, None)
         if edge is not None:
@@ -620,7 +620,7 @@ class Simulation:
         """``reason -> count`` over the rejected requests (``summary.json``)."""
         rej = self.r_status == REJECTED
         names, n = np.unique(self.r_reason[rej].astype(str), return_counts=True)
-        return {str(k): int(v) for k, v in zip(names, n)}
+        return {str(k): int(v) for k, v in zip(names, n, strict=True)}
 
     def vehicle_frame(self) -> pd.DataFrame:
         """The ``vehicles.parquet`` table."""
@@ -671,7 +671,8 @@ class Simulation:
             **self.ilp,
             "dispatcher": st.dispatcher.name, "mover": st.scenario.mover,
             "anticipation": st.technique, "seed": st.scenario.seed, "fleet": len(self.veh),
-            "capacity": st.fleet.capacity, "input_rows": len(self.table.accepted) + len(self.table.refused),
+            "capacity": st.fleet.capacity,
+            "input_rows": len(self.table.accepted) + len(self.table.refused),
             "refused_by_reason": self.table.refused_counts(),
             # rows outside [0, horizon) are valid input the run does not cover, not bad input
             "refused_outside_horizon": self.table.refused_counts().get("outside_horizon", 0),
@@ -715,7 +716,7 @@ def default_out_dir(scn: Scenario) -> Path:
         If the scenario's name is not a plain name (a folder, ``..``: it would put the run
         elsewhere; the settings refuse such a ``scenario.name`` already).
     """
-    from .config import plain_name
+    from .settings import plain_name
 
     name = scn.name
     if not plain_name(name):

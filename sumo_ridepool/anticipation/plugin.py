@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -28,6 +28,11 @@ from ..rates.particle import ParticleFilterRate
 from ..rates.record import RateRecorder
 from .adaptive import RejectionController
 from .artificial import ArtificialRequests
+
+if TYPE_CHECKING:
+    from .alternatives import Alternatives
+    from .counterfactual import Counterfactual
+from ..settings import RatesSettings, Settings
 from .settings import AnticipationSettings
 
 RATE_SETTING_KEYS = ("history_files", "history_snap_max_m")
@@ -58,7 +63,8 @@ def rate_parameters(rate: str, table: Mapping[str, Any]) -> dict[str, Any]:
     known = set().union(*(set(p) for p in DEFAULT_PARAMS.values())) | set(RATE_SETTING_KEYS)
     unknown = sorted(set(table) - known)
     if unknown:
-        msg = f"unknown [rates] key(s) {', '.join('rates.' + k for k in unknown)}; known: {', '.join(sorted(known))}"
+        msg = (f"unknown [rates] key(s) {', '.join('rates.' + k for k in unknown)}; known: "
+               f"{', '.join(sorted(known))}")
         raise ValueError(msg)
     own = DEFAULT_PARAMS[rate.lower()]
     return {k: v for k, v in table.items() if k in own}
@@ -115,9 +121,10 @@ class Anticipation(AssignmentHooks):
         ) if settings.adaptive else None
         self.theta_now, self.gamma_now = settings.theta, settings.gamma
         self._adj: NodeAdjustment | None = None
-        self.counterfactual = None  # built at the first epoch (ctx.params are final then)
+        # built at the first epoch (ctx.params are final then)
+        self.counterfactual: Counterfactual | None = None
         self._cover = None  # reach matrix of idle_objective = "coverage", built when first used
-        self.alternatives = None  # likewise
+        self.alternatives: Alternatives | None = None  # likewise
 
     # ------------------------------------------------------------------ simulation side
     def begin_epoch(self, snap: Snapshot) -> None:
@@ -193,7 +200,8 @@ class Anticipation(AssignmentHooks):
         if not (self.s.rewards and self.s.route_rewards) or self.theta_now == 0:
             return None
         values = self._reward_values()
-        self._adj = NodeAdjustment(-self.theta_now * values, "last" if self.s.node == "ln" else "idle",
+        where = "last" if self.s.node == "ln" else "idle"
+        self._adj = NodeAdjustment(-self.theta_now * values, where,
                                    relative=self.s.reward_form == "relative")
         return self._adj
 
@@ -232,23 +240,29 @@ def reach_matrix(net: Any, t_s: float):
     return sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
 
 
-def make_anticipation(settings: Mapping[str, Any], rate_params: Mapping[str, Any],
-                      ctx: DispatchContext, scn: Any) -> Anticipation:
-    """Build the plug-in from the scenario's ``[anticipation]`` and ``[rates]`` tables.
+def make_anticipation(settings: AnticipationSettings | Mapping[str, Any],
+                      rates: RatesSettings | Mapping[str, Any], ctx: DispatchContext,
+                      scn: Any) -> Anticipation:
+    """Build the plug-in from the scenario's typed ``[anticipation]`` and ``[rates]`` sections
+    (plain tables are validated first, as the loader does).
 
     Also tightens the RTV's per-request vehicle pruning when artificial requests are on
     (``anticipation.prune_k``).
     """
-    s = AnticipationSettings.from_mapping(settings, str(getattr(scn, "sidecar", "[anticipation]")))
+    source = str(getattr(scn, "sidecar", "[anticipation]"))
+    s = (settings if isinstance(settings, AnticipationSettings)
+         else AnticipationSettings.from_mapping(settings, source))
+    if not isinstance(rates, RatesSettings):
+        rate_parameters(s.rate, rates)  # unknown keys
+        rates = Settings.from_mapping({"rates": dict(rates)}, source).rates
+    rate_params: dict[str, Any] = rates.for_rate(s.rate)
     history = None
     if s.rate.lower() == "gen_h":
-        files = list(rate_params.get("history_files", []))
-        if not files:
+        if not rates.history_files:
             msg = f"{getattr(scn, 'sidecar', '')}: rate gen_h needs rates.history_files (past days)"
             raise ValueError(msg)
-        history = load_history(files, scn.sidecar.parent, ctx,
-                               float(scn.settings["scenario"]["horizon_s"]),
-                               float(rate_params.get("history_snap_max_m", 200.0)))
+        history = load_history(list(rates.history_files), scn.sidecar.parent, ctx,
+                               float(scn.st.scenario.horizon_s), rates.history_snap_max_m)
     if rate_params.get("zones_file") and hasattr(scn, "path"):  # relative to the sidecar
         rate_params = {**rate_params, "zones_file": str(scn.path(str(rate_params["zones_file"])))}
     return Anticipation(s, rate_params, ctx, history)
