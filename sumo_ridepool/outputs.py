@@ -31,6 +31,7 @@ average users' cost in $ per request. ``aposteriori_cost`` = Eq. 5:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -48,10 +49,8 @@ from .costs import CostParams
 
 def write_failed(path: Path, tmp: Path, exc: OSError) -> OSError:
     """The error of a failed atomic write, naming ``path``; the temporary file is removed."""
-    try:
+    with contextlib.suppress(OSError):  # the folder became read-only: nothing more to clean
         tmp.unlink(missing_ok=True)
-    except OSError:  # the folder became read-only: nothing more to clean
-        pass
     why = exc.strerror or str(exc)
     return OSError(exc.errno, f"could not write {path} ({why})")
 
@@ -74,7 +73,7 @@ def write_table(df: pd.DataFrame, path: Path) -> None:
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:
-    """Write strict JSON atomically (NaN and ±inf become ``null``); errors as :func:`write_table`."""
+    """Write strict JSON atomically (NaN and ±inf become ``null``); errors: :func:`write_table`."""
     tmp = path.with_suffix(".tmp")
     text = json.dumps(strict_json(data), indent=2, allow_nan=False)
     try:

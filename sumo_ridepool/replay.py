@@ -343,7 +343,7 @@ def input_digests(bundle: str | Path) -> dict[str, str]:
             if p.is_file() and not p.is_symlink()}
 
 
-def _parse_config(sumocfg: Path) -> ET.ElementTree:
+def _parse_config(sumocfg: Path) -> ET.ElementTree[ET.Element[str]]:
     from .sumo_options import sanitize_config
 
     try:
@@ -355,14 +355,18 @@ def _parse_config(sumocfg: Path) -> ET.ElementTree:
     return tree
 
 
-def _check_written_names(dest: Path, tree: ET.ElementTree) -> None:
+def _root(tree: ET.ElementTree[ET.Element[str]]) -> ET.Element[str]:
+    return tree.getroot()
+
+
+def _check_written_names(dest: Path, tree: ET.ElementTree[ET.Element[str]]) -> None:
     """Route and additional files may only name bare output files that are not inputs."""
     from .sumo_options import INPUT_FILE_OPTIONS, SCANNED_INPUTS, check_output_names
 
-    inputs = {el.get("value", "") for el in tree.getroot().iter() if el.tag in INPUT_FILE_OPTIONS}
+    inputs = {el.get("value", "") for el in _root(tree).iter() if el.tag in INPUT_FILE_OPTIONS}
     names = {v.strip() for value in inputs for v in value.split(",") if v.strip()}
     names |= {"tripinfo.xml", "stops.xml", "sumo.log", "view.xml", "commands.jsonl"}
-    for el in tree.getroot().iter():
+    for el in _root(tree).iter():
         if el.tag in SCANNED_INPUTS:
             for v in el.get("value", "").split(","):
                 if v.strip():
@@ -393,7 +397,7 @@ def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
     tree = _parse_config(sumocfg)
     dest.mkdir(parents=True, exist_ok=True)
     used: dict[Path, str] = {}
-    for el in tree.getroot().iter():
+    for el in _root(tree).iter():
         if el.tag not in INPUT_FILE_OPTIONS:
             continue
         parts = [v.strip() for v in el.get("value", "").split(",") if v.strip()]
@@ -475,7 +479,7 @@ def stage_inputs(run_dir: Path, summary: dict[str, Any], out_dir: Path) -> tuple
     dest = out_dir / BUNDLE
     dest.mkdir(parents=True, exist_ok=True)
     names = [cfg.name]
-    for el in tree.getroot().iter():
+    for el in _root(tree).iter():
         if el.tag not in INPUT_FILE_OPTIONS:
             continue
         for v in (x.strip() for x in el.get("value", "").split(",")):

@@ -17,7 +17,8 @@ column                 required  meaning
 When both an edge and coordinates are given, the edge wins. Rows that cannot become a request
 are *refused* with one of :data:`REFUSAL_REASONS` and written to ``refused.parquet`` of the run.
 A null (Parquet) or empty (CSV) id or edge is a missing field; ``passengers`` must be a whole
-number written as such (``2``, ``2.0``; not ``1e0`` or ``+2``) between 1 and :data:`MAX_PASSENGERS` (``inf``,
+number written as such (``2``, ``2.0``; not ``1e0`` or ``+2``) between 1 and
+:data:`MAX_PASSENGERS` (``inf``,
 ``1e400`` or ``99999999999999999999`` are refused as unparseable, never cast). A CSV must be
 UTF-8; a byte that is not is an error naming the line.
 """

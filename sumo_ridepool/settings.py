@@ -255,7 +255,7 @@ class SumoSettings:
                             "segment, faster than the microscopic default")
     extra_args: tuple[str, ...] = setting(
         (), "extra SUMO command-line options; only options that write no file "
-        "(sumo_ridepool.sumo_options.ALLOWED)", check=lambda a: _sumo_args(a))
+        "(sumo_ridepool.sumo_options.ALLOWED)", check=_sumo_args)
     draw_requests: bool = setting(False, "draw waiting requests as POIs")
 
 
