@@ -152,7 +152,7 @@ def _apply(run: Path, edits, victim: Path) -> None:
                 "</configuration>", f'<{arg[0]} value="{fill(arg[1])}"/></configuration>'))
         elif kind == "additional" and cfg.is_file() and not cfg.is_symlink():
             tag, attr, value = arg
-x
+            extra = ' key="device.ssm.file"' if tag == "param" else ' id="e"'
             (run / "sumo_inputs" / "z.add.xml").write_text(
                 f'<additional><{tag}{extra} {attr}="{fill(value)}"/></additional>')
             cfg.write_text(cfg.read_text().replace(
