@@ -88,10 +88,10 @@ def test_every_summary_kpi_of_known_tables():
     from sumo_ridepool.costs import CostParams
     from sumo_ridepool.outputs import summarize
 
-    w = [10.0, 20.0, 300.0 + 5e-7, 300.0 + 2e-6, 50.0]  # two at Ω_w: only the second violates
-    d = [0.0, 5.0, 0.0, 0.0, 551.0]  # delay 600 + 1 s for the last: a delay violation
+    w = [10.0, 20.0, 300.0 + 5e-7, 300.0 + 2e-6, 50.0, 50.0]  # at Ω_w: only the 4th violates
+    d = [0.0, 5.0, 0.0, 0.0, 553.0, 550.0]  # delays 603 (a violation) and exactly Ω_d (not)
     req = pd.DataFrame({
-        "status": ["served"] * 5 + ["rejected"] * 2 + ["open"] * 3,
+        "status": ["served"] * 6 + ["rejected"] * 2 + ["open"] * 3,
         "wait_s": w + [np.nan] * 5, "detour_s": d + [np.nan] * 5,
     })
     veh = pd.DataFrame({"vht_h": [1.0, 2.0, 0.5], "distance_m": [100.0, 200.0, 700.0]})
@@ -99,17 +99,17 @@ def test_every_summary_kpi_of_known_tables():
     s = summarize(req, veh, costs, refused_rows=4, omega_w=300.0, omega_d=600.0)
     delay = np.array(w) + np.array(d)
     expect = {
-        "requests": 10, "served": 5, "rejected": 2, "open": 3, "refused_rows": 4,
-        "rejection_rate": 0.2, "mean_wait_s": float(np.mean(w)),
+        "requests": 11, "served": 6, "rejected": 2, "open": 3, "refused_rows": 4,
+        "rejection_rate": 2 / 11, "mean_wait_s": float(np.mean(w)),
         "mean_detour_s": float(np.mean(d)), "mean_delay_s": float(np.mean(delay)),
         "p95_wait_s": float(np.percentile(w, 95)), "vht_h": 3.5, "distance_km": 1.0,
         "wait_violations": 1, "delay_violations": 1,
-        "max_wait_excess_s": pytest.approx(2e-6, abs=1e-9), "max_delay_excess_s": 1.0,
+        "max_wait_excess_s": pytest.approx(2e-6, abs=1e-9), "max_delay_excess_s": 3.0,
     }
     for key, value in expect.items():
         assert s[key] == value, key
     users = sum(w) + sum(d)
-    assert s["users_cost"] == pytest.approx((users + 10.0 * 2) / 10)
+    assert s["users_cost"] == pytest.approx((users + 10.0 * 2) / 11)
     assert s["aposteriori_cost"] == pytest.approx(users + 10.0 * 2 + 1.0 * 3.5)
     assert s["p95_wait_s"] != float(np.percentile(w, 96))
     # nothing served: means and p95 are NaN, excesses 0; no vehicles: VHT and km 0
@@ -119,6 +119,7 @@ def test_every_summary_kpi_of_known_tables():
     assert none["max_wait_excess_s"] == 0.0 and none["max_delay_excess_s"] == 0.0
     assert none["vht_h"] == 0.0 and none["distance_km"] == 0.0 and none["served"] == 0
     assert none["rejection_rate"] == 0.4 and none["wait_violations"] == 0
+    assert none["delay_violations"] == 0
     empty = summarize(req.iloc[:0], veh, costs, refused_rows=0, omega_w=300.0, omega_d=600.0)
     assert math.isnan(empty["rejection_rate"]) and math.isnan(empty["users_cost"])
     assert empty["aposteriori_cost"] == pytest.approx(3.5)
