@@ -84,13 +84,23 @@ def write_builtin(folder: Path, dispatcher: str = "rtv") -> Path:
     return cfg
 
 
+def is_builtin(scn: Scenario) -> bool:
+    """Whether ``scn`` is the built-in scenario (its files in the cache, not the user's)."""
+    folder = scn.sidecar.parent
+    return folder.name.startswith("builtin-v") and folder.parent == cache_dir()
+
+
 def builtin_scenario(overrides: list[str] | None = None) -> Scenario:
     """Load (writing it first if needed) the built-in scenario from the cache."""
     folder = cache_dir() / f"builtin-v{BUILTIN_VERSION}"
     cfg = folder / "default.sumocfg"
     if not cfg.is_file():
         write_builtin(folder)
-    return load_scenario(cfg, overrides)
+    try:
+        return load_scenario(cfg, overrides)
+    except ValueError as exc:  # name the built-in scenario, not its copy in the cache
+        text = str(exc).replace(str(folder / "default.toml"), "the built-in scenario")
+        raise type(exc)(text) from exc
 
 
 def generate_grid(net_file: Path, n: int, length: float) -> None:
@@ -178,6 +188,8 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     if not _reusable(scn.net_file, net_stamp, force=force):
         generate_grid(scn.net_file, b.grid, b.grid_length_m)
         _write_report(scn.net_file, net_stamp)
+    if scn.st.requests.from_routes:
+        return  # a DRT scenario: the requests are the persons of its route files
     req = scn.path(scn.st.requests.file)
     req_stamp = {**net_stamp, "n_requests": raw["n_requests"],
                  "hotspot_share": raw["hotspot_share"], "seed": raw["seed"],

@@ -43,6 +43,23 @@ __all__ = ["build_dispatcher", "build_mover", "build_simulation", "place_vehicle
            "run_scenario"]
 
 
+def where(scn: Scenario, *keys: str) -> str:
+    """Where settings ``keys`` come from, for an error message: the ``--set`` values that gave
+    them, else the sidecar file (the built-in scenario is named as such, not by the copy of
+    its sidecar in the cache)."""
+    given = [k for k in keys if k in scn.overridden]
+    if given:
+        return ", ".join(f"--set {k}={_setting(scn, k)!r}" for k in given)
+    from .builtin import is_builtin
+
+    return "the built-in scenario" if is_builtin(scn) else str(scn.sidecar)
+
+
+def _setting(scn: Scenario, key: str) -> Any:
+    section, _, name = key.partition(".")
+    return scn.settings.get(section, {}).get(name)
+
+
 def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> None:
     """Build a scenario's derived files (network, requests) if its recipe says how.
 
@@ -72,7 +89,8 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
             raise ConfigError(msg)
         req = scn.path(st.requests.file) if st.requests.file else None
         if req is not None and not req.is_file() and req.name != f"{stem}.requests.csv":
-            msg = (f"{scn.sidecar}: requests.file {req} does not exist, and the builtin recipe "
+            msg = (f"{where(scn, 'requests.file')}: requests.file {req} does not exist, and "
+                   "the builtin recipe "
                    f"only derives a request table named {stem}.requests.csv")
             raise ConfigError(msg)
     if recipe == "builtin":
@@ -87,12 +105,27 @@ def prepare(scn: Scenario, progress: bool = True, *, force: bool = False) -> Non
             raise ValueError(msg) from exc
         ensure_built(st, scn.sidecar.parent, progress=progress, sumocfg=scn.sumocfg,
                      force=force)
-    check_files(scn)
+    try:
+        check_files(scn)
+    except ConfigError as exc:  # the built-in scenario is named as such, not by its cache copy
+        from .builtin import is_builtin
+
+        if not is_builtin(scn):
+            raise
+        raise ConfigError(str(exc).replace(str(scn.sidecar), "the built-in scenario")) from exc
+    if st.requests.from_routes:
+        from .drt import resolve
+
+        resolve(scn)  # route files a recipe built just now
 
 
 def place_vehicles(scn: Scenario, net: RoadNetwork, rng: np.random.Generator) -> np.ndarray:
     """Start edge of every vehicle: seeded random over the largest SCC, or from a file."""
     fleet = scn.st.fleet
+    if fleet.placement == "routes":
+        msg = (f"{scn.sidecar}: fleet.placement = 'routes' takes the taxis of the route files "
+               "and needs requests.from_routes = true (docs/drt.md)")
+        raise ConfigError(msg)
     if fleet.placement == "file":
         path = scn.path(fleet.placement_file)
         df = pd.read_csv(path, dtype=str)
@@ -137,30 +170,49 @@ def build_dispatcher(scn: Scenario, net: RoadNetwork) -> tuple[Dispatcher, RunCa
     return make_dispatcher(name, ctx), RunCallbacks()
 
 
-def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path) -> tuple[Mover, Path | None]:
-    """The scenario's mover and (SUMO movers) the replay ``.sumocfg`` relative to ``out_dir``."""
+def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path,
+                drt: Any = None) -> tuple[Mover, Path | None]:
+    """The scenario's mover and (SUMO movers) the replay ``.sumocfg`` relative to ``out_dir``.
+
+    ``drt`` (a DRT scenario, :class:`~sumo_ridepool.drt.DrtRun`): SUMO runs its configuration
+    (``scenario.mover = "taxi"``: the route files' persons and taxis, else the background only).
+    """
     st = scn.st
     dwell = st.constraints.dwell_s
     if st.scenario.mover == "python":
         from .movers.python_mover import PythonMover
 
         return PythonMover(net, dwell_s=dwell), None
-    from .movers.sumo_mover import SumoMover
-    from .replay import bundle_inputs
+    from .movers.sumo_mover import SumoMover, output_args
+    from .replay import bundle_inputs, write_gui_sumocfg
     from .traffic import SAMPLE_S
 
+    sumocfg = drt.sumocfg if drt is not None else scn.sumocfg
     # SUMO reads the run's checked copy of its inputs (sumo_options: no option or input file
     # makes it write outside the run directory)
-    bundled = bundle_inputs(scn.sumocfg, out_dir)
+    bundled = bundle_inputs(sumocfg, out_dir)
     replay_sumocfg = bundled.relative_to(out_dir)
+    write_gui_sumocfg(out_dir / replay_sumocfg, out_dir)  # RUN_DIR/run.sumocfg for sumo-gui
+    # sumo.outputs: SUMO's own outputs, file names fixed inside the run directory
+    extra = output_args(out_dir, st.sumo.outputs) + list(st.sumo.extra_args)
+    kwargs: dict[str, Any] = {
+        "dwell_s": dwell, "gui": st.sumo.gui, "extra_args": extra,
+        "seed": sumo_seed(st.scenario.seed),
+        "traffic_sample_s": SAMPLE_S if st.network.update_every_epochs else 0.0,
+        "traffic_memory": st.network.traffic_memory}
+    if st.scenario.mover == "taxi":
+        from .movers.taxi_mover import TaxiMover
+
+        if drt is None or st.sumo.mesosim:
+            msg = (f"{scn.sidecar}: scenario.mover = 'taxi' needs requests.from_routes = true "
+                   "(persons with taxi rides and taxis in the route files) and no sumo.mesosim")
+            raise ConfigError(msg)
+        return TaxiMover(net, sumocfg, out_dir, taxis=drt.taxis, persons=drt.persons,
+                         refused_persons=drt.refused_persons, **kwargs), replay_sumocfg
     cls = SumoMover
     if st.sumo.mesosim:
         from .movers.meso import MesoSumoMover as cls
-    mover = cls(net, bundled, out_dir, dwell_s=dwell, gui=st.sumo.gui,
-                extra_args=list(st.sumo.extra_args), seed=sumo_seed(st.scenario.seed),
-                traffic_sample_s=SAMPLE_S if st.network.update_every_epochs else 0.0,
-                traffic_memory=st.network.traffic_memory)
-    return mover, replay_sumocfg
+    return cls(net, bundled, out_dir, **kwargs), replay_sumocfg
 
 
 def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,
@@ -212,29 +264,43 @@ def _build(scn: Scenario, out: Path, lock: Any, *, progress: bool, started: floa
            dispatcher: Dispatcher | None, mover: Mover | None,
            callbacks: RunCallbacks | None) -> Simulation:
     """The setup of :func:`build_simulation` in the claimed run directory ``out``."""
-    st = scn.st
     prepare(scn, progress)
+    st = scn.st  # (after prepare: a DRT scenario's fleet is known once its routes are built)
     net = load_network(scn.net_file, vclass=st.network.vclass,
                        time_factor=st.network.time_factor,
                        edge_penalty_s=st.network.edge_penalty_s,
                        turn_aware=st.network.turn_aware)
-    table: RequestTable = load_requests(
-        scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
-        snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
-    table = scale_demand(table, st.requests.scale, seed=st.scenario.seed,
-                         horizon_s=st.scenario.horizon_s)
+    drt = None
+    if st.requests.from_routes:  # a plain SUMO DRT scenario (sumo_ridepool.drt)
+        from .drt import RunLimits, prepare_run
+
+        if st.requests.scale != 1:
+            msg = (f"{scn.sidecar}: requests.scale = {st.requests.scale} resamples a "
+                   "request table; a DRT scenario's requests are its route files' persons")
+            raise ConfigError(msg)
+        limits = RunLimits(st.scenario.horizon_s, st.requests.snap_max_m, st.fleet.capacity,
+                           st.network.vclass, tuple(st.sumo.extra_args))
+        drt = prepare_run(scn, net, out, taxi_device=st.scenario.mover == "taxi",
+                          limits=limits)
+        table: RequestTable = drt.table
+    else:
+        table = load_requests(
+            scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
+            snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
+        table = scale_demand(table, st.requests.scale, seed=st.scenario.seed,
+                             horizon_s=st.scenario.horizon_s)
     late = int((table.refused["reason"] == "outside_horizon").sum())
     if late:
         log.warning("%d requests at or after scenario.horizon_s = %g s are left out "
                     "(refused as outside_horizon)", late, st.scenario.horizon_s)
     write_table(table.refused, out / "refused.parquet")
     rng = np.random.default_rng(st.scenario.seed)
-    start_edges = place_vehicles(scn, net, rng)
+    start_edges = drt.start_edges if drt is not None else place_vehicles(scn, net, rng)
     if dispatcher is None:
         dispatcher, callbacks = build_dispatcher(scn, net)
     replay_sumocfg = None
     if mover is None:
-        mover, replay_sumocfg = build_mover(scn, net, out)
+        mover, replay_sumocfg = build_mover(scn, net, out, drt)
     digests = None
     if replay_sumocfg is not None:
         from .replay import input_digests

@@ -56,6 +56,9 @@ class Scenario:
         ``section.key`` of every setting given with ``--set`` (not from the sidecar).
     typed
         The typed settings (``st``), built by :func:`load_scenario`.
+    drt
+        With ``requests.from_routes``: the taxi persons and taxis read from the route files
+        (:class:`~sumo_ridepool.drt.DrtDemand`), else ``None``.
     """
 
     sumocfg: Path
@@ -66,6 +69,7 @@ class Scenario:
     route_files: list[Path]
     overridden: frozenset[str] = frozenset()
     typed: Settings | None = field(default=None, repr=False)
+    drt: Any = field(default=None, repr=False)  # the route files' taxi persons and taxis
 
     @property
     def st(self) -> Settings:
@@ -229,9 +233,48 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
         msg = f"scenario not found: {sumocfg}"
         raise ConfigError(msg)
     sidecar = sidecar_for(sumocfg)
-    if not sidecar.is_file():
-        msg = f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to it"
+    if sidecar.is_file():
+        data = _read_sidecar(sidecar)
+    else:
+        from .drt import has_taxi_persons
+
+        _, _, routes0, _ = read_sumocfg(sumocfg)
+        if not has_taxi_persons(routes0):
+            msg = (f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to "
+                   "it (and its route files hold no person with a taxi ride, which would make "
+                   "it a plain SUMO DRT scenario, docs/drt.md)")
+            raise ConfigError(msg)
+        data = {}
+    sources: dict[str, str] = {}
+    for item in overrides or []:
+        section, key, value = parse_override(item)
+        sec = data.setdefault(section, {})
+        if not isinstance(sec, dict):
+            msg = f"--set {item!r}: [{section}] is not a table in {sidecar}"
+            raise ConfigError(msg)
+        sec[key] = value
+        sources[f"{section}.{key}"] = f"--set {item}"
+    net, adds, routes, step = read_sumocfg(sumocfg)
+    drt = None
+    if _wants_drt(data, routes) and all(p.is_file() for p in routes):
+        # (route files a recipe still has to build: read in compose.prepare after the build)
+        from .drt import DrtError, apply_drt_defaults, read_drt
+
+        try:
+            drt = read_drt(routes, [p for p in adds if p.is_file()])
+            apply_drt_defaults(data, drt, source=str(sidecar))
+        except DrtError as exc:
+            raise ConfigError(str(exc)) from exc
+    typed = Settings.from_mapping(data, str(sidecar), sources)
+    if step != 1.0:
+        msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
         raise ConfigError(msg)
+    return Scenario(sumocfg, sidecar, tables(data), net, adds, routes, frozenset(sources),
+                    typed=typed, drt=drt)
+
+
+def _read_sidecar(sidecar: Path) -> dict[str, Any]:
+    """The sidecar's TOML (errors name the file and, for bad bytes, the line)."""
     if sidecar.stat().st_size > MAX_SIDECAR_BYTES:
         msg = (f"{sidecar}: {sidecar.stat().st_size} bytes; a settings file is at most "
                f"{MAX_SIDECAR_BYTES} bytes")
@@ -244,29 +287,30 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
         msg = f"{sidecar}:{line}: not UTF-8 text ({exc.reason} at byte {exc.start})"
         raise ConfigError(msg) from exc
     try:
-        data = tomllib.loads(text)
+        data: dict[str, Any] = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = f"{sidecar}: invalid TOML ({exc})"
         raise ConfigError(msg) from exc
     except RecursionError as exc:
         msg = f"{sidecar}: TOML nested too deeply to be settings"
         raise ConfigError(msg) from exc
-    sources: dict[str, str] = {}
-    for item in overrides or []:
-        section, key, value = parse_override(item)
-        sec = data.setdefault(section, {})
-        if not isinstance(sec, dict):
-            msg = f"--set {item!r}: [{section}] is not a table in {sidecar}"
-            raise ConfigError(msg)
-        sec[key] = value
-        sources[f"{section}.{key}"] = f"--set {item}"
-    typed = Settings.from_mapping(data, str(sidecar), sources)
-    net, adds, routes, step = read_sumocfg(sumocfg)
-    if step != 1.0:
-        msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
-        raise ConfigError(msg)
-    return Scenario(sumocfg, sidecar, tables(data), net, adds, routes, frozenset(sources),
-                    typed=typed)
+    return data
+
+
+def _wants_drt(data: dict[str, Any], routes: list[Path]) -> bool:
+    """Requests from the route files: ``requests.from_routes`` given true, or not given with no
+    ``requests.file`` and route files holding a person with a taxi ride."""
+    req = data.get("requests", {})
+    if not isinstance(req, dict):
+        return False
+    given = req.get("from_routes")
+    if given is not None:
+        return given is True
+    if req.get("file"):
+        return False
+    from .drt import has_taxi_persons
+
+    return has_taxi_persons([p for p in routes if p.is_file()])
 
 
 def check_files(scn: Scenario) -> None:
@@ -279,6 +323,8 @@ def check_files(scn: Scenario) -> None:
             msg = f"{scn.sumocfg}: file {p} does not exist"
             raise ConfigError(msg)
     req = scn.st.requests.file
+    if scn.st.requests.from_routes:
+        return
     if not req:
         msg = f"{scn.sidecar}: requests.file is not set"
         raise ConfigError(msg)

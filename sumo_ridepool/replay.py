@@ -73,6 +73,11 @@ ALLOWED_CALLS: dict[tuple[str, str], tuple[str, ...]] = {
     ("poi", "remove"): ("str",),
     ("edge", "adaptTraveltime"): ("str", "num"),  # traffic-aware times (router weights)
     ("simulation", "findRoute"): ("str", "str"),  # the adapter's router fallback (stateful)
+    # the taxi-device mover (movers/taxi_mover.py): taxis and persons of the route files
+    ("vehicle", "dispatchTaxi"): ("str", "edges"),  # taxi, reservation ids in stop order
+    ("vehicle", "setParameter"): ("str", "str", "str"),
+    ("vehicle", "changeTarget"): ("str", "str"),
+    ("person", "removeStages"): ("str",),
 }
 
 #: Largest number of edges in one logged route (a bound on the size of a hostile line).
@@ -212,8 +217,11 @@ def read_summary(run_dir: str | Path) -> dict[str, Any]:
     return data
 
 
-def read_commands(path: str | Path) -> list[Command]:
+def read_commands(path: str | Path, external: Sequence[str] = ()) -> list[Command]:
     """Parse ``commands.jsonl`` (one ``[time, domain, method, args]`` array per line).
+
+    ``external``: vehicle ids the run's route files define (the taxis of a DRT run,
+    ``summary.json`` ``external_vehicles``) that calls may name besides those the log adds.
 
     Raises
     ------
@@ -228,7 +236,7 @@ def read_commands(path: str | Path) -> list[Command]:
         raise FileNotFoundError(msg)
     out: list[Command] = []
     last = -math.inf
-    vehicles: set[str] = set()
+    vehicles: set[str] = {v for v in external if isinstance(v, str)}
     routes: set[str] = set()
     with path.open("rb") as fh:
         for k, raw in enumerate(fh, start=1):
@@ -422,6 +430,26 @@ def bundle_inputs(sumocfg: str | Path, run_dir: str | Path) -> Path:
     return out
 
 
+#: The configuration beside a run's outputs that opens its network and inputs in sumo-gui.
+GUI_SUMOCFG = "run.sumocfg"
+
+
+def write_gui_sumocfg(bundled: Path, run_dir: Path) -> Path:
+    """Write ``RUN_DIR/run.sumocfg``: the bundled configuration (:func:`bundle_inputs`) with
+    its files named relative to the run directory, so ``sumo-gui -c RUN_DIR/run.sumocfg``
+    opens the run's network and inputs (the fleet's moves are in ``commands.jsonl``:
+    ``replay`` shows them)."""
+    tree = ET.parse(bundled)
+    folder = bundled.parent.relative_to(run_dir)
+    for el in tree.getroot().iter():
+        value = el.get("value")
+        if value and all((bundled.parent / v.strip()).is_file() for v in value.split(",")):
+            el.set("value", ",".join(f"{folder.as_posix()}/{v.strip()}" for v in value.split(",")))
+    out = Path(run_dir) / GUI_SUMOCFG
+    tree.write(out, encoding="UTF-8", xml_declaration=True)
+    return out
+
+
 def _link_or_copy(src: Path, dst: Path) -> None:
     dst.unlink(missing_ok=True)
     try:
@@ -581,6 +609,17 @@ def write_view_settings(path: Path, *, exaggeration: float = 1.0, delay_ms: floa
 
 
 # ---------------------------------------------------------------------- X display
+def _no_display() -> bool:
+    """Whether sumo-gui has no display here; without Xvfb either, an error saying what to do."""
+    from .display import display_problem, require_display
+
+    if display_problem() is None:
+        return False
+    if not xvfb_available():
+        require_display("replay in sumo-gui", "use --headless (libsumo, compares the outputs)")
+    return True
+
+
 def xvfb_available() -> bool:
     """Whether the ``Xvfb`` binary is on the PATH."""
     return shutil.which("Xvfb") is not None
@@ -645,7 +684,8 @@ def _function(tc: Any, cmd: Command) -> Any:
         msg = f"commands.jsonl:{cmd.line}: call {cmd.domain}.{cmd.method} is not allowed"
         raise ValueError(msg)
     domain = {"vehicle": tc.vehicle, "vehicletype": tc.vehicletype, "route": tc.route,
-              "poi": tc.poi, "edge": tc.edge, "simulation": tc.simulation}[cmd.domain]
+              "poi": tc.poi, "edge": tc.edge, "simulation": tc.simulation,
+              "person": tc.person}[cmd.domain]
     return getattr(domain, cmd.method)
 
 
@@ -786,7 +826,9 @@ def replay(
     display, window_size = view.display, view.window_size
     run_dir = Path(run_dir)
     summary = read_summary(run_dir)
-    commands = read_commands(run_dir / "commands.jsonl")
+    external = summary.get("external_vehicles") or []
+    commands = read_commands(run_dir / "commands.jsonl",
+                             external if isinstance(external, list) else [])
     out = Path(out_dir) if out_dir is not None else run_dir / "replay"
     claim_replay_dir(out, run_dir, default=out_dir is None)
     sumocfg, changed = stage_inputs(run_dir, summary, out)
@@ -824,7 +866,11 @@ def replay(
             cmd += ["--window-size", f"{window_size[0]},{window_size[1]}"]
     result = ReplayResult(out_dir=out, command_line=cmd, log_intact=intact,
                           inputs_intact=inputs_intact)
-    if gui and screenshot is not None and display is None:
+    if gui and screenshot is None and display is None and _no_display():
+        log.warning("no X display: replaying in sumo-gui under a virtual display (Xvfb), "
+                    "nothing is shown; --headless compares the outputs, --screenshot saves "
+                    "a picture")
+    if gui and display is None and (screenshot is not None or _no_display()):
         with virtual_display(window_size) as disp:
             _run(
                 cmd,

@@ -80,6 +80,11 @@ ALIASES: Mapping[str, str] = MappingProxyType({
 })
 
 
+#: ``sumo.outputs`` names (their SUMO options and files: ``movers.sumo_mover.SUMO_OUTPUTS``).
+SUMO_OUTPUT_NAMES = ("fcd", "emission", "summary", "edgedata", "lanedata", "vehroute", "queue",
+                     "netstate", "lanechange", "collision", "statistic")
+
+
 def setting(default: Any, help: str, *, check: Callable[[Any], bool] | None = None,
             rule: str = "", **meta: Any) -> Any:
     """A settings field: its default, help text and optional check (see the module docstring).
@@ -144,7 +149,9 @@ class ScenarioSettings:
         check=_pos, rule="> 0")
     drain_s: float = setting(3600, "max seconds simulated after the horizon (the run stops "
                              "once every request is finished)", check=_nonneg, rule=">= 0")
-    mover: str = setting("sumo", "sumo | python", check=_one_of("sumo", "python"))
+    mover: str = setting("sumo", "sumo | python | taxi (SUMO's taxi device: passengers are "
+                         "SUMO persons, the fleet SUMO taxis; needs requests.from_routes, "
+                         "docs/drt.md)", check=_one_of("sumo", "python", "taxi"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -215,15 +222,22 @@ class FleetSettings:
                         rule="in 1..100000")
     capacity: int = setting(3, "seats per vehicle", check=_int_at_most(1000, 1),
                             rule="in 1..1000")
-    placement: str = setting("random", "random | file", check=_one_of("random", "file"))
+    placement: str = setting("random", "random | file | routes (the route files' taxis: "
+                             "fleet.size and fleet.capacity from them, docs/drt.md)",
+                             check=_one_of("random", "file", "routes"))
     placement_file: str = setting("", "CSV with columns vehicle, edge")
 
 
 @dataclass(frozen=True, slots=True)
 class RequestSettings:
-    """``[requests]``: the request table, the snapping distance and the demand scale."""
+    """``[requests]``: the request table (or the route files' taxi persons), the snapping
+    distance and the demand scale."""
 
     file: str = setting("", "request table (CSV/Parquet); see sumo_ridepool.requests")
+    from_routes: bool = setting(
+        False, "the requests are the persons with a taxi ride in the .sumocfg's route files (a "
+        "plain SUMO DRT scenario, docs/drt.md); default true when requests.file is not set "
+        "and the route files hold such persons")
     snap_max_m: float = setting(200, "max distance to snap coordinates", check=_pos,
                                 rule="> 0")
     scale: float = setting(
@@ -248,7 +262,7 @@ class ConstraintSettings:
 
 @dataclass(frozen=True, slots=True)
 class SumoSettings:
-    """``[sumo]``: GUI, mesoscopic model, extra arguments, request markers."""
+    """``[sumo]``: GUI, mesoscopic model, extra arguments, request markers, SUMO's outputs."""
 
     gui: bool = setting(False, "run in sumo-gui through traci")
     mesosim: bool = setting(False, "SUMO's mesoscopic model (--mesosim): queues per edge "
@@ -257,6 +271,11 @@ class SumoSettings:
         (), "extra SUMO command-line options; only options that write no file "
         "(sumo_ridepool.sumo_options.ALLOWED)", check=_sumo_args)
     draw_requests: bool = setting(False, "draw waiting requests as POIs")
+    outputs: tuple[str, ...] = setting(
+        (), "SUMO's own outputs written into the run directory under fixed names (sumo "
+        "mover; docs/outputs.md): any of " + ", ".join(SUMO_OUTPUT_NAMES),
+        check=lambda v: all(x in SUMO_OUTPUT_NAMES for x in v),
+        rule="a list of " + ", ".join(SUMO_OUTPUT_NAMES))
 
 
 @dataclass(frozen=True)
@@ -284,7 +303,8 @@ class RTVParams:
         "sumo_ridepool.dispatch.rtv.trips). Every vehicle and size it cuts is counted "
         "(trip_budget_hits).", check=_optional_nonneg, rule="an integer >= 0")
     solver: str = setting("highs", "\"highs\" (highspy's API directly, default), "
-                          "\"pulp-highs\" (pulp.HiGHS) or \"cbc\" (pulp.PULP_CBC_CMD).",
+                          "\"pulp-highs\" (pulp.HiGHS) or \"cbc\" (pulp.COIN_CMD with "
+                          "CBC on the PATH or PuLP's bundled binary).",
                           check=_one_of(*SOLVERS), rule="one of " + ", ".join(SOLVERS))
     time_limit_s: float = setting(
         60.0, "Wall-clock safety net of the ILP solver per epoch. It should never shape a "

@@ -35,14 +35,49 @@ def repo_root() -> Path:
     return Path(__file__).resolve().parents[2]
 
 
+def checkout_root() -> Path | None:
+    """The repository root when the package runs from a checkout (``pyproject.toml`` next
+    to the package), else ``None`` (an installed package: the folder above it is the
+    installation's, never a data location)."""
+    root = repo_root()
+    return root if (root / "pyproject.toml").is_file() and (root / "scenarios").is_dir() else None
+
+
+def user_data_root() -> Path:
+    """The per-user data folder (``platformdirs.user_data_dir``, e.g.
+    ``~/.local/share/sumo_ridepool/data`` on Linux; ``$XDG_DATA_HOME`` moves it)."""
+    import platformdirs
+
+    return Path(platformdirs.user_data_dir("sumo_ridepool", appauthor=False)) / "data"
+
+
+def data_root_candidates() -> list[tuple[str, Path]]:
+    """Where the shared data folder is looked for, in order: ``(how, folder)``.
+
+    ``$SUMO_RIDEPOOL_DATA`` (only it when set), else the per-user data folder, then
+    ``../shared/data`` next to a checkout (not for an installed package).
+    """
+    env = os.environ.get(DATA_ENV)
+    if env:
+        return [(f"${DATA_ENV}", Path(env).expanduser())]
+    out = [("per-user data folder", user_data_root())]
+    root = checkout_root()
+    if root is not None:
+        out.append(("../shared/data next to the checkout",
+                    (root / ".." / "shared" / "data").resolve()))
+    return out
+
+
 def default_data_root(data_root: str | Path | None = None) -> Path:
     """Resolve the shared data folder.
 
     Parameters
     ----------
     data_root
-        Explicit folder; ``None`` or ``""`` means ``$SUMO_RIDEPOOL_DATA`` if set, else
-        ``../shared/data`` relative to the repository root.
+        Explicit folder; ``None`` or ``""`` means ``$SUMO_RIDEPOOL_DATA`` if set, else the
+        first of :func:`data_root_candidates` that holds a data set (the per-user
+        data folder, then ``../shared/data`` next to a checkout), else the per-user folder
+        (where ``python -m sumo_ridepool data fetch`` puts the data sets).
 
     Returns
     -------
@@ -51,10 +86,21 @@ def default_data_root(data_root: str | Path | None = None) -> Path:
     """
     if data_root:
         return Path(data_root).expanduser()
-    env = os.environ.get(DATA_ENV)
-    if env:
-        return Path(env).expanduser()
-    return (repo_root() / ".." / "shared" / "data").resolve()
+    candidates = data_root_candidates()
+    for _how, folder in candidates:
+        if _holds_data(folder):
+            return folder
+    return candidates[0][1]
+
+
+def _holds_data(folder: Path) -> bool:
+    """Whether ``folder`` has a data set: a sub-folder with a file (an empty folder left by a
+    failed download does not hide ``../shared/data``)."""
+    try:
+        return folder.is_dir() and any(
+            sub.is_dir() and any(f.is_file() for f in sub.iterdir()) for sub in folder.iterdir())
+    except OSError:
+        return False
 
 
 def say(progress: bool, msg: str) -> None:
@@ -197,9 +243,21 @@ def haversine_m(
 
 # --- shared by the recipes of build.py and weekday.py
 DOWNLOAD_HINT = (
-    "get the data with `python tools/download_data.py --dest DATA_ROOT` (needs internet) or "
-    "point [build] data_root / $SUMO_RIDEPOOL_DATA at a folder that has it"
+    "get the data with `python -m sumo_ridepool data fetch NAME` (needs internet; "
+    "`python -m sumo_ridepool data list` names the data sets and where they are looked for) "
+    "or point [build] data_root / $SUMO_RIDEPOOL_DATA at a folder that has it"
 )
+
+
+def download_hint(folder: Path) -> str:
+    """:data:`DOWNLOAD_HINT` naming the data set of ``folder`` (or a parent) where known."""
+    from ..datasets import DATASETS
+
+    names = {d.name for d in DATASETS}
+    for part in (folder, *folder.parents):
+        if part.name in names:
+            return DOWNLOAD_HINT.replace("fetch NAME", f"fetch {part.name}")
+    return DOWNLOAD_HINT
 
 
 def sumocfg_net_file(sumocfg: Path) -> Path:
@@ -239,7 +297,7 @@ def data_root_of(st: Settings, scenario_dir: Path) -> Path:
 
 def need_folder(folder: Path, what: str) -> None:
     if not folder.is_dir():
-        msg = f"{what}: data folder {folder} not found; {DOWNLOAD_HINT}"
+        msg = f"{what}: data folder {folder} not found; {download_hint(folder)}"
         raise FileNotFoundError(msg)
 
 
