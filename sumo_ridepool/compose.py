@@ -25,10 +25,17 @@ from .config import ConfigError, Scenario, check_files
 from .dispatch import DispatchContext, Dispatcher, make_dispatcher
 from .movers.base import Mover
 from .network import RoadNetwork, load_network
-from .outputs import write_table
+from .outputs import write_json, write_table
 from .requests import RequestTable, load_requests, scale_demand
 from .rundir import claim_run_dir
-from .simulation import RunParts, Simulation, default_out_dir, sumo_seed
+from .simulation import (
+    RunParts,
+    Simulation,
+    default_out_dir,
+    interrupt_on_signals,
+    setup_summary,
+    sumo_seed,
+)
 
 log = logging.getLogger(__name__)
 
@@ -181,7 +188,10 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path,
     from .traffic import SAMPLE_S
 
     sumocfg = drt.sumocfg if drt is not None else scn.sumocfg
-    replay_sumocfg = bundle_inputs(sumocfg, out_dir).relative_to(out_dir)
+    # SUMO reads the run's checked copy of its inputs (sumo_options: no option or input file
+    # makes it write outside the run directory)
+    bundled = bundle_inputs(sumocfg, out_dir)
+    replay_sumocfg = bundled.relative_to(out_dir)
     write_gui_sumocfg(out_dir / replay_sumocfg, out_dir)  # RUN_DIR/run.sumocfg for sumo-gui
     # sumo.outputs: SUMO's own outputs, file names fixed inside the run directory
     extra = output_args(out_dir, st.sumo.outputs) + list(st.sumo.extra_args)
@@ -202,7 +212,7 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path,
     cls = SumoMover
     if st.sumo.mesosim:
         from .movers.meso import MesoSumoMover as cls
-    return cls(net, sumocfg, out_dir, **kwargs), replay_sumocfg
+    return cls(net, bundled, out_dir, **kwargs), replay_sumocfg
 
 
 def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,
@@ -233,51 +243,74 @@ def build_simulation(scn: Scenario, out_dir: Path | None = None, *, progress: bo
     out = Path(out_dir) if out_dir is not None else default_out_dir(scn)
     lock = claim_run_dir(out, overwrite=overwrite)
     try:
-        prepare(scn, progress)
-        st = scn.st  # (after prepare: a DRT scenario's fleet is known once its routes are built)
-        net = load_network(scn.net_file, vclass=st.network.vclass,
-                           time_factor=st.network.time_factor,
-                           edge_penalty_s=st.network.edge_penalty_s,
-                           turn_aware=st.network.turn_aware)
-        drt = None
-        if st.requests.from_routes:  # a plain SUMO DRT scenario (sumo_ridepool.drt)
-            from .drt import RunLimits, prepare_run
-
-            if st.requests.scale != 1:
-                msg = (f"{scn.sidecar}: requests.scale = {st.requests.scale} resamples a "
-                       "request table; a DRT scenario's requests are its route files' persons")
-                raise ConfigError(msg)
-            limits = RunLimits(st.scenario.horizon_s, st.requests.snap_max_m, st.fleet.capacity,
-                               st.network.vclass, tuple(st.sumo.extra_args))
-            drt = prepare_run(scn, net, out, taxi_device=st.scenario.mover == "taxi",
-                              limits=limits)
-            table: RequestTable = drt.table
-        else:
-            table = load_requests(
-                scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
-                snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
-            table = scale_demand(table, st.requests.scale, seed=st.scenario.seed,
-                                 horizon_s=st.scenario.horizon_s)
-        late = int((table.refused["reason"] == "outside_horizon").sum())
-        if late:
-            log.warning("%d requests at or after scenario.horizon_s = %g s are left out "
-                        "(refused as outside_horizon)", late, st.scenario.horizon_s)
-        write_table(table.refused, out / "refused.parquet")
-        rng = np.random.default_rng(st.scenario.seed)
-        start_edges = drt.start_edges if drt is not None else place_vehicles(scn, net, rng)
-        if dispatcher is None:
-            dispatcher, callbacks = build_dispatcher(scn, net)
-        replay_sumocfg = None
-        if mover is None:
-            mover, replay_sumocfg = build_mover(scn, net, out, drt)
-        parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
-                         mover=mover,
-                         callbacks=callbacks if callbacks is not None else RunCallbacks(),
-                         replay_sumocfg=replay_sumocfg)
-        return Simulation(scn, out, parts, lock=lock, progress=progress, started=t0)
-    except BaseException:
+        # the status file exists before setup starts, and a stop signal during the setup is an
+        # interruption (summary.json says so, exit code 130), not a silent death
+        write_json(setup_summary(scn, "running"), out / "summary.json")
+        with interrupt_on_signals():
+            return _build(scn, out, lock, progress=progress, started=t0, dispatcher=dispatcher,
+                          mover=mover, callbacks=callbacks)
+    except BaseException as exc:
+        status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
+        try:
+            write_json(setup_summary(scn, status, f"{type(exc).__name__}: {exc}"),
+                       out / "summary.json")
+        except OSError as exc2:
+            log.warning("%s: could not write the setup's status (%s)", out, exc2)
         lock.release()
         raise
+
+
+def _build(scn: Scenario, out: Path, lock: Any, *, progress: bool, started: float,
+           dispatcher: Dispatcher | None, mover: Mover | None,
+           callbacks: RunCallbacks | None) -> Simulation:
+    """The setup of :func:`build_simulation` in the claimed run directory ``out``."""
+    prepare(scn, progress)
+    st = scn.st  # (after prepare: a DRT scenario's fleet is known once its routes are built)
+    net = load_network(scn.net_file, vclass=st.network.vclass,
+                       time_factor=st.network.time_factor,
+                       edge_penalty_s=st.network.edge_penalty_s,
+                       turn_aware=st.network.turn_aware)
+    drt = None
+    if st.requests.from_routes:  # a plain SUMO DRT scenario (sumo_ridepool.drt)
+        from .drt import RunLimits, prepare_run
+
+        if st.requests.scale != 1:
+            msg = (f"{scn.sidecar}: requests.scale = {st.requests.scale} resamples a "
+                   "request table; a DRT scenario's requests are its route files' persons")
+            raise ConfigError(msg)
+        limits = RunLimits(st.scenario.horizon_s, st.requests.snap_max_m, st.fleet.capacity,
+                           st.network.vclass, tuple(st.sumo.extra_args))
+        drt = prepare_run(scn, net, out, taxi_device=st.scenario.mover == "taxi",
+                          limits=limits)
+        table: RequestTable = drt.table
+    else:
+        table = load_requests(
+            scn.path(st.requests.file), net, horizon_s=st.scenario.horizon_s,
+            snap_max_m=st.requests.snap_max_m, max_passengers=st.fleet.capacity)
+        table = scale_demand(table, st.requests.scale, seed=st.scenario.seed,
+                             horizon_s=st.scenario.horizon_s)
+    late = int((table.refused["reason"] == "outside_horizon").sum())
+    if late:
+        log.warning("%d requests at or after scenario.horizon_s = %g s are left out "
+                    "(refused as outside_horizon)", late, st.scenario.horizon_s)
+    write_table(table.refused, out / "refused.parquet")
+    rng = np.random.default_rng(st.scenario.seed)
+    start_edges = drt.start_edges if drt is not None else place_vehicles(scn, net, rng)
+    if dispatcher is None:
+        dispatcher, callbacks = build_dispatcher(scn, net)
+    replay_sumocfg = None
+    if mover is None:
+        mover, replay_sumocfg = build_mover(scn, net, out, drt)
+    digests = None
+    if replay_sumocfg is not None:
+        from .replay import input_digests
+
+        digests = input_digests(out / replay_sumocfg.parent)
+    parts = RunParts(net=net, table=table, start_edges=start_edges, dispatcher=dispatcher,
+                     mover=mover,
+                     callbacks=callbacks if callbacks is not None else RunCallbacks(),
+                     replay_sumocfg=replay_sumocfg, sumo_inputs_sha256=digests)
+    return Simulation(scn, out, parts, lock=lock, progress=progress, started=started)
 
 
 def run_scenario(scn: Scenario, out_dir: Path | None = None, *, progress: bool = True,

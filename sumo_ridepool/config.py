@@ -98,11 +98,27 @@ def parse_override(text: str) -> tuple[str, str, Any]:
         raise ConfigError(msg)
     dotted, raw = text.split("=", 1)
     section, key = ALIASES.get(dotted.strip(), dotted.strip()).split(".", 1)
+    if len(raw) > MAX_SIDECAR_BYTES:
+        msg = f"--set {dotted}=...: the value is {len(raw)} characters long (a setting, not data)"
+        raise ConfigError(msg)
     try:
-        value = tomllib.loads(f"v = {raw}")["v"]
+        parsed = tomllib.loads(f"v = {raw}")
     except tomllib.TOMLDecodeError:
-        value = raw
+        parsed = {"v": raw}
+    except RecursionError as exc:
+        msg = f"--set {dotted}=...: the value is nested too deeply"
+        raise ConfigError(msg) from exc
+    value = parsed["v"]
+    if set(parsed) != {"v"} or (isinstance(value, str) and value is raw
+                                and any(ord(c) < 32 and c != "\t" for c in raw)):
+        msg = (f"--set {text!r}: the value is not one TOML value (a line break or a second "
+               "key after it); give one value per --set")
+        raise ConfigError(msg)
     return section, key.strip(), value
+
+
+#: Largest sidecar (and ``--set`` value) accepted: settings, not data.
+MAX_SIDECAR_BYTES = 1_000_000
 
 
 def validate(
@@ -259,6 +275,10 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
 
 def _read_sidecar(sidecar: Path) -> dict[str, Any]:
     """The sidecar's TOML (errors name the file and, for bad bytes, the line)."""
+    if sidecar.stat().st_size > MAX_SIDECAR_BYTES:
+        msg = (f"{sidecar}: {sidecar.stat().st_size} bytes; a settings file is at most "
+               f"{MAX_SIDECAR_BYTES} bytes")
+        raise ConfigError(msg)
     raw = sidecar.read_bytes()
     try:
         text = raw.decode("utf-8")
@@ -270,6 +290,9 @@ def _read_sidecar(sidecar: Path) -> dict[str, Any]:
         data: dict[str, Any] = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = f"{sidecar}: invalid TOML ({exc})"
+        raise ConfigError(msg) from exc
+    except RecursionError as exc:
+        msg = f"{sidecar}: TOML nested too deeply to be settings"
         raise ConfigError(msg) from exc
     return data
 

@@ -229,9 +229,7 @@ class RoadNetwork:
             if self.net_file is None:
                 msg = "this network was not built from a SUMO .net.xml file"
                 raise ValueError(msg)
-            import sumolib
-
-            self._sumo_net = sumolib.net.readNet(str(self.net_file), withInternal=False)
+            self._sumo_net = read_sumo_net(self.net_file)
         return self._sumo_net
 
     def largest_scc_edges(self) -> np.ndarray:
@@ -405,6 +403,31 @@ def from_arrays(
     )
 
 
+def read_sumo_net(net_file: str | Path) -> Any:
+    """``sumolib.net.readNet`` of an untrusted file: a bad file is a :class:`ValueError`.
+
+    A truncated, empty or malformed ``.net.xml`` (or ``.net.xml.gz``) makes sumolib raise
+    whatever its parser meets (``SAXParseException``, ``KeyError`` of a missing attribute,
+    ``EOFError`` of a cut gzip stream ...); every such error is one message naming the file.
+    """
+    import xml.sax
+    import zlib
+
+    import sumolib
+
+    try:
+        return sumolib.net.readNet(str(net_file), withInternal=False)
+    except xml.sax.SAXParseException as exc:
+        msg = (f"{net_file}:{exc.getLineNumber()}: not a well-formed SUMO network "
+               f"({exc.getMessage()}); truncated or not XML?")
+        raise ValueError(msg) from exc
+    except (KeyError, ValueError, AttributeError, IndexError, TypeError, EOFError,
+            zlib.error) as exc:
+        msg = (f"{net_file}: not a readable SUMO network (sumolib failed on it: "
+               f"{type(exc).__name__}: {exc})")
+        raise ValueError(msg) from exc
+
+
 def _missing_turns(sumo_net: Any, edge_ids: list[str], *, vclass: str,
                    turn_aware: bool) -> list[tuple[int, int]]:
     """Pairs of used edges meeting at a node that SUMO does not connect (for ``vclass`` if
@@ -484,9 +507,7 @@ def load_network(
             touch(cache_file)  # last use: the cache evicts the least recently used first
             log.info("network %s loaded from cache %s", net_file.name, cache_file)
             return net
-    import sumolib
-
-    sumo_net = sumolib.net.readNet(str(net_file), withInternal=False)
+    sumo_net = read_sumo_net(net_file)
     node_ids: list[str] = []
     node_index: dict[str, int] = {}
     node_xy: list[tuple[float, float]] = []

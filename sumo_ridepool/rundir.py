@@ -93,8 +93,22 @@ class RunLock:
     def release(self) -> None:
         """Remove the lock file (if this process holds it)."""
         if self.held:
-            self.path.unlink(missing_ok=True)
             self.held = False
+            try:
+                self.path.unlink(missing_ok=True)
+            except OSError as exc:  # a read-only folder: the next run takes a dead pid's lock
+                log.warning("%s: could not remove the lock (%s)", self.path, exc)
+
+
+def _failed_setup(out: Path) -> bool:
+    """Whether ``out`` holds only what a run left that failed or was stopped in its setup
+    (``summary.json`` ``phase = "setup"``: nothing was computed)."""
+    try:
+        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return (isinstance(summary, dict) and summary.get("phase") == "setup"
+            and summary.get("status") in ("failed", "interrupted"))
 
 
 def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
@@ -107,7 +121,8 @@ def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
     overwrite
         Clear the outputs of an earlier run in ``out`` first (``--overwrite``). Only a run's
         own files (:data:`RUN_OUTPUTS`) are ever deleted: a folder holding anything else is
-        refused even then.
+        refused even then. A directory left by a run that failed or was stopped in its setup
+        (nothing computed) is cleared without it, so the same command can be run again.
 
     Raises
     ------
@@ -128,6 +143,9 @@ def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
         present = sorted(p.name for p in out.iterdir() if p.name not in (*SWEEP_FILES, LOCK))
         if present:
             foreign = [n for n in present if n not in RUN_OUTPUTS and not n.endswith(".tmp")]
+            if not foreign and _failed_setup(out):
+                log.info("%s: reusing the directory of a run that failed in its setup", out)
+                overwrite = True
             if not overwrite:
                 msg = (f"--out {out} is not empty ({', '.join(present[:5])}"
                        f"{', ...' if len(present) > 5 else ''}); give an empty or new directory, "
@@ -147,3 +165,23 @@ def claim_run_dir(out: Path, *, overwrite: bool) -> RunLock:
         lock.release()
         raise
     return lock
+
+
+def own_folder(folder: Path) -> Path:
+    """Create ``folder`` (a folder the program owns inside a run directory, e.g. ``report``).
+
+    A symbolic link in its place, or in place of a file inside it, is removed (the link, never
+    its target) with a warning: what a run directory holds is data, and the program never
+    writes through a link out of it.
+    """
+    folder = Path(folder)
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        log.warning("%s: removing a %s in the place of the program's own folder",
+                    folder, "symbolic link" if folder.is_symlink() else "file")
+        folder.unlink()
+    folder.mkdir(parents=True, exist_ok=True)
+    for p in folder.iterdir():
+        if p.is_symlink():
+            log.warning("%s: removing a symbolic link (never written through)", p)
+            p.unlink()
+    return folder

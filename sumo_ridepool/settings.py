@@ -102,6 +102,21 @@ def _pos(x: float) -> bool:
     return x > 0
 
 
+def plain_name(name: str) -> bool:
+    """Whether ``name`` is a name, never a path: no folder separator, not ``.``/``..``, no
+    control character, at most 100 characters (it names ``runs/<name>-<time>``)."""
+    return (0 < len(name) <= 100 and name.strip(".") != "" and "/" not in name
+            and "\\" not in name and all(ord(c) >= 32 for c in name))
+
+
+def _sumo_args(args: Any) -> bool:
+    """``sumo.extra_args``: options that write no file (raises ValueError naming the option)."""
+    from .sumo_options import check_args
+
+    check_args(list(args), source="sumo.extra_args")
+    return True
+
+
 def _nonneg(x: float) -> bool:
     return x >= 0
 
@@ -123,7 +138,9 @@ def _optional_nonneg(x: int | None) -> bool:
 class ScenarioSettings:
     """``[scenario]``: name, seed, request window, drain and mover."""
 
-    name: str = setting("", "name used for the run directory")
+    name: str = setting("", "name used for the run directory (a name: no '/', no '..')",
+                        check=lambda s: s == "" or plain_name(s),
+                        rule="a name: no '/', '\\', control character, not '.' or '..'")
     seed: int = setting(1, "seed of every random choice", check=_int_at_most(2**31 - 1),
                         rule="in [0, 2^31 - 1]")
     horizon_s: float = setting(
@@ -250,7 +267,9 @@ class SumoSettings:
     gui: bool = setting(False, "run in sumo-gui through traci")
     mesosim: bool = setting(False, "SUMO's mesoscopic model (--mesosim): queues per edge "
                             "segment, faster than the microscopic default")
-    extra_args: tuple[str, ...] = setting((), "extra SUMO command-line options")
+    extra_args: tuple[str, ...] = setting(
+        (), "extra SUMO command-line options; only options that write no file "
+        "(sumo_ridepool.sumo_options.ALLOWED)", check=_sumo_args)
     draw_requests: bool = setting(False, "draw waiting requests as POIs")
     outputs: tuple[str, ...] = setting(
         (), "SUMO's own outputs written into the run directory under fixed names (sumo "
@@ -626,7 +645,12 @@ def _check_value(name: str, f: Any, value: Any, where: str, given: Any = MISSING
         msg = f"{where}: {name} must be a finite number, got {shown!r}"
         raise ConfigError(msg)
     check = f.metadata.get("check")
-    if check is not None and value is not None and not check(value):
+    try:
+        refused = check is not None and value is not None and not check(value)
+    except ValueError as exc:  # a check that says why (sumo.extra_args)
+        msg = f"{where}: {exc}"
+        raise ConfigError(msg) from exc
+    if refused:
         rule = f.metadata["rule"] or f.metadata["help"]
         msg = f"{where}: {name} = {shown!r} is not allowed ({rule})"
         raise ConfigError(msg)
