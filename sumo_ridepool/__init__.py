@@ -9,8 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .version import __version__ as __version__
-
+__version__ = "0.1.0"
 __all__ = ["Result", "run", "sweep"]
 
 

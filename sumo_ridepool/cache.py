@@ -60,14 +60,6 @@ class CacheEntry:
     last_used: float
 
 
-def cache_dir() -> Path:
-    """Return the on-disk cache folder (``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``)."""
-    root = os.environ.get("SUMO_RIDEPOOL_CACHE")
-    path = Path(root) if root else Path.home() / ".cache" / "sumo_ridepool"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
-
-
 def max_bytes() -> float:
     """The size bound in bytes (``inf`` without one).
 
@@ -133,6 +125,8 @@ def _size(path: Path) -> int:
 
 def entries(root: Path | None = None) -> list[CacheEntry]:
     """Every entry of the cache folder, least recently used first."""
+    from .network import cache_dir
+
     root = cache_dir() if root is None else root
     out = []
     for p in root.iterdir():
@@ -222,6 +216,8 @@ def _fmt(e: CacheEntry) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``cache list`` / ``cache clean``."""
+    from .network import cache_dir
+
     root = cache_dir()
     limit = max_bytes()
     bound = "no bound" if limit == float("inf") else f"bound {limit / 1e6:.0f} MB"

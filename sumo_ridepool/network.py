@@ -42,11 +42,18 @@ from numpy.typing import ArrayLike
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from .cache import cache_dir  # the cache folder (re-exported: network.cache_dir)
-
 log = logging.getLogger(__name__)
 
 CACHE_VERSION = 5  # 4: meta (network hash, settings, array checksum); 5: junction arcs
+
+
+def cache_dir() -> Path:
+    """Return the on-disk cache folder (``$SUMO_RIDEPOOL_CACHE`` or ``~/.cache/sumo_ridepool``;
+    :mod:`sumo_ridepool.cache` lists, cleans and bounds it)."""
+    root = os.environ.get("SUMO_RIDEPOOL_CACHE")
+    path = Path(root) if root else Path.home() / ".cache" / "sumo_ridepool"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 def file_hash(path: str | Path) -> str:

@@ -445,7 +445,7 @@ class Simulation:
         """Whether the RTV dispatcher's numba kernels still compile in this process."""
         if self.settings.dispatcher.name != "rtv":
             return False
-        from .dispatch.rtv.compiling import rtv_kernels_pending
+        from .dispatch.rtv._jit import rtv_kernels_pending
 
         return rtv_kernels_pending()
 

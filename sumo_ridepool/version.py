@@ -15,8 +15,6 @@ from typing import Any
 
 import pandas as pd
 
-#: The package version (``pyproject.toml``; ``sumo_ridepool.__version__``).
-__version__ = "0.1.0"
 #: The ``summary.json`` fields (and sweep-table columns) naming the code of a run.
 CODE_FIELDS = ("code_version", "code_commit", "code_dirty")
 
@@ -35,6 +33,7 @@ def _git(root: Any, *args: str) -> str | None:
 
 def code_version() -> dict[str, Any]:
     """``{code_version, code_commit, code_dirty}`` of the running package."""
+    from . import __version__
     from .cities.common import checkout_root
 
     root = checkout_root()

@@ -249,15 +249,13 @@ DOWNLOAD_HINT = (
 )
 
 
-#: The data sets of ``python -m sumo_ridepool data`` (``sumo_ridepool.datasets.DATASETS``).
-DATASET_NAMES = ("manhattan-network-wallar", "nyc-taxi-2013-01-samples", "shenzhen-futian-osmnx",
-                 "sumo-bologna-acosta")
-
-
 def download_hint(folder: Path) -> str:
     """:data:`DOWNLOAD_HINT` naming the data set of ``folder`` (or a parent) where known."""
+    from ..datasets import DATASETS
+
+    names = {d.name for d in DATASETS}
     for part in (folder, *folder.parents):
-        if part.name in DATASET_NAMES:
+        if part.name in names:
             return DOWNLOAD_HINT.replace("fetch NAME", f"fetch {part.name}")
     return DOWNLOAD_HINT
 

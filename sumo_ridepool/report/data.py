@@ -88,8 +88,6 @@ NOT_AXES = {
 }
 
 
-#: Zones a map needs to say something (``figures.MIN_ZONES``, which warns below it).
-MIN_MAP_ZONES = 3
 #: Smallest ``t_M`` (s) :meth:`ReportData.zones` goes down to for a map with enough zones.
 MIN_MAP_T_MAX = 20.0
 #: Rates that use zones (a run with one of them is drawn on its own zones).
@@ -400,9 +398,10 @@ class ReportData:
         :data:`MIN_MAP_T_MAX` s) until there are ``MIN_ZONES`` (a small network such as the
         built-in grid has 2 zones at 150 s, and its zone maps would be one colour)."""
         from ..rates.zones import compute_zones
+        from .figures import MIN_ZONES
 
         t_max = float(zones.t_max)
-        while zones.n_zones < MIN_MAP_ZONES and t_max / 2 >= MIN_MAP_T_MAX:
+        while zones.n_zones < MIN_ZONES and t_max / 2 >= MIN_MAP_T_MAX:
             t_max /= 2
             zones = compute_zones(net, t_max=t_max, time_limit=self.options.zones_time_limit,
                                   node_limit=node_limit)

@@ -45,3 +45,9 @@ def pending_compilation(modules: Iterable[ModuleType]) -> bool:
     return any(isinstance(obj, CPUDispatcher) and not obj.signatures
                for mod in modules for obj in vars(mod).values())
 
+
+def rtv_kernels_pending() -> bool:
+    """:func:`pending_compilation` of the RTV dispatcher's kernel modules."""
+    from . import kernels, routing, rv, trips
+
+    return pending_compilation((kernels, routing, rv, trips))
