@@ -60,22 +60,24 @@ def overrides_from_kwargs(overrides: Mapping[str, Any]) -> list[str]:
     return out
 
 
-def _scenario(scenario: str | Path | Scenario | None, sets: list[str]) -> Scenario:
+def _scenario(scenario: str | Path | Scenario | None, sets: list[str],
+              preset: str = "") -> Scenario:
     if isinstance(scenario, Scenario):
-        if sets:
-            msg = ("overrides need a scenario path (they are validated with the sidecar); "
-                   "pass the .sumocfg path, or give them to load_scenario")
+        if sets or preset:
+            msg = ("overrides and presets need a scenario path (they are validated with the "
+                   "sidecar); pass the .sumocfg path, or give them to load_scenario")
             raise ValueError(msg)
         return scenario
     if scenario is None:
         from .builtin import builtin_scenario
 
-        return builtin_scenario(sets)
-    return load_scenario(scenario, sets)
+        return builtin_scenario(sets, preset=preset)
+    return load_scenario(scenario, sets, preset=preset)
 
 
 def run(scenario: str | Path | Scenario | None = None, out: str | Path | None = None, *,
-        progress: bool = False, overwrite: bool = False, **overrides: Any) -> Result:
+        progress: bool = False, overwrite: bool = False, preset: str = "",
+        **overrides: Any) -> Result:
     """Run one scenario and return its outputs.
 
     Parameters
@@ -89,6 +91,9 @@ def run(scenario: str | Path | Scenario | None = None, out: str | Path | None = 
         Show the progress bar.
     overwrite
         Clear the outputs of an earlier run in ``out`` first.
+    preset
+        A shipped preset (``--preset``; ``python -m sumo_ridepool presets`` lists them),
+        applied over the sidecar and under ``overrides``.
     **overrides
         Settings as ``section__key=value`` (``fleet__size=20``, ``dispatcher__name="rtv"``).
 
@@ -105,7 +110,7 @@ def run(scenario: str | Path | Scenario | None = None, out: str | Path | None = 
     from .compose import build_simulation
     from .simulation import default_out_dir
 
-    scn = _scenario(scenario, overrides_from_kwargs(overrides))
+    scn = _scenario(scenario, overrides_from_kwargs(overrides), preset)
     run_dir = Path(out) if out is not None else default_out_dir(scn)
     build_simulation(scn, run_dir, progress=progress, overwrite=overwrite).run()
     return Result.load(run_dir)
@@ -310,7 +315,7 @@ def _read_table_optional(run_dir: Path, name: str) -> pd.DataFrame:
 
 def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[Any]],
           seeds: int | None = None, workers: int = 2, isolate: str = "process",
-          progress: bool = False, **overrides: Any) -> pd.DataFrame:
+          progress: bool = False, preset: str = "", **overrides: Any) -> pd.DataFrame:
     """Run a grid of variants of ``scenario`` (``sweep`` command) and return the sweep table.
 
     Parameters
@@ -326,6 +331,8 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
         Replicates: adds ``scenario.seed`` = base seed + 0 .. seeds-1.
     workers, isolate, progress
         As the ``sweep`` command (``--workers``, ``--isolate``, progress bar).
+    preset
+        A shipped preset for every run (``--preset``), under ``overrides`` and the grid.
     **overrides
         Settings of every run as ``section__key=value``.
 
@@ -337,8 +344,11 @@ def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[
     """
     from .batch.grid import Grid
     from .batch.sweep import SweepConfig, run_sweep
+    from .preset import PRESET_KEY
 
     base = overrides_from_kwargs(overrides)
+    if preset:
+        base = [f"{PRESET_KEY}={preset}", *base]
     base_scn = load_scenario(scenario, base)
     g = Grid(base=base)
     for name, values in grid.items():

@@ -84,13 +84,14 @@ def write_builtin(folder: Path, dispatcher: str = "rtv") -> Path:
     return cfg
 
 
-def builtin_scenario(overrides: list[str] | None = None) -> Scenario:
-    """Load (writing it first if needed) the built-in scenario from the cache."""
+def builtin_scenario(overrides: list[str] | None = None, *, preset: str = "") -> Scenario:
+    """Load (writing it first if needed) the built-in scenario from the cache (``preset``: a
+    shipped preset applied over its sidecar, see :func:`~sumo_ridepool.config.load_scenario`)."""
     folder = cache_dir() / f"builtin-v{BUILTIN_VERSION}"
     cfg = folder / "default.sumocfg"
     if not cfg.is_file():
         write_builtin(folder)
-    return load_scenario(cfg, overrides)
+    return load_scenario(cfg, overrides, preset=preset)
 
 
 def generate_grid(net_file: Path, n: int, length: float) -> None:

@@ -2,9 +2,10 @@
 
 Commands (``python -m sumo_ridepool COMMAND --help`` explains every option)::
 
-    python -m sumo_ridepool [run] [SCENARIO.sumocfg] [--out DIR] [--set key=value ...]
+    python -m sumo_ridepool [run] [SCENARIO.sumocfg] [--out DIR] [--preset NAME] [--set k=v ...]
     python -m sumo_ridepool zones NET.net.xml --t-max 150     # zones of the particle filter
     python -m sumo_ridepool build SCENARIO.sumocfg [--force]   # build derived files only
+    python -m sumo_ridepool presets                            # named bundles (--preset NAME)
     python -m sumo_ridepool sweep SCENARIO.sumocfg --grid ...  # batch runs (Dask)
     python -m sumo_ridepool report DIR                         # figures / single-run dashboard
     python -m sumo_ridepool replay RUN_DIR                     # replay a run in sumo-gui
@@ -27,6 +28,7 @@ from pathlib import Path
 
 from .config import load_scenario
 from .errors import USER_ERRORS
+from .preset import available
 
 log = logging.getLogger(__name__)
 
@@ -63,6 +65,8 @@ COMMANDS: tuple[Command, ...] = (
             "run one scenario (the default command) and print its summary"),
     Command("zones", "sumo_ridepool.rates.cli", "add_zones_arguments", "run_zones",
             "compute (once, cached) the particle-filter zones of a network"),
+    Command("presets", "sumo_ridepool.cli", "add_presets_arguments", "run_presets",
+            "list the shipped presets (--preset NAME) with their settings"),
     Command("build", "sumo_ridepool.cli", "add_build_arguments", "run_build",
             "build a scenario's derived files (network, requests) without running it"),
     Command("sweep", "sumo_ridepool.batch.sweep", "add_arguments", "run",
@@ -87,6 +91,9 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a setting (repeatable), e.g. --set fleet.size=20 "
                    "--set dispatcher.name=rtv; every key is in docs/scenario.md")
+    p.add_argument("--preset", default="", metavar="NAME",
+                   help="apply a shipped bundle of settings over the sidecar, under --set "
+                   f"({', '.join(available())}; `python -m sumo_ridepool presets` lists them)")
     p.add_argument("--gui", action="store_true", help="run live in sumo-gui (through traci)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -128,13 +135,29 @@ def run_main(args: argparse.Namespace) -> int:
     overrides = list(args.overrides)
     if args.gui:
         overrides.append("sumo.gui=true")
-    scn = load_scenario(args.scenario, overrides) if args.scenario else builtin_scenario(overrides)
+    preset = args.preset
+    scn = (load_scenario(args.scenario, overrides, preset=preset) if args.scenario
+           else builtin_scenario(overrides, preset=preset))
     out = Path(args.out) if args.out is not None else default_out_dir(scn)
     print(f"run directory: {out}", file=sys.stderr, flush=True)
     summary = run_scenario(scn, out, progress=not args.quiet, overwrite=args.overwrite)
     print(json.dumps({"run_dir": str(out), **{k: summary[k] for k in CLI_KPIS}}, indent=2))
     print(f"run directory: {out} (dashboard: python -m sumo_ridepool report {out})",
           file=sys.stderr)
+    return 0
+
+
+def add_presets_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``presets`` (none)."""
+    p.epilog = ("A preset applies over the scenario's sidecar and under --set "
+                "(sidecar < preset < --set); the files are in sumo_ridepool/presets/.")
+
+
+def run_presets(_args: argparse.Namespace) -> int:
+    """Print every shipped preset with its settings."""
+    from .preset import describe
+
+    print(describe())
     return 0
 
 

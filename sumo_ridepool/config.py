@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .preset import apply_preset, load_preset, split_preset
 from .settings import ALIASES, SECTIONS, Settings, section_defaults
 
 if sys.version_info >= (3, 11):
@@ -56,6 +57,8 @@ class Scenario:
         ``section.key`` of every setting given with ``--set`` (not from the sidecar).
     typed
         The typed settings (``st``), built by :func:`load_scenario`.
+    preset
+        The name of the preset applied over the sidecar (:mod:`sumo_ridepool.preset`), or "".
     """
 
     sumocfg: Path
@@ -66,6 +69,7 @@ class Scenario:
     route_files: list[Path]
     overridden: frozenset[str] = frozenset()
     typed: Settings | None = field(default=None, repr=False)
+    preset: str = ""
 
     @property
     def st(self) -> Settings:
@@ -193,7 +197,8 @@ def sidecar_for(sumocfg: Path) -> Path:
     return sumocfg.with_suffix(".toml")
 
 
-def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Scenario:
+def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None, *,
+                  preset: str = "") -> Scenario:
     """Load and validate a scenario (files are checked, not built).
 
     Parameters
@@ -201,7 +206,11 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
     sumocfg
         Path of the ``.sumocfg``.
     overrides
-        ``section.key=value`` strings applied over the sidecar.
+        ``section.key=value`` strings applied over the sidecar (and over the preset); one of
+        them may be ``preset=NAME`` (:func:`~sumo_ridepool.preset.split_preset`).
+    preset
+        A shipped preset (:mod:`sumo_ridepool.preset`) applied over the sidecar, under the
+        overrides: sidecar < preset < overrides.
 
     Raises
     ------
@@ -228,8 +237,16 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
     except tomllib.TOMLDecodeError as exc:
         msg = f"{sidecar}: invalid TOML ({exc})"
         raise ConfigError(msg) from exc
+    given, rest = split_preset(list(overrides or []))
+    if preset and given and preset != given:
+        msg = f"more than one preset given ({preset}, {given}): choose one"
+        raise ConfigError(msg)
+    preset = preset or given
+    labels: dict[str, str] = {}
+    if preset:
+        apply_preset(data, load_preset(preset), labels)
     sources: dict[str, str] = {}
-    for item in overrides or []:
+    for item in rest:
         section, key, value = parse_override(item)
         sec = data.setdefault(section, {})
         if not isinstance(sec, dict):
@@ -237,13 +254,13 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
             raise ConfigError(msg)
         sec[key] = value
         sources[f"{section}.{key}"] = f"--set {item}"
-    typed = Settings.from_mapping(data, str(sidecar), sources)
+    typed = Settings.from_mapping(data, str(sidecar), {**labels, **sources})
     net, adds, routes, step = read_sumocfg(sumocfg)
     if step != 1.0:
         msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
         raise ConfigError(msg)
     return Scenario(sumocfg, sidecar, tables(data), net, adds, routes, frozenset(sources),
-                    typed=typed)
+                    typed=typed, preset=preset)
 
 
 def check_files(scn: Scenario) -> None:

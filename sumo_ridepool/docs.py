@@ -100,7 +100,29 @@ def scenario_markdown() -> str:
         else:
             lines += HEADER + section_rows(cls)
         lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines + preset_rows())
+
+
+def preset_rows() -> list[str]:
+    """The presets section of ``docs/scenario.md`` (from the shipped preset files)."""
+    import json
+
+    from .preset import available, load_preset
+
+    lines = [
+        "## Presets (`--preset NAME`)", "",
+        "Shipped bundles of settings (`sumo_ridepool/presets/NAME.toml`, validated as a "
+        "sidecar), for `run --preset NAME`, `sweep --preset NAME` (or the axis `--grid "
+        "preset=A,B`) and the API's `preset=`. A preset applies over the sidecar and under "
+        "`--set`: sidecar < preset < `--set`; `summary.json` records it (`preset`). "
+        "`python -m sumo_ridepool presets` lists them.", "",
+        "| preset | settings | what it is |", "|---|---|---|",
+    ]
+    for name in available():
+        p = load_preset(name)
+        sets = "<br>".join(f"`{k} = {json.dumps(v)}`" for k, v in p.items())
+        lines.append(f"| `{name}` | {sets} | {_cell(p.description)} |")
+    return [*lines, ""]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -626,6 +626,7 @@ class Simulation:
             "setup_s": self.setup_s, "dispatch_s": self.dispatch_s,
             "sumo_s": ms.sumo_seconds,
             "wall_s": time.perf_counter() - self.t_wall0, "settings": self.scn.settings,
+            "preset": self.scn.preset,
         })
         summary.update(self.callbacks.summary())  # anticipation: counterfactual cf_*, if on
         write_json(summary, self.out / "summary.json")

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import PurePosixPath
 from typing import Any
 
+from ..preset import PRESET_KEY
 from ..settings import ALIASES  # the one alias table of run --set and sweep (settings.py)
 
 if sys.version_info >= (3, 11):
@@ -65,7 +66,7 @@ def resolve_key(name: str) -> str:
     name = name.strip()
     if name in ALIASES:
         return ALIASES[name]
-    if name in (DAY, VARIANT):
+    if name in (DAY, VARIANT, PRESET_KEY):
         return name
     if "." not in name or not all(name.split(".", 1)):
         msg = (

@@ -63,6 +63,7 @@ from typing import Any
 
 import pandas as pd
 
+from ..preset import PRESET_KEY
 from .grid import ALIASES, DAY, SEED_KEY, VARIANT, DayTemplate, Grid, RunSpec, Variant, resolve_key
 
 if sys.version_info >= (3, 11):
@@ -683,6 +684,7 @@ def load_sweep_file(path: str | Path) -> dict[str, Any]:
         "grid",
         "variant",
         "day",
+        "preset",
     }
     unknown = sorted(set(data) - known)
     if unknown:
@@ -730,6 +732,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="NAME:KEY=V,...",
         help="a named bundle of settings (the 'variant' axis)",
     )
+    p.add_argument("--preset", default="", metavar="NAME",
+                   help="a shipped bundle of settings for every run, applied over the sidecar "
+                   "and under --set/--grid/--variant (`python -m sumo_ridepool presets`)")
     p.add_argument("--seeds", type=int, help="add scenario.seed = base seed + 0..N-1")
     p.add_argument(
         "--set",
@@ -776,6 +781,12 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
         msg = "no scenario: give SCENARIO.sumocfg or 'scenario' in the sweep file"
         raise ValueError(msg)
     base = [_alias_override(o) for o in list(data.get("set", [])) + list(args.overrides)]
+    preset = args.preset or data.get("preset") or ""
+    if preset:
+        if not isinstance(preset, str):
+            msg = f"preset must be a preset name, got {preset!r}"
+            raise ValueError(msg)
+        base = [f"{PRESET_KEY}={preset}", *base]  # load_scenario applies it under the --set
     base_scn = load_scenario(scenario, base)
     grid = Grid(base=base)
     for name, values in (data.get("grid") or {}).items():
