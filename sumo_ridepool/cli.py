@@ -135,7 +135,7 @@ def run_main(args: argparse.Namespace) -> int:
     overrides = list(args.overrides)
     if args.gui:
         overrides.append("sumo.gui=true")
-    preset = args.preset
+    preset = getattr(args, "preset", "")
     scn = (load_scenario(args.scenario, overrides, preset=preset) if args.scenario
            else builtin_scenario(overrides, preset=preset))
     out = Path(args.out) if args.out is not None else default_out_dir(scn)

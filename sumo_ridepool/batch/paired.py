@@ -28,6 +28,22 @@ with the baseline group that agrees with it on the *context* axes (those not und
 when one variant is named ``baseline``/``none`` (or the baseline filters name it), and is a
 context axis otherwise (e.g. ``--variant "w120:constraints.omega_w_s=120,..."`` bundles, each
 compared with its own Θ = 0 runs).
+
+The marginal cost
+-----------------
+What the extra served requests cost the fleet: with ``dV_k``, ``dS_k`` the paired differences
+of VHT (h) and of served requests, the marginal VHT per extra served request is the ratio of
+the mean differences ``R = mean(dV) / mean(dS)`` (h per request), beside the baseline's
+average ``VHT per served request = Σ V_base / Σ S_base`` over the same pairs. Its interval is
+Fieller's, on the same paired t statistic as every other interval here: ``r`` is inside
+exactly when the t interval of the paired differences ``dV_k − r·dS_k`` contains 0, i.e.
+``(mean(dV) − r·mean(dS))² ≤ t² · var(dV − r·dS) / n``, a quadratic inequality in ``r``. When
+``mean(dS)`` is itself inside noise the set is not a bounded interval: the bounds are NaN and
+``note`` says so. The row (``metric`` = :data:`MARGINAL`, unit ``h/req``) has
+``baseline_mean`` / ``method_mean`` = each side's VHT per served request, ``mean_diff`` = R,
+``rel_diff_pct`` = R as a percentage of the baseline's average (100 % = an extra request
+costs what an average one does), and the verdict ``below average`` / ``above average`` when
+the interval lies below / above the baseline's average (else ``inside noise``).
 """
 
 from __future__ import annotations
@@ -40,6 +56,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 
 #: (summary column, label, factor, unit) of the compared metrics.
 METRICS: tuple[tuple[str, str, float, str], ...] = (
@@ -49,7 +66,12 @@ METRICS: tuple[tuple[str, str, float, str], ...] = (
     ("mean_detour_s", "mean detour", 1.0, "s"),
     ("mean_delay_s", "mean delay", 1.0, "s"),
     ("users_cost", "users' cost", 1.0, "$"),
+    ("served", "served requests", 1.0, "req"),
 )
+
+#: ``metric`` of the marginal rows of :func:`compare` (module docstring, "The marginal cost").
+MARGINAL = "ΔVHT/Δserved"
+
 
 #: Replicate columns (paired on), in order of preference.
 REPLICATE_COLUMNS = ("scenario.seed", "day", "build.window_start", "requests.file")
@@ -137,6 +159,109 @@ def paired_stat(base: Sequence[float], method: Sequence[float], *,
     sd = float(d.std(ddof=1))
     half = float(stats.t.ppf(0.5 + level / 2, n - 1)) * sd / math.sqrt(n)
     return PairedStat(n, mean, sd, mean - half, mean + half, float(b.mean()), float(m.mean()))
+
+
+@dataclass(frozen=True)
+class MarginalStat:
+    """Marginal VHT per extra served request (module docstring, "The marginal cost").
+
+    Attributes
+    ----------
+    n
+        Pairs with finite VHT and served on both sides.
+    ratio
+        ``mean(dV) / mean(dS)`` (nan when ``mean(dS) = 0``).
+    low, high
+        Fieller bounds (nan when the set is unbounded or ``n < 2``).
+    base_avg, method_avg
+        VHT per served request of each side over the pairs (``Σ V / Σ S``).
+    bounded
+        Whether ``low``/``high`` are a finite interval.
+    """
+
+    n: int
+    ratio: float
+    low: float
+    high: float
+    base_avg: float
+    method_avg: float
+    bounded: bool
+
+
+def marginal_stat(base_vht: ArrayLike, base_served: ArrayLike, method_vht: ArrayLike,
+                  method_served: ArrayLike, *,
+                  level: float = LEVEL) -> MarginalStat:
+    """ΔVHT/Δserved over paired replicates with its Fieller interval (module docstring).
+
+    Raises
+    ------
+    ValueError
+        If the four samples differ in length.
+    """
+    from scipy import stats
+
+    arrays = [np.asarray(a, dtype=float) for a in (base_vht, base_served, method_vht,
+                                                   method_served)]
+    if len({a.shape for a in arrays}) != 1:
+        msg = "marginal_stat needs four samples of equal length"
+        raise ValueError(msg)
+    ok = np.logical_and.reduce([np.isfinite(a) for a in arrays])
+    bv, bs, mv, ms = (a[ok] for a in arrays)
+    n = len(bv)
+    nan = float("nan")
+
+    def avg(v: np.ndarray, s: np.ndarray) -> float:
+        return float(v.sum() / s.sum()) if n and s.sum() > 0 else nan
+
+    dv, ds = mv - bv, ms - bs
+    mdv, mds = (float(dv.mean()), float(ds.mean())) if n else (nan, nan)
+    ratio = mdv / mds if n and mds != 0 else nan
+    low = high = nan
+    bounded = False
+    if n >= 2:
+        t2 = float(stats.t.ppf(0.5 + level / 2, n - 1)) ** 2 / n
+        cov = np.cov(np.vstack([dv, ds]), ddof=1)
+        svv, svs, sss = float(cov[0, 0]), float(cov[0, 1]), float(cov[1, 1])
+        a = mds ** 2 - t2 * sss
+        b = -2.0 * (mdv * mds - t2 * svs)
+        c = mdv ** 2 - t2 * svv
+        disc = b * b - 4 * a * c
+        if a > 0 and disc >= 0:
+            root = math.sqrt(disc)
+            low, high = (-b - root) / (2 * a), (-b + root) / (2 * a)
+            bounded = True
+    return MarginalStat(n, ratio, low, high, avg(bv, bs), avg(mv, ms), bounded)
+
+
+def _marginal_row(b: pd.DataFrame, m: pd.DataFrame, common: list, level: float
+                  ) -> dict[str, Any]:
+    def col(df: pd.DataFrame, name: str) -> np.ndarray:
+        return pd.to_numeric(df.loc[common, name], errors="coerce").to_numpy(float)
+
+    st = marginal_stat(col(b, "vht_h"), col(b, "served"), col(m, "vht_h"), col(m, "served"),
+                       level=level)
+    avg = st.base_avg
+
+    def rel(x: float) -> float:
+        return 100.0 * x / avg if avg and math.isfinite(avg) else float("nan")
+
+    if st.n < 2:
+        verdict, note = "n < 2", ""
+    elif not st.bounded:
+        verdict, note = "inside noise", "interval unbounded: Δserved is inside noise"
+    elif st.high < avg:
+        verdict, note = "below average", ""
+    elif st.low > avg:
+        verdict, note = "above average", ""
+    else:
+        verdict, note = "inside noise", ""
+    if st.n < MIN_PAIRS:
+        note = "; ".join(x for x in (note, f"only {st.n} pairs (< {MIN_PAIRS})") if x)
+    return {"metric": MARGINAL, "unit": "h/req", "n_pairs": st.n, "baseline_mean": avg,
+            "method_mean": st.method_avg, "mean_diff": st.ratio, "ci_low": st.low,
+            "ci_high": st.high, "rel_diff_pct": rel(st.ratio), "rel_ci_low_pct": rel(st.low),
+            "rel_ci_high_pct": rel(st.high), "sd_diff": float("nan"), "verdict": verdict,
+            "note": note}
 
 
 def replicate_columns(table: pd.DataFrame, axes: Sequence[str]) -> list[str]:
@@ -290,6 +415,9 @@ def compare(
                 "rel_ci_high_pct": rel(st.high), "sd_diff": st.sd, "verdict": st.verdict,
                 "note": "" if st.n >= MIN_PAIRS else f"only {st.n} pairs (< {MIN_PAIRS})",
             })
+        if "vht_h" in df.columns and "served" in df.columns:
+            rows.append({"comparison": label, "baseline": base_label or "baseline",
+                         **_marginal_row(b, m, common, level)})
     return pd.DataFrame(rows, columns=_COLUMNS)
 
 
@@ -314,7 +442,7 @@ def to_markdown(paired: pd.DataFrame, level: float = LEVEL) -> str:
     head = ["comparison", "vs", "metric", "pairs", "baseline", "method",
             f"Δ [{pct} % CI]", f"Δ % [{pct} % CI]", "verdict"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in paired.itertuples(index=False):
+    for r in paired[paired["metric"] != MARGINAL].itertuples(index=False):
         delta = f"{_fmt(r.mean_diff)} [{_fmt(r.ci_low)}, {_fmt(r.ci_high)}] {r.unit}"
         rel = (f"{_fmt(r.rel_diff_pct, 1)} [{_fmt(r.rel_ci_low_pct, 1)}, "
                f"{_fmt(r.rel_ci_high_pct, 1)}]")
@@ -323,6 +451,43 @@ def to_markdown(paired: pd.DataFrame, level: float = LEVEL) -> str:
         verdict = r.verdict + (f" ({r.note})" if r.note else "")
         lines.append("| " + " | ".join([str(r.comparison), str(r.baseline), r.metric,
                                           str(r.n_pairs), bm, mm, delta, rel, verdict]) + " |")
+    marginal = marginal_markdown(paired, level)
+    return "\n".join(lines) + ("\n\n" + marginal if marginal else "")
+
+
+def _num(x: float, digits: int = 3) -> str:
+    return f"{x:.{digits}f}" if math.isfinite(x) else "–"
+
+
+def marginal_markdown(paired: pd.DataFrame, level: float = LEVEL) -> str:
+    """The marginal-cost table of :func:`compare`'s rows ("" when it has none): per
+    comparison Δserved and ΔVHT beside ΔVHT/Δserved and the baseline's VHT per served."""
+    marg = paired[paired["metric"] == MARGINAL]
+    if marg.empty:
+        return ""
+    pct = round(level * 100)
+    rows = paired.set_index(["comparison", "metric"])
+    head = ["comparison", "vs", "pairs", f"Δ served [{pct} % CI]", f"Δ VHT h [{pct} % CI]",
+            f"ΔVHT/Δserved h per request [{pct} % Fieller CI]", "baseline VHT per served h",
+            "marginal / average", "verdict"]
+    lines = ["Marginal cost of the extra served requests (ΔVHT/Δserved = ratio of the mean "
+             "paired differences; vs the baseline's VHT per served request):", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+
+    def diff(metric: str, comparison: str) -> str:
+        if (comparison, metric) not in rows.index:
+            return "–"
+        r = rows.loc[(comparison, metric)]
+        return f"{_fmt(r['mean_diff'])} [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]"
+
+    for r in marg.itertuples(index=False):
+        ratio = f"{_num(r.mean_diff)} [{_num(r.ci_low)}, {_num(r.ci_high)}]"
+        share = f"{r.rel_diff_pct:.0f} %" if math.isfinite(r.rel_diff_pct) else "–"
+        verdict = r.verdict + (f" ({r.note})" if r.note else "")
+        lines.append("| " + " | ".join([
+            str(r.comparison), str(r.baseline), str(r.n_pairs),
+            diff("served requests", r.comparison), diff("VHT", r.comparison), ratio,
+            _num(r.baseline_mean), share, verdict]) + " |")
     return "\n".join(lines)
 
 
@@ -346,7 +511,11 @@ def write_paired(table: pd.DataFrame, axes: Sequence[str], out: Path, *,
 _LEGEND = (
     "Δ: mean over the common replicates of (method − baseline); interval: t interval over the "
     "paired differences; *inside noise*: the interval contains 0. Rejection rate in percentage "
-    "points; Δ %: relative to the baseline mean. See `sumo_ridepool/batch/paired.py`.\n"
+    "points; Δ %: relative to the baseline mean. ΔVHT/Δserved: the mean paired VHT difference "
+    "over the mean paired difference in served requests (h per extra served request), its "
+    "interval Fieller's over the same pairs; *marginal / average*: it over the baseline's VHT "
+    "per served request (100 % = an extra passenger costs what an average one does). See "
+    "`sumo_ridepool/batch/paired.py`.\n"
 )
 
 

@@ -781,7 +781,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
         msg = "no scenario: give SCENARIO.sumocfg or 'scenario' in the sweep file"
         raise ValueError(msg)
     base = [_alias_override(o) for o in list(data.get("set", [])) + list(args.overrides)]
-    preset = args.preset or data.get("preset") or ""
+    preset = getattr(args, "preset", "") or data.get("preset") or ""
     if preset:
         if not isinstance(preset, str):
             msg = f"preset must be a preset name, got {preset!r}"

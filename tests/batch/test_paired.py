@@ -152,3 +152,67 @@ def test_anticipation_sweeps_default_to_five_seeds(tiny_dir, capsys):
                                                    "--grid", "fleet=1,2"]))
     assert "scenario.seed" not in cfg.grid.axes
 
+
+
+def _marginal_table(d_served, d_vht):
+    """Baseline and one variant over 5 seeds; the variant adds d_served / d_vht per seed."""
+    base_served = [600, 610, 590, 605, 595]
+    base_vht = [100.0, 102.0, 99.0, 101.0, 98.0]
+    rows = []
+    for k, seed in enumerate(range(1, 6)):
+        rows.append({"status": "done", "variant": "baseline", "scenario.seed": seed,
+                     "served": base_served[k], "vht_h": base_vht[k], "rejection_rate": 0.4})
+        rows.append({"status": "done", "variant": "idle", "scenario.seed": seed,
+                     "served": base_served[k] + d_served[k], "vht_h": base_vht[k] + d_vht[k],
+                     "rejection_rate": 0.38})
+    return pd.DataFrame(rows), base_served, base_vht
+
+
+def _fieller_by_inversion(dv, ds):
+    """The r whose paired t test of dv - r*ds does not reject at 5 %, found on a fine grid
+    (the t statistic of every r at once; checked against scipy's test at the ends)."""
+    grid = np.linspace(-5.0, 5.0, 200_001)
+    x = np.asarray(dv, float)[None, :] - grid[:, None] * np.asarray(ds, float)[None, :]
+    tstat = x.mean(axis=1) / (x.std(axis=1, ddof=1) / math.sqrt(x.shape[1]))
+    keep = grid[np.abs(tstat) <= stats.t.ppf(0.975, x.shape[1] - 1)]
+    lo, hi = float(keep.min()), float(keep.max())
+    for r in (lo, hi):
+        assert stats.ttest_1samp(np.subtract(dv, np.multiply(r, ds)), 0.0).pvalue >= 0.05 - 1e-3
+    return lo, hi
+
+
+def test_marginal_vht_per_extra_served_request_with_its_interval(tmp_path):
+    d_served = [30, 28, 33, 31, 29]
+    d_vht = [15.0, 16.0, 14.0, 17.0, 15.0]
+    df, base_served, base_vht = _marginal_table(d_served, d_vht)
+    out = compare(df, ["variant", "scenario.seed"])
+    row = out[out["metric"] == "ΔVHT/Δserved"].iloc[0]
+    assert row["comparison"] == "variant=idle" and row["n_pairs"] == 5
+    assert row["mean_diff"] == pytest.approx(np.mean(d_vht) / np.mean(d_served))  # 77/151
+    assert row["baseline_mean"] == pytest.approx(sum(base_vht) / sum(base_served))  # 500/3000
+    assert row["method_mean"] == pytest.approx((500 + 77) / (3000 + 151))
+    low, high = _fieller_by_inversion(d_vht, d_served)
+    assert (row["ci_low"], row["ci_high"]) == pytest.approx((low, high), abs=1e-4)
+    assert row["ci_low"] < row["mean_diff"] < row["ci_high"]
+    assert row["verdict"] == "above average"  # 0.51 h against 0.167 h per served request
+    assert row["rel_diff_pct"] == pytest.approx(100 * (77 / 151) / (500 / 3000))
+    served = out[out["metric"] == "served requests"].iloc[0]
+    assert served["mean_diff"] == pytest.approx(30.2)
+    md = write_paired(df, ["variant", "scenario.seed"], tmp_path).read_text()
+    assert "ΔVHT/Δserved" in md and "Fieller" in md
+    line = next(ln for ln in md.splitlines()
+                if ln.startswith("| variant=idle | variant=baseline | 5 | +30.20 [+"))
+    assert f"{77 / 151:.3f} [{row['ci_low']:.3f}, {row['ci_high']:.3f}]" in line
+    assert f"| {500 / 3000:.3f} |" in line
+    assert "| 306 % |" in line and "above average" in line
+
+
+def test_marginal_interval_is_unbounded_when_served_is_inside_noise():
+    df, _, _ = _marginal_table([5, -4, 3, -6, 4], [3.0, 2.0, 4.0, 3.0, 2.0])
+    row = compare(df, ["variant", "scenario.seed"]).query("metric == 'ΔVHT/Δserved'").iloc[0]
+    assert row["mean_diff"] == pytest.approx(2.8 / 0.4)
+    assert math.isnan(row["ci_low"]) and math.isnan(row["ci_high"])
+    assert row["verdict"] == "inside noise" and "unbounded" in row["note"]
+    cheap, _, _ = _marginal_table([30, 28, 33, 31, 29], [3.0, 3.5, 3.2, 3.1, 2.9])
+    row = compare(cheap, ["variant", "scenario.seed"]).query("metric == 'ΔVHT/Δserved'").iloc[0]
+    assert row["ci_high"] < row["baseline_mean"] and row["verdict"] == "below average"
