@@ -60,6 +60,7 @@ class _Vehicle:
     onboard: list[int] = field(default_factory=list)
     load: int = 0
     repositioning: bool = False
+    target: int | None = None  # edge of the repositioning move being driven (bookkeeping)
     state: VehicleColor = VehicleColor.IDLE
     since: float = 0.0
     acc: np.ndarray = field(default_factory=lambda: np.zeros(4))
@@ -205,6 +206,10 @@ class Simulation:
         self.veh = [_Vehicle(cap) for _ in range(len(self.start_edges))]
         self.counters = {"capacity_violations": 0, "dropped_by_dispatcher": 0,
                          "stop_edge_mismatch": 0, "double_assignment": 0}
+        #: distinct repositioning moves (an idle vehicle sent off) and re-targets (a vehicle
+        #: still driving a move sent elsewhere), over the run and in the current epoch
+        self.moves = {"reposition_moves": 0, "reposition_retargets": 0}
+        self.epoch_moves = dict(self.moves)
         self.epochs = EpochWriter(self.out / "epochs.parquet")
         self.ilp = {"ilp_epochs": 0, "ilp_fallbacks": 0, "ilp_not_optimal": 0}
         self.positions_rows: list[pd.DataFrame] = []
@@ -245,6 +250,7 @@ class Simulation:
         if ev.kind == "reposition":
             self._touch(ev.vehicle, ev.time)
             veh.repositioning = False
+            veh.target = None
             self._touch(ev.vehicle, ev.time)
             return
         groups = group_stops(veh.plan)
@@ -371,16 +377,30 @@ class Simulation:
             if self.draw:
                 self.mover.mark_request(i, int(self.r_orig[i]), False)
         self.cum_rejected += n_rej
+        self.epoch_moves = dict.fromkeys(self.moves, 0)
         for v, stops in plans.items():
             veh = self.veh[v]
             repos = res.reposition.get(v)
             if stops != veh.plan or (repos is not None and not stops):
                 self._touch(v, t)
+                self._count_move(veh, None if stops else repos)
                 veh.plan = stops
                 veh.repositioning = repos is not None and not stops
+                veh.target = repos if veh.repositioning else None
                 self.mover.set_plan(v, group_stops(stops), repos if veh.repositioning else None)
                 self._touch(v, t)
+        for key, n in self.epoch_moves.items():
+            self.moves[key] += n
         return n_rej
+
+    def _count_move(self, veh: _Vehicle, target: int | None) -> None:
+        """Count a repositioning order: a new move, a re-target, or the same move again."""
+        if target is None:
+            return
+        if not veh.repositioning:
+            self.epoch_moves["reposition_moves"] += 1
+        elif veh.target != target:
+            self.epoch_moves["reposition_retargets"] += 1
 
     # ------------------------------------------------------------------ run
     def run(self) -> dict[str, Any]:
@@ -522,6 +542,7 @@ class Simulation:
                "onboard": int((st == ONBOARD).sum()), "served_cum": int((st == SERVED).sum()),
                "rejected": n_rej, "rejected_cum": self.cum_rejected,
                "routes_changed": len(res.routes), "repositioned": len(res.reposition),
+               **self.epoch_moves,
                "idle_vehicles": sum(1 for v in self.veh if not v.plan and not v.onboard),
                "dispatch_s": dt, "sumo_s": self.mover.stats().sumo_seconds}
         for key, val in res.stats.items():
@@ -599,7 +620,8 @@ class Simulation:
                             omega_w=self.omega_w, omega_d=self.omega_d)
         prof = onboard_profile(req)
         cap = st.fleet.capacity
-        counters = dict(self.counters)
+        counters: dict[str, float] = {**self.counters, **self.moves}
+        counters["reposition_vh_h"] = float(sum(v.acc[3] for v in self.veh)) / 3600.0
         # capacity from what the vehicles really carried (pickup/drop-off times), not the plans
         counters["capacity_violations"] = int((prof["load"] > cap).sum())
         ms = self.mover.stats()

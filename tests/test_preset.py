@@ -100,6 +100,19 @@ def test_run_with_a_preset_through_the_cli_records_it(tiny_dir, tmp_path):
     assert ant["rate"] == "gen_s" and ant["idle_reposition"] is True
     assert summary["settings"]["dispatcher"]["name"] == "rtv"
     assert kpis["requests"] == kpis["served"] + kpis["rejected"] + kpis["open"]
+    # the moves of idle repositioning, counted apart (issue 24 item 2: counting only)
+    import pandas as pd
+
+    epochs = pd.read_parquet(out / "epochs.parquet")
+    vehicles = pd.read_parquet(out / "vehicles.parquet")
+    assert summary["reposition_moves"] >= 1
+    assert epochs["reposition_moves"].sum() == summary["reposition_moves"]
+    assert epochs["reposition_retargets"].sum() == summary["reposition_retargets"]
+    # every move or re-target is an order of the dispatcher, not every order is one of them
+    orders = epochs["repositioned"].sum()
+    assert summary["reposition_moves"] + summary["reposition_retargets"] <= orders
+    assert summary["reposition_vh_h"] == pytest.approx(vehicles["repositioning_s"].sum() / 3600)
+    assert 0 < summary["reposition_vh_h"] <= summary["vht_h"]
 
 
 def test_an_unknown_preset_is_one_error_line(tiny_dir, tmp_path):
@@ -145,3 +158,16 @@ def test_api_takes_a_preset(tiny_dir, tmp_path):
 
     scn = _scenario(Path(tiny_dir / "default.sumocfg"), TINY, "paper-ln")
     assert scn.preset == "paper-ln" and scn.st.anticipation.theta == 6.0
+
+
+def test_a_move_is_counted_once_and_a_re_target_apart():
+    from sumo_ridepool.simulation import Simulation, _Vehicle
+
+    sim = Simulation.__new__(Simulation)  # only the bookkeeping of _count_move
+    sim.epoch_moves = {"reposition_moves": 0, "reposition_retargets": 0}
+    idle, driving = _Vehicle(3), _Vehicle(3, repositioning=True, target=7)
+    sim._count_move(idle, 5)      # an idle vehicle sent off: a new move
+    sim._count_move(driving, 7)   # the same target again: the same move
+    sim._count_move(driving, 9)   # sent elsewhere while driving: a re-target
+    sim._count_move(idle, None)   # no repositioning order
+    assert sim.epoch_moves == {"reposition_moves": 1, "reposition_retargets": 1}
