@@ -57,6 +57,9 @@ class Scenario:
         ``section.key`` of every setting given with ``--set`` (not from the sidecar).
     typed
         The typed settings (``st``), built by :func:`load_scenario`.
+    drt
+        With ``requests.from_routes``: the taxi persons and taxis read from the route files
+        (:class:`~sumo_ridepool.drt.DrtDemand`), else ``None``.
     preset
         The name of the preset applied over the sidecar (:mod:`sumo_ridepool.preset`), or "".
     """
@@ -69,6 +72,7 @@ class Scenario:
     route_files: list[Path]
     overridden: frozenset[str] = frozenset()
     typed: Settings | None = field(default=None, repr=False)
+    drt: Any = field(default=None, repr=False)  # the route files' taxi persons and taxis
     preset: str = ""
 
     @property
@@ -222,29 +226,27 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None, *,
         msg = f"scenario not found: {sumocfg}"
         raise ConfigError(msg)
     sidecar = sidecar_for(sumocfg)
-    if not sidecar.is_file():
-        msg = f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to it"
-        raise ConfigError(msg)
-    raw = sidecar.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        msg = f"{sidecar}:{line}: not UTF-8 text ({exc.reason} at byte {exc.start})"
-        raise ConfigError(msg) from exc
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        msg = f"{sidecar}: invalid TOML ({exc})"
-        raise ConfigError(msg) from exc
     given, rest = split_preset(list(overrides or []))
     if preset and given and preset != given:
         msg = f"more than one preset given ({preset}, {given}): choose one"
         raise ConfigError(msg)
     preset = preset or given
+    preset_obj = load_preset(preset) if preset else None  # a bad name fails before any file
+    if sidecar.is_file():
+        data = _read_sidecar(sidecar)
+    else:
+        from .drt import has_taxi_persons
+
+        _, _, routes0, _ = read_sumocfg(sumocfg)
+        if not has_taxi_persons(routes0):
+            msg = (f"{sumocfg}: its ridepooling settings file {sidecar.name} is missing next to "
+                   "it (and its route files hold no person with a taxi ride, which would make "
+                   "it a plain SUMO DRT scenario, docs/drt.md)")
+            raise ConfigError(msg)
+        data = {}
     labels: dict[str, str] = {}
-    if preset:
-        apply_preset(data, load_preset(preset), labels)
+    if preset_obj is not None:
+        apply_preset(data, preset_obj, labels)
     sources: dict[str, str] = {}
     for item in rest:
         section, key, value = parse_override(item)
@@ -254,13 +256,56 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None, *,
             raise ConfigError(msg)
         sec[key] = value
         sources[f"{section}.{key}"] = f"--set {item}"
-    typed = Settings.from_mapping(data, str(sidecar), {**labels, **sources})
     net, adds, routes, step = read_sumocfg(sumocfg)
+    drt = None
+    if _wants_drt(data, routes) and all(p.is_file() for p in routes):
+        # (route files a recipe still has to build: read in compose.prepare after the build)
+        from .drt import DrtError, apply_drt_defaults, read_drt
+
+        try:
+            drt = read_drt(routes, [p for p in adds if p.is_file()])
+            apply_drt_defaults(data, drt, source=str(sidecar))
+        except DrtError as exc:
+            raise ConfigError(str(exc)) from exc
+    typed = Settings.from_mapping(data, str(sidecar), {**labels, **sources})
     if step != 1.0:
         msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
         raise ConfigError(msg)
     return Scenario(sumocfg, sidecar, tables(data), net, adds, routes, frozenset(sources),
-                    typed=typed, preset=preset)
+                    typed=typed, drt=drt, preset=preset)
+
+
+def _read_sidecar(sidecar: Path) -> dict[str, Any]:
+    """The sidecar's TOML (errors name the file and, for bad bytes, the line)."""
+    raw = sidecar.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        msg = f"{sidecar}:{line}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+        raise ConfigError(msg) from exc
+    try:
+        data: dict[str, Any] = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = f"{sidecar}: invalid TOML ({exc})"
+        raise ConfigError(msg) from exc
+    return data
+
+
+def _wants_drt(data: dict[str, Any], routes: list[Path]) -> bool:
+    """Requests from the route files: ``requests.from_routes`` given true, or not given with no
+    ``requests.file`` and route files holding a person with a taxi ride."""
+    req = data.get("requests", {})
+    if not isinstance(req, dict):
+        return False
+    given = req.get("from_routes")
+    if given is not None:
+        return given is True
+    if req.get("file"):
+        return False
+    from .drt import has_taxi_persons
+
+    return has_taxi_persons([p for p in routes if p.is_file()])
 
 
 def check_files(scn: Scenario) -> None:
@@ -273,6 +318,8 @@ def check_files(scn: Scenario) -> None:
             msg = f"{scn.sumocfg}: file {p} does not exist"
             raise ConfigError(msg)
     req = scn.st.requests.file
+    if scn.st.requests.from_routes:
+        return
     if not req:
         msg = f"{scn.sidecar}: requests.file is not set"
         raise ConfigError(msg)

@@ -168,6 +168,9 @@ class Simulation:
         self.costs = st.costs
         self.table = parts.table
         self.sumo_seed = sumo_seed(st.scenario.seed)
+        from .version import code_version
+
+        self.code = code_version()  # summary.json: package version, commit, dirty flag
         self.start_edges = parts.start_edges
         self.callbacks = parts.callbacks
         self.dispatcher = parts.dispatcher
@@ -258,6 +261,9 @@ class Simulation:
             log.warning("t=%s: vehicle %s reported a stop with no plan", ev.time, ev.vehicle)
             return
         edge, count = groups[0]
+        if ev.count:  # the mover reports single stops (taxi device)
+            count = min(ev.count, len(veh.plan))
+            edge = veh.plan[0].edge
         if edge != ev.edge:
             self.counters["stop_edge_mismatch"] += 1
         self._touch(ev.vehicle, ev.time)
@@ -307,7 +313,9 @@ class Simulation:
         requests = {int(i): self._request(int(i)) for i in live}
         assigned = {int(i): int(self.r_vehicle[i]) for i in live if self.r_status[i] == ASSIGNED}
         pickup = {int(i): float(self.r_pickup[i]) for i in live if self.r_status[i] == ONBOARD}
-        return Snapshot(t, vehicles, requests, list(new), assigned, pickup)
+        committed = {int(i): int(v) for i, v in self.mover.committed().items()
+                     if int(i) in assigned}
+        return Snapshot(t, vehicles, requests, list(new), assigned, pickup, committed)
 
     def _validate(self, snap: Snapshot, res: DispatchResult) -> dict[int, list[Stop]]:
         plans: dict[int, list[Stop]] = {v: list(veh.plan) for v, veh in enumerate(self.veh)}
@@ -340,6 +348,7 @@ class Simulation:
                 if not any(s.request == i and s.kind == StopKind.DROPOFF for s in stops):
                     msg = f"t={snap.time}: vehicle {v} plan drops on-board request {i}"
                     raise DispatchError(msg)
+        _check_committed(snap, owner)
         for i in res.rejected:
             if i in owner:
                 msg = f"t={snap.time}: request {i} both rejected and planned in vehicle {owner[i]}"
@@ -373,6 +382,7 @@ class Simulation:
             self.r_status[i] = REJECTED
             self.r_vehicle[i] = -1
             self.requests.pop(i, None)
+            self.mover.reject(i)
             n_rej += 1
             if self.draw:
                 self.mover.mark_request(i, int(self.r_orig[i]), False)
@@ -387,7 +397,8 @@ class Simulation:
                 veh.plan = stops
                 veh.repositioning = repos is not None and not stops
                 veh.target = repos if veh.repositioning else None
-                self.mover.set_plan(v, group_stops(stops), repos if veh.repositioning else None)
+                self.mover.set_plan(v, group_stops(stops), repos if veh.repositioning else None,
+                                    stops=tuple(stops))
                 self._touch(v, t)
         for key, n in self.epoch_moves.items():
             self.moves[key] += n
@@ -450,6 +461,14 @@ class Simulation:
                 int(np.ceil(self.horizon / self.delta - 1e-9)))
         return self.delta * np.arange(1, n + 1)
 
+    def _kernels_pending(self) -> bool:
+        """Whether the RTV dispatcher's numba kernels still compile in this process."""
+        if self.settings.dispatcher.name != "rtv":
+            return False
+        from .dispatch.rtv._jit import rtv_kernels_pending
+
+        return rtv_kernels_pending()
+
     def _run(self) -> dict[str, Any]:
         from tqdm import tqdm
 
@@ -459,6 +478,9 @@ class Simulation:
         self.flush(status="running")
         bar = tqdm(total=n_epochs, unit="epoch", disable=not self.progress,
                    desc=f"{self.scn.name} [{self.dispatcher.name}]")
+        compiling = self.progress and self._kernels_pending()
+        if compiling:  # the first epoch compiles the numba kernels: no ETA from it
+            bar.set_postfix_str("compiling (once)")
         t = 0.0
         try:
             self.mover.start([int(e) for e in self.start_edges])
@@ -484,12 +506,19 @@ class Simulation:
                 n_rej = self._apply(snap, res)
                 self._epoch_row(k, t, snap, res, dt, n_rej)
                 self._check_signal()
-                bar.update(1)
+                if compiling:  # restart the clock: the ETA comes from the compiled epochs
+                    bar.reset(total=n_epochs)
+                    compiling = False
+                    bar.update(k)
+                else:
+                    bar.update(1)
                 bar.set_postfix(t=f"{t:.0f}s", served=int((self.r_status == SERVED).sum()),
                                 rejected=self.cum_rejected, refresh=False)
                 if k % 10 == 0:
                     self.flush(status="running")
                 if t >= self.horizon and self._nothing_live():
+                    bar.total = k  # every epoch run is counted: the bar ends at 100 %
+                    bar.refresh()
                     break  # every request is finished: the rest of the drain is idle time
             else:
                 if self.mover.time < self.t_end:
@@ -626,7 +655,7 @@ class Simulation:
         counters["capacity_violations"] = int((prof["load"] > cap).sum())
         ms = self.mover.stats()
         summary.update({
-            "status": status, "error": self.error,
+            "status": status, "error": self.error, **self.code,
             "complete": complete, "scenario": self.scn.name, "sumocfg": str(self.scn.sumocfg),
             "replay_sumocfg": str(self.replay_sumocfg) if self.replay_sumocfg else None,
             "sumo_seed": self.sumo_seed,
@@ -642,6 +671,7 @@ class Simulation:
             "adapter_errors": ms.errors, "teleports": ms.teleports,
             "vehicles_reinserted": ms.reinserted, "collisions": ms.collisions,
             "router_fallbacks": ms.router_fallbacks,
+            **({"external_vehicles": list(ms.external_vehicles)} if ms.external_vehicles else {}),
             **self.budget_counts,
             "simulated_until_s": float(self.t_stop),
             "traffic_updates": self.traffic_updates, "traffic_update_s": self.traffic_update_s,
@@ -653,6 +683,16 @@ class Simulation:
         summary.update(self.callbacks.summary())  # anticipation: counterfactual cf_*, if on
         write_json(summary, self.out / "summary.json")
         return summary
+
+
+def _check_committed(snap: Snapshot, owner: dict[int, int]) -> None:
+    """Every committed request stays planned in its vehicle (``Snapshot.committed``)."""
+    for i, v in snap.committed.items():
+        if owner.get(i) != v:
+            what = f"move it to vehicle {owner[i]}" if i in owner else "drop it"
+            msg = (f"t={snap.time}: request {i} is committed to vehicle {v} (the mover cannot "
+                   f"withdraw it) but the plans {what}")
+            raise DispatchError(msg)
 
 
 def default_out_dir(scn: Scenario) -> Path:

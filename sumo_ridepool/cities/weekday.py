@@ -47,10 +47,10 @@ from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
 from ..settings import Settings
 from .common import (
-    DOWNLOAD_HINT,
     build_window_s,
     current_stamp,
     data_root_of,
+    download_hint,
     hash_inputs,
     need_folder,
     resolve_path,
@@ -281,7 +281,7 @@ def ensure_weekday(st: Settings, scenario_dir: Path, sumocfg: Path | None, *,
     need_folder(wallar, "recipe 'manhattan_weekday' (network)")
     taxi = root / str(st.build.taxi_file)
     if not taxi.is_file():
-        msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {DOWNLOAD_HINT}"
+        msg = f"recipe 'manhattan_weekday': taxi sample {taxi} not found; {download_hint(taxi)}"
         raise FileNotFoundError(msg)
     req_rel = st.requests.file
     if not req_rel:

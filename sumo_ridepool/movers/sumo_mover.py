@@ -29,6 +29,40 @@ from .base import COLORS, MoverStats, StopEvent, VehicleColor
 log = logging.getLogger(__name__)
 
 PARK_S = 1.0e7  # duration of the idle parking stop
+
+#: ``sumo.outputs`` names -> (SUMO option, file written into the run directory). The file
+#: names are fixed here, so a setting can never make SUMO write outside the run directory.
+SUMO_OUTPUTS: dict[str, tuple[str, str]] = {
+    "fcd": ("--fcd-output", "fcd.xml"),
+    "emission": ("--emission-output", "emission.xml"),
+    "summary": ("--summary-output", "sumo_summary.xml"),
+    "edgedata": ("--edgedata-output", "edgedata.xml"),
+    "lanedata": ("--lanedata-output", "lanedata.xml"),
+    "vehroute": ("--vehroute-output", "vehroutes.xml"),
+    "queue": ("--queue-output", "queue.xml"),
+    "netstate": ("--netstate-dump", "netstate.xml"),
+    "lanechange": ("--lanechange-output", "lanechange.xml"),
+    "collision": ("--collision-output", "collisions.xml"),
+    "statistic": ("--statistic-output", "statistics.xml"),
+}
+
+
+def output_args(out_dir: Path, names: Sequence[str]) -> list[str]:
+    """SUMO options writing the outputs ``names`` (``sumo.outputs``) into ``out_dir``.
+
+    Raises
+    ------
+    ValueError
+        On a name that is not in :data:`SUMO_OUTPUTS`.
+    """
+    args: list[str] = []
+    for name in names:
+        if name not in SUMO_OUTPUTS:
+            msg = f"sumo.outputs: unknown output {name!r}; known: {', '.join(SUMO_OUTPUTS)}"
+            raise ValueError(msg)
+        option, file_name = SUMO_OUTPUTS[name]
+        args += [option, str(Path(out_dir) / file_name)]
+    return args
 VTYPE = "rp_taxi"
 
 
@@ -179,6 +213,11 @@ class SumoMover:
         """
         import time
 
+        if self.gui:  # sumo-gui without a display: say so now, not after TraCI's retries
+            from ..display import require_display
+
+            require_display("sumo-gui (--gui / sumo.gui = true)",
+                            "run without --gui (headless, in-process libsumo)")
         try:
             self.tc.start(self.command())
         except Exception as exc:  # libsumo raises its own exception types
@@ -347,8 +386,8 @@ class SumoMover:
             prev = e
         return leg
 
-    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]],
-                 reposition: int | None) -> None:
+    def set_plan(self, vehicle: int, groups: Sequence[tuple[int, int]], reposition: int | None,
+                 *, stops: Sequence[Any] = ()) -> None:
         """Apply a new plan: a route to the first stop group; the rest follow leg by leg.
 
         SUMO binds a stop to the first occurrence of its edge on the remaining route, even
@@ -420,6 +459,13 @@ class SumoMover:
             self._park(vehicle, last)
         except (self.tc.TraCIException, KeyError) as exc:
             log.warning("t=%s: could not park %s (%s)", self.time, vid, exc)
+
+    def committed(self) -> dict[int, int]:
+        """Nothing is committed: every plan can be replaced (plain vehicles, SPEC §8)."""
+        return {}
+
+    def reject(self, request: int) -> None:
+        """Nothing to remove (requests are not SUMO objects here)."""
 
     def set_color(self, vehicle: int, state: VehicleColor) -> None:
         """Colour the vehicle by state."""
