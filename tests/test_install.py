@@ -90,6 +90,8 @@ def test_wheel_runs_its_own_copy(installed):
     for name in shipped_scenarios():  # every scenario of the checkout is in the wheel
         assert f"  {name} " in listed
     assert str(purelib / "sumo_ridepool" / "scenarios") in listed
+    presets = _run(installed, "presets").stdout  # the presets are package data of the wheel
+    assert "anticipation: " in presets and "paper-ln: " in presets
 
 
 def test_wheel_runs_shipped_scenario_by_name_and_copy(installed):
