@@ -67,8 +67,8 @@ def _scenario(scenario: str | Path | Scenario | None, sets: list[str],
               preset: str = "") -> Scenario:
     if isinstance(scenario, Scenario):
         if sets or preset:
-            msg = ("overrides and presets need a scenario path (they are validated with the "
-                   "sidecar); pass the .sumocfg path, or give them to load_scenario")
+            msg = ("overrides need a scenario path (they are validated with the sidecar), and "
+                   "so does a preset; pass the .sumocfg path, or give them to load_scenario")
             raise ValueError(msg)
         return scenario
     if scenario is None:
