@@ -90,14 +90,15 @@ def is_builtin(scn: Scenario) -> bool:
     return folder.name.startswith("builtin-v") and folder.parent == cache_dir()
 
 
-def builtin_scenario(overrides: list[str] | None = None) -> Scenario:
-    """Load (writing it first if needed) the built-in scenario from the cache."""
+def builtin_scenario(overrides: list[str] | None = None, *, preset: str = "") -> Scenario:
+    """Load (writing it first if needed) the built-in scenario from the cache (``preset``: a
+    shipped preset applied over its sidecar, see :func:`~sumo_ridepool.config.load_scenario`)."""
     folder = cache_dir() / f"builtin-v{BUILTIN_VERSION}"
     cfg = folder / "default.sumocfg"
     if not cfg.is_file():
         write_builtin(folder)
     try:
-        return load_scenario(cfg, overrides)
+        return load_scenario(cfg, overrides, preset=preset)
     except ValueError as exc:  # name the built-in scenario, not its copy in the cache
         text = str(exc).replace(str(folder / "default.toml"), "the built-in scenario")
         raise type(exc)(text) from exc

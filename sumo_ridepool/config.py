@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .preset import apply_preset, load_preset, split_preset
 from .settings import ALIASES, SECTIONS, Settings, section_defaults
 
 if sys.version_info >= (3, 11):
@@ -59,6 +60,8 @@ class Scenario:
     drt
         With ``requests.from_routes``: the taxi persons and taxis read from the route files
         (:class:`~sumo_ridepool.drt.DrtDemand`), else ``None``.
+    preset
+        The name of the preset applied over the sidecar (:mod:`sumo_ridepool.preset`), or "".
     """
 
     sumocfg: Path
@@ -70,6 +73,7 @@ class Scenario:
     overridden: frozenset[str] = frozenset()
     typed: Settings | None = field(default=None, repr=False)
     drt: Any = field(default=None, repr=False)  # the route files' taxi persons and taxis
+    preset: str = ""
 
     @property
     def st(self) -> Settings:
@@ -213,7 +217,8 @@ def sidecar_for(sumocfg: Path) -> Path:
     return sumocfg.with_suffix(".toml")
 
 
-def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Scenario:
+def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None, *,
+                  preset: str = "") -> Scenario:
     """Load and validate a scenario (files are checked, not built).
 
     Parameters
@@ -221,7 +226,11 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
     sumocfg
         Path of the ``.sumocfg``.
     overrides
-        ``section.key=value`` strings applied over the sidecar.
+        ``section.key=value`` strings applied over the sidecar (and over the preset); one of
+        them may be ``preset=NAME`` (:func:`~sumo_ridepool.preset.split_preset`).
+    preset
+        A shipped preset (:mod:`sumo_ridepool.preset`) applied over the sidecar, under the
+        overrides: sidecar < preset < overrides.
 
     Raises
     ------
@@ -233,6 +242,12 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
         msg = f"scenario not found: {sumocfg}"
         raise ConfigError(msg)
     sidecar = sidecar_for(sumocfg)
+    given, rest = split_preset(list(overrides or []))
+    if preset and given and preset != given:
+        msg = f"more than one preset given ({preset}, {given}): choose one"
+        raise ConfigError(msg)
+    preset = preset or given
+    preset_obj = load_preset(preset) if preset else None  # a bad name fails before any file
     if sidecar.is_file():
         data = _read_sidecar(sidecar)
     else:
@@ -245,8 +260,11 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
                    "it a plain SUMO DRT scenario, docs/drt.md)")
             raise ConfigError(msg)
         data = {}
+    labels: dict[str, str] = {}
+    if preset_obj is not None:
+        apply_preset(data, preset_obj, labels)
     sources: dict[str, str] = {}
-    for item in overrides or []:
+    for item in rest:
         section, key, value = parse_override(item)
         sec = data.setdefault(section, {})
         if not isinstance(sec, dict):
@@ -265,12 +283,12 @@ def load_scenario(sumocfg: str | Path, overrides: list[str] | None = None) -> Sc
             apply_drt_defaults(data, drt, source=str(sidecar))
         except DrtError as exc:
             raise ConfigError(str(exc)) from exc
-    typed = Settings.from_mapping(data, str(sidecar), sources)
+    typed = Settings.from_mapping(data, str(sidecar), {**labels, **sources})
     if step != 1.0:
         msg = f"{sumocfg}: step-length must be 1 s (got {step}); SPEC §8 measured 2 s as too coarse"
         raise ConfigError(msg)
     return Scenario(sumocfg, sidecar, tables(data), net, adds, routes, frozenset(sources),
-                    typed=typed, drt=drt)
+                    typed=typed, drt=drt, preset=preset)
 
 
 def _read_sidecar(sidecar: Path) -> dict[str, Any]:
