@@ -37,15 +37,19 @@ def display_problem(display: str | None = None) -> str | None:
     return None
 
 
-def xvfb_hint() -> str:
-    """How to get a virtual display here: the Xvfb binary is there, or how to install it."""
-    if shutil.which("Xvfb"):
+def xvfb_hint(*, installed: bool | None = None) -> str:
+    """How to get a virtual display here: the Xvfb binary is there, or how to install it
+    (``installed``: what the caller found, default: whether ``Xvfb`` is on the PATH)."""
+    if installed is None:
+        installed = shutil.which("Xvfb") is not None
+    if installed:
         return "Xvfb is installed: run it under a virtual display, e.g. `xvfb-run -a COMMAND`"
     return "Xvfb is not installed (Debian: `apt-get install -y xvfb`, then `xvfb-run -a COMMAND`)"
 
 
-def require_display(what: str, instead: str) -> None:
-    """Raise at once when sumo-gui cannot open a window.
+def require_display(what: str, instead: str, *, xvfb_installed: bool | None = None) -> None:
+    """Raise at once when sumo-gui cannot open a window (``xvfb_installed``: as
+    :func:`xvfb_hint`).
 
     Raises
     ------
@@ -55,5 +59,6 @@ def require_display(what: str, instead: str) -> None:
     """
     problem = display_problem()
     if problem is not None:
-        msg = f"{what} needs a display and {problem}: {instead}; or {xvfb_hint()}"
+        msg = (f"{what} needs a display and {problem}: {instead}; "
+               f"or {xvfb_hint(installed=xvfb_installed)}")
         raise ToolError(msg)

@@ -616,7 +616,8 @@ def _no_display() -> bool:
     if display_problem() is None:
         return False
     if not xvfb_available():
-        require_display("replay in sumo-gui", "use --headless (libsumo, compares the outputs)")
+        require_display("replay in sumo-gui", "use --headless (libsumo, compares the outputs)",
+                        xvfb_installed=False)
     return True
 
 
