@@ -35,8 +35,6 @@ after the other in trip order, into the base drop-offs.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 from ._jit import njit
@@ -207,191 +205,165 @@ def eval_seq(seq, m, stops, pu, road, start, adj):
     return f + route_adjust(seq, m, lastfull, stops, road, adj, ln, idle), f, t - now
 
 
-class DfsPath(NamedTuple):
-    """Scratch of :func:`dfs`: the partial order at each depth ``d`` (``n + 1`` entries)."""
-
-    #: departure time, edge, load, cost and last-full position after depth ``d``
-    tt: np.ndarray
-    ee: np.ndarray
-    ll: np.ndarray
-    cc: np.ndarray
-    lf: np.ndarray
-    #: the free stop chosen at each depth; which stops are used; their pickup times
-    choice: np.ndarray
-    used: np.ndarray
-    pu: np.ndarray
-
-
+# dfs stays one function on purpose (C901 waived): it is the innermost loop of the route
+# search, and splitting it into per-stage kernels (a scratch NamedTuple, helper calls per
+# candidate stop) made every route task 2.3x slower: 1.73 -> 3.98 us per task in
+# ``python benchmarks/bench_routes.py`` (3.00 us even with numba's inline="always").
 @njit
-def _extend(d, c, p, stops, road, start, path):
-    """Serve free stop ``c`` (partner ``p``) after depth ``d``: ``(ok, dep, load, cost)``."""
-    a = path.tt[d] + leg_time(road, path.ee[d], stops.edge[c], start.start_node,
-                              start.start_edge, start.stop_here_ok)
-    dep = 0.0
-    newload = path.ll[d]
-    cost = 0.0
-    ok = a <= stops.deadline_s[c]
-    if ok:
-        if stops.pickup[c]:
-            newload = path.ll[d] + stops.passengers[c]
-            if newload > start.capacity:
-                ok = False
-            else:
-                dep = max(stops.request_s[c], a)
-                cost = path.cc[d] + start.wait_cost * (dep - stops.request_s[c])
-        else:
-            newload = path.ll[d] - stops.passengers[c]
-            pt = path.pu[p] if p >= 0 else stops.pickup0_s[c]
-            dep = a
-            cost = path.cc[d] + start.detour_cost * (a - pt - stops.direct_s[c])
-    return ok, dep, newload, cost
-
-
-@njit
-def _rest_ok(n, c, dep, cost, stops, start, adj_min, path, mode, best):
-    """Can every stop not yet used still be served after leaving ``c`` at ``dep``; in mode 0
-    also: can the order still beat ``best`` (the lower bound)."""
-    w_s = start.wait_cost
-    v_s = start.detour_cost
-    used = path.used
-    lb = cost + start.operator_cost * (dep - start.now_s) + adj_min
-    for i in range(n):
-        if used[i] or i == c:
-            continue
-        if dep > stops.deadline_s[i]:
-            return False
-        if mode == 0:
-            if stops.pickup[i]:
-                if dep > stops.request_s[i]:
-                    lb += w_s * (dep - stops.request_s[i])
-            else:
-                pi = stops.partner[i]
-                if pi < 0:
-                    lb += v_s * (dep - stops.pickup0_s[i] - stops.direct_s[i])
-                elif pi == c:
-                    lb += v_s * stops.min_detour_s[i]
-                elif used[pi]:
-                    x = dep - path.pu[pi] - stops.direct_s[i]
-                    lb += v_s * (max(stops.min_detour_s[i], x))
-                else:
-                    lb += v_s * stops.min_detour_s[i]
-    return not (mode == 0 and lb > best + BOUND_EPS)
-
-
-@njit
-def _next_choice(d, n, stops, road, start, adj_min, mode, best, path):
-    """The next feasible free stop for depth ``d`` after ``path.choice[d]``:
-    ``(c, dep, load, cost)``, ``c = n`` if there is none."""
-    used = path.used
-    c = path.choice[d] + 1
-    while c < n:
-        if not used[c]:
-            p = stops.partner[c]
-            if stops.pickup[c] or p < 0 or used[p]:
-                ok, dep, newload, cost = _extend(d, c, p, stops, road, start, path)
-                if ok and d + 1 < n:
-                    ok = _rest_ok(n, c, dep, cost, stops, start, adj_min, path, mode, best)
-                if ok:
-                    return c, dep, newload, cost
-        c += 1
-    return n, 0.0, path.ll[d], 0.0
-
-
-@njit
-def _record_best(n, tot, f, dur, choice, best_order, acc):
-    """Mode 0: keep the order if it is the best so far (``acc`` = best tot, F, duration)."""
-    if tot < acc[0]:
-        acc[0] = tot
-        acc[1] = f
-        acc[2] = dur
-        for i in range(n):
-            best_order[i] = choice[i]
-
-
-@njit
-def _record_order(n, count, tot, f, dur, choice, e_orders, e_f, e_dur, acc):
-    """Mode 2: write the ``count``-th feasible order and its F / duration."""
-    for i in range(n):
-        e_orders[count * n + i] = choice[i]
-    e_f[count] = f
-    e_dur[count] = dur
-    acc[0] = min(acc[0], tot)
-
-
-@njit
-def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):
+def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # noqa: C901
     """Exhaustive search over the orders of the ``n`` free stops of a task from ``start``.
 
     ``mode`` 0: best order by ``tot`` (branch-and-bound) into ``best_order``; returns
     ``(tot, F, duration, 1 or 0)``. ``mode`` 1: count the feasible orders (4th value).
     ``mode`` 2: also write the ``i``-th feasible order into ``e_orders[i * n : (i + 1) * n]``
     and its ``F`` / duration into ``e_f[i]`` / ``e_dur[i]``.
-
-    Stages per step: the next feasible stop at the current depth (:func:`_next_choice`, which
-    serves it with :func:`_extend` and checks the rest with :func:`_rest_ok`), then either a
-    complete order (:func:`_record_best` / :func:`_record_order`) or one level deeper.
     """
     inf = np.inf
     now = start.now_s
+    w_s = start.wait_cost
+    v_s = start.detour_cost
     o_s = start.operator_cost
+    t0 = start.start_s
+    tempty = start.empty_end_s
+    sn = start.start_node
+    se = start.start_edge
+    sok = start.stop_here_ok
+    load0 = start.load
     cap = start.capacity
+    cost0 = start.prefix_cost
     ln = start.last_node
     idle = start.idle_node
+    adj_min = adj.minimum
+    # the stop fields read in the inner loops, bound once (by name)
+    s_edge = stops.edge
+    s_pick = stops.pickup
+    s_pax = stops.passengers
+    s_treq = stops.request_s
+    s_dir = stops.direct_s
+    s_dead = stops.deadline_s
+    s_pu0 = stops.pickup0_s
+    s_partner = stops.partner
+    s_dmin = stops.min_detour_s
+    best = inf
+    best_f = inf
+    best_dur = inf
+    count = 0
     if n == 0:
-        f = start.prefix_cost + o_s * (start.empty_end_s - now)
+        f = cost0 + o_s * (tempty - now)
         tot = f + route_adjust(best_order, n, np.int64(-1), stops, road, adj, ln, idle)
         if mode == 2:
             e_f[0] = f
-            e_dur[0] = start.empty_end_s - now
-        return tot, f, start.empty_end_s - now, 1
-    path = DfsPath(tt=np.empty(n + 1), ee=np.empty(n + 1, dtype=np.int64),
-                   ll=np.empty(n + 1, dtype=np.int64), cc=np.empty(n + 1),
-                   lf=np.empty(n + 1, dtype=np.int64), choice=np.empty(n + 1, dtype=np.int64),
-                   used=np.zeros(n, dtype=np.bool_), pu=np.zeros(n))
-    choice, used = path.choice, path.used
-    path.tt[0] = start.start_s
-    path.ee[0] = -1
-    path.ll[0] = start.load
-    path.cc[0] = start.prefix_cost
-    path.lf[0] = -1
-    acc = np.full(3, inf)  # best tot, its F and duration
-    count = 0
+            e_dur[0] = tempty - now
+        return tot, f, tempty - now, 1
+    tt = np.empty(n + 1)
+    ee = np.empty(n + 1, dtype=np.int64)
+    ll = np.empty(n + 1, dtype=np.int64)
+    cc = np.empty(n + 1)
+    lf = np.empty(n + 1, dtype=np.int64)
+    choice = np.empty(n + 1, dtype=np.int64)
+    used = np.zeros(n, dtype=np.bool_)
+    pu = np.zeros(n)
+    tt[0] = t0
+    ee[0] = -1
+    ll[0] = load0
+    cc[0] = cost0
+    lf[0] = -1
     d = 0
     choice[0] = -1
     while d >= 0:
-        c, dep, newload, cost = _next_choice(d, n, stops, road, start, adj.minimum, mode,
-                                             acc[0], path)
-        if c == n:
+        c = choice[d] + 1
+        found = False
+        dep = 0.0
+        newload = 0
+        cost = 0.0
+        while c < n:
+            if not used[c]:
+                p = s_partner[c]
+                if s_pick[c] or p < 0 or used[p]:
+                    a = tt[d] + leg_time(road, ee[d], s_edge[c], sn, se, sok)
+                    ok = a <= s_dead[c]
+                    if ok:
+                        if s_pick[c]:
+                            newload = ll[d] + s_pax[c]
+                            if newload > cap:
+                                ok = False
+                            else:
+                                dep = max(s_treq[c], a)
+                                cost = cc[d] + w_s * (dep - s_treq[c])
+                        else:
+                            newload = ll[d] - s_pax[c]
+                            pt = pu[p] if p >= 0 else s_pu0[c]
+                            dep = a
+                            cost = cc[d] + v_s * (a - pt - s_dir[c])
+                    if ok and d + 1 < n:
+                        # feasibility of the remaining stops and (mode 0) the lower bound
+                        lb = cost + o_s * (dep - now) + adj_min
+                        for i in range(n):
+                            if used[i] or i == c:
+                                continue
+                            if dep > s_dead[i]:
+                                ok = False
+                                break
+                            if mode == 0:
+                                if s_pick[i]:
+                                    if dep > s_treq[i]:
+                                        lb += w_s * (dep - s_treq[i])
+                                else:
+                                    pi = s_partner[i]
+                                    if pi < 0:
+                                        lb += v_s * (dep - s_pu0[i] - s_dir[i])
+                                    elif pi == c:
+                                        lb += v_s * s_dmin[i]
+                                    elif used[pi]:
+                                        x = dep - pu[pi] - s_dir[i]
+                                        lb += v_s * (max(s_dmin[i], x))
+                                    else:
+                                        lb += v_s * s_dmin[i]
+                        if ok and mode == 0 and lb > best + BOUND_EPS:
+                            ok = False
+                    if ok:
+                        found = True
+                        break
+            c += 1
+        if not found:
             d -= 1
             if d >= 0:
                 used[choice[d]] = False
             continue
         choice[d] = c
         used[c] = True
-        path.tt[d + 1] = dep
-        path.ee[d + 1] = stops.edge[c]
-        path.ll[d + 1] = newload
-        path.cc[d + 1] = cost
-        path.lf[d + 1] = d if newload >= cap else path.lf[d]
-        if stops.pickup[c]:
-            path.pu[c] = dep
+        tt[d + 1] = dep
+        ee[d + 1] = s_edge[c]
+        ll[d + 1] = newload
+        cc[d + 1] = cost
+        lf[d + 1] = d if newload >= cap else lf[d]
+        if s_pick[c]:
+            pu[c] = dep
         if d + 1 == n:
             f = cost + o_s * (dep - now)
-            tot = f + route_adjust(choice, n, path.lf[n], stops, road, adj, ln, idle)
+            tot = f + route_adjust(choice, n, lf[n], stops, road, adj, ln, idle)
             if mode == 0:
-                _record_best(n, tot, f, dep - now, choice, best_order, acc)
+                if tot < best:
+                    best = tot
+                    best_f = f
+                    best_dur = dep - now
+                    for i in range(n):
+                        best_order[i] = choice[i]
             else:
                 if mode == 2:
-                    _record_order(n, count, tot, f, dep - now, choice, e_orders, e_f, e_dur,
-                                  acc)
+                    for i in range(n):
+                        e_orders[count * n + i] = choice[i]
+                    e_f[count] = f
+                    e_dur[count] = dep - now
+                    best = min(best, tot)
                 count += 1
             used[c] = False
         else:
             d += 1
             choice[d] = -1
     if mode == 0:
-        return acc[0], acc[1], acc[2], 1 if acc[0] < inf else 0
-    return acc[0], acc[1], acc[2], count
+        return best, best_f, best_dur, 1 if best < inf else 0
+    return best, best_f, best_dur, count
 
 
 @njit
