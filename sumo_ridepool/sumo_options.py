@@ -36,7 +36,8 @@ _SPEC = {
             "time-to-impatience persontrip.taxi.waiting-time device.rerouting.period "
             "device.rerouting.pre-period device.rerouting.adaptation-interval "
             "device.rerouting.cch-update-threshold.constant device.rerouting.threshold.constant "
-            "meso-tauff meso-taufj meso-taujf meso-taujj meso-minor-penalty meso-recheck",
+            "meso-tauff meso-taufj meso-taujf meso-taujj meso-minor-penalty meso-recheck "
+            "device.taxi.dispatch-period device.taxi.dispatch-keep-unreachable",
     "BOOL": "step-method.ballistic extrapolate-departpos no-internal-links ignore-route-errors "
             "ignore-accidents collision.check-junctions time-to-teleport.remove "
             "time-to-teleport.remove-constraint sloppy-insert eager-insert emergency-insert "
@@ -48,7 +49,7 @@ _SPEC = {
             "device.rerouting.bike-speeds random mesosim meso-ltm meso-multi-queue "
             "meso-lane-queue meso-junction-control meso-junction-control.limited "
             "meso-overtaking meso-interpolate-pos no-warnings no-step-log duration-log.disable "
-            "duration-log.statistics log.timestamps log.processid",
+            "duration-log.statistics log.timestamps log.processid device.taxi.deterministic",
     "INT": "threads max-num-vehicles max-num-persons max-num-teleports "
            "device.rerouting.adaptation-steps device.rerouting.cch-ensemble "
            "device.rerouting.threads seed thread-rngs aggregate-warnings step-log.period",
@@ -59,11 +60,16 @@ _SPEC = {
              "weights.tls-penalty weights.priority-factor weights.separate-turns "
              "device.rerouting.probability device.rerouting.adaptation-weight "
              "device.rerouting.cch-update-threshold.factor device.rerouting.threshold.factor "
-             "meso-edgelength meso-jam-threshold meso-tls-penalty meso-tls-flow-penalty",
+             "meso-edgelength meso-jam-threshold meso-tls-penalty meso-tls-flow-penalty "
+             "device.taxi.probability",
     "STR": "collision.action intermodal-collision.action insertion-checks default.departspeed "
            "default.departlane default.carfollowmodel default.emergencydecel routing-algorithm "
            "device.rerouting.mode meso-ignore-lanes-by-vclass xml-validation "
-           "xml-validation.net xml-validation.routes",
+           "xml-validation.net xml-validation.routes "
+           # the taxi device of a DRT scenario (its two *.output options write files: refused)
+           "device.taxi.explicit device.taxi.dispatch-algorithm "
+           "device.taxi.dispatch-algorithm.params device.taxi.idle-algorithm "
+           "device.taxi.vclasses",
 }
 #: Option name (without ``--``) → kind (``TIME``, ``BOOL``, ``INT``, ``FLOAT``, ``STR``) of
 #: every SUMO option a scenario, sidecar or run directory may give.

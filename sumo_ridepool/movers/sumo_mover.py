@@ -212,15 +212,17 @@ class SumoMover:
             self._call("vehicle", "setColor", self._ids[i], COLORS[VehicleColor.IDLE])
         self.sumo_seconds += time.perf_counter() - t0
 
-    def _start_sumo(self, start_edges: Sequence[int]) -> float:
-        """Start SUMO, add the fleet's vehicle type and the per-vehicle bookkeeping.
+    def _launch(self) -> None:
+        """Start SUMO with :meth:`command` (every mover on SUMO: micro, meso, taxi device).
 
-        Shared by the micro and meso movers (each then puts its vehicles in). Returns the
-        ``perf_counter`` at which SUMO had started (the adapter's time counts from there).
+        Raises
+        ------
+        ToolError
+            sumo-gui without a display (said at once, not after TraCI's retries).
+        SumoError
+            SUMO did not start (naming its log).
         """
-        import time
-
-        if self.gui:  # sumo-gui without a display: say so now, not after TraCI's retries
+        if self.gui:
             from ..display import require_display
 
             require_display("sumo-gui (--gui / sumo.gui = true)",
@@ -231,6 +233,16 @@ class SumoMover:
             msg = (f"SUMO failed to start with {self.sumocfg} ({exc}); see "
                    f"{self.out_dir / 'sumo.log'}")
             raise SumoError(msg) from exc
+
+    def _start_sumo(self, start_edges: Sequence[int]) -> float:
+        """Start SUMO, add the fleet's vehicle type and the per-vehicle bookkeeping.
+
+        Shared by the micro and meso movers (each then puts its vehicles in). Returns the
+        ``perf_counter`` at which SUMO had started (the adapter's time counts from there).
+        """
+        import time
+
+        self._launch()
         t0 = time.perf_counter()
         self._call("vehicletype", "copy", "DEFAULT_VEHTYPE", VTYPE)
         self._call("vehicletype", "setSpeedDeviation", VTYPE, 0.0)

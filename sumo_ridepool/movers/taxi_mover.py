@@ -94,12 +94,7 @@ class TaxiMover(SumoMover):
     def start(self, start_edges: Sequence[int]) -> None:
         """Start SUMO; the taxis come from the route files (checked against ``taxis``)."""
         t0 = time.perf_counter()
-        try:
-            self.tc.start(self.command())
-        except Exception as exc:  # libsumo raises its own exception types
-            msg = (f"SUMO failed to start with {self.sumocfg} ({exc}); "
-                   f"see {self.out_dir / 'sumo.log'}")
-            raise SumoError(msg) from exc
+        self._launch()
         n = len(start_edges)
         if n != len(self.taxis):
             msg = f"{n} start edges for {len(self.taxis)} taxis"
