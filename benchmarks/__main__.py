@@ -15,13 +15,19 @@ Benchmarks (``--only`` takes a comma list of these names):
                 fleet x demand -> dispatch p50/p95 wall, ILP size, memory, rejection rate
 ``meso``        SUMO meso vs micro on Manhattan (``bench_meso.py``)
 ``end_to_end``  one Manhattan hour end to end, both movers (``bench_end_to_end.py``)
+``hour8x``      the hour of 8x demand: 4,000 x 6, meso, requests.scale = 8, 3,600 s
+                (``bench_end_to_end.py --hour8x``): wall, CPU, dispatch p50/p95/max over all
+                epochs, time-limit hits, fallbacks, peak RSS, per-stage CPU
 ``drt_online``  SUMO's drtOnline.py against our RTV, both in this invocation
                 (``bench_drt_online.py``), with the ratio of their wall times
 ``zones``       the zones ILP on Manhattan (``zones_manhattan.py``)
 
+``--threads 1,2`` runs every dispatch case once per worker-thread count, ``--cases 0,3``
+only those cases of the scaling table.
+
 ``--quick`` runs shorter versions (fewer epochs, smaller cases, the meso comparison on
-300 s of requests) and leaves out ``end_to_end``, ``drt_online`` and ``zones`` (each takes
-many minutes). Heavy runs on a shared machine: use ``nice`` and read the load average in the
+300 s of requests) and leaves out ``end_to_end``, ``hour8x``, ``drt_online`` and ``zones``
+(each takes many minutes). Heavy runs on a shared machine: use ``nice`` and read the load average in the
 JSON.
 
 Usage::
@@ -138,19 +144,26 @@ def bench_builtin(tmp: Path, quick: bool) -> dict:
     return out
 
 
-def bench_dispatch(tmp: Path, quick: bool) -> dict:
+def bench_dispatch(tmp: Path, quick: bool, *, threads: tuple[int, ...] = (1,),
+                   cases: tuple[int, ...] | None = None) -> dict:
+    """The scaling table: every case of :data:`DISPATCH_CASES` (``cases``: their indices;
+    default the first three with ``quick``, else all) once per worker-thread count."""
     rows = []
-    cases = DISPATCH_CASES[:3] if quick else DISPATCH_CASES
-    for name, nv, cap, nreq, params in cases:
+    chosen = cases if cases is not None else tuple(range(3 if quick else len(DISPATCH_CASES)))
+    runs = [(DISPATCH_CASES[i], n) for i in chosen for n in threads]
+    for (name, nv, cap, nreq, params), n_threads in runs:
         epochs, warmup = (8, 4) if quick else (16, 6)
-        f = tmp / f"dispatch-{nv}x{cap}-{nreq}-{len(params)}.json"
+        f = tmp / f"dispatch-{nv}x{cap}-{nreq}-{len(params)}-t{n_threads}.json"
         args = ["--vehicles", str(nv), "--capacity", str(cap), "--requests", str(nreq),
                 "--epochs", str(epochs), "--warmup", str(warmup)]
         for kv in params:
             args += ["--param", kv]
+        if n_threads != 1:
+            args += ["--param", f"worker_threads={n_threads}"]
         _py("bench_dispatch.py", *args, "--summary-json", str(f))
         row = json.loads(f.read_text())
-        row["case"] = name
+        row["case"] = name if threads == (1,) else f"{name}, {n_threads} thread(s)"
+        row["worker_threads"] = n_threads
         row["command"] = "python benchmarks/bench_dispatch.py " + " ".join(args)
         rows.append(row)
         print(f"  {name}: p50 {row['dispatch_p50_s']:.2f} s, p95 {row['dispatch_p95_s']:.2f} s, "
@@ -171,6 +184,16 @@ def bench_meso(tmp: Path, quick: bool) -> dict:
 def bench_end_to_end(tmp: Path, quick: bool) -> dict:
     _py("bench_end_to_end.py", "--out", str(tmp / "e2e"))
     return _collect_json(tmp / "e2e")
+
+
+def bench_hour8x(tmp: Path, quick: bool) -> dict:
+    """The hour of 8x demand end to end (issue 21, goal 1): ``bench_end_to_end.py --hour8x``
+    (its printed figures are in the JSON's ``stdout_tail``)."""
+    p = _py("bench_end_to_end.py", "--hour8x", "--out", str(tmp / "hour8x"))
+    out = _collect_json(tmp / "hour8x")
+    out["stdout_tail"] = p.stdout.strip().splitlines()[-8:]
+    out["command"] = "python benchmarks/bench_end_to_end.py --hour8x"
+    return out
 
 
 def bench_drt_online(tmp: Path, quick: bool) -> dict:
@@ -198,9 +221,9 @@ def _collect_json(folder: Path) -> dict:
 
 
 BENCHMARKS = {"compile": bench_compile, "builtin": bench_builtin, "dispatch": bench_dispatch,
-              "meso": bench_meso, "end_to_end": bench_end_to_end,
+              "meso": bench_meso, "end_to_end": bench_end_to_end, "hour8x": bench_hour8x,
               "drt_online": bench_drt_online, "zones": bench_zones}
-LONG = ("end_to_end", "drt_online", "zones")
+LONG = ("end_to_end", "hour8x", "drt_online", "zones")
 
 
 def report(result: dict) -> str:
@@ -281,6 +304,12 @@ FIGURES: dict[str, tuple[tuple[str, tuple[str, ...], str], ...]] = {
              ("meso dispatch", ("meso", "dispatch_s"), "wall")),
     "end_to_end": (("CPU", ("bench_end_to_end.json", "runs", "*", "cpu_s"), "cpu"),
                    ("wall", ("bench_end_to_end.json", "runs", "*", "wall_s"), "wall")),
+    "hour8x": (("dispatch CPU p95", ("bench_end_to_end.json", "runs", "*",
+                                     "dispatch_cpu_p95_s"), "cpu"),
+               ("dispatch CPU total", ("bench_end_to_end.json", "runs", "*",
+                                       "dispatch_cpu_total_s"), "cpu"),
+               ("process CPU", ("bench_end_to_end.json", "runs", "*", "cpu_s"), "cpu"),
+               ("wall", ("bench_end_to_end.json", "runs", "*", "wall_s"), "wall")),
 }
 
 
@@ -368,6 +397,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="short versions, long ones left out")
     ap.add_argument("--only", default="", help=f"comma list of: {', '.join(BENCHMARKS)}")
     ap.add_argument("--out", type=Path, default=None, help="the JSON of every figure")
+    ap.add_argument("--threads", default="1", metavar="N,M",
+                    help="dispatch: run each case with these worker_threads (e.g. 1,2)")
+    ap.add_argument("--cases", default="", metavar="I,J",
+                    help="dispatch: indices of the cases to run (0-3; default: 0-2 with "
+                         "--quick, else all)")
     ap.add_argument("--compare", type=Path, default=None, metavar="OLD.json",
                     help="print each figure's seconds against this earlier result (new / old); "
                          "with --report the result compared is that file, else this run's")
@@ -388,6 +422,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(BENCHMARKS)}",
               file=sys.stderr)
         return 2
+    try:
+        threads = tuple(int(x) for x in args.threads.split(",") if x.strip()) or (1,)
+        cases = tuple(int(x) for x in args.cases.split(",") if x.strip()) or None
+        if cases is not None and not all(0 <= i < len(DISPATCH_CASES) for i in cases):
+            raise ValueError(args.cases)
+    except ValueError:
+        print(f"--threads/--cases take comma lists of integers (cases 0-"
+              f"{len(DISPATCH_CASES) - 1})", file=sys.stderr)
+        return 2
     out_file = args.out or ROOT / "runs" / f"benchmarks-{datetime.now():%Y%m%d-%H%M%S}.json"
     out_file.parent.mkdir(parents=True, exist_ok=True)
     result = {"environment": environment(), "quick": args.quick,
@@ -399,7 +442,8 @@ def main(argv: list[str] | None = None) -> int:
         for name in names:
             t0 = time.perf_counter()
             try:
-                fig = BENCHMARKS[name](tmp, args.quick)
+                kw = {"threads": threads, "cases": cases} if name == "dispatch" else {}
+                fig = BENCHMARKS[name](tmp, args.quick, **kw)
                 status = "ok"
             except subprocess.CalledProcessError as exc:
                 fig = {"error": f"exit {exc.returncode}", "stderr_tail": (exc.stderr or "")[-2000:]}

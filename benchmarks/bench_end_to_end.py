@@ -28,10 +28,21 @@ inside the process), the run's own ``setup_s``/``dispatch_s``/``sumo_s`` (summar
 the dispatcher's per-stage seconds summed over the epochs of ``epochs.parquet``
 (``d_t_*`` columns). Targets: <= 10 min wall, <= 4 GiB.
 
+``--hour8x`` (issue 21, goal 1) is one run of the hour at 8x demand: 4,000 vehicles x 6,
+the meso mover (``sumo.mesosim=true``), ``requests.scale=8`` on an hour resampled at the real
+rate (``--requests 0``: twice the 4,899 real trips of the 30-minute window, 9,798 OD pairs
+uniform in [0, 3600) s, i.e. 163/min, then 8x = 1,306/min as the shipped half hour at 8x) and
+the dispatcher's 8x settings (``ilp_max_columns_per_vehicle=15``, ``mip_rel_gap=0.002``,
+``ilp_lp_start=true``). Printed besides: process CPU, dispatch CPU and wall p50/p95/max over
+*all* epochs (the first, cold one included), ILP time-limit hits and fallbacks, the per-stage
+CPU seconds and the ILP share, checked against the goals (<= 180 s wall, dispatch p95 <= 5 s,
+no time-limit hit or fallback, peak RSS <= 2 GiB).
+
 Usage::
 
     python benchmarks/bench_end_to_end.py                       # both movers
     python benchmarks/bench_end_to_end.py --movers python --requests 7700 --seed 1 --out runs/e2e
+    nice -n 10 python benchmarks/bench_end_to_end.py --hour8x --out runs/hour8x
 """
 
 from __future__ import annotations
@@ -55,6 +66,12 @@ sys.path.insert(0, str(ROOT))
 SCENARIO = ROOT / "scenarios" / "manhattan.sumocfg"
 WALL_TARGET_S = 600.0
 MEM_TARGET_GIB = 4.0
+#: The hour of 8x (``--hour8x``): overrides of the run and the goals of issue 21.
+HOUR8X_SET = ("fleet.size=4000", "fleet.capacity=6", "requests.scale=8", "sumo.mesosim=true",
+              "dispatcher.ilp_max_columns_per_vehicle=15", "dispatcher.mip_rel_gap=0.002",
+              "dispatcher.ilp_lp_start=true")
+HOUR8X_GOALS = {"wall_s": 180.0, "dispatch_wall_p95_s": 5.0, "peak_rss_gib": 2.0}
+CPU_STAGES = ("setup", "rv", "trips", "routes", "columns", "ilp", "result", "rebalance")
 STAGES = ("d_t_setup_s", "d_t_rv_s", "d_t_trips_s", "d_t_routes_s", "d_t_columns_s",
           "d_t_ilp_build_s", "d_t_ilp_solve_s", "d_t_ilp_s", "d_t_result_s", "d_t_rebalance_s",
           "d_t_dispatch_s")
@@ -62,10 +79,10 @@ STAGES = ("d_t_setup_s", "d_t_rv_s", "d_t_trips_s", "d_t_routes_s", "d_t_columns
 
 def real_trips(out: Path) -> tuple[Path, dict]:
     """Import the real trips of the scenario's 30-minute window into ``out`` (cached)."""
-    from sumo_ridepool.datadirs import default_data_root
     from sumo_ridepool.cities.manhattan import DATA_FOLDER
     from sumo_ridepool.cities.nyc_taxi import ImportWindow, TaxiImportOptions, import_trips
     from sumo_ridepool.config import load_scenario
+    from sumo_ridepool.datadirs import default_data_root
 
     scn = load_scenario(SCENARIO)
     b = scn.settings["build"]
@@ -107,25 +124,55 @@ def resample_hour(real: Path, out: Path, n: int, seed: int, horizon: float) -> P
     return dst
 
 
+def epoch_figures(ep: pd.DataFrame) -> dict:
+    """Dispatch CPU and wall p50/p95/max over every epoch (the first included), the epoch
+    of the maximum, ILP time-limit hits and fallbacks, per-stage CPU seconds and ILP share."""
+    out: dict = {}
+    for key, col in (("wall", "d_t_dispatch_s"), ("cpu", "d_t_dispatch_cpu_s")):
+        if col in ep.columns:
+            v = ep[col].astype(float)
+            out[f"dispatch_{key}_p50_s"] = float(v.quantile(0.5))
+            out[f"dispatch_{key}_p95_s"] = float(v.quantile(0.95))
+            out[f"dispatch_{key}_max_s"] = float(v.max())
+            out[f"dispatch_{key}_first_s"] = float(v.iloc[0]) if len(v) else None
+            out[f"dispatch_{key}_argmax_epoch"] = int(v.idxmax()) if len(v) else None
+            out[f"dispatch_{key}_total_s"] = float(v.sum())
+    for c in ("d_ilp_time_limit_hits", "d_ilp_fallbacks", "d_ilp_node_limit_hits"):
+        if c in ep.columns:
+            out[c[2:]] = int(pd.to_numeric(ep[c], errors="coerce").fillna(0).sum())
+    cpu = {st: float(ep[f"d_t_{st}_cpu_s"].sum()) for st in CPU_STAGES
+           if f"d_t_{st}_cpu_s" in ep.columns}
+    out["stages_cpu_s"] = cpu
+    total = out.get("dispatch_cpu_total_s") or sum(cpu.values())
+    out["ilp_cpu_share"] = cpu.get("ilp", 0.0) / total if total else None
+    if "d_n_columns" in ep.columns:
+        out["columns_mean"] = float(ep["d_n_columns"].mean())
+        out["columns_max"] = int(ep["d_n_columns"].max())
+    return out
+
+
 def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> dict:
     """One end-to-end run; wall, peak RSS, summary figures and per-stage seconds."""
     run_dir = out / f"run-{mover}"
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
-    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--quiet", "--overwrite", "--out", str(run_dir),
+    logs = out / f"run-{mover}"  # logs next to the run directory (--overwrite refuses others)
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--quiet", "--overwrite",
+           "--out", str(run_dir),
            "--set", "dispatcher.name=rtv", "--set", f"scenario.horizon_s={args.horizon:g}",
            "--set", f"requests.file={requests.resolve()}", "--set", 'build.recipe=""',
            "--set", f"scenario.mover={mover}"]
     for extra in args.set:
         cmd += ["--set", extra]
     gnu_time = Path("/usr/bin/time")
-    full = ([str(gnu_time), "-v", "-o", str(run_dir / "time-v.txt")] if gnu_time.is_file() else []) + cmd
+    timev = [str(gnu_time), "-v", "-o", str(logs.with_suffix(".time-v.txt"))]
+    full = (timev if gnu_time.is_file() else []) + cmd
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     print(f"[e2e] {' '.join(cmd)}", flush=True)
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    with open(run_dir / "run.stdout", "w") as so, open(run_dir / "run.stderr", "w") as se:
+    with open(logs.with_suffix(".stdout"), "w") as so, open(logs.with_suffix(".stderr"), "w") as se:
         rc = subprocess.run(full, cwd=ROOT, env=env, stdout=so, stderr=se,
                             check=False).returncode
     wall = time.perf_counter() - t0
@@ -133,7 +180,7 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
     res: dict = {"mover": mover, "cmd": cmd, "returncode": rc, "wall_s": wall,
                  "cpu_s": (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime),
                  "load_average_after": os.getloadavg()}
-    tv = run_dir / "time-v.txt"
+    tv = logs.with_suffix(".time-v.txt")
     if tv.is_file():
         m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", tv.read_text())
         res["peak_rss_gib"] = int(m.group(1)) / 2**20 if m else None
@@ -143,7 +190,7 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
         res["peak_rss_source"] = "getrusage(RUSAGE_CHILDREN).ru_maxrss"
     summ = run_dir / "summary.json"
     if rc != 0 or not summ.is_file():
-        tail = (run_dir / "run.stderr").read_text(errors="replace").strip().splitlines()[-8:]
+        tail = logs.with_suffix(".stderr").read_text(errors="replace").strip().splitlines()[-8:]
         res["error"] = f"exit code {rc}: " + " | ".join(tail)
         return res
     s = json.loads(summ.read_text())
@@ -158,33 +205,85 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
     if "d_t_dispatch_s" in ep.columns:
         res["dispatch_epoch_max_s"] = float(ep["d_t_dispatch_s"].max())
         res["dispatch_epoch_p95_s"] = float(ep["d_t_dispatch_s"].quantile(0.95))
+    res.update(epoch_figures(ep))
     return res
+
+
+def print_hour_figures(r: dict) -> None:
+    """The figures of goal 1 for one run, with the goals."""
+    def f(k: str, spec: str = ".2f") -> str:
+        v = r.get(k)
+        return "-" if v is None else format(v, spec)
+
+    print(f"mover={r['mover']}: wall {f('wall_s', '.1f')} s, process CPU {f('cpu_s', '.1f')} s, "
+          f"peak RSS {f('peak_rss_gib')} GiB, load average after {r.get('load_average_after')}")
+    for key in ("cpu", "wall"):
+        print(f"  dispatch {key} per epoch over all {r.get('epochs')} epochs: p50 "
+              f"{f(f'dispatch_{key}_p50_s')} / p95 {f(f'dispatch_{key}_p95_s')} / max "
+              f"{f(f'dispatch_{key}_max_s')} s (epoch {r.get(f'dispatch_{key}_argmax_epoch')}), "
+              f"first {f(f'dispatch_{key}_first_s')} s, "
+              f"total {f(f'dispatch_{key}_total_s', '.1f')} s")
+    print(f"  ILP time-limit hits {r.get('ilp_time_limit_hits')}, fallbacks "
+          f"{r.get('ilp_fallbacks')}, node-limit hits {r.get('ilp_node_limit_hits')}; columns "
+          f"mean {f('columns_mean', '.0f')}, max {r.get('columns_max')}")
+    cpu = r.get("stages_cpu_s") or {}
+    tot = sum(cpu.values()) or 1.0
+    print("  dispatch CPU by stage (s, share): " + ", ".join(
+        f"{k} {v:.1f} ({v / tot:.0%})" for k, v in cpu.items()))
+    wall = r.get("stages_s") or {}
+    print(f"  ILP wall: build {wall.get('d_t_ilp_build_s', 0):.1f} s, solve "
+          f"{wall.get('d_t_ilp_solve_s', 0):.1f} s; ILP share of dispatch CPU "
+          f"{f('ilp_cpu_share', '.1%')}")
+    checks = [(k, r.get(k), lim) for k, lim in HOUR8X_GOALS.items()]
+    checks += [("ilp_time_limit_hits", r.get("ilp_time_limit_hits"), 0),
+               ("ilp_fallbacks", r.get("ilp_fallbacks"), 0)]
+    print("  goals: " + "; ".join(
+        f"{k} {'-' if v is None else format(v, '.3g')} <= {lim:g}: "
+        f"{'met' if v is not None and v <= lim else 'NOT met'}" for k, v, lim in checks))
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--requests", type=int, default=7700, help="requests in the hour")
+    ap.add_argument("--requests", type=int, default=None,
+                    help="requests in the hour before requests.scale (default 7700; 0 = the "
+                         "real rate of the imported window over the horizon; --hour8x: 0)")
     ap.add_argument("--seed", type=int, default=1, help="seed of the resampling")
     ap.add_argument("--horizon", type=float, default=3600.0)
     ap.add_argument("--movers", default="sumo,python", help="comma list of sumo, python")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="more overrides for the runs")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_end_to_end")
+    ap.add_argument("--hour8x", action="store_true",
+                    help="the hour of 8x demand (issue 21): 4,000 x 6, meso, requests.scale=8, "
+                         "the real rate resampled over the hour, the 8x dispatcher settings; "
+                         "mover sumo only")
     args = ap.parse_args(argv)
+    if args.hour8x:
+        args.movers = "sumo"
+        args.set = [*HOUR8X_SET, *args.set]
+        if args.requests is None:
+            args.requests = 0
+    elif args.requests is None:
+        args.requests = 7700
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
+    load0 = os.getloadavg()
 
     real, info = real_trips(out)
     n_real = len(pd.read_parquet(real))
+    if args.requests == 0:  # the real rate over the horizon
+        args.requests = round(n_real * args.horizon / info["window_s"])
     requests = resample_hour(real, out, args.requests, args.seed, args.horizon)
     print(f"[e2e] {n_real} real trips -> {args.requests} resampled requests over "
           f"{args.horizon:.0f} s: {requests}", flush=True)
-    results = [run_one(m.strip(), requests, out, args) for m in args.movers.split(",") if m.strip()]
+    movers = [m.strip() for m in args.movers.split(",") if m.strip()]
+    results = [run_one(m, requests, out, args) for m in movers]
 
     print()
-    print(f"bench_end_to_end: Manhattan, 1,000 vehicles x 3, {args.requests} requests over "
-          f"{args.horizon:.0f} s (real OD pairs of {info['window_start']} + {info['window_s']:.0f} s "
-          f"resampled, seed {args.seed}), dispatcher rtv")
+    print(f"bench_end_to_end: Manhattan, {args.requests} requests over "
+          f"{args.horizon:.0f} s (real OD pairs of {info['window_start']} + "
+          f"{info['window_s']:.0f} s resampled, seed {args.seed}), dispatcher rtv; "
+          f"overrides {args.set or 'none'}")
 
     def g(r: dict, k: str, spec: str) -> str:
         v = r.get(k)
@@ -207,10 +306,14 @@ def main(argv: list[str] | None = None) -> int:
     for st in STAGES:
         vals = [r.get("stages_s", {}).get(st) for r in results]
         if any(v is not None for v in vals):
-            print(f"  {st:28s}" + "".join(f"{'-' if v is None else format(v, '.1f'):>16s}" for v in vals))
+            print(f"  {st:28s}" + "".join(
+                f"{'-' if v is None else format(v, '.1f'):>16s}" for v in vals))
     for r in results:
         if r.get("error"):
             print(f"mover={r['mover']} FAILED: {r['error']}")
+            continue
+        if args.hour8x:
+            print_hour_figures(r)
         else:
             ok_w = r["wall_s"] <= WALL_TARGET_S
             ok_m = r.get("peak_rss_gib") is not None and r["peak_rss_gib"] <= MEM_TARGET_GIB
@@ -218,6 +321,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"({'met' if ok_w else 'NOT met'}), memory {'<=' if ok_m else '>'} "
                   f"{MEM_TARGET_GIB:.0f} GiB ({'met' if ok_m else 'NOT met'})")
     res = {"requests": args.requests, "seed": args.seed, "horizon_s": args.horizon,
+           "overrides": args.set, "hour8x": args.hour8x,
+           "load_average_start": load0, "load_average_end": os.getloadavg(),
            "real_trips": n_real, "real_source": info, "request_file": str(requests),
            "runs": results}
     (out / "bench_end_to_end.json").write_text(json.dumps(res, indent=2, default=str))

@@ -59,7 +59,8 @@ def run(meso: bool, out: Path, horizon: float, drain: float, extra: list[str]) -
 def _summary(run_dir: Path, meso: bool, args: argparse.Namespace, seed: int) -> dict:
     """The KPIs of one paired run (run unless ``--reuse`` finds its summary)."""
     if not (args.reuse and (run_dir / "summary.json").is_file()):
-        run(meso, run_dir, args.horizon, args.drain, [*args.extra, f"scenario.seed={seed}"])
+        extra = [*args.extra, *(args.meso_set if meso else []), f"scenario.seed={seed}"]
+        run(meso, run_dir, args.horizon, args.drain, extra)
     s = json.loads((run_dir / "summary.json").read_text())
     return {k: s.get(k) for k in KPIS}
 
@@ -98,6 +99,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--drain", type=float, default=1800.0)
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_meso")
     ap.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--meso-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="overrides of the meso runs only (e.g. a calibration: "
+                         "'sumo.meso_options=[\"--meso-minor-penalty\",\"1\"]')")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--seeds", default="", help="comma list: paired runs on these seeds")
     ap.add_argument("--reuse", action="store_true",
@@ -111,7 +115,8 @@ def main(argv: list[str] | None = None) -> dict:
     out = {"horizon_s": args.horizon, "drain_s": args.drain, "extra": args.extra}
     for meso in (False, True):
         key = "meso" if meso else "micro"
-        out[key] = run(meso, args.out / key, args.horizon, args.drain, args.extra)
+        out[key] = run(meso, args.out / key, args.horizon, args.drain,
+                       [*args.extra, *(args.meso_set if meso else [])])
         print(key, json.dumps(out[key]), flush=True)
     a = pd.read_parquet(args.out / "micro" / "requests.parquet").set_index("id")
     b = pd.read_parquet(args.out / "meso" / "requests.parquet").set_index("id")

@@ -2,7 +2,8 @@
 
 Each of N vehicles starts parked at the end of a random edge, drives the matrix shortest path
 to a random edge and stops at its end (as a pickup would). We compare SUMO's arrival time
-with ``loc_time`` and fit ``sumo ≈ slope · matrix + intercept`` (intercept = start/stop losses per leg).
+with ``loc_time`` and fit ``sumo ≈ slope · matrix + intercept`` (intercept = start/stop losses
+per leg).
 
 With ``--mesosim`` the same pairs are driven by SUMO's mesoscopic model the way the meso
 mover drives its legs (``sumo_ridepool/movers/meso.py``: no stops; a vehicle inserted at the
@@ -29,70 +30,84 @@ import numpy as np
 from sumo_ridepool.network import load_network
 
 
-def measure(net_file: Path, pairs: int, seed: int, time_factor: float = 1.0,
-            edge_penalty_s: float = 0.0) -> dict:
-    import libsumo as tc
-
-    net = load_network(net_file, time_factor=time_factor, edge_penalty_s=edge_penalty_s)
+def _pairs(net: object, pairs: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``pairs`` random (origin, destination) edges of the largest SCC, origin != destination."""
     rng = np.random.default_rng(seed)
-    edges = net.largest_scc_edges()
+    edges = net.largest_scc_edges()  # type: ignore[attr-defined]
     a = rng.choice(edges, pairs)
     b = rng.choice(edges, pairs)
     keep = a != b
-    a, b = a[keep], b[keep]
-    with tempfile.TemporaryDirectory() as tmp:
-        tc.start(["sumo", "-n", str(net_file), "--step-length", "1", "--no-step-log", "true",
-                  "--no-warnings", "true", "--log", str(Path(tmp) / "log")])
-        tc.vehicletype.copy("DEFAULT_VEHTYPE", "cal")
-        tc.vehicletype.setSpeedDeviation("cal", 0.0)
-        tc.vehicletype.setImperfection("cal", 0.0)
-        n_edges, arrive = [], {}
-        for k, (x, y) in enumerate(zip(a, b)):
-            route = [int(x)] + net.path_edges(int(x), int(y))
-            n_edges.append(len(route) - 1)
-            ids = [net.edge_ids[e] for e in route]
-            tc.route.add(f"c{k}", ids)
-            tc.vehicle.add(f"c{k}", f"c{k}", "cal", "0", "best", "stop", "0")
-            tc.vehicle.setStop(f"c{k}", ids[0], tc.lane.getLength(ids[0] + "_0"), 0, 0.0, 0)
-            tc.vehicle.setStop(f"c{k}", ids[-1], tc.lane.getLength(ids[-1] + "_0"), 0, 5.0, 0)
-        start = {}
-        while len(arrive) < len(a) and tc.simulation.getTime() < 7200:
-            tc.simulationStep()
-            for v in tc.simulation.getStopEndingVehiclesIDList():
-                start.setdefault(v, tc.simulation.getTime())
-            for v in tc.simulation.getStopStartingVehiclesIDList():
-                if v in start and v not in arrive:
-                    arrive[v] = tc.vehicle.getStops(v, 1)[0].arrival
-        tc.close()
-    idx = [k for k in range(len(a)) if f"c{k}" in arrive]
-    sumo_t = np.array([arrive[f"c{k}"] - start[f"c{k}"] for k in idx])
-    mat = np.array([net.loc_time(int(a[k]), int(b[k])) for k in idx])
-    ne = np.array([n_edges[k] for k in idx], dtype=float)
-    coef, *_ = np.linalg.lstsq(np.c_[mat, np.ones_like(mat)], sumo_t, rcond=None)
-    ratio = float(sumo_t.sum() / mat.sum())
-    rel = (sumo_t - mat) / mat
-    return {"pairs": len(idx), "mean_matrix_s": float(mat.mean()), "mean_sumo_s": float(sumo_t.mean()),
-            "mean_rel_error": float(rel.mean()), "p90_abs_error_s": float(np.percentile(np.abs(sumo_t - mat), 90)),
-            "mean_edges": float(ne.mean()), "ratio_sumo_over_matrix": ratio,
-            "fit_slope": float(coef[0]), "fit_intercept_s": float(coef[1])}
+    return a[keep], b[keep]
 
 
-def measure_meso(net_file: Path, pairs: int, seed: int, *, time_factor: float = 1.0,
-                 edge_penalty_s: float = 0.0, sumo_args: tuple[str, ...] = ()) -> dict:
-    """As :func:`measure` on SUMO's mesoscopic model, legs driven as the meso mover does."""
+def _add_leg(tc: object, k: int, ids: list[str], *, mesosim: bool) -> None:
+    """Vehicle ``c<k>`` on the edges ``ids`` (the leg's start edge first)."""
+    if mesosim:
+        # as the meso mover: meso inserts a vehicle at the start of its first edge whatever
+        # the position asked for, so a leg starts on the edge after the stop's, no stops
+        tc.route.add(f"c{k}", ids[1:])  # type: ignore[attr-defined]
+        tc.vehicle.add(f"c{k}", f"c{k}", "cal", "0", "best", "0", "0")  # type: ignore[attr-defined]
+        return
+    # micro: parked at the end of the start edge, then a stop at the end of the last one
+    tc.route.add(f"c{k}", ids)  # type: ignore[attr-defined]
+    tc.vehicle.add(f"c{k}", f"c{k}", "cal", "0", "best", "stop", "0")  # type: ignore[attr-defined]
+    for edge, duration in ((ids[0], 0.0), (ids[-1], 5.0)):
+        tc.vehicle.setStop(f"c{k}", edge, tc.lane.getLength(edge + "_0"), 0,  # type: ignore[attr-defined]
+                           duration, 0)
+
+
+def _drive(tc: object, n: int, *, mesosim: bool) -> tuple[dict[str, float], dict[str, float]]:
+    """Step until the ``n`` legs arrived (at most 7,200 s): their start and arrival times.
+
+    Micro: the start is the end of the first stop, the arrival that of the stop at the end.
+    Meso (no stop events): departure and arrival of the vehicle."""
+    start: dict[str, float] = {}
+    arrive: dict[str, float] = {}
+    sim, veh = tc.simulation, tc.vehicle  # type: ignore[attr-defined]
+    while len(arrive) < n and sim.getTime() < 7200:
+        tc.simulationStep()  # type: ignore[attr-defined]
+        now = sim.getTime()
+        if mesosim:
+            for v in sim.getDepartedIDList():
+                start.setdefault(v, now - 1.0)  # departed during the step that ended at now
+            for v in sim.getArrivedIDList():
+                arrive.setdefault(v, now)
+            continue
+        for v in sim.getStopEndingVehiclesIDList():
+            start.setdefault(v, now)
+        for v in sim.getStopStartingVehiclesIDList():
+            if v in start and v not in arrive:
+                arrive[v] = veh.getStops(v, 1)[0].arrival
+    return start, arrive
+
+
+def measure(net_file: Path, pairs: int, seed: int, *, time_factor: float = 1.0,
+            edge_penalty_s: float = 0.0, mesosim: bool = False,
+            sumo_args: tuple[str, ...] = ()) -> dict:
+    """SUMO's driven times of random legs against the matrix, with the fits of :func:`_fit`.
+
+    Parameters
+    ----------
+    net_file
+        The SUMO network.
+    pairs, seed
+        Number of random legs and the seed that draws them.
+    time_factor, edge_penalty_s
+        The matrix's calibration (``load_network``).
+    mesosim
+        ``False``: the microscopic model, each vehicle between two stops; ``True``: the
+        mesoscopic model, legs driven as the meso mover drives them.
+    sumo_args
+        Extra SUMO options (the meso ones, e.g. ``--meso-junction-control``).
+    """
     import libsumo as tc
 
     net = load_network(net_file, time_factor=time_factor, edge_penalty_s=edge_penalty_s)
-    rng = np.random.default_rng(seed)
-    edges = net.largest_scc_edges()
-    a = rng.choice(edges, pairs)
-    b = rng.choice(edges, pairs)
-    keep = a != b
-    a, b = a[keep], b[keep]
+    a, b = _pairs(net, pairs, seed)
     with tempfile.TemporaryDirectory() as tmp:
         tc.start(["sumo", "-n", str(net_file), "--step-length", "1", "--no-step-log", "true",
-                  "--no-warnings", "true", "--mesosim", "true", *sumo_args,
-                  "--log", str(Path(tmp) / "log")])
+                  "--no-warnings", "true", *(["--mesosim", "true"] if mesosim else []),
+                  *sumo_args, "--log", str(Path(tmp) / "log")])
         tc.vehicletype.copy("DEFAULT_VEHTYPE", "cal")
         tc.vehicletype.setSpeedDeviation("cal", 0.0)
         tc.vehicletype.setImperfection("cal", 0.0)
@@ -100,20 +115,8 @@ def measure_meso(net_file: Path, pairs: int, seed: int, *, time_factor: float = 
         for k, (x, y) in enumerate(zip(a, b, strict=True)):
             route = [int(x), *net.path_edges(int(x), int(y))]
             n_edges.append(len(route) - 1)
-            # as the meso mover: meso inserts a vehicle at the start of its first edge
-            # whatever the position asked for, so a leg starts on the edge after the stop's
-            ids = [net.edge_ids[e] for e in route[1:]]
-            tc.route.add(f"c{k}", ids)
-            tc.vehicle.add(f"c{k}", f"c{k}", "cal", "0", "best", "0", "0")
-        start: dict[str, float] = {}
-        arrive: dict[str, float] = {}
-        while len(arrive) < len(a) and tc.simulation.getTime() < 7200:
-            tc.simulationStep()
-            now = tc.simulation.getTime()
-            for v in tc.simulation.getDepartedIDList():
-                start.setdefault(v, now - 1.0)  # departed during the step that ended at now
-            for v in tc.simulation.getArrivedIDList():
-                arrive.setdefault(v, now)
+            _add_leg(tc, k, [net.edge_ids[e] for e in route], mesosim=mesosim)
+        start, arrive = _drive(tc, len(a), mesosim=mesosim)
         tc.close()
     idx = [k for k in range(len(a)) if f"c{k}" in arrive and f"c{k}" in start]
     sumo_t = np.array([arrive[f"c{k}"] - start[f"c{k}"] for k in idx])
@@ -168,11 +171,9 @@ def main() -> None:
     p.add_argument("--record", action="store_true",
                    help="write the result into the network's build report")
     args = p.parse_args()
-    if args.mesosim:
-        res = measure_meso(args.net, args.pairs, args.seed, time_factor=args.time_factor,
-                           edge_penalty_s=args.edge_penalty, sumo_args=tuple(args.sumo_arg))
-    else:
-        res = measure(args.net, args.pairs, args.seed, args.time_factor, args.edge_penalty)
+    res = measure(args.net, args.pairs, args.seed, time_factor=args.time_factor,
+                  edge_penalty_s=args.edge_penalty, mesosim=args.mesosim,
+                  sumo_args=tuple(args.sumo_arg))
     res.update(command="python benchmarks/calibrate_sumo.py " + " ".join(sys.argv[1:]),
                sumo_args=list(args.sumo_arg), matrix_time_factor=args.time_factor,
                matrix_edge_penalty_s=args.edge_penalty)
