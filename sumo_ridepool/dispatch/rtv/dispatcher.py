@@ -127,7 +127,7 @@ class RTVDispatcher:
         k_keep = int(hooks.max_vehicles_per_request or 0)
         compiled = bool(p.use_numba and HAVE_NUMBA)
         level1, rv_stats, rv_count = rv_edges(ep, router, k_keep or p.k_vehicles, compiled=compiled)
-        share = shareable(ep)
+        share = shareable(ep, compiled=compiled, threads=p.threads)
         t_rv = time.perf_counter() - t0
         t_rv_routes = router.seconds
         cpu.lap("rv", minus=router.cpu_seconds)

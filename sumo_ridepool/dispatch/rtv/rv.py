@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import njit, pure
+from ._jit import HAVE_NUMBA, njit, pure
+from .arrays import RoadArrays
 from .epoch import Epoch
 from .reasons import RVCounts, rv_counts
 from .routing import Routed, Router
@@ -181,8 +182,86 @@ def reach_bound(ep: Epoch, veh: np.ndarray, q: np.ndarray, k: int) -> np.ndarray
     return keep
 
 
-def shareable(ep: Epoch) -> np.ndarray:
-    """``(nq, nq)`` bool: pairs some vehicle could serve together (symmetric, diagonal False)."""
+#: Rows of the shareability matrix per thread task (:func:`shareable` with ``threads > 1``).
+SHARE_CHUNK = 256
+
+
+@njit
+def _loc(road, a, b):
+    """``Network.loc_time(a, b)`` as float64 (the float32 sum of ``Network.loc_times``;
+    ``road`` holds the network's own float32 arrays)."""
+    if a == b:
+        return 0.0
+    return np.float64(road.times[road.edge_to[a], road.edge_from[b]] + road.edge_time[b])
+
+
+@njit
+def _share_rows(pool, road, now, r0, r1, out):
+    """Rows ``r0:r1`` of "``a`` first" shareability (``out[a, b]``: ``a`` picked up first):
+    the arithmetic of :func:`shareable_numpy`, one pair at a time, no ``nq x nq`` float
+    temporaries. ``pool``: :class:`~.arrays.PoolArrays`; ``road``: the network's arrays."""
+    o, d = pool.origin, pool.destination
+    treq, lp, ld = pool.request_s, pool.latest_pickup_s, pool.latest_dropoff_s
+    nq = len(o)
+    for a in range(r0, r1):
+        ta = max(now, treq[a])
+        if not ta <= lp[a]:
+            continue
+        t_da3 = ta + _loc(road, o[a], d[a])
+        for b in range(nq):
+            if b == a:
+                continue
+            db = _loc(road, o[b], d[b])
+            tb = max(ta + _loc(road, o[a], o[b]), treq[b])
+            ok = False
+            if tb <= lp[b]:
+                # order 1: oa ob da db ; order 2: oa ob db da
+                t_da1 = tb + _loc(road, o[b], d[a])
+                ok = t_da1 <= ld[a] and t_da1 + _loc(road, d[a], d[b]) <= ld[b]
+                if not ok:
+                    t_db2 = tb + db
+                    ok = t_db2 <= ld[b] and t_db2 + _loc(road, d[b], d[a]) <= ld[a]
+            if not ok and t_da3 <= ld[a]:
+                # order 3: oa da ob db (sequential)
+                t_ob3 = max(t_da3 + _loc(road, d[a], o[b]), treq[b])
+                ok = t_ob3 <= lp[b] and t_ob3 + db <= ld[b]
+            out[a, b] = ok
+
+
+def shareable(ep: Epoch, *, compiled: bool = True, threads: int = 1) -> np.ndarray:
+    """``(nq, nq)`` bool: pairs some vehicle could serve together (symmetric, diagonal False).
+
+    Compiled: one pass over the pairs (:func:`_share_rows`), in chunks of
+    :data:`SHARE_CHUNK` rows on ``threads`` threads (the kernel holds no GIL; every row is
+    independent, so the result does not depend on the thread count). ``compiled=False`` (or
+    no numba): the numpy form :func:`shareable_numpy`, which gives the same matrix.
+    """
+    nq = ep.n_pool
+    if nq < 2:
+        return np.zeros((nq, nq), dtype=bool)
+    if not (compiled and HAVE_NUMBA):
+        return shareable_numpy(ep)
+    net = ep.net
+    road = RoadArrays(times=net.times, edge_from=net.edge_from, edge_to=net.edge_to,
+                      edge_time=net.edge_time)
+    pool, now = ep.arrays.pool, float(ep.now)
+    a_first = np.zeros((nq, nq), dtype=bool)
+    if threads > 1 and nq > SHARE_CHUNK:
+        from concurrent.futures import ThreadPoolExecutor
+
+        def run(r0: int) -> None:
+            _share_rows(pool, road, now, r0, min(r0 + SHARE_CHUNK, nq), a_first)
+
+        with ThreadPoolExecutor(max_workers=threads) as ex:
+            list(ex.map(run, range(0, nq, SHARE_CHUNK)))
+    else:
+        _share_rows(pool, road, now, 0, nq, a_first)
+    return a_first | a_first.T
+
+
+def shareable_numpy(ep: Epoch) -> np.ndarray:
+    """The vectorised numpy form of :func:`shareable` (reference for the tests; ``nq x nq``
+    float temporaries)."""
     nq = ep.n_pool
     if nq < 2:
         return np.zeros((nq, nq), dtype=bool)
