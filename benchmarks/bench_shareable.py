@@ -16,11 +16,12 @@ import resource
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _time(fn, repeat: int) -> tuple[float, float, object]:
+def _time(fn, repeat: int) -> tuple[float, float, Any]:
     """Least CPU and wall seconds of ``repeat`` calls, and the last result."""
     cpu, wall, out = [], [], None
     for _ in range(repeat):
