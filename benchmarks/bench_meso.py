@@ -19,6 +19,12 @@ Usage::
     python benchmarks/bench_meso.py                       # 600 s of requests
     python benchmarks/bench_meso.py --horizon 1800 --out runs/meso
     python benchmarks/bench_meso.py --horizon 1800 --seeds 1,2,3,4,5 --out runs/meso5
+    python benchmarks/bench_meso.py --horizon 1800 --seeds 1,2,3,4,5 --out runs/meso5 --reuse \
+        --meso-set 'sumo.meso_options=["--meso-minor-penalty","1"]' --record meso_fleet
+
+``--meso-set`` overrides the meso runs only (e.g. another meso calibration than the default
+``sumo.meso_options``); ``--record`` writes the meso options the runs used and the paired
+result into the network's build report (``calibration["meso_fleet"]``).
 """
 
 from __future__ import annotations
@@ -93,10 +99,29 @@ def paired_seeds(args: argparse.Namespace, seeds: list[int]) -> dict:
     return out
 
 
+def record_fleet(args: argparse.Namespace, res: dict) -> None:
+    """``calibration[--record]`` of the scenario network's build report: the meso options
+    of the runs (``sumo.meso_options`` as they ran, from the first meso run's summary), the
+    paired differences and the goals."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from calibrate_sumo import record
+
+    from sumo_ridepool.config import load_scenario
+
+    first = json.loads((args.out / f"meso-{res['seeds'][0]}" / "summary.json").read_text())
+    sumo = first.get("settings", {}).get("sumo", {})
+    entry = {"meso_options": sumo.get("meso_options"), "extra_args": sumo.get("extra_args"),
+             "seeds": res["seeds"], "paired": res["paired"], "goals": res["goals"],
+             "command": "python benchmarks/bench_meso.py " + " ".join(sys.argv[1:])}
+    net = load_scenario(SCENARIO).net_file
+    print(f"recorded as calibration[{args.record!r}] in {record(net, args.record, entry)}")
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--horizon", type=float, default=600.0)
-    ap.add_argument("--drain", type=float, default=1800.0)
+    ap.add_argument("--drain", type=float, default=3600.0, help="scenario.drain_s (the "
+                    "scenario's own 3,600 s)")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_meso")
     ap.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--meso-set", action="append", default=[], metavar="KEY=VALUE",
@@ -104,11 +129,16 @@ def main(argv: list[str] | None = None) -> dict:
                          "'sumo.meso_options=[\"--meso-minor-penalty\",\"1\"]')")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--seeds", default="", help="comma list: paired runs on these seeds")
+    ap.add_argument("--record", nargs="?", const="meso_fleet", default=None, metavar="KEY",
+                    help="with --seeds: write the meso options and the paired result into the "
+                         "network's build report as calibration[KEY] (default meso_fleet)")
     ap.add_argument("--reuse", action="store_true",
                     help="with --seeds: read the run directories that already hold a summary")
     args = ap.parse_args(argv)
     if args.seeds:
         res = paired_seeds(args, [int(x) for x in args.seeds.split(",") if x.strip()])
+        if args.record:
+            record_fleet(args, res)
         if args.json:
             args.json.write_text(json.dumps(res, indent=1))
         return res
@@ -124,8 +154,10 @@ def main(argv: list[str] | None = None) -> dict:
     dw = b.loc[both, "wait_s"] - a.loc[both, "wait_s"]
     dd = b.loc[both, "delay_s"] - a.loc[both, "delay_s"]
     out["paired"] = {"served_by_both": len(both),
-                     "wait_diff_mean_s": float(dw.mean()), "wait_diff_abs_mean_s": float(dw.abs().mean()),
-                     "delay_diff_mean_s": float(dd.mean()), "delay_diff_abs_mean_s": float(dd.abs().mean())}
+                     "wait_diff_mean_s": float(dw.mean()),
+                     "wait_diff_abs_mean_s": float(dw.abs().mean()),
+                     "delay_diff_mean_s": float(dd.mean()),
+                     "delay_diff_abs_mean_s": float(dd.abs().mean())}
     out["speedup_sumo_s"] = out["micro"]["sumo_s"] / max(out["meso"]["sumo_s"], 1e-9)
     out["speedup_wall"] = out["micro"]["process_wall_s"] / max(out["meso"]["process_wall_s"], 1e-9)
     print(json.dumps({k: out[k] for k in ("paired", "speedup_sumo_s", "speedup_wall")}))

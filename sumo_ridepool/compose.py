@@ -195,6 +195,10 @@ def build_mover(scn: Scenario, net: RoadNetwork, out_dir: Path,
     write_gui_sumocfg(out_dir / replay_sumocfg, out_dir)  # RUN_DIR/run.sumocfg for sumo-gui
     # sumo.outputs: SUMO's own outputs, file names fixed inside the run directory
     extra = output_args(out_dir, st.sumo.outputs) + list(st.sumo.extra_args)
+    if st.sumo.mesosim:  # the meso calibration, unless extra_args sets the same options
+        from .sumo_options import merged_meso_args
+
+        extra += merged_meso_args(st.sumo.meso_options, st.sumo.extra_args)
     kwargs: dict[str, Any] = {
         "dwell_s": dwell, "gui": st.sumo.gui, "extra_args": extra,
         "seed": sumo_seed(st.scenario.seed),

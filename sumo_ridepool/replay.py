@@ -543,7 +543,7 @@ def sumo_command(
     writes a file). ``quit_on_end=False`` keeps an interactive sumo-gui open at the end.
     """
     from .movers.sumo_mover import SumoMover
-    from .sumo_options import check_args
+    from .sumo_options import check_args, merged_meso_args
 
     run_dir = Path(run_dir) if run_dir is not None else Path(".")
     if sumocfg is None:
@@ -558,8 +558,10 @@ def sumo_command(
     if isinstance(seed, int) and not isinstance(seed, bool):
         kwargs["seed"] = seed
     cmd = SumoMover.command_line(sumocfg, out_dir, gui=gui, extra_args=extra, **kwargs)
-    if sumo.get("mesosim") is True:  # the run used SUMO's meso model
-        cmd += ["--mesosim", "true"]
+    if sumo.get("mesosim") is True:  # the run used SUMO's meso model (and its options)
+        meso = check_args(sumo.get("meso_options", []),
+                          source=f"{run_dir / 'summary.json'}: settings.sumo.meso_options")
+        cmd += ["--mesosim", "true", *merged_meso_args(meso, extra)]
     if not quit_on_end:
         cmd = [a for a in cmd if a != "--quit-on-end"]
     return cmd

@@ -270,6 +270,11 @@ class SumoSettings:
     extra_args: tuple[str, ...] = setting(
         (), "extra SUMO command-line options; only options that write no file "
         "(sumo_ridepool.sumo_options.ALLOWED)", check=_sumo_args)
+    meso_options: tuple[str, ...] = setting(
+        ("--meso-junction-control", "true", "--meso-interpolate-pos", "true"),
+        "SUMO options of the mesoscopic model, used with mesosim (an option also in "
+        "extra_args is taken from there): the calibration against the microscopic model on "
+        "Manhattan (docs/results.md, issue 21); [] = SUMO's meso defaults", check=_sumo_args)
     draw_requests: bool = setting(False, "draw waiting requests as POIs")
     outputs: tuple[str, ...] = setting(
         (), "SUMO's own outputs written into the run directory under fixed names (sumo "

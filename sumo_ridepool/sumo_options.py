@@ -160,6 +160,25 @@ def check_args(args: Sequence[object], *, source: str) -> list[str]:
     return tokens
 
 
+def _option_groups(args: Sequence[str]) -> list[tuple[str, list[str]]]:
+    """``args`` as (option name, its tokens): an ``--option`` with the values after it."""
+    groups: list[tuple[str, list[str]]] = []
+    for tok in args:
+        if tok.startswith("--") or not groups:
+            groups.append((tok[2:].partition("=")[0], [tok]))
+        else:
+            groups[-1][1].append(tok)
+    return groups
+
+
+def merged_meso_args(meso_options: Sequence[str], extra_args: Sequence[str]) -> list[str]:
+    """The meso model's options (``sumo.meso_options``) that ``sumo.extra_args`` does not set
+    itself (SUMO refuses an option given twice; ``extra_args`` wins)."""
+    given = {name for name, _ in _option_groups(list(extra_args))}
+    return [tok for name, toks in _option_groups(list(meso_options)) if name not in given
+            for tok in toks]
+
+
 def _bare_name(value: str) -> bool:
     v = value.strip()
     return bool(v) and v not in (".", "..") and not re.search(r"[/\\:~$%\x00]", v)

@@ -60,3 +60,43 @@ def test_meso_legs_take_the_matrix_time(tmp_path):
     legs = [events[0].time, events[1].time - events[0].time]
     for got, want in zip(legs, planned, strict=True):
         assert want - 0.5 <= got <= want + 2.0, (legs, planned)
+
+
+def test_meso_options_merge_with_extra_args():
+    from sumo_ridepool.sumo_options import merged_meso_args
+
+    meso = ["--meso-junction-control", "true", "--meso-interpolate-pos", "true",
+            "--meso-minor-penalty=2"]
+    assert merged_meso_args(meso, []) == meso
+    # extra_args wins, in either spelling; the others stay
+    assert merged_meso_args(meso, ["--meso-junction-control=false", "--meso-minor-penalty",
+                                   "1"]) == ["--meso-interpolate-pos", "true"]
+    assert merged_meso_args(meso, ["--no-warnings"]) == meso
+    assert merged_meso_args([], ["--meso-tauff", "2"]) == []
+
+
+def test_meso_run_uses_the_calibration_and_extra_args_override_it(tiny, tmp_path):
+    """The default sumo.meso_options reach SUMO (replay rebuilds the same command line); an
+    option also in extra_args is given once (SUMO refuses an option given twice: the run
+    would fail)."""
+    import json
+
+    from sumo_ridepool.replay import sumo_command
+    from sumo_ridepool.settings import SumoSettings
+
+    default = SumoSettings().meso_options
+    assert "--meso-interpolate-pos" in default and "--meso-junction-control" in default
+    for label, extra in (("default", None), ("override", '["--meso-junction-control","false"]')):
+        sets = ["sumo.mesosim=true", "dispatcher.name=rtv", "fleet.size=3"]
+        if extra:
+            sets.append(f"sumo.extra_args={extra}")
+        out = tmp_path / label
+        s = run_scenario(tiny(*sets), out, progress=False)
+        assert s["complete"] and s["served"] > 0
+        summary = json.loads((out / "summary.json").read_text())
+        assert list(summary["settings"]["sumo"]["meso_options"]) == list(default)
+        cmd = sumo_command(summary, tmp_path / f"replay-{label}", gui=False, run_dir=out)
+        assert cmd.count("--meso-junction-control") == 1
+        assert cmd.count("--meso-interpolate-pos") == 1
+        jc = cmd[cmd.index("--meso-junction-control") + 1]
+        assert jc == ("false" if extra else "true")
