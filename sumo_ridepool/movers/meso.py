@@ -21,6 +21,13 @@ edge would drive that edge a second time, ≈ 22 s per leg on Manhattan (measure
 1.000). Re-inserting a vehicle takes SUMO one step, so every intermediate stop lasts at
 least 1 s longer than in the micro model. The odometer adds up the driven routes (a vehicle that
 arrives is gone from SUMO with its own odometer).
+
+SUMO's meso options come from ``sumo.meso_options`` (added by ``compose``; default
+``--meso-junction-control true --meso-interpolate-pos true``). Without the interpolation meso
+reports a vehicle's position per segment (about 100 m), so the dispatcher planned from
+positions behind the real ones and the fleet arrived early: against micro on 5 paired seeds of
+the Manhattan half hour, wait violations 6.4 against 56.8 and +0.7 pp rejections; with both
+options +0.0 pp, +0.9 s mean wait, 50.8 violations (docs/results.md, issue 21).
 """
 
 from __future__ import annotations
