@@ -35,6 +35,22 @@ def _toml_lines(section: str, values: dict[str, Any]) -> list[str]:
     return [*lines, ""]
 
 
+def _net_file_as_written(scn: Any, root: ET.Element) -> Path:
+    """The source sumocfg's own ``net-file`` (re-based on its folder), else the resolved net.
+
+    A recipe such as ``sumo_scenario`` links the network into ``networks/generated/`` and
+    resolves it to the data folder; the exported sumocfg must name the link as the source
+    does, not the data folder, so it still works after ``scenarios copy`` and on a machine
+    whose data live elsewhere.
+    """
+    for el in root.iter("net-file"):
+        value = (el.get("value") or "").strip()
+        if value and "," not in value:
+            p = Path(value)
+            return p if p.is_absolute() else scn.sumocfg.parent / p
+    return Path(scn.net_file)
+
+
 def export_scenario(scn: Any, out: Path, *, progress: bool = False) -> dict[str, Any]:
     """Write the project scenario ``scn`` as a plain DRT scenario ``out.{sumocfg,rou.xml,toml}``.
 
@@ -79,15 +95,15 @@ def export_scenario(scn: Any, out: Path, *, progress: bool = False) -> dict[str,
     rou = write_drt_routes(out.with_suffix(".rou.xml"), reqs, taxis,
                            capacity=st.fleet.capacity, net=sumo_net)
     recipe = str(scn.settings["build"].get("recipe", ""))
-    net_file = scn.net_file
+    tree = ET.parse(scn.sumocfg)
+    root = tree.getroot()
+    net_file = _net_file_as_written(scn, root)
     if recipe == "builtin":
         net_file = scn.net_file.with_name(f"{out.name}.net.xml")
 
     def rel(p: Path) -> str:
         return os.path.relpath(p, folder)
 
-    tree = ET.parse(scn.sumocfg)
-    root = tree.getroot()
     for el in root.iter("net-file"):
         el.set("value", rel(net_file))
     for tag in ("additional-files", "route-files"):

@@ -317,3 +317,24 @@ def test_a_group_sharing_a_ride_is_one_request_of_its_size(grid, tmp_path):
     for p in ("g1", "g2"):  # both rode the taxi, boarding when the request was picked up
         assert info[p]["vehicle"] == "taxi0"
         assert abs(info[p]["depart"] - req["t_pickup"].iloc[0]) <= 1.0
+
+
+@pytest.mark.data
+def test_shipped_bologna_drt_runs_while_traffic_delays_a_taxi(tmp_path):
+    """In the shipped Bologna DRT scenario traffic delays taxi5's insertion past its depart
+    time, when TraCI does not know it: it was coloured at its first assignment and a 120-s run
+    ended in a traceback ("Vehicle 'taxi5' is not known"). Also: the exported sumocfg named
+    ``../../shared/data/...`` as its network (skips without the data)."""
+    from sumo_ridepool.datadirs import default_data_root as data_root
+
+    if not (data_root() / "sumo-bologna-acosta" / "acosta.rou.xml").is_file():
+        pytest.skip(f"sumo-bologna-acosta not found under {data_root()}")
+    repo = Path(__file__).resolve().parents[1]
+    out = tmp_path / "run"
+    proc = _cli(str(repo / "scenarios" / "bologna-acosta-drt.sumocfg"), "--out", str(out),
+                "--set", "scenario.horizon_s=120", "--set", "scenario.drain_s=0")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "complete" and summary["adapter_errors"] == 0
+    calls = [json.loads(line) for line in (out / "commands.jsonl").read_text().splitlines()]
+    assert not any(a and a[0] == "taxi5" for _, _, _, a in calls)  # never in within 120 s

@@ -247,15 +247,20 @@ class SumoMover:
         self._call("vehicletype", "copy", "DEFAULT_VEHTYPE", VTYPE)
         self._call("vehicletype", "setSpeedDeviation", VTYPE, 0.0)
         self._call("vehicletype", "setImperfection", VTYPE, 0.0)
+        self._init_fleet([f"rp{i}" for i in range(len(start_edges))], start_edges)
+        return t0
+
+    def _init_fleet(self, ids: Sequence[str], start_edges: Sequence[int]) -> None:
+        """The per-vehicle bookkeeping of vehicles ``ids`` starting on ``start_edges``
+        (shared by the micro, meso and taxi-device movers)."""
         n = len(start_edges)
-        self._ids = [f"rp{i}" for i in range(n)]
+        self._ids = list(ids)
         self._index = {v: i for i, v in enumerate(self._ids)}
         self._pending = [0] * n
         self._repos = [False] * n
         self._legs = [[] for _ in range(n)]
         self._target = [(int(e), True) for e in start_edges]
         self._last_road = [int(e) for e in start_edges]
-        return t0
 
     def stats(self) -> MoverStats:
         """The adapter's counters so far (the meso mover shares them)."""

@@ -99,13 +99,7 @@ class TaxiMover(SumoMover):
         if n != len(self.taxis):
             msg = f"{n} start edges for {len(self.taxis)} taxis"
             raise ValueError(msg)
-        self._ids = list(self.taxis)
-        self._index = {v: i for i, v in enumerate(self._ids)}
-        self._pending = [0] * n
-        self._repos = [False] * n
-        self._legs = [[] for _ in range(n)]
-        self._target = [(int(e), True) for e in start_edges]
-        self._last_road = [int(e) for e in start_edges]
+        self._init_fleet(self.taxis, start_edges)
         self._plan = [[] for _ in range(n)]
         self._sent = [set() for _ in range(n)]
         self._onboard = [set() for _ in range(n)]
@@ -242,8 +236,11 @@ class TaxiMover(SumoMover):
         """Nothing to draw: the waiting persons are SUMO persons (sumo-gui shows them)."""
 
     def set_color(self, vehicle: int, state: VehicleColor) -> None:
-        """Colour the taxi by state."""
-        self._call("vehicle", "setColor", self._ids[vehicle], COLORS[state])
+        """Colour the taxi by state (a taxi not in the network yet, its insertion delayed by
+        traffic, keeps its colour from the route file)."""
+        vid = self._ids[vehicle]
+        if vid in self._present:
+            self._call("vehicle", "setColor", vid, COLORS[state])
 
     # ------------------------------------------------------------------ advance
     def advance(self, until: float) -> list[StopEvent]:

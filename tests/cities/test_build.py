@@ -233,3 +233,19 @@ def test_recipe_defaults_are_the_schema_defaults(recipe, tmp_path, monkeypatch):
     if "net" in got_raw:  # day and hour of the travel times
         net_args, _ = got_raw["net"]
         assert net_args[2:4] == (SCHEMA["build"]["day"][1], SCHEMA["build"]["hour"][1])
+
+
+@pytest.mark.parametrize("cfg", sorted(SCENARIOS.glob("*.sumocfg")), ids=lambda p: p.stem)
+def test_shipped_sumocfg_names_only_the_checkout(cfg):
+    """A shipped sumocfg names its own folder or ``../networks/generated/`` (which
+    ``scenarios copy`` rewrites), never a data folder of one machine: bologna-acosta-drt named
+    ``../../shared/data/...`` until the exporter kept the source's own net-file."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(cfg).getroot()
+    for el in root.iter():
+        if el.tag.endswith("-files") or el.tag.endswith("-file"):
+            for value in filter(None, (v.strip() for v in el.get("value", "").split(","))):
+                assert not value.startswith("/"), (cfg.name, el.tag, value)
+                assert value.startswith("../networks/generated/") or ".." not in value, (
+                    cfg.name, el.tag, value)
