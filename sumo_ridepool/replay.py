@@ -968,14 +968,19 @@ def _run(
 
 
 # ---------------------------------------------------------------------- comparison
-def _records(path: Path, tag: str) -> list[dict[str, str]]:
-    """Attributes of every ``tag`` element (sumolib's streaming parser)."""
+def _records(path: Path, tag: str, *, stages: bool = False) -> list[dict[str, Any]]:
+    """Attributes of every ``tag`` element (sumolib's streaming parser); with ``stages``
+    also its children's (a ``personinfo``'s ride, walk and stop stages) under ``"stages"``."""
     import sumolib.xml
 
     if not path.is_file():
         msg = f"{path} does not exist"
         raise FileNotFoundError(msg)
     try:
+        if stages:
+            return [{**dict(el.getAttributes()),
+                     "stages": [(c.name, dict(c.getAttributes())) for c in el.getChildList()]}
+                    for el in sumolib.xml.parse(str(path), tag)]
         return [dict(el.getAttributes()) for el in sumolib.xml.parse(str(path), tag)]
     except ET.ParseError as exc:  # e.g. the output of a killed run
         msg = f"{path}: not well-formed XML ({exc}); was the run interrupted?"
@@ -993,16 +998,20 @@ def compare_outputs(a: str | Path, b: str | Path) -> dict[str, int]:
     Returns
     -------
     dict
-        ``{"tripinfo": n, "stops": n, "tripinfo_differ": k, "stops_differ": k}``: record counts
-        of ``a`` and the number of records that differ (a record missing on one side counts).
+        ``{"tripinfo": n, "tripinfo_differ": k, "stops": n, "stops_differ": k,
+        "personinfo": n, "personinfo_differ": k}``: record counts of ``a`` and the number of
+        records that differ (a record missing on one side counts). ``personinfo`` are SUMO's
+        person records in ``tripinfo.xml`` (DRT scenarios), compared with their stages (the
+        ride's vehicle, waiting time, depart and arrival).
     """
     out: dict[str, int] = {}
-    for name, tag in (("tripinfo", "tripinfo"), ("stops", "stopinfo")):
-        ra = _records(Path(a) / f"{name}.xml", tag)
-        rb = _records(Path(b) / f"{name}.xml", tag)
+    for key, name, tag in (("tripinfo", "tripinfo", "tripinfo"), ("stops", "stops", "stopinfo"),
+                           ("personinfo", "tripinfo", "personinfo")):
+        ra = _records(Path(a) / f"{name}.xml", tag, stages=key == "personinfo")
+        rb = _records(Path(b) / f"{name}.xml", tag, stages=key == "personinfo")
         differ = sum(x != y for x, y in zip(ra, rb, strict=False)) + abs(len(ra) - len(rb))
-        out[name] = len(ra)
-        out[f"{name}_differ"] = differ
+        out[key] = len(ra)
+        out[f"{key}_differ"] = differ
     return out
 
 
@@ -1093,7 +1102,10 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"tripinfo: {cmp['tripinfo_differ']} of {cmp['tripinfo']} records differ; "
             f"stops: {cmp['stops_differ']} of {cmp['stops']} differ"
+            + (f"; persons: {cmp['personinfo_differ']} of {cmp['personinfo']} differ"
+               if cmp["personinfo"] or cmp["personinfo_differ"] else "")
         )
-        same = cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0
+        same = cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0 \
+            and cmp["personinfo_differ"] == 0
         return 0 if same and res.log_intact is not False and res.inputs_intact is not False else 1
     return 0

@@ -241,6 +241,15 @@ def test_replay_of_a_taxi_run_reproduces_persons(grid, tmp_path):
     assert "0 refused" in proc.stdout + proc.stderr
     a, b = _personinfo(out / "tripinfo.xml"), _personinfo(rep / "tripinfo.xml")
     assert a and a == b  # every person waits, boards and rides as in the run
+    assert "persons: 0 of 8 differ" in proc.stdout  # the replay's own comparison says so
+    from sumo_ridepool.replay import compare_outputs
+
+    text = (rep / "tripinfo.xml").read_text()
+    i = text.index('waitingTime="', text.index("<personinfo"))
+    j = text.index('"', i + len('waitingTime="'))
+    (rep / "tripinfo.xml").write_text(text[:i] + 'waitingTime="999' + text[j:])
+    cmp = compare_outputs(out, rep)
+    assert cmp["personinfo"] == 8 and cmp["personinfo_differ"] == 1
 
 
 def test_export_of_the_builtin_scenario_reproduces_it_under_the_plain_mover(tiny_dir, tmp_path):

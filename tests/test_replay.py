@@ -56,6 +56,8 @@ def test_headless_replay_reproduces_the_run(run_dir, tmp_path):
         "tripinfo_differ": 0,
         "stops": len(stops_a),
         "stops_differ": 0,
+        "personinfo": 0,
+        "personinfo_differ": 0,
     }
 
 
