@@ -165,6 +165,11 @@ class DispatchResult:
     reason_gap_usd
         Optional ``request -> $`` that quantifies the reason where it has a cost (e.g. how
         much more serving the request would have cost than what the ILP chose).
+    reposition_kind
+        Optional ``vehicle -> kind`` of a ``reposition`` entry: ``"rebalance"`` (towards
+        rejected origins; the default for an entry without one) or ``"anticipatory"`` (idle
+        repositioning, artificial-only routes); the run counts the moves and their
+        vehicle-hours by kind.
     """
 
     routes: dict[int, tuple[Stop, ...]] = field(default_factory=dict)
@@ -173,3 +178,4 @@ class DispatchResult:
     stats: dict[str, float | int | str] = field(default_factory=dict)
     reasons: dict[int, str] = field(default_factory=dict)
     reason_gap_usd: dict[int, float] = field(default_factory=dict)
+    reposition_kind: dict[int, str] = field(default_factory=dict)

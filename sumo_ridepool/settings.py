@@ -59,6 +59,7 @@ TECHNIQUES = ("none", "rewards", "artificial", "both")
 NODES = ("ln", "in")
 REWARD_FORMS = ("absolute", "relative", "smoothed")
 IDLE_OBJECTIVES = ("node", "coverage")
+VALUES = ("rate", "deficit")
 SOLVERS = ("highs", "pulp-highs", "cbc")
 
 
@@ -496,13 +497,75 @@ class AnticipationSettings:
     cover_s: float = setting(300.0, "Reach (s) of a waiting vehicle for idle_objective = "
                              "\"coverage\".", check=lambda x: 0 < x <= MAX_TIME_S,
                              rule="in (0, 1e7] s")
+    value: str = setting(
+        "rate", "What a node is worth to the rewards (routes at LN/IN and idle repositioning). "
+        "\"rate\" (default, the paper): the rate R(node). \"deficit\" (beyond the paper, "
+        "after Wallar et al. 2018): the supply-aware shortage. The nodes are grouped into regions "
+        "(greedy cover, every node within deficit_zone_s of its region's centre); a region's "
+        "demand over the next deficit_horizon_s seconds is Poisson with mean = its rate per "
+        "second (the configured rate's per-node counts, averaged over about deficit_ema_epochs "
+        "epochs) times the horizon; its supply = the idle vehicles there, the vehicles "
+        "repositioning there and the vehicles whose plans end there before the horizon "
+        "(weighted by the share of the horizon left). A vehicle added to a region with "
+        "supply S is worth Θ times the requests it can expect to take, "
+        "Σ_{j=1..κ} P(N ≥ κ·S + j) with κ = deficit_per_vehicle; at LN/IN the route reward "
+        "is that worth at the route's node. Idle repositioning then solves one assignment of "
+        "the idle vehicles to region slots (the k-th vehicle sent to a region is worth its "
+        "k-th marginal), net of p_O·t, each vehicle may stay (worth its own marginal).",
+        check=_one_of(*VALUES), rule="one of " + ", ".join(VALUES))
+    deficit_horizon_s: float = setting(600.0, "value = \"deficit\": horizon (s) of the "
+                                       "expected demand and supply.",
+                                       check=lambda x: 0 < x <= MAX_TIME_S, rule="in (0, 1e7] s")
+    deficit_zone_s: float = setting(150.0, "value = \"deficit\": t_M (s) of the regions "
+                                    "(every node within it of its centre).",
+                                    check=lambda x: 0 < x <= MAX_TIME_S, rule="in (0, 1e7] s")
+    deficit_per_vehicle: int = setting(1, "value = \"deficit\": κ, the requests one vehicle "
+                                       "is expected to take over the horizon.",
+                                       check=lambda n: n >= 1, rule=">= 1")
+    deficit_ema_epochs: int = setting(10, "value = \"deficit\": memory (epochs) of the "
+                                      "exponential average of the rate per second "
+                                      "(weight 1/n to the newest epoch).",
+                                      check=lambda n: n >= 1, rule=">= 1")
+    commit_moves: bool = setting(
+        False, "Idle repositioning: a vehicle still driving a move is valued at its target "
+        "(its worth there minus p_O times the time left to reach it) and keeps it unless a "
+        "new target gains more than hysteresis_usd; a vehicle that gets a trip drops it. "
+        "false (default): a moving vehicle is idle at its position, as any other.")
+    hysteresis_usd: float = setting(0.0, "With commit_moves: $ a new target must gain over "
+                                    "keeping the current one.", check=_nonneg, rule=">= 0")
+    move_budget_per_h: float = setting(
+        0.0, "Idle repositioning: at most this many orders (moves and re-targets) per vehicle "
+        "in any hour of simulated time; a vehicle at its budget stays (or keeps its move). "
+        "0 (default): no budget.", check=_nonneg, rule=">= 0")
+    joint_rebalance: bool = setting(
+        False, "Idle repositioning: the rebalancing to the origins rejected in this epoch "
+        "(dispatcher.rebalance) and the anticipatory moves become one assignment of the idle "
+        "vehicles (scipy's linear_sum_assignment) over both kinds of targets, in $: a rejected "
+        "origin is worth Θ·rebalance_worth (at most one vehicle each, any distance), a "
+        "repositioning target its value (within reposition_max_s), each net of p_O·t. false "
+        "(default): the rebalancer first, then the anticipatory moves of the vehicles left.")
+    rebalance_worth: float = setting(1.0, "With joint_rebalance: a rejected origin's worth in "
+                                     "requests (times Θ gives $).", check=_nonneg,
+                                     rule=">= 0")
 
     def check(self, where: Callable[[str], str]) -> None:
         """Rules tying two keys of the section."""
+        if self.idle_objective == "coverage" and self.assigns_idle:
+            msg = (f"{where('idle_objective')}: idle_objective = \"coverage\" cannot be "
+                   "combined with value = \"deficit\", commit_moves, move_budget_per_h or "
+                   "joint_rebalance (they use the assignment of idle_objective = \"node\")")
+            raise ConfigError(msg)
         if self.artificial and not self.rate.lower().startswith("gen"):
             msg = (f"{where('rate')}: anticipation.rate = {self.rate!r}: artificial requests "
                    "need a generation rate (gen_*)")
             raise ConfigError(msg)
+
+    @property
+    def assigns_idle(self) -> bool:
+        """Whether idle repositioning uses the supply-aware assignment
+        (:mod:`sumo_ridepool.anticipation.supply`) rather than today's per-node one."""
+        return (self.value == "deficit" or self.commit_moves or self.move_budget_per_h > 0
+                or self.joint_rebalance)
 
     @property
     def rewards(self) -> bool:

@@ -40,6 +40,8 @@ FUTURE, WAITING, ASSIGNED, ONBOARD, SERVED, REJECTED, OPEN = range(7)
 STATUS = {FUTURE: "open", WAITING: "open", ASSIGNED: "open", ONBOARD: "open",
           SERVED: "served", REJECTED: "rejected", OPEN: "open"}
 TIMING_KEYS = ("wall_s", "sumo_s", "dispatch_s", "setup_s")
+#: kinds of repositioning move counted apart (towards rejected origins; anticipation)
+MOVE_KINDS = ("rebalance", "anticipatory")
 #: dispatcher stats summed over the epochs into summary.json: how often a deterministic budget
 #: cut the search and how often the wall-clock safety net or a fallback was used (0 = never)
 BUDGET_STATS = ("ilp_time_limit_hits", "ilp_node_limit_hits", "ilp_fallbacks",
@@ -92,6 +94,8 @@ class _Vehicle:
     load: int = 0
     repositioning: bool = False
     target: int | None = None  # edge of the repositioning move being driven (bookkeeping)
+    kind: str = "rebalance"  # kind of that move ("rebalance" or "anticipatory")
+    repos_s: dict[str, float] = field(default_factory=dict)  # repositioning seconds by kind
     state: VehicleColor = VehicleColor.IDLE
     since: float = 0.0
     acc: np.ndarray = field(default_factory=lambda: np.zeros(4))
@@ -248,7 +252,9 @@ class Simulation:
                          "stop_edge_mismatch": 0, "double_assignment": 0}
         #: distinct repositioning moves (an idle vehicle sent off) and re-targets (a vehicle
         #: still driving a move sent elsewhere), over the run and in the current epoch
-        self.moves = {"reposition_moves": 0, "reposition_retargets": 0}
+        self.moves = {"reposition_moves": 0, "reposition_retargets": 0,
+                      **{f"reposition_{what}_{kind}": 0 for what in ("moves", "retargets")
+                         for kind in MOVE_KINDS}}
         self.epoch_moves = dict(self.moves)
         self.epochs = EpochWriter(self.out / "epochs.parquet")
         self.ilp = {"ilp_epochs": 0, "ilp_fallbacks": 0, "ilp_not_optimal": 0}
@@ -271,6 +277,8 @@ class Simulation:
         """Account time in the vehicle's current state up to ``t`` and refresh the state."""
         veh = self.veh[v]
         veh.acc[int(veh.state)] += max(t - veh.since, 0.0)
+        if veh.state == VehicleColor.REPOSITIONING:
+            veh.repos_s[veh.kind] = veh.repos_s.get(veh.kind, 0.0) + max(t - veh.since, 0.0)
         veh.since = t
         if veh.repositioning:
             state = VehicleColor.REPOSITIONING
@@ -430,10 +438,13 @@ class Simulation:
             repos = res.reposition.get(v)
             if stops != veh.plan or (repos is not None and not stops):
                 self._touch(v, t)
-                self._count_move(veh, None if stops else repos)
+                self._count_move(veh, None if stops else repos,
+                                 res.reposition_kind.get(v, "rebalance"))
                 veh.plan = stops
                 veh.repositioning = repos is not None and not stops
                 veh.target = repos if veh.repositioning else None
+                if veh.repositioning:
+                    veh.kind = res.reposition_kind.get(v, "rebalance")
                 self.mover.set_plan(v, group_stops(stops), repos if veh.repositioning else None,
                                     stops=tuple(stops))
                 self._touch(v, t)
@@ -441,14 +452,18 @@ class Simulation:
             self.moves[key] += n
         return n_rej
 
-    def _count_move(self, veh: _Vehicle, target: int | None) -> None:
-        """Count a repositioning order: a new move, a re-target, or the same move again."""
+    def _count_move(self, veh: _Vehicle, target: int | None, kind: str = "rebalance") -> None:
+        """Count a repositioning order: a new move, a re-target, or the same move again (in
+        total and by ``kind``, "rebalance" or "anticipatory")."""
         if target is None:
             return
+        kind = kind if kind in MOVE_KINDS else "rebalance"
         if not veh.repositioning:
             self.epoch_moves["reposition_moves"] += 1
+            self.epoch_moves[f"reposition_moves_{kind}"] += 1
         elif veh.target != target:
             self.epoch_moves["reposition_retargets"] += 1
+            self.epoch_moves[f"reposition_retargets_{kind}"] += 1
 
     # ------------------------------------------------------------------ run
     def run(self) -> dict[str, Any]:
@@ -708,6 +723,9 @@ class Simulation:
         cap = st.fleet.capacity
         counters: dict[str, float] = {**self.counters, **self.moves}
         counters["reposition_vh_h"] = float(sum(v.acc[3] for v in self.veh)) / 3600.0
+        for kind in MOVE_KINDS:
+            counters[f"reposition_vh_h_{kind}"] = float(
+                sum(v.repos_s.get(kind, 0.0) for v in self.veh)) / 3600.0
         # capacity from what the vehicles really carried (pickup/drop-off times), not the plans
         counters["capacity_violations"] = int((prof["load"] > cap).sum())
         ms = self.mover.stats()

@@ -113,6 +113,13 @@ def test_run_with_a_preset_through_the_cli_records_it(tiny_dir, tmp_path):
     assert summary["reposition_moves"] + summary["reposition_retargets"] <= orders
     assert summary["reposition_vh_h"] == pytest.approx(vehicles["repositioning_s"].sum() / 3600)
     assert 0 < summary["reposition_vh_h"] <= summary["vht_h"]
+    # by kind: the rebalancer's and the anticipatory moves add up to the totals
+    for what in ("moves", "retargets"):
+        assert (summary[f"reposition_{what}_rebalance"] + summary[f"reposition_{what}_anticipatory"]
+                == summary[f"reposition_{what}"])
+    assert summary["reposition_moves_anticipatory"] >= 1
+    assert (summary["reposition_vh_h_rebalance"] + summary["reposition_vh_h_anticipatory"]
+            == pytest.approx(summary["reposition_vh_h"]))
 
 
 def test_an_unknown_preset_is_one_error_line(tiny_dir, tmp_path):
@@ -164,10 +171,16 @@ def test_a_move_is_counted_once_and_a_re_target_apart():
     from sumo_ridepool.simulation import Simulation, _Vehicle
 
     sim = Simulation.__new__(Simulation)  # only the bookkeeping of _count_move
-    sim.epoch_moves = {"reposition_moves": 0, "reposition_retargets": 0}
+    keys = [f"reposition_{w}{k}" for w in ("moves", "retargets")
+            for k in ("", "_rebalance", "_anticipatory")]
+    sim.epoch_moves = dict.fromkeys(keys, 0)
     idle, driving = _Vehicle(3), _Vehicle(3, repositioning=True, target=7)
     sim._count_move(idle, 5)      # an idle vehicle sent off: a new move
     sim._count_move(driving, 7)   # the same target again: the same move
-    sim._count_move(driving, 9)   # sent elsewhere while driving: a re-target
+    sim._count_move(driving, 9, "anticipatory")   # sent elsewhere while driving: a re-target
     sim._count_move(idle, None)   # no repositioning order
-    assert sim.epoch_moves == {"reposition_moves": 1, "reposition_retargets": 1}
+    sim._count_move(idle, 4, "nonsense")  # an unknown kind counts as the rebalancer's
+    assert sim.epoch_moves == {
+        "reposition_moves": 2, "reposition_moves_rebalance": 2, "reposition_moves_anticipatory": 0,
+        "reposition_retargets": 1, "reposition_retargets_rebalance": 0,
+        "reposition_retargets_anticipatory": 1}

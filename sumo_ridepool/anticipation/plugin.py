@@ -32,6 +32,7 @@ from .artificial import ArtificialRequests
 if TYPE_CHECKING:
     from .alternatives import Alternatives
     from .counterfactual import Counterfactual
+    from .reposition import Repositioner
 from ..settings import RatesSettings, Settings
 from .settings import AnticipationSettings
 
@@ -125,6 +126,14 @@ class Anticipation(AssignmentHooks):
         self.counterfactual: Counterfactual | None = None
         self._cover = None  # reach matrix of idle_objective = "coverage", built when first used
         self.alternatives: Alternatives | None = None  # likewise
+        #: supply-aware values / committed moves / joint rebalancing (``value = "deficit"``,
+        #: ``commit_moves``, ``move_budget_per_h``, ``joint_rebalance``)
+        self.repositioner: Repositioner | None = None
+        if settings.rewards and (settings.value == "deficit" or (
+                settings.idle_reposition and settings.assigns_idle)):
+            from .reposition import Repositioner
+
+            self.repositioner = Repositioner(settings, ctx)
 
     # ------------------------------------------------------------------ simulation side
     def begin_epoch(self, snap: Snapshot) -> None:
@@ -135,6 +144,8 @@ class Anticipation(AssignmentHooks):
         generated = net.edge_to[np.array([r.origin for r in new], dtype=np.int64)]
         self.values = self.rate.update(snap.time, generated, self._rejected_nodes)
         self.recorder.record(self._epoch, snap.time, self.values)
+        if self.repositioner is not None:
+            self.repositioner.begin(snap, self._demand_counts(generated))
         self._extra = []
         self._adj = None
         if self.controller is not None:
@@ -151,6 +162,9 @@ class Anticipation(AssignmentHooks):
         origins = [snap.requests[i].origin for i in result.rejected if i in snap.requests]
         self._rejected_nodes = self.ctx.net.edge_to[np.array(origins, dtype=np.int64)]
         stats: dict[str, Any] = {}
+        if self.repositioner is not None:
+            self.repositioner.end(result)
+            stats.update(self.repositioner.stats)
         if self.controller is not None:
             stats["a_theta"], stats["a_gamma"] = self.theta_now, self.gamma_now
             self.controller.observe(len(snap.new), len(result.rejected))
@@ -206,8 +220,32 @@ class Anticipation(AssignmentHooks):
         return self._adj
 
     def _reward_values(self) -> np.ndarray:
-        """``R`` per node as the reward uses it (the rate, or its sum within ``smooth_t``)."""
-        return self.values if self._reach is None else self._reach @ self.values
+        """``R`` per node as the reward uses it (the rate, or its sum within ``smooth_t``;
+        with ``value = "deficit"`` the worth of one more vehicle there)."""
+        values = self.values
+        if self.s.value == "deficit" and self.repositioner is not None:
+            values = self.repositioner.node_worth()
+        return values if self._reach is None else self._reach @ values
+
+    def _demand_counts(self, generated: np.ndarray) -> np.ndarray:
+        """This epoch's per-node counts of the configured rate (the deficit's demand): the
+        emerged origins for gen_b/gen_s, the last rejected ones for rej_b/rej_s, the rate
+        itself (per node) for the particle-filter and historical rates."""
+        n = self.ctx.net.n_nodes
+        name = self.rate.name.lower()
+        if name in ("gen_b", "gen_s"):
+            return np.bincount(generated, minlength=n).astype(float)
+        if name in ("rej_b", "rej_s"):
+            return np.bincount(self._rejected_nodes, minlength=n).astype(float)
+        return self._node_demand()
+
+    def _solve_idle(self, ep: Any, idle: list[int], origins: list[int],
+                    result: DispatchResult) -> tuple[dict[int, int], dict[int, str]]:
+        """The supply-aware assignment of the idle vehicles (``IdleValues.solve``)."""
+        assert self.repositioner is not None
+        rate_values = self._reward_values() if self.s.value == "rate" else self.values
+        return self.repositioner.solve(ep, idle, origins, result, theta=self.theta_now,
+                                       rate_values=rate_values)
 
     def idle_values(self, snapshot: Snapshot) -> IdleValues | None:
         """Idle repositioning (``anticipation.idle_reposition``): ``Θ·R`` per node, the reward
@@ -215,6 +253,9 @@ class Anticipation(AssignmentHooks):
         or Θ = 0)."""
         if not (self.s.rewards and self.s.idle_reposition) or self.theta_now == 0:
             return None
+        if self.s.assigns_idle:
+            return IdleValues(np.zeros(0), self.s.reposition_max_s, solve=self._solve_idle,
+                              joint=self.s.joint_rebalance)
         if self.s.idle_objective == "coverage":
             if self._cover is None:
                 self._cover = reach_matrix(self.ctx.net, self.s.cover_s)

@@ -11,7 +11,9 @@ from ..settings import (
     NODES,
     REWARD_FORMS,
     TECHNIQUES,
+    VALUES,
     AnticipationSettings,
 )
 
-__all__ = ["IDLE_OBJECTIVES", "NODES", "REWARD_FORMS", "TECHNIQUES", "AnticipationSettings"]
+__all__ = ["IDLE_OBJECTIVES", "NODES", "REWARD_FORMS", "TECHNIQUES", "VALUES",
+           "AnticipationSettings"]

@@ -168,27 +168,41 @@ class RTVDispatcher:
         cpu.lap("result")
 
         t0 = time.perf_counter()
+        idle_values = hooks.idle_values(snapshot)
+        joint = idle_values is not None and idle_values.joint
+        chosen_veh = set(cols.veh[sol.chosen].tolist())
+        for v in result.reposition:  # artificial-only routes
+            result.reposition_kind[v] = "anticipatory"
         n_idle = 0
-        if p.rebalance:
-            chosen_veh = set(cols.veh[sol.chosen].tolist())
+        if p.rebalance and not joint:
             idle = [v.id for v in snapshot.vehicles
                     if v.idle and v.id not in chosen_veh and v.id not in result.reposition]
             n_idle = len(idle)
             origins = [ep.requests[r].origin for r in result.rejected]
-            result.reposition.update(rebalance(ep, idle, origins))
+            moves = rebalance(ep, idle, origins)
+            result.reposition.update(moves)
+            result.reposition_kind.update(dict.fromkeys(moves, "rebalance"))
         n_anticipatory = 0
-        idle_values = hooks.idle_values(snapshot)
         if idle_values is not None:
-            chosen_veh = set(cols.veh[sol.chosen].tolist())
             left = [v.id for v in snapshot.vehicles
                     if v.idle and v.id not in chosen_veh and v.id not in result.reposition]
-            if idle_values.cover is None:
+            if idle_values.solve is not None:
+                origins = ([ep.requests[r].origin for r in result.rejected]
+                           if joint and p.rebalance else [])
+                if joint:
+                    n_idle = len(left)
+                moves, kinds = idle_values.solve(ep, left, origins, result)
+                result.reposition_kind.update(kinds)
+                n_anticipatory = sum(1 for k in kinds.values() if k == "anticipatory")
+            elif idle_values.cover is None:
                 moves = reposition_to_values(ep, left, idle_values.values, o_s=ctx.costs.o_s,
                                              max_s=idle_values.max_s)
             else:
                 moves = reposition_to_cover(ep, left, idle_values.values, idle_values.cover,
                                             o_s=ctx.costs.o_s, max_s=idle_values.max_s)
-            n_anticipatory = len(moves)
+            if idle_values.solve is None:
+                n_anticipatory = len(moves)
+                result.reposition_kind.update(dict.fromkeys(moves, "anticipatory"))
             result.reposition.update(moves)
         t_reb = time.perf_counter() - t0
         cpu.lap("rebalance")

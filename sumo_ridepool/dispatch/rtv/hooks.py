@@ -50,6 +50,11 @@ procedure.
     ``IdleValues(values, max_s, cover=reach)`` the vehicles are instead placed greedily where
     they cover the most uncovered ``values`` within reach
     (:func:`~sumo_ridepool.dispatch.rtv.rebalance.reposition_to_cover`).
+    With ``IdleValues(values, max_s, solve=f)`` the hook assigns them itself (the
+    supply-aware repositioning of :mod:`sumo_ridepool.anticipation.supply`); with
+    ``joint=True`` also the rebalancing to rejected origins (the dispatcher's own step is
+    skipped). The result's ``reposition_kind`` names each move ``"rebalance"`` or
+    ``"anticipatory"``.
 
 ``max_vehicles_per_request`` (attribute, int)
     When > 0, replaces the dispatcher's RV pruning ``k`` (the paper tightens it with
@@ -124,8 +129,20 @@ class IdleValues:
     #: waiting at ``w``: coverage — ``values[u]`` is the worth of covering node ``u`` once,
     #: and the vehicles are placed greedily where they cover the most uncovered worth.
     cover: Any = None
+    #: ``None``: one of the two rules above. Otherwise the hook's own assignment, called as
+    #: ``solve(ep, idle, origins, result) -> (moves, kinds)`` with the vehicles still idle,
+    #: the origin edges of this epoch's rejections (only with ``joint``, else empty) and the
+    #: result so far (its ``routes`` and ``reposition``); it returns ``vehicle -> edge`` and
+    #: ``vehicle -> "rebalance" | "anticipatory"`` (``values`` and ``cover`` are then unused).
+    solve: Callable[..., tuple[dict[int, int], dict[int, str]]] | None = None
+    #: With ``solve``: the dispatcher's rebalancing step is skipped and ``solve`` receives the
+    #: rejected origins (one assignment over both kinds of targets).
+    joint: bool = False
 
     def __post_init__(self) -> None:
+        if self.joint and self.solve is None:
+            msg = "IdleValues.joint needs IdleValues.solve"
+            raise ValueError(msg)
         if not self.max_s > 0:
             msg = f"IdleValues.max_s must be > 0, got {self.max_s!r}"
             raise ValueError(msg)
