@@ -8,6 +8,7 @@ Commands (``python -m sumo_ridepool COMMAND --help`` explains every option)::
     python -m sumo_ridepool presets                            # named bundles (--preset NAME)
     python -m sumo_ridepool sweep SCENARIO.sumocfg --grid ...  # batch runs (Dask)
     python -m sumo_ridepool report DIR                         # figures / single-run dashboard
+    python -m sumo_ridepool doc-tables docs [--check]          # the docs' tables from stored sweeps
     python -m sumo_ridepool replay RUN_DIR                     # replay a run in sumo-gui
     python -m sumo_ridepool scenarios [copy NAME DIR]          # the shipped scenarios
     python -m sumo_ridepool data [list | fetch NAME]           # the public data sets
@@ -76,6 +77,8 @@ COMMANDS: tuple[Command, ...] = (
             "run a grid of scenario variants on Dask"),
     Command("report", "sumo_ridepool.report.cli", "add_arguments", "run",
             "single-run dashboard, or the paper's figures of a sweep"),
+    Command("doc-tables", "sumo_ridepool.report.doc_tables", "add_arguments", "run",
+            "rewrite (or --check) the docs' marked tables from their stored sweeps"),
     Command("replay", "sumo_ridepool.replay", "add_arguments", "run",
             "replay a saved run in sumo-gui (or headless)"),
     Command("scenarios", "sumo_ridepool.catalog", "add_arguments", "run",

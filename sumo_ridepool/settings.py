@@ -187,6 +187,12 @@ class BuildSettings:
                         rule="in [0, 2^31 - 1]")
     graphml_file: str = setting("", "shenzhen: OSMnx GraphML under data_root ('' = "
                                 "shenzhen-futian-osmnx/G.graphml)")
+    peak_share: float = setting(
+        0.0, "shenzhen: share of the generated requests drawn in two commuter peaks (2 h and "
+        "10 h into the 12 h span) instead of uniformly; 0 = uniform", check=lambda x: 0 <= x <= 1,
+        rule="in [0, 1]")
+    peak_sd_s: float = setting(1800, "shenzhen: standard deviation (s) of each commuter peak",
+                               check=_pos, rule="> 0")
     data_folder: str = setting("", "sumo_scenario: folder under data_root holding the SUMO "
                                "scenario's files")
 

@@ -241,6 +241,8 @@ def _ensure_shenzhen(
         seed=int(st.build.seed),
         n_requests=int(st.build.n_requests),
         horizon_s=DEMAND_SPAN_S,
+        peak_share=float(st.build.peak_share),
+        peak_sd_s=float(st.build.peak_sd_s),
         force=force,
         progress=progress,
     )

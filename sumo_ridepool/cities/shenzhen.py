@@ -13,6 +13,9 @@ Demand (synthetic)
     80 % of destinations in the origin's cluster, ≥ 500 m straight-line trips, one passenger,
     given by edge id (columns as the small city's, with ``origin_cluster`` /
     ``destination_cluster``).
+    ``[build] peak_share`` > 0 draws that share of the request times in two commuter peaks
+    (2 h and 10 h into the span, standard deviation ``[build] peak_sd_s``) instead of
+    uniformly: ``scenarios/shenzhen-paper.sumocfg``, the paper's rejection regime.
 
 The demand seed is fixed by the scenario (``[build] seed``); ``[scenario] seed`` varies the
 runs (vehicle placement, tie-breaks), so seed sweeps share one request table.
@@ -31,6 +34,7 @@ from .small_city import (
     CLUSTER_SIGMA_FRAC,
     CLUSTERS,
     INTRA_CLUSTER_SHARE,
+    PEAK_TIMES_S,
     generate_small_city_requests,
 )
 
@@ -49,6 +53,8 @@ def build_shenzhen(
     seed: int = 1,
     n_requests: int = 311,
     horizon_s: float = 43_200.0,
+    peak_share: float = 0.0,
+    peak_sd_s: float = 1_800.0,
     force: bool = False,
     progress: bool = True,
 ) -> tuple[Path, Path]:
@@ -62,6 +68,9 @@ def build_shenzhen(
         Files to write (the request table's ``.build.json`` stamp goes next to it).
     seed, n_requests, horizon_s
         Demand seed, size and time span (s).
+    peak_share, peak_sd_s
+        Share of the requests drawn in two commuter peaks and the peaks' standard deviation
+        (s); 0 = uniform over the span (:func:`~.small_city.generate_small_city_requests`).
     force
         Rebuild even when up to date.
     progress
@@ -86,6 +95,9 @@ def build_shenzhen(
         "sigma_frac": CLUSTER_SIGMA_FRAC,
         "intra_share": INTRA_CLUSTER_SHARE,
     }
+    if peak_share > 0:  # (absent for the uniform demand: its cached tables stay valid)
+        params.update(peak_share=float(peak_share), peak_sd_s=float(peak_sd_s),
+                      peak_times_s=PEAK_TIMES_S)
     key = hash_inputs([], params)
     report = stamp_file(requests_file)
     stamp = current_stamp(report, key, requests_file, force=force)
@@ -96,7 +108,8 @@ def build_shenzhen(
         )
         return net_file, requests_file
     df = generate_small_city_requests(
-        net_file, requests_file, seed=seed, n_requests=n_requests, horizon_s=horizon_s
+        net_file, requests_file, seed=seed, n_requests=n_requests, horizon_s=horizon_s,
+        peak_share=peak_share, peak_sd_s=peak_sd_s,
     )
     write_json(
         report,

@@ -60,6 +60,10 @@ CLUSTER_SHARE = (0.55, 0.45)
 CLUSTER_SIGMA_FRAC = 0.06
 INTRA_CLUSTER_SHARE = 0.8
 
+#: Centres (s after the start of the 12 h span) of the two commuter peaks of a peaked demand
+#: (``peak_share > 0``): 2 h and 10 h in, e.g. 09:00 and 17:00 of a 07:00-19:00 day.
+PEAK_TIMES_S = (7_200.0, 36_000.0)
+
 
 def netgenerate_args(net_file: Path, *, seed: int, nodes: int) -> list[str]:
     """The netgenerate command line of the small-city network."""
@@ -153,8 +157,16 @@ def generate_small_city_requests(
     n_requests: int = 311,
     horizon_s: float = 43_200.0,
     min_trip_m: float = 500.0,
+    peak_share: float = 0.0,
+    peak_sd_s: float = 1_800.0,
 ) -> pd.DataFrame:
     """Draw the two-cluster request table (module docstring) and write it (CSV or Parquet).
+
+    ``peak_share`` > 0 moves that share of the requests (each independently, from a second
+    random stream seeded by ``seed``) into two commuter peaks, normal around
+    :data:`PEAK_TIMES_S` with standard deviation ``peak_sd_s`` (redrawn when outside the span);
+    the places of every request are those of the uniform table of the same seed, only times
+    change. ``peak_share = 0`` is the uniform table bit for bit.
 
     Returns
     -------
@@ -182,7 +194,14 @@ def generate_small_city_requests(
         p = rng.normal(centres[cluster], sigma)
         return int(tree.query(p)[1])
 
-    times = np.sort(rng.uniform(0.0, float(horizon_s), n_requests))
+    if not 0.0 <= peak_share <= 1.0 or peak_sd_s <= 0:
+        msg = f"peak_share must be in [0, 1] and peak_sd_s > 0, got {peak_share}, {peak_sd_s}"
+        raise ValueError(msg)
+    times = rng.uniform(0.0, float(horizon_s), n_requests)
+    if peak_share > 0:
+        times = _peaked_times(times, seed=seed, share=peak_share, sd_s=peak_sd_s,
+                              horizon_s=float(horizon_s))
+    times = np.sort(times)
     oc = rng.choice(2, size=n_requests, p=CLUSTER_SHARE)
     rows = []
     for i in range(n_requests):
@@ -210,6 +229,22 @@ def generate_small_city_requests(
     )
     write_request_table(df, out_file)
     return df
+
+
+def _peaked_times(times: np.ndarray, *, seed: int, share: float, sd_s: float,
+                  horizon_s: float) -> np.ndarray:
+    """``times`` with a ``share`` of them moved into the peaks (see the generator)."""
+    prng = np.random.default_rng([int(seed), 1])
+    out = times.copy()
+    moved = prng.random(len(times)) < share
+    centres = np.asarray(PEAK_TIMES_S)[prng.integers(0, len(PEAK_TIMES_S), len(times))]
+    for i in np.flatnonzero(moved):
+        for _ in range(1000):
+            x = prng.normal(centres[i], sd_s)
+            if 0.0 <= x < horizon_s:
+                out[i] = x
+                break
+    return out
 
 
 def build_small_city(

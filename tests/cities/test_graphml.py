@@ -137,7 +137,7 @@ def test_bad_inputs(tmp_path):
         tmp_path / "b.graphml",
         extra_edges=[("1", "3", {"highway": "primary", "geometry": "POINT (1 2)"})],
     )
-    with pytest.raises(ValueError, match="edge 1 -> 3.*LINESTRING"):
+    with pytest.raises(ValueError, match=r"edge 1 -> 3.*LINESTRING"):
         read_graphml(bad)
 
 
@@ -170,3 +170,46 @@ def test_shenzhen_recipe(tmp_path):
     )
     assert len(tab.accepted) == 311 and len(tab.refused) == 0
     assert set(tab.accepted["time_s"] // 3600) == set(range(12))
+
+
+@pytest.mark.data
+def test_shenzhen_paper_scenario_builds_and_runs(tmp_path):
+    """scenarios/shenzhen-paper: the same 311 places as shenzhen, times in two peaks; it runs
+    (the first hour, matrix mover: seconds)."""
+    import shutil
+
+    import pandas as pd
+
+    from sumo_ridepool.cities.build import ensure_built
+    from sumo_ridepool.compose import run_scenario
+    from sumo_ridepool.config import load_scenario
+
+    root = data_root()
+    if not (root / "shenzhen-futian-osmnx" / "G.graphml").is_file():
+        pytest.skip(f"shenzhen-futian-osmnx/G.graphml not found under {root}")
+    scn_dir = tmp_path / "scenarios"
+    scn_dir.mkdir()
+    for name in ("shenzhen", "shenzhen-paper"):
+        shutil.copy(REPO / "scenarios" / f"{name}.sumocfg", scn_dir)
+        text = (REPO / "scenarios" / f"{name}.toml").read_text()
+        (scn_dir / f"{name}.toml").write_text(
+            text.replace('data_root = ""', f'data_root = "{root}"'))
+    tables = {}
+    for name in ("shenzhen", "shenzhen-paper"):
+        scn = load_scenario(scn_dir / f"{name}.sumocfg")
+        ensure_built(scn.settings, scn_dir, sumocfg=scn.sumocfg, progress=False)
+        tables[name] = pd.read_csv(scn.path(scn.settings["requests"]["file"]),
+                                   dtype={"origin_edge": str, "destination_edge": str})
+    uniform, peaked = tables["shenzhen"], tables["shenzhen-paper"]
+    od = ["origin_edge", "destination_edge"]
+    assert len(peaked) == 311
+    assert sorted(map(tuple, peaked[od].to_numpy())) == sorted(map(tuple, uniform[od].to_numpy()))
+    per_hour = peaked["time_s"] // 3600
+    assert per_hour.isin([1, 2, 9, 10]).mean() > 0.6  # the peaks at 2 h and 10 h
+    assert uniform["time_s"].floordiv(3600).isin([1, 2, 9, 10]).mean() < 0.45
+    scn = load_scenario(scn_dir / "shenzhen-paper.sumocfg",
+                        ["scenario.horizon_s=3600", "scenario.drain_s=600",
+                         "scenario.mover=python"])
+    summary = run_scenario(scn, tmp_path / "run", progress=False)
+    assert summary["complete"] is True
+    assert summary["requests"] == int((peaked["time_s"] < 3600).sum()) > 0

@@ -44,7 +44,7 @@ def test_requests_in_two_clusters(city):
     xy = np.array([mid(e) for e in df["origin_edge"]])
     c = [xy[df["origin_cluster"].to_numpy() == k] for k in (0, 1)]
     centres = [p.mean(axis=0) for p in c]
-    spread = max(np.sqrt(((p - m) ** 2).sum(axis=1)).mean() for p, m in zip(c, centres))
+    spread = max(np.sqrt(((p - m) ** 2).sum(axis=1)).mean() for p, m in zip(c, centres, strict=True))
     assert np.linalg.norm(centres[0] - centres[1]) > 3 * spread  # well separated
     assert (df["origin_edge"] != df["destination_edge"]).all()
 
@@ -72,3 +72,26 @@ def test_seeded(tmp_path, city):
     assert a.equals(pd.read_csv(tmp_path / "r1.csv")) and len(b) == 311
     c = generate_small_city_requests(net_file, tmp_path / "r2.csv", seed=2)
     assert not c["time_s"].equals(a["time_s"])
+
+
+def test_peaked_times_keep_the_places(tmp_path, city):
+    """peak_share moves request times into the two commuter peaks; places stay the same."""
+    from sumo_ridepool.cities.small_city import PEAK_TIMES_S, generate_small_city_requests
+
+    net_file, req_file = city
+    uniform = pd.read_csv(req_file, dtype={"origin_edge": str, "destination_edge": str})
+    same = generate_small_city_requests(net_file, tmp_path / "p0.csv", seed=1, peak_share=0.0)
+    assert same.equals(pd.read_csv(req_file, dtype=same.dtypes.to_dict()))  # 0: bit for bit
+    peaked = generate_small_city_requests(net_file, tmp_path / "p.csv", seed=1,
+                                          peak_share=0.8, peak_sd_s=900.0)
+    assert peaked["time_s"].is_monotonic_increasing
+    assert peaked["time_s"].between(0, 43_200, inclusive="left").all()
+    od = ["origin_edge", "destination_edge"]
+    assert sorted(map(tuple, peaked[od].to_numpy())) == sorted(map(tuple, uniform[od].to_numpy()))
+    near = np.min([np.abs(peaked["time_s"] - c) for c in PEAK_TIMES_S], axis=0) <= 2 * 900
+    # 80 % moved, ~95 % of those within 2 sd, plus the uniform ones that fall there by chance
+    assert 0.7 < near.mean() < 0.9
+    assert (np.min([np.abs(uniform["time_s"] - c) for c in PEAK_TIMES_S], axis=0)
+            <= 2 * 900).mean() < 0.25
+    with pytest.raises(ValueError, match="peak_share"):
+        generate_small_city_requests(net_file, tmp_path / "bad.csv", peak_share=1.5)
