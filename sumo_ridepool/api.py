@@ -279,7 +279,7 @@ def _read_table_optional(run_dir: Path, name: str) -> pd.DataFrame:
     if not path.is_file():
         msg = f"{path} does not exist (positions are sampled every 5th epoch: a short run has none)"
         raise FileNotFoundError(msg)
-    return pd.read_parquet(path)
+    return pd.read_parquet(path, partitioning=None)
 
 
 def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[Any]],

@@ -213,7 +213,10 @@ class EpochWriter:
             try:
                 with pq.ParquetWriter(tmp, self._schema) as writer:
                     for k in range(self._n_parts):
-                        writer.write_table(pq.read_table(self.parts / f"part-{k:05d}.parquet"))
+                        part = self.parts / f"part-{k:05d}.parquet"
+                        # partitioning=None: a run folder named `k=v` (a sweep's
+                        # variant) is not a hive partition column
+                        writer.write_table(pq.read_table(part, partitioning=None))
                 os.replace(tmp, self.path)
             except OSError as exc:
                 raise write_failed(self.path, tmp, exc) from exc

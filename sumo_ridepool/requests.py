@@ -92,7 +92,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
         raise FileNotFoundError(msg)
     try:
         if path.suffix.lower() in (".parquet", ".pq"):
-            df = pd.read_parquet(path)
+            df = pd.read_parquet(path, partitioning=None)  # the file, not a hive folder
         else:
             _check_utf8(path)
             df = pd.read_csv(path, dtype=str, keep_default_na=False)

@@ -104,7 +104,7 @@ def read_table(run_dir: Path, name: str) -> pd.DataFrame:
     import pyarrow as pa
 
     try:
-        df = pd.read_parquet(path)
+        df = pd.read_parquet(path, partitioning=None)  # a `k=v` folder is no column
     except (OSError, ValueError, pa.ArrowException) as exc:  # a file that is not Parquet
         msg = f"{path}: not a readable Parquet table ({type(exc).__name__}: {exc})"
         raise ValueError(msg) from exc

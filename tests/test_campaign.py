@@ -319,3 +319,40 @@ def test_sweep_out_into_a_run_directory_is_refused(py_run, built, tmp_path):
         sumo_ridepool.sweep(built / "default.sumocfg", run, grid={"fleet.size": [1]},
                             workers=1, isolate="worker", **{"scenario__mover": "python"})
     assert sorted(p.name for p in run.iterdir()) == before
+
+
+# ------------------------------------------------------------- a folder named key=value
+def test_a_folder_named_key_value_is_a_folder_not_a_parquet_column(built, py_run, tmp_path,
+                                                                    capsys):
+    """A sweep names a run ``variant-<name>`` and a variant name may hold ``=``
+    (``rewards_gen_b_LN_theta=2``): pyarrow read a Parquet file below such a folder as a
+    hive partition and added a column, so joining the epoch parts failed ("Table schema does
+    not match") and every such run ended ``failed`` (found by the tiny
+    ``benchmarks/manhattan_anticipation.py``)."""
+    import pandas as pd
+
+    from sumo_ridepool.api import Result
+    from sumo_ridepool.compose import run_scenario
+
+    out = tmp_path / "variant-theta=2" / "run"
+    s = run_scenario(load_scenario(built / "default.sumocfg", TINY + PY + SHORT), out,
+                     progress=False)
+    assert s["status"] == "complete"
+    for name in ("epochs", "requests", "vehicles", "refused"):
+        cols = pd.read_parquet(out / f"{name}.parquet", partitioning=None).columns
+        assert "variant-theta" not in cols
+    res = Result.load(out)
+    assert "variant-theta" not in res.requests.columns and len(res.requests) == s["requests"]
+    copy = tmp_path / "a=1" / "run"  # report reads its tables as files too
+    shutil.copytree(py_run, copy)
+    code, _ = _cli(["report", str(copy), "--quiet"], capsys)
+    assert code == 0
+    # a request table in a hive-style folder is that file's columns only
+    from sumo_ridepool.requests import read_table
+
+    table = tmp_path / "date=2013-01-01" / "trips.parquet"
+    table.parent.mkdir()
+    pd.DataFrame({"id": ["1"], "time_s": [5.0], "origin_edge": ["a"],
+                  "destination_edge": ["b"]}).to_parquet(table)
+    assert list(read_table(table).columns) == ["id", "time_s", "origin_edge",
+                                               "destination_edge"]

@@ -125,7 +125,7 @@ def read_rates(path: str | Path) -> tuple[pd.DataFrame, dict[str, str]]:
     """Read a table written by :meth:`RateRecorder.write`; returns ``(frame, metadata)``."""
     import pyarrow.parquet as pq
 
-    table = pq.read_table(path)
+    table = pq.read_table(path, partitioning=None)  # a `k=v` folder is no column
     meta = {
         k.decode(): v.decode()
         for k, v in (table.schema.metadata or {}).items()

@@ -225,7 +225,7 @@ class ReportData:
                    "directory holding one of them")
             raise ValueError(msg)
         if (root / "sweep.parquet").is_file():
-            raw = pd.read_parquet(root / "sweep.parquet")
+            raw = pd.read_parquet(root / "sweep.parquet", partitioning=None)
             kind = "sweep"
             meta_axes: list[str] = []
             meta = root / "sweep.json"
@@ -326,7 +326,7 @@ class ReportData:
             if not path.is_file():
                 msg = f"{path} does not exist"
                 raise FileNotFoundError(msg)
-            self._cache[key] = pd.read_parquet(path)
+            self._cache[key] = pd.read_parquet(path, partitioning=None)
         return self._cache[key]
 
     def requests(self, run_dir: str) -> pd.DataFrame:
