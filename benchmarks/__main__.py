@@ -21,12 +21,15 @@ Benchmarks (``--only`` takes a comma list of these names):
 
 ``--quick`` runs shorter versions (fewer epochs, smaller cases, the meso comparison on
 300 s of requests) and leaves out ``end_to_end``, ``drt_online`` and ``zones`` (each takes
-many minutes). Heavy runs on a shared machine: use ``nice`` and read the load average in the
-JSON.
+many minutes). ``--tiny`` runs every benchmark at the test suite's size (each script's own
+tiny mode: the built-in scenario or a small grid, seconds each; its figures measure nothing
+but show that the benchmark's code runs). Heavy runs on a shared machine: use ``nice`` and
+read the load average in the JSON.
 
 Usage::
 
     python -m benchmarks --quick
+    python -m benchmarks --tiny                # every benchmark at the test suite's size
     python -m benchmarks --only dispatch,meso --out runs/bench.json
     python -m benchmarks                      # everything (about 1.5 h on 2 cores)
     python -m benchmarks --report runs/bench.json   # its figures as Markdown tables
@@ -112,20 +115,28 @@ def _time_v(cmd: list[str], env: dict) -> tuple[float, float, str]:
     return wall, max(after, before) / 1024, p.stdout
 
 
-def bench_compile(tmp: Path, quick: bool) -> dict:
-    _py("bench_compile.py", "--json", str(tmp / "compile.json"))
+#: ``--tiny`` (the test suite's size) for benchmarks that run the built-in scenario
+TINY_SETS = ["build.grid=5", "build.n_requests=20", "build.window_s=120",
+             "scenario.horizon_s=120", "scenario.drain_s=300", "fleet.size=3"]
+
+
+def bench_compile(tmp: Path, size: str) -> dict:
+    _py("bench_compile.py", "--json", str(tmp / "compile.json"),
+        *(["--tiny"] if size == "tiny" else []))
     return json.loads((tmp / "compile.json").read_text())
 
 
-def bench_builtin(tmp: Path, quick: bool) -> dict:
-    """The README's first command on a fresh clone's state: empty caches."""
-    out = {"command": "python -m sumo_ridepool"}
+def bench_builtin(tmp: Path, size: str) -> dict:
+    """The README's first command on a fresh clone's state: empty caches (``tiny``: a 5 x 5
+    grid and the installed numba cache, no compile)."""
+    sets = [a for kv in TINY_SETS for a in ("--set", kv)] if size == "tiny" else []
+    out: dict[str, object] = {"command": " ".join(["python -m sumo_ridepool", *sets])}
     cache = tmp / "scenario-cache"
-    numba_cache = tmp / "numba-cache"
-    for label, env_extra in (("fresh_caches", {}), ("warm_caches", {})):
-        env = dict(os.environ, SUMO_RIDEPOOL_CACHE=str(cache), NUMBA_CACHE_DIR=str(numba_cache),
-                   **env_extra)
-        cmd = [sys.executable, "-m", "sumo_ridepool", "--quiet", "--out", str(tmp / label)]
+    numba: dict[str, str] = {} if size == "tiny" else {"NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
+    for label in ("fresh_caches", "warm_caches"):
+        env = dict(os.environ, SUMO_RIDEPOOL_CACHE=str(cache), **numba)
+        cmd = [sys.executable, "-m", "sumo_ridepool", "--quiet", "--out", str(tmp / label),
+               *sets]
         print("$", " ".join(cmd[1:]), f"({label})", flush=True)
         wall, rss, stdout = _time_v(cmd, env)
         s = json.loads((tmp / label / "summary.json").read_text())
@@ -138,14 +149,16 @@ def bench_builtin(tmp: Path, quick: bool) -> dict:
     return out
 
 
-def bench_dispatch(tmp: Path, quick: bool) -> dict:
+def bench_dispatch(tmp: Path, size: str) -> dict:
     rows = []
-    cases = DISPATCH_CASES[:3] if quick else DISPATCH_CASES
+    tiny: list[tuple[str, int, int, int, list[str]]] = [("tiny (6 x 6 grid)", 6, 3, 4, [])]
+    cases = {"quick": DISPATCH_CASES[:3], "tiny": tiny}.get(size, DISPATCH_CASES)
     for name, nv, cap, nreq, params in cases:
-        epochs, warmup = (8, 4) if quick else (16, 6)
+        epochs, warmup = (8, 4) if size == "quick" else (16, 6)
         f = tmp / f"dispatch-{nv}x{cap}-{nreq}-{len(params)}.json"
-        args = ["--vehicles", str(nv), "--capacity", str(cap), "--requests", str(nreq),
-                "--epochs", str(epochs), "--warmup", str(warmup)]
+        args = ["--tiny"] if size == "tiny" else [
+            "--vehicles", str(nv), "--capacity", str(cap), "--requests", str(nreq),
+            "--epochs", str(epochs), "--warmup", str(warmup)]
         for kv in params:
             args += ["--param", kv]
         _py("bench_dispatch.py", *args, "--summary-json", str(f))
@@ -159,32 +172,46 @@ def bench_dispatch(tmp: Path, quick: bool) -> dict:
     return {"cases": rows}
 
 
-def bench_meso(tmp: Path, quick: bool) -> dict:
-    horizon = "300" if quick else "1800"
-    args = ["--horizon", horizon, "--out", str(tmp / "meso"), "--json", str(tmp / "meso.json")]
-    _py("bench_meso.py", *args)
+def bench_meso(tmp: Path, size: str) -> dict:
+    opts = ["--tiny"] if size == "tiny" else ["--horizon", "300" if size == "quick" else "1800"]
+    _py("bench_meso.py", *opts, "--out", str(tmp / "meso"), "--json", str(tmp / "meso.json"))
     out = json.loads((tmp / "meso.json").read_text())
-    out["command"] = "python benchmarks/bench_meso.py --horizon " + horizon
+    out["command"] = "python benchmarks/bench_meso.py " + " ".join(opts)
     return out
 
 
-def bench_end_to_end(tmp: Path, quick: bool) -> dict:
-    _py("bench_end_to_end.py", "--out", str(tmp / "e2e"))
+def bench_end_to_end(tmp: Path, size: str) -> dict:
+    _py("bench_end_to_end.py", "--out", str(tmp / "e2e"), *(["--tiny"] if size == "tiny" else []))
     return _collect_json(tmp / "e2e")
 
 
-def bench_drt_online(tmp: Path, quick: bool) -> dict:
-    _py("bench_drt_online.py", "--out", str(tmp / "drt"))
+#: ``bench_drt_online.py`` at the test suite's size (``tests/test_bench_drt_online.py``)
+DRT_TINY = ["--grid", "4", "--vehicles", "2", "--requests", "6", "--horizon", "300",
+            "--drain", "300"]
+
+
+def bench_drt_online(tmp: Path, size: str) -> dict:
+    opts = DRT_TINY if size == "tiny" else []
+    _py("bench_drt_online.py", "--out", str(tmp / "drt"), *opts)
     out = _collect_json(tmp / "drt")
-    out["command"] = "python benchmarks/bench_drt_online.py"
+    out["command"] = " ".join(["python benchmarks/bench_drt_online.py", *opts])
     return out
 
 
-def bench_zones(tmp: Path, quick: bool) -> dict:
+def bench_zones(tmp: Path, size: str) -> dict:
+    opts: list[str] = []
+    if size == "tiny":  # the built-in 12 x 12 grid
+        from sumo_ridepool.builtin import write_builtin
+        from sumo_ridepool.compose import prepare
+        from sumo_ridepool.config import load_scenario
+
+        scn = load_scenario(write_builtin(tmp / "zones-scenario"))
+        prepare(scn, progress=False)
+        opts = ["--net", str(scn.net_file), "--time-limit", "20", "--no-cache"]
     t0 = time.perf_counter()
-    p = _py("zones_manhattan.py")
+    p = _py("zones_manhattan.py", *opts)
     return {"wall_s": time.perf_counter() - t0, "stdout_tail": p.stdout.strip().splitlines()[-5:],
-            "command": "python benchmarks/zones_manhattan.py"}
+            "command": " ".join(["python benchmarks/zones_manhattan.py", *opts])}
 
 
 def _collect_json(folder: Path) -> dict:
@@ -257,7 +284,7 @@ def report(result: dict) -> str:
                   f"{f['requests']}; trip budget cut {f['trip_budget_hits']} vehicle-levels "
                   f"({f['trip_candidates_dropped']} candidates); ILP time-limit hits "
                   f"{f['ilp_time_limit_hits']}, fallbacks {f['ilp_fallbacks']}.", ""]
-    if "compile" in b and "compile_s" in b["compile"]:
+    if "compile" in b and isinstance(b["compile"].get("compile_s"), (int, float)):
         c = b["compile"]
         lines += [f"numba first-run compile: {c['compile_s']:.1f} s (first dispatch "
                   f"{c['cold_cache']['first_dispatch_s']:.1f} s with an empty cache, "
@@ -365,7 +392,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
     ap.add_argument("--report", type=Path, default=None,
                     help="print the Markdown tables of this result JSON and exit")
-    ap.add_argument("--quick", action="store_true", help="short versions, long ones left out")
+    size = ap.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="short versions, long ones left out")
+    size.add_argument("--tiny", action="store_true",
+                      help="every benchmark at the test suite's size (seconds each)")
     ap.add_argument("--only", default="", help=f"comma list of: {', '.join(BENCHMARKS)}")
     ap.add_argument("--out", type=Path, default=None, help="the JSON of every figure")
     ap.add_argument("--compare", type=Path, default=None, metavar="OLD.json",
@@ -390,7 +420,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out_file = args.out or ROOT / "runs" / f"benchmarks-{datetime.now():%Y%m%d-%H%M%S}.json"
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    result = {"environment": environment(), "quick": args.quick,
+    result = {"environment": environment(), "quick": args.quick, "tiny": args.tiny,
               "command": "python -m benchmarks " + " ".join(argv if argv is not None
                                                             else sys.argv[1:]),
               "benchmarks": {}}
@@ -399,10 +429,14 @@ def main(argv: list[str] | None = None) -> int:
         for name in names:
             t0 = time.perf_counter()
             try:
-                fig = BENCHMARKS[name](tmp, args.quick)
+                fig = BENCHMARKS[name](tmp, "tiny" if args.tiny else
+                                       "quick" if args.quick else "full")
                 status = "ok"
             except subprocess.CalledProcessError as exc:
                 fig = {"error": f"exit {exc.returncode}", "stderr_tail": (exc.stderr or "")[-2000:]}
+                status = "failed"
+            except (OSError, ValueError) as exc:  # its output unreadable, its set-up failed
+                fig = {"error": f"{type(exc).__name__}: {exc}"}
                 status = "failed"
             fig["bench_wall_s"] = time.perf_counter() - t0
             fig["status"] = status

@@ -13,6 +13,7 @@ Usage::
 
     python benchmarks/bench_dispatch.py                    # Manhattan, 16 epochs
     python benchmarks/bench_dispatch.py --grid 64          # 64 x 64 grid
+    python benchmarks/bench_dispatch.py --tiny             # 6 x 6 grid, 6 vehicles (tests)
     python benchmarks/bench_dispatch.py --param max_vehicles_per_request=0 --compare-pulp
     python benchmarks/bench_dispatch.py --vehicles 4000 --capacity 6 --requests 1300 \
         --param ilp_max_columns_per_vehicle=15 --param mip_rel_gap=0.002 --summary-json s.json
@@ -158,7 +159,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, help="write per-epoch stats here")
     ap.add_argument("--summary-json", type=Path,
                     help="write the aggregated figures (p50/p95, ILP size, memory, rejections)")
+    ap.add_argument("--tiny", action="store_true",
+                    help="the test suite's size: --grid 6 --vehicles 6 --requests 4 --epochs 3 "
+                         "--warmup 1 --demand synthetic")
     args = ap.parse_args(argv)
+    if args.tiny:
+        args.grid, args.vehicles, args.requests, args.epochs, args.warmup = 6, 6, 4, 3, 1
+        args.demand = "synthetic"
 
     t0 = time.perf_counter()
     net = grid(args.grid, args.seed) if args.grid else manhattan()

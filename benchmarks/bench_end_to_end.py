@@ -32,6 +32,11 @@ Usage::
 
     python benchmarks/bench_end_to_end.py                       # both movers
     python benchmarks/bench_end_to_end.py --movers python --requests 7700 --seed 1 --out runs/e2e
+    python benchmarks/bench_end_to_end.py --tiny --out /tmp/e2e-tiny   # built-in scenario (tests)
+
+``--tiny`` runs the same steps on the built-in scenario (written into ``OUT/scenario``: a 5 x 5
+grid, 3 vehicles) with 20 requests resampled from its own generated table over 120 s. A run
+that fails makes the benchmark exit 1 with ``FAILED`` and no target line.
 """
 
 from __future__ import annotations
@@ -89,6 +94,28 @@ def real_trips(out: Path) -> tuple[Path, dict]:
     return dst, info
 
 
+#: ``--tiny``: the built-in scenario at the test suite's size
+TINY_SETS = ["build.grid=5", "build.n_requests=40", "build.window_s=120", "fleet.size=3",
+             "scenario.drain_s=300"]
+
+
+def tiny_trips(out: Path) -> tuple[Path, Path, dict]:
+    """``--tiny``: the built-in scenario in ``out/scenario`` and its generated requests as
+    the "real" trips; returns ``(sumocfg, trips, info)``."""
+    from sumo_ridepool.builtin import write_builtin
+    from sumo_ridepool.compose import prepare
+    from sumo_ridepool.config import load_scenario
+
+    cfg = write_builtin(out / "scenario")
+    scn = load_scenario(cfg, TINY_SETS)
+    prepare(scn, progress=False)
+    src = scn.path(scn.settings["requests"]["file"])
+    dst = out / "builtin-trips.parquet"
+    pd.read_csv(src, dtype={"origin_edge": str, "destination_edge": str}).to_parquet(dst)
+    return cfg, dst, {"source": str(src), "window_start": "built-in", "window_s": 120.0,
+                      "net_file": str(scn.net_file)}
+
+
 def resample_hour(real: Path, out: Path, n: int, seed: int, horizon: float) -> Path:
     """``n`` requests: real OD pairs drawn with replacement, times uniform in [0, horizon)
     (:func:`sumo_ridepool.requests.resample_demand`, the library's resampling)."""
@@ -112,20 +139,22 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
     run_dir = out / f"run-{mover}"
     if run_dir.exists():
         shutil.rmtree(run_dir)
-    run_dir.mkdir(parents=True)
-    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--quiet", "--overwrite", "--out", str(run_dir),
+    logs = out / f"run-{mover}.logs"  # beside the run directory: the run refuses foreign files
+    logs.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(args.scenario), "--quiet", "--overwrite",
+           "--out", str(run_dir),
            "--set", "dispatcher.name=rtv", "--set", f"scenario.horizon_s={args.horizon:g}",
            "--set", f"requests.file={requests.resolve()}", "--set", 'build.recipe=""',
            "--set", f"scenario.mover={mover}"]
     for extra in args.set:
         cmd += ["--set", extra]
     gnu_time = Path("/usr/bin/time")
-    full = ([str(gnu_time), "-v", "-o", str(run_dir / "time-v.txt")] if gnu_time.is_file() else []) + cmd
+    full = ([str(gnu_time), "-v", "-o", str(logs / "time-v.txt")] if gnu_time.is_file() else []) + cmd
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     print(f"[e2e] {' '.join(cmd)}", flush=True)
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    with open(run_dir / "run.stdout", "w") as so, open(run_dir / "run.stderr", "w") as se:
+    with open(logs / "run.stdout", "w") as so, open(logs / "run.stderr", "w") as se:
         rc = subprocess.run(full, cwd=ROOT, env=env, stdout=so, stderr=se,
                             check=False).returncode
     wall = time.perf_counter() - t0
@@ -133,7 +162,7 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
     res: dict = {"mover": mover, "cmd": cmd, "returncode": rc, "wall_s": wall,
                  "cpu_s": (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime),
                  "load_average_after": os.getloadavg()}
-    tv = run_dir / "time-v.txt"
+    tv = logs / "time-v.txt"
     if tv.is_file():
         m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", tv.read_text())
         res["peak_rss_gib"] = int(m.group(1)) / 2**20 if m else None
@@ -143,7 +172,7 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
         res["peak_rss_source"] = "getrusage(RUSAGE_CHILDREN).ru_maxrss"
     summ = run_dir / "summary.json"
     if rc != 0 or not summ.is_file():
-        tail = (run_dir / "run.stderr").read_text(errors="replace").strip().splitlines()[-8:]
+        tail = (logs / "run.stderr").read_text(errors="replace").strip().splitlines()[-8:]
         res["error"] = f"exit code {rc}: " + " | ".join(tail)
         return res
     s = json.loads(summ.read_text())
@@ -170,16 +199,31 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="more overrides for the runs")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_end_to_end")
+    ap.add_argument("--tiny", action="store_true", help="the built-in scenario, tiny (tests)")
     args = ap.parse_args(argv)
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
 
-    real, info = real_trips(out)
+    args.scenario = SCENARIO
+    if args.tiny:
+        args.scenario, real, info = tiny_trips(out)
+        args.requests, args.horizon, args.set = 20, 120.0, [*TINY_SETS, *args.set]
+    else:
+        real, info = real_trips(out)
     n_real = len(pd.read_parquet(real))
     requests = resample_hour(real, out, args.requests, args.seed, args.horizon)
     print(f"[e2e] {n_real} real trips -> {args.requests} resampled requests over "
           f"{args.horizon:.0f} s: {requests}", flush=True)
     results = [run_one(m.strip(), requests, out, args) for m in args.movers.split(",") if m.strip()]
+    res = {"requests": args.requests, "seed": args.seed, "horizon_s": args.horizon,
+           "real_trips": n_real, "real_source": info, "request_file": str(requests),
+           "runs": results}
+    (out / "bench_end_to_end.json").write_text(json.dumps(res, indent=2, default=str))
+    failed = [r for r in results if r.get("error")]
+    for r in failed:  # a failed run fails the benchmark: no figure
+        print(f"mover={r['mover']} FAILED: {r['error']}", file=sys.stderr)
+    if failed:
+        return 1
 
     print()
     print(f"bench_end_to_end: Manhattan, 1,000 vehicles x 3, {args.requests} requests over "
@@ -217,10 +261,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mover={r['mover']}: wall {'<=' if ok_w else '>'} {WALL_TARGET_S:.0f} s "
                   f"({'met' if ok_w else 'NOT met'}), memory {'<=' if ok_m else '>'} "
                   f"{MEM_TARGET_GIB:.0f} GiB ({'met' if ok_m else 'NOT met'})")
-    res = {"requests": args.requests, "seed": args.seed, "horizon_s": args.horizon,
-           "real_trips": n_real, "real_source": info, "request_file": str(requests),
-           "runs": results}
-    (out / "bench_end_to_end.json").write_text(json.dumps(res, indent=2, default=str))
     print(f"results: {out / 'bench_end_to_end.json'}")
     return 0 if not any(r.get("error") for r in results) else 1
 

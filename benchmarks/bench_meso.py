@@ -19,6 +19,11 @@ Usage::
     python benchmarks/bench_meso.py                       # 600 s of requests
     python benchmarks/bench_meso.py --horizon 1800 --out runs/meso
     python benchmarks/bench_meso.py --horizon 1800 --seeds 1,2,3,4,5 --out runs/meso5
+    python benchmarks/bench_meso.py --tiny --out /tmp/meso-tiny   # built-in scenario (tests)
+
+``--tiny`` runs the same comparison on the built-in scenario (written into ``OUT/scenario``)
+on a 5 x 5 grid, 3 vehicles, 20 requests in 120 s. A run that fails fails the benchmark
+(exit code 1) before any figure is printed.
 """
 
 from __future__ import annotations
@@ -40,9 +45,14 @@ KPIS = ("requests", "served", "rejected", "rejection_rate", "mean_wait_s", "mean
         "stop_edge_mismatch", "wall_s", "sumo_s", "dispatch_s", "simulated_until_s")
 
 
-def run(meso: bool, out: Path, horizon: float, drain: float, extra: list[str]) -> dict:
+#: ``--tiny``: the built-in scenario at the test suite's size
+TINY_SETS = ["build.grid=5", "build.n_requests=20", "build.window_s=120", "fleet.size=3"]
+
+
+def run(meso: bool, out: Path, horizon: float, drain: float, extra: list[str], *,
+        scenario: Path = SCENARIO) -> dict:
     """One run; its summary plus the process wall time."""
-    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--out", str(out), "--quiet",
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(scenario), "--out", str(out), "--quiet",
            "--set", f"sumo.mesosim={'true' if meso else 'false'}",
            "--set", f"scenario.horizon_s={horizon}", "--set", f"scenario.drain_s={drain}"]
     for kv in extra:
@@ -102,7 +112,14 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seeds", default="", help="comma list: paired runs on these seeds")
     ap.add_argument("--reuse", action="store_true",
                     help="with --seeds: read the run directories that already hold a summary")
+    ap.add_argument("--tiny", action="store_true", help="the built-in scenario, tiny (tests)")
     args = ap.parse_args(argv)
+    scenario = SCENARIO
+    if args.tiny:
+        from sumo_ridepool.builtin import write_builtin
+
+        scenario = write_builtin(args.out / "scenario")
+        args.horizon, args.drain, args.extra = 120.0, 300.0, [*TINY_SETS, *args.extra]
     if args.seeds:
         res = paired_seeds(args, [int(x) for x in args.seeds.split(",") if x.strip()])
         if args.json:
@@ -111,7 +128,9 @@ def main(argv: list[str] | None = None) -> dict:
     out = {"horizon_s": args.horizon, "drain_s": args.drain, "extra": args.extra}
     for meso in (False, True):
         key = "meso" if meso else "micro"
-        out[key] = run(meso, args.out / key, args.horizon, args.drain, args.extra)
+        out[key] = run(meso, args.out / key, args.horizon, args.drain, args.extra,
+                       scenario=scenario)
+    for key in ("micro", "meso"):  # after both runs: a failed run prints no figure
         print(key, json.dumps(out[key]), flush=True)
     a = pd.read_parquet(args.out / "micro" / "requests.parquet").set_index("id")
     b = pd.read_parquet(args.out / "meso" / "requests.parquet").set_index("id")

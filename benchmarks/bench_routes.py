@@ -10,6 +10,7 @@ one after the other.
 Usage::
 
     python benchmarks/bench_routes.py [--root TREE] [--repeat 3]
+    python benchmarks/bench_routes.py --tiny     # 8 x 8 grid, 40 vehicles, 30 requests (tests)
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--root", type=Path, default=Path(__file__).resolve().parents[1])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--tiny", action="store_true",
+                    help="an 8 x 8 grid, 40 vehicles, 30 synthetic requests (the test suite's)")
     args = ap.parse_args(argv)
     root = str(args.root.resolve())
     for sub in ("tests/dispatch/rtv", "benchmarks", ""):
@@ -43,14 +46,18 @@ def main(argv: list[str] | None = None) -> int:
     if not str(Path(sumo_ridepool.__file__).resolve()).startswith(root):
         print(f"imported {sumo_ridepool.__file__}, not the tree {root}", file=sys.stderr)
         return 2
-    net = bd.manhattan()
-    demand = bd.TaxiDemand(net, 0)
+    net = bd.grid(8) if args.tiny else bd.manhattan()
+    demand = bd.Demand(net, 0) if args.tiny else bd.TaxiDemand(net, 0)
     rng = np.random.default_rng(1)
-    starts = rng.choice(demand.edges, 4000)
+    fleet, n_new = (40, 30) if args.tiny else (4000, 1300)
+    starts = rng.choice(demand.edges, fleet)
     vehicles = [vehicle(i, int(e), cap=6, net=net) for i, e in enumerate(starts)]
-    new = demand.draw(3600.0, 1300, 60.0)
+    new = demand.draw(3600.0, n_new, 60.0)
     ep = build_epoch(Snapshot(3600.0, vehicles, dict(new), sorted(new)), net, CostParams())
     veh, q = prefilter(ep)
+    if not len(veh):  # nothing to route: no figure
+        print("no route-search task (empty prefilter): no figure", file=sys.stderr)
+        return 1
     router = Router(ep, 10)
     router.route(veh[:10], np.arange(11), q[:10])  # loads (or compiles) the kernels
     cpu = []

@@ -15,6 +15,10 @@ Usage::
 
     python benchmarks/calibrate_sumo.py NET.net.xml [--pairs 200] [--seed 1]
     python benchmarks/calibrate_sumo.py NET.net.xml --mesosim --record
+    python benchmarks/calibrate_sumo.py BUILTIN/default.net.xml --pairs 6   # tiny (tests)
+
+Fewer than two legs driven to the end (too few ``--pairs``, a net without routes) is a
+failed measurement: ``FAILED: ...``, exit code 1, no fit printed or recorded.
 """
 
 from __future__ import annotations
@@ -65,6 +69,7 @@ def measure(net_file: Path, pairs: int, seed: int, time_factor: float = 1.0,
                     arrive[v] = tc.vehicle.getStops(v, 1)[0].arrival
         tc.close()
     idx = [k for k in range(len(a)) if f"c{k}" in arrive]
+    _enough(len(idx))
     sumo_t = np.array([arrive[f"c{k}"] - start[f"c{k}"] for k in idx])
     mat = np.array([net.loc_time(int(a[k]), int(b[k])) for k in idx])
     ne = np.array([n_edges[k] for k in idx], dtype=float)
@@ -116,10 +121,18 @@ def measure_meso(net_file: Path, pairs: int, seed: int, *, time_factor: float = 
                 arrive.setdefault(v, now)
         tc.close()
     idx = [k for k in range(len(a)) if f"c{k}" in arrive and f"c{k}" in start]
+    _enough(len(idx))
     sumo_t = np.array([arrive[f"c{k}"] - start[f"c{k}"] for k in idx])
     mat = np.array([net.loc_time(int(a[k]), int(b[k])) for k in idx])
     ne = np.array([n_edges[k] for k in idx], dtype=float)
     return _fit(sumo_t, mat, ne)
+
+
+def _enough(n: int) -> None:
+    """Refuse a fit of fewer than two driven legs."""
+    if n < 2:
+        msg = f"{n} leg(s) driven to the end: too few for a fit"
+        raise ValueError(msg)
 
 
 def _fit(sumo_t: np.ndarray, mat: np.ndarray, ne: np.ndarray) -> dict:
@@ -155,7 +168,7 @@ def record(net_file: Path, model: str, result: dict) -> Path:
     return report_file
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("net", type=Path)
     p.add_argument("--pairs", type=int, default=200)
@@ -167,12 +180,16 @@ def main() -> None:
                    help="extra SUMO option (meso: --sumo-arg=--meso-tauff=1.13)")
     p.add_argument("--record", action="store_true",
                    help="write the result into the network's build report")
-    args = p.parse_args()
-    if args.mesosim:
-        res = measure_meso(args.net, args.pairs, args.seed, time_factor=args.time_factor,
-                           edge_penalty_s=args.edge_penalty, sumo_args=tuple(args.sumo_arg))
-    else:
-        res = measure(args.net, args.pairs, args.seed, args.time_factor, args.edge_penalty)
+    args = p.parse_args(argv)
+    try:
+        if args.mesosim:
+            res = measure_meso(args.net, args.pairs, args.seed, time_factor=args.time_factor,
+                               edge_penalty_s=args.edge_penalty, sumo_args=tuple(args.sumo_arg))
+        else:
+            res = measure(args.net, args.pairs, args.seed, args.time_factor, args.edge_penalty)
+    except ValueError as exc:
+        print(f"FAILED: {exc}: no figure", file=sys.stderr)
+        return 1
     res.update(command="python benchmarks/calibrate_sumo.py " + " ".join(sys.argv[1:]),
                sumo_args=list(args.sumo_arg), matrix_time_factor=args.time_factor,
                matrix_edge_penalty_s=args.edge_penalty)
@@ -180,7 +197,8 @@ def main() -> None:
     if args.record:
         model = "meso" if args.mesosim else "micro"
         print(f"recorded as calibration[{model!r}] in {record(args.net, model, res)}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -17,12 +17,17 @@ It prints a breakdown of the late pickups (wait > Ω_w) of the run and writes ``
         --set requests.file=../networks/generated/bologna-acosta-s1.requests.csv \\
         --set fleet.placement_file=../networks/generated/bologna-acosta-s1.fleet.csv \\
         --set network.update_every_epochs=1
+
+At the test suite's size: the built-in scenario (``sumo_ridepool.builtin.write_builtin``) with
+``--set build.grid=5 --set build.n_requests=20 --set scenario.horizon_s=120 ...``. A run that
+fails or does not complete prints ``FAILED: ...`` and no figure (exit code 1).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +36,7 @@ import pandas as pd
 from sumo_ridepool.compose import build_simulation
 from sumo_ridepool.config import load_scenario
 from sumo_ridepool.costs import first_leg
+from sumo_ridepool.errors import USER_ERRORS
 from sumo_ridepool.model import StopKind
 
 
@@ -120,16 +126,24 @@ def instrument(sim) -> tuple[list[dict], dict[int, float]]:
     return legs, promised, first_promise
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("scenario")
     ap.add_argument("--out", required=True)
     ap.add_argument("--set", action="append", default=[], dest="sets")
-    a = ap.parse_args()
-    scn = load_scenario(a.scenario, a.sets)
-    sim = build_simulation(scn, Path(a.out), progress=False, overwrite=True)
-    legs, promised, first_promise = instrument(sim)
-    summary = sim.run()
+    a = ap.parse_args(argv)
+    try:
+        scn = load_scenario(a.scenario, a.sets)
+        sim = build_simulation(scn, Path(a.out), progress=False, overwrite=True)
+        legs, promised, first_promise = instrument(sim)
+        summary = sim.run()
+    except USER_ERRORS as exc:
+        print(f"FAILED: the run of {a.scenario}: {exc}: no figure", file=sys.stderr)
+        return 1
+    if summary.get("status") != "complete" or not legs:
+        print(f"FAILED: the run of {a.scenario} ended {summary.get('status')!r} with "
+              f"{len(legs)} legs sent: no figure", file=sys.stderr)
+        return 1
     out = Path(a.out)
     lg = pd.DataFrame(legs)
     lg["error_s"] = lg["realised_s"] - lg["planned_s"]
@@ -191,7 +205,8 @@ def main() -> None:
         print(f"  last leg to the pickup found for {len(fb)}: {int(fb.fallback.sum())} were router "
               f"fallbacks; mean planned {fb.planned.mean():.0f} s, planned on its route "
               f"{fb.route_planned.mean():.0f} s, realised {fb.realised.mean():.0f} s")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

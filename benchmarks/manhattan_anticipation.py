@@ -8,10 +8,17 @@ beyond the paper's range. Writes the sweep (``OUT/sweep.parquet``, ``OUT/runs/..
 Markdown table of rejection rate, mean wait, mean detour, VHT, users' cost and wall time and
 writes it to ``OUT/table.md`` and ``OUT/table.json``.
 
+A run that fails fails the benchmark: ``FAILED: <variant>: <error>`` for each, exit code 1,
+no table. ``--scenario`` and ``--variants`` (a comma list of :data:`RUNS` names) run the same
+code on another scenario or a subset; ``--tiny`` is the test suite's size: the built-in
+scenario (written into ``OUT/scenario``) on a 5 x 5 grid, 3 vehicles, 20 requests in 120 s,
+the matrix mover, three variants (baseline, rewards Θ = 2, artificial Γ = 0.5), one worker.
+
 Usage::
 
     python benchmarks/manhattan_anticipation.py --out runs/manhattan-anticipation [--workers 2]
         [--set scenario.mover=python]
+    python benchmarks/manhattan_anticipation.py --tiny --out /tmp/anticipation-tiny
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -45,14 +53,22 @@ RUNS = {
     "artificial_gen_b_gamma=0.5": ["anticipation.technique=artificial", "anticipation.gamma=0.5"],
     "both_gen_b_theta=4_gamma=0.5": ["anticipation.technique=both", "anticipation.theta=4.0", "anticipation.gamma=0.5"],
 }
+#: the built-in scenario at the test suite's size (``--tiny``)
+TINY_SETS = ["build.grid=5", "build.n_requests=20", "build.window_s=120",
+             "scenario.horizon_s=120", "scenario.drain_s=300", "fleet.size=3",
+             "scenario.mover=python"]
+TINY_VARIANTS = "baseline,rewards_gen_b_LN_theta=2,artificial_gen_b_gamma=0.5"
 KPIS = ("rejection_rate", "mean_wait_s", "mean_detour_s", "vht_h", "users_cost", "wall_s",
         "dispatch_s")
 
 
-def grid(extra: list[str]) -> Grid:
-    """The variant axis of :data:`RUNS` over the RTV dispatcher (plus ``--set`` overrides)."""
+def grid(extra: list[str], names: list[str] | None = None) -> Grid:
+    """The variant axis of :data:`RUNS` (or of its ``names``) over the RTV dispatcher (plus
+    ``--set`` overrides)."""
     g = Grid(base=["dispatcher.name=rtv", *extra])
     for name, sets in RUNS.items():
+        if names is not None and name not in names:
+            continue
         g.add_variant(Variant.parse(f"{name}:{','.join(sets)}") if sets else Variant(name, ()))
     return g
 
@@ -63,11 +79,12 @@ def _artificial_assigned(d: Path) -> int:
     return int(ep[col].astype(float).sum()) if col in ep.columns else 0
 
 
-def table(out: Path, df: pd.DataFrame) -> list[dict]:
-    """One row per variant (in :data:`RUNS` order) from the sweep table."""
+def table(out: Path, df: pd.DataFrame, names: list[str] | None = None) -> list[dict]:
+    """One row per variant (in :data:`RUNS` order, ``names`` only if given) from the sweep
+    table."""
     rows = []
     by = {str(r["variant"]): r for r in df.to_dict("records")}
-    for name in RUNS:
+    for name in names or RUNS:
         r = by.get(name)
         if r is None or r["status"] != "done":
             rows.append({"run": name, "error": (r or {}).get("error", "not run")})
@@ -78,24 +95,42 @@ def table(out: Path, df: pd.DataFrame) -> list[dict]:
     return rows
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("runs/manhattan-anticipation"),
                    help="sweep directory (finished runs in it are kept)")
     p.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
     p.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE",
                    help="override for every run, e.g. --set scenario.mover=python")
-    args = p.parse_args()
-    res = run_sweep(SweepConfig(ROOT / "scenarios" / "manhattan.sumocfg", args.out,
-                                grid(args.extra), workers=args.workers))
-    rows = table(args.out, res.table)
+    p.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "manhattan.sumocfg")
+    p.add_argument("--variants", default="", help="comma list of run names (default: all)")
+    p.add_argument("--tiny", action="store_true", help="the built-in scenario, tiny (tests)")
+    args = p.parse_args(argv)
+    if args.tiny:
+        from sumo_ridepool.builtin import write_builtin
+
+        args.scenario = write_builtin(args.out / "scenario")
+        args.extra = [*TINY_SETS, *args.extra]
+        args.variants = args.variants or TINY_VARIANTS
+        args.workers = 1
+    names = [n.strip() for n in args.variants.split(",") if n.strip()] or None
+    unknown = sorted(set(names or ()) - set(RUNS))
+    if unknown:
+        print(f"unknown variant(s) {', '.join(unknown)}; known: {', '.join(RUNS)}",
+              file=sys.stderr)
+        return 2
+    res = run_sweep(SweepConfig(args.scenario, args.out, grid(args.extra, names),
+                                workers=args.workers, progress=not args.tiny))
+    rows = table(args.out, res.table, names)
+    failed = [r for r in rows if "error" in r]
+    for r in failed:  # a failed run fails the benchmark: no table
+        print(f"FAILED: {r['run']}: {r['error']}", file=sys.stderr)
+    if failed:
+        return 1
     head = ("| run | rejection % | mean wait s | mean detour s | VHT h | users' cost $ | wall s |"
             " dispatch s | artificial assigned |")
     lines = [head, "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        if "error" in r:
-            lines.append(f"| {r['run']} | failed: {r['error']} |||||||")
-            continue
         lines.append(f"| {r['run']} | {100 * r['rejection_rate']:.2f} | {r['mean_wait_s']:.1f} | "
                      f"{r['mean_detour_s']:.1f} | {r['vht_h']:.1f} | {r['users_cost']:.3f} | "
                      f"{r['wall_s']:.0f} | {r['dispatch_s']:.0f} | {r['artificial_assigned']} |")
@@ -103,7 +138,8 @@ def main() -> None:
     (args.out / "table.md").write_text(text + "\n")
     (args.out / "table.json").write_text(json.dumps(rows, indent=2, default=float))
     print(text)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

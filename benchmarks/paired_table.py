@@ -14,6 +14,10 @@ keeps only some rows (several sweeps can be given: their tables are concatenated
 ``--relative KPI`` adds a second table: the paired relative change of that KPI against the
 baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval, and the value
 of every unit.
+
+A sweep with no finished run (or a missing ``sweep.parquet``) prints ``FAILED: ...`` and no
+table (exit code 1). At the test suite's size it reads the sweep of
+``benchmarks/manhattan_anticipation.py --tiny``.
 """
 
 from __future__ import annotations
@@ -156,7 +160,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--relative", choices=list(KPIS), default=None, metavar="KPI",
                    help="also print the paired relative change of this KPI")
     a = p.parse_args(argv)
-    df = pd.concat([pd.read_parquet(d / "sweep.parquet") for d in a.sweep], ignore_index=True)
+    missing = [str(d) for d in a.sweep if not (d / "sweep.parquet").is_file()]
+    if missing:
+        print(f"FAILED: no sweep.parquet in {', '.join(missing)}: no table", file=sys.stderr)
+        return 1
+    df = pd.concat([pd.read_parquet(d / "sweep.parquet", partitioning=None) for d in a.sweep],
+                   ignore_index=True)
+    if not (df["status"] == "done").any():
+        print(f"FAILED: no finished run in {', '.join(map(str, a.sweep))}: no table",
+              file=sys.stderr)
+        return 1
     baseline = dict(x.split("=", 1) for x in a.baseline)
     where = {w.split("=", 1)[0]: w.split("=", 1)[1].split(",") for w in a.where}
     print(table(df, a.by, baseline, a.pair, a.kpis, where))

@@ -9,6 +9,10 @@ Usage::
 
     python benchmarks/zones_manhattan.py [--data DIR] [--t-max 150] [--time-limit 300]
         [--out zones.csv] [--no-cache] [--plot zones.png]
+    python benchmarks/zones_manhattan.py --net BUILTIN/default.net.xml --time-limit 20  # tiny
+
+``--net`` solves the same ILP on any SUMO network instead (the test suite's size: the
+built-in 12 x 12 grid).
 
 This is a small benchmark loader only; the Manhattan -> SUMO converter lives elsewhere.
 """
@@ -37,6 +41,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the zone count, ILP status, gap and seconds."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    p.add_argument("--net", type=Path, default=None,
+                   help="a SUMO .net.xml instead of the Manhattan graph (tiny runs)")
     p.add_argument("--hour", type=int, default=13)
     p.add_argument("--t-max", type=float, default=150.0)
     p.add_argument("--time-limit", type=float, default=300.0)
@@ -55,7 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     t0 = time.perf_counter()
-    net = load_manhattan(args.data, hour=args.hour)
+    if args.net is not None:
+        from sumo_ridepool.network import load_network
+
+        net = load_network(args.net)
+    else:
+        net = load_manhattan(args.data, hour=args.hour)
     t_load = time.perf_counter() - t0
     finite = np.isfinite(net.times)
     print(
