@@ -6,6 +6,9 @@ horizon (seeded), and runs it with the greedy dispatcher and the matrix (python)
 (``--fleet 10 --horizon 600``: the hopeless backlog of issue 23, 333 requests/s). It
 prints (and writes ``bench_greedy_scale.json``) the load time, the dispatch seconds of the
 first epoch and of the whole run, and the rate in new requests dispatched per second.
+``--dispatcher rtv`` runs the same table with the RTV (its hopeless-backlog bound,
+``dispatch/rtv/backlog.py``: ``unreachable`` counts the requests it rejected before building
+the epoch).
 """
 
 from __future__ import annotations
@@ -33,11 +36,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--horizon", type=float, default=1800.0, help="scenario.horizon_s")
     p.add_argument("--out", type=Path, required=True, help="folder for the scenario and the run")
     p.add_argument("--seed", type=int, default=1, help="seed of the generated table")
+    p.add_argument("--dispatcher", choices=("greedy", "rtv"), default="greedy")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="more overrides, e.g. --set build.grid=24")
     args = p.parse_args(argv)
     folder = args.out / "scenario"
     write_builtin(folder)
-    base = ["scenario.mover=python", f"fleet.size={args.fleet}", "dispatcher.name=greedy",
-            f"scenario.horizon_s={args.horizon}", "scenario.drain_s=600"]
+    base = ["scenario.mover=python", f"fleet.size={args.fleet}",
+            f"dispatcher.name={args.dispatcher}", f"scenario.horizon_s={args.horizon}",
+            "scenario.drain_s=600", *args.sets]
     prepare(load_scenario(folder / "default.sumocfg", base), progress=False)
     net = load_network(folder / "default.net.xml")
     rng = np.random.default_rng(args.seed)
@@ -63,7 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     ep = pd.read_parquet(args.out / "run" / "epochs.parquet")
     first = ep.iloc[0]
     res = {
-        "rows": args.rows, "fleet": args.fleet, "load_s": t_load,
+        "rows": args.rows, "fleet": args.fleet, "dispatcher": args.dispatcher, "load_s": t_load,
+        "unreachable": int(ep["d_n_unreachable"].sum()) if "d_n_unreachable" in ep else None,
+        "max_pool": int(ep["d_n_pool"].max()) if "d_n_pool" in ep else None,
         "first_epoch_new": int(first["new"]), "first_epoch_dispatch_s": float(first["dispatch_s"]),
         "dispatch_s": summary["dispatch_s"], "wall_s": summary["wall_s"],
         "requests_per_s": summary["requests"] / max(summary["dispatch_s"], 1e-9),

@@ -1,13 +1,15 @@
 """The RTV dispatcher: Alonso-Mora et al. (2017) as used in the paper (§6.1, SPEC §2).
 
-Per epoch: pool (new + reassignable + hook extras, fixed next pickups excluded) -> RV graph
-and RR graph -> trips by size with their best routes -> ILP (at most one trip per vehicle,
+Per epoch: new requests no vehicle can reach in their window are rejected at once
+(:mod:`.backlog`) -> pool (new + reassignable + hook extras, fixed next pickups excluded) ->
+RV graph and RR graph -> trips by size with their best routes -> ILP (at most one trip per vehicle,
 every request in at most one trip, rejection penalties) -> plans; unassigned pool requests
 are rejected and leave the system -> rebalancing of idle vehicles to rejected origins.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -19,6 +21,7 @@ from ...model import DispatchResult, Snapshot, Stop, StopKind
 from ..base import DispatchContext
 from . import kernels, routing, rv, trips
 from ._jit import HAVE_NUMBA, pending_compilation
+from .backlog import unreachable
 from .decompose import solve_components
 from .epoch import Epoch, build_epoch
 from .hooks import AssignmentHooks, NodeAdjustment
@@ -115,7 +118,13 @@ class RTVDispatcher:
         adjust = hooks.adjust
 
         t0 = time.perf_counter()
-        ep = build_epoch(snapshot, ctx.net, ctx.costs, pickup_slack_s=ctx.pickup_slack_s,
+        # a hopeless backlog costs no candidate work: what no vehicle reaches is rejected now
+        hopeless = unreachable(snapshot, ctx.net, pickup_slack_s=ctx.pickup_slack_s)
+        work = snapshot
+        if hopeless:
+            drop = set(hopeless)
+            work = dataclasses.replace(snapshot, new=[r for r in snapshot.new if r not in drop])
+        ep = build_epoch(work, ctx.net, ctx.costs, pickup_slack_s=ctx.pickup_slack_s,
                          extra=extra)
         router = Router(ep, p.exhaustive_max_stops, use_numba=p.use_numba, node_adj=node_adj,
                         adjust=adjust, threads=p.threads)
@@ -164,6 +173,10 @@ class RTVDispatcher:
         result.reasons, result.reason_gap_usd = explain(
             ep, rv_count, cols, sol.chosen, SolveOutcome.from_stats(sol.stats, in_ilp),
             [ep.pool_index[rid] for rid in result.rejected])
+        n_rejected_pool = len(result.rejected)
+        if hopeless:  # in the pool's order (ids), as if the pool had held them
+            result.rejected = sorted(result.rejected + hopeless)
+            result.reasons.update(dict.fromkeys(hopeless, "no_vehicle_in_reach"))
         t_result = time.perf_counter() - t0
         cpu.lap("result")
 
@@ -211,7 +224,8 @@ class RTVDispatcher:
             "ilp_pruned_dominated": n_cols - len(cols),
             **sol.stats,
             "ilp_greedy_objective": objective(cols, x_greedy),
-            "n_assigned": int(nq - pool.artificial.sum()) - len(result.rejected),
+            "n_assigned": int(nq - pool.artificial.sum()) - n_rejected_pool,
+            "n_unreachable": len(hopeless),
             "n_rejected": len(result.rejected),
             "n_idle_rebalanceable": n_idle,
             "n_reposition": len(result.reposition),
