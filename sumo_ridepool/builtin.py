@@ -9,6 +9,9 @@ in the repository is the same scenario with ``build.recipe = "builtin"``.
 
 from __future__ import annotations
 
+import logging
+import os
+import signal
 import subprocess
 from pathlib import Path
 
@@ -19,6 +22,8 @@ from .config import Scenario, load_scenario
 from .errors import ToolError
 from .network import cache_dir, load_network
 from .requests import write_request_table
+
+log = logging.getLogger(__name__)
 
 BUILTIN_VERSION = 3  # 3: the RTV dispatcher (was greedy)
 #: Span (s) of the built-in demand (500 requests in 30 min) unless ``build.window_s`` is set.
@@ -105,18 +110,45 @@ def builtin_scenario(overrides: list[str] | None = None, *, preset: str = "") ->
 
 
 def generate_grid(net_file: Path, n: int, length: float) -> None:
-    """Build an ``n x n`` grid with netgenerate (no internal links, turnarounds kept)."""
+    """Build an ``n x n`` grid with netgenerate (no internal links, turnarounds kept).
+
+    netgenerate writes a temporary file that is renamed when it succeeded, so a netgenerate
+    that fails or is killed (a file size limit: ``SIGXFSZ``) leaves no partial network.
+    """
     import sumolib
 
     net_file.parent.mkdir(parents=True, exist_ok=True)
+    tmp = net_file.with_name(f".{net_file.name}.{os.getpid()}.partial.net.xml")
     cmd = [sumolib.checkBinary("netgenerate"), "--grid", "--grid.number", str(n),
            "--grid.length", str(length), "--no-internal-links", "true",
            "--default.speed", "13.89", "--no-turnarounds.geometry", "false", "--tls.guess", "false",
-           "-o", str(net_file)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        msg = f"netgenerate failed for {net_file}: {proc.stderr.strip()}"
-        raise ToolError(msg)
+           "-o", str(tmp)]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if proc.returncode != 0 or not complete_net(tmp):
+            how = (f"was killed by {signal.Signals(-proc.returncode).name}"
+                   if proc.returncode < 0 else f"exited with {proc.returncode}"
+                   if proc.returncode else "wrote an incomplete network")
+            if proc.returncode == -signal.SIGXFSZ:
+                how += " (the file size limit, ulimit -f)"
+            err = proc.stderr.strip()
+            msg = f"netgenerate failed for {net_file}: it {how}" + (f": {err}" if err else "")
+            raise ToolError(msg)
+        os.replace(tmp, net_file)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def complete_net(path: Path) -> bool:
+    """Whether the network file ``path`` ends with its closing ``</net>`` (a netgenerate or
+    copy cut short does not); reads only the file's last bytes."""
+    try:
+        with open(path, "rb") as fh:
+            size = fh.seek(0, os.SEEK_END)
+            fh.seek(max(0, size - 512))
+            return fh.read().rstrip().endswith(b"</net>")
+    except OSError:
+        return False
 
 
 def generate_requests(scn: Scenario, out: Path) -> None:
@@ -186,7 +218,11 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     raw = scn.settings["build"]  # as written (the stamps of earlier builds hold these)
     b = scn.st.build
     net_stamp = {"v": BUILTIN_VERSION, "grid": raw["grid"], "grid_length_m": raw["grid_length_m"]}
-    if not _reusable(scn.net_file, net_stamp, force=force):
+    broken = (scn.net_file.suffix != ".gz" and scn.net_file.is_file()
+              and not complete_net(scn.net_file))
+    if broken:  # a build cut short (e.g. by a file size limit before builds were atomic)
+        log.warning("%s is truncated (no closing </net>): it is built again", scn.net_file)
+    if broken or not _reusable(scn.net_file, net_stamp, force=force):
         generate_grid(scn.net_file, b.grid, b.grid_length_m)
         _write_report(scn.net_file, net_stamp)
     if scn.st.requests.from_routes:

@@ -356,3 +356,52 @@ def test_a_folder_named_key_value_is_a_folder_not_a_parquet_column(built, py_run
                   "destination_edge": ["b"]}).to_parquet(table)
     assert list(read_table(table).columns) == ["id", "time_s", "origin_edge",
                                                "destination_edge"]
+
+
+# ------------------------------------------------------------- a build cut short
+def test_a_netgenerate_killed_by_a_file_size_limit_leaves_no_network(tmp_path):
+    """netgenerate writes aside and renames: killed by SIGXFSZ (``ulimit -f``) it leaves no
+    partial ``.net.xml`` behind, and the error says what killed it."""
+    net = tmp_path / "g.net.xml"
+    code = ("import resource, sys\n"
+            "resource.setrlimit(resource.RLIMIT_FSIZE, (60000, 60000))\n"
+            "from sumo_ridepool.builtin import generate_grid\n"
+            "from sumo_ridepool.errors import ToolError\n"
+            "try:\n"
+            f"    generate_grid(__import__('pathlib').Path({str(net)!r}), 20, 200.0)\n"
+            "except ToolError as exc:\n"
+            "    print(exc); sys.exit(3)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=False, timeout=120)
+    assert proc.returncode == 3, proc.stderr
+    assert "killed by SIGXFSZ (the file size limit" in proc.stdout
+    assert list(tmp_path.iterdir()) == []  # neither the network nor its temporary file
+
+
+@pytest.mark.parametrize("report", [True, False])
+def test_a_truncated_cached_network_is_built_again(tiny_dir, tmp_path, caplog, report):
+    """A network cut short by an earlier build (with or without its build report) is rebuilt
+    with a warning, not reused and reported as a broken file on every run."""
+    from sumo_ridepool.builtin import complete_net, ensure_builtin
+
+    folder = tmp_path / "scn"
+    shutil.copytree(tiny_dir, folder)
+    scn = load_scenario(folder / "default.sumocfg", TINY)
+    ensure_builtin(scn)
+    good = scn.net_file.read_bytes()
+    assert complete_net(scn.net_file)
+    scn.net_file.write_bytes(good[: len(good) // 2])
+    if not report:
+        (folder / "default.net.xml.build.json").unlink()
+    assert not complete_net(scn.net_file)
+    with caplog.at_level("WARNING", logger="sumo_ridepool.builtin"):
+        ensure_builtin(scn)
+    assert "is truncated (no closing </net>): it is built again" in caplog.text
+    rebuilt = scn.net_file.read_bytes()  # the same net (its header holds the build time)
+    assert complete_net(scn.net_file) and len(rebuilt) == len(good)
+    assert rebuilt.split(b"-->", 1)[1] == good.split(b"-->", 1)[1]
+    load_network(scn.net_file)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="sumo_ridepool.builtin"):
+        ensure_builtin(scn)  # complete now: reused, no warning
+    assert "truncated" not in caplog.text
