@@ -213,3 +213,20 @@ def test_adaptive_theta_follows_the_controller_in_a_run(tiny, tmp_path):
     assert ep["d_a_theta"].tolist() == pytest.approx([2.0 * f for f in want])
     assert ep["d_a_gamma"].tolist() == pytest.approx([0.05 * f for f in want])
     assert s["rejected"] > 0 and ep["d_a_theta"].nunique() > 1
+
+
+def test_plan_node_is_the_last_or_the_idle_node_of_the_plan():
+    """mutmut (issue 23): ``plan_node(..., "idle")`` was never called with a plan whose idle
+    node differs from its last node. Capacity 3, 1 on board: +2, -1, -2 -> LN = C, IN = B."""
+    from test_anticipation import line
+
+    from sumo_ridepool.anticipation.counterfactual import plan_node
+
+    net = line()
+    A, B, C = fwd(1), fwd(3), fwd(5)
+    reqs = {0: req(net, 0, 0, fwd(0), B), 1: req(net, 1, 0, A, C, pax=2)}
+    plan = (Stop(1, StopKind.PICKUP, A), Stop(0, D, B), Stop(1, D, C))
+    v = VehicleState(0, 3, fwd(0), 0.0, True, 1, onboard=(0,), load=1)
+    snap = Snapshot(60.0, [v], reqs, new=[1], pickup_time={0: 0.0})
+    assert plan_node(net, snap, 0, plan, "last", reqs) == int(net.edge_to[C]) == 6
+    assert plan_node(net, snap, 0, plan, "idle", reqs) == int(net.edge_to[B]) == 4

@@ -29,3 +29,11 @@ def test_unknown_name_and_bad_seed(grid):
     with pytest.raises(ValueError, match="unknown parameter"):
         make_rate("gen_b", grid, seed=0, params={"psi": 1})
     assert make_rate("GEN_B", grid, seed=0).name == "gen_b"
+
+
+def test_node_limit_zero_means_none_and_negative_is_refused(grid):
+    """mutmut (issue 23): ``node_limit = 0`` (no limit, documented) refused by ``< 1``."""
+    m = make_rate("gen_pf", grid, seed=0, params={"node_limit": 0, "t_max": 45.0})
+    assert m.zones.n_zones >= 1
+    with pytest.raises(ValueError, match="node_limit must be an integer >= 0, got -1"):
+        make_rate("gen_pf", grid, seed=0, params={"node_limit": -1})

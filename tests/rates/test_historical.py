@@ -61,3 +61,21 @@ def test_errors(grid, zones):
     empty = make_rate("gen_h", grid, seed=0, history=[np.zeros((0, 2))], zones=zones,
                       params={"days": 1, "start_time": 0})
     np.testing.assert_array_equal(empty.update(60.0, None, None), np.zeros(16))
+
+
+def test_too_little_history_names_the_days_it_got(grid, zones):
+    """mutmut (issue 23): ``got`` in the message was not checked."""
+    with pytest.raises(ValueError, match=r"days=9 past days, got 3$"):
+        make_rate("gen_h", grid, seed=0, history=days(), zones=zones)
+    from sumo_ridepool.rates.historical import HistoricalRate
+
+    with pytest.raises(ValueError, match=r"days=2 past days, got 0$"):
+        HistoricalRate(zones, None, days=2)
+
+
+def test_an_empty_history_day_has_no_request():
+    """mutmut: an empty day gave a one-element times array for zero nodes."""
+    from sumo_ridepool.rates.historical import _day_arrays
+
+    t, nodes = _day_arrays([], 0, 16)
+    assert t.shape == (0,) and nodes.shape == (0,) and nodes.dtype == np.int64

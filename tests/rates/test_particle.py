@@ -96,3 +96,18 @@ def test_pf_computes_zones_when_not_given(grid):
     m = make_rate("gen_pf", grid, seed=0, params={"t_max": 45.0, "time_limit": 10.0})
     d = grid.times[m.zones.centers[m.zones.node_zone], np.arange(16)]
     assert np.all(d <= 45.0)
+
+
+def test_update_follows_the_observed_nodes_and_names_the_kind():
+    """mutmut (issue 23): ``update`` ignoring its nodes (``node_array(None, ...)``) survived;
+    so did the kind in its error message."""
+    zones = Zones.from_node_zone(np.array([0, 0, 1]))
+    busy, quiet = ParticleFilterRate(zones, "gen", seed=3), ParticleFilterRate(zones, "gen", seed=3)
+    for k in range(10):
+        a = busy.update(60.0 * k, np.array([0, 1, 0, 1, 0, 1, 0, 1]), np.array([], dtype=int))
+        b = quiet.update(60.0 * k, np.array([], dtype=int), np.array([0, 1, 2] * 3))
+    assert a[0] > b[0] + 1.0 and a[0] == a[1]  # zone 0 saw 8 a minute, the quiet one none
+    with pytest.raises(ValueError, match="rate 'gen_pf': generated"):
+        ParticleFilterRate(zones, "gen", seed=0).update(0.0, np.array([7]), np.array([]))
+    with pytest.raises(ValueError, match="rate 'rej_pf': rejected"):
+        ParticleFilterRate(zones, "rej", seed=0).update(0.0, np.array([]), np.array([7]))

@@ -44,6 +44,7 @@ def test_recording_wrapper(grid):
     frame = m.recorder.to_frame()
     assert frame["epoch"].tolist() == [0, 0, 1] and frame["value"].tolist() == [2, 1, 1]
     assert m.name == "gen_b" and m.kind == "gen"
+    assert m.recorder.name == "gen_b"  # mutmut (issue 23): the recorder's name was unchecked
 
 
 def test_plot_writes_png(grid, tmp_path):

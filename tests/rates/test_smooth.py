@@ -62,3 +62,13 @@ def test_smooth_bad_params(grid):
         make_rate("gen_s", grid, seed=0, params={"psi": 0})
     with pytest.raises(ValueError, match="unknown parameter"):
         make_rate("gen_s", grid, seed=0, params={"phi": 1})
+
+
+def test_smooth_refuses_a_non_square_matrix_and_psi_zero():
+    """mutmut (issue 23): the shape check with ``and`` and ``psi >= 0`` survived."""
+    from sumo_ridepool.rates.smooth import SmoothRate
+
+    with pytest.raises(ValueError, match="square matrix, got shape"):
+        SmoothRate(np.zeros((3, 4)), "gen")
+    with pytest.raises(ValueError, match=r"psi must be finite and > 0, got 0\.0"):
+        SmoothRate(np.zeros((3, 3)), "gen", psi=0.0)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import json
 
 import numpy as np
 import pytest
@@ -138,3 +139,31 @@ def test_from_node_zone_and_csv(grid, tmp_path):
     assert lines[0] == "node_id,zone,center_node_id" and len(lines) == 17
     node_id, zone, centre = lines[1].split(",")
     assert node_id == "n0_0" and centre == grid.node_ids[real.centers[int(zone)]]
+
+
+def test_zone_files_and_cache_are_checked(grid, tmp_path, caplog):
+    """mutmut (issue 23): a negative cached centre, a zone without a centre in a CSV, a
+    nested output folder and the error messages survived."""
+    from sumo_ridepool.rates.zones import _read_cache, read_zones_csv
+
+    path = tmp_path / "z.npz"
+    np.savez(path, meta=json.dumps({}), centers=np.array([3, -1]))
+    with caplog.at_level("WARNING"):
+        assert _read_cache(path, grid.times, 45.0) is None
+    assert f"ignoring zones cache {path}: centres do not fit" in caplog.text
+    z = Zones.from_node_zone(np.arange(16) // 4)  # given zones: no centres
+    out = write_zones_csv(grid, z, tmp_path / "a" / "b" / "z.csv")  # folders made
+    rows = out.read_text().splitlines()
+    assert rows[1] == "n0_0,0,"  # a zone without a centre has an empty centre id
+    back = read_zones_csv(grid, out)
+    np.testing.assert_array_equal(back.node_zone, z.node_zone)
+    np.testing.assert_array_equal(back.centers, [-1, -1, -1, -1])
+    with pytest.raises(ValueError, match=r"must be 0\.\.2 without gaps; no node in zone 1"):
+        bad = tmp_path / "gap.csv"
+        bad.write_text("node_id,zone,center_node_id\n" + "".join(
+            f"{n},{0 if k < 8 else 2},\n" for k, n in enumerate(grid.node_ids)))
+        read_zones_csv(grid, bad)
+    with pytest.raises(FileNotFoundError, match="nope.csv"):
+        read_zones_csv(grid, tmp_path / "nope.csv")
+    with pytest.raises(ValueError, match="node_zone must be a non-empty 1-D array"):
+        Zones.from_node_zone(np.array([], dtype=int))

@@ -51,3 +51,33 @@ def test_rebalance_nothing_to_do():
     ep = build_epoch(snap, net, context(net).costs)
     assert rebalance(ep, [], [1, 2]) == {}
     assert rebalance(ep, [0, 1], []) == {}
+
+
+def test_reposition_to_cover_places_each_vehicle_once_within_reach():
+    """mutmut (issue 23): every vehicle placed once, what it covers marked, and no move longer
+    than ``max_s``. A line 0..7 (30 s edges), two idle vehicles at node 1; worth 100 at node
+    7 (180 s away, beyond max_s), 10 at node 6 (150 s), 5 at node 3: one goes to 6, the other
+    to 3."""
+    import scipy.sparse as sp
+
+    from sumo_ridepool.costs import CostParams
+    from sumo_ridepool.dispatch.rtv.epoch import build_epoch
+    from sumo_ridepool.dispatch.rtv.rebalance import reposition_to_cover
+    from sumo_ridepool.model import Snapshot, VehicleState
+    from sumo_ridepool.network import from_arrays
+
+    n = 8
+    ids, ef, et = [], [], []
+    for k in range(n - 1):
+        ids += [f"f{k}", f"b{k}"]
+        ef += [k, k + 1]
+        et += [k + 1, k]
+    net = from_arrays([str(k) for k in range(n)], np.array([(k, 0) for k in range(n)], float),
+                      ids, ef, et, [30.0] * len(ids))
+    vehicles = [VehicleState(i, 3, 0, 0.0, True, 1) for i in range(2)]
+    ep = build_epoch(Snapshot(60.0, vehicles, {}, []), net, CostParams())
+    values = np.zeros(n)
+    values[[7, 6, 3]] = [100.0, 10.0, 5.0]
+    out = reposition_to_cover(ep, [0, 1], values, sp.identity(n, format="csr"), o_s=0.001,
+                              max_s=160.0)
+    assert {v: int(net.edge_to[e]) for v, e in out.items()} == {0: 6, 1: 3}
