@@ -163,7 +163,7 @@ def test_zone_files_and_cache_are_checked(grid, tmp_path, caplog):
         bad.write_text("node_id,zone,center_node_id\n" + "".join(
             f"{n},{0 if k < 8 else 2},\n" for k, n in enumerate(grid.node_ids)))
         read_zones_csv(grid, bad)
-    with pytest.raises(FileNotFoundError, match="nope.csv"):
+    with pytest.raises(FileNotFoundError, match=r"nope\.csv"):
         read_zones_csv(grid, tmp_path / "nope.csv")
     with pytest.raises(ValueError, match="node_zone must be a non-empty 1-D array"):
         Zones.from_node_zone(np.array([], dtype=int))
