@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -111,3 +113,15 @@ def test_update_follows_the_observed_nodes_and_names_the_kind():
         ParticleFilterRate(zones, "gen", seed=0).update(0.0, np.array([7]), np.array([]))
     with pytest.raises(ValueError, match="rate 'rej_pf': rejected"):
         ParticleFilterRate(zones, "rej", seed=0).update(0.0, np.array([]), np.array([7]))
+
+
+@pytest.mark.parametrize(("kw", "words"), [
+    ({"floor": -1.0}, "floor must be finite and > 0, got -1.0"),
+    ({"floor": 0.0}, "floor must be finite and > 0, got 0.0"),
+    ({"eta": 0}, "eta must be >= 1, got 0"),
+    ({"init_high": 1e-7}, "init_high must be finite and > floor=1e-06, got 1e-07"),
+])
+def test_bad_parameters_name_themselves(kw, words):
+    """mutmut (issue 23): a negative floor accepted (``or``) and the messages survived."""
+    with pytest.raises(ValueError, match=re.escape(words)):
+        ParticleFilterRate(Zones.from_node_zone(np.array([0])), "gen", seed=0, **kw)
