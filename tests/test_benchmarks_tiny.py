@@ -88,9 +88,10 @@ def test_bench_end_to_end_tiny_and_a_failed_run(tmp_path):
         assert r["served"] + r["rejected"] + r["open"] == 20 and r["epochs"] > 0
     assert "wall <= 600 s (met)" in p.stdout
     # the logs are beside the run directory, which holds only the run's outputs
-    assert (tmp_path / "ok" / "run-sumo.logs" / "run.stderr").is_file()
+    assert (tmp_path / "ok" / "run-sumo.stderr").is_file()
     names = {f.name for f in (tmp_path / "ok" / "run-sumo").iterdir()}
-    assert "summary.json" in names and not {"run.stdout", "run.stderr", "time-v.txt"} & names
+    assert "summary.json" in names
+    assert not {"run.stdout", "run.stderr", "time-v.txt", "run.time-v.txt"} & names
     p = _bench("bench_end_to_end.py", "--tiny", "--movers", "python", "--set", BAD,
                "--out", str(tmp_path / "bad"))
     assert p.returncode == 1 and "mover=python FAILED: exit code 2" in p.stderr
