@@ -319,3 +319,89 @@ def test_sweep_out_into_a_run_directory_is_refused(py_run, built, tmp_path):
         sumo_ridepool.sweep(built / "default.sumocfg", run, grid={"fleet.size": [1]},
                             workers=1, isolate="worker", **{"scenario__mover": "python"})
     assert sorted(p.name for p in run.iterdir()) == before
+
+
+# ------------------------------------------------------------- a folder named key=value
+def test_a_folder_named_key_value_is_a_folder_not_a_parquet_column(built, py_run, tmp_path,
+                                                                    capsys):
+    """A sweep names a run ``variant-<name>`` and a variant name may hold ``=``
+    (``rewards_gen_b_LN_theta=2``): pyarrow read a Parquet file below such a folder as a
+    hive partition and added a column, so joining the epoch parts failed ("Table schema does
+    not match") and every such run ended ``failed`` (found by the tiny
+    ``benchmarks/manhattan_anticipation.py``)."""
+    import pandas as pd
+
+    from sumo_ridepool.api import Result
+    from sumo_ridepool.compose import run_scenario
+
+    out = tmp_path / "variant-theta=2" / "run"
+    s = run_scenario(load_scenario(built / "default.sumocfg", TINY + PY + SHORT), out,
+                     progress=False)
+    assert s["status"] == "complete"
+    for name in ("epochs", "requests", "vehicles", "refused"):
+        cols = pd.read_parquet(out / f"{name}.parquet", partitioning=None).columns
+        assert "variant-theta" not in cols
+    res = Result.load(out)
+    assert "variant-theta" not in res.requests.columns and len(res.requests) == s["requests"]
+    copy = tmp_path / "a=1" / "run"  # report reads its tables as files too
+    shutil.copytree(py_run, copy)
+    code, _ = _cli(["report", str(copy), "--quiet"], capsys)
+    assert code == 0
+    # a request table in a hive-style folder is that file's columns only
+    from sumo_ridepool.requests import read_table
+
+    table = tmp_path / "date=2013-01-01" / "trips.parquet"
+    table.parent.mkdir()
+    pd.DataFrame({"id": ["1"], "time_s": [5.0], "origin_edge": ["a"],
+                  "destination_edge": ["b"]}).to_parquet(table)
+    assert list(read_table(table).columns) == ["id", "time_s", "origin_edge",
+                                               "destination_edge"]
+
+
+# ------------------------------------------------------------- a build cut short
+def test_a_netgenerate_killed_by_a_file_size_limit_leaves_no_network(tmp_path):
+    """netgenerate writes aside and renames: killed by SIGXFSZ (``ulimit -f``) it leaves no
+    partial ``.net.xml`` behind, and the error says what killed it."""
+    net = tmp_path / "g.net.xml"
+    code = ("import resource, sys\n"
+            "resource.setrlimit(resource.RLIMIT_FSIZE, (60000, 60000))\n"
+            "from sumo_ridepool.builtin import generate_grid\n"
+            "from sumo_ridepool.errors import ToolError\n"
+            "try:\n"
+            f"    generate_grid(__import__('pathlib').Path({str(net)!r}), 20, 200.0)\n"
+            "except ToolError as exc:\n"
+            "    print(exc); sys.exit(3)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=False, timeout=120)
+    assert proc.returncode == 3, proc.stderr
+    assert "killed by SIGXFSZ (the file size limit" in proc.stdout
+    assert list(tmp_path.iterdir()) == []  # neither the network nor its temporary file
+
+
+@pytest.mark.parametrize("report", [True, False])
+def test_a_truncated_cached_network_is_built_again(tiny_dir, tmp_path, caplog, report):
+    """A network cut short by an earlier build (with or without its build report) is rebuilt
+    with a warning, not reused and reported as a broken file on every run."""
+    from sumo_ridepool.builtin import complete_net, ensure_builtin
+
+    folder = tmp_path / "scn"
+    shutil.copytree(tiny_dir, folder)
+    scn = load_scenario(folder / "default.sumocfg", TINY)
+    ensure_builtin(scn)
+    good = scn.net_file.read_bytes()
+    assert complete_net(scn.net_file)
+    scn.net_file.write_bytes(good[: len(good) // 2])
+    if not report:
+        (folder / "default.net.xml.build.json").unlink()
+    assert not complete_net(scn.net_file)
+    with caplog.at_level("WARNING", logger="sumo_ridepool.builtin"):
+        ensure_builtin(scn)
+    assert "is truncated (no closing </net>): it is built again" in caplog.text
+    rebuilt = scn.net_file.read_bytes()  # the same net (its header holds the build time)
+    assert complete_net(scn.net_file) and len(rebuilt) == len(good)
+    assert rebuilt.split(b"-->", 1)[1] == good.split(b"-->", 1)[1]
+    load_network(scn.net_file)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="sumo_ridepool.builtin"):
+        ensure_builtin(scn)  # complete now: reused, no warning
+    assert "truncated" not in caplog.text
