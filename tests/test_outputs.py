@@ -123,3 +123,23 @@ def test_every_summary_kpi_of_known_tables():
     empty = summarize(req.iloc[:0], veh, costs, refused_rows=0, omega_w=300.0, omega_d=600.0)
     assert math.isnan(empty["rejection_rate"]) and math.isnan(empty["users_cost"])
     assert empty["aposteriori_cost"] == pytest.approx(3.5)
+
+
+def test_margins_empty_profiles_and_an_epoch_table_without_epochs(tmp_path):
+    """mutmut (issue 23, second run): a delay 0.5 s over Ω_d counted with a 1-s margin, the
+    columns of an empty on-board profile, the epoch table of a run with no epoch."""
+    from sumo_ridepool.costs import CostParams
+    from sumo_ridepool.outputs import EpochWriter, onboard_profile, summarize
+
+    req = pd.DataFrame({"status": ["served", "served"], "wait_s": [100.0, 100.0],
+                        "detour_s": [500.5, 500.0]})  # delays Ω_d + 0.5 s and exactly Ω_d
+    s = summarize(req, pd.DataFrame({"vht_h": [1.0], "distance_m": [1.0]}), CostParams(),
+                  refused_rows=0, omega_w=300.0, omega_d=600.0)
+    assert s["delay_violations"] == 1 and s["max_delay_excess_s"] == pytest.approx(0.5)
+    empty = onboard_profile(pd.DataFrame({"t_pickup": [np.nan], "vehicle": [-1],
+                                          "passengers": [1], "t_dropoff": [np.nan]}))
+    assert list(empty.columns) == ["vehicle", "time_s", "load"] and empty.empty
+    w = EpochWriter(tmp_path / "epochs.parquet")
+    w.close()
+    table = pd.read_parquet(tmp_path / "epochs.parquet")
+    assert list(table.columns) == ["epoch"] and str(table["epoch"].dtype) == "int64"

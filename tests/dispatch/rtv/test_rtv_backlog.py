@@ -11,7 +11,7 @@ from rtv_helpers import context, grid, request, simulate, vehicle
 from sumo_ridepool.costs import first_leg
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.dispatch.rtv import dispatcher as disp_mod
-from sumo_ridepool.dispatch.rtv.backlog import unreachable
+from sumo_ridepool.dispatch.rtv.backlog import earliest_reach, unreachable
 from sumo_ridepool.dispatch.rtv.epoch import build_epoch
 from sumo_ridepool.dispatch.rtv.rv import prefilter
 from sumo_ridepool.model import Snapshot
@@ -27,16 +27,19 @@ def test_an_unreachable_request_is_rejected_without_candidate_work(monkeypatch):
     net = grid(4, seed=1)
     now = 1000.0
     v = vehicle(0, 0, net=net, offset=5.0)
-    far, t_far = _far_edge(net, v)
+    far, _ = _far_edge(net, v)
+    t_far = float(earliest_reach(Snapshot(now, [v], {}, []), net, np.array([far]))[0])
     near = 0  # the vehicle's own edge
     dest = next(e for e in range(1, net.n_edges) if e != far)
-    # window of the far request: 0.01 s too short; of the boundary one: exactly enough
+    # windows of the far requests: 0.01 s too short; exactly enough; 0.5 us too short (within
+    # REACH_MARGIN_S: kept, the prefilter decides)
     reqs = {0: request(net, 0, now, far, dest, omega_w=t_far - 0.01),
             1: request(net, 1, now, far, dest, omega_w=t_far),
-            2: request(net, 2, now, near, dest)}
-    snap = Snapshot(now, [v], reqs, [0, 1, 2])
+            2: request(net, 2, now, near, dest),
+            3: request(net, 3, now, far, dest, omega_w=t_far - 5e-7)}
+    snap = Snapshot(now, [v], reqs, [0, 1, 2, 3])
     assert unreachable(snap, net) == [0]
-    assert unreachable(snap, net, pickup_slack_s=1.0) == [0, 1]  # the window minus the slack
+    assert unreachable(snap, net, pickup_slack_s=1.0) == [0, 1, 3]  # the window minus the slack
     pools = []
 
     def spy(snapshot, *args, **kwargs):
@@ -46,14 +49,14 @@ def test_an_unreachable_request_is_rejected_without_candidate_work(monkeypatch):
 
     monkeypatch.setattr(disp_mod, "build_epoch", spy)
     res = RTVDispatcher(context(net)).dispatch(snap)
-    assert pools == [[1, 2]]  # request 0 never reaches the pool, the RV or RR graph
+    assert pools == [[1, 2, 3]]  # request 0 never reaches the pool, the RV or RR graph
     assert 0 in res.rejected and res.reasons[0] == "no_vehicle_in_reach"
-    assert res.stats["n_unreachable"] == 1 and res.stats["n_pool"] == 2
-    assert res.stats["n_new"] == 3
+    assert res.stats["n_unreachable"] == 1 and res.stats["n_pool"] == 3
+    assert res.stats["n_new"] == 4
     # the same decisions as a pool that held it
     monkeypatch.setattr(disp_mod, "unreachable", lambda *a, **k: [])
     full = RTVDispatcher(context(net)).dispatch(snap)
-    assert pools[-1] == [0, 1, 2]
+    assert pools[-1] == [0, 1, 2, 3]
     assert sorted(full.rejected) == sorted(res.rejected) and full.routes == res.routes
     assert full.reasons == res.reasons
 
