@@ -64,13 +64,18 @@ def test_a_broken_network_is_one_error(built, tmp_path, capsys, how):
     folder = _copy_with_net(built, tmp_path, net)
     with pytest.raises(ValueError, match=r"default\.net\.xml"):
         load_network(folder / "default.net.xml", use_cache=False)
+    code, err = _cli(["zones", str(folder / "default.net.xml"), "--t-max", "60"], capsys)
+    assert code == 2 and "default.net.xml" in err
     args = [str(folder / "default.sumocfg"), "--quiet", "--out", str(tmp_path / "run")]
     for s in TINY + PY:
         args += ["--set", s]
     code, err = _cli(args, capsys)
-    assert code == 2 and "default.net.xml" in err.splitlines()[-1]
-    code, err = _cli(["zones", str(folder / "default.net.xml"), "--t-max", "60"], capsys)
-    assert code == 2 and "default.net.xml" in err
+    if how in {"truncated", "empty", "not_xml"}:  # the built-in recipe's own net without its
+        assert code == 0  # closing </net>, as a build cut short leaves it: built again
+        assert load_network(folder / "default.net.xml", use_cache=False).n_nodes == \
+            load_network(built / "default.net.xml", use_cache=False).n_nodes
+    else:  # a net the recipe's stamp vouches for but broken otherwise: one error naming it
+        assert code == 2 and "default.net.xml" in err.splitlines()[-1]
 
 
 def test_a_truncated_gzip_network_is_one_error(built, tmp_path):
@@ -398,7 +403,7 @@ def test_a_truncated_cached_network_is_built_again(tiny_dir, tmp_path, caplog, r
         ensure_builtin(scn)
     assert "is truncated (no closing </net>): it is built again" in caplog.text
     rebuilt = scn.net_file.read_bytes()  # the same net (its header holds the build time)
-    assert complete_net(scn.net_file) and len(rebuilt) == len(good)
+    assert complete_net(scn.net_file)
     assert rebuilt.split(b"-->", 1)[1] == good.split(b"-->", 1)[1]
     load_network(scn.net_file)
     caplog.clear()
