@@ -193,6 +193,11 @@ class BuildSettings:
         rule="in [0, 1]")
     peak_sd_s: float = setting(1800, "shenzhen: standard deviation (s) of each commuter peak",
                                check=_pos, rule="> 0")
+    speed_factor: float = setting(
+        1.0, "shenzhen: multiplies every road's speed when the net is built (SUMO and the "
+        "travel-time matrix alike); < 1 = congested roads, or a city that many times larger in "
+        "time; give the scenario its own net file", check=lambda x: 0 < x <= 10,
+        rule="in (0, 10]")
     data_folder: str = setting("", "sumo_scenario: folder under data_root holding the SUMO "
                                "scenario's files")
 

@@ -243,6 +243,7 @@ def _ensure_shenzhen(
         horizon_s=DEMAND_SPAN_S,
         peak_share=float(st.build.peak_share),
         peak_sd_s=float(st.build.peak_sd_s),
+        speed_factor=float(st.build.speed_factor),
         force=force,
         progress=progress,
     )

@@ -45,7 +45,7 @@ import os
 import re
 import time
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import quoteattr
@@ -509,6 +509,7 @@ def build_graphml_net(
     internal_links: bool = False,
     traffic_lights: bool = False,
     speeds_kmh: dict[str, float] | None = None,
+    speed_factor: float = 1.0,
     force: bool = False,
     progress: bool = True,
 ) -> Path:
@@ -527,6 +528,10 @@ def build_graphml_net(
         Make ``highway=traffic_signals`` nodes traffic lights (default no).
     speeds_kmh
         Class speeds (km/h) for edges without ``maxspeed``.
+    speed_factor
+        Multiplies every edge's speed (its ``maxspeed`` or class speed) in the net, so that SUMO
+        and the travel-time matrix both drive slower (< 1: congested roads, or a city that
+        many times larger in time); 1 = the OSM speeds.
     force
         Rebuild even when up to date.
     progress
@@ -557,6 +562,11 @@ def build_graphml_net(
         "speeds_kmh": {**DEFAULT_SPEED_KMH, **(speeds_kmh or {})},
         "netconvert": sumo_version(sumo_binary("netconvert")),
     }
+    if not 0 < speed_factor <= 10:
+        msg = f"speed_factor must be in (0, 10], got {speed_factor}"
+        raise ValueError(msg)
+    if speed_factor != 1.0:  # (absent at 1: the cached OSM-speed nets stay valid)
+        params["speed_factor"] = float(speed_factor)
     key = hash_inputs([graphml_file], params)
     if current_stamp(report_file, key, net_file, force=force):
         say(progress, f"[graphml] {net_file} is up to date (inputs hash {key})")
@@ -564,6 +574,8 @@ def build_graphml_net(
     t0 = time.perf_counter()
     say(progress, f"[graphml] reading {graphml_file}")
     g = read_graphml(graphml_file, speeds_kmh=speeds_kmh)
+    if speed_factor != 1.0:
+        g = replace(g, speed=g.speed * float(speed_factor))
     pid = os.getpid()
     work = {s: net_file.with_name(f".{stem}.{pid}.{s}.xml") for s in ("nod", "edg", "con", "net")}
     work["log"] = net_file.with_name(f".{stem}.{pid}.netconvert.log")

@@ -15,7 +15,8 @@ Demand (synthetic)
     ``destination_cluster``).
     ``[build] peak_share`` > 0 draws that share of the request times in two commuter peaks
     (2 h and 10 h into the span, standard deviation ``[build] peak_sd_s``) instead of
-    uniformly: ``scenarios/shenzhen-paper.sumocfg``, the paper's rejection regime.
+    uniformly. ``[build] speed_factor`` scales every road's speed in the net
+    (``scenarios/shenzhen-paper.sumocfg``, the paper's rejection regime: its own net file).
 
 The demand seed is fixed by the scenario (``[build] seed``); ``[scenario] seed`` varies the
 runs (vehicle placement, tie-breaks), so seed sweeps share one request table.
@@ -55,6 +56,7 @@ def build_shenzhen(
     horizon_s: float = 43_200.0,
     peak_share: float = 0.0,
     peak_sd_s: float = 1_800.0,
+    speed_factor: float = 1.0,
     force: bool = False,
     progress: bool = True,
 ) -> tuple[Path, Path]:
@@ -71,6 +73,8 @@ def build_shenzhen(
     peak_share, peak_sd_s
         Share of the requests drawn in two commuter peaks and the peaks' standard deviation
         (s); 0 = uniform over the span (:func:`~.small_city.generate_small_city_requests`).
+    speed_factor
+        Multiplies every road's speed in the net (:func:`~.graphml.build_graphml_net`).
     force
         Rebuild even when up to date.
     progress
@@ -82,7 +86,8 @@ def build_shenzhen(
     """
     net_file, requests_file = Path(net_file), Path(requests_file)
     t0 = time.perf_counter()
-    build_graphml_net(graphml_file, net_file, force=force, progress=progress)
+    build_graphml_net(graphml_file, net_file, speed_factor=speed_factor, force=force,
+                      progress=progress)
     net_stamp = read_stamp(net_file.with_name(net_file.name.replace(".net.xml", ".build.json")))
     params: dict[str, Any] = {
         "demand_version": DEMAND_VERSION,

@@ -15,7 +15,7 @@ replaced by that script's output for those sweeps, followed by one line naming t
 directory, the command that made the sweep (``command.sh`` in it), the code commit of its
 runs and the equivalent ``paired_table`` command. Nothing in a marker is executed: ``args``
 is parsed by the table's own argument parser, and a bad marker is an error naming the file
-and line.
+and line. Markers inside fenced code blocks (examples) are text, not markers.
 
 ``python -m sumo_ridepool doc-tables docs`` rewrites every marked table of ``docs/*.md``;
 ``--check`` rewrites nothing and exits 1 when a doc differs from what its stored sweeps give
@@ -23,7 +23,9 @@ and line.
 ``--store RUN_SWEEP docs/sweeps/NAME`` copies a finished sweep's small outputs into the docs
 (:func:`store_sweep`); ``--list`` prints every table of the files with its status
 (``generated``, ``historical`` when the note ``(historical: made by commit ...)`` of the tables
-not yet regenerated from a stored sweep follows it within three lines, or ``other``).
+not yet regenerated from a stored sweep follows it within three lines, ``descriptive`` when
+the comment ``<!-- descriptive table: ... -->`` precedes it (no measured figure: settings,
+column meanings, a summary quoting other tables), or ``other``).
 """
 
 from __future__ import annotations
@@ -46,6 +48,8 @@ OPEN = re.compile(r"^<!-- table:(?P<attrs>.*)-->\s*$")
 CLOSE = re.compile(r"^<!-- /table -->\s*$")
 #: The visible note of a table not (yet) regenerated from a stored sweep.
 HISTORICAL = "(historical: made by commit"
+#: The comment above a table that holds no measured figure (settings, column meanings).
+DESCRIPTIVE = "<!-- descriptive table"
 #: Columns of a sweep table not stored in the docs (machine paths, tracebacks, timings).
 DROP_COLUMNS = ("run_dir", "worker_pid", "error", "scenario", "sumocfg", "replay_sumocfg",
                 "build.data_root", "requests.file", "ran")
@@ -124,15 +128,18 @@ def parse(text: str, name: str = "<doc>") -> list[Block]:
     blocks: list[Block] = []
     open_at: int | None = None
     attrs: tuple[tuple[str, ...], tuple[str, ...]] = ((), ())
+    fenced = False
     for i, line in enumerate(text.splitlines()):
-        m = OPEN.match(line)
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+        m = None if fenced else OPEN.match(line)
         if m:
             if open_at is not None:
                 msg = f"{name}:{i + 1}: table marker inside the table opened at line {open_at + 1}"
                 raise ValueError(msg)
             attrs = _attrs(m["attrs"], f"{name}:{i + 1}")
             open_at = i
-        elif CLOSE.match(line):
+        elif not fenced and CLOSE.match(line):
             if open_at is None:
                 msg = f"{name}:{i + 1}: '<!-- /table -->' without an opening table marker"
                 raise ValueError(msg)
@@ -236,8 +243,10 @@ def table_status(text: str) -> list[tuple[int, str]]:
             while j + 1 < len(lines) and lines[j + 1].startswith("|"):
                 j += 1
             near = " ".join(lines[j + 1:j + 4])  # the note follows the table
+            above = next((x for x in reversed(lines[:i]) if x.strip()), "")
             status = ("generated" if i in inside else
-                      "historical" if HISTORICAL in near else "other")
+                      "historical" if HISTORICAL in near else
+                      "descriptive" if above.startswith(DESCRIPTIVE) else "other")
             found.append((i + 1, status))
             i = j
         i += 1

@@ -112,6 +112,26 @@ def test_build_net(tmp_path):
     assert net_file.stat().st_mtime_ns == mtime
 
 
+def test_speed_factor_slows_sumo_and_the_matrix(tmp_path):
+    import sumolib
+
+    from sumo_ridepool.network import load_network
+
+    g = _graphml(tmp_path / "g.graphml")
+    fast = build_graphml_net(g, tmp_path / "fast.net.xml", progress=False)
+    slow = build_graphml_net(g, tmp_path / "slow.net.xml", speed_factor=0.4, progress=False)
+    for e in sumolib.net.readNet(str(slow)).getEdges():
+        assert e.getSpeed() == pytest.approx(0.4 * 30 / 3.6, rel=1e-3)
+    a, b = (load_network(f, use_cache=False).times for f in (fast, slow))
+    off = ~np.eye(len(a), dtype=bool)
+    assert b[off] == pytest.approx(a[off] / 0.4, rel=1e-3)
+    rep = json.loads((tmp_path / "slow.build.json").read_text())
+    assert rep["params"]["speed_factor"] == 0.4
+    assert "speed_factor" not in json.loads((tmp_path / "fast.build.json").read_text())["params"]
+    with pytest.raises(ValueError, match="speed_factor"):
+        build_graphml_net(g, tmp_path / "bad.net.xml", speed_factor=0.0, progress=False)
+
+
 def test_traffic_lights_option(tmp_path):
     import sumolib
 
@@ -174,8 +194,8 @@ def test_shenzhen_recipe(tmp_path):
 
 @pytest.mark.data
 def test_shenzhen_paper_scenario_builds_and_runs(tmp_path):
-    """scenarios/shenzhen-paper: the same 311 places as shenzhen, times in two peaks; it runs
-    (the first hour, matrix mover: seconds)."""
+    """scenarios/shenzhen-paper: shenzhen's net with slower roads and the same 311 requests;
+    it runs (the first 30 minutes, SUMO mover: seconds)."""
     import shutil
 
     import pandas as pd
@@ -183,33 +203,32 @@ def test_shenzhen_paper_scenario_builds_and_runs(tmp_path):
     from sumo_ridepool.cities.build import ensure_built
     from sumo_ridepool.compose import run_scenario
     from sumo_ridepool.config import load_scenario
+    from sumo_ridepool.network import load_network
 
     root = data_root()
     if not (root / "shenzhen-futian-osmnx" / "G.graphml").is_file():
         pytest.skip(f"shenzhen-futian-osmnx/G.graphml not found under {root}")
     scn_dir = tmp_path / "scenarios"
     scn_dir.mkdir()
+    built = {}
     for name in ("shenzhen", "shenzhen-paper"):
         shutil.copy(REPO / "scenarios" / f"{name}.sumocfg", scn_dir)
         text = (REPO / "scenarios" / f"{name}.toml").read_text()
         (scn_dir / f"{name}.toml").write_text(
             text.replace('data_root = ""', f'data_root = "{root}"'))
-    tables = {}
-    for name in ("shenzhen", "shenzhen-paper"):
         scn = load_scenario(scn_dir / f"{name}.sumocfg")
         ensure_built(scn.settings, scn_dir, sumocfg=scn.sumocfg, progress=False)
-        tables[name] = pd.read_csv(scn.path(scn.settings["requests"]["file"]),
-                                   dtype={"origin_edge": str, "destination_edge": str})
-    uniform, peaked = tables["shenzhen"], tables["shenzhen-paper"]
-    od = ["origin_edge", "destination_edge"]
-    assert len(peaked) == 311
-    assert sorted(map(tuple, peaked[od].to_numpy())) == sorted(map(tuple, uniform[od].to_numpy()))
-    per_hour = peaked["time_s"] // 3600
-    assert per_hour.isin([1, 2, 9, 10]).mean() > 0.6  # the peaks at 2 h and 10 h
-    assert uniform["time_s"].floordiv(3600).isin([1, 2, 9, 10]).mean() < 0.45
+        built[name] = (scn, pd.read_csv(scn.path(scn.settings["requests"]["file"]),
+                                        dtype={"origin_edge": str, "destination_edge": str}))
+    (fast, uniform), (slow, same) = built["shenzhen"], built["shenzhen-paper"]
+    assert slow.net_file != fast.net_file
+    pd.testing.assert_frame_equal(same, uniform)  # the same 311 synthetic requests
+    factor = slow.settings["build"]["speed_factor"]
+    assert 0 < factor < 1
+    a, b = (load_network(s.net_file, use_cache=False).times for s in (fast, slow))
+    assert np.median(b[a > 0] / a[a > 0]) == pytest.approx(1 / factor, rel=0.02)
     scn = load_scenario(scn_dir / "shenzhen-paper.sumocfg",
-                        ["scenario.horizon_s=3600", "scenario.drain_s=600",
-                         "scenario.mover=python"])
+                        ["scenario.horizon_s=1800", "scenario.drain_s=900"])
     summary = run_scenario(scn, tmp_path / "run", progress=False)
     assert summary["complete"] is True
-    assert summary["requests"] == int((peaked["time_s"] < 3600).sum()) > 0
+    assert summary["requests"] == int((same["time_s"] < 1800).sum()) > 0

@@ -125,11 +125,14 @@ def test_unclosed_and_nested_markers():
         doc_tables.parse(f"a\n{m}\n{m}\n<!-- /table -->\n", "x.md")
     with pytest.raises(ValueError, match="without an opening"):
         doc_tables.parse("a\n<!-- /table -->\n", "x.md")
+    assert doc_tables.parse(f"```markdown\n{m}\n```\n", "x.md") == []  # an example
     blocks = doc_tables.parse(f"a\n{m}\nold\n<!-- /table -->\n", "x.md")
     assert [(b.start, b.end, b.sweeps) for b in blocks] == [(1, 3, ("s",))]
 
 
 def test_table_status():
     text = ("| a |\n|---|\n| 1 |\n\n*(historical: made by commit abc with the command above; "
-            "not yet regenerated from a stored sweep)*\n\n| b |\n|---|\n")
-    assert doc_tables.table_status(text) == [(1, "historical"), (7, "other")]
+            "not yet regenerated from a stored sweep)*\n\n| b |\n|---|\n\n"
+            "<!-- descriptive table: settings -->\n\n| c |\n|---|\n")
+    assert doc_tables.table_status(text) == [(1, "historical"), (7, "other"),
+                                             (12, "descriptive")]
