@@ -54,8 +54,7 @@ def build_shenzhen(
     seed: int = 1,
     n_requests: int = 311,
     horizon_s: float = 43_200.0,
-    peak_share: float = 0.0,
-    peak_sd_s: float = 1_800.0,
+    peaks: tuple[float, float] = (0.0, 1_800.0),
     speed_factor: float = 1.0,
     force: bool = False,
     progress: bool = True,
@@ -70,9 +69,10 @@ def build_shenzhen(
         Files to write (the request table's ``.build.json`` stamp goes next to it).
     seed, n_requests, horizon_s
         Demand seed, size and time span (s).
-    peak_share, peak_sd_s
-        Share of the requests drawn in two commuter peaks and the peaks' standard deviation
-        (s); 0 = uniform over the span (:func:`~.small_city.generate_small_city_requests`).
+    peaks
+        ``(peak_share, peak_sd_s)``: share of the requests drawn in two commuter peaks and the
+        peaks' standard deviation (s); share 0 = uniform over the span
+        (:func:`~.small_city.generate_small_city_requests`).
     speed_factor
         Multiplies every road's speed in the net (:func:`~.graphml.build_graphml_net`).
     force
@@ -85,6 +85,7 @@ def build_shenzhen(
     net_file, requests_file
     """
     net_file, requests_file = Path(net_file), Path(requests_file)
+    peak_share, peak_sd_s = (float(x) for x in peaks)
     t0 = time.perf_counter()
     build_graphml_net(graphml_file, net_file, speed_factor=speed_factor, force=force,
                       progress=progress)

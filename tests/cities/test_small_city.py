@@ -44,7 +44,8 @@ def test_requests_in_two_clusters(city):
     xy = np.array([mid(e) for e in df["origin_edge"]])
     c = [xy[df["origin_cluster"].to_numpy() == k] for k in (0, 1)]
     centres = [p.mean(axis=0) for p in c]
-    spread = max(np.sqrt(((p - m) ** 2).sum(axis=1)).mean() for p, m in zip(c, centres, strict=True))
+    spread = max(np.sqrt(((p - m) ** 2).sum(axis=1)).mean()
+                 for p, m in zip(c, centres, strict=True))
     assert np.linalg.norm(centres[0] - centres[1]) > 3 * spread  # well separated
     assert (df["origin_edge"] != df["destination_edge"]).all()
 
