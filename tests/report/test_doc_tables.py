@@ -136,3 +136,22 @@ def test_table_status():
             "<!-- descriptive table: settings -->\n\n| c |\n|---|\n")
     assert doc_tables.table_status(text) == [(1, "historical"), (7, "other"),
                                              (12, "descriptive")]
+
+
+def test_the_real_docs_match_their_stored_sweeps():
+    """docs/*.md: every marked table is what its stored sweep gives (no drift)."""
+    docs = ROOT / "docs"
+    blocks = [b for doc in docs.glob("*.md") for b in doc_tables.parse(doc.read_text())]
+    assert blocks, "no generated table in docs/"
+    for doc in docs.glob("*.md"):
+        text = doc.read_text(encoding="utf-8")
+        assert doc_tables.regenerate(doc, text) == text, (
+            f"{doc.name} differs from its stored sweeps: python -m sumo_ridepool doc-tables docs")
+
+
+def test_every_measured_table_is_generated_or_historical():
+    """fidelity.md and results.md: a table is regenerated from a stored sweep or says it is not."""
+    for name in ("fidelity.md", "results.md"):
+        text = (ROOT / "docs" / name).read_text(encoding="utf-8")
+        other = [line for line, status in doc_tables.table_status(text) if status == "other"]
+        assert other == [], f"docs/{name}: tables at lines {other} neither generated nor historical"
