@@ -15,18 +15,27 @@ Benchmarks (``--only`` takes a comma list of these names):
                 fleet x demand -> dispatch p50/p95 wall, ILP size, memory, rejection rate
 ``meso``        SUMO meso vs micro on Manhattan (``bench_meso.py``)
 ``end_to_end``  one Manhattan hour end to end, both movers (``bench_end_to_end.py``)
+``hour8x``      the hour of 8x demand: 4,000 x 6, meso, requests.scale = 8, 3,600 s
+                (``bench_end_to_end.py --hour8x``): wall, CPU, dispatch p50/p95/max over all
+                epochs, time-limit hits, fallbacks, peak RSS, per-stage CPU
 ``drt_online``  SUMO's drtOnline.py against our RTV, both in this invocation
                 (``bench_drt_online.py``), with the ratio of their wall times
 ``zones``       the zones ILP on Manhattan (``zones_manhattan.py``)
 
+``--threads 1,2`` runs every dispatch case once per worker-thread count, ``--cases 0,3``
+only those cases of the scaling table.
+
 ``--quick`` runs shorter versions (fewer epochs, smaller cases, the meso comparison on
-300 s of requests) and leaves out ``end_to_end``, ``drt_online`` and ``zones`` (each takes
-many minutes). Heavy runs on a shared machine: use ``nice`` and read the load average in the
-JSON.
+300 s of requests) and leaves out ``end_to_end``, ``hour8x``, ``drt_online`` and ``zones``
+(each takes many minutes). ``--tiny`` runs every benchmark at the test suite's size (each
+script's own tiny mode: the built-in scenario or a small grid, seconds each; its figures
+measure nothing but show that the benchmark's code runs). Heavy runs on a shared machine:
+use ``nice`` and read the load average in the JSON.
 
 Usage::
 
     python -m benchmarks --quick
+    python -m benchmarks --tiny                # every benchmark at the test suite's size
     python -m benchmarks --only dispatch,meso --out runs/bench.json
     python -m benchmarks                      # everything (about 1.5 h on 2 cores)
     python -m benchmarks --report runs/bench.json   # its figures as Markdown tables
@@ -112,20 +121,28 @@ def _time_v(cmd: list[str], env: dict) -> tuple[float, float, str]:
     return wall, max(after, before) / 1024, p.stdout
 
 
-def bench_compile(tmp: Path, quick: bool) -> dict:
-    _py("bench_compile.py", "--json", str(tmp / "compile.json"))
+#: ``--tiny`` (the test suite's size) for benchmarks that run the built-in scenario
+TINY_SETS = ["build.grid=5", "build.n_requests=20", "build.window_s=120",
+             "scenario.horizon_s=120", "scenario.drain_s=300", "fleet.size=3"]
+
+
+def bench_compile(tmp: Path, size: str) -> dict:
+    _py("bench_compile.py", "--json", str(tmp / "compile.json"),
+        *(["--tiny"] if size == "tiny" else []))
     return json.loads((tmp / "compile.json").read_text())
 
 
-def bench_builtin(tmp: Path, quick: bool) -> dict:
-    """The README's first command on a fresh clone's state: empty caches."""
-    out = {"command": "python -m sumo_ridepool"}
+def bench_builtin(tmp: Path, size: str) -> dict:
+    """The README's first command on a fresh clone's state: empty caches (``tiny``: a 5 x 5
+    grid and the installed numba cache, no compile)."""
+    sets = [a for kv in TINY_SETS for a in ("--set", kv)] if size == "tiny" else []
+    out: dict[str, object] = {"command": " ".join(["python -m sumo_ridepool", *sets])}
     cache = tmp / "scenario-cache"
-    numba_cache = tmp / "numba-cache"
-    for label, env_extra in (("fresh_caches", {}), ("warm_caches", {})):
-        env = dict(os.environ, SUMO_RIDEPOOL_CACHE=str(cache), NUMBA_CACHE_DIR=str(numba_cache),
-                   **env_extra)
-        cmd = [sys.executable, "-m", "sumo_ridepool", "--quiet", "--out", str(tmp / label)]
+    numba: dict[str, str] = {} if size == "tiny" else {"NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
+    for label in ("fresh_caches", "warm_caches"):
+        env = dict(os.environ, SUMO_RIDEPOOL_CACHE=str(cache), **numba)
+        cmd = [sys.executable, "-m", "sumo_ridepool", "--quiet", "--out", str(tmp / label),
+               *sets]
         print("$", " ".join(cmd[1:]), f"({label})", flush=True)
         wall, rss, stdout = _time_v(cmd, env)
         s = json.loads((tmp / label / "summary.json").read_text())
@@ -138,19 +155,31 @@ def bench_builtin(tmp: Path, quick: bool) -> dict:
     return out
 
 
-def bench_dispatch(tmp: Path, quick: bool) -> dict:
+def bench_dispatch(tmp: Path, size: str, *, threads: tuple[int, ...] = (1,),
+                   cases: tuple[int, ...] | None = None) -> dict:
+    """The scaling table: every case of :data:`DISPATCH_CASES` (``cases``: their indices;
+    default the first three with ``quick``, else all) once per worker-thread count
+    (``tiny``: one 6 x 6 grid case, ``bench_dispatch.py --tiny``)."""
     rows = []
-    cases = DISPATCH_CASES[:3] if quick else DISPATCH_CASES
-    for name, nv, cap, nreq, params in cases:
+    tiny: list[tuple[str, int, int, int, list[str]]] = [("tiny (6 x 6 grid)", 6, 3, 4, [])]
+    quick = size == "quick"
+    chosen = cases if cases is not None else tuple(range(3 if quick else len(DISPATCH_CASES)))
+    table = tiny if size == "tiny" else [DISPATCH_CASES[i] for i in chosen]
+    runs = [(case, n) for case in table for n in threads]
+    for (name, nv, cap, nreq, params), n_threads in runs:
         epochs, warmup = (8, 4) if quick else (16, 6)
-        f = tmp / f"dispatch-{nv}x{cap}-{nreq}-{len(params)}.json"
-        args = ["--vehicles", str(nv), "--capacity", str(cap), "--requests", str(nreq),
-                "--epochs", str(epochs), "--warmup", str(warmup)]
+        f = tmp / f"dispatch-{nv}x{cap}-{nreq}-{len(params)}-t{n_threads}.json"
+        args = ["--tiny"] if size == "tiny" else [
+            "--vehicles", str(nv), "--capacity", str(cap), "--requests", str(nreq),
+            "--epochs", str(epochs), "--warmup", str(warmup)]
         for kv in params:
             args += ["--param", kv]
+        if n_threads != 1:
+            args += ["--param", f"worker_threads={n_threads}"]
         _py("bench_dispatch.py", *args, "--summary-json", str(f))
         row = json.loads(f.read_text())
-        row["case"] = name
+        row["case"] = name if threads == (1,) else f"{name}, {n_threads} thread(s)"
+        row["worker_threads"] = n_threads
         row["command"] = "python benchmarks/bench_dispatch.py " + " ".join(args)
         rows.append(row)
         print(f"  {name}: p50 {row['dispatch_p50_s']:.2f} s, p95 {row['dispatch_p95_s']:.2f} s, "
@@ -159,32 +188,57 @@ def bench_dispatch(tmp: Path, quick: bool) -> dict:
     return {"cases": rows}
 
 
-def bench_meso(tmp: Path, quick: bool) -> dict:
-    horizon = "300" if quick else "1800"
-    args = ["--horizon", horizon, "--out", str(tmp / "meso"), "--json", str(tmp / "meso.json")]
-    _py("bench_meso.py", *args)
+def bench_meso(tmp: Path, size: str) -> dict:
+    opts = ["--tiny"] if size == "tiny" else ["--horizon", "300" if size == "quick" else "1800"]
+    _py("bench_meso.py", *opts, "--out", str(tmp / "meso"), "--json", str(tmp / "meso.json"))
     out = json.loads((tmp / "meso.json").read_text())
-    out["command"] = "python benchmarks/bench_meso.py --horizon " + horizon
+    out["command"] = "python benchmarks/bench_meso.py " + " ".join(opts)
     return out
 
 
-def bench_end_to_end(tmp: Path, quick: bool) -> dict:
-    _py("bench_end_to_end.py", "--out", str(tmp / "e2e"))
+def bench_end_to_end(tmp: Path, size: str) -> dict:
+    _py("bench_end_to_end.py", "--out", str(tmp / "e2e"), *(["--tiny"] if size == "tiny" else []))
     return _collect_json(tmp / "e2e")
 
 
-def bench_drt_online(tmp: Path, quick: bool) -> dict:
-    _py("bench_drt_online.py", "--out", str(tmp / "drt"))
-    out = _collect_json(tmp / "drt")
-    out["command"] = "python benchmarks/bench_drt_online.py"
+def bench_hour8x(tmp: Path, size: str) -> dict:
+    """The hour of 8x demand end to end (issue 21, goal 1): ``bench_end_to_end.py --hour8x``
+    (its printed figures are in the JSON's ``stdout_tail``; ``tiny``: with ``--tiny``)."""
+    opts = ["--hour8x", *(["--tiny"] if size == "tiny" else [])]
+    p = _py("bench_end_to_end.py", *opts, "--out", str(tmp / "hour8x"))
+    out = _collect_json(tmp / "hour8x")
+    out["stdout_tail"] = p.stdout.strip().splitlines()[-8:]
+    out["command"] = " ".join(["python benchmarks/bench_end_to_end.py", *opts])
     return out
 
 
-def bench_zones(tmp: Path, quick: bool) -> dict:
+#: ``bench_drt_online.py`` at the test suite's size (``tests/test_bench_drt_online.py``)
+DRT_TINY = ["--grid", "4", "--vehicles", "2", "--requests", "6", "--horizon", "300",
+            "--drain", "300"]
+
+
+def bench_drt_online(tmp: Path, size: str) -> dict:
+    opts = DRT_TINY if size == "tiny" else []
+    _py("bench_drt_online.py", "--out", str(tmp / "drt"), *opts)
+    out = _collect_json(tmp / "drt")
+    out["command"] = " ".join(["python benchmarks/bench_drt_online.py", *opts])
+    return out
+
+
+def bench_zones(tmp: Path, size: str) -> dict:
+    opts: list[str] = []
+    if size == "tiny":  # the built-in 12 x 12 grid
+        from sumo_ridepool.builtin import write_builtin
+        from sumo_ridepool.compose import prepare
+        from sumo_ridepool.config import load_scenario
+
+        scn = load_scenario(write_builtin(tmp / "zones-scenario"))
+        prepare(scn, progress=False)
+        opts = ["--net", str(scn.net_file), "--time-limit", "20", "--no-cache"]
     t0 = time.perf_counter()
-    p = _py("zones_manhattan.py")
+    p = _py("zones_manhattan.py", *opts)
     return {"wall_s": time.perf_counter() - t0, "stdout_tail": p.stdout.strip().splitlines()[-5:],
-            "command": "python benchmarks/zones_manhattan.py"}
+            "command": " ".join(["python benchmarks/zones_manhattan.py", *opts])}
 
 
 def _collect_json(folder: Path) -> dict:
@@ -198,9 +252,9 @@ def _collect_json(folder: Path) -> dict:
 
 
 BENCHMARKS = {"compile": bench_compile, "builtin": bench_builtin, "dispatch": bench_dispatch,
-              "meso": bench_meso, "end_to_end": bench_end_to_end,
+              "meso": bench_meso, "end_to_end": bench_end_to_end, "hour8x": bench_hour8x,
               "drt_online": bench_drt_online, "zones": bench_zones}
-LONG = ("end_to_end", "drt_online", "zones")
+LONG = ("end_to_end", "hour8x", "drt_online", "zones")
 
 
 def report(result: dict) -> str:
@@ -257,7 +311,7 @@ def report(result: dict) -> str:
                   f"{f['requests']}; trip budget cut {f['trip_budget_hits']} vehicle-levels "
                   f"({f['trip_candidates_dropped']} candidates); ILP time-limit hits "
                   f"{f['ilp_time_limit_hits']}, fallbacks {f['ilp_fallbacks']}.", ""]
-    if "compile" in b and "compile_s" in b["compile"]:
+    if "compile" in b and isinstance(b["compile"].get("compile_s"), (int, float)):
         c = b["compile"]
         lines += [f"numba first-run compile: {c['compile_s']:.1f} s (first dispatch "
                   f"{c['cold_cache']['first_dispatch_s']:.1f} s with an empty cache, "
@@ -281,6 +335,12 @@ FIGURES: dict[str, tuple[tuple[str, tuple[str, ...], str], ...]] = {
              ("meso dispatch", ("meso", "dispatch_s"), "wall")),
     "end_to_end": (("CPU", ("bench_end_to_end.json", "runs", "*", "cpu_s"), "cpu"),
                    ("wall", ("bench_end_to_end.json", "runs", "*", "wall_s"), "wall")),
+    "hour8x": (("dispatch CPU p95", ("bench_end_to_end.json", "runs", "*",
+                                     "dispatch_cpu_p95_s"), "cpu"),
+               ("dispatch CPU total", ("bench_end_to_end.json", "runs", "*",
+                                       "dispatch_cpu_total_s"), "cpu"),
+               ("process CPU", ("bench_end_to_end.json", "runs", "*", "cpu_s"), "cpu"),
+               ("wall", ("bench_end_to_end.json", "runs", "*", "wall_s"), "wall")),
 }
 
 
@@ -365,9 +425,17 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
     ap.add_argument("--report", type=Path, default=None,
                     help="print the Markdown tables of this result JSON and exit")
-    ap.add_argument("--quick", action="store_true", help="short versions, long ones left out")
+    size = ap.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="short versions, long ones left out")
+    size.add_argument("--tiny", action="store_true",
+                      help="every benchmark at the test suite's size (seconds each)")
     ap.add_argument("--only", default="", help=f"comma list of: {', '.join(BENCHMARKS)}")
     ap.add_argument("--out", type=Path, default=None, help="the JSON of every figure")
+    ap.add_argument("--threads", default="1", metavar="N,M",
+                    help="dispatch: run each case with these worker_threads (e.g. 1,2)")
+    ap.add_argument("--cases", default="", metavar="I,J",
+                    help="dispatch: indices of the cases to run (0-3; default: 0-2 with "
+                         "--quick, else all)")
     ap.add_argument("--compare", type=Path, default=None, metavar="OLD.json",
                     help="print each figure's seconds against this earlier result (new / old); "
                          "with --report the result compared is that file, else this run's")
@@ -388,9 +456,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(BENCHMARKS)}",
               file=sys.stderr)
         return 2
+    try:
+        threads = tuple(int(x) for x in args.threads.split(",") if x.strip()) or (1,)
+        cases = tuple(int(x) for x in args.cases.split(",") if x.strip()) or None
+        if cases is not None and not all(0 <= i < len(DISPATCH_CASES) for i in cases):
+            raise ValueError(args.cases)
+    except ValueError:
+        print(f"--threads/--cases take comma lists of integers (cases 0-"
+              f"{len(DISPATCH_CASES) - 1})", file=sys.stderr)
+        return 2
     out_file = args.out or ROOT / "runs" / f"benchmarks-{datetime.now():%Y%m%d-%H%M%S}.json"
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    result = {"environment": environment(), "quick": args.quick,
+    result = {"environment": environment(), "quick": args.quick, "tiny": args.tiny,
               "command": "python -m benchmarks " + " ".join(argv if argv is not None
                                                             else sys.argv[1:]),
               "benchmarks": {}}
@@ -399,10 +476,15 @@ def main(argv: list[str] | None = None) -> int:
         for name in names:
             t0 = time.perf_counter()
             try:
-                fig = BENCHMARKS[name](tmp, args.quick)
+                kw = {"threads": threads, "cases": cases} if name == "dispatch" else {}
+                fig = BENCHMARKS[name](tmp, "tiny" if args.tiny else
+                                       "quick" if args.quick else "full", **kw)
                 status = "ok"
             except subprocess.CalledProcessError as exc:
                 fig = {"error": f"exit {exc.returncode}", "stderr_tail": (exc.stderr or "")[-2000:]}
+                status = "failed"
+            except (OSError, ValueError) as exc:  # its output unreadable, its set-up failed
+                fig = {"error": f"{type(exc).__name__}: {exc}"}
                 status = "failed"
             fig["bench_wall_s"] = time.perf_counter() - t0
             fig["status"] = status

@@ -543,7 +543,7 @@ def sumo_command(
     writes a file). ``quit_on_end=False`` keeps an interactive sumo-gui open at the end.
     """
     from .movers.sumo_mover import SumoMover
-    from .sumo_options import check_args
+    from .sumo_options import check_args, merged_meso_args
 
     run_dir = Path(run_dir) if run_dir is not None else Path(".")
     if sumocfg is None:
@@ -558,8 +558,10 @@ def sumo_command(
     if isinstance(seed, int) and not isinstance(seed, bool):
         kwargs["seed"] = seed
     cmd = SumoMover.command_line(sumocfg, out_dir, gui=gui, extra_args=extra, **kwargs)
-    if sumo.get("mesosim") is True:  # the run used SUMO's meso model
-        cmd += ["--mesosim", "true"]
+    if sumo.get("mesosim") is True:  # the run used SUMO's meso model (and its options)
+        meso = check_args(sumo.get("meso_options", []),
+                          source=f"{run_dir / 'summary.json'}: settings.sumo.meso_options")
+        cmd += ["--mesosim", "true", *merged_meso_args(meso, extra)]
     if not quit_on_end:
         cmd = [a for a in cmd if a != "--quit-on-end"]
     return cmd
@@ -968,14 +970,19 @@ def _run(
 
 
 # ---------------------------------------------------------------------- comparison
-def _records(path: Path, tag: str) -> list[dict[str, str]]:
-    """Attributes of every ``tag`` element (sumolib's streaming parser)."""
+def _records(path: Path, tag: str, *, stages: bool = False) -> list[dict[str, Any]]:
+    """Attributes of every ``tag`` element (sumolib's streaming parser); with ``stages``
+    also its children's (a ``personinfo``'s ride, walk and stop stages) under ``"stages"``."""
     import sumolib.xml
 
     if not path.is_file():
         msg = f"{path} does not exist"
         raise FileNotFoundError(msg)
     try:
+        if stages:
+            return [{**dict(el.getAttributes()),
+                     "stages": [(c.name, dict(c.getAttributes())) for c in el.getChildList()]}
+                    for el in sumolib.xml.parse(str(path), tag)]
         return [dict(el.getAttributes()) for el in sumolib.xml.parse(str(path), tag)]
     except ET.ParseError as exc:  # e.g. the output of a killed run
         msg = f"{path}: not well-formed XML ({exc}); was the run interrupted?"
@@ -993,16 +1000,20 @@ def compare_outputs(a: str | Path, b: str | Path) -> dict[str, int]:
     Returns
     -------
     dict
-        ``{"tripinfo": n, "stops": n, "tripinfo_differ": k, "stops_differ": k}``: record counts
-        of ``a`` and the number of records that differ (a record missing on one side counts).
+        ``{"tripinfo": n, "tripinfo_differ": k, "stops": n, "stops_differ": k,
+        "personinfo": n, "personinfo_differ": k}``: record counts of ``a`` and the number of
+        records that differ (a record missing on one side counts). ``personinfo`` are SUMO's
+        person records in ``tripinfo.xml`` (DRT scenarios), compared with their stages (the
+        ride's vehicle, waiting time, depart and arrival).
     """
     out: dict[str, int] = {}
-    for name, tag in (("tripinfo", "tripinfo"), ("stops", "stopinfo")):
-        ra = _records(Path(a) / f"{name}.xml", tag)
-        rb = _records(Path(b) / f"{name}.xml", tag)
+    for key, name, tag in (("tripinfo", "tripinfo", "tripinfo"), ("stops", "stops", "stopinfo"),
+                           ("personinfo", "tripinfo", "personinfo")):
+        ra = _records(Path(a) / f"{name}.xml", tag, stages=key == "personinfo")
+        rb = _records(Path(b) / f"{name}.xml", tag, stages=key == "personinfo")
         differ = sum(x != y for x, y in zip(ra, rb, strict=False)) + abs(len(ra) - len(rb))
-        out[name] = len(ra)
-        out[f"{name}_differ"] = differ
+        out[key] = len(ra)
+        out[f"{key}_differ"] = differ
     return out
 
 
@@ -1093,7 +1104,10 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"tripinfo: {cmp['tripinfo_differ']} of {cmp['tripinfo']} records differ; "
             f"stops: {cmp['stops_differ']} of {cmp['stops']} differ"
+            + (f"; persons: {cmp['personinfo_differ']} of {cmp['personinfo']} differ"
+               if cmp["personinfo"] or cmp["personinfo_differ"] else "")
         )
-        same = cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0
+        same = cmp["tripinfo_differ"] == 0 and cmp["stops_differ"] == 0 \
+            and cmp["personinfo_differ"] == 0
         return 0 if same and res.log_intact is not False and res.inputs_intact is not False else 1
     return 0

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -183,7 +184,7 @@ def read_sweeps(dirs: Sequence[Path]) -> pd.DataFrame:
     frames = []
     for d in map(Path, dirs):
         if (d / "sweep.parquet").is_file():
-            frames.append(pd.read_parquet(d / "sweep.parquet"))
+            frames.append(pd.read_parquet(d / "sweep.parquet", partitioning=None))
         elif (d / "sweep.csv").is_file():
             frames.append(pd.read_csv(d / "sweep.csv", low_memory=False))
         else:
@@ -232,5 +233,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("sweep", type=Path, nargs="+", help="sweep directories (tables concatenated)")
     add_table_arguments(p)
     a = p.parse_args(argv)
-    print(render(read_sweeps(a.sweep), a))
+    try:
+        df = read_sweeps(a.sweep)
+    except FileNotFoundError as exc:
+        print(f"FAILED: {exc}: no table", file=sys.stderr)
+        return 1
+    if "status" in df and not (df["status"] == "done").any():  # every run failed: no figure
+        print(f"FAILED: no finished run in {', '.join(map(str, a.sweep))}: no table",
+              file=sys.stderr)
+        return 1
+    print(render(df, a))
     return 0
