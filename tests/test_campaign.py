@@ -397,8 +397,8 @@ def test_a_truncated_cached_network_is_built_again(tiny_dir, tmp_path, caplog, r
     with caplog.at_level("WARNING", logger="sumo_ridepool.builtin"):
         ensure_builtin(scn)
     assert "is truncated (no closing </net>): it is built again" in caplog.text
-    rebuilt = scn.net_file.read_bytes()  # the same net (its header holds the build time)
-    assert complete_net(scn.net_file) and len(rebuilt) == len(good)
+    rebuilt = scn.net_file.read_bytes()  # the same net (its header: build time and paths)
+    assert complete_net(scn.net_file)
     assert rebuilt.split(b"-->", 1)[1] == good.split(b"-->", 1)[1]
     load_network(scn.net_file)
     caplog.clear()
