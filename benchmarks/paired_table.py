@@ -11,9 +11,11 @@ matching ``--baseline`` in every other ``--by`` column, or the only baseline row
 Student-t confidence interval. ``late pickups %`` is ``wait_violations / served``, ``late
 delay %`` (``--kpis late_delay_share``) ``delay_violations / served``. ``--where COL=V1,V2``
 keeps only some rows (several sweeps can be given: their tables are concatenated).
-``--relative KPI`` adds a second table: the paired relative change of that KPI against the
-baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval, and the value
-of every unit.
+``--relative KPI [KPI ...]`` adds a table per KPI: the paired relative change of that KPI
+against the baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval, and
+the value of every unit. ``--marginal`` adds the marginal cost of the extra served requests:
+Δ served, Δ VHT, ΔVHT/Δserved with its 95 % Fieller interval and the baseline's VHT per served
+request (:func:`sumo_ridepool.batch.paired.marginal_stat`, as in a sweep's ``paired.md``).
 """
 
 from __future__ import annotations
@@ -114,6 +116,36 @@ def relative(
     return "\n".join(lines)
 
 
+def marginal(
+    df: pd.DataFrame,
+    by: list[str],
+    baseline: dict[str, str],
+    pair: str,
+    where: dict[str, list[str]] | None = None,
+) -> str:
+    """Markdown table of ΔVHT/Δserved per group (see the module docstring)."""
+    from sumo_ridepool.batch.paired import marginal_stat
+
+    df = _prepare(df, by, where)
+    lines = ["| " + " | ".join(by) + " | Δ served (95 % CI) | Δ VHT h (95 % CI) | ΔVHT/Δserved h "
+             "[95 % Fieller CI] | baseline VHT per served h | marginal / average | n |",
+             "|" + "---|" * (len(by) + 6)]
+    cols = ["vht_h", "served"]
+    for key, g, b, base in _paired(df, by, baseline):
+        if base:
+            continue
+        m = g.set_index(pair)[cols].merge(b.set_index(pair)[cols], left_index=True,
+                                          right_index=True, suffixes=("", "_base"))
+        st = marginal_stat(m["vht_h_base"], m["served_base"], m["vht_h"], m["served"])
+        ci = f"[{st.low:.3f}, {st.high:.3f}]" if st.bounded else "[–]"
+        share = st.ratio / st.base_avg * 100 if st.base_avg > 0 else float("nan")
+        lines.append("| " + " | ".join(key)
+                     + f" | {_ci((m['served'] - m['served_base']).to_numpy(float))}"
+                     f" | {_ci((m['vht_h'] - m['vht_h_base']).to_numpy(float))}"
+                     f" | {st.ratio:.3f} {ci} | {st.base_avg:.3f} | {share:.0f} % | {st.n} |")
+    return "\n".join(lines)
+
+
 def table(
     df: pd.DataFrame,
     by: list[str],
@@ -153,16 +185,21 @@ def main(argv: list[str] | None = None) -> int:
         help="keep only rows whose COL is one of the values",
     )
     p.add_argument("--kpis", nargs="+", default=DEFAULT_KPIS, choices=list(KPIS))
-    p.add_argument("--relative", choices=list(KPIS), default=None, metavar="KPI",
-                   help="also print the paired relative change of this KPI")
+    p.add_argument("--relative", nargs="+", choices=list(KPIS), default=[], metavar="KPI",
+                   help="also print the paired relative change of these KPIs")
+    p.add_argument("--marginal", action="store_true",
+                   help="also print ΔVHT/Δserved with its Fieller interval")
     a = p.parse_args(argv)
     df = pd.concat([pd.read_parquet(d / "sweep.parquet") for d in a.sweep], ignore_index=True)
     baseline = dict(x.split("=", 1) for x in a.baseline)
     where = {w.split("=", 1)[0]: w.split("=", 1)[1].split(",") for w in a.where}
     print(table(df, a.by, baseline, a.pair, a.kpis, where))
-    if a.relative:
+    for kpi in a.relative:
         print()
-        print(relative(df, a.by, baseline, a.pair, a.relative, where))
+        print(relative(df, a.by, baseline, a.pair, kpi, where))
+    if a.marginal:
+        print()
+        print(marginal(df, a.by, baseline, a.pair, where))
     return 0
 
 

@@ -41,3 +41,21 @@ def test_table_differences_match_the_relative_units():
     assert new.split("|")[3].strip().startswith("-23.33 [")  # mean of -30, -10, -30 pp
     with pytest.raises(KeyError):
         pt.relative(_sweep(), ["n"], {"n": "0"}, "variant", "no_such_kpi")
+
+
+def test_marginal_is_the_ratio_of_the_mean_paired_differences():
+    rows = []
+    # (served, vht) baseline -> method per unit: +10/+2, +20/+3, +30/+7 -> 12/60 = 0.2 h each
+    for unit, ((bs, bv), (ms, mv)) in {"s1": ((100, 20.0), (110, 22.0)),
+                                       "s2": ((100, 20.0), (120, 23.0)),
+                                       "s3": ((100, 20.0), (130, 27.0))}.items():
+        for n, served, vht in ((0, bs, bv), (1, ms, mv)):
+            rows.append({"status": "done", "variant": unit, "n": n, "served": served,
+                         "wait_violations": 0, "vht_h": vht})
+    out = pt.marginal(pd.DataFrame(rows), ["n"], {"n": "0"}, "variant")
+    line = out.splitlines()[-1].split("|")
+    assert line[2].strip().startswith("+20.00 [")  # Δ served
+    assert line[3].strip().startswith("+4.00 [")  # Δ VHT
+    assert line[4].strip().startswith("0.200 [")  # ΔVHT/Δserved = 4 / 20
+    assert line[5].strip() == "0.200"  # baseline VHT per served: 60 / 300
+    assert line[6].strip() == "100 %" and line[7].strip() == "3"
