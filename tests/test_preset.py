@@ -15,11 +15,13 @@ from sumo_ridepool.cli import main, parse_args
 from sumo_ridepool.config import load_scenario
 from sumo_ridepool.errors import ConfigError
 
-#: The settings each shipped preset must hold (docs/fidelity.md §14-15; the paper's §3 form).
+#: The settings each shipped preset must hold (docs/fidelity.md §17; the paper's §3 form).
 EXPECTED = {
-    "anticipation": {"anticipation.technique": "rewards", "anticipation.rate": "gen_s",
+    "anticipation": {"anticipation.technique": "rewards", "anticipation.rate": "gen_b",
                      "anticipation.theta": 1.0, "anticipation.idle_reposition": True,
-                     "anticipation.route_rewards": False, "dispatcher.name": "rtv"},
+                     "anticipation.route_rewards": False, "anticipation.value": "deficit",
+                     "anticipation.commit_moves": True, "anticipation.hysteresis_usd": 0.1,
+                     "anticipation.joint_rebalance": True, "dispatcher.name": "rtv"},
     "paper-ln": {"anticipation.technique": "rewards", "anticipation.rate": "gen_b",
                  "anticipation.node": "ln", "anticipation.theta": 6.0, "dispatcher.name": "rtv"},
 }
@@ -49,15 +51,15 @@ def test_order_sidecar_then_preset_then_set(tiny_dir):
     scn = load_scenario(cfg, TINY, preset="anticipation")
     a = scn.st.anticipation
     assert scn.st.dispatcher.name == "rtv"  # the preset beats the sidecar
-    assert (a.technique, a.rate, a.theta, a.idle_reposition, a.route_rewards) == (
-        "rewards", "gen_s", 1.0, True, False)
+    assert (a.technique, a.rate, a.theta, a.idle_reposition, a.route_rewards, a.value) == (
+        "rewards", "gen_b", 1.0, True, False, "deficit")
     assert scn.preset == "anticipation"
     assert scn.st.fleet.size == 4  # what the preset does not set stays the sidecar's/--set's
     # --set beats the preset, wherever preset= stands among the overrides
     scn = load_scenario(cfg, ["theta=2.5", *TINY, "preset=anticipation"])
-    assert scn.st.anticipation.theta == 2.5 and scn.st.anticipation.rate == "gen_s"
+    assert scn.st.anticipation.theta == 2.5 and scn.st.anticipation.value == "deficit"
     assert scn.preset == "anticipation"
-    assert "anticipation.rate" not in scn.overridden  # a preset key is not a --set one
+    assert "anticipation.value" not in scn.overridden  # a preset key is not a --set one
     with pytest.raises(ConfigError, match="more than one preset"):
         load_scenario(cfg, ["preset=paper-ln"], preset="anticipation")
     with pytest.raises(ConfigError, match=r"unknown preset 'nope'.*anticipation, paper-ln"):
@@ -89,7 +91,9 @@ def test_run_with_a_preset_through_the_cli_records_it(tiny_dir, tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "sumo_ridepool", str(tiny_dir / "default.sumocfg"), "--quiet",
            "--out", str(out), "--preset", "anticipation"]
-    for s in [*TINY, "scenario.mover=python", "scenario.horizon_s=600"]:
+    # regions of 60 s and a tight wait on the tiny grid, so that some vehicle is short somewhere
+    for s in [*TINY, "scenario.mover=python", "scenario.horizon_s=600",
+              "anticipation.deficit_zone_s=60", "fleet.size=6", "constraints.omega_w_s=40"]:
         cmd += ["--set", s]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
     kpis = json.loads(proc.stdout)
@@ -97,7 +101,7 @@ def test_run_with_a_preset_through_the_cli_records_it(tiny_dir, tmp_path):
     assert summary["preset"] == "anticipation"
     assert summary["anticipation"] == "rewards"
     ant = summary["settings"]["anticipation"]
-    assert ant["rate"] == "gen_s" and ant["idle_reposition"] is True
+    assert ant["value"] == "deficit" and ant["idle_reposition"] is True
     assert summary["settings"]["dispatcher"]["name"] == "rtv"
     assert kpis["requests"] == kpis["served"] + kpis["rejected"] + kpis["open"]
     # the moves of idle repositioning, counted apart (issue 24 item 2: counting only)
@@ -155,9 +159,9 @@ def test_sweep_can_compare_presets(tiny_dir, tmp_path):
     args = parse_args(["sweep", str(cfg), "--grid", "preset=anticipation,paper-ln",
                        "--seeds", "1", "--out", str(tmp_path / "sw"),
                        *[a for s in TINY for a in ("--set", s)]])
-    got = {load_scenario(cfg, s.overrides).st.anticipation.rate
+    got = {load_scenario(cfg, s.overrides).st.anticipation.value
            for s in config_from_args(args).grid.runs()}
-    assert got == {"gen_s", "gen_b"}
+    assert got == {"deficit", "rate"}
 
 
 def test_api_takes_a_preset(tiny_dir, tmp_path):
