@@ -10,7 +10,8 @@ the mean paired difference to the baseline run of the same unit (the baseline ro
 matching ``--baseline`` in every other ``--by`` column, or the only baseline row) with a 95 %
 Student-t confidence interval. ``late pickups %`` is ``wait_violations / served``, ``late
 delay %`` (``--kpis late_delay_share``) ``delay_violations / served``. ``--where COL=V1,V2``
-keeps only some rows (several sweeps can be given: their tables are concatenated).
+keeps only some rows (several sweeps can be given: their tables are concatenated; a directory
+without ``sweep.parquet`` is read from its ``sweep.csv``, as stored under ``docs/sweeps/``).
 ``--relative KPI [KPI ...]`` adds a table per KPI: the paired relative change of that KPI
 against the baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval, and
 the value of every unit. ``--marginal`` adds the marginal cost of the extra served requests:
@@ -171,6 +172,13 @@ def table(
     return "\n".join(lines)
 
 
+def _read_sweep(folder: Path) -> pd.DataFrame:
+    """``sweep.parquet`` of a sweep directory, else its ``sweep.csv`` (a stored copy)."""
+    if (folder / "sweep.parquet").is_file():
+        return pd.read_parquet(folder / "sweep.parquet")
+    return pd.read_csv(folder / "sweep.csv")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("sweep", type=Path, nargs="+", help="sweep directories (tables concatenated)")
@@ -190,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--marginal", action="store_true",
                    help="also print ΔVHT/Δserved with its Fieller interval")
     a = p.parse_args(argv)
-    df = pd.concat([pd.read_parquet(d / "sweep.parquet") for d in a.sweep], ignore_index=True)
+    df = pd.concat([_read_sweep(d) for d in a.sweep], ignore_index=True)
     baseline = dict(x.split("=", 1) for x in a.baseline)
     where = {w.split("=", 1)[0]: w.split("=", 1)[1].split(",") for w in a.where}
     print(table(df, a.by, baseline, a.pair, a.kpis, where))
