@@ -43,6 +43,11 @@ Usage::
     python benchmarks/bench_end_to_end.py                       # both movers
     python benchmarks/bench_end_to_end.py --movers python --requests 7700 --seed 1 --out runs/e2e
     nice -n 10 python benchmarks/bench_end_to_end.py --hour8x --out runs/hour8x
+    python benchmarks/bench_end_to_end.py --tiny --out /tmp/e2e-tiny   # built-in scenario (tests)
+
+``--tiny`` runs the same steps on the built-in scenario (written into ``OUT/scenario``: a 5 x 5
+grid, 3 vehicles) with 20 requests resampled from its own generated table over 120 s. A run
+that fails makes the benchmark exit 1 with ``FAILED`` and no figure.
 """
 
 from __future__ import annotations
@@ -106,6 +111,41 @@ def real_trips(out: Path) -> tuple[Path, dict]:
     return dst, info
 
 
+#: ``--tiny``: the built-in scenario at the test suite's size
+TINY_SETS = ["build.grid=5", "build.n_requests=40", "build.window_s=120", "fleet.size=3",
+             "scenario.drain_s=300"]
+
+
+def tiny_trips(out: Path) -> tuple[Path, Path, dict]:
+    """``--tiny``: the built-in scenario in ``out/scenario`` and its generated requests as
+    the "real" trips; returns ``(sumocfg, trips, info)``."""
+    from sumo_ridepool.builtin import write_builtin
+    from sumo_ridepool.compose import prepare
+    from sumo_ridepool.config import load_scenario
+
+    cfg = write_builtin(out / "scenario")
+    scn = load_scenario(cfg, TINY_SETS)
+    prepare(scn, progress=False)
+    src = scn.path(scn.settings["requests"]["file"])
+    dst = out / "builtin-trips.parquet"
+    pd.read_csv(src, dtype={"origin_edge": str, "destination_edge": str}).to_parquet(dst)
+    return cfg, dst, {"source": str(src), "window_start": "built-in", "window_s": 120.0,
+                      "net_file": str(scn.net_file)}
+
+
+def _trips(args: argparse.Namespace, out: Path) -> tuple[Path, dict]:
+    """The "real" trips and their description; sets ``args.scenario`` (``--tiny``: the
+    built-in scenario, its sizes over ``--hour8x``'s, the user's ``--set`` over both)."""
+    args.scenario = SCENARIO
+    if not args.tiny:
+        return real_trips(out)
+    args.scenario, real, info = tiny_trips(out)
+    n8 = len(HOUR8X_SET) if args.hour8x else 0
+    args.requests, args.horizon = 20, 120.0
+    args.set = [*args.set[:n8], *TINY_SETS, *args.set[n8:]]
+    return real, info
+
+
 def resample_hour(real: Path, out: Path, n: int, seed: int, horizon: float) -> Path:
     """``n`` requests: real OD pairs drawn with replacement, times uniform in [0, horizon)
     (:func:`sumo_ridepool.requests.resample_demand`, the library's resampling)."""
@@ -158,7 +198,7 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
     logs = out / f"run-{mover}"  # logs next to the run directory (--overwrite refuses others)
-    cmd = [sys.executable, "-m", "sumo_ridepool", str(SCENARIO), "--quiet", "--overwrite",
+    cmd = [sys.executable, "-m", "sumo_ridepool", str(args.scenario), "--quiet", "--overwrite",
            "--out", str(run_dir),
            "--set", "dispatcher.name=rtv", "--set", f"scenario.horizon_s={args.horizon:g}",
            "--set", f"requests.file={requests.resolve()}", "--set", 'build.recipe=""',
@@ -257,6 +297,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="the hour of 8x demand (issue 21): 4,000 x 6, meso, requests.scale=8, "
                          "the real rate resampled over the hour, the 8x dispatcher settings; "
                          "mover sumo only")
+    ap.add_argument("--tiny", action="store_true", help="the built-in scenario, tiny (tests)")
     args = ap.parse_args(argv)
     if args.hour8x:
         args.movers = "sumo"
@@ -269,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     load0 = os.getloadavg()
 
-    real, info = real_trips(out)
+    real, info = _trips(args, out)
     n_real = len(pd.read_parquet(real))
     if args.requests == 0:  # the real rate over the horizon
         args.requests = round(n_real * args.horizon / info["window_s"])
@@ -278,6 +319,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.horizon:.0f} s: {requests}", flush=True)
     movers = [m.strip() for m in args.movers.split(",") if m.strip()]
     results = [run_one(m, requests, out, args) for m in movers]
+    failed = [r for r in results if r.get("error")]
+    for r in failed:  # a failed run fails the benchmark: no figure (bench_end_to_end.json)
+        print(f"mover={r['mover']} FAILED: {r['error']}", file=sys.stderr)
+    if failed:
+        (out / "bench_end_to_end.json").write_text(json.dumps(
+            {"requests": args.requests, "runs": results}, indent=2, default=str))
+        return 1
 
     print()
     print(f"bench_end_to_end: Manhattan, {args.requests} requests over "

@@ -194,6 +194,11 @@ class BuildSettings:
         rule="in [0, 1]")
     peak_sd_s: float = setting(1800, "shenzhen: standard deviation (s) of each commuter peak",
                                check=_pos, rule="> 0")
+    speed_factor: float = setting(
+        1.0, "shenzhen: multiplies every road's speed when the net is built (SUMO and the "
+        "travel-time matrix alike); < 1 = congested roads, or a city that many times larger in "
+        "time; give the scenario its own net file", check=lambda x: 0 < x <= 10,
+        rule="in (0, 10]")
     data_folder: str = setting("", "sumo_scenario: folder under data_root holding the SUMO "
                                "scenario's files")
 
@@ -277,6 +282,11 @@ class SumoSettings:
     extra_args: tuple[str, ...] = setting(
         (), "extra SUMO command-line options; only options that write no file "
         "(sumo_ridepool.sumo_options.ALLOWED)", check=_sumo_args)
+    meso_options: tuple[str, ...] = setting(
+        ("--meso-junction-control", "true", "--meso-interpolate-pos", "true"),
+        "SUMO options of the mesoscopic model, used with mesosim (an option also in "
+        "extra_args is taken from there): the calibration against the microscopic model on "
+        "Manhattan (docs/results.md, issue 21); [] = SUMO's meso defaults", check=_sumo_args)
     draw_requests: bool = setting(False, "draw waiting requests as POIs")
     outputs: tuple[str, ...] = setting(
         (), "SUMO's own outputs written into the run directory under fixed names (sumo "
