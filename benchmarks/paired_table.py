@@ -16,6 +16,7 @@ from sumo_ridepool.batch.paired_table import (  # noqa: F401 (re-exported for th
     DEFAULT_KPIS,
     KPIS,
     main,
+    marginal,
     read_sweeps,
     relative,
     render,

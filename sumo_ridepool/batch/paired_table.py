@@ -16,7 +16,9 @@ keeps only some rows (several sweeps can be given: their tables are concatenated
 COL ...`` adds the mean of other numeric columns of the sweep table (e.g. ``reposition_moves``)
 per row. ``--relative KPI [KPI ...]`` adds a second table: the paired relative change of each
 KPI against the baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval,
-and the value of every unit.
+and the value of every unit. ``--marginal`` adds the marginal cost of the extra served
+requests: Δ served, Δ VHT, ΔVHT/Δserved with its 95 % Fieller interval and the baseline's VHT
+per served request (:func:`~.paired.marginal_stat`, as in a sweep's ``paired.md``).
 
 The statistics are those of :mod:`sumo_ridepool.batch.paired` (:func:`~.paired.paired_stat`);
 ``python -m sumo_ridepool doc-tables`` (:mod:`sumo_ridepool.report.doc_tables`) writes these
@@ -34,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .paired import paired_stat
+from .paired import marginal_stat, paired_stat
 
 KPIS = {
     "rejection_rate": ("rejection %", 100.0),
@@ -145,6 +147,34 @@ def relative(
     return "\n".join(lines)
 
 
+def marginal(
+    df: pd.DataFrame,
+    by: list[str],
+    baseline: dict[str, str],
+    pair: str,
+    where: dict[str, list[str]] | None = None,
+) -> str:
+    """Markdown table of ΔVHT/Δserved per group (see the module docstring)."""
+    df = _prepare(df, by, where)
+    cols = ["vht_h", "served"]
+    _check_columns(df, [pair, *cols], "column")
+    lines = ["| " + " | ".join(by) + " | Δ served (95 % CI) | Δ VHT h (95 % CI) | ΔVHT/Δserved h "
+             "[95 % Fieller CI] | baseline VHT per served h | marginal / average | n |",
+             "|" + "---|" * (len(by) + 6)]
+    for key, g, b, base in _paired(df, by, baseline):
+        if base:
+            continue
+        m = _matched(g, b, pair, cols)
+        st = marginal_stat(m["vht_h_base"], m["served_base"], m["vht_h"], m["served"])
+        ci = f"[{st.low:.3f}, {st.high:.3f}]" if st.bounded else "[–]"
+        share = st.ratio / st.base_avg * 100 if st.base_avg > 0 else float("nan")
+        lines.append("| " + " | ".join(key)
+                     + f" | {_ci((m['served'] - m['served_base']).to_numpy(float))}"
+                     f" | {_ci((m['vht_h'] - m['vht_h_base']).to_numpy(float))}"
+                     f" | {st.ratio:.3f} {ci} | {st.base_avg:.3f} | {share:.0f} % | {st.n} |")
+    return "\n".join(lines)
+
+
 def table(
     df: pd.DataFrame,
     by: list[str],
@@ -205,6 +235,8 @@ def add_table_arguments(p: argparse.ArgumentParser) -> None:
                    help="also print the mean of these numeric columns per row")
     p.add_argument("--relative", nargs="+", choices=list(KPIS), default=None, metavar="KPI",
                    help="also print the paired relative change of these KPIs")
+    p.add_argument("--marginal", action="store_true",
+                   help="also print ΔVHT/Δserved with its Fieller interval")
 
 
 def render(df: pd.DataFrame, a: argparse.Namespace) -> str:
@@ -224,6 +256,8 @@ def render(df: pd.DataFrame, a: argparse.Namespace) -> str:
     out = table(df, a.by, baseline, a.pair, a.kpis, where, means=a.means)
     if a.relative:
         out += "\n\n" + relative(df, a.by, baseline, a.pair, a.relative, where)
+    if getattr(a, "marginal", False):
+        out += "\n\n" + marginal(df, a.by, baseline, a.pair, where)
     return out
 
 
