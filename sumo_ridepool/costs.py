@@ -18,7 +18,9 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from .model import Request, Stop, StopKind, VehicleState
+import numpy as np
+
+from .model import Request, Snapshot, Stop, StopKind, VehicleState
 from .network import RoadNetwork
 
 
@@ -105,6 +107,18 @@ class RouteEval:
     cost: float
     duration: float
     arrivals: tuple[float, ...]
+
+
+def vehicle_arrays(snapshot: Snapshot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(edge, offset_s, stop_here_ok, next_node)`` of every vehicle as arrays (the inputs
+    of :func:`first_leg` for the whole fleet at once)."""
+    vs = snapshot.vehicles
+    return (
+        np.fromiter((v.edge for v in vs), dtype=np.int64, count=len(vs)),
+        np.fromiter((v.offset_s for v in vs), dtype=np.float64, count=len(vs)),
+        np.fromiter((v.stop_here_ok for v in vs), dtype=bool, count=len(vs)),
+        np.fromiter((v.next_node for v in vs), dtype=np.int64, count=len(vs)),
+    )
 
 
 def first_leg(net: RoadNetwork, vehicle: VehicleState, edge: int) -> float:

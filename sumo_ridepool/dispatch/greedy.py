@@ -28,23 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..costs import evaluate_route, first_leg
+from ..costs import evaluate_route, first_leg, vehicle_arrays
 from ..model import DispatchResult, Request, Snapshot, Stop, StopKind, VehicleState
 from .base import DispatchContext
 
 #: Float tolerance ($) of the lower-bound stop (travel times are float32 sums).
 _EPS_COST = 1e-6
-
-
-def vehicle_arrays(snapshot: Snapshot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(edge, offset_s, stop_here_ok, next_node)`` of every vehicle as arrays."""
-    vs = snapshot.vehicles
-    return (
-        np.fromiter((v.edge for v in vs), dtype=np.int64, count=len(vs)),
-        np.fromiter((v.offset_s for v in vs), dtype=np.float64, count=len(vs)),
-        np.fromiter((v.stop_here_ok for v in vs), dtype=bool, count=len(vs)),
-        np.fromiter((v.next_node for v in vs), dtype=np.int64, count=len(vs)),
-    )
 
 
 def first_leg_times(ctx: DispatchContext, arrays, edge: int) -> np.ndarray:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...costs import vehicle_arrays
 from ...model import Snapshot
 from ...network import RoadNetwork
 
@@ -35,12 +36,8 @@ def earliest_reach(snapshot: Snapshot, net: RoadNetwork, origins: np.ndarray) ->
     out = np.full(len(origins), np.inf)
     if not vs or not len(origins):
         return out
-    nv = len(vs)
-    v_edge = np.fromiter((v.edge for v in vs), dtype=np.int64, count=nv)
-    v_off = np.fromiter((v.offset_s for v in vs), dtype=np.float64, count=nv)
-    v_ok = np.fromiter((v.stop_here_ok for v in vs), dtype=bool, count=nv)
-    v_node = np.fromiter((v.next_node for v in vs), dtype=np.int64, count=nv)
-    step = max(1, _BLOCK // nv)
+    v_edge, v_off, v_ok, v_node = vehicle_arrays(snapshot)
+    step = max(1, _BLOCK // len(vs))
     for a in range(0, len(origins), step):
         o = origins[a : a + step]
         t = (v_off[None, :] + net.times[v_node[None, :], net.edge_from[o][:, None]]
