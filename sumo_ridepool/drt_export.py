@@ -97,9 +97,8 @@ def export_scenario(scn: Any, out: Path, *, progress: bool = False) -> dict[str,
     recipe = str(scn.settings["build"].get("recipe", ""))
     tree = ET.parse(scn.sumocfg)
     root = tree.getroot()
-    net_file = _net_file_as_written(scn, root)
-    if recipe == "builtin":
-        net_file = scn.net_file.with_name(f"{out.name}.net.xml")
+    net_file = (scn.net_file.with_name(f"{out.name}.net.xml") if recipe == "builtin"
+                else _net_file_as_written(scn, root))
 
     def rel(p: Path) -> str:
         return os.path.relpath(p, folder)
