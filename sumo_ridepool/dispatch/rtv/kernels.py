@@ -28,7 +28,12 @@ matters for artificial future requests. ``tot = F + adjustment`` where the adjus
 
 Exhaustive search is an iterative depth-first search with capacity/time-window feasibility
 pruning and an exact branch-and-bound (every remaining term has a lower bound that only grows
-with time). Ties keep the first order found (lexicographic in stop numbers): deterministic.
+with time). Both look ahead with the earliest arrival at every remaining stop: the departure
+from the current stop plus the shortest path to it over the task's own legs
+(:func:`shortest_legs`, Floyd-Warshall on the table of :func:`leg_table`, so no triangle
+inequality of the network's matrix is assumed). Ties keep the first order found
+(lexicographic in stop numbers): deterministic, and the same order as without the
+look-ahead, which only removes orders that are infeasible or cannot beat the best one.
 Tasks with more than ``max_exh`` free stops use cheapest insertion of the trip's requests, one
 after the other in trip order, into the base drop-offs.
 """
@@ -47,6 +52,9 @@ from .arrays import Adjustment, Start, Stops
 #: Slack of the branch-and-bound ($, ~0.015 s of detour): above float32 rounding of the travel
 #: times, far below any real cost difference.
 BOUND_EPS = 1e-5
+#: Slack of the earliest-arrival bounds (s): above the float64 rounding of sums of legs taken
+#: in another order, far below a second.
+TIME_EPS = 1e-6
 
 
 @njit
@@ -63,6 +71,41 @@ def leg_time(road, prev, e, start_node, start_edge, stop_here_ok):
     if e == prev:
         return 0.0
     return np.float64(road.times[road.edge_to[prev], road.edge_from[e]]) + road.edge_time[e]
+
+
+@njit
+def leg_table(n, stops, road, start, legs):
+    """``legs[(p + 1) * n + c]``: :func:`leg_time` from free stop ``p`` (``-1``: the start) to
+    free stop ``c`` of a task with ``n`` free stops (the same values, read from the network's
+    matrix once per pair instead of once per visit of the search)."""
+    sn = start.start_node
+    se = start.start_edge
+    sok = start.stop_here_ok
+    edge = stops.edge
+    for c in range(n):
+        legs[c] = leg_time(road, np.int64(-1), edge[c], sn, se, sok)
+    for p in range(n):
+        row = (p + 1) * n
+        ep = edge[p]
+        for c in range(n):
+            legs[row + c] = leg_time(road, ep, edge[c], sn, se, sok)
+
+
+@njit
+def shortest_legs(n, legs, near):
+    """``near``: the shortest paths over the legs of :func:`leg_table` (Floyd-Warshall on the
+    start and the ``n`` free stops), a lower bound on the time from a stop (or the start) to
+    another whatever stops are visited in between: it takes no triangle inequality of the
+    network's matrix."""
+    for x in range((n + 1) * n):
+        near[x] = legs[x]
+    for k in range(n):
+        via = (k + 1) * n
+        for p in range(n + 1):
+            rp = p * n
+            dk = near[rp + k]
+            for i in range(n):
+                near[rp + i] = min(near[rp + i], dk + near[via + i])
 
 
 @njit
@@ -156,9 +199,10 @@ def route_adjust(seq, m, lastfull, stops, road, adj, last_node, idle_node):
 
 
 @njit
-def eval_seq(seq, m, stops, pu, road, start, adj):
+def eval_seq(seq, m, stops, pu, road, start, adj, legs, n):
     """Evaluate the order ``seq[:m]`` of a task from ``start`` (``pu``: scratch of pickup
-    times); return ``(tot, F, duration)``, ``tot = inf`` if infeasible."""
+    times; ``legs``: the :func:`leg_table` of the task's ``n`` free stops); return
+    ``(tot, F, duration)``, ``tot = inf`` if infeasible."""
     inf = np.inf
     now = start.now_s
     o_s = start.operator_cost
@@ -171,17 +215,14 @@ def eval_seq(seq, m, stops, pu, road, start, adj):
         return f + route_adjust(seq, m, lastfull, stops, road, adj, ln, idle), f, tempty - now
     w_s = start.wait_cost
     v_s = start.detour_cost
-    sn = start.start_node
-    se = start.start_edge
-    sok = start.stop_here_ok
     cap = start.capacity
     t = start.start_s
-    prev = np.int64(-1)
+    row = np.int64(0)  # the leg table's row of the previous stop (0: the start)
     load = start.load
     cost = start.prefix_cost
     for i in range(m):
         c = seq[i]
-        a = t + leg_time(road, prev, stops.edge[c], sn, se, sok)
+        a = t + legs[row + c]
         if a > stops.deadline_s[c]:
             return inf, inf, inf
         if stops.pickup[c]:
@@ -200,7 +241,7 @@ def eval_seq(seq, m, stops, pu, road, start, adj):
         if load >= cap:
             lastfull = i
         t = dep
-        prev = stops.edge[c]
+        row = (c + 1) * n
     f = cost + o_s * (t - now)
     return f + route_adjust(seq, m, lastfull, stops, road, adj, ln, idle), f, t - now
 
@@ -225,9 +266,6 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
     o_s = start.operator_cost
     t0 = start.start_s
     tempty = start.empty_end_s
-    sn = start.start_node
-    se = start.start_edge
-    sok = start.stop_here_ok
     load0 = start.load
     cap = start.capacity
     cost0 = start.prefix_cost
@@ -235,7 +273,6 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
     idle = start.idle_node
     adj_min = adj.minimum
     # the stop fields read in the inner loops, bound once (by name)
-    s_edge = stops.edge
     s_pick = stops.pickup
     s_pax = stops.passengers
     s_treq = stops.request_s
@@ -255,8 +292,12 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
             e_f[0] = f
             e_dur[0] = tempty - now
         return tot, f, tempty - now, 1
+    legs = np.empty((n + 1) * n)
+    leg_table(n, stops, road, start, legs)
+    near = np.empty((n + 1) * n)
+    shortest_legs(n, legs, near)
     tt = np.empty(n + 1)
-    ee = np.empty(n + 1, dtype=np.int64)
+    ee = np.empty(n + 1, dtype=np.int64)  # leg-table row of the stop at each depth
     ll = np.empty(n + 1, dtype=np.int64)
     cc = np.empty(n + 1)
     lf = np.empty(n + 1, dtype=np.int64)
@@ -264,7 +305,7 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
     used = np.zeros(n, dtype=np.bool_)
     pu = np.zeros(n)
     tt[0] = t0
-    ee[0] = -1
+    ee[0] = 0
     ll[0] = load0
     cc[0] = cost0
     lf[0] = -1
@@ -280,7 +321,7 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
             if not used[c]:
                 p = s_partner[c]
                 if s_pick[c] or p < 0 or used[p]:
-                    a = tt[d] + leg_time(road, ee[d], s_edge[c], sn, se, sok)
+                    a = tt[d] + legs[ee[d] + c]
                     ok = a <= s_dead[c]
                     if ok:
                         if s_pick[c]:
@@ -296,29 +337,35 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
                             dep = a
                             cost = cc[d] + v_s * (a - pt - s_dir[c])
                     if ok and d + 1 < n:
-                        # feasibility of the remaining stops and (mode 0) the lower bound
-                        lb = cost + o_s * (dep - now) + adj_min
+                        # feasibility of the remaining stops and (mode 0) the lower bound:
+                        # stop i is reached at the earliest at ``ai`` = dep + the shortest
+                        # path to it over the task's legs (``near``)
+                        row = (c + 1) * n
+                        lb = cost + adj_min
+                        tmax = dep
                         for i in range(n):
                             if used[i] or i == c:
                                 continue
-                            if dep > s_dead[i]:
+                            ai = dep + near[row + i]
+                            if ai > s_dead[i] + TIME_EPS:
                                 ok = False
                                 break
                             if mode == 0:
+                                tmax = max(tmax, ai)
                                 if s_pick[i]:
-                                    if dep > s_treq[i]:
-                                        lb += w_s * (dep - s_treq[i])
+                                    if ai > s_treq[i]:
+                                        lb += w_s * (ai - s_treq[i])
                                 else:
                                     pi = s_partner[i]
                                     if pi < 0:
-                                        lb += v_s * (dep - s_pu0[i] - s_dir[i])
+                                        lb += v_s * (ai - s_pu0[i] - s_dir[i])
                                     elif pi == c:
-                                        lb += v_s * s_dmin[i]
+                                        lb += v_s * max(s_dmin[i], ai - dep - s_dir[i])
                                     elif used[pi]:
-                                        x = dep - pu[pi] - s_dir[i]
-                                        lb += v_s * (max(s_dmin[i], x))
+                                        lb += v_s * max(s_dmin[i], ai - pu[pi] - s_dir[i])
                                     else:
                                         lb += v_s * s_dmin[i]
+                        lb += o_s * (tmax - TIME_EPS - now)
                         if ok and mode == 0 and lb > best + BOUND_EPS:
                             ok = False
                     if ok:
@@ -333,7 +380,7 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
         choice[d] = c
         used[c] = True
         tt[d + 1] = dep
-        ee[d + 1] = s_edge[c]
+        ee[d + 1] = (c + 1) * n
         ll[d + 1] = newload
         cc[d + 1] = cost
         lf[d + 1] = d if newload >= cap else lf[d]
@@ -393,6 +440,8 @@ def insertion(n, nb, stops, road, start, adj, best_order):
     seq = np.empty(n, dtype=np.int64)
     cand = np.empty(n, dtype=np.int64)
     pu = np.zeros(n)
+    legs = np.empty((n + 1) * n)
+    leg_table(n, stops, road, start, legs)
     for i in range(nb):
         seq[i] = i
     m = nb
@@ -400,7 +449,7 @@ def insertion(n, nb, stops, road, start, adj, best_order):
     best_f = inf
     best_dur = inf
     if m == n:
-        best, best_f, best_dur = eval_seq(seq, m, stops, pu, road, start, adj)
+        best, best_f, best_dur = eval_seq(seq, m, stops, pu, road, start, adj, legs, n)
     while m < n:
         pk = m
         dk = m + 1
@@ -410,7 +459,7 @@ def insertion(n, nb, stops, road, start, adj, best_order):
         for i in range(m + 1):
             for j in range(i + 1, m + 2):
                 insert_pair(cand, seq, m, i, j, pk, dk)
-                tot, f, dur = eval_seq(cand, m + 2, stops, pu, road, start, adj)
+                tot, f, dur = eval_seq(cand, m + 2, stops, pu, road, start, adj, legs, n)
                 if tot < best:
                     best = tot
                     best_f = f

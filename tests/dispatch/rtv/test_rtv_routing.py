@@ -125,7 +125,7 @@ def test_numba_and_python_kernels_identical_on_every_path(max_exh):
     veh, ptr, req = _tasks(ep, 2)
     n_feasible = 0
     for fast, slow in zip(_adjusted_routers(ep, max_exh, True),
-                          _adjusted_routers(ep, max_exh, False)):
+                          _adjusted_routers(ep, max_exh, False), strict=True):
         a, b = fast.route(veh, ptr, req), slow.route(veh, ptr, req)
         for field in ("tot", "f", "dur", "order", "ord_ptr"):
             np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
@@ -178,3 +178,30 @@ def test_pure_python_fallback_gives_identical_dispatch():
                            timeout=120, check=True)
         outs.append(p.stdout.strip().splitlines()[-1])
     assert outs[0] == outs[1]
+
+
+def _zero_adjust(_veh, _stops, _ev):
+    return 0.0
+
+
+@pytest.mark.parametrize("seed", [7, 8])
+def test_branch_and_bound_is_the_first_cheapest_enumerated_order(seed):
+    """The exhaustive search (branch-and-bound with the earliest-arrival look-ahead) returns,
+    bit for bit, the first order of least cost among all feasible orders enumerated in
+    lexicographic order (the generic path with a zero adjustment), on loaded vehicles of
+    capacity 6 and trips of up to 3 requests."""
+    net = grid(4, seed=seed)
+    d = RTVDispatcher(context(net))
+    snaps = [s for s, _ in simulate(net, d, n_veh=3, n_new=5, n_epochs=5, seed=seed, cap=6)]
+    ctx = context(net)
+    n_big = 0
+    for snap in snaps[2:]:
+        ep = build_epoch(snap, net, ctx.costs)
+        veh, ptr, req = _tasks(ep, 3)
+        bb = Router(ep, max_exh=12).route(veh, ptr, req)
+        enum = Router(ep, max_exh=12, adjust=_zero_adjust).route(veh, ptr, req)
+        for field in ("tot", "f", "dur", "order"):
+            np.testing.assert_array_equal(getattr(bb, field), getattr(enum, field))
+        nst = bb.ord_ptr[1:] - bb.ord_ptr[:-1]
+        n_big += int(((nst >= 7) & np.isfinite(bb.tot)).sum())
+    assert n_big > 10
