@@ -172,3 +172,19 @@ def test_the_runner_tiny_and_a_failed_benchmark(tmp_path):
     assert p.returncode == 1 and "[dispatch] failed" in p.stdout and "p50" not in p.stdout
     assert json.loads((tmp_path / "fail.json").read_text())["benchmarks"]["dispatch"][
         "status"] == "failed"
+
+
+def test_record_route_tasks_and_route_them_tiny(tmp_path):
+    """record_route_tasks.py --tiny saves one epoch's route tasks; bench_routes.py --tasks
+    routes them, by number of free stops, and --check finds its own --save identical."""
+    p = _ok(_bench("record_route_tasks.py", "--tiny", "--out", str(tmp_path)))
+    m = re.search(r"epoch 1: (\d+) route tasks -> (\S+)", p.stdout)
+    assert m and int(m.group(1)) > 0
+    saved = tmp_path / "routed.npz"
+    p = _ok(_bench("bench_routes.py", "--tasks", m.group(2), "--repeat", "1", "--save",
+                   str(saved)))
+    assert re.search(rf"{m.group(1)} recorded tasks, CPU .* us per task", p.stdout)
+    assert "free stops:" in p.stdout and saved.is_file()
+    p = _ok(_bench("bench_routes.py", "--tasks", m.group(2), "--repeat", "1", "--check",
+                   str(saved)))
+    assert "same costs and orders as" in p.stdout and p.stdout.rstrip().endswith("yes")
