@@ -15,6 +15,7 @@ import sys
 from sumo_ridepool.batch.paired_table import (  # noqa: F401 (re-exported for the tests)
     DEFAULT_KPIS,
     KPIS,
+    budgets,
     main,
     marginal,
     read_sweeps,

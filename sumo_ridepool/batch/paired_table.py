@@ -5,20 +5,31 @@
         --pair scenario.seed
 
 Rows are the distinct values of the ``--by`` columns of ``SWEEP_DIR/sweep.parquet`` (or
-``sweep.csv`` when there is no Parquet table, as in the stored sweeps of ``docs/sweeps/``;
-done runs only). For every row and KPI it prints the mean over the paired units (``--pair``:
-the seed, or the ``variant`` column for sweeps whose seeds are variants) and, for non-baseline
+``sweep.csv`` when there is no Parquet table, as in the stored sweeps of ``docs/sweeps/``; done
+runs only). For every row and KPI it prints the mean over the paired units (``--pair``: the
+seed, or the ``variant`` column for sweeps whose seeds are variants) and, for non-baseline
 rows, the mean paired difference to the baseline run of the same unit (the baseline row is the
-one matching ``--baseline`` in every other ``--by`` column, or the only baseline row) with a
-95 % Student-t confidence interval. ``late pickups %`` is ``wait_violations / served``, ``late
+one matching ``--baseline`` in every other ``--by`` column, or the only baseline row) with a 95
+% Student-t confidence interval. ``late pickups %`` is ``wait_violations / served``, ``late
 delay %`` (``--kpis late_delay_share``) ``delay_violations / served``. ``--where COL=V1,V2``
-keeps only some rows (several sweeps can be given: their tables are concatenated). ``--means
-COL ...`` adds the mean of other numeric columns of the sweep table (e.g. ``reposition_moves``)
-per row. ``--relative KPI [KPI ...]`` adds a second table: the paired relative change of each
-KPI against the baseline, ``100 (x / x_base - 1)`` per unit, its mean with a 95 % t interval,
-and the value of every unit. ``--marginal`` adds the marginal cost of the extra served
-requests: Δ served, Δ VHT, ΔVHT/Δserved with its 95 % Fieller interval and the baseline's VHT
-per served request (:func:`~.paired.marginal_stat`, as in a sweep's ``paired.md``).
+keeps only some rows. Several sweeps can be given: their tables are concatenated; a run that
+two of them hold (the same ``--by`` values and unit with the same KPIs) counts once, the same
+keys with different KPIs are an error. ``--means COL ...`` adds the mean of other numeric
+columns of the sweep table (e.g. ``reposition_moves``) per row. ``--relative KPI [KPI ...]``
+adds a second table: the paired relative change of each KPI against the baseline, ``100 (x /
+x_base - 1)`` per unit, its mean with a 95 % t interval, and the value of every unit.
+``--marginal`` adds the marginal cost of the extra served requests: Δ served, Δ VHT,
+ΔVHT/Δserved with its 95 % Fieller interval and the baseline's VHT per served request
+(:func:`~.paired.marginal_stat`, as in a sweep's ``paired.md``).
+
+``--budgets B1 B2 ... --family LABEL=V1,V2,... --family LABEL=V1,V2,...`` prints instead a
+table of VHT budgets (one ``--by`` column): for every budget (a relative VHT change in %) and
+each of the two families of ``--by`` values (the first the reference, e.g. today's rule at
+several settings, the second the challenger), the setting with the lowest mean relative
+change of the rejection rate among those whose mean relative VHT change is within the budget
+(none: the baseline itself, 0 %), with its interval, its VHT change and its ΔVHT/Δserved; then
+the challenger against the reference paired per unit (``100 (rej / rej_ref - 1)``) and
+whether the challenger's interval excludes the reference's mean.
 
 The statistics are those of :mod:`sumo_ridepool.batch.paired` (:func:`~.paired.paired_stat`);
 ``python -m sumo_ridepool doc-tables`` (:mod:`sumo_ridepool.report.doc_tables`) writes these
@@ -80,11 +91,35 @@ def _check_columns(df: pd.DataFrame, cols: Sequence[str], what: str) -> None:
         raise ValueError(msg)
 
 
-def _prepare(df: pd.DataFrame, by: list[str], where: dict[str, list[str]] | None) -> pd.DataFrame:
+def _dedupe(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """``df`` with each run given by several sweeps once (the same ``keys`` and the same
+    KPIs: a stored run reused beside a later sweep).
+
+    Raises
+    ------
+    ValueError
+        If two rows with the same ``keys`` differ in a KPI (they are not the same run).
+    """
+    if not set(keys) <= set(df.columns) or not df.duplicated(keys).any():
+        return df
+    kpis = [k for k in (*KPIS, "served", "wait_violations", "delay_violations") if k in df]
+    clash = df.drop_duplicates([*keys, *kpis]).duplicated(keys, keep=False)
+    if clash.any():
+        row = df.drop_duplicates([*keys, *kpis])[clash].iloc[0]
+        msg = (f"{', '.join(f'{k}={row[k]}' for k in keys)} appears in several sweeps with "
+               "different results: give only one of them")
+        raise ValueError(msg)
+    return df.drop_duplicates(keys)
+
+
+def _prepare(df: pd.DataFrame, by: list[str], where: dict[str, list[str]] | None,
+             pair: str | None = None) -> pd.DataFrame:
     _check_columns(df, ["status", *by, *(where or {})], "column")
     df = df[df["status"] == "done"].copy()
     for col, values in (where or {}).items():
         df = df[df[col].map(lambda x, vs=values: any(_same(x, v) for v in vs))]
+    if pair is not None:
+        df = _dedupe(df, [*by, pair])
     if "wait_violations" in df and "served" in df:
         df["late_share"] = df["wait_violations"] / df["served"].where(df["served"] > 0)
     if "delay_violations" in df and "served" in df:
@@ -128,7 +163,7 @@ def relative(
     """Markdown table of the paired relative change of each of ``kpi`` (module docstring)."""
     kpis = [kpi] if isinstance(kpi, str) else list(kpi)
     names = [KPIS[k][0] for k in kpis]
-    df = _prepare(df, by, where)
+    df = _prepare(df, by, where, pair)
     _check_columns(df, [pair, *kpis], "column")
     head = [*by]
     for name in names:
@@ -155,7 +190,7 @@ def marginal(
     where: dict[str, list[str]] | None = None,
 ) -> str:
     """Markdown table of ΔVHT/Δserved per group (see the module docstring)."""
-    df = _prepare(df, by, where)
+    df = _prepare(df, by, where, pair)
     cols = ["vht_h", "served"]
     _check_columns(df, [pair, *cols], "column")
     lines = ["| " + " | ".join(by) + " | Δ served (95 % CI) | Δ VHT h (95 % CI) | ΔVHT/Δserved h "
@@ -186,7 +221,7 @@ def table(
     means: Sequence[str] = (),
 ) -> str:
     """The markdown table (see the module docstring); ``means``: extra columns averaged."""
-    df = _prepare(df, by, where)
+    df = _prepare(df, by, where, pair)
     _check_columns(df, [pair, *kpis, *means], "column")
     head = (by + [f"{KPIS[k][0]}" for k in kpis] + [f"Δ {KPIS[k][0]} (95 % CI)" for k in kpis]
             + [f"{c} (mean)" for c in means])
@@ -200,6 +235,92 @@ def table(
             cells += [_ci((m[k] - m[f"{k}_base"]).to_numpy(float) * KPIS[k][1]) for k in kpis]
         cells += [f"{pd.to_numeric(g[c], errors='coerce').mean():.1f}" for c in means]
         lines.append("| " + " | ".join(list(key) + cells) + f" | {len(g)} |")
+    return "\n".join(lines)
+
+
+def _budget_units(df: pd.DataFrame, by: list[str], baseline: dict[str, str], pair: str
+                  ) -> dict[str, pd.DataFrame]:
+    """Per non-baseline row: its units beside the baseline's, with ``rej``/``vht`` (relative
+    changes, %) and the variant's own ``rejection_rate``."""
+    cols = ["rejection_rate", "vht_h", "served"]
+    _check_columns(df, [pair, *cols], "column")
+    out: dict[str, pd.DataFrame] = {}
+    for key, g, b, base in _paired(df, by, baseline):
+        if base:
+            continue
+        m = _matched(g, b, pair, cols)
+        m["rej"] = (m["rejection_rate"] / m["rejection_rate_base"] - 1.0) * 100.0
+        m["vht"] = (m["vht_h"] / m["vht_h_base"] - 1.0) * 100.0
+        out[key[0]] = m
+    return out
+
+
+def _best_within(units: dict[str, pd.DataFrame], family: Sequence[str], budget: float
+                 ) -> str | None:
+    """The member of ``family`` with the lowest mean ``rej`` whose mean ``vht`` ≤ ``budget``."""
+    ok = [v for v in family if v in units and units[v]["vht"].mean() <= budget]
+    return min(ok, key=lambda v: units[v]["rej"].mean()) if ok else None
+
+
+def _budget_cells(m: pd.DataFrame | None, name: str | None) -> list[str]:
+    """``setting | Δ rejections % | Δ VHT % | ΔVHT/Δserved (÷ average)`` of one choice."""
+    if m is None or name is None:
+        return ["baseline (none within)", "0", "0", "–"]
+    st = marginal_stat(m["vht_h_base"], m["served_base"], m["vht_h"], m["served"])
+    share = st.ratio / st.base_avg * 100 if st.base_avg > 0 else float("nan")
+    ci = f" [{st.low:.3f}, {st.high:.3f}]" if st.bounded else ""
+    return [name, _ci(m["rej"].to_numpy(float)), _ci(m["vht"].to_numpy(float)),
+            f"{st.ratio:.3f}{ci} ({share:.0f} %)"]
+
+
+def budgets(
+    df: pd.DataFrame,
+    by: list[str],
+    baseline: dict[str, str],
+    pair: str,
+    *,
+    limits: Sequence[float],
+    families: Sequence[tuple[str, Sequence[str]]],
+    where: dict[str, list[str]] | None = None,
+) -> str:
+    """Markdown table of the best setting of two families within VHT budgets (module
+    docstring).
+
+    Raises
+    ------
+    ValueError
+        Unless ``by`` has one column and there are two families.
+    """
+    if len(by) != 1 or len(families) != 2:
+        msg = "--budgets needs one --by column and two --family LABEL=V1,V2,..."
+        raise ValueError(msg)
+    df = _prepare(df, by, where, pair)
+    units = _budget_units(df, by, baseline, pair)
+    (ref, ref_f), (new, new_f) = families
+    head = ["VHT budget"]
+    for label in (ref, new):
+        head += [f"{label}: best setting", "Δ rejections %, relative (95 % CI)",
+                 "Δ VHT %, relative (95 % CI)", "ΔVHT/Δserved h [95 % Fieller CI] (÷ average)"]
+    head += [f"{new} vs {ref}: rejections, relative % (95 % CI)",
+             f"{new}'s interval excludes {ref}'s figure", "n"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for limit in limits:
+        a, b = _best_within(units, ref_f, limit), _best_within(units, new_f, limit)
+        ma = units[a] if a else None
+        mb = units[b] if b else None
+        cells = [f"+{limit:g} %", *_budget_cells(ma, a), *_budget_cells(mb, b)]
+        if mb is None:
+            cells += ["–", "no" if ma is not None else "–", "0"]
+        else:
+            ref_rate = ma["rejection_rate"] if ma is not None else mb["rejection_rate_base"]
+            both = pd.concat([mb["rejection_rate"], ref_rate.rename("ref")], axis=1,
+                             join="inner")
+            vs = (both.iloc[:, 0] / both["ref"] - 1.0) * 100.0
+            hi = paired_stat(np.zeros(len(mb)).tolist(), mb["rej"].tolist()).high
+            ref_mean = float(ma["rej"].mean()) if ma is not None else 0.0
+            cells += [_ci(vs.to_numpy(float)), "yes" if hi < ref_mean else "no",
+                      str(len(both))]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -237,6 +358,12 @@ def add_table_arguments(p: argparse.ArgumentParser) -> None:
                    help="also print the paired relative change of these KPIs")
     p.add_argument("--marginal", action="store_true",
                    help="also print ΔVHT/Δserved with its Fieller interval")
+    p.add_argument("--budgets", nargs="+", type=float, default=None, metavar="PCT",
+                   help="print instead the best setting of each --family within these "
+                        "relative VHT changes (%%)")
+    p.add_argument("--family", action="append", default=[], metavar="LABEL=V1,V2",
+                   help="with --budgets (twice: the reference, then the challenger): a "
+                        "label and its --by values")
 
 
 def render(df: pd.DataFrame, a: argparse.Namespace) -> str:
@@ -253,6 +380,16 @@ def render(df: pd.DataFrame, a: argparse.Namespace) -> str:
             raise ValueError(msg)
     baseline = dict(x.split("=", 1) for x in a.baseline)
     where = {w.split("=", 1)[0]: w.split("=", 1)[1].split(",") for w in a.where}
+    if getattr(a, "budgets", None):
+        fams = []
+        for f in a.family:
+            label, sep, values = f.partition("=")
+            if not sep or not label or not values:
+                msg = f"--family {f!r} must be LABEL=V1,V2,..."
+                raise ValueError(msg)
+            fams.append((label, values.split(",")))
+        return budgets(df, a.by, baseline, a.pair, limits=a.budgets, families=fams,
+                       where=where)
     out = table(df, a.by, baseline, a.pair, a.kpis, where, means=a.means)
     if a.relative:
         out += "\n\n" + relative(df, a.by, baseline, a.pair, a.relative, where)
