@@ -19,6 +19,7 @@ from typing import Any
 import pandas as pd
 
 from .config import Scenario, load_scenario
+from .parquet import read_frame
 from .rundata import CLI_KPIS, TABLES
 
 __all__ = ["CLI_KPIS", "TABLES", "Result", "run", "sweep"]
@@ -279,7 +280,7 @@ def _read_table_optional(run_dir: Path, name: str) -> pd.DataFrame:
     if not path.is_file():
         msg = f"{path} does not exist (positions are sampled every 5th epoch: a short run has none)"
         raise FileNotFoundError(msg)
-    return pd.read_parquet(path, partitioning=None)
+    return read_frame(path)
 
 
 def sweep(scenario: str | Path, out: str | Path, *, grid: Mapping[str, Sequence[Any]],

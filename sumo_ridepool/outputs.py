@@ -45,6 +45,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .costs import CostParams
+from .parquet import read_arrow
 
 
 def write_failed(path: Path, tmp: Path, exc: OSError) -> OSError:
@@ -214,9 +215,7 @@ class EpochWriter:
                 with pq.ParquetWriter(tmp, self._schema) as writer:
                     for k in range(self._n_parts):
                         part = self.parts / f"part-{k:05d}.parquet"
-                        # partitioning=None: a run folder named `k=v` (a sweep's
-                        # variant) is not a hive partition column
-                        writer.write_table(pq.read_table(part, partitioning=None))
+                        writer.write_table(read_arrow(part))  # `k=v` folders: no column
                 os.replace(tmp, self.path)
             except OSError as exc:
                 raise write_failed(self.path, tmp, exc) from exc

@@ -34,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from .network import RoadNetwork
+from .parquet import read_frame
 
 #: Largest ``passengers`` value parsed (anything larger is refused as unparseable).
 MAX_PASSENGERS = 1_000
@@ -92,7 +93,7 @@ def read_table(path: str | Path) -> pd.DataFrame:
         raise FileNotFoundError(msg)
     try:
         if path.suffix.lower() in (".parquet", ".pq"):
-            df = pd.read_parquet(path, partitioning=None)  # the file, not a hive folder
+            df = read_frame(path)  # the file, not a hive folder
         else:
             _check_utf8(path)
             df = pd.read_csv(path, dtype=str, keep_default_na=False)

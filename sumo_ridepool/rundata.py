@@ -16,6 +16,8 @@ from typing import Any
 
 import pandas as pd
 
+from .parquet import read_frame
+
 #: The KPIs ``python -m sumo_ridepool`` prints (besides ``run_dir``), in its order.
 CLI_KPIS = ("requests", "served", "rejected", "open", "refused_rows", "rejection_rate",
             "mean_wait_s", "mean_detour_s", "mean_delay_s", "vht_h", "users_cost",
@@ -104,7 +106,7 @@ def read_table(run_dir: Path, name: str) -> pd.DataFrame:
     import pyarrow as pa
 
     try:
-        df = pd.read_parquet(path, partitioning=None)  # a `k=v` folder is no column
+        df = read_frame(path)  # a `k=v` folder is no column
     except (OSError, ValueError, pa.ArrowException) as exc:  # a file that is not Parquet
         msg = f"{path}: not a readable Parquet table ({type(exc).__name__}: {exc})"
         raise ValueError(msg) from exc

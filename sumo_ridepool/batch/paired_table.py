@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..parquet import read_frame
 from .paired import marginal_stat, paired_stat
 
 KPIS = {
@@ -214,7 +215,7 @@ def read_sweeps(dirs: Sequence[Path]) -> pd.DataFrame:
     frames = []
     for d in map(Path, dirs):
         if (d / "sweep.parquet").is_file():
-            frames.append(pd.read_parquet(d / "sweep.parquet", partitioning=None))
+            frames.append(read_frame(d / "sweep.parquet"))
         elif (d / "sweep.csv").is_file():
             frames.append(pd.read_csv(d / "sweep.csv", low_memory=False))
         else:

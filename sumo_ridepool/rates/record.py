@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from ..network import RoadNetwork
+from ..parquet import read_arrow
 from .base import RateModel
 
 COLUMNS = ("epoch", "time", "node", "value")
@@ -123,9 +124,7 @@ class RecordingRate:
 
 def read_rates(path: str | Path) -> tuple[pd.DataFrame, dict[str, str]]:
     """Read a table written by :meth:`RateRecorder.write`; returns ``(frame, metadata)``."""
-    import pyarrow.parquet as pq
-
-    table = pq.read_table(path, partitioning=None)  # a `k=v` folder is no column
+    table = read_arrow(path)  # a `k=v` folder is no column
     meta = {
         k.decode(): v.decode()
         for k, v in (table.schema.metadata or {}).items()

@@ -39,6 +39,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..parquet import read_frame
+
 log = logging.getLogger(__name__)
 
 ROLE_COLUMNS: dict[str, tuple[str, ...]] = {
@@ -225,7 +227,7 @@ class ReportData:
                    "directory holding one of them")
             raise ValueError(msg)
         if (root / "sweep.parquet").is_file():
-            raw = pd.read_parquet(root / "sweep.parquet", partitioning=None)
+            raw = read_frame(root / "sweep.parquet")
             kind = "sweep"
             meta_axes: list[str] = []
             meta = root / "sweep.json"
@@ -326,7 +328,7 @@ class ReportData:
             if not path.is_file():
                 msg = f"{path} does not exist"
                 raise FileNotFoundError(msg)
-            self._cache[key] = pd.read_parquet(path, partitioning=None)
+            self._cache[key] = read_frame(path)
         return self._cache[key]
 
     def requests(self, run_dir: str) -> pd.DataFrame:
