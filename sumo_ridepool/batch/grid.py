@@ -383,6 +383,21 @@ class Grid:
         return specs
 
 
+def seed_major(specs: Sequence[RunSpec]) -> list[RunSpec]:
+    """The runs in the order to execute them: every point of the first seed, then the next.
+
+    The grid's order varies the seed fastest (``variant-a_seed-1``, ``variant-a_seed-2``, …),
+    so a sweep cut short (Ctrl-C, a lost worker, a deadline) would leave the baseline's seeds
+    done and the variants' not: no complete pair. Executed seed by seed, the runs it finished
+    form complete pairs, and a resumed sweep continues the same way. Without a seed axis the
+    order is unchanged; the sweep's table keeps the grid's order either way.
+    """
+    rank: dict[str, int] = {}
+    for spec in specs:
+        rank.setdefault(json.dumps(spec.values.get(SEED_KEY), default=str), len(rank))
+    return sorted(specs, key=lambda s: rank[json.dumps(s.values.get(SEED_KEY), default=str)])
+
+
 _SHORT = {v: k for k, v in ALIASES.items()}
 
 

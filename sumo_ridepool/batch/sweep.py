@@ -67,7 +67,18 @@ from typing import Any
 import pandas as pd
 
 from ..preset import PRESET_KEY
-from .grid import ALIASES, DAY, SEED_KEY, VARIANT, DayTemplate, Grid, RunSpec, Variant, resolve_key
+from .grid import (
+    ALIASES,
+    DAY,
+    SEED_KEY,
+    VARIANT,
+    DayTemplate,
+    Grid,
+    RunSpec,
+    Variant,
+    resolve_key,
+    seed_major,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -673,7 +684,8 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
         status[rid] = {"status": "failed", "ran": False, "error": err}
         result.failed[rid] = err
         log.warning("run %s cannot start: %s", rid, err)
-    submit = [s for s in todo if s.run_id not in invalid]
+    # seed by seed, so a sweep cut short keeps complete pairs (grid.seed_major)
+    submit = seed_major([s for s in todo if s.run_id not in invalid])
     for spec in submit:
         run_dir = out / "runs" / spec.run_id
         run_dir.mkdir(parents=True, exist_ok=True)

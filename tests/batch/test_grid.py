@@ -11,6 +11,7 @@ from sumo_ridepool.batch.grid import (
     parse_value,
     resolve_key,
     run_name,
+    seed_major,
     split_values,
     toml_value,
 )
@@ -125,3 +126,29 @@ def test_run_name_is_safe_and_bounded():
     assert run_name({"requests.file": "data/a b.csv"}) == "file-a-b.csv"
     long = run_name({f"s.k{i}": "x" * 20 for i in range(10)})
     assert len(long) <= 120
+
+
+def test_seed_major_runs_every_point_of_a_seed_before_the_next():
+    g = Grid()
+    g.add_grid_text("theta=0,2")
+    g.add_seeds(3, 7)
+    specs = g.runs()
+    assert [s.values["scenario.seed"] for s in specs] == [7, 8, 9, 7, 8, 9]  # the grid's order
+    order = seed_major(specs)
+    assert [(s.values["anticipation.theta"], s.values["scenario.seed"]) for s in order] == [
+        (0, 7), (2, 7), (0, 8), (2, 8), (0, 9), (2, 9)]
+    assert sorted(s.run_id for s in order) == sorted(s.run_id for s in specs)
+    # a prefix of the execution order holds complete pairs
+    done = order[:4]
+    by_seed = {}
+    for s in done:
+        by_seed.setdefault(s.values["scenario.seed"], set()).add(s.values["anticipation.theta"])
+    assert by_seed == {7: {0, 2}, 8: {0, 2}}
+
+
+def test_seed_major_keeps_a_grid_without_seeds_as_it_is():
+    g = Grid()
+    g.add_grid_text("theta=0,2")
+    g.add_grid_text("fleet=1,3")
+    specs = g.runs()
+    assert seed_major(specs) == specs
