@@ -2,16 +2,25 @@
 """Mutation score per module of a mutmut run (issue 23; docs/reliability.md, "Mutation testing").
 
 Reads the verdicts mutmut 3 keeps in ``mutants/**/*.py.meta`` and prints a Markdown table per
-module: mutants in the sample, killed (a failing test, a timeout or a type-check error),
-survived, no test in the selection, not checked yet, and the score killed / (killed +
-survived) of the mutants the selection reaches. ``--sample GLOB`` (default: the documented
-bounded run's, every mutant whose number ends in 5) restricts the table to the mutants
-``mutmut run GLOB`` ran; ``--survivors`` lists the survivors' names (``mutmut show NAME``
-prints one).
+module: the sample it used, mutants in the sample, killed (a failing test or a type-check
+error), timeouts (shown apart: under load a forked test run can hang, so each one is checked
+by hand), survived, no test in the selection, not checked yet, and the score killed /
+(killed + survived) of the mutants the selection reaches.
+
+The documented bounded run is a fixed, deterministic sample by mutant number (``SAMPLES``):
+every mutant whose number ends in 5 (about one in ten) for most of the core, 5, 25, 45, ...
+(one in twenty) for the modules whose survivors run the simulation tests (``outputs.py``,
+``costs.py``, ``anticipation/plugin.py`` and ``dispatcher.py``, ``rates/factory.py`` and
+``record.py``), and 25, 125, 225, ... (one in a hundred) for ``simulation.py`` and the RTV's
+modules but ``_jit``, ``hooks`` and ``rebalance``, whose survivors run every dispatching
+test. A function with fewer mutants than the first number of its sample has none in it.
+``--sample GLOB`` (repeatable) uses one sample for every module instead; ``--survivors``
+lists the survivors' names (``mutmut show NAME`` prints one); ``--names`` prints the sample's
+mutants not checked yet, one a line, for ``mutmut run $(...)``.
 
 Usage::
 
-    python tools/mutation_score.py [--sample "*__mutmut_*5"] [--survivors]
+    python tools/mutation_score.py [--sample "*__mutmut_*5"] [--survivors] [--names]
 """
 
 from __future__ import annotations
@@ -23,67 +32,111 @@ import sys
 from collections import Counter
 from pathlib import Path
 
-#: the documented bounded run: about one mutant in ten, fixed by its number
-SAMPLE = "*__mutmut_*5"
-KILLED = {1, 3, 36, 37, -24, 24, 152, 255}
+#: about one mutant in ten (numbers 5, 15, 25, ...), fixed by its number
+SAMPLE = ("*__mutmut_*5",)
+#: one in twenty (5, 25, 45, ...), for modules whose survivors run the simulation tests
+MID = ("*__mutmut_5", "*__mutmut_*[02468]5")
+#: one in a hundred (25, 125, ...), for the modules whose survivors run every dispatching
+#: test (~35-55 s each)
+SPARSE = ("*__mutmut_*25",)
+#: (module prefix, sample) in order; the first that matches decides, else SAMPLE
+SAMPLES = (
+    ("sumo_ridepool.dispatch.rtv._jit", SAMPLE), ("sumo_ridepool.dispatch.rtv.hooks", SAMPLE),
+    ("sumo_ridepool.dispatch.rtv.rebalance", SAMPLE),
+    ("sumo_ridepool.dispatch.rtv.", SPARSE), ("sumo_ridepool.simulation", SPARSE),
+    ("sumo_ridepool.outputs", MID), ("sumo_ridepool.costs", MID),
+    ("sumo_ridepool.anticipation.plugin", MID), ("sumo_ridepool.anticipation.dispatcher", MID),
+    ("sumo_ridepool.rates.factory", MID), ("sumo_ridepool.rates.record", MID),
+)
+LABELS = {SAMPLE: "1 in 10", MID: "1 in 20", SPARSE: "1 in 100"}
+KILLED = {1, 3, 37}
+TIMEOUT = {36, -24, 24, 152, 255}
 NO_TESTS = {5, 33}
 
 
-def verdicts(root: Path, sample: str) -> dict[str, dict[str, int | None]]:
-    """``module -> {mutant name: exit code}`` of the mutants matching ``sample``."""
-    out: dict[str, dict[str, int | None]] = {}
+def sample_of(module: str) -> tuple[str, ...]:
+    """The documented sample (mutant-name globs) of ``module``."""
+    for prefix, sample in SAMPLES:
+        if module.startswith(prefix):
+            return sample
+    return SAMPLE
+
+
+def verdicts(root: Path, sample: tuple[str, ...] | None
+             ) -> dict[str, tuple[tuple[str, ...], dict[str, int | None]]]:
+    """``module -> (sample, {mutant name: exit code})`` of the mutants in the sample."""
+    out: dict[str, tuple[tuple[str, ...], dict[str, int | None]]] = {}
     for meta in sorted(root.glob("**/*.py.meta")):
         data = json.loads(meta.read_text())
         module = str(meta.relative_to(root))[: -len(".py.meta")].replace("/", ".")
+        globs = sample or sample_of(module)
         codes = {k: v for k, v in data.get("exit_code_by_key", {}).items()
-                 if fnmatch.fnmatch(k, sample)}
+                 if any(fnmatch.fnmatch(k, g) for g in globs)}
         if codes:
-            out[module] = codes
+            out[module] = (globs, codes)
     return out
 
 
-def table(by_module: dict[str, dict[str, int | None]]) -> str:
+def _kind(code: int | None) -> str:
+    if code in KILLED:
+        return "killed"
+    if code in TIMEOUT:
+        return "timeout"
+    if code == 0:
+        return "survived"
+    if code in NO_TESTS:
+        return "no test"
+    return "not checked" if code is None else "other"
+
+
+def table(by_module: dict[str, tuple[tuple[str, ...], dict[str, int | None]]]) -> str:
     """The Markdown table (one row per module, then the total)."""
-    lines = ["| module | mutants | killed | survived | no test | not checked | score |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| module | sample | mutants | killed | timeout | survived | no test | not checked "
+             "| score |",
+             "|---|---|---|---|---|---|---|---|---|"]
     total: Counter[str] = Counter()
-    for module, codes in by_module.items():
-        c: Counter[str] = Counter()
-        for code in codes.values():
-            c["killed" if code in KILLED else "survived" if code == 0 else
-              "no test" if code in NO_TESTS else "not checked" if code is None else "other"] += 1
+    for module, (globs, codes) in by_module.items():
+        c: Counter[str] = Counter(_kind(code) for code in codes.values())
         c["mutants"] = len(codes)
         total.update(c)
-        lines.append(_row(module, c))
-    lines.append(_row("**all**", total))
+        name = module.removeprefix("sumo_ridepool.")
+        lines.append(_row(name, LABELS.get(globs, " ".join(globs)), c))
+    lines.append(_row("**all**", "", total))
     return "\n".join(lines)
 
 
-def _row(name: str, c: Counter[str]) -> str:
+def _row(name: str, sample: str, c: Counter[str]) -> str:
     reached = c["killed"] + c["survived"]
     score = f"{100 * c['killed'] / reached:.0f} %" if reached else "–"
-    return (f"| {name} | {c['mutants']} | {c['killed']} | {c['survived']} | {c['no test']} "
-            f"| {c['not checked'] + c['other']} | {score} |")
+    return (f"| {name} | {sample} | {c['mutants']} | {c['killed']} | {c['timeout']} "
+            f"| {c['survived']} | {c['no test']} | {c['not checked'] + c['other']} | {score} |")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mutants", type=Path, default=Path("mutants"),
                     help="mutmut's folder (default: ./mutants)")
-    ap.add_argument("--sample", default=SAMPLE, help="mutant names (fnmatch), as given to "
-                                                     "mutmut run")
+    ap.add_argument("--sample", action="append", default=None,
+                    help="mutant names (fnmatch), as given to mutmut run; repeatable "
+                         "(default: the documented sample of each module)")
     ap.add_argument("--survivors", action="store_true", help="also list the survivors")
+    ap.add_argument("--names", action="store_true",
+                    help="print only the sample's mutants not checked yet")
     args = ap.parse_args(argv)
     if not args.mutants.is_dir():
         print(f"error: {args.mutants} does not exist (run mutmut first)", file=sys.stderr)
         return 2
-    by_module = verdicts(args.mutants, args.sample)
+    by_module = verdicts(args.mutants, tuple(args.sample) if args.sample else None)
+    if args.names:
+        todo = [k for _, codes in by_module.values() for k, v in codes.items() if v is None]
+        print("\n".join(todo))
+        return 0
     print(table(by_module))
     if args.survivors:
-        for codes in by_module.values():
+        for _, codes in by_module.values():
             for name, code in codes.items():
-                if code == 0:
-                    print(name)
+                if code == 0 or code in TIMEOUT:
+                    print(name, "(timeout)" if code else "")
     return 0
 
 

@@ -6,7 +6,7 @@ import math
 
 import pandas as pd
 import pytest
-from test_anticipation import D, _ctx, fwd, line, req
+from test_anticipation import D, P, _ctx, fwd, line, req
 
 from sumo_ridepool.anticipation.alternatives import Alternatives
 from sumo_ridepool.compose import run_scenario
@@ -63,6 +63,55 @@ def test_a_request_out_of_reach_has_no_alternative():
     row = _rows(alt)[0]
     assert row["feasible_vehicles"] == 0 and math.isnan(row["ln_at_destination"])
     assert ep["alt_requests"] == 0 and alt.summary()["alt_no_feasible_share"] == 1.0
+
+
+def test_counters_and_keys_of_an_epoch_and_of_the_run():
+    """Request 0 has two vehicles (one trip each, one order each), request 1 only vehicle 1
+    (out of vehicle 0's reach); the shared trip {0, 1} is counted for both requests."""
+    from sumo_ridepool.anticipation.alternatives import _Recorder
+
+    net = line()
+    r0 = req(net, 0, 50, fwd(2), fwd(4))
+    r1 = Request(1, 50.0, fwd(6), fwd(5), 1, 30.0, 50.0 + 40.0, 1e9, 3.09)
+    a = VehicleState(0, 3, fwd(1), 0.0, True, 2)
+    b = VehicleState(1, 3, fwd(5), 0.0, True, 6)
+    alt = Alternatives(_ctx(net, rebalance=False))
+    ep = alt.epoch(Snapshot(60.0, [a, b], {0: r0, 1: r1}, new=[0, 1]), 1)
+    rows = _rows(alt)
+    assert sorted(ep) == ["alt_feasible_vehicles_mean", "alt_one_ln_share",
+                          "alt_one_vehicle_share", "alt_requests"]
+    n_veh = [rows[0]["feasible_vehicles"], rows[1]["feasible_vehicles"]]
+    assert ep["alt_requests"] == 2 and ep["alt_feasible_vehicles_mean"] == sum(n_veh) / 2
+    assert ep["alt_one_vehicle_share"] == sum(n == 1 for n in n_veh) / 2
+    assert rows[0]["feasible_vehicles"] == 2 and rows[1]["feasible_vehicles"] == 1
+    trips = alt.recorder.tasks
+    for r in (0, 1):  # every (vehicle, trip) holding r, counted once; its one-order ones
+        mine = [orders for (_, trip), orders in trips.items() if r in trip]
+        assert rows[r]["feasible_trips"] == len(mine) >= 1
+        assert rows[r]["single_order_trips"] == sum(len(o) == 1 for o in mine)
+        assert rows[r]["feasible_routes"] == sum(len(o) for o in mine)
+    # {0} on vehicles 0 and 1, {1} and {0, 1} (three orders) on vehicle 1
+    assert {k: len(o) for k, o in trips.items()} == {
+        (0, frozenset({0})): 1, (1, frozenset({0})): 1, (1, frozenset({1})): 1,
+        (1, frozenset({0, 1})): 3}
+    assert [(rows[r]["feasible_trips"], rows[r]["single_order_trips"],
+             rows[r]["feasible_routes"]) for r in (0, 1)] == [(3, 2, 5), (2, 1, 4)]
+    s = alt.summary()
+    assert sorted(s) == sorted(["alt_epochs", "alt_request_epochs", "alt_no_feasible_share",
+                                "alt_feasible_vehicles_mean", "alt_one_vehicle_share",
+                                "alt_one_ln_share", "alt_single_order_trip_share",
+                                "alt_routes_at_destination_share"])
+    single = sum(len(o) == 1 for o in trips.values())
+    assert s["alt_single_order_trip_share"] == single / len(trips) == 0.75
+    routes = sum(rows[r]["feasible_routes"] for r in (0, 1))
+    at_dest = sum(rows[r]["ln_at_destination"] * rows[r]["feasible_routes"] for r in (0, 1))
+    assert s["alt_routes_at_destination_share"] == pytest.approx(at_dest / routes)
+    assert s["alt_epochs"] == 1 and s["alt_request_epochs"] == 2
+    # the recorder only records: its adjustment of every candidate is zero
+    stops = (Stop(0, P, fwd(2)), Stop(0, D, fwd(4)))
+    rec = _Recorder(net)
+    rec.start(frozenset({0}))
+    assert rec.adjust(a, stops, None) == 0.0 and list(rec.tasks) == [(0, frozenset({0}))]
 
 
 def test_a_run_writes_alternatives_and_keeps_its_decisions(tiny, tmp_path):

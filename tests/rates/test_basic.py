@@ -42,3 +42,22 @@ def test_basic_validates_nodes_and_time(grid):
     with pytest.raises(ValueError, match="kind"):
         BasicRate(4, "foo")
     np.testing.assert_array_equal(m.update(20.0, None, None), np.zeros(16))
+
+
+def test_errors_name_the_rate_the_parameter_and_the_value(grid):
+    from sumo_ridepool.rates.base import check_time, merge_params, positive_float
+
+    rej = BasicRate(grid.n_nodes, "rej")
+    with pytest.raises(ValueError, match=r"^rate 'rej_b': rejected: node number 16 outside"):
+        rej.update(0.0, None, np.array([16]))
+    with pytest.raises(ValueError, match=r"^rate 'gen_b': epoch time must be finite, got nan"):
+        BasicRate(grid.n_nodes, "gen").update(float("nan"), None, None)
+    with pytest.raises(ValueError, match=r"^rate 'x': epoch time must be finite, got inf"):
+        check_time("x", None, float("inf"))
+    with pytest.raises(ValueError,
+                       match=r"^rate 'x': unknown parameter 'b' \(allowed: a, c\)$"):
+        merge_params("x", {"c": 1, "a": 2}, {"b": 3})
+    with pytest.raises(ValueError, match=r"unknown parameter 'b' \(allowed: none\)$"):
+        merge_params("x", {}, {"b": 3})
+    with pytest.raises(ValueError, match=r"^rate 'x': parameter 'eta' must be a number, got 'a'"):
+        positive_float("x", "eta", "a")

@@ -58,3 +58,27 @@ def test_run_zones_default_out_and_missing(grid_net, capsys, tmp_path):
     assert run_zones(parse([str(tmp_path / "missing.net.xml")])) == 2
     assert "not found" in capsys.readouterr().err
     assert run_zones(parse([str(grid_net), "--t-max", "-5"])) == 2
+
+
+def test_run_zones_prints_bound_cache_mark_and_errors(grid_net, tmp_path, capsys):
+    args = [str(grid_net), "--t-max", "20", "--out", str(tmp_path / "z.csv")]
+    assert run_zones(parse(args)) == 0
+    first = capsys.readouterr().out
+    n = int(first.split()[1])
+    # an optimal solve: its bound is the number of zones, and it is no cached result
+    assert f" bound={n} gap=0.00% " in first and "(cached)" not in first
+    assert run_zones(parse(args)) == 0
+    assert capsys.readouterr().out.splitlines()[0].endswith(" (cached)")
+    assert run_zones(parse([str(grid_net), "--t-max", "-5"])) == 2
+    err = capsys.readouterr().err
+    assert err == "zones: t_max must be a finite number > 0, got -5.0\n"
+
+
+def test_every_zones_option_has_a_help_text():
+    p = argparse.ArgumentParser()
+    add_zones_arguments(p)
+    for action in p._actions:
+        if not isinstance(action, argparse._HelpAction):
+            assert action.help, action.dest
+    args = parse(["n.net.xml"])
+    assert args.net.name == "n.net.xml"  # a Path
