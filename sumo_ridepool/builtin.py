@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .config import Scenario, load_scenario
-from .errors import ToolError
+from .errors import ConfigError, ToolError
 from .network import cache_dir, load_network
 from .requests import write_request_table
 
@@ -209,6 +209,19 @@ def _write_report(path: Path, params: dict) -> None:
     legacy.unlink(missing_ok=True)
 
 
+def _check_inside(scn: Scenario, path: Path) -> None:
+    """Refuse to (re)build ``path`` unless it lies in the scenario's folder.
+
+    The scenario folder is untrusted input: a derived file that is a symbolic link (or a
+    path) leading out of it would make the build write wherever it points.
+    """
+    folder = scn.sumocfg.resolve().parent
+    if not Path(path).resolve().is_relative_to(folder):
+        msg = (f"{scn.sumocfg}: the builtin recipe would build {path}, outside the scenario "
+               f"folder {folder} (a symbolic link?); it writes its derived files only there")
+        raise ConfigError(msg)
+
+
 def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     """Build the network and requests of a ``recipe = "builtin"`` scenario.
 
@@ -223,6 +236,7 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     if broken:  # a build cut short (e.g. by a file size limit before builds were atomic)
         log.warning("%s is truncated (no closing </net>): it is built again", scn.net_file)
     if broken or not _reusable(scn.net_file, net_stamp, force=force):
+        _check_inside(scn, scn.net_file)
         generate_grid(scn.net_file, b.grid, b.grid_length_m)
         _write_report(scn.net_file, net_stamp)
     if scn.st.requests.from_routes:
@@ -232,5 +246,6 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
                  "hotspot_share": raw["hotspot_share"], "seed": raw["seed"],
                  "window_s": demand_window_s(scn)}
     if not _reusable(req, req_stamp, force=force):
+        _check_inside(scn, req)
         generate_requests(scn, req)
         _write_report(req, req_stamp)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from sumo_ridepool import replay as rp
-from sumo_ridepool.compose import run_scenario
+from sumo_ridepool.compose import prepare, run_scenario
 from sumo_ridepool.config import ConfigError, load_scenario
 from sumo_ridepool.sumo_options import check_args, check_output_names
 
@@ -234,6 +234,42 @@ def test_a_scenario_detector_may_not_write_outside(tiny_dir, tmp_path):
     with pytest.raises(ValueError, match="would make SUMO write outside"):
         run_scenario(load_scenario(cfg, TINY + SHORT), tmp_path / "run", progress=False)
     assert not marker.exists()
+
+
+@pytest.mark.parametrize(("derived", "error"), [
+    ("default.net.xml", "outside the scenario folder"),  # not a whole net: to be rebuilt
+    ("default.requests.csv", r"victim/file\.xml: missing column"),  # no build report: read
+])
+def test_the_builtin_recipe_never_builds_through_a_link(tiny_dir, tmp_path, derived, error):
+    """A derived file of the scenario folder that is a link out (found by the fuzz suite:
+    the recipe rebuilt the link's target, a file outside, and wrote its build report next
+    to it) is refused, or read as the user's own file; a linked file that needs no build is
+    only read."""
+    prepare(load_scenario(tiny_dir / "default.sumocfg", TINY + SHORT), progress=False)  # built
+    victim = tmp_path / "victim"
+    victim.mkdir()
+    (victim / "file.xml").write_text("<keep/>")
+    scen = tmp_path / "scen"
+    shutil.copytree(tiny_dir, scen)
+    (scen / derived).unlink()
+    (scen / derived).symlink_to(victim / "file.xml")
+    with pytest.raises(ValueError, match=error):
+        run_scenario(load_scenario(scen / "default.sumocfg", TINY + SHORT), tmp_path / "run",
+                     progress=False)
+    assert (victim / "file.xml").read_text() == "<keep/>"
+    assert sorted(p.name for p in victim.iterdir()) == ["file.xml"]
+    good = tmp_path / "good"
+    shutil.copytree(tiny_dir, good)
+    (scen / derived).unlink()
+    shutil.move(good / derived, victim / derived)
+    for name in (derived + ".build.json",):
+        shutil.copy(good / name, victim / name)
+    (scen / derived).symlink_to(victim / derived)
+    before = sorted((p.name, p.stat().st_mtime_ns) for p in victim.iterdir())
+    s = run_scenario(load_scenario(scen / "default.sumocfg", TINY + SHORT), tmp_path / "run2",
+                     progress=False)
+    assert s["status"] == "complete"
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in victim.iterdir()) == before
 
 
 # ------------------------------------------------------------- 2 scenario.name

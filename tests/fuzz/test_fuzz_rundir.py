@@ -263,3 +263,80 @@ def test_api_arguments_of_any_type_are_value_errors(tmp_path_factory, scenario, 
     finally:
         os.chdir(old)
     assert list(cwd.iterdir()) == []
+
+
+@st.composite
+def hostile_scenarios(draw):
+    """Edits of a scenario folder: options in its .sumocfg, outputs named by an additional
+    file, ``sumo.extra_args``, the network replaced by a link out."""
+    edits = draw(st.lists(st.sampled_from(["cfg_option", "additional", "extra_args",
+                                           "link_net"]), min_size=1, max_size=3))
+    out = []
+    for k in edits:
+        if k == "cfg_option":
+            out.append((k, (draw(st.sampled_from(OPTIONS)), draw(option_values))))
+        elif k == "additional":
+            out.append((k, (draw(st.sampled_from(["edgeData", "e1Detector", "vTypeProbe",
+                                                  "param"])),
+                            draw(st.sampled_from(["file", "output", "dest", "value"])),
+                            draw(paths))))
+        elif k == "extra_args":
+            out.append((k, draw(st.lists(st.one_of(
+                st.sampled_from(OPTIONS).map(lambda o: "--" + o), option_values), max_size=3))))
+        else:
+            out.append((k, None))
+    return out
+
+
+@settings(max_examples=FEW, phases=NO_SHRINK)
+@given(edits=hostile_scenarios())
+def test_a_hostile_scenario_writes_only_into_its_run_directory(sumo_run, tiny_dir,
+                                                               tmp_path_factory, edits):
+    """``run`` on a scenario whose files name outputs anywhere: an error or a run, and
+    nothing changes outside ``--out`` (the scenario folder and the working directory
+    included: a relative output name must not land in the current directory)."""
+    COUNT["inputs"] += 1
+    around = tmp_path_factory.mktemp("hostile")
+    victim = around / "victim"
+    victim.mkdir()
+    (victim / "file.xml").write_text("<keep/>")
+    scen = around / "scen"
+    shutil.copytree(tiny_dir, scen)
+    cwd = around / "cwd"
+    cwd.mkdir()
+    cfg = scen / "default.sumocfg"
+
+    def fill(x):
+        return x.replace("{victim}", str(victim)) if isinstance(x, str) else x
+
+    overrides = list(TINY + SHORT)
+    for kind, arg in edits:
+        if kind == "cfg_option":
+            cfg.write_text(cfg.read_text().replace(
+                "</configuration>", f'<{arg[0]} value="{fill(arg[1])}"/></configuration>'))
+        elif kind == "additional":
+            tag, attr, value = arg
+            extra = ' key="device.ssm.file"' if tag == "param" else ' id="e"'
+            (scen / "z.add.xml").write_text(
+                f'<additional><{tag}{extra} {attr}="{fill(value)}"/></additional>')
+            cfg.write_text(cfg.read_text().replace(
+                "</input>", '<additional-files value="z.add.xml"/></input>'))
+        elif kind == "extra_args":
+            overrides.append("sumo.extra_args=" + json.dumps([fill(a) for a in arg]))
+        else:
+            net = scen / "default.net.xml"
+            net.unlink()
+            net.symlink_to(victim / "file.xml")
+    out = around / "out"
+    before = listing(around)
+    old = os.getcwd()
+    os.chdir(cwd)
+    try:
+        run_scenario(load_scenario(cfg, overrides), out, progress=False)
+    except USER_ERRORS:
+        pass
+    finally:
+        os.chdir(old)
+    after = listing(around)
+    assert changed_outside(before, after, out) == [], edits
+    assert (victim / "file.xml").read_text() == "<keep/>"
