@@ -253,3 +253,31 @@ def test_run_parts_validate_start_edges():
         RunParts(net=net, table=None, start_edges=[], dispatcher=None, mover=None)
     with pytest.raises(ValueError, match="edge index -1"):
         RunParts(net=net, table=None, start_edges=np.array([-1]), dispatcher=None, mover=None)
+
+
+def test_a_final_status_that_cannot_be_written_is_logged_naming_the_run(tmp_path, caplog):
+    """The last resort of a failed run: the tables could not be written, then not even
+    ``summary.json`` (here: its folder is gone): the error says both, the log names the run."""
+    import logging
+    from types import SimpleNamespace
+
+    from sumo_ridepool.simulation import Simulation
+
+    def flush(status):
+        raise OSError(f"No space left on device ({status})")
+
+    out = tmp_path / "gone"
+    fake = SimpleNamespace(flush=flush, _last_summary={"requests": 3}, status="failed",
+                           error="boom", t_stop=10.0, out=out)
+    with caplog.at_level(logging.ERROR, logger="sumo_ridepool.simulation"):
+        Simulation._final_flush(fake)
+    assert fake.error == ("boom; the final outputs could not be written: "
+                          "No space left on device (failed)")
+    assert f"{out}: could not write the run's status either" in caplog.text
+    # with its folder there, summary.json says failed, with the error and the time reached
+    out.mkdir()
+    Simulation._final_flush(fake)
+    s = json.loads((out / "summary.json").read_text())
+    assert (s["status"], s["complete"], s["simulated_until_s"], s["requests"]) == (
+        "failed", False, 10.0, 3)
+    assert s["error"].endswith("could not be written: No space left on device (failed)")

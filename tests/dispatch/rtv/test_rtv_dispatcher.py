@@ -54,7 +54,9 @@ def test_rtv_ilp_matches_brute_force(seed):
 
 
 @pytest.mark.parametrize("solver", ["highs", "pulp-highs", "cbc"])
-def test_solvers_agree(solver):
+def test_solvers_agree(solver, capfd):
+    """Same optimum from every solver, and no solver log on stdout (the CLI prints its JSON
+    summary there)."""
     import warnings
 
     with warnings.catch_warnings():  # cbc: the supported interface (PULP_CBC_CMD is deprecated)
@@ -64,6 +66,20 @@ def test_solvers_agree(solver):
     for (_, a), (_, b) in zip(runs, ref):
         assert a.stats["ilp_objective"] == pytest.approx(b.stats["ilp_objective"], abs=1e-7)
         assert a.stats["ilp_solver"] == solver
+    assert capfd.readouterr().out == ""
+
+
+def test_cbc_missing_is_a_tool_error_saying_what_to_install(monkeypatch):
+    import shutil
+
+    from pulp.apis import coin_api
+
+    from sumo_ridepool.errors import ToolError
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.setattr(coin_api, "pulp_cbc_path", None, raising=False)
+    with pytest.raises(ToolError, match=r"needs the CBC binary: pip install 'pulp\[cbc\]'"):
+        ilp_mod.cbc_binary()
 
 
 @pytest.mark.parametrize("seed", [0, 3])

@@ -134,6 +134,23 @@ def test_numba_and_python_kernels_identical_on_every_path(max_exh):
     assert n_feasible > 20
 
 
+@pytest.mark.parametrize("max_exh", [12, 0])
+def test_an_infeasible_task_has_no_order_on_every_path(max_exh):
+    """A task without a feasible order has an infinite cost and every entry of its order -1
+    (not what the output buffer held before), on every kernel path."""
+    net, snaps = _states(3, n_epochs=3)
+    ep = build_epoch(snaps[-1], net, context(net).costs)
+    veh, ptr, req = _tasks(ep, 2)
+    for router in _adjusted_routers(ep, max_exh, True):
+        routed = router.route(veh, ptr, req)
+        bad = np.flatnonzero(~np.isfinite(routed.tot))
+        assert 0 < len(bad) < len(routed)
+        for k in bad:
+            assert (routed.stops(int(k)) == -1).all() and len(routed.stops(int(k))) > 0
+        for k in np.flatnonzero(np.isfinite(routed.tot)):
+            assert (routed.stops(int(k)) >= 0).all()
+
+
 @pytest.mark.skipif(not HAVE_NUMBA or os.environ.get("NUMBA_DISABLE_JIT", "0") != "0",
                     reason="numba is not importable or disabled")
 def test_one_compiled_specialisation_per_kernel():
