@@ -281,3 +281,24 @@ def test_a_final_status_that_cannot_be_written_is_logged_naming_the_run(tmp_path
     assert (s["status"], s["complete"], s["simulated_until_s"], s["requests"]) == (
         "failed", False, 10.0, 3)
     assert s["error"].endswith("could not be written: No space left on device (failed)")
+
+
+class _RejectAllNoReason:
+    """A fake dispatcher that rejects every new request and gives no reason."""
+
+    name = "reject-all"
+
+    def dispatch(self, snap):
+        res = DispatchResult()
+        res.rejected = list(snap.new)
+        return res
+
+
+def test_a_rejection_without_a_reason_is_no_feasible_assignment(tiny, tmp_path):
+    sim = build_simulation(tiny("scenario.mover=python", "fleet.size=1"), tmp_path / "r",
+                           progress=False, dispatcher=_RejectAllNoReason())
+    s = sim.run()
+    req = pd.read_parquet(tmp_path / "r" / "requests.parquet")
+    assert s["rejected"] == len(req) > 0
+    assert set(req["reason"]) == {"no_feasible_assignment"}
+    assert s["rejected_by_reason"] == {"no_feasible_assignment": len(req)}

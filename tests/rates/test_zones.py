@@ -167,3 +167,27 @@ def test_zone_files_and_cache_are_checked(grid, tmp_path, caplog):
         read_zones_csv(grid, tmp_path / "nope.csv")
     with pytest.raises(ValueError, match="node_zone must be a non-empty 1-D array"):
         Zones.from_node_zone(np.array([], dtype=int))
+
+
+@pytest.mark.parametrize(("body", "error"), [
+    ("", r"z\.csv: not a readable CSV \("),
+    ("node_id,zonee\n", r"z\.csv: missing column\(s\) zone \(expected node_id, zone, "
+                        r"center_node_id\)$"),
+    ("node_id,zone\nnope,0\n", r"z\.csv: row 2: node_id 'nope' is not a node of "),
+    ("node_id,zone\n{n0},x\n", r"z\.csv: row 2: zone 'x' is not an integer$"),
+    ("node_id,zone\n{n0},-1\n", r"z\.csv: row 2: zone -1 is negative$"),
+    ("node_id,zone\n{n0},0\n{n0},0\n", r"z\.csv: row 3: node_id '{n0}' appears twice$"),
+    ("node_id,zone,center_node_id\n{n0},0,nope\n",
+     r"z\.csv: row 2: center_node_id 'nope' is not a node of the network$"),
+    ("node_id,zone,center_node_id\n{n0},0,{n0}\n{n1},0,{n1}\n",
+     r"z\.csv: row 3: zone 0 has two centres$"),
+    ("node_id,zone\n{n0},0\n", r"z\.csv: 15 node\(s\) of the network have no zone, e\.g\. "),
+])
+def test_every_zones_csv_error_names_the_file_row_and_field(grid, tmp_path, body, error):
+    from sumo_ridepool.rates.zones import read_zones_csv
+
+    n0, n1 = grid.node_ids[0], grid.node_ids[1]
+    path = tmp_path / "z.csv"
+    path.write_text(body.format(n0=n0, n1=n1))
+    with pytest.raises(ValueError, match=error.format(n0=n0)):
+        read_zones_csv(grid, path)
