@@ -302,3 +302,19 @@ def test_a_rejection_without_a_reason_is_no_feasible_assignment(tiny, tmp_path):
     assert s["rejected"] == len(req) > 0
     assert set(req["reason"]) == {"no_feasible_assignment"}
     assert s["rejected_by_reason"] == {"no_feasible_assignment": len(req)}
+
+
+def test_summary_says_running_while_the_dispatcher_runs(tiny, tmp_path):
+    """What a reader of a run in progress sees (sweep restarts and report go by it)."""
+    out = tmp_path / "s"
+    seen = []
+
+    class _ReadsStatus(_RejectAllNoReason):
+        def dispatch(self, snap):
+            seen.append(json.loads((out / "summary.json").read_text())["status"])
+            return super().dispatch(snap)
+
+    s = build_simulation(tiny("scenario.mover=python", "fleet.size=1"), out, progress=False,
+                         dispatcher=_ReadsStatus()).run()
+    assert len(seen) > 10 and set(seen) == {"running"}
+    assert s["status"] == json.loads((out / "summary.json").read_text())["status"] == "complete"
