@@ -318,3 +318,24 @@ def test_summary_says_running_while_the_dispatcher_runs(tiny, tmp_path):
                          dispatcher=_ReadsStatus()).run()
     assert len(seen) > 10 and set(seen) == {"running"}
     assert s["status"] == json.loads((out / "summary.json").read_text())["status"] == "complete"
+
+
+def test_odometers_that_cannot_be_read_are_unknown_distances(tiny, tmp_path, monkeypatch,
+                                                             caplog):
+    """SUMO gone before the distances were read: the run completes, ``distance_m`` is NaN
+    for every vehicle and the log says why; the table has the documented columns."""
+    from sumo_ridepool.movers import python_mover
+
+    def gone(self):
+        raise RuntimeError("connection closed by SUMO")
+
+    monkeypatch.setattr(python_mover.PythonMover, "distance_m", gone)
+    out = tmp_path / "o"
+    s = build_simulation(tiny("scenario.mover=python", "fleet.size=2"), out, progress=False,
+                         dispatcher=_RejectAllNoReason()).run()
+    assert s["status"] == "complete"
+    veh = pd.read_parquet(out / "vehicles.parquet")
+    assert list(veh.columns) == ["vehicle", "start_edge", "vht_h", "distance_m", "idle_s",
+                                 "to_pickup_s", "occupied_s", "repositioning_s"]
+    assert veh["vehicle"].tolist() == [0, 1] and veh["distance_m"].isna().all()
+    assert "could not read the odometers (connection closed by SUMO)" in caplog.text
