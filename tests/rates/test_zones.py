@@ -155,7 +155,9 @@ def test_zone_files_and_cache_are_checked(grid, tmp_path, caplog):
     out = write_zones_csv(grid, z, tmp_path / "a" / "b" / "z.csv")  # folders made
     rows = out.read_text().splitlines()
     assert rows[1] == "n0_0,0,"  # a zone without a centre has an empty centre id
-    back = read_zones_csv(grid, out)
+    with caplog.at_level("INFO", logger="sumo_ridepool.rates.zones"):
+        back = read_zones_csv(grid, out)
+    assert f"zones: 4 zones read from {out}" in caplog.text
     np.testing.assert_array_equal(back.node_zone, z.node_zone)
     np.testing.assert_array_equal(back.centers, [-1, -1, -1, -1])
     with pytest.raises(ValueError, match=r"must be 0\.\.2 without gaps; no node in zone 1"):
