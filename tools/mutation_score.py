@@ -8,19 +8,24 @@ by hand), survived, no test in the selection, not checked yet, and the score kil
 (killed + survived) of the mutants the selection reaches.
 
 The documented bounded run is a fixed, deterministic sample by mutant number (``SAMPLES``):
-every mutant whose number ends in 5 (about one in ten) for most of the core, 5, 25, 45, ...
-(one in twenty) for the modules whose survivors run the simulation tests (``outputs.py``,
-``costs.py``, ``anticipation/plugin.py`` and ``dispatcher.py``, ``rates/factory.py`` and
-``record.py``), and 25, 125, 225, ... (one in a hundred) for ``simulation.py`` and the RTV's
-modules but ``_jit``, ``hooks`` and ``rebalance``, whose survivors run every dispatching
-test. A function with fewer mutants than the first number of its sample has none in it.
+the mutants numbered 5, 25, 45, ... (one in twenty) for most of the core; 25, 125, 225, ...
+(one in a hundred) for the modules whose survivors run the simulation or every dispatching
+test (``simulation.py``, ``outputs.py``, ``costs.py``, the RTV's modules but ``_jit``,
+``hooks`` and ``rebalance``, ``anticipation/plugin.py``, ``rates/factory.py`` and
+``record.py``); 5, 15, 25, ... (one in ten) for the small modules measured whole at that
+rate. A function with fewer mutants than the first number of its sample has none in it.
 ``--sample GLOB`` (repeatable) uses one sample for every module instead; ``--survivors``
 lists the survivors' names (``mutmut show NAME`` prints one); ``--names`` prints the sample's
 mutants not checked yet, one a line, for ``mutmut run $(...)``.
 
+``--logs`` merges the verdicts the runs printed (``mutmut run NAME...`` ends with each named
+mutant's verdict), for those ``mutants/`` forgot: mutmut resets every verdict of a function
+that a test in an edited test file reached, even when tests were only added.
+
 Usage::
 
     python tools/mutation_score.py [--sample "*__mutmut_*5"] [--survivors] [--names]
+                                   [--logs RUN.log ...]
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
+import re
 import sys
 from collections import Counter
 from pathlib import Path
@@ -39,14 +45,15 @@ MID = ("*__mutmut_5", "*__mutmut_*[02468]5")
 #: one in a hundred (25, 125, ...), for the modules whose survivors run every dispatching
 #: test (~35-55 s each)
 SPARSE = ("*__mutmut_*25",)
-#: (module prefix, sample) in order; the first that matches decides, else SAMPLE
+#: (module prefix, sample) in order; the first that matches decides, else MID
 SAMPLES = (
-    ("sumo_ridepool.dispatch.rtv._jit", SAMPLE), ("sumo_ridepool.dispatch.rtv.hooks", SAMPLE),
-    ("sumo_ridepool.dispatch.rtv.rebalance", SAMPLE),
+    ("sumo_ridepool.rates.cli", SAMPLE), ("sumo_ridepool.rates.historical", SAMPLE),
+    ("sumo_ridepool.anticipation.nodes", SAMPLE), ("sumo_ridepool.dispatch.rtv._jit", SAMPLE),
+    ("sumo_ridepool.dispatch.rtv.hooks", MID), ("sumo_ridepool.dispatch.rtv.rebalance", MID),
     ("sumo_ridepool.dispatch.rtv.", SPARSE), ("sumo_ridepool.simulation", SPARSE),
-    ("sumo_ridepool.outputs", MID), ("sumo_ridepool.costs", MID),
-    ("sumo_ridepool.anticipation.plugin", MID), ("sumo_ridepool.anticipation.dispatcher", MID),
-    ("sumo_ridepool.rates.factory", MID), ("sumo_ridepool.rates.record", MID),
+    ("sumo_ridepool.outputs", SPARSE), ("sumo_ridepool.costs", SPARSE),
+    ("sumo_ridepool.anticipation.plugin", SPARSE), ("sumo_ridepool.rates.factory", SPARSE),
+    ("sumo_ridepool.rates.record", SPARSE),
 )
 LABELS = {SAMPLE: "1 in 10", MID: "1 in 20", SPARSE: "1 in 100"}
 KILLED = {1, 3, 37}
@@ -59,18 +66,42 @@ def sample_of(module: str) -> tuple[str, ...]:
     for prefix, sample in SAMPLES:
         if module.startswith(prefix):
             return sample
-    return SAMPLE
+    return MID
 
 
-def verdicts(root: Path, sample: tuple[str, ...] | None
+#: the verdict marks of the "Mutant results" that ``mutmut run NAME...`` prints
+MARKS = {"🎉": 1, "🙁": 0, "🫥": 33, "🧙": 37}
+RESULT = re.compile(r"^(\S+) (sumo_ridepool\.\S+)$")
+
+
+def logged_verdicts(logs: list[Path]) -> dict[str, int]:
+    """Verdicts printed by ``mutmut run NAME...`` runs, oldest log first.
+
+    mutmut forgets every verdict of a function that a test in an edited test file reached;
+    these logs keep them. A kill stands (the tests were only added to); a later survivor
+    replaces an earlier one; timeouts and "not checked" are not taken (timeouts are run again).
+    """
+    out: dict[str, int] = {}
+    for log in logs:
+        for line in log.read_text(encoding="utf-8", errors="replace").splitlines():
+            m = RESULT.match(line.strip())
+            if m and m.group(1) in MARKS and out.get(m.group(2)) not in KILLED:
+                out[m.group(2)] = MARKS[m.group(1)]
+    return out
+
+
+def verdicts(root: Path, sample: tuple[str, ...] | None, logged: dict[str, int] | None = None
              ) -> dict[str, tuple[tuple[str, ...], dict[str, int | None]]]:
-    """``module -> (sample, {mutant name: exit code})`` of the mutants in the sample."""
+    """``module -> (sample, {mutant name: exit code})`` of the mutants in the sample (the
+    verdict in ``mutants/``, else the one in ``logged``)."""
     out: dict[str, tuple[tuple[str, ...], dict[str, int | None]]] = {}
+    logged = logged or {}
     for meta in sorted(root.glob("**/*.py.meta")):
         data = json.loads(meta.read_text())
         module = str(meta.relative_to(root))[: -len(".py.meta")].replace("/", ".")
         globs = sample or sample_of(module)
-        codes = {k: v for k, v in data.get("exit_code_by_key", {}).items()
+        codes = {k: v if v is not None else logged.get(k)
+                 for k, v in data.get("exit_code_by_key", {}).items()
                  if any(fnmatch.fnmatch(k, g) for g in globs)}
         if codes:
             out[module] = (globs, codes)
@@ -122,11 +153,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--survivors", action="store_true", help="also list the survivors")
     ap.add_argument("--names", action="store_true",
                     help="print only the sample's mutants not checked yet")
+    ap.add_argument("--logs", type=Path, nargs="*", default=[],
+                    help="outputs of mutmut run NAME... (oldest first) whose verdicts fill in "
+                         "what mutants/ forgot")
     args = ap.parse_args(argv)
     if not args.mutants.is_dir():
         print(f"error: {args.mutants} does not exist (run mutmut first)", file=sys.stderr)
         return 2
-    by_module = verdicts(args.mutants, tuple(args.sample) if args.sample else None)
+    by_module = verdicts(args.mutants, tuple(args.sample) if args.sample else None,
+                         logged_verdicts(args.logs))
     if args.names:
         todo = [k for _, codes in by_module.values() for k, v in codes.items() if v is None]
         print("\n".join(todo))
