@@ -330,3 +330,20 @@ def test_hooks_must_be_an_assignment_hooks_object():
     base = AssignmentHooks()
     assert base.extra_requests(None) == () and base.node_adjustment(None) is None
     assert base.adjust is None and base.max_vehicles_per_request == 0
+
+
+def test_ilp_times_add_up_and_an_empty_problem_says_so():
+    """``t_ilp_s`` of an epoch is the ILP's build plus solve time, each recorded; an ILP
+    without columns is not solved and says ``empty``."""
+    _, runs = _runs(4, EXACT, n_veh=4, n_new=4, n_epochs=2)
+    solved = [r.stats for _, r in runs if r.stats["ilp_status"] == "Optimal"
+              and r.stats["ilp_components_solved"] > 0]
+    assert solved
+    for st in solved:
+        assert st["t_ilp_solve_s"] > 0 and st["t_ilp_build_s"] > 0
+        assert st["t_ilp_s"] == pytest.approx(st["t_ilp_build_s"] + st["t_ilp_solve_s"])
+    empty = ilp_mod.Columns(veh=np.zeros(0, dtype=np.int64), ptr=np.zeros(1, dtype=np.int64),
+                            req=np.zeros(0, dtype=np.int64), cost=np.zeros(0))
+    sol = ilp_mod.solve(empty, 0, 0, np.zeros(0, dtype=bool))
+    assert sol.stats["ilp_status"] == "empty" and sol.stats["ilp_objective"] == 0.0
+    assert sol.stats["ilp_vars"] == 0 and sol.stats["ilp_fallback"] == 0
