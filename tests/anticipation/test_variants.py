@@ -230,3 +230,45 @@ def test_plan_node_is_the_last_or_the_idle_node_of_the_plan():
     snap = Snapshot(60.0, [v], reqs, new=[1], pickup_time={0: 0.0})
     assert plan_node(net, snap, 0, plan, "last", reqs) == int(net.edge_to[C]) == 6
     assert plan_node(net, snap, 0, plan, "idle", reqs) == int(net.edge_to[B]) == 4
+
+
+def test_controller_bounds_and_the_supply_model_edge_cases():
+    """A one-epoch window is valid (the documented bound is >= 1); ``slots`` with no slot
+    allowed is empty; ``node_worth`` before ``begin()`` says what it needs."""
+    import numpy as np
+
+    from sumo_ridepool.anticipation.reposition import Repositioner
+    from sumo_ridepool.anticipation.supply import DeficitModel, Regions
+
+    c = RejectionController(window_epochs=1, max_factor=1.0)
+    c.observe(10, 1)
+    assert c.factor == 1.0
+    with pytest.raises(ValueError, match=r"window_epochs must be >= 1 and max_factor >= 1"):
+        RejectionController(window_epochs=1, max_factor=0.5)
+    net = line()
+    model = DeficitModel(Regions.cover(net.times, 1e9))
+    reg, worth = model.slots(np.zeros(model.regions.n), max_slots=0)
+    assert reg.dtype == np.int64 and reg.shape == (0,) and worth.shape == (0,)
+    rep = Repositioner(AnticipationSettings(technique="rewards", rate="gen_b",
+                                            value="deficit"), _ctx(net))
+    with pytest.raises(RuntimeError, match=r"^node_worth needs value = 'deficit' and begin\(\)$"):
+        rep.node_worth()
+
+
+def test_counterfactual_summary_of_known_epochs():
+    """Totals over the recorded epochs; the medians over the rewarded epochs only."""
+    from sumo_ridepool.anticipation.counterfactual import Counterfactual
+
+    cf = Counterfactual(_ctx(line()))
+    keys = ("cf_plans_differ", "cf_stop_orders_differ", "cf_vehicle_choices_differ",
+            "cf_rejections_differ", "cf_rejected", "cf_repositions_differ", "cf_changed")
+    base = dict.fromkeys(keys, 1)
+    cf.rows = [{**base, "cf_reward_usd": 2.0, "cf_reward_share": 0.2, "cf_reward_ratio": 1.0},
+               {**base, "cf_reward_usd": 4.0, "cf_reward_share": 0.6, "cf_reward_ratio": 3.0},
+               {**base, "cf_reward_usd": 0.0, "cf_reward_share": 0.9, "cf_reward_ratio": 9.0}]
+    s = cf.summary()
+    assert s["cf_epochs"] == 3 and s["cf_epochs_rewarded"] == 2
+    assert all(s[f"{k}_total"] == 3 for k in keys) and s["cf_plans_differ_per_epoch"] == 1.0
+    assert s["cf_reward_share_median"] == pytest.approx(0.4)
+    assert s["cf_reward_ratio_median"] == pytest.approx(2.0)
+    assert s["cf_reward_usd_total"] == 6.0
