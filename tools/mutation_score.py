@@ -90,17 +90,24 @@ def logged_verdicts(logs: list[Path]) -> dict[str, int]:
     return out
 
 
+def _merge(stored: int | None, logged: int | None) -> int | None:
+    """A kill stands (the tests were only added to); else the stored verdict, else the log's."""
+    if stored in KILLED or logged in KILLED:
+        return stored if stored in KILLED else logged
+    return stored if stored is not None else logged
+
+
 def verdicts(root: Path, sample: tuple[str, ...] | None, logged: dict[str, int] | None = None
              ) -> dict[str, tuple[tuple[str, ...], dict[str, int | None]]]:
     """``module -> (sample, {mutant name: exit code})`` of the mutants in the sample (the
-    verdict in ``mutants/``, else the one in ``logged``)."""
+    verdict in ``mutants/`` merged with the one in ``logged``, :func:`_merge`)."""
     out: dict[str, tuple[tuple[str, ...], dict[str, int | None]]] = {}
     logged = logged or {}
     for meta in sorted(root.glob("**/*.py.meta")):
         data = json.loads(meta.read_text())
         module = str(meta.relative_to(root))[: -len(".py.meta")].replace("/", ".")
         globs = sample or sample_of(module)
-        codes = {k: v if v is not None else logged.get(k)
+        codes = {k: _merge(v, logged.get(k))
                  for k, v in data.get("exit_code_by_key", {}).items()
                  if any(fnmatch.fnmatch(k, g) for g in globs)}
         if codes:
