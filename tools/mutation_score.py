@@ -22,10 +22,21 @@ mutants not checked yet, one a line, for ``mutmut run $(...)``.
 mutant's verdict), for those ``mutants/`` forgot: mutmut resets every verdict of a function
 that a test in an edited test file reached, even when tests were only added.
 
+``--save FILE`` writes the merged verdicts of the sample as JSON (what docs/reliability.md's
+table is computed from: ``docs/mutation/verdicts.json``), with ``--confirmed LOG`` (lines
+``RC NAME TEST ...`` of ``MUTANT_UNDER_TEST=NAME python -m pytest TEST`` runs in ``mutants/``;
+``RC = 1``: the test fails with the mutant active, i.e. kills it) and ``--equivalent FILE``
+(lines ``NAME REASON``). ``--verdicts FILE`` prints the table of such a file without
+``mutants/``: the score as run, the survivors killed by a new test, those shown equivalent,
+those left, and the score with the new tests (killed / (reached - equivalent)).
+
 Usage::
 
     python tools/mutation_score.py [--sample "*__mutmut_*5"] [--survivors] [--names]
                                    [--logs RUN.log ...]
+    python tools/mutation_score.py --logs RUN.log ... --confirmed CONFIRM.log \\
+        --equivalent EQUIV.txt --save docs/mutation/verdicts.json
+    python tools/mutation_score.py --verdicts docs/mutation/verdicts.json [--survivors]
 """
 
 from __future__ import annotations
@@ -150,6 +161,119 @@ def _row(name: str, sample: str, c: Counter[str]) -> str:
             f"| {c['survived']} | {c['no test']} | {c['not checked'] + c['other']} | {score} |")
 
 
+#: a mutant's module: its name up to the mangled function (``.x_f`` or ``.xǁClassǁf``)
+MODULE = re.compile(r"^(.+?)\.x(?:_|ǁ)")
+
+
+def confirmed_kills(logs: list[Path]) -> dict[str, str]:
+    """``mutant -> test`` of the lines ``1 NAME TEST ...`` (the test failed: killed)."""
+    out: dict[str, str] = {}
+    for log in logs:
+        for line in log.read_text(encoding="utf-8").splitlines():
+            parts = line.split()
+            if len(parts) >= 3 and parts[0] == "1":
+                out[parts[1]] = parts[2]
+    return out
+
+
+def equivalences(files: list[Path]) -> dict[str, str]:
+    """``mutant -> reason`` of the lines ``NAME REASON`` (``#`` starts a comment line)."""
+    out: dict[str, str] = {}
+    for f in files:
+        for line in f.read_text(encoding="utf-8").splitlines():
+            if line.strip() and not line.lstrip().startswith("#"):
+                name, _, reason = line.strip().partition(" ")
+                out[name] = reason.strip()
+    return out
+
+
+def record(by_module: dict[str, tuple[tuple[str, ...], dict[str, int | None]]],
+           kills: dict[str, str], equiv: dict[str, str]) -> dict[str, dict]:
+    """The JSON record of the sample: ``{mutant: {"code", "killed_by"?, "equivalent"?}}``."""
+    out: dict[str, dict] = {}
+    for _, codes in by_module.values():
+        for name, code in codes.items():
+            entry: dict = {"code": code}
+            if code == 0 and name in kills:
+                entry["killed_by"] = kills[name]
+            elif code == 0 and name in equiv:
+                entry["equivalent"] = equiv[name]
+            out[name] = entry
+    return out
+
+
+def read_record(path: Path) -> dict[str, dict]:
+    """The ``mutants`` of a file written by ``--save`` (checked: a name and an int or null)."""
+    data = json.loads(path.read_text(encoding="utf-8"))
+    mutants = data.get("mutants") if isinstance(data, dict) else None
+    if not isinstance(mutants, dict):
+        msg = f"{path}: no 'mutants' object"
+        raise ValueError(msg)
+    for name, entry in mutants.items():
+        code = entry.get("code") if isinstance(entry, dict) else "?"
+        if not MODULE.match(name) or not (code is None or isinstance(code, int)):
+            msg = f"{path}: bad entry {name!r}: {entry!r}"
+            raise ValueError(msg)
+    return mutants
+
+
+def record_table(mutants: dict[str, dict]) -> str:
+    """The Markdown table of a record: as run, then with the new tests and equivalences."""
+    rows: dict[str, Counter[str]] = {}
+    for name, entry in mutants.items():
+        m = MODULE.match(name)
+        assert m is not None
+        c = rows.setdefault(m.group(1), Counter())
+        c["mutants"] += 1
+        c[_kind(entry["code"])] += 1
+        if "killed_by" in entry:
+            c["new"] += 1
+        elif "equivalent" in entry:
+            c["equivalent"] += 1
+        elif entry["code"] == 0:
+            c["left"] += 1
+    lines = ["| module | sample | mutants | killed | survived | no test | not checked "
+             "| score as run | killed by a new test | equivalent | left | with the new tests |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    total: Counter[str] = Counter()
+    for module in sorted(rows):
+        total.update(rows[module])
+        label = LABELS.get(sample_of(module), "")
+        lines.append(_record_row(module.removeprefix("sumo_ridepool."), label, rows[module]))
+    lines.append(_record_row("**all**", "", total))
+    return "\n".join(lines)
+
+
+def _pct(num: int, den: int) -> str:
+    return f"{100 * num / den:.0f} %" if den else "–"
+
+
+def _record_row(name: str, sample: str, c: Counter[str]) -> str:
+    reached = c["killed"] + c["survived"]
+    after = _pct(c["killed"] + c["new"], reached - c["equivalent"])
+    return (f"| {name} | {sample} | {c['mutants']} | {c['killed']} | {c['survived']} "
+            f"| {c['no test']} | {c['not checked'] + c['other'] + c['timeout']} "
+            f"| {_pct(c['killed'], reached)} | {c['new']} | {c['equivalent']} | {c['left']} "
+            f"| {after} |")
+
+
+def _print_record(path: Path, survivors: bool) -> int:
+    try:
+        mutants = read_record(path)
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(record_table(mutants))
+    if survivors:
+        for name, entry in mutants.items():
+            if entry["code"] == 0:
+                why = (f"killed by {entry['killed_by']}" if "killed_by" in entry else
+                       f"equivalent: {entry['equivalent']}" if "equivalent" in entry else
+                       "left")
+                print(name, "--", why)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mutants", type=Path, default=Path("mutants"),
@@ -163,12 +287,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--logs", type=Path, nargs="*", default=[],
                     help="outputs of mutmut run NAME... (oldest first) whose verdicts fill in "
                          "what mutants/ forgot")
+    ap.add_argument("--confirmed", type=Path, nargs="*", default=[],
+                    help="logs of MUTANT_UNDER_TEST=NAME pytest TEST runs ('RC NAME TEST ...')")
+    ap.add_argument("--equivalent", type=Path, nargs="*", default=[],
+                    help="files of 'NAME REASON' lines: survivors no test can tell apart")
+    ap.add_argument("--save", type=Path, default=None,
+                    help="write the merged verdicts of the sample as JSON")
+    ap.add_argument("--verdicts", type=Path, default=None,
+                    help="print the table of a file written by --save (no mutants/ needed)")
     args = ap.parse_args(argv)
+    if args.verdicts is not None:
+        return _print_record(args.verdicts, args.survivors)
     if not args.mutants.is_dir():
         print(f"error: {args.mutants} does not exist (run mutmut first)", file=sys.stderr)
         return 2
     by_module = verdicts(args.mutants, tuple(args.sample) if args.sample else None,
                          logged_verdicts(args.logs))
+    if args.save is not None:
+        rec = record(by_module, confirmed_kills(args.confirmed), equivalences(args.equivalent))
+        args.save.parent.mkdir(parents=True, exist_ok=True)
+        args.save.write_text(json.dumps(
+            {"about": "verdicts of the sampled mutmut run (docs/reliability.md, Mutation "
+                      "testing); exit codes of mutmut 3: 1/3/37 killed, 0 survived, 33/5 no "
+                      "test, null not checked", "mutants": rec},
+            indent=1, ensure_ascii=False, sort_keys=True) + "\n", encoding="utf-8")
     if args.names:
         todo = [k for _, codes in by_module.values() for k, v in codes.items() if v is None]
         print("\n".join(todo))

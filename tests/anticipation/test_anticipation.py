@@ -150,6 +150,20 @@ def _kpis(s):
             and k != "anticipation"}
 
 
+def test_make_anticipation_validates_plain_tables():
+    """mutmut (issue 23): plain ``[anticipation]``/``[rates]`` tables (the API's and the
+    tests' way) are validated and typed, as the scenario loader does."""
+    from sumo_ridepool.anticipation.plugin import make_anticipation
+    from sumo_ridepool.rates.basic import BasicRate
+
+    net = line()
+    ctx = DispatchContext(net, CostParams(), 300.0, 600.0, seed=1, params={})
+    a = make_anticipation({"technique": "rewards", "rate": "gen_b", "theta": 2.0}, {}, ctx, None)
+    assert isinstance(a, Anticipation) and a.s.theta == 2.0 and isinstance(a.rate, BasicRate)
+    with pytest.raises(ValueError, match=r"unknown \[rates\] key\(s\) rates\.nope"):
+        make_anticipation({"technique": "rewards", "rate": "gen_b"}, {"nope": 1}, ctx, None)
+
+
 def test_theta_zero_is_bit_identical_to_off(tiny, tmp_path):
     off = run_scenario(tiny(*RTV_FAST), tmp_path / "off", progress=False)
     zero = run_scenario(tiny(*RTV_FAST, "anticipation.technique=rewards", "anticipation.theta=0.0"),

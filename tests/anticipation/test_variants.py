@@ -165,6 +165,8 @@ def test_counterfactual_rejections_differ_when_only_the_reward_serves():
     a.end_epoch(snap, res)
     assert res.rejected == [] and res.stats["cf_rejections_differ"] == 1
     assert res.stats["cf_rejected"] == 1
+    # the plain choice serves nobody: its objective is the one rejection penalty (issue 23)
+    assert res.stats["cf_objective_plain_usd"] == pytest.approx(0.05)
 
 
 @pytest.mark.parametrize("extra", [["anticipation.reward_form='relative'"],
@@ -272,3 +274,35 @@ def test_counterfactual_summary_of_known_epochs():
     assert s["cf_reward_share_median"] == pytest.approx(0.4)
     assert s["cf_reward_ratio_median"] == pytest.approx(2.0)
     assert s["cf_reward_usd_total"] == 6.0
+
+
+def test_compare_results_and_the_relative_reward_of_known_plans():
+    """mutmut (issue 23): a changed stop order counted down, a request served in both
+    results counted as a changed rejection, and ``reward_of`` of a relative adjustment
+    (which takes the current plan's node too) never run."""
+    import numpy as np
+    from test_anticipation import line
+
+    from sumo_ridepool.anticipation.counterfactual import compare_results, reward_of
+    from sumo_ridepool.dispatch.rtv.hooks import NodeAdjustment
+    from sumo_ridepool.model import DispatchResult
+
+    net = line()
+    P = StopKind.PICKUP
+    reqs = {1: req(net, 1, 0, fwd(1), fwd(3)), 2: req(net, 2, 0, fwd(2), fwd(4)),
+            3: req(net, 3, 0, fwd(0), fwd(5))}
+    vs = [VehicleState(0, 3, fwd(0), 0.0, True, 1), VehicleState(1, 3, fwd(5), 0.0, True, 6)]
+    snap = Snapshot(60.0, vs, reqs, new=[1, 2, 3])
+    p1, d1, p2, d2 = Stop(1, P, fwd(1)), Stop(1, D, fwd(3)), Stop(2, P, fwd(2)), Stop(2, D, fwd(4))
+    a = DispatchResult(routes={0: (p1, p2, d1, d2), 1: (Stop(3, P, fwd(0)), Stop(3, D, fwd(5)))})
+    b = DispatchResult(routes={0: (p1, d1, p2, d2)}, rejected=[3])
+    got = compare_results(snap, a, b)
+    assert got == {"cf_plans_differ": 2, "cf_stop_orders_differ": 1,
+                   "cf_vehicle_choices_differ": 0, "cf_rejections_differ": 1,
+                   "cf_rejected": 1, "cf_repositions_differ": 0}
+    # relative: a(LN of the new plan) - a(LN of the current plan); vehicle 0 is at node 1
+    values = -np.arange(net.n_nodes, dtype=float)  # a reward of k $ at node k
+    only_1 = DispatchResult(routes={0: (p1, d1)})  # LN = node 4
+    assert reward_of(net, snap, only_1, NodeAdjustment(values)) == 4.0
+    assert reward_of(net, snap, only_1, NodeAdjustment(values, relative=True)) == 4.0 - 1.0
+    assert reward_of(net, snap, only_1, None) == 0.0

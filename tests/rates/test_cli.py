@@ -82,3 +82,15 @@ def test_every_zones_option_has_a_help_text():
             assert action.help, action.dest
     args = parse(["n.net.xml"])
     assert args.net.name == "n.net.xml"  # a Path
+
+
+def test_zones_help_names_t_m_and_the_real_defaults():
+    """mutmut (issue 23): the help texts of ``--t-max`` and ``--node-limit`` state the
+    parser's defaults and the settings' notation (``t_M (s)``, ``0: none``)."""
+    p = argparse.ArgumentParser()
+    add_zones_arguments(p)
+    by = {a.dest: a for a in p._actions}
+    t_max, nodes = by["t_max"], by["node_limit"]
+    assert t_max.help.startswith("t_M (s): ") and t_max.help.endswith(f"({t_max.default:g})")
+    assert nodes.help.startswith(f"branch-and-bound node limit of the ILP ({nodes.default}; "
+                                 "0: none)")

@@ -35,6 +35,7 @@ def test_recorder_roundtrip(tmp_path):
 def test_empty_recorder_writes(tmp_path):
     frame, _ = read_rates(RateRecorder("rej_b", 3).write(tmp_path / "e.parquet"))
     assert len(frame) == 0
+    assert list(frame.columns) == ["epoch", "time", "node", "value"]  # issue 23 (mutmut)
 
 
 def test_recording_wrapper(grid):

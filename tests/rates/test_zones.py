@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 
 import numpy as np
 import pytest
@@ -193,3 +194,75 @@ def test_every_zones_csv_error_names_the_file_row_and_field(grid, tmp_path, body
     path.write_text(body.format(n0=n0, n1=n1))
     with pytest.raises(ValueError, match=error.format(n0=n0)):
         read_zones_csv(grid, path)
+
+
+@pytest.mark.filterwarnings("ignore:Constructing LpVariable:DeprecationWarning")
+def test_the_solvers_bound_status_and_start_make_the_zones(grid, monkeypatch):
+    """mutmut (issue 23): the bound HiGHS reports, the checks on it, the gap of an optimal
+    status, the pulp path without ``add_variable`` (older pulp) and the greedy start."""
+    import highspy
+    import pulp
+
+    from sumo_ridepool.rates import zones as zmod
+
+    cover = coverage(grid.times, 45.0)
+    greedy = greedy_cover(cover)
+    best, info = zmod.solve_cover_ilp(cover)  # no start
+    assert info["status"] == "Optimal" and best is not None
+    assert info["bound"] == pytest.approx(len(best)) == info["objective"]
+    starts = []
+    real = highspy.Highs.setSolution
+
+    def spy(self, *args):
+        starts.append(list(args[-1].col_value))
+        return real(self, *args)
+
+    monkeypatch.setattr(highspy.Highs, "setSolution", spy)
+    warm, _ = zmod.solve_cover_ilp(cover, start=greedy)
+    expect = np.zeros(grid.n_nodes)
+    expect[greedy] = 1.0
+    assert len(starts) == 1 and starts[0] == expect.tolist()  # the greedy start reaches HiGHS
+    monkeypatch.delattr(pulp.LpProblem, "add_variable", raising=False)
+    old, _ = zmod.solve_cover_ilp(cover, start=greedy)  # a pulp without add_variable
+    np.testing.assert_array_equal(old, warm)
+    np.testing.assert_array_equal(warm, best)
+    n = len(best)
+    for got, (status, bound, gap) in [
+        ({"status": "Optimal"}, ("Optimal", n, 0.0)),  # no bound: an optimum is its own
+        ({"status": "Optimal", "bound": n + 3.0}, ("Optimal", n, 0.0)),  # above: not a bound
+        ({"status": "Optimal", "bound": n - 1e-5}, ("Optimal", n - 1e-5, 0.0)),  # in tolerance
+        ({"status": "Solution limit reached", "bound": n - 1.0},
+         ("Solution limit reached", n - 1.0, 1.0 / n)),
+        ({"status": "Solution limit reached"}, ("Solution limit reached", math.nan, math.nan)),
+    ]:
+        monkeypatch.setattr(zmod, "solve_cover_ilp", lambda *a, _i=got, **k: (best, dict(_i)))
+        z = compute_zones(grid, t_max=45.0, use_cache=False)
+        assert (z.status, z.n_zones) == (status, n)
+        np.testing.assert_allclose([z.bound, z.gap], [bound, gap], rtol=1e-12)
+
+
+def test_compute_zones_is_quiet_logs_what_it_does_and_keys_the_cache_by_value(
+        grid, capfd, caplog):
+    """mutmut (issue 23): the HiGHS log on by default, the ``time_limit`` error, the log
+    lines' arguments, the cache's ``t_max`` and ``net_file`` and the float32 matrix hash."""
+    from sumo_ridepool.rates.zones import _cache_file
+
+    with pytest.raises(ValueError, match=r"^time_limit must be a finite number > 0, got 0$"):
+        compute_zones(grid, time_limit=0)
+    times = grid.times.astype(np.float64) * 1.5  # a matrix, not a network: no net_file
+    with caplog.at_level("INFO", logger="sumo_ridepool.rates.zones"):
+        z = compute_zones(times, t_max=55.0)
+    assert capfd.readouterr().out == ""  # HiGHS's log stays off stdout
+    msgs = [r.getMessage() for r in caplog.records]
+    assert any(m.startswith("zones: solving the set cover of 16 nodes within t_M = 55 s "
+                            "(HiGHS node limit 1000, time limit 3600 s") for m in msgs)
+    path = _cache_file(times, 55.0, 1000)
+    done = [m for m in msgs if m.startswith(f"zones: {z.n_zones} zones (Optimal) in ")]
+    assert len(done) == 1 and done[0].endswith(f" s, cached as {path}")
+    meta = json.loads(str(np.load(path)["meta"]))
+    assert (meta["t_max"], meta["node_limit"], meta["n_nodes"], meta["net_file"]) == (
+        55.0, 1000, 16, "")
+    # the key is the values (as float32), not the dtype: the same times in float32 hit it
+    again = compute_zones(times.astype(np.float32), t_max=55.0)
+    assert again.cached
+    np.testing.assert_array_equal(again.centers, z.centers)

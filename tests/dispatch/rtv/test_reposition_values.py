@@ -89,6 +89,8 @@ def test_a_vehicle_at_the_best_node_stays_and_no_hook_means_no_move():
 def test_idle_values_must_have_a_positive_range():
     with pytest.raises(ValueError, match="max_s"):
         IdleValues(np.zeros(3), 0.0)
+    with pytest.raises(ValueError, match=r"^IdleValues\.joint needs IdleValues\.solve$"):
+        IdleValues(np.zeros(3), 60.0, joint=True)
 
 
 def _reach(net, t_s):

@@ -92,6 +92,19 @@ def test_insertion_heuristic_feasible_and_not_better_than_exhaustive():
     assert n_cmp > 20
 
 
+def test_the_current_plans_cost_is_known_and_never_below_the_base():
+    """mutmut (issue 23): ``F`` of each vehicle's current plan (the base plus its pool
+    requests) is finite, at least the base's, and 0 for an idle vehicle."""
+    net, snaps = _states(3, n_epochs=3)
+    ep = build_epoch(snaps[-1], net, context(net).costs)
+    assert np.isfinite(ep.current_cost).all() and np.isfinite(ep.base_cost).all()
+    assert (ep.current_cost >= ep.base_cost - 1e-9).all()
+    idle = [i for i, v in enumerate(ep.snapshot.vehicles) if not v.stops]
+    assert idle and (ep.current_cost[idle] == 0).all() and (ep.base_cost[idle] == 0).all()
+    busy = [i for i, c in enumerate(ep.cur_trip) if c]
+    assert busy and (ep.current_cost[busy] > ep.base_cost[busy]).all()
+
+
 def test_numba_and_python_kernels_identical():
     net, snaps = _states(3, n_epochs=3)
     ctx = context(net)

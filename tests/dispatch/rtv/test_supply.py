@@ -48,6 +48,9 @@ def test_the_rate_is_an_exponential_average_per_region():
     d.observe(120.0, np.array([0, 0, 0, 0, 6, 0, 0, 0, 0], float))
     assert d.rate_s == pytest.approx([3 / 60 * 0.75, 3 / 60 + (6 / 60 - 3 / 60) / 4])
     d.observe(120.0, np.ones(9))  # no time elapsed: ignored
+    before = d.rate_s.copy()
+    d.observe(121.0, np.ones(9))  # one second: 4 and 5 requests a second (issue 23)
+    assert d.rate_s == pytest.approx(before + (np.array([4.0, 5.0]) - before) / 4)
     assert d.mean_demand == pytest.approx(d.rate_s * 600.0)
     assert net.n_nodes == 9
 
@@ -123,6 +126,43 @@ def test_assign_idle_is_optimal_and_respects_base_groups_and_budget():
         assert all(j < 0 or allowed(i, j) for i, j in enumerate(pick.tolist()))
         assert len({j for j in pick.tolist() if j >= 0}) == int((pick >= 0).sum())
         assert total(pick.tolist()) == pytest.approx(best)
+
+
+def test_assign_idle_moves_a_vehicle_whose_stay_is_worth_far_less_than_nothing():
+    """mutmut (issue 23): the big-M of the assignment must exceed every staying value; with
+    ``|gain| - |base|`` a base of -100 made the forbidden cells the cheapest and nobody moved."""
+    t = np.array([[1.0, np.inf], [np.inf, 1.0]])
+    cols = Columns(np.array([100, 101]), np.array([2.0, -49.0]), np.full(2, np.inf),
+                   np.zeros(2, dtype=np.int64), np.array([10, 11]))
+    pick = assign_idle(t, cols, base=np.array([0.0, -100.0]), own=np.full((2, 1), -1),
+                       movable=np.ones(2, dtype=bool), o_s=1.0)
+    assert pick.tolist() == [0, 1]  # gains 1 > 0 and -50 > -100
+
+
+def test_a_deficit_slot_is_worth_theta_times_the_requests_it_can_expect():
+    """mutmut (issue 23): a vehicle moves to the short region iff Θ·w − o_s·t > 0, with w =
+    P(N ≥ 1) the first slot's expected requests (Θ / w moved it below the threshold)."""
+    net = grid(4, seed=2, lo=20.0, hi=30.0)
+    ctx = context(net)
+    e0 = _edge_into(net, 0)
+    vehicles = [vehicle(0, e0, net=net)]
+    got = []
+    for share in (0.9, 1.1):
+        rep = Repositioner(_settings(value="deficit", deficit_zone_s=60.0), ctx)
+        regions = rep.deficit.regions
+        hot = int(regions.node_region[int(np.argmax(net.times[0]))])
+        counts = np.zeros(net.n_nodes)
+        counts[regions.centers[hot]] = 0.1  # 0.1 request a minute: 1 expected in 600 s
+        rep.begin(Snapshot(60.0, vehicles, {}, []), counts)
+        ep = _epoch(net, vehicles, 60.0)
+        centre_edge = int(node_edges(ep)[regions.centers[hot]])
+        t = float(travel_times(ep, np.array([0]), np.array([centre_edge]))[0, 0])
+        w = 1.0 - poisson.pmf(0, 1.0)
+        theta = share * ctx.costs.o_s * t / w
+        moves, _ = rep.solve(ep, [0], [], DispatchResult(), theta=theta, rate_values=counts)
+        got.append(moves)
+        assert rep.stats["s_moving"] == 0  # no move under way: no target
+    assert got == [{}, {0: centre_edge}]
 
 
 def test_move_book_forgets_finished_moves_and_counts_orders_per_hour():
@@ -204,6 +244,7 @@ def test_commit_keeps_the_target_unless_the_new_one_gains_more_than_the_hysteres
         moves, _ = rep.solve(ep, [0], [], DispatchResult(), theta=1.0, rate_values=values)
         assert moves == expect
         assert rep.stats["s_kept"] == (0 if expect else 1)
+        assert rep.stats["s_moving"] == 1
     # without commit_moves, the vehicle is valued where it is and takes the best target
     rep = Repositioner(_settings(move_budget_per_h=10, reposition_max_s=1e5), ctx)
     rep.book.targets[0] = int(edges[a])
