@@ -28,7 +28,9 @@ table is computed from: ``docs/mutation/verdicts.json``), with ``--confirmed LOG
 ``RC = 1``: the test fails with the mutant active, i.e. kills it) and ``--equivalent FILE``
 (lines ``NAME REASON``). ``--verdicts FILE`` prints the table of such a file without
 ``mutants/``: the score as run, the survivors killed by a new test, those shown equivalent,
-those left, and the score with the new tests (killed / (reached - equivalent)).
+those left, and the score with the new tests (killed / (reached - equivalent)); there a
+timeout counts as killed (each one is checked by hand before it is saved: a mutant that
+never ends, not a loaded machine).
 
 Usage::
 
@@ -81,7 +83,7 @@ def sample_of(module: str) -> tuple[str, ...]:
 
 
 #: the verdict marks of the "Mutant results" that ``mutmut run NAME...`` prints
-MARKS = {"🎉": 1, "🙁": 0, "🫥": 33, "🧙": 37}
+MARKS = {"🎉": 1, "🙁": 0, "🫥": 33, "🧙": 37, "⏰": 36}
 RESULT = re.compile(r"^(\S+) (sumo_ridepool\.\S+)$")
 
 
@@ -89,8 +91,9 @@ def logged_verdicts(logs: list[Path]) -> dict[str, int]:
     """Verdicts printed by ``mutmut run NAME...`` runs, oldest log first.
 
     mutmut forgets every verdict of a function that a test in an edited test file reached;
-    these logs keep them. A kill stands (the tests were only added to); a later survivor
-    replaces an earlier one; timeouts and "not checked" are not taken (timeouts are run again).
+    these logs keep them. A kill stands (the tests were only added to); a later verdict
+    replaces an earlier one; "not checked" is not taken. A timeout is taken only where
+    ``mutants/`` has no verdict (:func:`_merge`): each one is checked by hand.
     """
     out: dict[str, int] = {}
     for log in logs:
@@ -249,11 +252,12 @@ def _pct(num: int, den: int) -> str:
 
 
 def _record_row(name: str, sample: str, c: Counter[str]) -> str:
-    reached = c["killed"] + c["survived"]
-    after = _pct(c["killed"] + c["new"], reached - c["equivalent"])
-    return (f"| {name} | {sample} | {c['mutants']} | {c['killed']} | {c['survived']} "
-            f"| {c['no test']} | {c['not checked'] + c['other'] + c['timeout']} "
-            f"| {_pct(c['killed'], reached)} | {c['new']} | {c['equivalent']} | {c['left']} "
+    killed = c["killed"] + c["timeout"]  # a timeout of a record was checked by hand: a hang
+    reached = killed + c["survived"]
+    after = _pct(killed + c["new"], reached - c["equivalent"])
+    return (f"| {name} | {sample} | {c['mutants']} | {killed} | {c['survived']} "
+            f"| {c['no test']} | {c['not checked'] + c['other']} "
+            f"| {_pct(killed, reached)} | {c['new']} | {c['equivalent']} | {c['left']} "
             f"| {after} |")
 
 

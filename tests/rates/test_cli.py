@@ -84,7 +84,7 @@ def test_every_zones_option_has_a_help_text():
     assert args.net.name == "n.net.xml"  # a Path
 
 
-def test_zones_help_names_t_m_and_the_real_defaults():
+def test_zones_help_names_t_m_the_real_defaults_and_its_options():
     """mutmut (issue 23): the help texts of ``--t-max`` and ``--node-limit`` state the
     parser's defaults and the settings' notation (``t_M (s)``, ``0: none``)."""
     p = argparse.ArgumentParser()
@@ -94,3 +94,6 @@ def test_zones_help_names_t_m_and_the_real_defaults():
     assert t_max.help.startswith("t_M (s): ") and t_max.help.endswith(f"({t_max.default:g})")
     assert nodes.help.startswith(f"branch-and-bound node limit of the ILP ({nodes.default}; "
                                  "0: none)")
+    # --refresh names the option to use with it, and that option exists
+    assert by["refresh"].help.endswith("(e.g. with a longer --time-limit)")
+    assert "--time-limit" in by["time_limit"].option_strings
