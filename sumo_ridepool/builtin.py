@@ -209,12 +209,16 @@ def _write_report(path: Path, params: dict) -> None:
     legacy.unlink(missing_ok=True)
 
 
-def _check_inside(scn: Scenario, path: Path) -> None:
+def _check_inside(scn: Scenario, path: Path, key: str = "") -> None:
     """Refuse to (re)build ``path`` unless it lies in the scenario's folder.
 
     The scenario folder is untrusted input: a derived file that is a symbolic link (or a
-    path) leading out of it would make the build write wherever it points.
+    path) leading out of it would make the build write wherever it points. A file the
+    caller named for the build (``key`` in ``scn.caller_builds``: a sweep's own request
+    table) is built where the caller said.
     """
+    if key and key in scn.caller_builds:
+        return
     folder = scn.sumocfg.resolve().parent
     if not Path(path).resolve().is_relative_to(folder):
         msg = (f"{scn.sumocfg}: the builtin recipe would build {path}, outside the scenario "
@@ -246,6 +250,6 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
                  "hotspot_share": raw["hotspot_share"], "seed": raw["seed"],
                  "window_s": demand_window_s(scn)}
     if not _reusable(req, req_stamp, force=force):
-        _check_inside(scn, req)
+        _check_inside(scn, req, "requests.file")
         generate_requests(scn, req)
         _write_report(req, req_stamp)

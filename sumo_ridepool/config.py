@@ -62,6 +62,10 @@ class Scenario:
         (:class:`~sumo_ridepool.drt.DrtDemand`), else ``None``.
     preset
         The name of the preset applied over the sidecar (:mod:`sumo_ridepool.preset`), or "".
+    caller_builds
+        ``section.key`` of the files the caller (not a scenario file) named for the recipe to
+        build: a sweep's own request table (:func:`sumo_ridepool.batch.sweep.prepare_builds`).
+        The ``builtin`` recipe builds other derived files only inside the scenario's folder.
     """
 
     sumocfg: Path
@@ -74,6 +78,7 @@ class Scenario:
     typed: Settings | None = field(default=None, repr=False)
     drt: Any = field(default=None, repr=False)  # the route files' taxi persons and taxis
     preset: str = ""
+    caller_builds: frozenset[str] = frozenset()
 
     @property
     def st(self) -> Settings:

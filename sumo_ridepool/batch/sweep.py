@@ -424,8 +424,9 @@ def prepare_builds(specs: list[RunSpec], scenario: Path, progress: bool) -> dict
         if any(o.startswith(BUILD_INPUTS) for o in spec.overrides):
             # a run with its own build settings (e.g. a variant's build.seed or build.window_s)
             # names the files its recipe builds with them: not a user's files (docs/batch.md)
-            scn = dataclasses.replace(
-                scn, overridden=scn.overridden - {"requests.file", "fleet.placement_file"})
+            own = {"requests.file", "fleet.placement_file"}
+            scn = dataclasses.replace(scn, overridden=scn.overridden - own,
+                                      caller_builds=frozenset(own & scn.overridden))
         key = _build_key(scn.settings, scn.sumocfg)
         if key not in built:
             try:
