@@ -236,8 +236,33 @@ def test_a_scenario_detector_may_not_write_outside(tiny_dir, tmp_path):
     assert not marker.exists()
 
 
+def test_the_builtin_recipe_never_builds_through_a_linked_folder(tmp_path):
+    """The shipped layout (derived files in ``../networks/generated/``, no link) builds; the
+    same layout with ``networks/generated`` a link to another folder is refused."""
+    root = Path(__file__).resolve().parents[1]
+    small = ["build.grid=4", "build.n_requests=20"]
+    for case in ("plain", "linked"):
+        top = tmp_path / case
+        (top / "scenarios").mkdir(parents=True)
+        for ext in ("sumocfg", "toml"):
+            shutil.copy(root / "scenarios" / f"default.{ext}", top / "scenarios" / f"default.{ext}")
+        (top / "networks").mkdir()
+        victim = tmp_path / f"victim-{case}"
+        victim.mkdir()
+        if case == "linked":
+            (top / "networks" / "generated").symlink_to(victim, target_is_directory=True)
+            with pytest.raises(ConfigError, match="never builds through a link"):
+                prepare(load_scenario(top / "scenarios" / "default.sumocfg", small),
+                        progress=False)
+            assert list(victim.iterdir()) == []
+        else:
+            prepare(load_scenario(top / "scenarios" / "default.sumocfg", small), progress=False)
+            assert (top / "networks" / "generated" / "default.net.xml").is_file()
+            assert (top / "networks" / "generated" / "default.requests.csv").is_file()
+
+
 @pytest.mark.parametrize(("derived", "error"), [
-    ("default.net.xml", "outside the scenario folder"),  # not a whole net: to be rebuilt
+    ("default.net.xml", "never builds through a link"),  # not a whole net: to be rebuilt
     ("default.requests.csv", r"victim/file\.xml: missing column"),  # no build report: read
 ])
 def test_the_builtin_recipe_never_builds_through_a_link(tiny_dir, tmp_path, derived, error):
