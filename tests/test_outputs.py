@@ -143,3 +143,39 @@ def test_margins_empty_profiles_and_an_epoch_table_without_epochs(tmp_path):
     w.close()
     table = pd.read_parquet(tmp_path / "epochs.parquet")
     assert list(table.columns) == ["epoch"] and str(table["epoch"].dtype) == "int64"
+
+
+def test_a_failed_write_names_its_file_and_leaves_no_temporary(tmp_path):
+    """write_table, write_json and EpochWriter.flush: the OSError names the file that could
+    not be written (not the temporary beside it), and the temporary is gone (a target that
+    is a non-empty folder makes the atomic rename fail, as a read-only folder would)."""
+    from sumo_ridepool.outputs import write_table
+
+    for name, write in (("t.parquet", lambda p: write_table(pd.DataFrame({"a": [1]}), p)),
+                        ("s.json", lambda p: write_json({"a": 1}, p))):
+        target = tmp_path / name
+        (target / "keep").mkdir(parents=True)
+        with pytest.raises(OSError, match=f"could not write {target} ") as err:
+            write(target)
+        assert ".tmp" not in str(err.value)
+        assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(name[0])) == [name]
+    ep = EpochWriter(tmp_path / "epochs.parquet")
+    part = ep.parts / "part-00000.parquet"
+    (part / "keep").mkdir(parents=True)
+    ep.add({"epoch": 0, "t": 1.0})
+    with pytest.raises(OSError, match=f"could not write {part} ") as err:
+        ep.flush()
+    assert ".tmp" not in str(err.value)
+    assert sorted(p.name for p in ep.parts.iterdir()) == ["part-00000.parquet"]
+
+
+def test_strict_json_names_what_it_cannot_write():
+    from sumo_ridepool.outputs import strict_json
+
+    assert strict_json({"a": np.float32(1.5), "b": [np.int64(2), np.bool_(True)],
+                        "c": float("nan"), 3: None}) == {"a": 1.5, "b": [2, True],
+                                                          "c": None, "3": None}
+    with pytest.raises(TypeError, match=r"^cannot write complex to JSON$"):
+        strict_json({"x": [1j]})
+    with pytest.raises(TypeError, match=r"^cannot write set to JSON$"):
+        strict_json({1, 2})
