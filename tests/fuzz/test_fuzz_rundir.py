@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 from fuzz_helpers import COUNT, EXAMPLES, TINY
-from hypothesis import Phase, given, settings
+from hypothesis import Phase, example, given, settings
 from hypothesis import strategies as st
 
 from sumo_ridepool.compose import run_scenario
@@ -288,14 +288,9 @@ def hostile_scenarios(draw):
     return out
 
 
-@settings(max_examples=FEW, phases=NO_SHRINK)
-@given(edits=hostile_scenarios())
-def test_a_hostile_scenario_writes_only_into_its_run_directory(sumo_run, tiny_dir,
-                                                               tmp_path_factory, edits):
-    """``run`` on a scenario whose files name outputs anywhere: an error or a run, and
-    nothing changes outside ``--out`` (the scenario folder and the working directory
-    included: a relative output name must not land in the current directory)."""
-    COUNT["inputs"] += 1
+def _hostile_folder(tiny_dir, tmp_path_factory, edits):
+    """A copy of the tiny scenario with ``edits`` made; returns the folder around it, the
+    victim folder, the working directory to run in, the sumocfg and the overrides."""
     around = tmp_path_factory.mktemp("hostile")
     victim = around / "victim"
     victim.mkdir()
@@ -327,16 +322,59 @@ def test_a_hostile_scenario_writes_only_into_its_run_directory(sumo_run, tiny_di
             net = scen / "default.net.xml"
             net.unlink()
             net.symlink_to(victim / "file.xml")
-    out = around / "out"
-    before = listing(around)
+    return around, victim, cwd, cfg, overrides
+
+
+def _in(cwd, call):
     old = os.getcwd()
     os.chdir(cwd)
     try:
-        run_scenario(load_scenario(cfg, overrides), out, progress=False)
+        call()
     except USER_ERRORS:
         pass
     finally:
         os.chdir(old)
+
+
+@settings(max_examples=FEW, phases=NO_SHRINK)
+@given(edits=hostile_scenarios())
+def test_a_hostile_scenario_writes_only_into_its_run_directory(sumo_run, tiny_dir,
+                                                               tmp_path_factory, edits):
+    """``run`` on a scenario whose files name outputs anywhere: an error or a run, and
+    nothing changes outside ``--out`` (the scenario folder and the working directory
+    included: a relative output name must not land in the current directory)."""
+    COUNT["inputs"] += 1
+    around, victim, cwd, cfg, overrides = _hostile_folder(tiny_dir, tmp_path_factory, edits)
+    out = around / "out"
+    before = listing(around)
+    _in(cwd, lambda: run_scenario(load_scenario(cfg, overrides), out, progress=False))
     after = listing(around)
+    assert changed_outside(before, after, out) == [], edits
+    assert (victim / "file.xml").read_text() == "<keep/>"
+
+
+@settings(max_examples=3, phases=NO_SHRINK)
+@given(edits=hostile_scenarios())
+@example(edits=[("extra_args", [])])  # a harmless edit: the sweep's run really runs
+def test_a_hostile_scenario_swept_writes_only_into_the_sweeps_out(sumo_run, tiny_dir,
+                                                                  tmp_path_factory, edits):
+    """``sweep`` on the same hostile scenarios (its runs in their own subprocesses, in the
+    caller's working directory): failed or finished runs, and nothing changes outside the
+    sweep's ``--out``."""
+    from sumo_ridepool.batch.grid import Grid
+    from sumo_ridepool.batch.sweep import SweepConfig, run_sweep
+
+    COUNT["inputs"] += 1
+    around, victim, cwd, cfg, overrides = _hostile_folder(tiny_dir, tmp_path_factory, edits)
+    out = around / "out"
+    grid = Grid(base=overrides)
+    grid.add_grid_text("fleet=2")
+    before = listing(around)
+    done = []
+    _in(cwd, lambda: done.append(run_sweep(SweepConfig(cfg, out, grid, progress=False,
+                                                       workers=1))))
+    after = listing(around)
+    if edits == [("extra_args", [])]:
+        assert done and done[0].ran == ["fleet-2"] and not done[0].failed
     assert changed_outside(before, after, out) == [], edits
     assert (victim / "file.xml").read_text() == "<keep/>"
