@@ -387,3 +387,25 @@ def test_check_output_names_on_a_malformed_file(tmp_path):
     p.write_text("<additional><edgeData id='e' file='x.xml'")
     with pytest.raises(ValueError, match="not well-formed"):
         check_output_names(p, [])
+
+
+def test_a_city_recipe_never_builds_through_a_link(tmp_path):
+    """The city recipes (here small_city) resolve the files they build like the builtin one:
+    a request table in ``networks/generated/`` that is a link to another folder is refused
+    before anything is built (it was overwritten with the recipe's requests), the victim
+    untouched; so is a linked network."""
+    root = Path(__file__).resolve().parents[1]
+    for linked in ("small-city.requests.csv", "small-city.net.xml"):
+        top = tmp_path / linked
+        (top / "scenarios").mkdir(parents=True)
+        for ext in ("sumocfg", "toml"):
+            shutil.copy(root / "scenarios" / f"small-city.{ext}",
+                        top / "scenarios" / f"small-city.{ext}")
+        (top / "networks" / "generated").mkdir(parents=True)
+        victim = top / "victim.txt"
+        victim.write_text("keep")
+        (top / "networks" / "generated" / linked).symlink_to(victim)
+        with pytest.raises(ConfigError, match="never builds through a link"):
+            prepare(load_scenario(top / "scenarios" / "small-city.sumocfg"), progress=False)
+        assert victim.read_text() == "keep"
+        assert sorted(p.name for p in (top / "networks" / "generated").iterdir()) == [linked]

@@ -50,12 +50,12 @@ import pandas as pd
 from ..settings import RECIPES as ALL_RECIPES
 from ..settings import Settings
 from .common import (
+    build_target,
     build_window_s,
     current_stamp,
     data_root_of,
     download_hint,
     need_folder,
-    resolve_path,
     say,
     sumocfg_net_file,
 )
@@ -110,11 +110,11 @@ def _ensure_manhattan(
     if not req_rel:
         msg = "recipe 'manhattan': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
-    requests_file = resolve_path(scenario_dir, req_rel)
+    requests_file = build_target(scenario_dir, req_rel)
 
     expected = f"{net_name(day, hour)}.net.xml"
     if sumocfg is not None:
-        net_file = sumocfg_net_file(sumocfg)
+        net_file = sumocfg_net_file(sumocfg, built=True)
         if net_file.name != expected:
             msg = (
                 f"{sumocfg}: <net-file> is {net_file.name} but [build] day={day!r} hour={hour} "
@@ -183,9 +183,9 @@ def _ensure_small_city(
     if not req_rel:
         msg = "recipe 'small_city': [requests] file is empty; name the request table to build"
         raise ValueError(msg)
-    requests_file = resolve_path(scenario_dir, req_rel)
+    requests_file = build_target(scenario_dir, req_rel)
     net_file = (
-        sumocfg_net_file(sumocfg)
+        sumocfg_net_file(sumocfg, built=True)
         if sumocfg is not None
         else (requests_file.parent / "small-city.net.xml")
     )
@@ -208,7 +208,7 @@ def _requests_file(st: Settings, scenario_dir: Path, recipe: str) -> Path:
     if not req_rel:
         msg = f"recipe {recipe!r}: [requests] file is empty; name the request table to build"
         raise ValueError(msg)
-    return resolve_path(scenario_dir, req_rel)
+    return build_target(scenario_dir, req_rel)
 
 
 def _ensure_shenzhen(
@@ -228,7 +228,7 @@ def _ensure_shenzhen(
         raise FileNotFoundError(msg)
     requests_file = _requests_file(st, scenario_dir, "shenzhen")
     net_file = (
-        sumocfg_net_file(sumocfg)
+        sumocfg_net_file(sumocfg, built=True)
         if sumocfg is not None
         else requests_file.parent / "shenzhen.net.xml"
     )
@@ -279,7 +279,7 @@ def _ensure_sumo_scenario(
         if not rel:
             msg = "recipe 'sumo_scenario': [fleet] placement = 'file' needs placement_file"
             raise ValueError(msg)
-        fleet_file = resolve_path(scenario_dir, rel)
+        fleet_file = build_target(scenario_dir, rel)
     t0 = time.perf_counter()
     say(progress, f"[build] SUMO scenario {folder} for {sumocfg.name}")
     demand = UniformDemand(

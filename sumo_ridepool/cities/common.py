@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..datadirs import default_data_root
-from ..errors import ToolError
+from ..errors import ConfigError, ToolError
 
 if TYPE_CHECKING:
     from ..settings import Settings
@@ -184,13 +184,17 @@ def download_hint(folder: Path) -> str:
     return DOWNLOAD_HINT
 
 
-def sumocfg_net_file(sumocfg: Path) -> Path:
+def sumocfg_net_file(sumocfg: Path, *, built: bool = False) -> Path:
     """The ``<net-file>`` of a ``.sumocfg``, resolved against its folder.
+
+    ``built``: the recipe builds this network, so it may not reach out of the folder through
+    a symbolic link (:func:`build_target`).
 
     Raises
     ------
     ValueError
-        If the file cannot be parsed or names no net file.
+        If the file cannot be parsed or names no net file (:class:`ConfigError` for a link
+        out when ``built``).
     """
     try:
         root = ET.parse(sumocfg).getroot()
@@ -200,6 +204,8 @@ def sumocfg_net_file(sumocfg: Path) -> Path:
     for el in root.iter("net-file"):
         value = (el.get("value") or "").split(",")[0].strip()
         if value:
+            if built:
+                return build_target(sumocfg.parent, value)
             p = Path(value)
             return p if p.is_absolute() else (sumocfg.parent / p).resolve()
     msg = f"{sumocfg}: no <net-file> in the configuration"
@@ -209,6 +215,32 @@ def sumocfg_net_file(sumocfg: Path) -> Path:
 def resolve_path(scenario_dir: Path, value: str) -> Path:
     p = Path(value).expanduser()
     return p if p.is_absolute() else (scenario_dir / p).resolve()
+
+
+def build_target(scenario_dir: Path, value: str) -> Path:
+    """:func:`resolve_path` of a file a recipe writes: never through a link out of the folder.
+
+    The scenario folder is untrusted input (docs/reliability.md): a derived file, or a
+    folder on its way (``networks/generated``), that is a symbolic link to elsewhere would
+    make the build write wherever it points. A path that resolves to where it is named (the
+    shipped ``../networks/generated/``) and a link that stays inside ``scenario_dir`` are
+    fine.
+
+    Raises
+    ------
+    ConfigError
+        Naming the path, the link's target and the folder.
+    """
+    folder = Path(scenario_dir).resolve()
+    p = Path(value).expanduser()
+    named = Path(os.path.normpath(p if p.is_absolute() else folder / p))
+    resolved = named.resolve()
+    if resolved != named and not resolved.is_relative_to(folder):
+        msg = (f"{named}: a derived file the recipe would build through a symbolic link to "
+               f"{resolved}, outside the scenario folder {folder}; it never builds through a "
+               "link")
+        raise ConfigError(msg)
+    return resolved
 
 
 def data_root_of(st: Settings, scenario_dir: Path) -> Path:

@@ -47,13 +47,13 @@ from ..network import RoadNetwork, load_network
 from ..requests import snap_points, write_request_table
 from ..settings import Settings
 from .common import (
+    build_target,
     build_window_s,
     current_stamp,
     data_root_of,
     download_hint,
     hash_inputs,
     need_folder,
-    resolve_path,
     say,
     sumocfg_net_file,
     write_json,
@@ -288,13 +288,14 @@ def ensure_weekday(st: Settings, scenario_dir: Path, sumocfg: Path | None, *,
         msg = ("recipe 'manhattan_weekday': [requests] file is empty; name the request table to "
                "build")
         raise ValueError(msg)
-    out = resolve_path(scenario_dir, req_rel)
+    out = build_target(scenario_dir, req_rel)
     start = pd.Timestamp(st.build.window_start)
     if pd.isna(start):
         msg = "recipe 'manhattan_weekday': [build] window_start is empty or not a time stamp"
         raise ValueError(msg)
     expected = f"{net_name(day, hour_tt)}.net.xml"
-    net_file = sumocfg_net_file(sumocfg) if sumocfg is not None else out.parent / expected
+    net_file = (sumocfg_net_file(sumocfg, built=True) if sumocfg is not None
+                else out.parent / expected)
     if net_file.name != expected:
         msg = f"{sumocfg}: <net-file> is {net_file.name} but [build] day/hour build {expected}"
         raise ValueError(msg)
