@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .cities.common import build_target, sumocfg_net_file
 from .config import Scenario, load_scenario
-from .errors import ConfigError, ToolError
+from .errors import ToolError
 from .network import cache_dir, load_network
 from .requests import write_request_table
 
@@ -209,45 +210,6 @@ def _write_report(path: Path, params: dict) -> None:
     legacy.unlink(missing_ok=True)
 
 
-def _net_file_as_written(sumocfg: Path) -> str:
-    """The ``net-file`` value of ``sumocfg`` as written ("" if it names none or several)."""
-    import xml.etree.ElementTree as ET
-
-    try:
-        root = ET.parse(sumocfg).getroot()
-    except (OSError, ET.ParseError):
-        return ""
-    for el in root.iter("net-file"):
-        value = (el.get("value") or "").strip()
-        if value and "," not in value:
-            return value
-    return ""
-
-
-def _check_not_linked_out(scn: Scenario, path: Path, written: str, key: str = "") -> None:
-    """Refuse to (re)build ``path`` through a symbolic link that leads out of the scenario.
-
-    The scenario folder is untrusted input: a derived file (or a folder on its way) that is
-    a link to elsewhere would make the build write wherever it points. ``written`` is the
-    path as the scenario names it (relative to its file's folder); when it resolves to
-    where it says, no link is involved (the shipped scenarios keep their derived files in
-    ``../networks/generated/``). A link that stays inside the scenario's folder is fine,
-    and so is a file the caller named for the build (``key`` in ``scn.caller_builds``: a
-    sweep's own request table).
-    """
-    if key and key in scn.caller_builds:
-        return
-    folder = scn.sumocfg.resolve().parent
-    base = folder if key != "requests.file" else scn.sidecar.resolve().parent
-    resolved = Path(path).resolve()
-    named = Path(os.path.normpath(base / written)) if written else resolved
-    if resolved == named or resolved.is_relative_to(folder):
-        return
-    msg = (f"{scn.sumocfg}: the builtin recipe would build {named}, a symbolic link to "
-           f"{resolved} outside the scenario folder {folder}; it never builds through a link")
-    raise ConfigError(msg)
-
-
 def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     """Build the network and requests of a ``recipe = "builtin"`` scenario.
 
@@ -262,7 +224,8 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
     if broken:  # a build cut short (e.g. by a file size limit before builds were atomic)
         log.warning("%s is truncated (no closing </net>): it is built again", scn.net_file)
     if broken or not _reusable(scn.net_file, net_stamp, force=force):
-        _check_not_linked_out(scn, scn.net_file, _net_file_as_written(scn.sumocfg))
+        # never through a symbolic link out of the scenario folder (docs/reliability.md)
+        sumocfg_net_file(scn.sumocfg, built=True)
         generate_grid(scn.net_file, b.grid, b.grid_length_m)
         _write_report(scn.net_file, net_stamp)
     if scn.st.requests.from_routes:
@@ -272,6 +235,7 @@ def ensure_builtin(scn: Scenario, *, force: bool = False) -> None:
                  "hotspot_share": raw["hotspot_share"], "seed": raw["seed"],
                  "window_s": demand_window_s(scn)}
     if not _reusable(req, req_stamp, force=force):
-        _check_not_linked_out(scn, req, scn.st.requests.file, "requests.file")
+        if "requests.file" not in scn.caller_builds:  # a sweep's own table: built there
+            build_target(scn.sidecar.parent, scn.st.requests.file)
         generate_requests(scn, req)
         _write_report(req, req_stamp)

@@ -65,7 +65,7 @@ class Scenario:
     caller_builds
         ``section.key`` of the files the caller (not a scenario file) named for the recipe to
         build: a sweep's own request table (:func:`sumo_ridepool.batch.sweep.prepare_builds`).
-        The ``builtin`` recipe builds other derived files only inside the scenario's folder.
+        Other derived files are never built through a symbolic link out of the scenario folder.
     """
 
     sumocfg: Path
