@@ -1,14 +1,15 @@
 """Dispatch CPU per setting of a sweep, from its runs' epoch tables (not a test).
 
     python benchmarks/sweep_dispatch_cpu.py SWEEP_DIR [SWEEP_DIR ...] --by variant \\
-        --baseline base [--pair scenario.seed] [--stages routes ilp]
+        --baseline base [--pair scenario.seed] [--stages routes ilp] [--until-s 900]
 
 The sweep table (``sweep.parquet``, as :mod:`benchmarks.paired_table` reads it) does not hold
 the dispatcher's CPU seconds; every run directory (``SWEEP_DIR/runs/<run_id>``) does, per
 epoch, in ``epochs.parquet`` (``d_t_dispatch_cpu_s`` and ``d_t_<stage>_cpu_s``). Printed per
 setting of ``--by``: the dispatch CPU p50 / p95 / max over the epochs of all its runs pooled
 (every epoch, the first included), the mean per run of the total and of the run's own p50 and
-p95, the given stages' totals; then, paired by ``--pair`` against ``--baseline``, the change
+p95, the given stages' totals (``--until-s``: only the epochs up to that time, e.g. the
+horizon, without the drain's); then, paired by ``--pair`` against ``--baseline``, the change
 of each run's total, p50 and p95 in per cent (mean of the paired relative changes with its
 95 % t interval, :func:`sumo_ridepool.batch.paired.paired_stat`).
 """
@@ -36,9 +37,10 @@ def run_figures(epochs: pd.DataFrame, stages: list[str]) -> dict[str, float]:
     return out
 
 
-def read_runs(sweeps: list[Path], by: str, pair: str, stages: list[str]
-              ) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
-    """Per run: the ``by`` and ``pair`` values and its figures; per setting: pooled epochs."""
+def read_runs(sweeps: list[Path], by: str, pair: str, stages: list[str], *,
+              until_s: float | None = None) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
+    """Per run: the ``by`` and ``pair`` values and its figures; per setting: pooled epochs
+    (only those at ``time_s <= until_s`` if given)."""
     rows: list[dict] = []
     pooled: dict[str, np.ndarray] = {}
     for d in sweeps:
@@ -49,6 +51,8 @@ def read_runs(sweeps: list[Path], by: str, pair: str, stages: list[str]
                 print(f"warning: {f} missing, run left out", file=sys.stderr)
                 continue
             ep = pd.read_parquet(f)
+            if until_s is not None:
+                ep = ep[ep["time_s"] <= until_s]
             key = str(r[by])
             rows.append({by: key, pair: r[pair], **run_figures(ep, stages)})
             cpu = ep["d_t_dispatch_cpu_s"].to_numpy(float)
@@ -100,8 +104,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--baseline", required=True, help="the --by value of the baseline")
     ap.add_argument("--pair", default="scenario.seed")
     ap.add_argument("--stages", nargs="*", default=["routes", "ilp"])
+    ap.add_argument("--until-s", type=float, default=None,
+                    help="only the epochs at time_s <= this (e.g. the horizon: no drain)")
     args = ap.parse_args(argv)
-    runs, pooled = read_runs(args.sweep, args.by, args.pair, args.stages)
+    runs, pooled = read_runs(args.sweep, args.by, args.pair, args.stages, until_s=args.until_s)
     if runs.empty or args.baseline not in set(runs[args.by]):
         print(f"no finished runs of {args.by} = {args.baseline}", file=sys.stderr)
         return 2

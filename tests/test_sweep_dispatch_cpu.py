@@ -20,7 +20,8 @@ def _sweep(tmp: Path) -> Path:
             rows.append({"run_id": run_id, "status": "done", "variant": variant,
                          "scenario.seed": seed})
             cpu = [factor * (seed + k) for k in range(20)]
-            ep = pd.DataFrame({"d_t_dispatch_cpu_s": cpu,
+            ep = pd.DataFrame({"time_s": [60.0 * (k + 1) for k in range(20)],
+                               "d_t_dispatch_cpu_s": cpu,
                                "d_t_routes_cpu_s": [0.25 * c for c in cpu],
                                "d_t_ilp_cpu_s": [0.75 * c for c in cpu]})
             (tmp / "runs" / run_id).mkdir(parents=True)
@@ -48,6 +49,8 @@ def test_pooled_quantiles_and_paired_changes(tmp_path: Path) -> None:
     assert "| fast | 2 | 40 | 5.50 / 10.00 / 10.50 | 110.0 |" in pooled_table
     fast = next(line for line in paired_table.splitlines() if line.startswith("| fast |"))
     assert fast.count("-50.0 % [-50.0, -50.0]") == 5  # total, p50, p95, routes, ilp: halved
+    early, _ = read_runs([tmp_path], "variant", "scenario.seed", [], until_s=600.0)
+    assert early.set_index(["variant", "scenario.seed"]).loc[("base", 1), "total"] == 55.0
 
 
 def test_cli_refuses_a_missing_baseline(tmp_path: Path) -> None:
