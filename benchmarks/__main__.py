@@ -63,6 +63,8 @@ BENCH = ROOT / "benchmarks"
 #: (name, vehicles, capacity, requests per epoch, extra dispatcher params) of the scaling
 #: table. 1x = 162 requests/min (1,300 = 8x, the issue's target); "scale" = the settings
 #: that keep the ILP tractable at 8x (column budget, 0.2 % MIP gap, LP start), "exact" = defaults.
+#: (The hour of 8x uses 8 columns, 1 % and 8 stops since issue 21's fourth session,
+#: bench_end_to_end.HOUR8X_SET; this case keeps the earlier settings so --compare stays valid.)
 SCALE = ["ilp_max_columns_per_vehicle=15", "mip_rel_gap=0.002", "ilp_lp_start=true"]
 DISPATCH_CASES = [
     ("1000x3 real (130/min)", 1000, 3, 130, []),

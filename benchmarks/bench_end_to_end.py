@@ -32,8 +32,9 @@ the dispatcher's per-stage seconds summed over the epochs of ``epochs.parquet``
 the meso mover (``sumo.mesosim=true``), ``requests.scale=8`` on an hour resampled at the real
 rate (``--requests 0``: twice the 4,899 real trips of the 30-minute window, 9,798 OD pairs
 uniform in [0, 3600) s, i.e. 163/min, then 8x = 1,306/min as the shipped half hour at 8x) and
-the dispatcher's 8x settings (``ilp_max_columns_per_vehicle=15``, ``mip_rel_gap=0.002``,
-``ilp_lp_start=true``). Printed besides: process CPU, dispatch CPU and wall p50/p95/max over
+the dispatcher's 8x settings (``ilp_max_columns_per_vehicle=8``, ``mip_rel_gap=0.01``,
+``ilp_lp_start=true``, ``exhaustive_max_stops=8``; until issue 21's fourth session 15 columns,
+0.2 % and 10 stops). Printed besides: process CPU, dispatch CPU and wall p50/p95/max over
 *all* epochs (the first, cold one included), ILP time-limit hits and fallbacks, the per-stage
 CPU seconds and the ILP share, checked against the goals (<= 180 s wall, dispatch p95 <= 5 s,
 no time-limit hit or fallback, peak RSS <= 2 GiB).
@@ -72,9 +73,12 @@ SCENARIO = ROOT / "scenarios" / "manhattan.sumocfg"
 WALL_TARGET_S = 600.0
 MEM_TARGET_GIB = 4.0
 #: The hour of 8x (``--hour8x``): overrides of the run and the goals of issue 21.
+#: The dispatcher's 8x settings: 8 columns, a 1 % gap and exhaustive routes up to 8 stops,
+#: measured against 15 / 0.2 % / 10 on 3 paired seeds in issue 21's fourth session
+#: (docs/results.md: dispatch CPU -55 %, rejections +0.5 pp).
 HOUR8X_SET = ("fleet.size=4000", "fleet.capacity=6", "requests.scale=8", "sumo.mesosim=true",
-              "dispatcher.ilp_max_columns_per_vehicle=15", "dispatcher.mip_rel_gap=0.002",
-              "dispatcher.ilp_lp_start=true")
+              "dispatcher.ilp_max_columns_per_vehicle=8", "dispatcher.mip_rel_gap=0.01",
+              "dispatcher.ilp_lp_start=true", "dispatcher.exhaustive_max_stops=8")
 HOUR8X_GOALS = {"wall_s": 180.0, "dispatch_wall_p95_s": 5.0, "peak_rss_gib": 2.0}
 CPU_STAGES = ("setup", "rv", "trips", "routes", "columns", "ilp", "result", "rebalance")
 STAGES = ("d_t_setup_s", "d_t_rv_s", "d_t_trips_s", "d_t_routes_s", "d_t_columns_s",
