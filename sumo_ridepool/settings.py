@@ -538,6 +538,18 @@ class AnticipationSettings:
     deficit_per_vehicle: int = setting(1, "value = \"deficit\": κ, the requests one vehicle "
                                        "is expected to take over the horizon.",
                                        check=lambda n: n >= 1, rule=">= 1")
+    deficit_reach_s: float = setting(
+        0.0, "value = \"deficit\" (issue 24): reach (s) of a vehicle's coverage. 0 "
+        "(default): a vehicle counts only in its own region. > 0: a vehicle in region a "
+        "also covers region b with weight w = 1 − t(a, b) / deficit_reach_s (centre to "
+        "centre, pairs with w > 0), a region's supply is the weighted vehicles covering it, "
+        "and a vehicle at a is worth Σ_b w(a, b) times b's marginal, so a move into a "
+        "region that nearby vehicles already cover gains little.",
+        check=lambda x: 0 <= x <= MAX_TIME_S, rule="in [0, 1e7] s")
+    deficit_min_worth: float = setting(
+        0.01, "value = \"deficit\" (issue 24): region slots worth fewer requests than this "
+        "are not offered to the idle vehicles (0.01, the default, was the fixed cut before).",
+        check=lambda x: 0 < x <= 1, rule="in (0, 1]")
     deficit_ema_epochs: int = setting(10, "value = \"deficit\": memory (epochs) of the "
                                       "exponential average of the rate per second "
                                       "(weight 1/n to the newest epoch).",

@@ -46,10 +46,13 @@ class Repositioner:
         self.book = MoveBook()
         self.deficit: DeficitModel | None = None
         if settings.value == "deficit":
+            regions = Regions.cover(ctx.net.times, settings.deficit_zone_s)
+            kernel = (regions.reach_kernel(ctx.net.times, settings.deficit_reach_s)
+                      if settings.deficit_reach_s > 0 else None)
             self.deficit = DeficitModel(
-                Regions.cover(ctx.net.times, settings.deficit_zone_s),
-                horizon_s=settings.deficit_horizon_s, per_vehicle=settings.deficit_per_vehicle,
-                ema_epochs=settings.deficit_ema_epochs)
+                regions, horizon_s=settings.deficit_horizon_s,
+                per_vehicle=settings.deficit_per_vehicle,
+                ema_epochs=settings.deficit_ema_epochs, kernel=kernel)
         self.supply: np.ndarray | None = None
         self.stats: dict[str, float] = {}
 
@@ -161,8 +164,12 @@ class Repositioner:
                           at=self._moving_at(dict(result.reposition)))
         reg = d.regions.node_region
         own_reg = reg[where]
-        worth = theta * d.marginal(own_reg, supply[own_reg])
-        slot_reg, slot_worth = d.slots(supply, max_slots=len(veh))
+        if d.kernel is None:
+            worth = theta * d.marginal(own_reg, supply[own_reg])
+        else:
+            worth = theta * d.region_value(d.covered(supply), 0.0)[own_reg]
+        slot_reg, slot_worth = d.slots(supply, max_slots=len(veh),
+                                       min_worth=self.s.deficit_min_worth)
         centre_edge = node_edges(ep)[d.regions.centers]
         ok = centre_edge[slot_reg] >= 0
         slot_reg, slot_worth = slot_reg[ok], slot_worth[ok]

@@ -60,6 +60,18 @@ class Regions:
         centers = greedy_cover(coverage(times, t_max))
         return cls(centers, assign_to_centers(times, centers))
 
+    def reach_kernel(self, times: np.ndarray,
+                     reach_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(src, dst, w)``: a vehicle in region ``src`` covers region ``dst`` with weight
+        ``w = 1 − t(centre_src, centre_dst) / reach_s`` (pairs with ``w > 0``; every region
+        covers itself with weight 1)."""
+        c = np.asarray(self.centers, dtype=np.int64)
+        t = np.asarray(times)[np.ix_(c, c)].astype(float)
+        w = np.where(np.isfinite(t), 1.0 - t / float(reach_s), 0.0)
+        np.fill_diagonal(w, 1.0)
+        src, dst = np.nonzero(w > 0)
+        return src.astype(np.int64), dst.astype(np.int64), w[src, dst]
+
 
 def plan_end(net: Any, vehicle: VehicleState, stops: Sequence[Stop]) -> tuple[int, float]:
     """``(node, seconds)``: where and in how long ``stops`` end (shortest times, no dwell)."""
@@ -89,6 +101,13 @@ class DeficitModel:
         κ: requests one vehicle is expected to take over the horizon.
     ema_epochs
         Memory of the exponential average of the rate (weight ``1/ema_epochs`` to the newest).
+    kernel
+        ``None`` (default): a vehicle counts only in its own region. Else
+        :meth:`Regions.reach_kernel`'s ``(src, dst, w)``: a region's supply is the vehicles
+        of every region covering it, weighted (:meth:`covered`), and a vehicle at a region
+        is worth the sum over the regions it covers of ``w`` times their marginal
+        (:meth:`region_value`), so a move to a region that nearby vehicles already cover
+        gains little.
     """
 
     regions: Regions
@@ -97,6 +116,7 @@ class DeficitModel:
     ema_epochs: int = 10
     rate_s: np.ndarray | None = None  # requests per second per region
     _last_t: float = 0.0
+    kernel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def observe(self, time: float, node_counts: np.ndarray) -> None:
         """Fold the per-node counts since the last call (at ``time``) into the rate."""
@@ -150,22 +170,51 @@ class DeficitModel:
             out += poisson.sf(k, mu)
         return out
 
+    def covered(self, supply: np.ndarray) -> np.ndarray:
+        """Per region: the vehicles covering it (its own supply without a kernel; else
+        ``Σ_src w(src, region) · supply[src]``)."""
+        if self.kernel is None:
+            return supply
+        src, dst, w = self.kernel
+        return np.bincount(dst, weights=w * np.asarray(supply, float)[src],
+                           minlength=self.regions.n)
+
+    def region_value(self, covered: np.ndarray, k: float) -> np.ndarray:
+        """Per region ``a``: what the ``k``-th vehicle added at ``a`` can expect to take
+        (``k = 0``: a vehicle already counted there), given the :meth:`covered` supply.
+
+        Without a kernel the ``(covered + k)``-th marginal of ``a``; with one,
+        ``Σ_b w(a, b) · marginal(b, covered[b] + k · w(a, b))``.
+        """
+        if self.kernel is None:
+            return self.marginal(np.arange(self.regions.n), covered + k)
+        src, dst, w = self.kernel
+        part = w * self.marginal(dst, covered[dst] + k * w)
+        return np.bincount(src, weights=part, minlength=self.regions.n)
+
     def node_worth(self, supply: np.ndarray) -> np.ndarray:
         """Per node: what one more vehicle in its region can expect to take."""
+        if self.kernel is not None:
+            return self.region_value(self.covered(supply), 1.0)[self.regions.node_region]
         idx = np.arange(self.regions.n)
         return self.marginal(idx, supply + 1.0)[self.regions.node_region]
 
     def slots(self, supply: np.ndarray, *, max_slots: int,
               min_worth: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
         """``(region, worth)`` of the vehicles one could add: the ``k``-th added to a region is
-        worth its ``(supply + k)``-th marginal; slots worth less than ``min_worth`` (requests)
-        and beyond ``max_slots`` per region are left out."""
+        worth its ``(supply + k)``-th marginal (with a kernel: :meth:`region_value` of the
+        covered supply); slots worth less than ``min_worth`` (requests) and beyond
+        ``max_slots`` per region are left out."""
         regions, worth = [], []
         if max_slots <= 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         idx = np.arange(self.regions.n)
+        cov = self.covered(supply) if self.kernel is not None else None
         for k in range(1, max_slots + 1):
-            m = self.marginal(idx, supply + k)
+            if cov is not None:
+                m = self.region_value(cov, float(k))[idx]
+            else:
+                m = self.marginal(idx, supply + k)
             keep = m >= min_worth
             if not keep.any():
                 break

@@ -1,0 +1,109 @@
+"""The deficit's coverage reach and its slot cut (issue 24, docs/fidelity.md §19): a vehicle
+covers the regions within ``deficit_reach_s`` of its own, weighted by ``1 − t / reach``; the
+values are checked against an independent Poisson computation, and a tiny run shows both
+settings change the decisions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import poisson
+
+from sumo_ridepool.anticipation.settings import AnticipationSettings
+from sumo_ridepool.anticipation.supply import DeficitModel, Regions
+from sumo_ridepool.compose import run_scenario
+from sumo_ridepool.errors import ConfigError
+
+# three regions on a line: centres 0, 1, 2; 100 s between neighbours, 200 s end to end
+TIMES = np.array([[0.0, 100.0, 200.0], [100.0, 0.0, 100.0], [200.0, 100.0, 0.0]])
+REGIONS = Regions(np.arange(3), np.arange(3))
+
+
+def _tail(s, mu):
+    """P(N ≥ s) for N ~ Poisson(mu), s an integer ≥ 1 (κ = 1)."""
+    return float(poisson.sf(s - 1, mu))
+
+
+def test_the_kernel_weights_fall_linearly_to_the_reach():
+    src, dst, w = REGIONS.reach_kernel(TIMES, 150.0)
+    got = {(int(a), int(b)): float(x) for a, b, x in zip(src, dst, w, strict=True)}
+    third = 1 - 100 / 150
+    assert got == pytest.approx({(0, 0): 1.0, (1, 1): 1.0, (2, 2): 1.0, (0, 1): third,
+                                 (1, 0): third, (1, 2): third, (2, 1): third})
+    # beyond the reach (200 s > 150 s) no pair; a reach under every distance: identity
+    src, dst, _ = REGIONS.reach_kernel(TIMES, 50.0)
+    assert (src == dst).all() and len(src) == 3
+
+
+def test_covered_supply_and_region_value_against_a_hand_computation():
+    kernel = REGIONS.reach_kernel(TIMES, 200.0)  # weights 1, 0.5 (neighbours), 0 (ends)
+    d = DeficitModel(REGIONS, horizon_s=100.0, kernel=kernel)
+    d.rate_s = np.array([0.03, 0.01, 0.0])  # mean 3, 1, 0 requests over the horizon
+    supply = np.array([1.0, 0.0, 2.0])
+    cov = d.covered(supply)
+    assert cov == pytest.approx([1.0, 0.5 + 1.0, 2.0])  # region 1 sees half of 0 and of 2
+    # the k-th vehicle added at region 1: its own marginal plus half of region 0's
+    mu = d.mean_demand
+    for k in (1, 2):
+        want = _tail(int(np.ceil(1.5 + k - 1e-9)), mu[1])
+        want += 0.5 * _tail(int(np.ceil(1.0 + 0.5 * k - 1e-9)), mu[0])
+        assert d.region_value(cov, float(k))[1] == pytest.approx(want)
+    # without a kernel: the plain marginal of the region
+    plain = DeficitModel(REGIONS, horizon_s=100.0)
+    plain.rate_s = d.rate_s
+    assert plain.covered(supply) is supply
+    assert plain.region_value(supply, 1.0) == pytest.approx(
+        plain.marginal(np.arange(3), supply + 1.0))
+
+
+def test_a_region_covered_by_its_neighbour_is_worth_less_with_the_reach():
+    """Demand in region 1 only; one vehicle in region 0, 100 s away. Without the reach a
+    vehicle sent to region 1 is its first; with it, region 1 already holds half a vehicle,
+    so the slot is worth less and a vehicle at 0 is worth something for covering 1."""
+    supply = np.array([1.0, 0.0, 0.0])
+    plain = DeficitModel(REGIONS, horizon_s=100.0)
+    plain.rate_s = np.array([0.0, 0.02, 0.0])
+    reach = DeficitModel(REGIONS, horizon_s=100.0,
+                         kernel=REGIONS.reach_kernel(TIMES, 200.0))
+    reach.rate_s = plain.rate_s
+    _, w_plain = plain.slots(supply, max_slots=1)
+    reg, w_reach = reach.slots(supply, max_slots=1)
+    assert w_plain[0] == pytest.approx(_tail(1, 2.0))
+    assert w_reach[list(reg).index(1)] < w_plain[0]
+    assert reach.region_value(reach.covered(supply), 0.0)[0] > 0.0
+    assert plain.region_value(supply, 0.0)[0] == 0.0
+    # the cut: slots worth less than min_worth are not offered
+    reg_cut, w_cut = reach.slots(supply, max_slots=3, min_worth=0.5)
+    assert (w_cut >= 0.5).all() and len(reg_cut) < len(reach.slots(supply, max_slots=3)[0])
+
+
+def test_the_settings_are_checked():
+    assert AnticipationSettings.from_mapping({}).deficit_reach_s == 0.0
+    assert AnticipationSettings.from_mapping({}).deficit_min_worth == 0.01
+    with pytest.raises(ConfigError, match="deficit_reach_s"):
+        AnticipationSettings.from_mapping({"deficit_reach_s": -1})
+    with pytest.raises(ConfigError, match="deficit_min_worth"):
+        AnticipationSettings.from_mapping({"deficit_min_worth": 0})
+
+
+BASE = ["dispatcher.name=rtv", "scenario.mover=python", "fleet.size=6",
+        "constraints.omega_w_s=40", "anticipation.technique=rewards", "anticipation.rate=gen_b",
+        "anticipation.theta=2.0", "anticipation.idle_reposition=true",
+        "anticipation.route_rewards=false", "anticipation.value=deficit",
+        "anticipation.deficit_zone_s=60", "anticipation.commit_moves=true"]
+
+
+def test_reach_and_cut_change_the_moves_of_a_run(tiny, tmp_path):
+    plain = run_scenario(tiny(*BASE), tmp_path / "plain", progress=False)
+    reach = run_scenario(tiny(*BASE, "anticipation.deficit_reach_s=240"), tmp_path / "reach",
+                         progress=False)
+    # over a 60 s horizon the slots are worth well under one request: a cut at 0.5 binds
+    short = "anticipation.deficit_horizon_s=60"
+    uncut = run_scenario(tiny(*BASE, short), tmp_path / "uncut", progress=False)
+    cut = run_scenario(tiny(*BASE, short, "anticipation.deficit_min_worth=0.5"),
+                       tmp_path / "cut", progress=False)
+    for s in (plain, reach, uncut, cut):
+        assert s["requests"] == s["served"] + s["rejected"] + s["open"]
+    keys = ("reposition_moves_anticipatory", "reposition_vh_h_anticipatory", "served")
+    assert [reach[k] for k in keys] != [plain[k] for k in keys]
+    assert cut["reposition_moves_anticipatory"] < uncut["reposition_moves_anticipatory"]
