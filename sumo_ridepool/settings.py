@@ -565,6 +565,12 @@ class AnticipationSettings:
         0.0, "Idle repositioning: at most this many orders (moves and re-targets) per vehicle "
         "in any hour of simulated time; a vehicle at its budget stays (or keeps its move). "
         "0 (default): no budget.", check=_nonneg, rule=">= 0")
+    reposition_min_idle_s: float = setting(
+        0.0, "Idle repositioning with the supply-aware assignment (issue 24): a vehicle is "
+        "given an order (a move, a re-target, a rejected origin) only once it has been idle "
+        "(without stops) for this many seconds; before, it stays (or keeps its move) and "
+        "counts as supply. 0 (default): any idle vehicle.", check=lambda x: 0 <= x <= MAX_TIME_S,
+        rule="in [0, 1e7] s")
     joint_rebalance: bool = setting(
         False, "Idle repositioning: the rebalancing to the origins rejected in this epoch "
         "(dispatcher.rebalance) and the anticipatory moves become one assignment of the idle "
@@ -580,8 +586,9 @@ class AnticipationSettings:
         """Rules tying two keys of the section."""
         if self.idle_objective == "coverage" and self.assigns_idle:
             msg = (f"{where('idle_objective')}: idle_objective = \"coverage\" cannot be "
-                   "combined with value = \"deficit\", commit_moves, move_budget_per_h or "
-                   "joint_rebalance (they use the assignment of idle_objective = \"node\")")
+                   "combined with value = \"deficit\", commit_moves, move_budget_per_h, "
+                   "reposition_min_idle_s or joint_rebalance (they use the assignment of "
+                   "idle_objective = \"node\")")
             raise ConfigError(msg)
         if self.artificial and not self.rate.lower().startswith("gen"):
             msg = (f"{where('rate')}: anticipation.rate = {self.rate!r}: artificial requests "
@@ -593,7 +600,7 @@ class AnticipationSettings:
         """Whether idle repositioning uses the supply-aware assignment
         (:mod:`sumo_ridepool.anticipation.supply`) rather than today's per-node one."""
         return (self.value == "deficit" or self.commit_moves or self.move_budget_per_h > 0
-                or self.joint_rebalance)
+                or self.joint_rebalance or self.reposition_min_idle_s > 0)
 
     @property
     def rewards(self) -> bool:

@@ -123,6 +123,9 @@ class Repositioner:
         if self.s.move_budget_per_h > 0:
             movable = np.array([self.book.orders_in_hour(v, snap.time) < self.s.move_budget_per_h
                                 for v in veh.tolist()])
+        if self.s.reposition_min_idle_s > 0:
+            movable &= np.array([self.book.idle_for(v, snap.time) >= self.s.reposition_min_idle_s
+                                 for v in veh.tolist()], dtype=bool)
         t = travel_times(ep, veh, cols.edge)
         pick = assign_idle(t, cols, base=base, own=own, movable=movable, o_s=self.ctx.costs.o_s)
         moves: dict[int, int] = {}

@@ -234,10 +234,16 @@ class MoveBook:
     targets: dict[int, int] = field(default_factory=dict)
     kinds: dict[int, str] = field(default_factory=dict)
     orders: dict[int, deque] = field(default_factory=dict)
+    idle_since: dict[int, float] = field(default_factory=dict)
 
     def refresh(self, snapshot: Snapshot) -> None:
-        """Forget the moves of vehicles that got stops or reached their target edge."""
+        """Forget the moves of vehicles that got stops or reached their target edge; note
+        since when each vehicle has been idle (first seen without stops)."""
         for v in snapshot.vehicles:
+            if v.idle:
+                self.idle_since.setdefault(v.id, float(snapshot.time))
+            else:
+                self.idle_since.pop(v.id, None)
             e = self.targets.get(v.id)
             if e is not None and (not v.idle or v.edge == e):
                 del self.targets[v.id]
@@ -254,6 +260,10 @@ class MoveBook:
             if not routes.get(v):
                 self.targets[v] = int(e)
                 self.kinds[v] = kinds.get(v, "rebalance")
+
+    def idle_for(self, v: int, time: float) -> float:
+        """Seconds ``v`` has been idle at ``time`` (0 if not seen idle by :meth:`refresh`)."""
+        return float(time) - self.idle_since.get(v, float(time))
 
     def order(self, v: int, time: float) -> None:
         """Count an order (a move or a re-target) of ``v`` at ``time``."""

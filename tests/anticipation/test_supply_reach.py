@@ -107,3 +107,35 @@ def test_reach_and_cut_change_the_moves_of_a_run(tiny, tmp_path):
     keys = ("reposition_moves_anticipatory", "reposition_vh_h_anticipatory", "served")
     assert [reach[k] for k in keys] != [plain[k] for k in keys]
     assert cut["reposition_moves_anticipatory"] < uncut["reposition_moves_anticipatory"]
+
+
+def test_the_move_book_counts_how_long_a_vehicle_has_been_idle():
+    from sumo_ridepool.anticipation.supply import MoveBook
+    from sumo_ridepool.model import Snapshot, Stop, StopKind, VehicleState
+
+    def snap(time, busy):
+        stops = (Stop(1, StopKind.PICKUP, 0),)
+        vs = [VehicleState(v, 3, 0, 0.0, True, 0, (), stops if v in busy else (), 0)
+              for v in range(2)]
+        return Snapshot(time, vs, {}, [], {}, {})
+
+    book = MoveBook()
+    book.refresh(snap(0.0, busy={1}))
+    book.refresh(snap(60.0, busy=set()))
+    assert book.idle_for(0, 60.0) == 60.0 and book.idle_for(1, 60.0) == 0.0
+    book.refresh(snap(120.0, busy={0}))  # a trip resets the clock
+    book.refresh(snap(180.0, busy=set()))
+    assert book.idle_for(0, 180.0) == 0.0 and book.idle_for(1, 180.0) == 120.0
+    assert book.idle_for(7, 180.0) == 0.0  # never seen
+
+
+def test_a_minimum_idle_time_holds_back_the_fresh_vehicles(tiny, tmp_path):
+    args = [*BASE, "anticipation.joint_rebalance=true"]
+    free = run_scenario(tiny(*args), tmp_path / "free", progress=False)
+    # longer than the run (900 s + 600 s drain): no vehicle is ever old enough to be moved
+    held = run_scenario(tiny(*args, "anticipation.reposition_min_idle_s=2000"),
+                        tmp_path / "held", progress=False)
+    assert held["requests"] == held["served"] + held["rejected"] + held["open"]
+    assert free["reposition_moves"] > 0 and held["reposition_moves"] == 0
+    with pytest.raises(ConfigError, match="reposition_min_idle_s"):
+        AnticipationSettings.from_mapping({"reposition_min_idle_s": -5})
