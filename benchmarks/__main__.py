@@ -144,7 +144,7 @@ def bench_builtin(tmp: Path, size: str) -> dict:
         cmd = [sys.executable, "-m", "sumo_ridepool", "--quiet", "--out", str(tmp / label),
                *sets]
         print("$", " ".join(cmd[1:]), f"({label})", flush=True)
-        wall, rss, stdout = _time_v(cmd, env)
+        wall, rss, _stdout = _time_v(cmd, env)
         s = json.loads((tmp / label / "summary.json").read_text())
         keys = ("requests", "served", "rejected", "rejection_rate", "mean_wait_s",
                 "mean_detour_s", "dispatcher", "dispatch_s", "sumo_s", "setup_s",

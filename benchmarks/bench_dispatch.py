@@ -33,20 +33,21 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests" / "dispatch" / "rtv"))
+# run as a script from a checkout: the repository and the RTV tests' helpers on the path
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "dispatch" / "rtv"))
 
 from rtv_helpers import advance, request, vehicle
 
-from sumo_ridepool.datadirs import default_data_root
 from sumo_ridepool.cities.manhattan import read_wallar_graph, wallar_network
 from sumo_ridepool.costs import CostParams
+from sumo_ridepool.datadirs import default_data_root
 from sumo_ridepool.dispatch.base import DispatchContext
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.model import Snapshot
 from sumo_ridepool.network import RoadNetwork
 
+ROOT = Path(__file__).resolve().parents[1]
 DATA_ROOT = default_data_root()  # $SUMO_RIDEPOOL_DATA, else ../shared/data
 DATA = DATA_ROOT / "manhattan-network-wallar"
 STAGES = ("t_setup_s", "t_rv_s", "t_trips_s", "t_routes_s", "t_columns_s", "t_ilp_build_s",
@@ -124,7 +125,7 @@ class TaxiDemand(Demand):
             if e in scc:
                 in_edge.setdefault(int(net.edge_to[e]), e)
         od = []
-        for a, b, da, db in zip(io.tolist(), idd.tolist(), do.tolist(), dd.tolist()):
+        for a, b, da, db in zip(io.tolist(), idd.tolist(), do.tolist(), dd.tolist(), strict=True):
             if da < 150 and db < 150 and a != b and a in in_edge and b in in_edge:
                 o, d = in_edge[a], in_edge[b]
                 if net.loc_time(o, d) >= 60:

@@ -75,14 +75,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+# run as a script from a checkout: the repository on the path
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sumo_ridepool.builtin import write_builtin
 from sumo_ridepool.config import load_scenario
 from sumo_ridepool.drt import read_drt
 from sumo_ridepool.drt_export import export_scenario
 from sumo_ridepool.network import load_network
+
+ROOT = Path(__file__).resolve().parents[1]
 
 OMEGA_W = 300
 OMEGA_D = 600
@@ -106,7 +108,8 @@ def timed(cmd: list[str], *, cwd: Path, env: dict, log: Path, timeout: float | N
     timed_out = False
     with open(log.with_suffix(".stdout"), "w") as out, \
             open(log.with_suffix(".stderr"), "w") as err:
-        proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=err, start_new_session=True)
+        proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=err,
+                                start_new_session=True)
         try:
             rc = proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:

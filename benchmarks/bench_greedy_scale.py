@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         "origin_edge": [net.edge_ids[e] for e in o],
         "destination_edge": [net.edge_ids[e] for e in d],
     }), table)
-    scn = load_scenario(folder / "default.sumocfg", base + [f'requests.file="{table}"'])
+    scn = load_scenario(folder / "default.sumocfg", [*base, f'requests.file="{table}"'])
     t0 = time.perf_counter()
     sim = build_simulation(scn, args.out / "run", progress=False, overwrite=True)
     t_load = time.perf_counter() - t0

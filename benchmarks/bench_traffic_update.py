@@ -1,6 +1,7 @@
-"""Seconds per traffic-aware matrix update (``sumo_ridepool.traffic.reweight``) on a scenario's net.
+"""Seconds per traffic-aware matrix update (``sumo_ridepool.traffic.reweight``) on a net.
 
-    python benchmarks/bench_traffic_update.py scenarios/manhattan.sumocfg scenarios/bologna-acosta.sumocfg
+    python benchmarks/bench_traffic_update.py scenarios/manhattan.sumocfg \
+        scenarios/bologna-acosta.sumocfg
 
 Builds the scenario if needed, loads its network, then re-weights it ``--repeat`` times with
 edge times scaled by seeded random factors in [1, 2) (as measured congestion would) and prints

@@ -38,20 +38,57 @@ ROOT = Path(__file__).resolve().parents[1]
 
 RUNS = {
     "baseline": [],
-    "rewards_gen_b_LN_theta=2": ["anticipation.technique=rewards", "anticipation.rate=gen_b", "anticipation.theta=2.0"],
-    "rewards_gen_b_LN_theta=4": ["anticipation.technique=rewards", "anticipation.rate=gen_b", "anticipation.theta=4.0"],
-    "rewards_gen_b_LN_theta=6": ["anticipation.technique=rewards", "anticipation.rate=gen_b", "anticipation.theta=6.0"],
-    "rewards_rej_pf_LN_theta=1": ["anticipation.technique=rewards", "anticipation.rate=rej_pf", "anticipation.theta=1.0"],
-    "rewards_rej_pf_LN_theta=2": ["anticipation.technique=rewards", "anticipation.rate=rej_pf", "anticipation.theta=2.0"],
-    "artificial_gen_b_gamma=1-80": ["anticipation.technique=artificial", "anticipation.gamma=0.0125"],
-    "artificial_gen_b_gamma=1-60": ["anticipation.technique=artificial", "anticipation.gamma=0.016666667"],
-    "artificial_gen_b_gamma=1-40": ["anticipation.technique=artificial", "anticipation.gamma=0.025"],
-    "both_gen_b_theta=4_gamma=1-60": ["anticipation.technique=both", "anticipation.theta=4.0", "anticipation.gamma=0.016666667"],
+    "rewards_gen_b_LN_theta=2": [
+        "anticipation.technique=rewards",
+        "anticipation.rate=gen_b",
+        "anticipation.theta=2.0",
+    ],
+    "rewards_gen_b_LN_theta=4": [
+        "anticipation.technique=rewards",
+        "anticipation.rate=gen_b",
+        "anticipation.theta=4.0",
+    ],
+    "rewards_gen_b_LN_theta=6": [
+        "anticipation.technique=rewards",
+        "anticipation.rate=gen_b",
+        "anticipation.theta=6.0",
+    ],
+    "rewards_rej_pf_LN_theta=1": [
+        "anticipation.technique=rewards",
+        "anticipation.rate=rej_pf",
+        "anticipation.theta=1.0",
+    ],
+    "rewards_rej_pf_LN_theta=2": [
+        "anticipation.technique=rewards",
+        "anticipation.rate=rej_pf",
+        "anticipation.theta=2.0",
+    ],
+    "artificial_gen_b_gamma=1-80": [
+        "anticipation.technique=artificial",
+        "anticipation.gamma=0.0125",
+    ],
+    "artificial_gen_b_gamma=1-60": [
+        "anticipation.technique=artificial",
+        "anticipation.gamma=0.016666667",
+    ],
+    "artificial_gen_b_gamma=1-40": [
+        "anticipation.technique=artificial",
+        "anticipation.gamma=0.025",
+    ],
+    "both_gen_b_theta=4_gamma=1-60": [
+        "anticipation.technique=both",
+        "anticipation.theta=4.0",
+        "anticipation.gamma=0.016666667",
+    ],
     # beyond the paper's Γ: with Eq. 6 costs an artificial request is only worth serving when
     # Γ·p_KO exceeds p_O × (drive + its direct time), i.e. Γ of a few tenths here
     "artificial_gen_b_gamma=0.25": ["anticipation.technique=artificial", "anticipation.gamma=0.25"],
     "artificial_gen_b_gamma=0.5": ["anticipation.technique=artificial", "anticipation.gamma=0.5"],
-    "both_gen_b_theta=4_gamma=0.5": ["anticipation.technique=both", "anticipation.theta=4.0", "anticipation.gamma=0.5"],
+    "both_gen_b_theta=4_gamma=0.5": [
+        "anticipation.technique=both",
+        "anticipation.theta=4.0",
+        "anticipation.gamma=0.5",
+    ],
 }
 #: the built-in scenario at the test suite's size (``--tiny``)
 TINY_SETS = ["build.grid=5", "build.n_requests=20", "build.window_s=120",

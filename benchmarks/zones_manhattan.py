@@ -26,14 +26,16 @@ from pathlib import Path
 import numpy as np
 
 from sumo_ridepool.cities.manhattan import wallar_network
+from sumo_ridepool.datadirs import default_data_root
 from sumo_ridepool.network import RoadNetwork
 from sumo_ridepool.rates.zones import compute_zones, write_zones_csv
 
-DEFAULT_DATA = Path("/work/shared/data/manhattan-network-wallar")
+#: $SUMO_RIDEPOOL_DATA, else ../shared/data beside the repository
+DEFAULT_DATA = default_data_root() / "manhattan-network-wallar"
 
 
 def load_manhattan(data_dir: str | Path = DEFAULT_DATA, *, hour: int = 13) -> RoadNetwork:
-    """Manhattan graph with weekday ``hour`` travel times (see ``cities.manhattan.wallar_network``)."""
+    """Manhattan graph with weekday ``hour`` travel times (``cities.manhattan.wallar_network``)."""
     return wallar_network(data_dir, "week", hour)
 
 

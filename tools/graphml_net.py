@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Build a ridepooling SUMO net (drivable roads, OSM speeds/lengths, largest SCC) from OSMnx GraphML.
+"""Build a ridepooling SUMO net (drivable roads, OSM speeds/lengths, largest SCC) from GraphML.
 
 Thin CLI over :func:`sumo_ridepool.cities.graphml.build_graphml_net`; the conversion and its
 reasons are documented there and in docs/scenarios.md.

@@ -17,7 +17,6 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sumo_ridepool.datadirs import default_data_root, repo_root
 from sumo_ridepool.cities.manhattan import (
     DATA_FOLDER,
     DAYS,
@@ -25,6 +24,7 @@ from sumo_ridepool.cities.manhattan import (
     build_manhattan_net,
     read_wallar_graph,
 )
+from sumo_ridepool.datadirs import default_data_root, repo_root
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         from sumo_ridepool.cities.drive_check import measure_driven_times, summarize
 
         g = read_wallar_graph(data_dir, a.day, a.hour)
-        ref = dict(zip(g.edge_id.astype(str).tolist(), g.travel_time.tolist()))
+        ref = dict(zip(g.edge_id.astype(str).tolist(), g.travel_time.tolist(), strict=True))
         df = measure_driven_times(net, ref, n_pairs=a.check, seed=a.seed, sigma=a.sigma)
         out = net.with_name(net.name.replace(".net.xml", f".check-sigma{a.sigma:g}.csv"))
         df.to_csv(out, index=False)
