@@ -10,7 +10,11 @@ import pytest
 from sumo_ridepool.builtin import write_builtin
 from sumo_ridepool.config import load_scenario
 
-SHARED_DATA = Path(os.environ.get("SUMO_RIDEPOOL_DATA", Path(__file__).resolve().parents[1] / ".." / "shared" / "data"))
+SHARED_DATA = Path(
+    os.environ.get(
+        "SUMO_RIDEPOOL_DATA", Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+    )
+)
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -30,6 +34,11 @@ TINY = [
     "scenario.horizon_s=900", "build.window_s=900", "scenario.drain_s=600",
     "fleet.size=4",
 ]
+
+
+def sets(overrides: list[str]) -> list[str]:
+    """The command-line form of ``overrides``: ``["--set", o1, "--set", o2, ...]``."""
+    return [arg for o in overrides for arg in ("--set", o)]
 
 
 @pytest.fixture(scope="session")

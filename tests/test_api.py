@@ -85,7 +85,7 @@ def test_overrides_are_validated(tiny_dir, tmp_path, tiny):
     cfg = tiny_dir / "default.sumocfg"
     with pytest.raises(ValueError, match="section__key"):
         sumo_ridepool.run(cfg, tmp_path / "a", fleetsize=3)
-    with pytest.raises(ValueError, match="fleet.size must be int"):
+    with pytest.raises(ValueError, match=r"fleet\.size must be int"):
         sumo_ridepool.run(cfg, tmp_path / "b", fleet__size="many")
     with pytest.raises(ValueError, match="overrides need a scenario path"):
         sumo_ridepool.run(tiny(), tmp_path / "c", fleet__size=3)

@@ -12,7 +12,7 @@ from conftest import TINY
 def test_run_prints_json_summary(tiny_dir, tmp_path):
     cmd = [sys.executable, "-m", "sumo_ridepool", str(tiny_dir / "default.sumocfg"), "--quiet",
            "--out", str(tmp_path / "run")]
-    for s in TINY + ["dispatcher.name=rtv", "scenario.mover=python"]:
+    for s in [*TINY, "dispatcher.name=rtv", "scenario.mover=python"]:
         cmd += ["--set", s]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True)
     summary = json.loads(out.stdout)
@@ -49,7 +49,11 @@ def test_sumo_refusing_its_arguments_is_one_error_line(tiny_dir, tmp_path, capsy
     from sumo_ridepool.cli import main
 
     args = [str(tiny_dir / "default.sumocfg"), "--quiet", "--out", str(tmp_path / "run")]
-    for s in TINY + ["scenario.mover=sumo", 'sumo.extra_args=["--default.carfollowmodel", "NoSuchModel"]']:
+    for s in [
+        *TINY,
+        "scenario.mover=sumo",
+        'sumo.extra_args=["--default.carfollowmodel", "NoSuchModel"]',
+    ]:
         args += ["--set", s]
     assert main(args) == 2  # SumoError is a ToolError: the user's input, not a bug
     err = capsys.readouterr().err
@@ -64,7 +68,7 @@ def test_a_bug_is_a_traceback_and_exit_code_1(tmp_path):
             "cli.run_build = run_build\n"
             "sys.exit(cli.main(['build', 'x.sumocfg']))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=tmp_path)
+                         cwd=tmp_path, check=False)
     assert out.returncode == 1
     assert "Traceback" in out.stderr and "KeyError: 'a bug'" in out.stderr
     assert "error: " not in out.stderr.splitlines()[-1]

@@ -38,8 +38,8 @@ def doc_commands() -> list[tuple[str, str]]:
         blocks = re.findall(r"```[a-z]*\n(.*?)```", text, flags=re.S)
         for block in blocks:
             joined = block.replace("\\\n", " ")
-            for line in joined.splitlines():
-                line = line.split("&&")[-1].strip()
+            for raw in joined.splitlines():
+                line = raw.split("&&")[-1].strip()
                 if _is_command(line):
                     found.append((doc.name, line))
         prose = re.sub(r"```.*?```", "", text, flags=re.S)

@@ -44,7 +44,7 @@ def test_missing_files(tiny, tiny_dir, tmp_path, capsys):
         load_scenario(tmp_path / "nope.sumocfg")
     lonely = tmp_path / "lonely.sumocfg"
     lonely.write_text((tiny_dir / "default.sumocfg").read_text())
-    with pytest.raises(ConfigError, match="lonely.toml is missing"):
+    with pytest.raises(ConfigError, match=r"lonely\.toml is missing"):
         load_scenario(lonely)
     # through the CLI: a clear message, exit code 2, no traceback
     code = main([str(tiny_dir / "default.sumocfg"), "--set", 'requests.file="missing.csv"',

@@ -16,7 +16,9 @@ def line():
     """A two-way line 0 - 1 - 2 - 3 with 10 s edges; edge k forward, k+3 backward."""
     ef = [0, 1, 2, 1, 2, 3]
     et = [1, 2, 3, 0, 1, 2]
-    return from_arrays(["a", "b", "c", "d"], np.zeros((4, 2)), [f"e{i}" for i in range(6)], ef, et, [10.0] * 6)
+    return from_arrays(
+        ["a", "b", "c", "d"], np.zeros((4, 2)), [f"e{i}" for i in range(6)], ef, et, [10.0] * 6
+    )
 
 
 def req(i, t, o, d, net, pax=1):
@@ -42,9 +44,23 @@ def test_capacity_and_windows():
     both = [Stop(0, P, 1), Stop(1, P, 1), Stop(0, D, 2), Stop(1, D, 2)]
     assert evaluate_route(net, veh, both, 0.0, {0: a, 1: b}, {}, CostParams()) is None
     late = req(0, -295.0, 1, 2, net)  # pickup at t=10 > -295 + 300
-    assert evaluate_route(net, veh, [Stop(0, P, 1), Stop(0, D, 2)], 0.0, {0: late}, {}, CostParams()) is None
-    assert evaluate_route(net, veh, [Stop(0, P, 1), Stop(0, D, 2)], 0.0, {0: late}, {}, CostParams(),
-                          check_windows=False) is not None
+    assert (
+        evaluate_route(net, veh, [Stop(0, P, 1), Stop(0, D, 2)], 0.0, {0: late}, {}, CostParams())
+        is None
+    )
+    assert (
+        evaluate_route(
+            net,
+            veh,
+            [Stop(0, P, 1), Stop(0, D, 2)],
+            0.0,
+            {0: late},
+            {},
+            CostParams(),
+            check_windows=False,
+        )
+        is not None
+    )
 
 
 def test_braking_distance_forces_loop():

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TINY
+from conftest import TINY, sets
 
 from sumo_ridepool import replay as rp
 from sumo_ridepool.cli import main
@@ -24,7 +24,7 @@ PY = ["scenario.mover=python"]
 @pytest.fixture(scope="module")
 def sumo_run(tiny_dir, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("hrun")
-    scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["fleet.size=2"])
+    scn = load_scenario(tiny_dir / "default.sumocfg", [*TINY, "fleet.size=2"])
     s = run_scenario(scn, out, progress=False)
     assert s["status"] == "complete"
     return out
@@ -43,9 +43,13 @@ def test_replay_refuses_calls_outside_the_allow_list(sumo_run, tmp_path):
     bad.mkdir()
     for f in ("summary.json",):
         (bad / f).write_text((sumo_run / f).read_text())
-    (bad / "commands.jsonl").write_text("\n".join(lines[:3] + [
-        json.dumps([1.0, "simulation", "saveState", ["/tmp/x"]])] + lines[3:]) + "\n")
-    with pytest.raises(ValueError, match=":4: call simulation.saveState"):
+    (bad / "commands.jsonl").write_text(
+        "\n".join(
+            [*lines[:3], json.dumps([1.0, "simulation", "saveState", ["/tmp/x"]]), *lines[3:]]
+        )
+        + "\n"
+    )
+    with pytest.raises(ValueError, match=r":4: call simulation\.saveState"):
         rp.replay(bad, tmp_path / "rep", gui=False, progress=False)
     assert not marker.exists()
 
@@ -55,7 +59,7 @@ def test_replay_checks_argument_types_and_vehicle_ids(tmp_path):
     head = ('[0.0, "route", "add", ["r", ["e"]]]\n'
             '[0.0, "vehicle", "add", ["rp0", "r", "t", "0", "best", "stop", "0"]]\n')
     log.write_text(head + '[1.0, "vehicle", "setColor", ["rp0", [1, 2, 3, 999]]]\n')
-    with pytest.raises(ValueError, match=":3: arguments of vehicle.setColor"):
+    with pytest.raises(ValueError, match=r":3: arguments of vehicle\.setColor"):
         rp.read_commands(log)
     log.write_text(head + '[1.0, "vehicle", "resume", ["ghost"]]\n')
     with pytest.raises(ValueError, match=":3: unknown vehicle id 'ghost'"):
@@ -104,8 +108,17 @@ def test_a_copied_run_directory_replays(sumo_run, tmp_path):
 
 def test_sumo_seed_follows_the_scenario_seed(sumo_run, tiny, tmp_path):
     a = json.loads((sumo_run / "summary.json").read_text())
-    b = run_scenario(tiny("fleet.size=2", "scenario.seed=2", "scenario.horizon_s=120", "build.window_s=120",
-                          "scenario.drain_s=0"), tmp_path / "b", progress=False)
+    b = run_scenario(
+        tiny(
+            "fleet.size=2",
+            "scenario.seed=2",
+            "scenario.horizon_s=120",
+            "build.window_s=120",
+            "scenario.drain_s=0",
+        ),
+        tmp_path / "b",
+        progress=False,
+    )
     assert a["sumo_seed"] != b["sumo_seed"]
     assert f"--seed {b['sumo_seed']}" in " ".join(
         rp.sumo_command(b, tmp_path / "x", gui=False, run_dir=tmp_path / "b"))
@@ -183,7 +196,7 @@ def test_a_corrupt_or_wrong_cache_is_rebuilt_with_a_warning(tiny, damage, caplog
 # ---------------------------------------------------------------- 4 missing paths
 def test_a_mistyped_request_file_is_an_error_not_synthetic_demand(tiny_dir, tmp_path, capsys):
     typo = tmp_path / "defualt.requests.csv"
-    code = main([str(tiny_dir / "default.sumocfg"), *sum((["--set", o] for o in TINY), []),
+    code = main([str(tiny_dir / "default.sumocfg"), *sets(TINY),
                  "--set", f'requests.file="{typo}"', "--out", str(tmp_path / "o"), "--quiet"])
     err = capsys.readouterr().err
     assert code == 2 and "requests.file" in err and "does not exist" in err
@@ -196,7 +209,7 @@ def test_builtin_recipe_does_not_generate_a_foreign_net(tiny_dir, tmp_path):
         (tiny_dir / "default.sumocfg").read_text().replace("default.net.xml", "typo.net.xml"))
     from sumo_ridepool.compose import prepare
 
-    with pytest.raises(ConfigError, match="typo.net.xml does not exist"):
+    with pytest.raises(ConfigError, match=r"typo\.net\.xml does not exist"):
         prepare(load_scenario(tmp_path / "x.sumocfg"), progress=False)
     assert not (tmp_path / "typo.net.xml").exists()
 
@@ -206,7 +219,7 @@ def test_non_empty_out_is_refused_unless_overwrite(tiny, tmp_path):
     out = tmp_path / "run"
     run_scenario(tiny(*PY), out, progress=False)
     (out / "commands.jsonl").write_text("stale\n")
-    with pytest.raises(ConfigError, match="not empty.*--overwrite"):
+    with pytest.raises(ConfigError, match=r"not empty.*--overwrite"):
         run_scenario(tiny(*PY), out, progress=False)
     s = run_scenario(tiny(*PY), out, progress=False, overwrite=True)
     assert s["status"] == "complete" and not (out / "commands.jsonl").exists()

@@ -15,9 +15,9 @@ RTV = ["dispatcher.name=rtv", "scenario.mover=python"]
 def test_zero_means_p_ko_and_bad_values_are_refused():
     assert CostParams(p_ko=3.09).ilp_penalty == 3.09
     assert CostParams(p_ko=3.09, ilp_p_ko=30.0).ilp_penalty == 30.0
-    with pytest.raises(ValueError, match="costs.ilp_p_ko"):
+    with pytest.raises(ValueError, match=r"costs\.ilp_p_ko"):
         CostParams(ilp_p_ko=-1.0)
-    with pytest.raises(ValueError, match="costs.p_ko"):
+    with pytest.raises(ValueError, match=r"costs\.p_ko"):
         CostParams(p_ko=math.inf)
 
 

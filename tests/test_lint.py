@@ -1,9 +1,9 @@
 """CI enforces the lint rules and the types the code keeps (issue 19).
 
 ``ruff check`` runs with the rule set of ``[tool.ruff.lint]`` in pyproject.toml on the package,
-``benchmarks/`` and ``tools/``, and ``mypy`` with ``[tool.mypy]`` on the package; both must
-report nothing. They are part of the ``[test]`` extra, so the README's test command (what
-``.ci/run`` runs) covers them.
+``tests/``, ``benchmarks/`` and ``tools/``, and ``mypy`` with ``[tool.mypy]`` on the package;
+both must report nothing. They are part of the ``[test]`` extra, so the README's test command
+(what ``.ci/run`` runs) covers them.
 """
 
 from __future__ import annotations
@@ -46,9 +46,9 @@ def test_the_rule_set_is_the_agreed_one():
 
 
 def test_ruff_check_is_clean():
-    """The package, the benchmarks and the tools (scripts users run) keep the same rules."""
-    proc = subprocess.run([*_tool("ruff"), "check", "--no-cache", "sumo_ridepool", "benchmarks",
-                           "tools"], cwd=ROOT,
+    """The package, its tests, the benchmarks and the tools keep the same rules."""
+    proc = subprocess.run([*_tool("ruff"), "check", "--no-cache", "sumo_ridepool", "tests",
+                           "benchmarks", "tools"], cwd=ROOT,
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 

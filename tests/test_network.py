@@ -23,7 +23,7 @@ def _toy():
 def test_matrix_matches_networkx_and_unreachable_is_inf():
     net = _toy()
     g = nx.DiGraph()
-    for u, w, t in zip(net.edge_from, net.edge_to, net.edge_time):
+    for u, w, t in zip(net.edge_from, net.edge_to, net.edge_time, strict=True):
         if not g.has_edge(u, w) or g[u][w]["weight"] > t:
             g.add_edge(int(u), int(w), weight=float(t))
     for u, w in itertools.product(range(5), repeat=2):
@@ -58,7 +58,9 @@ def test_sumo_net_cached_by_hash(tiny, monkeypatch):
     assert len(a.missing_turns) == 0  # turnarounds everywhere, corners included
     import sumolib
 
-    monkeypatch.setattr(sumolib.net, "readNet", lambda *a, **k: (_ for _ in ()).throw(AssertionError("cache miss")))
+    monkeypatch.setattr(
+        sumolib.net, "readNet", lambda *a, **k: (_ for _ in ()).throw(AssertionError("cache miss"))
+    )
     b = load_network(scn.net_file)
     assert np.array_equal(a.times, b.times) and a.edge_ids == b.edge_ids
     monkeypatch.undo()
@@ -127,7 +129,7 @@ def test_turn_aware_matrix_equals_line_graph_dijkstra_on_random_graphs():
             want = ref[a].get(b, np.inf)
             assert np.isclose(net.loc_time(a, b), want, rtol=1e-5, atol=1e-4), (a, b)
             if np.isfinite(want):
-                path = [a] + net.path_edges(a, b)
+                path = [a, *net.path_edges(a, b)]
                 assert all(net.turn_allowed(x, y) for x, y in itertools.pairwise(path))
                 assert all(net.edge_to[x] == net.edge_from[y] or
                            _junction(net, y) == net.node_ids[int(net.edge_to[x])].split("#")[0]
@@ -158,7 +160,10 @@ def test_turn_aware_bologna_matches_sumos_router_and_its_cache():
 
     import sumolib
 
-    root = os.environ.get("SUMO_RIDEPOOL_DATA") or Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+    root = (
+        os.environ.get("SUMO_RIDEPOOL_DATA")
+        or Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+    )
     net_file = Path(root) / "sumo-bologna-acosta" / "acosta_buslanes.net.xml"
     if not net_file.is_file():
         pytest.skip(f"{net_file} not found")

@@ -22,7 +22,7 @@ def run_dir(tiny_dir, tmp_path_factory) -> Path:
 
     out = tmp_path_factory.mktemp("run")
     scn = load_scenario(
-        tiny_dir / "default.sumocfg", TINY + ["fleet.size=2", "sumo.draw_requests=true"]
+        tiny_dir / "default.sumocfg", [*TINY, "fleet.size=2", "sumo.draw_requests=true"]
     )
     s = run_scenario(scn, out, progress=False)
     assert s["complete"] and s["rejected"] > 0 and s["served"] > 0
@@ -72,7 +72,7 @@ def test_cli_headless_exit_code(run_dir, tmp_path, capsys):
 
 
 def test_commands_log_errors(tmp_path):
-    with pytest.raises(FileNotFoundError, match="commands.jsonl"):
+    with pytest.raises(FileNotFoundError, match=r"commands\.jsonl"):
         rp.read_commands(tmp_path / "commands.jsonl")
     bad = tmp_path / "commands.jsonl"
     bad.write_text('[0.0, "route", "add", ["r", ["e"]]]\n[0.0, "vehicle", "add", '
@@ -85,7 +85,7 @@ def test_commands_log_errors(tmp_path):
                    '[5.0, "vehicle", "resume", ["a"]]\n[4.0, "vehicle", "resume", ["a"]]\n')
     with pytest.raises(ValueError, match="before"):
         rp.read_commands(bad)
-    with pytest.raises(FileNotFoundError, match="summary.json"):
+    with pytest.raises(FileNotFoundError, match=r"summary\.json"):
         rp.replay(tmp_path, gui=False)
 
 

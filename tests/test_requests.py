@@ -34,14 +34,23 @@ def test_bad_rows_are_refused_with_reasons(net, tmp_path):
         ("ok2", "7", e[2], e[12], "2"),
     ]
     path = tmp_path / "r.csv"
-    pd.DataFrame(rows, columns=["id", "time_s", "origin_edge", "destination_edge", "passengers"]).to_csv(path, index=False)
+    pd.DataFrame(
+        rows, columns=["id", "time_s", "origin_edge", "destination_edge", "passengers"]
+    ).to_csv(path, index=False)
     t = load_requests(path, net, horizon_s=3600, max_passengers=3)
     assert list(t.accepted["id"]) == ["ok1", "ok2"]
-    reasons = dict(zip(t.refused["id"], t.refused["reason"]))
+    reasons = dict(zip(t.refused["id"], t.refused["reason"], strict=True))
     assert reasons == {
-        "badtime": "unparseable", "nan": "unparseable", "late": "outside_horizon",
-        "neg": "outside_horizon", "noedge": "unknown_edge", "same": "same_origin_destination",
-        "ok1": "duplicate_id", "": "missing_field", "pax": "unparseable", "big": "too_many_passengers",
+        "badtime": "unparseable",
+        "nan": "unparseable",
+        "late": "outside_horizon",
+        "neg": "outside_horizon",
+        "noedge": "unknown_edge",
+        "same": "same_origin_destination",
+        "ok1": "duplicate_id",
+        "": "missing_field",
+        "pax": "unparseable",
+        "big": "too_many_passengers",
     }
     assert len(t.accepted) + len(t.refused) == len(rows)
     assert t.accepted["direct_s"].gt(0).all()

@@ -19,8 +19,8 @@ def _max_load(req: pd.DataFrame) -> dict[int, int]:
     out = {}
     rows = req[req["t_pickup"].notna()]
     for v, g in rows.groupby("vehicle"):
-        ev = [(t, +p) for t, p in zip(g["t_pickup"], g["passengers"])]
-        ev += [(t, -p) for t, p in zip(g["t_dropoff"].fillna(np.inf), g["passengers"])]
+        ev = [(t, +p) for t, p in zip(g["t_pickup"], g["passengers"], strict=True)]
+        ev += [(t, -p) for t, p in zip(g["t_dropoff"].fillna(np.inf), g["passengers"], strict=True)]
         load = peak = 0
         for _, d in sorted(ev, key=lambda x: (x[0], x[1])):  # drop-offs first at equal times
             load += d
@@ -132,7 +132,10 @@ class _DoubleBooker:
         res = DispatchResult()
         for rid in snap.new[:1]:
             r = snap.requests[rid]
-            stops = (Stop(rid, StopKind.PICKUP, r.origin), Stop(rid, StopKind.DROPOFF, r.destination))
+            stops = (
+                Stop(rid, StopKind.PICKUP, r.origin),
+                Stop(rid, StopKind.DROPOFF, r.destination),
+            )
             res.routes = {0: stops, 1: stops}
         res.rejected = snap.new[1:]
         return res
@@ -150,7 +153,7 @@ def test_broken_dispatcher_is_caught(tiny, tmp_path):
 
 
 class _FirstVehicleOnly:
-    """A fake dispatcher: serves each request alone in vehicle 0 when it is idle, rejects the rest."""
+    """A fake dispatcher: serves each request alone in vehicle 0 when idle, rejects the rest."""
 
     name = "first-vehicle-only"
 
@@ -179,7 +182,9 @@ def test_loop_runs_a_dispatcher_passed_in(tiny, tmp_path):
     assert sim.dispatcher is fake and type(sim.callbacks) is RunCallbacks
     s = sim.run()
     req = pd.read_parquet(tmp_path / "f" / "requests.parquet")
-    assert s["status"] == "complete" and fake.calls == len(pd.read_parquet(tmp_path / "f" / "epochs.parquet"))
+    assert s["status"] == "complete" and fake.calls == len(
+        pd.read_parquet(tmp_path / "f" / "epochs.parquet")
+    )
     assert s["dispatcher"] == "greedy"  # the settings' name is recorded; the loop ran the fake
     served = req[req["status"] == "served"]
     assert len(served) > 0 and set(served["vehicle"]) == {0}

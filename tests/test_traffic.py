@@ -53,7 +53,7 @@ def test_reweight_keeps_a_turn_aware_matrix_turn_aware():
     t = np.array(net.edge_time, dtype=float)
     t[3] = 60.0  # congestion on 2 -> 3, the only way to node 3 that is not banned
     reweight(net, t)
-    path = [6] + net.path_edges(6, 1)
+    path = [6, *net.path_edges(6, 1)]
     assert all(net.turn_allowed(a, b) for a, b in itertools.pairwise(path))
     assert net.loc_time(6, 1) == pytest.approx(sum(t[e] for e in path[1:]))
     assert net.loc_time(6, 1) == 15 + 60 + 10 + 10  # not e0, e1 (20 s, banned)

@@ -48,7 +48,8 @@ def test_ln_and_in_on_the_paper_example():
     A, B, C = fwd(1), fwd(3), fwd(5)  # nodes 2, 4, 6
     reqs = {0: req(net, 0, 0, fwd(0), C), 1: req(net, 1, 0, A, B), 2: req(net, 2, 0, A, C)}
     reqs[1] = Request(1, 0, A, B, 1, net.loc_time(A, B), 1e9, 1e9, 3.09)
-    # on board: request 0 (1 pax); at A pick up 1 and 2 (+2), at B drop 1 (-1), at C drop 0 and 2 (-2)
+    # on board: request 0 (1 pax); at A pick up 1 and 2 (+2), at B drop 1 (-1),
+    # at C drop 0 and 2 (-2)
     veh = VehicleState(0, 3, fwd(0), 0.0, True, 1, onboard=(0,), load=1)
     stops = [Stop(1, P, A), Stop(2, P, A), Stop(1, D, B), Stop(0, D, C), Stop(2, D, C)]
     assert last_node(net, veh, stops) == 6
@@ -133,7 +134,7 @@ def test_origins_follow_the_rate_and_destinations_the_mean():
 
 
 def test_settings_errors():
-    with pytest.raises(ValueError, match="anticipation.theta"):
+    with pytest.raises(ValueError, match=r"anticipation\.theta"):
         AnticipationSettings.from_mapping({"theta": -1})
     with pytest.raises(ValueError, match="generation rate"):
         AnticipationSettings.from_mapping({"technique": "artificial", "rate": "rej_b"})
@@ -146,8 +147,9 @@ RTV_FAST = ["dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=40
 
 
 def _kpis(s):
-    return {k: v for k, v in s.items() if k not in TIMING_KEYS and k != "settings"
-            and k != "anticipation"}
+    return {
+        k: v for k, v in s.items() if k not in TIMING_KEYS and k not in {"settings", "anticipation"}
+    }
 
 
 def test_make_anticipation_validates_plain_tables():
@@ -202,7 +204,7 @@ def test_rates_table_is_shared_between_rates():
     assert rate_parameters("gen_b", table) == {}
     assert rate_parameters("rej_pf", table) == {"t_max": 120.0, "eta": 50}
     assert rate_parameters("gen_s", table) == {"psi": 2.0}
-    with pytest.raises(ValueError, match="rates.tmax"):
+    with pytest.raises(ValueError, match=r"rates\.tmax"):
         rate_parameters("gen_b", {"tmax": 1})
 
 

@@ -209,7 +209,7 @@ def test_adaptive_theta_follows_the_controller_in_a_run(tiny, tmp_path):
     ep = pd.read_parquet(tmp_path / "a" / "epochs.parquet")
     c = RejectionController(window_epochs=3, max_factor=4.0)
     want = []
-    for new, rej in zip(ep["new"], ep["d_n_rejected"]):
+    for new, rej in zip(ep["new"], ep["d_n_rejected"], strict=True):
         want.append(c.factor)
         c.observe(int(new), int(rej))
     assert ep["d_a_theta"].tolist() == pytest.approx([2.0 * f for f in want])

@@ -23,7 +23,7 @@ def test_aliases_and_keys():
     assert resolve_key("fleet") == "fleet.size"
     assert resolve_key("seed") == "scenario.seed"
     assert resolve_key("dispatcher.name") == "dispatcher.name"
-    with pytest.raises(ValueError, match="section.key"):
+    with pytest.raises(ValueError, match=r"section\.key"):
         resolve_key("nonsense")
 
 

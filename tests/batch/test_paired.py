@@ -45,7 +45,11 @@ def _table():
     for fleet in (10, 20):
         for seed in range(1, 7):
             noise = rng.normal(0, 0.05)  # shared by every method of this seed: removed by pairing
-            for tech, theta, effect in (("none", 0.0, 0.0), ("rewards", 2.0, -0.01), ("rewards", 4.0, 0.0)):
+            for tech, theta, effect in (
+                ("none", 0.0, 0.0),
+                ("rewards", 2.0, -0.01),
+                ("rewards", 4.0, 0.0),
+            ):
                 rows.append({"run_id": f"{fleet}-{seed}-{theta}", "status": "done",
                              "fleet.size": fleet, "scenario.seed": seed,
                              "anticipation.technique": tech, "anticipation.theta": theta,
@@ -130,7 +134,9 @@ def test_variants_are_methods_or_a_context():
     m = pd.DataFrame([{"status": "done", "variant": v, "scenario.seed": s, "rejection_rate": r + s}
                       for s in range(3) for v, r in (("baseline", 1.0), ("rel", 0.5))])
     out = compare(m, ["variant", "scenario.seed"])
-    assert out.loc[out["metric"] == "rejection rate", "mean_diff"].tolist() == pytest.approx([-50.0])
+    assert out.loc[out["metric"] == "rejection rate", "mean_diff"].tolist() == pytest.approx(
+        [-50.0]
+    )
     assert out["comparison"].iloc[0] == "variant=rel"
 
 

@@ -13,7 +13,7 @@ from sumo_ridepool.batch import sweep as sweep_mod
 from sumo_ridepool.batch.grid import Grid
 from sumo_ridepool.batch.sweep import SweepConfig, execute_run, run_sweep
 
-PY = TINY + ["scenario.mover=python"]
+PY = [*TINY, "scenario.mover=python"]
 
 
 def _cfg(tiny_dir, out, axes, base=PY, **kw):
@@ -31,7 +31,12 @@ def test_2x2_sweep_table_and_restart(tiny_dir, tmp_path):
     assert sorted(res.ran) == sorted(r.run_id for r in cfg.grid.runs()) and not res.failed
     t = pd.read_parquet(tmp_path / "sw" / "sweep.parquet")
     assert len(t) == 4 and (t["status"] == "done").all() and t["ran"].all()
-    assert sorted(zip(t["fleet.size"], t["scenario.seed"])) == [(1, 1), (1, 2), (2, 1), (2, 2)]
+    assert sorted(zip(t["fleet.size"], t["scenario.seed"], strict=True)) == [
+        (1, 1),
+        (1, 2),
+        (2, 1),
+        (2, 2),
+    ]
     for col in ("requests", "served", "rejection_rate", "vht_h", "users_cost", "mean_wait_s"):
         assert t[col].notna().all(), col
     assert (t["requests"] == 60).all()

@@ -102,7 +102,7 @@ def test_bad_parameters(data, tmp_path):
         build_manhattan_net(folder, tmp_path, junction_type="traffic_light")
     with pytest.raises(ValueError, match="lanes must be >= 1"):
         build_manhattan_net(folder, tmp_path, lanes=0)
-    with pytest.raises(FileNotFoundError, match="points.csv"):
+    with pytest.raises(FileNotFoundError, match=r"points\.csv"):
         build_manhattan_net(tmp_path / "nowhere", tmp_path)
 
 

@@ -212,7 +212,7 @@ def test_empty_window_is_refused_by_default(data, manhattan_road, tmp_path, capl
     src = tmp_path / "day.csv"
     src.write_text(header + "\n" + "\n".join(rows[:2]) + "\n")
     out = tmp_path / "empty.requests.csv"
-    kw = dict(window=ImportWindow("2014-06-01 08:00", "2014-06-01 09:00"), progress=False)
+    kw = {"window": ImportWindow("2014-06-01 08:00", "2014-06-01 09:00"), "progress": False}
     with pytest.raises(ValueError, match=r"no trip kept.*build\.window_start.*allow_empty_window"):
         import_trips(src, manhattan_road, out, **kw)
     assert not out.exists()  # nothing written, nothing "ready"
@@ -247,7 +247,7 @@ def test_bad_window_and_suffix(data, manhattan_road, tmp_path):
             tmp_path / "x.csv",
             window=ImportWindow("2013-01-02", "2013-01-01"),
         )
-    with pytest.raises(ValueError, match=".csv or .parquet"):
+    with pytest.raises(ValueError, match=r"\.csv or \.parquet"):
         import_trips(
             data / SAMPLES / FOIL,
             manhattan_road,

@@ -87,7 +87,7 @@ def test_manhattan_polygon(data):
 def test_invalid_polygons_are_refused(tmp_path):
     bow = tmp_path / "bow.kml"  # a self-intersecting "bow tie" ring
     bow.write_text(KML.replace(" 0,0,0 10,0,0 10,10,0 0,10,0 0,0,0", "0,0 10,10 10,0 0,10 0,0"))
-    with pytest.raises(ValueError, match="invalid polygon.*Self-intersection"):
+    with pytest.raises(ValueError, match=r"invalid polygon.*Self-intersection"):
         read_polygons(bow)
     bad = tmp_path / "bad.kml"
     bad.write_text(KML.replace("4,4 6,4", "4;4 6,4"))

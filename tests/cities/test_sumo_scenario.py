@@ -127,7 +127,7 @@ def test_missing_file_is_named(tmp_path):
     _mini_data(root / "mini")
     cfg = _scenario(tmp_path, root, files=("mini.net.xml", "nope.rou.xml", "types.add.xml"))
     scn = load_scenario(cfg)
-    with pytest.raises(FileNotFoundError, match="nope.rou.xml"):
+    with pytest.raises(FileNotFoundError, match=r"nope\.rou\.xml"):
         ensure_built(scn.settings, cfg.parent, sumocfg=cfg, progress=False)
     with pytest.raises(FileNotFoundError, match="no-such-folder"):
         ensure_built(
@@ -157,7 +157,7 @@ def _bologna(tmp_path, overrides=()):
 
 @pytest.mark.data
 def test_bologna_builds(tmp_path, caplog):
-    """The shipped Bologna scenario links the real files and draws its demand (skips without data)."""
+    """The shipped Bologna scenario links the real files and draws its demand (no data: skip)."""
     root, scn = _bologna(tmp_path)
     scn_dir = scn.sumocfg.parent
     assert scn.settings["network"]["turn_aware"] is True

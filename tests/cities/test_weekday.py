@@ -56,7 +56,9 @@ def test_fit_selects_the_true_kernel_width_and_draws_are_seeded():
 
 
 def test_real_weekday_trips_of_hour_13(data):
-    trips, counts = read_weekday_trips(data / SAMPLE, data / "manhattan-network-wallar" / "nyc_poly.kml", 13)
+    trips, counts = read_weekday_trips(
+        data / SAMPLE, data / "manhattan-network-wallar" / "nyc_poly.kml", 13
+    )
     assert counts["rows"] == 14777
     assert counts["rows"] == sum(v for k, v in counts.items() if k != "rows")
     assert (trips["pickup"].dt.day_of_week < 5).all() and (trips["pickup"].dt.hour == 13).all()
@@ -75,9 +77,18 @@ def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, caplog):
     t = pd.read_parquet(req)
     counts = json.loads(req.with_suffix(".counts.json").read_text())
     assert len(t) == 800 == counts["written"] and counts["synthetic"] is True
-    assert t["time_s"].is_monotonic_increasing and t["time_s"].min() >= 0 and t["time_s"].max() < 3600
+    assert (
+        t["time_s"].is_monotonic_increasing and t["time_s"].min() >= 0 and t["time_s"].max() < 3600
+    )
     assert (t["origin_edge"] != t["destination_edge"]).all()
-    assert counts["seed"] == [1, 20130115] and counts["bandwidth_m"] in (150.0, 200.0, 300.0, 400.0, 600.0, 800.0)
+    assert counts["seed"] == [1, 20130115] and counts["bandwidth_m"] in (
+        150.0,
+        200.0,
+        300.0,
+        400.0,
+        600.0,
+        800.0,
+    )
     mtime = req.stat().st_mtime_ns
     with caplog.at_level(logging.INFO):
         ensure_built(side, cfg.parent, sumocfg=cfg)
@@ -122,4 +133,6 @@ def test_sweep_day_axis_builds_each_days_table(data, tmp_path):
     assert len(pd.read_parquet(req)) == 300
     # a requests.file a user names on the command line is still never generated
     grid2 = Grid(base=["requests.file='../networks/generated/nope.parquet'"])
-    assert "does not exist" in next(iter(prepare_builds(list(grid2.runs()), cfg, progress=False).values()))
+    assert "does not exist" in next(
+        iter(prepare_builds(list(grid2.runs()), cfg, progress=False).values())
+    )

@@ -32,7 +32,9 @@ def test_greedy_picks_cheapest_feasible_insertion(seed):
         if v == 0:
             reqs[0] = _request(net, 0, 0.0, int(rng.integers(ne)), int(rng.integers(ne)))
             stops = (Stop(0, P, reqs[0].origin), Stop(0, D, reqs[0].destination))
-        vehicles.append(VehicleState(v, 2, e, float(rng.uniform(0, 10)), True, int(net.edge_to[e]), stops=stops))
+        vehicles.append(
+            VehicleState(v, 2, e, float(rng.uniform(0, 10)), True, int(net.edge_to[e]), stops=stops)
+        )
     reqs[1] = _request(net, 1, 50.0, int(rng.integers(ne)), int(rng.integers(ne)))
     snap = Snapshot(60.0, vehicles, reqs, new=[1], assigned={0: 0})
     ctx = DispatchContext(net, CostParams(), 300.0, 600.0)
@@ -40,8 +42,12 @@ def test_greedy_picks_cheapest_feasible_insertion(seed):
     # brute force
     best = None
     for veh in vehicles:
-        base = evaluate_route(net, veh, veh.stops, 60.0, reqs, {}, ctx.costs, check_windows=False).cost
-        for cand in insertions(veh.stops, Stop(1, P, reqs[1].origin), Stop(1, D, reqs[1].destination)):
+        base = evaluate_route(
+            net, veh, veh.stops, 60.0, reqs, {}, ctx.costs, check_windows=False
+        ).cost
+        for cand in insertions(
+            veh.stops, Stop(1, P, reqs[1].origin), Stop(1, D, reqs[1].destination)
+        ):
             ev = evaluate_route(net, veh, cand, 60.0, reqs, {}, ctx.costs)
             if ev is not None and (best is None or ev.cost - base < best[0] - 1e-12):
                 best = (ev.cost - base, veh.id, tuple(cand))

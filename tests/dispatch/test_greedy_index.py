@@ -57,8 +57,12 @@ def test_indexed_greedy_equals_the_plain_loop(seed, n_veh, per_epoch):
     ne = net.n_edges
     ctx = DispatchContext(net, CostParams(), 300.0, 600.0, pickup_slack_s=5.0)
     greedy = make_dispatcher("greedy", ctx)
-    vehicles = [VehicleState(v, 3, int(e), float(rng.uniform(0, 20)), bool(rng.random() < .8),
-                             int(net.edge_to[e])) for v, e in enumerate(rng.integers(ne, size=n_veh))]
+    vehicles = [
+        VehicleState(
+            v, 3, int(e), float(rng.uniform(0, 20)), bool(rng.random() < 0.8), int(net.edge_to[e])
+        )
+        for v, e in enumerate(rng.integers(ne, size=n_veh))
+    ]
     reqs: dict[int, Request] = {}
     rid = 0
     longest = n_rejected = 0

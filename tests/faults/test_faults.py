@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import TINY
+from conftest import TINY, sets
 
 from sumo_ridepool.cli import main
 from sumo_ridepool.compose import build_simulation, run_scenario
@@ -25,8 +25,13 @@ from sumo_ridepool.config import load_scenario
 from sumo_ridepool.network import cache_dir
 from sumo_ridepool.report.data import ReportData
 
-LONG = TINY + ["build.n_requests=3000", "scenario.horizon_s=3600", "build.window_s=3600",
-                "fleet.size=6"]
+LONG = [
+    *TINY,
+    "build.n_requests=3000",
+    "scenario.horizon_s=3600",
+    "build.window_s=3600",
+    "fleet.size=6",
+]
 
 
 def _start(tiny_dir: Path, out: Path, *extra: str) -> subprocess.Popen:
@@ -103,7 +108,7 @@ def test_kill_9_leaves_a_running_status_that_nobody_takes_for_finished(tiny_dir,
     assert run_status(out) == "running" and not is_finished(out, [])
     # the dead run's lock is stale: a new run on the directory needs --overwrite, then works
     assert (out / ".lock").exists()
-    scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python"])
+    scn = load_scenario(tiny_dir / "default.sumocfg", [*TINY, "scenario.mover=python"])
     with pytest.raises(Exception, match="--overwrite"):
         run_scenario(scn, out, progress=False)
     assert run_scenario(scn, out, progress=False, overwrite=True)["status"] == "complete"
@@ -111,12 +116,11 @@ def test_kill_9_leaves_a_running_status_that_nobody_takes_for_finished(tiny_dir,
 
 def test_corrupt_cache_then_a_full_cli_run(tiny_dir, tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("SUMO_RIDEPOOL_CACHE", str(tmp_path / "cache"))
-    args = [str(tiny_dir / "default.sumocfg"), "--quiet"] + sum(
-        (["--set", o] for o in TINY + ["scenario.mover=python"]), [])
-    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    args = [str(tiny_dir / "default.sumocfg"), "--quiet", *sets([*TINY, "scenario.mover=python"])]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
     for f in cache_dir().glob("net-*.npz"):
         f.write_bytes(f.read_bytes()[:100])  # truncated: BadZipFile/EOFError on read
-    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    assert main([*args, "--out", str(tmp_path / "b")]) == 0
     a = json.loads((tmp_path / "a" / "summary.json").read_text())
     b = json.loads((tmp_path / "b" / "summary.json").read_text())
     assert a["rejection_rate"] == b["rejection_rate"] and a["served"] == b["served"]
@@ -125,10 +129,9 @@ def test_corrupt_cache_then_a_full_cli_run(tiny_dir, tmp_path, monkeypatch, caps
 def test_unwritable_out_is_an_error_without_traceback(tiny_dir, tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    args = [str(tiny_dir / "default.sumocfg"), "--quiet"] + sum(
-        (["--set", o] for o in TINY + ["scenario.mover=python"]), [])
+    args = [str(tiny_dir / "default.sumocfg"), "--quiet", *sets([*TINY, "scenario.mover=python"])]
     for out in (blocker / "run", Path("/proc/sumo_ridepool_run")):  # not a dir; read-only fs
-        assert main(args + ["--out", str(out)]) == 2
+        assert main([*args, "--out", str(out)]) == 2
         err = capsys.readouterr().err
         lines = err.strip().splitlines()
         assert lines[-1].startswith("error:") and str(out) in lines[-1] and "Traceback" not in err
@@ -136,10 +139,10 @@ def test_unwritable_out_is_an_error_without_traceback(tiny_dir, tmp_path, capsys
 
 def test_two_writers_on_one_run_directory(tiny_dir, tmp_path, capsys):
     out = tmp_path / "run"
-    scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python"])
+    scn = load_scenario(tiny_dir / "default.sumocfg", [*TINY, "scenario.mover=python"])
     first = build_simulation(scn, out, progress=False)  # holds the lock
     args = [str(tiny_dir / "default.sumocfg"), "--quiet", "--overwrite", "--out", str(out)]
-    assert main(args + sum((["--set", o] for o in TINY), [])) == 2
+    assert main(args + sets(TINY)) == 2
     assert "another run (pid" in capsys.readouterr().err
     s = first.run()  # the first writer is untouched by the refused second one
     assert s["status"] == "complete" and not (out / ".lock").exists()
@@ -217,7 +220,7 @@ def test_a_signal_during_setup_is_an_interrupted_run(tiny_dir, tmp_path, sig):
     out = tmp_path / "run"
     cmd = [sys.executable, "-c", SLOW_SETUP, str(tiny_dir / "default.sumocfg"), "--out",
            str(out), "--quiet"]
-    for o in TINY + ["scenario.mover=python"]:
+    for o in [*TINY, "scenario.mover=python"]:
         cmd += ["--set", o]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lines = [proc.stderr.readline().strip()]
@@ -235,7 +238,7 @@ def test_a_signal_during_setup_is_an_interrupted_run(tiny_dir, tmp_path, sig):
     assert not (out / ".lock").exists()
     # nothing was computed: the same command runs again in the same directory
     args = [str(tiny_dir / "default.sumocfg"), "--out", str(out), "--quiet"]
-    for o in TINY + ["scenario.mover=python"]:
+    for o in [*TINY, "scenario.mover=python"]:
         args += ["--set", o]
     assert main(args) == 0
     assert json.loads((out / "summary.json").read_text())["status"] == "complete"
@@ -244,7 +247,7 @@ def test_a_signal_during_setup_is_an_interrupted_run(tiny_dir, tmp_path, sig):
 def test_a_setup_failure_says_failed_and_the_rerun_is_not_refused(tiny_dir, tmp_path, capsys):
     out = tmp_path / "run"
     args = [str(tiny_dir / "default.sumocfg"), "--out", str(out), "--quiet"]
-    for o in TINY + ["scenario.mover=python", "requests.snap_max_m=1"]:
+    for o in [*TINY, "scenario.mover=python", "requests.snap_max_m=1"]:
         args += ["--set", o]
     bad = tmp_path / "bad.csv"
     bad.write_text("id,time_s,origin_x\n1,2,3\n")  # no usable columns: an error in the setup
@@ -269,7 +272,7 @@ def test_a_write_failure_mid_run_ends_failed_naming_the_file(tiny_dir, tmp_path)
     out = tmp_path / "run"
     cmd = [sys.executable, "-c", FSIZE_RUN, "90000", str(tiny_dir / "default.sumocfg"),
            "--out", str(out), "--quiet"]
-    for o in LONG + ["scenario.mover=python"]:
+    for o in [*LONG, "scenario.mover=python"]:
         cmd += ["--set", o]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
     assert proc.returncode == 2, proc.stderr

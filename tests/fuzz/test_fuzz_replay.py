@@ -21,7 +21,7 @@ from sumo_ridepool.config import load_scenario
 @pytest.fixture(scope="module")
 def real_log(tiny_dir, tmp_path_factory) -> list[str]:
     out = tmp_path_factory.mktemp("fzlog")
-    run_scenario(load_scenario(tiny_dir / "default.sumocfg", TINY + ["fleet.size=2"]), out,
+    run_scenario(load_scenario(tiny_dir / "default.sumocfg", [*TINY, "fleet.size=2"]), out,
                  progress=False)
     return (out / "commands.jsonl").read_text().splitlines()
 

@@ -33,7 +33,7 @@ cells = st.one_of(st.none(), numbers, texts, st.booleans())
 def net_and_scn(tiny_dir):
     from sumo_ridepool.config import load_scenario
 
-    scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python"])
+    scn = load_scenario(tiny_dir / "default.sumocfg", [*TINY, "scenario.mover=python"])
     prepare(scn, progress=False)
     return load_network(scn.net_file), scn
 
@@ -45,7 +45,9 @@ def tables(draw, edges: list[str]):
     ids = draw(st.lists(st.one_of(st.sampled_from(["a", "b", "c"]), cells), min_size=n, max_size=n))
     rows = {
         "id": ids,
-        "time_s": draw(st.lists(st.one_of(st.floats(0, HORIZON - 1), cells), min_size=n, max_size=n)),
+        "time_s": draw(
+            st.lists(st.one_of(st.floats(0, HORIZON - 1), cells), min_size=n, max_size=n)
+        ),
         "origin_edge": draw(st.lists(edge, min_size=n, max_size=n)),
         "destination_edge": draw(st.lists(edge, min_size=n, max_size=n)),
     }
@@ -109,7 +111,7 @@ def test_fuzzed_tables_run_with_invariants(net_and_scn, tmp_path_factory, data):
     path, n = _write(df, "csv" if fmt == "csv-latin1" else fmt, folder)
     from sumo_ridepool.config import load_scenario
 
-    s2 = load_scenario(scn.sumocfg, TINY + ["scenario.mover=python", f'requests.file="{path}"'])
+    s2 = load_scenario(scn.sumocfg, [*TINY, "scenario.mover=python", f'requests.file="{path}"'])
     try:
         run_scenario(s2, folder / "run", progress=False)
     except ValueError as exc:

@@ -40,7 +40,7 @@ def test_fuzzed_set_values(tiny_dir, tmp_path_factory, key, value):
     COUNT["inputs"] += 1
     item = f"{key}={value}"
     try:
-        scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python", item])
+        scn = load_scenario(tiny_dir / "default.sumocfg", [*TINY, "scenario.mover=python", item])
     except ConfigError as exc:
         assert "--set" in str(exc) and "default.toml" not in str(exc), str(exc)
         return
@@ -73,7 +73,9 @@ def test_fuzzed_sidecars(tiny_dir, tmp_path_factory, text, raw):
     name = f"s{uuid.uuid4().hex[:6]}"
     (folder / f"{name}.sumocfg").write_text((tiny_dir / "default.sumocfg").read_text().replace(
         "default.net.xml", str(tiny_dir / "default.net.xml")))
-    data = text.encode("latin-1", errors="replace") if raw else text.encode("utf-8", "surrogatepass")
+    data = (
+        text.encode("latin-1", errors="replace") if raw else text.encode("utf-8", "surrogatepass")
+    )
     (folder / f"{name}.toml").write_bytes(data)
     try:
         load_scenario(folder / f"{name}.sumocfg")

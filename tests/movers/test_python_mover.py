@@ -34,15 +34,32 @@ def test_arrivals_equal_route_evaluation_including_replans():
     reqs = {i: Request(i, 0.0, o, d, 1, net.loc_time(o, d), 1e9, 1e9, 3.09)
             for i, (o, d) in enumerate([(7, 20), (7, 30), (15, 3)])}
     P, D = StopKind.PICKUP, StopKind.DROPOFF
-    stops = [Stop(0, P, 7), Stop(1, P, 7), Stop(0, D, 20), Stop(2, P, 15), Stop(1, D, 30), Stop(2, D, 3)]
+    stops = [
+        Stop(0, P, 7),
+        Stop(1, P, 7),
+        Stop(0, D, 20),
+        Stop(2, P, 15),
+        Stop(1, D, 30),
+        Stop(2, D, 3),
+    ]
     picked: dict[int, float] = {}
     n_checked = 0
     for replan_at, horizon in ((13.0, 41.5), (41.5, 10_000.0)):  # plan, then re-plan mid-edge
         mover.advance(replan_at)
         edge, off, ok = mover.positions()
-        veh = VehicleState(0, 3, int(edge[0]), float(off[0]), bool(ok[0]), int(net.edge_to[edge[0]]),
-                           onboard=tuple(picked), load=len(picked))
-        ev = evaluate_route(net, veh, stops, replan_at, reqs, picked, CostParams(), check_windows=False)
+        veh = VehicleState(
+            0,
+            3,
+            int(edge[0]),
+            float(off[0]),
+            bool(ok[0]),
+            int(net.edge_to[edge[0]]),
+            onboard=tuple(picked),
+            load=len(picked),
+        )
+        ev = evaluate_route(
+            net, veh, stops, replan_at, reqs, picked, CostParams(), check_windows=False
+        )
         groups = group_stops(stops)
         firsts = np.cumsum([0] + [n for _, n in groups])[:-1]
         mover.set_plan(0, groups, None)
@@ -67,6 +84,6 @@ def test_reposition_and_parking():
     mover.set_plan(0, [], 9)
     events = mover.advance(1000.0)
     assert [e.kind for e in events] == ["reposition"] and events[0].edge == 9
-    edge, off, ok = mover.positions()
+    edge, off, _ok = mover.positions()
     assert edge[0] == 9 and off[0] == 0.0
     assert events[0].time == net.loc_time(0, 9)

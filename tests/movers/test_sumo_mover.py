@@ -21,7 +21,9 @@ def _net(tmp_path, internal: bool):
                     "--no-turnarounds.geometry", "false", "--tls.guess", "false",
                     "-o", str(net_file)], check=True, capture_output=True)
     cfg = tmp_path / "c.sumocfg"
-    cfg.write_text(f'<configuration><input><net-file value="{net_file.name}"/></input></configuration>')
+    cfg.write_text(
+        f'<configuration><input><net-file value="{net_file.name}"/></input></configuration>'
+    )
     return load_network(net_file, use_cache=False), cfg
 
 
@@ -42,7 +44,7 @@ def test_stop_behind_vehicle_loops_round(tmp_path):
     # when it is close to the end of A1A2, ask for a stop there: inside the braking distance
     while net.edge_ids[m.positions()[0][0]] != "A1A2" or m.positions()[1][0] > 2:
         m.advance(m.time + 1)
-    edge, off, ok = m.positions()
+    _edge, _off, ok = m.positions()
     assert not ok[0]
     m.set_plan(0, [(target, 1)], None)
     ev = _run_until(m, m.time + 300, 1)

@@ -72,9 +72,18 @@ def test_zones_csv_is_validated(grid, tmp_path, edit, match):
         read_zones_csv(grid, path)
 
 
-RUN = ["dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=40",
-       "scenario.horizon_s=600", "build.window_s=600", "scenario.drain_s=600", "anticipation.technique=rewards",
-       "anticipation.rate=rej_pf", "anticipation.theta=2.0", "rates.t_max=60.0"]
+RUN = [
+    "dispatcher.name=rtv",
+    "scenario.mover=python",
+    "build.n_requests=40",
+    "scenario.horizon_s=600",
+    "build.window_s=600",
+    "scenario.drain_s=600",
+    "anticipation.technique=rewards",
+    "anticipation.rate=rej_pf",
+    "anticipation.theta=2.0",
+    "rates.t_max=60.0",
+]
 
 
 def test_second_rej_pf_run_spends_no_time_on_zones(tiny, tmp_path, count_solves, monkeypatch):

@@ -64,7 +64,9 @@ def test_generation_rates_count_the_last_epoch(tiny):
     net = load_network(scn.net_file, vclass=nc["vclass"], time_factor=nc["time_factor"],
                        edge_penalty_s=nc["edge_penalty_s"])
     e = net.edge_ids
-    req = pd.DataFrame({"origin_edge": [e[0], e[0], e[5], e[7]], "time_s": [10.0, 70.0, 100.0, 119.0]})
+    req = pd.DataFrame(
+        {"origin_edge": [e[0], e[0], e[5], e[7]], "time_s": [10.0, 70.0, 100.0, 119.0]}
+    )
     rates = generation_rates(net, req, compute_zones(net, t_max=60.0), delta_s=60.0, at_s=120.0,
                              seed=1)
     gb = rates["gen_b"]  # the last epoch (60, 120] holds the last three requests
@@ -74,9 +76,18 @@ def test_generation_rates_count_the_last_epoch(tiny):
     assert rates["gen_pf"].min() > 0  # particles stay above the floor
 
 
-RUN = ["dispatcher.name=rtv", "scenario.mover=python", "build.n_requests=80",
-       "scenario.horizon_s=900", "build.window_s=900", "scenario.drain_s=600", "anticipation.technique=rewards",
-       "anticipation.rate=gen_b", "anticipation.theta=2.0", "fleet.size=3"]
+RUN = [
+    "dispatcher.name=rtv",
+    "scenario.mover=python",
+    "build.n_requests=80",
+    "scenario.horizon_s=900",
+    "build.window_s=900",
+    "scenario.drain_s=600",
+    "anticipation.technique=rewards",
+    "anticipation.rate=gen_b",
+    "anticipation.theta=2.0",
+    "fleet.size=3",
+]
 
 
 def test_report_of_a_run_writes_the_dashboard(tiny, tmp_path, capsys):

@@ -18,7 +18,7 @@ def test_report_writes_paired_differences(tiny_dir, tmp_path, capsys):
     runs = {}
     for seed in (1, 2):
         scn = load_scenario(tiny_dir / "default.sumocfg",
-                            TINY + ["scenario.mover=python", f"scenario.seed={seed}"])
+                            [*TINY, "scenario.mover=python", f"scenario.seed={seed}"])
         runs[seed] = tmp_path / f"run{seed}"
         run_scenario(scn, runs[seed], progress=False)
     rows = []
@@ -56,8 +56,10 @@ def test_counterfactual_figure_is_drawn_or_skipped_with_the_reason(tiny_dir, tmp
     runs = []
     for k, extra in enumerate((["anticipation.technique=rewards", "anticipation.theta=6.0",
                                 "anticipation.counterfactual=true"], [])):
-        scn = load_scenario(tiny_dir / "default.sumocfg", TINY + ["scenario.mover=python",
-                                                                  "dispatcher.name=rtv", *extra])
+        scn = load_scenario(
+            tiny_dir / "default.sumocfg",
+            [*TINY, "scenario.mover=python", "dispatcher.name=rtv", *extra],
+        )
         runs.append((tmp_path / f"r{k}", extra))
         run_scenario(scn, runs[-1][0], progress=False)
     rep = make_report(runs[0][0], tmp_path / "rep", only=["fig:Counterfactual"])

@@ -24,7 +24,7 @@ LABELS = [lab for lab, _ in FIGURES]
 def sweep_dir(tiny_dir, tmp_path_factory) -> Path:
     """A real tiny sweep: fleet.size 1, 2 x seeds 1, 2 (Python mover) on a LocalCluster."""
     out = tmp_path_factory.mktemp("sweep")
-    g = Grid(base=TINY + ["scenario.mover=python"])
+    g = Grid(base=[*TINY, "scenario.mover=python"])
     g.add_grid_text("fleet=1,2")
     g.add_seeds(2, 1)
     res = run_sweep(
@@ -260,7 +260,7 @@ def test_substitute_axis_is_written_on_the_figure(sweep_dir, tmp_path, monkeypat
     drawn = []
     monkeypatch.setattr(figures, "_heading", lambda fig, title, notes: drawn.append((title, notes)))
     make_report(sweep_dir, tmp_path / "rep", OPTS, only=["Img:IdleVSFinal", "Img:RejVHT10Days"])
-    (idle_title, idle), (days_title, days) = drawn
+    (idle_title, idle), (_days_title, days) = drawn
     assert idle_title.startswith("Img:IdleVSFinal: ") and "Θ" in idle_title
     assert any("drawn against fleet.size" in n for n in idle)
     assert any("seeds" in n and "stand for the paper's days" in n for n in days)

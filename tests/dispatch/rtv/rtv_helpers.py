@@ -179,6 +179,17 @@ def best_route_bf(net, v, prefix, free, snap, costs, slack=0.0):
     return best
 
 
+def _next_pickups(snap: Snapshot) -> set[int]:
+    """The request of each vehicle's first pickup stop (fixed: the vehicle is on its way)."""
+    fixed = set()
+    for v in snap.vehicles:
+        for s in v.stops:
+            if s.kind == StopKind.PICKUP:
+                fixed.add(s.request)
+                break
+    return fixed
+
+
 def brute_force_assignment(net, snap: Snapshot, costs, max_size: int = 3):
     """Optimal objective over every assignment of the pool to vehicles (or rejection).
 
@@ -188,17 +199,11 @@ def brute_force_assignment(net, snap: Snapshot, costs, max_size: int = 3):
 
     from sumo_ridepool.costs import evaluate_route
 
-    fixed = set()
-    for v in snap.vehicles:
-        for s in v.stops:
-            if s.kind == StopKind.PICKUP:
-                fixed.add(s.request)
-                break
-    pool = sorted(set(snap.new) | (set(snap.assigned) - fixed))
+    pool = sorted(set(snap.new) | (set(snap.assigned) - _next_pickups(snap)))
     reas = set(pool)
     parts = [split_plan(v, reas) for v in snap.vehicles]
     base = []
-    for v, (pre, free) in zip(snap.vehicles, parts):
+    for v, (pre, free) in zip(snap.vehicles, parts, strict=True):
         ev = evaluate_route(net, v, pre + free, snap.time, snap.requests, snap.pickup_time, costs,
                             check_windows=False)
         base.append(ev.cost)
@@ -228,7 +233,7 @@ def brute_force_assignment(net, snap: Snapshot, costs, max_size: int = 3):
         total = 0.0
         ok = True
         for i in range(nv):
-            subset = tuple(r for r, c in zip(pool, choice) if c == i)
+            subset = tuple(r for r, c in zip(pool, choice, strict=True) if c == i)
             c = vcost(i, subset)
             if c is None:
                 ok = False
@@ -236,7 +241,7 @@ def brute_force_assignment(net, snap: Snapshot, costs, max_size: int = 3):
             total += c
         if not ok:
             continue
-        total += sum(snap.requests[r].penalty for r, c in zip(pool, choice) if c == -1)
+        total += sum(snap.requests[r].penalty for r, c in zip(pool, choice, strict=True) if c == -1)
         if best is None or total < best:
             best = total
     return best

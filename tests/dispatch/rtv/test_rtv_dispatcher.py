@@ -61,9 +61,9 @@ def test_solvers_agree(solver, capfd):
 
     with warnings.catch_warnings():  # cbc: the supported interface (PULP_CBC_CMD is deprecated)
         warnings.simplefilter("error", DeprecationWarning)
-        net, runs = _runs(4, {**EXACT, "solver": solver}, n_veh=4, n_new=4, n_epochs=3)
+        _net, runs = _runs(4, {**EXACT, "solver": solver}, n_veh=4, n_new=4, n_epochs=3)
     _, ref = _runs(4, EXACT, n_veh=4, n_new=4, n_epochs=3)
-    for (_, a), (_, b) in zip(runs, ref):
+    for (_, a), (_, b) in zip(runs, ref, strict=True):
         assert a.stats["ilp_objective"] == pytest.approx(b.stats["ilp_objective"], abs=1e-7)
         assert a.stats["ilp_solver"] == solver
     assert capfd.readouterr().out == ""
@@ -84,7 +84,7 @@ def test_cbc_missing_is_a_tool_error_saying_what_to_install(monkeypatch):
 
 @pytest.mark.parametrize("seed", [0, 3])
 def test_contract_fixed_pickup_and_rejection(seed):
-    net, runs = _runs(seed, {"rebalance": True}, n_veh=5, n_new=6, n_epochs=6)
+    _net, runs = _runs(seed, {"rebalance": True}, n_veh=5, n_new=6, n_epochs=6)
     n_fixed = n_reassignable = 0
     for snap, res in runs:
         check_contract(snap, res)
@@ -122,7 +122,7 @@ def test_subset_property_of_trips():
 
 
 def test_forced_timeout_falls_back_and_stays_valid(monkeypatch):
-    net, runs = _runs(6, {"time_limit_s": 0.0}, n_veh=4, n_new=5, n_epochs=3)
+    _, runs = _runs(6, {"time_limit_s": 0.0}, n_veh=4, n_new=5, n_epochs=3)
     for snap, res in runs:
         check_contract(snap, res)
         assert res.stats["ilp_status"] in ("Time limit reached", "Optimal", "empty")
@@ -131,14 +131,14 @@ def test_forced_timeout_falls_back_and_stays_valid(monkeypatch):
         raise RuntimeError("solver exploded")
 
     monkeypatch.setattr(ilp_mod, "_solve_highs", broken)
-    net, runs = _runs(6, {"ilp_decompose": False}, n_veh=4, n_new=5, n_epochs=3)
+    _, runs = _runs(6, {"ilp_decompose": False}, n_veh=4, n_new=5, n_epochs=3)
     for snap, res in runs:
         check_contract(snap, res)
         assert res.stats["ilp_fallback"] == 1
         assert res.stats["ilp_objective"] == pytest.approx(res.stats["ilp_warm_objective"])
     # decomposed: a component the solver fails on keeps its warm start; components with
     # mutually exclusive columns need no solver
-    net, runs = _runs(6, {}, n_veh=4, n_new=5, n_epochs=3)
+    _net, runs = _runs(6, {}, n_veh=4, n_new=5, n_epochs=3)
     n_solved = 0
     for snap, res in runs:
         check_contract(snap, res)
@@ -191,7 +191,7 @@ def test_node_adjustment_fast_path_equals_generic_adjust():
 
         class Fast(AssignmentHooks):
             def node_adjustment(self, snapshot):
-                return adj
+                return adj  # noqa: B023 (used within this iteration)
 
         class Slow(AssignmentHooks):
             def __init__(self):
@@ -206,7 +206,7 @@ def test_node_adjustment_fast_path_equals_generic_adjust():
                         lastfull = j
                 if not stops:
                     node = vehicle.next_node
-                elif at == "last":
+                elif at == "last":  # noqa: B023 (used within this iteration)
                     node = int(net.edge_to[stops[-1].edge])
                 elif lastfull >= 0:
                     node = int(net.edge_to[stops[min(lastfull + 1, len(stops) - 1)].edge])
@@ -217,7 +217,7 @@ def test_node_adjustment_fast_path_equals_generic_adjust():
         _, a = _runs(8, {}, n_veh=3, n_new=4, n_epochs=3, hooks=Fast())
         _, b = _runs(8, {}, n_veh=3, n_new=4, n_epochs=3, hooks=Slow())
         assert _signature(a) == _signature(b)
-        for (_, ra), (_, rb) in zip(a, b):
+        for (_, ra), (_, rb) in zip(a, b, strict=True):
             assert ra.stats["ilp_objective"] == pytest.approx(rb.stats["ilp_objective"])
 
 
@@ -239,7 +239,7 @@ def test_adjustment_changes_route_choice():
 
         class Pull(AssignmentHooks):
             def node_adjustment(self, snapshot):
-                return NodeAdjustment(vals, "last")
+                return NodeAdjustment(vals, "last")  # noqa: B023 (used within this iteration)
 
         _, runs = _runs(seed, {}, n_veh=2, n_new=5, n_epochs=1, hooks=Pull())
         ends = [int(net.edge_to[p[-1].edge]) for p in runs[0][1].routes.values() if p]

@@ -29,11 +29,11 @@ def test_rebalance_optimal_vs_brute_force():
         assert set(got) <= set(idle) and set(got.values()) <= set(edges)
 
         def t(v, e):
-            return first_leg(net, snap.vehicles[v], e)
+            return first_leg(net, snap.vehicles[v], e)  # noqa: B023 (used within this iteration)
 
         # brute force over every injective matching of size min(n_v, n_e)
         k = min(len(idle), len(edges))
-        best = min(sum(t(v, e) for v, e in zip(vs, es))
+        best = min(sum(t(v, e) for v, e in zip(vs, es, strict=True))
                    for vs in itertools.permutations(idle, k)
                    for es in itertools.combinations(edges, k))
         assert sum(t(v, e) for v, e in got.items()) == np_approx(best)

@@ -42,7 +42,7 @@ def _reference(trips_by_v, size, v_ok):
             for r in reqs:
                 if r <= t[-1]:
                     continue
-                cand = t + (r,)
+                cand = (*t, r)
                 if all(c in feasible for c in itertools.combinations(cand, size)):
                     out.append((v, cand))
     return out
@@ -59,7 +59,7 @@ def test_join_equals_reference_enumeration(size, compiled):
             continue  # a vehicle without trips
         allt = list(itertools.combinations(range(n_req), size))
         keep = rng.random(len(allt)) < 0.55
-        trips_by_v[v] = [t for t, k in zip(allt, keep) if k]
+        trips_by_v[v] = [t for t, k in zip(allt, keep, strict=True) if k]
     v_ok = np.ones(n_veh, dtype=bool)
     v_ok[3] = False
     c_veh, c_req, c_a, c_b = candidates(_level(trips_by_v), size, v_ok,
@@ -70,7 +70,7 @@ def test_join_equals_reference_enumeration(size, compiled):
     assert len(ref) > 10
     assert got == ref  # same set, same order
     lv = _level(trips_by_v)
-    for k, (v, cand) in enumerate(got):  # the parents are the two trips the join used
+    for k, (_v, cand) in enumerate(got):  # the parents are the two trips the join used
         assert lv.trip(int(c_a[k])) == cand[:-1]
         assert lv.trip(int(c_b[k])) == cand[:-2] + cand[-1:]
 
