@@ -538,6 +538,18 @@ class AnticipationSettings:
     deficit_per_vehicle: int = setting(1, "value = \"deficit\": κ, the requests one vehicle "
                                        "is expected to take over the horizon.",
                                        check=lambda n: n >= 1, rule=">= 1")
+    deficit_reach_s: float = setting(
+        0.0, "value = \"deficit\" (issue 24): reach (s) of a vehicle's coverage. 0 "
+        "(default): a vehicle counts only in its own region. > 0: a vehicle in region a "
+        "also covers region b with weight w = 1 − t(a, b) / deficit_reach_s (centre to "
+        "centre, pairs with w > 0), a region's supply is the weighted vehicles covering it, "
+        "and a vehicle at a is worth Σ_b w(a, b) times b's marginal, so a move into a "
+        "region that nearby vehicles already cover gains little.",
+        check=lambda x: 0 <= x <= MAX_TIME_S, rule="in [0, 1e7] s")
+    deficit_min_worth: float = setting(
+        0.01, "value = \"deficit\" (issue 24): region slots worth fewer requests than this "
+        "are not offered to the idle vehicles (0.01, the default, was the fixed cut before).",
+        check=lambda x: 0 < x <= 1, rule="in (0, 1]")
     deficit_ema_epochs: int = setting(10, "value = \"deficit\": memory (epochs) of the "
                                       "exponential average of the rate per second "
                                       "(weight 1/n to the newest epoch).",
@@ -553,6 +565,12 @@ class AnticipationSettings:
         0.0, "Idle repositioning: at most this many orders (moves and re-targets) per vehicle "
         "in any hour of simulated time; a vehicle at its budget stays (or keeps its move). "
         "0 (default): no budget.", check=_nonneg, rule=">= 0")
+    reposition_min_idle_s: float = setting(
+        0.0, "Idle repositioning with the supply-aware assignment (issue 24): a vehicle is "
+        "given an order (a move, a re-target, a rejected origin) only once it has been idle "
+        "(without stops) for this many seconds; before, it stays (or keeps its move) and "
+        "counts as supply. 0 (default): any idle vehicle.", check=lambda x: 0 <= x <= MAX_TIME_S,
+        rule="in [0, 1e7] s")
     joint_rebalance: bool = setting(
         False, "Idle repositioning: the rebalancing to the origins rejected in this epoch "
         "(dispatcher.rebalance) and the anticipatory moves become one assignment of the idle "
@@ -568,8 +586,9 @@ class AnticipationSettings:
         """Rules tying two keys of the section."""
         if self.idle_objective == "coverage" and self.assigns_idle:
             msg = (f"{where('idle_objective')}: idle_objective = \"coverage\" cannot be "
-                   "combined with value = \"deficit\", commit_moves, move_budget_per_h or "
-                   "joint_rebalance (they use the assignment of idle_objective = \"node\")")
+                   "combined with value = \"deficit\", commit_moves, move_budget_per_h, "
+                   "reposition_min_idle_s or joint_rebalance (they use the assignment of "
+                   "idle_objective = \"node\")")
             raise ConfigError(msg)
         if self.artificial and not self.rate.lower().startswith("gen"):
             msg = (f"{where('rate')}: anticipation.rate = {self.rate!r}: artificial requests "
@@ -581,7 +600,7 @@ class AnticipationSettings:
         """Whether idle repositioning uses the supply-aware assignment
         (:mod:`sumo_ridepool.anticipation.supply`) rather than today's per-node one."""
         return (self.value == "deficit" or self.commit_moves or self.move_budget_per_h > 0
-                or self.joint_rebalance)
+                or self.joint_rebalance or self.reposition_min_idle_s > 0)
 
     @property
     def rewards(self) -> bool:
