@@ -188,3 +188,36 @@ def test_record_route_tasks_and_route_them_tiny(tmp_path):
     p = _ok(_bench("bench_routes.py", "--tasks", m.group(2), "--repeat", "1", "--check",
                    str(saved)))
     assert "same costs and orders as" in p.stdout and p.stdout.rstrip().endswith("yes")
+
+
+def test_mover_compare_reads_micro_and_meso_runs(tmp_path):
+    """The legs of a micro run (late_pickups.py's legs.csv) and of a meso run (one SUMO trip
+    per leg, from commands.jsonl and tripinfo.xml) against the matrix, SUMO's summary output
+    per bin; a directory that is not a run fails with no figure."""
+    sets = [a for kv in [*SMALL, 'sumo.outputs=["summary"]'] for a in ("--set", kv)]
+    cfg = str(write_builtin(tmp_path / "scenario"))
+    micro, meso = tmp_path / "micro", tmp_path / "meso"
+    _ok(_bench("late_pickups.py", cfg, "--out", str(micro), *sets))
+    _ok(subprocess.run([sys.executable, "-m", "sumo_ridepool", cfg, "--quiet", "--out", str(meso),
+                        *sets, "--set", "sumo.mesosim=true"], cwd=ROOT, capture_output=True,
+                       text=True, check=False, timeout=600))
+    p = _ok(_bench("mover_compare.py", str(micro), str(meso), "--bin", "60",
+                   "--json", str(tmp_path / "c.json")))
+    res = json.loads((tmp_path / "c.json").read_text())
+    assert [r["model"] for r in res] == ["micro", "meso"] and "leg_ratio_at_stop" in p.stdout
+    arrived = pd.read_csv(micro / "legs.csv").query("status == 'arrived'")
+    assert res[0]["legs"] == len(arrived)
+    assert res[0]["leg_ratio"] == pytest.approx(arrived.realised_s.sum() / arrived.planned_s.sum())
+    adds = sum('"vehicle", "add"' in ln for ln in (meso / "commands.jsonl").open())
+    assert 0 < res[1]["legs"] <= adds  # one SUMO trip per leg, those without a new plan
+    for r in res:
+        summary = json.loads((tmp_path / r["run"] / "summary.json").read_text())
+        assert r["served"] == summary["served"] and r["wait_violations"] == summary[
+            "wait_violations"]
+        assert 0.5 < r["leg_ratio"] < 2 and 0 <= r["time_loss_share"] < 1
+        rows = [b for b in r["per_bin"] if b.get("driving") == b.get("driving")]  # not NaN
+        assert rows and all(b["driving"] >= b["halting"] >= 0 <= b["speed"] for b in rows)
+        assert any(b["speed"] > 0 for b in rows)
+    p = _bench("mover_compare.py", str(micro), str(tmp_path / "scenario"))
+    assert p.returncode == 1 and "FAILED: " in p.stderr and "no summary.json" in p.stderr
+    assert "leg_ratio" not in p.stdout
