@@ -27,7 +27,10 @@ SUMO's meso options come from ``sumo.meso_options`` (added by ``compose``; defau
 reports a vehicle's position per segment (about 100 m), so the dispatcher planned from
 positions behind the real ones and the fleet arrived early: against micro on 5 paired seeds of
 the Manhattan half hour, wait violations 6.4 against 56.8 and +0.7 pp rejections; with both
-options +0.0 pp, +0.9 s mean wait, 50.8 violations (docs/results.md, issue 21).
+options +0.0 pp, +0.9 s mean wait, 50.8 violations (docs/results.md, issue 21). At 4,000 x 6 under
+8x demand micro loses as much time on its legs (1.023-1.027 x the matrix; calibrated meso
+1.025-1.032, SUMO's meso defaults 1.003): the calibration holds in kind there, with wait
+violations 28-43 % above micro's (docs/results.md, issue 21, fourth session).
 """
 
 from __future__ import annotations
