@@ -23,7 +23,8 @@ def _sweep(tmp: Path) -> Path:
             ep = pd.DataFrame({"time_s": [60.0 * (k + 1) for k in range(20)],
                                "d_t_dispatch_cpu_s": cpu,
                                "d_t_routes_cpu_s": [0.25 * c for c in cpu],
-                               "d_t_ilp_cpu_s": [0.75 * c for c in cpu]})
+                               "d_t_ilp_cpu_s": [0.75 * c for c in cpu],
+                               "d_n_route_tasks": [int(100 * factor) + k for k in range(20)]})
             (tmp / "runs" / run_id).mkdir(parents=True)
             ep.to_parquet(tmp / "runs" / run_id / "epochs.parquet")
     rows.append({"run_id": "variant-fast_seed-3", "status": "failed", "variant": "fast",
@@ -49,6 +50,18 @@ def test_pooled_quantiles_and_paired_changes(tmp_path: Path) -> None:
     assert "| fast | 2 | 40 | 5.50 / 10.00 / 10.50 | 110.0 |" in pooled_table
     fast = next(line for line in paired_table.splitlines() if line.startswith("| fast |"))
     assert fast.count("-50.0 % [-50.0, -50.0]") == 5  # total, p50, p95, routes, ilp: halved
+    runs, pooled = read_runs([tmp_path], "variant", "scenario.seed", [],
+                             counts=("n_route_tasks", "n_missing"))
+    base = runs[runs["variant"] == "base"].set_index("scenario.seed")
+    assert base.loc[1, "n_route_tasks"] == 100 * 20 + sum(range(20))
+    assert base["n_missing"].isna().all()  # a counter the epochs lack: NaN, not 0
+    text = render(runs, pooled, "variant", "scenario.seed", "base", [], ("n_route_tasks",))
+    pooled_table, paired_table = text.split("\n\n")
+    base_line = next(line for line in pooled_table.splitlines() if line.startswith("| base |"))
+    assert base_line.endswith("| 220.0 | 11.00 / 19.55 | 2,190 |")  # mean of 2,190 and 2,190
+    fast = next(line for line in paired_table.splitlines() if line.startswith("| fast |"))
+    assert fast.endswith(f"| {100 * (1190 / 2190 - 1):+.1f} % [{100 * (1190 / 2190 - 1):+.1f}, "
+                         f"{100 * (1190 / 2190 - 1):+.1f}] |")
     early, _ = read_runs([tmp_path], "variant", "scenario.seed", [], until_s=600.0)
     assert early.set_index(["variant", "scenario.seed"]).loc[("base", 1), "total"] == 55.0
 
