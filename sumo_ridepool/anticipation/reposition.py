@@ -167,10 +167,7 @@ class Repositioner:
                           at=self._moving_at(dict(result.reposition)))
         reg = d.regions.node_region
         own_reg = reg[where]
-        if d.kernel is None:
-            worth = theta * d.marginal(own_reg, supply[own_reg])
-        else:
-            worth = theta * d.region_value(d.covered(supply), 0.0)[own_reg]
+        worth = theta * d.region_value(d.covered(supply), 0.0)[own_reg]
         slot_reg, slot_worth = d.slots(supply, max_slots=len(veh),
                                        min_worth=self.s.deficit_min_worth)
         centre_edge = node_edges(ep)[d.regions.centers]

@@ -194,34 +194,27 @@ class DeficitModel:
 
     def node_worth(self, supply: np.ndarray) -> np.ndarray:
         """Per node: what one more vehicle in its region can expect to take."""
-        if self.kernel is not None:
-            return self.region_value(self.covered(supply), 1.0)[self.regions.node_region]
-        idx = np.arange(self.regions.n)
-        return self.marginal(idx, supply + 1.0)[self.regions.node_region]
+        return self.region_value(self.covered(supply), 1.0)[self.regions.node_region]
 
     def slots(self, supply: np.ndarray, *, max_slots: int,
               min_worth: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
         """``(region, worth)`` of the vehicles one could add: the ``k``-th added to a region is
-        worth its ``(supply + k)``-th marginal (with a kernel: :meth:`region_value` of the
-        covered supply); slots worth less than ``min_worth`` (requests) and beyond
+        worth its :meth:`region_value` at ``k`` (without a kernel: its ``(supply + k)``-th
+        marginal); slots worth less than ``min_worth`` (requests) and beyond
         ``max_slots`` per region are left out."""
         regions, worth = [], []
         if max_slots <= 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         idx = np.arange(self.regions.n)
-        cov = self.covered(supply) if self.kernel is not None else None
+        cov = self.covered(supply)
         for k in range(1, max_slots + 1):
-            if cov is not None:
-                m = self.region_value(cov, float(k))[idx]
-            else:
-                m = self.marginal(idx, supply + k)
+            m = self.region_value(cov, float(k))[idx]
             keep = m >= min_worth
             if not keep.any():
                 break
             regions.append(idx[keep])
             worth.append(m[keep])
             idx = idx[keep]
-            supply = supply[keep]
         if not regions:
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         return np.concatenate(regions), np.concatenate(worth)
