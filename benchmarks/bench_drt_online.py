@@ -83,6 +83,7 @@ from sumo_ridepool.config import load_scenario
 from sumo_ridepool.drt import read_drt
 from sumo_ridepool.drt_export import export_scenario
 from sumo_ridepool.network import load_network
+from sumo_ridepool.parquet import read_frame
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -284,7 +285,7 @@ def run_ours(args: argparse.Namespace, shared: dict, out: Path) -> dict:
     if s.get("status") != "complete":
         res["error"] = f"ours: run status {s.get('status')!r} ({s.get('error', '')})"
         return res
-    reqs = pd.read_parquet(run_dir / "requests.parquet")
+    reqs = read_frame(run_dir / "requests.parquet")
     res.update(summarize_rows(reqs[["status", "wait_s", "detour_s"]]))
     res.update({k: s[k] for k in ("dispatch_s", "sumo_s")})
     res["internal_wall_s"] = s["wall_s"]

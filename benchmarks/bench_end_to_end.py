@@ -153,9 +153,10 @@ def _trips(args: argparse.Namespace, out: Path) -> tuple[Path, dict]:
 def resample_hour(real: Path, out: Path, n: int, seed: int, horizon: float) -> Path:
     """``n`` requests: real OD pairs drawn with replacement, times uniform in [0, horizon)
     (:func:`sumo_ridepool.requests.resample_demand`, the library's resampling)."""
+    from sumo_ridepool.parquet import read_frame
     from sumo_ridepool.requests import resample_demand
 
-    df = pd.read_parquet(real)
+    df = read_frame(real)
     cols = ["id", "time_s", "origin_edge", "destination_edge"]
     base = df[cols].astype({"origin_edge": str, "destination_edge": str})
     base["passengers"] = df["passengers"].to_numpy() if "passengers" in df else 1
@@ -243,7 +244,9 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
               "teleports", "adapter_errors", "router_fallbacks", "collisions"):
         res[k] = s.get(k)
     res["internal_wall_s"] = s.get("wall_s")
-    ep = pd.read_parquet(run_dir / "epochs.parquet")
+    from sumo_ridepool.parquet import read_frame
+
+    ep = read_frame(run_dir / "epochs.parquet")
     res["epochs"] = len(ep)
     res["stages_s"] = {c: float(ep[c].sum()) for c in STAGES if c in ep.columns}
     if "d_t_dispatch_s" in ep.columns:
@@ -315,7 +318,9 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()
 
     real, info = _trips(args, out)
-    n_real = len(pd.read_parquet(real))
+    from sumo_ridepool.parquet import read_frame
+
+    n_real = len(read_frame(real))
     if args.requests == 0:  # the real rate over the horizon
         args.requests = round(n_real * args.horizon / info["window_s"])
     requests = resample_hour(real, out, args.requests, args.seed, args.horizon)

@@ -25,6 +25,7 @@ from sumo_ridepool.builtin import write_builtin
 from sumo_ridepool.compose import build_simulation, prepare
 from sumo_ridepool.config import load_scenario
 from sumo_ridepool.network import load_network
+from sumo_ridepool.parquet import read_frame
 from sumo_ridepool.requests import write_request_table
 
 
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     if summary["status"] != "complete":  # a failed run gives no figure
         print(f"the run did not complete (status {summary['status']}): no figure")
         return 1
-    ep = pd.read_parquet(args.out / "run" / "epochs.parquet")
+    ep = read_frame(args.out / "run" / "epochs.parquet")
     first = ep.iloc[0]
     res = {
         "rows": args.rows, "fleet": args.fleet, "dispatcher": args.dispatcher, "load_s": t_load,

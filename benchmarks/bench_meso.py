@@ -41,7 +41,7 @@ import sys
 import time
 from pathlib import Path
 
-import pandas as pd
+from sumo_ridepool.parquet import read_frame
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "manhattan.sumocfg"
@@ -166,8 +166,8 @@ def main(argv: list[str] | None = None) -> dict:
                        [*args.extra, *(args.meso_set if meso else [])], scenario=scenario)
     for key in ("micro", "meso"):  # after both runs: a failed run prints no figure
         print(key, json.dumps(out[key]), flush=True)
-    a = pd.read_parquet(args.out / "micro" / "requests.parquet").set_index("id")
-    b = pd.read_parquet(args.out / "meso" / "requests.parquet").set_index("id")
+    a = read_frame(args.out / "micro" / "requests.parquet").set_index("id")
+    b = read_frame(args.out / "meso" / "requests.parquet").set_index("id")
     both = a.index[(a["status"] == "served") & b.reindex(a.index)["status"].eq("served")]
     dw = b.loc[both, "wait_s"] - a.loc[both, "wait_s"]
     dd = b.loc[both, "delay_s"] - a.loc[both, "delay_s"]

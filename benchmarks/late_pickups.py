@@ -38,6 +38,7 @@ from sumo_ridepool.config import load_scenario
 from sumo_ridepool.costs import first_leg
 from sumo_ridepool.errors import USER_ERRORS
 from sumo_ridepool.model import StopKind
+from sumo_ridepool.parquet import read_frame
 
 
 def planned_arrivals(net, veh, now: float) -> list[tuple[int, int, float]]:
@@ -149,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     lg["error_s"] = lg["realised_s"] - lg["planned_s"]
     lg["turn_gap_s"] = lg["route_planned_s"] - lg["planned_s"]
     lg.to_csv(out / "legs.csv", index=False)
-    req = pd.read_parquet(out / "requests.parquet")
+    req = read_frame(out / "requests.parquet")
     omega_w = float(scn.settings["constraints"]["omega_w_s"])
     served = req[np.isfinite(req["t_pickup"])].copy()
     served["promised"] = served["request"].map(promised)

@@ -33,6 +33,7 @@ import pandas as pd
 
 from sumo_ridepool.batch.grid import Grid, Variant
 from sumo_ridepool.batch.sweep import SweepConfig, run_sweep
+from sumo_ridepool.parquet import read_frame
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,7 +112,7 @@ def grid(extra: list[str], names: list[str] | None = None) -> Grid:
 
 
 def _artificial_assigned(d: Path) -> int:
-    ep = pd.read_parquet(d / "epochs.parquet")
+    ep = read_frame(d / "epochs.parquet")
     col = "d_n_artificial_assigned"
     return int(ep[col].astype(float).sum()) if col in ep.columns else 0
 

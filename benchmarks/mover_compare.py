@@ -194,7 +194,9 @@ def compare_run(run: Path, *, bin_s: float = 300.0) -> tuple[dict, pd.DataFrame]
     if tv.is_file():
         res.update({f"process_{k}": v for k, v in time_v(tv).items()
                     if k in ("cpu_s", "wall", "rss_gib")})
-    ep = pd.read_parquet(run / "epochs.parquet")
+    from sumo_ridepool.parquet import read_frame
+
+    ep = read_frame(run / "epochs.parquet")
     if "d_t_dispatch_cpu_s" in ep.columns:
         res["dispatch_cpu_s"] = float(ep["d_t_dispatch_cpu_s"].sum())
     legs = driven_legs(run, settings)

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from sumo_ridepool.batch.paired import paired_stat
+from sumo_ridepool.parquet import read_frame
 
 
 def run_figures(epochs: pd.DataFrame, stages: list[str],
@@ -52,13 +53,13 @@ def read_runs(sweeps: list[Path], by: str, pair: str, stages: list[str], *,
     rows: list[dict] = []
     pooled: dict[str, np.ndarray] = {}
     for d in sweeps:
-        table = pd.read_parquet(d / "sweep.parquet")
+        table = read_frame(d / "sweep.parquet")
         for _, r in table[table["status"] == "done"].iterrows():
             f = d / "runs" / str(r["run_id"]) / "epochs.parquet"
             if not f.is_file():
                 print(f"warning: {f} missing, run left out", file=sys.stderr)
                 continue
-            ep = pd.read_parquet(f)
+            ep = read_frame(f)
             if until_s is not None:
                 ep = ep[ep["time_s"] <= until_s]
             key = str(r[by])

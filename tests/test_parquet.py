@@ -35,8 +35,12 @@ def test_a_key_value_folder_adds_no_column(tmp_path: Path) -> None:
 
 
 def test_no_other_module_reads_parquet_directly() -> None:
+    """The package, and the benchmarks and tools that read run directories a user names."""
+    root = Path(__file__).resolve().parents[1]
     offenders = []
-    for py in sorted(PACKAGE.rglob("*.py")):
+    files = [*PACKAGE.rglob("*.py"), *(root / "benchmarks").rglob("*.py"),
+             *(root / "tools").rglob("*.py")]
+    for py in sorted(files):
         if py.name == "parquet.py" and py.parent == PACKAGE:
             continue
         for node in ast.walk(ast.parse(py.read_text(), filename=str(py))):
@@ -44,5 +48,5 @@ def test_no_other_module_reads_parquet_directly() -> None:
                     and node.func.attr in READERS
                     and isinstance(node.func.value, ast.Name)
                     and node.func.value.id in {"pd", "pq", "pandas", "ds"}):
-                offenders.append(f"{py.relative_to(PACKAGE)}:{node.lineno}")
+                offenders.append(f"{py}:{node.lineno}")
     assert offenders == [], f"read Parquet through sumo_ridepool.parquet: {offenders}"
