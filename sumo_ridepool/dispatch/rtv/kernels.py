@@ -249,7 +249,10 @@ def eval_seq(seq, m, stops, pu, road, start, adj, legs, n):
 # dfs stays one function on purpose (C901 waived): it is the innermost loop of the route
 # search, and splitting it into per-stage kernels (a scratch NamedTuple, helper calls per
 # candidate stop) made every route task 2.3x slower: 1.73 -> 3.98 us per task in
-# ``python benchmarks/bench_routes.py`` (3.00 us even with numba's inline="always").
+# ``python benchmarks/bench_routes.py`` (3.00 us even with numba's inline="always"). The
+# same holds for insertion: a kernel called with NamedTuples of arrays (``stops``, ``road``,
+# ``start``) costs ~0.1 us a call (its arrays' reference counts), inlined or not, so neither
+# calls one per stop or per candidate (route_adjust only with an adjustment).
 @njit
 def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # noqa: C901
     """Exhaustive search over the orders of the ``n`` free stops of a task from ``start``.
@@ -388,7 +391,10 @@ def dfs(n, stops, road, start, adj, mode, best_order, e_orders, e_f, e_dur):  # 
             pu[c] = dep
         if d + 1 == n:
             f = cost + o_s * (dep - now)
-            tot = f + route_adjust(choice, n, lf[n], stops, road, adj, ln, idle)
+            # route_adjust returns 0.0 without an adjustment: not called then, as a call
+            # that takes the NamedTuples of arrays costs more than the rest of a leaf
+            tot = f + (route_adjust(choice, n, lf[n], stops, road, adj, ln, idle)
+                       if adj.mode != 0 else 0.0)
             if mode == 0:
                 if tot < best:
                     best = tot
@@ -433,15 +439,49 @@ def insert_pair(cand, seq, m, i, j, pk, dk):
 
 
 @njit
-def insertion(n, nb, stops, road, start, adj, best_order):
+def insertion(n, nb, stops, road, start, adj, best_order):  # noqa: C901
     """Cheapest insertion of the trip's requests, in trip order, into the ``nb`` base
-    drop-offs (``n`` free stops); returns ``(tot, F, duration, 1 or 0)``."""
+    drop-offs (``n`` free stops); returns ``(tot, F, duration, 1 or 0)``.
+
+    The candidates ``cand = seq[:i] + [pickup] + seq[i:j-1] + [drop-off] + seq[j-1:m]`` of
+    each request are taken in the order ``(i, j)`` lexicographic, the first cheapest kept.
+    Each is evaluated as :func:`eval_seq` would, stop after stop with the same operations
+    (the same values, bit for bit), but from the state after the longest prefix it shares
+    with the candidate before (``st_*[q]``: the state after its first ``q`` stops), so a
+    candidate walks only its drop-off and what follows, plus one stop. A broken deadline or
+    capacity at position ``q`` ends every candidate that shares the first ``q + 1`` stops:
+    the rest of ``j`` (``q < j``) and of ``i`` too (``q < i``).
+    """
     inf = np.inf
+    now = start.now_s
+    w_s = start.wait_cost
+    v_s = start.detour_cost
+    o_s = start.operator_cost
+    cap = start.capacity
+    ln = start.last_node
+    idle = start.idle_node
+    s_pick = stops.pickup
+    s_pax = stops.passengers
+    s_treq = stops.request_s
+    s_dir = stops.direct_s
+    s_dead = stops.deadline_s
+    s_pu0 = stops.pickup0_s
+    s_partner = stops.partner
     seq = np.empty(n, dtype=np.int64)
     cand = np.empty(n, dtype=np.int64)
-    pu = np.zeros(n)
+    pu = np.zeros(n)  # pickup times along the candidate's walked stops
     legs = np.empty((n + 1) * n)
     leg_table(n, stops, road, start, legs)
+    st_t = np.empty(n + 1)
+    st_row = np.empty(n + 1, dtype=np.int64)  # leg-table row of the stop (0: the start)
+    st_load = np.empty(n + 1, dtype=np.int64)
+    st_cost = np.empty(n + 1)
+    st_lf = np.empty(n + 1, dtype=np.int64)  # position of the last stop leaving the vehicle full
+    st_t[0] = start.start_s
+    st_row[0] = 0
+    st_load[0] = start.load
+    st_cost[0] = start.prefix_cost
+    st_lf[0] = -1
     for i in range(nb):
         seq[i] = i
     m = nb
@@ -456,16 +496,69 @@ def insertion(n, nb, stops, road, start, adj, best_order):
         best = inf
         bi = np.int64(-1)
         bj = np.int64(-1)
+        valid = 0  # st_*[q] hold the current candidate's states for q <= valid
+        dead = False  # seq[:i] is infeasible: so is every later candidate
         for i in range(m + 1):
+            if dead:
+                break
+            insert_pair(cand, seq, m, i, i + 1, pk, dk)
+            valid = min(valid, max(i - 1, 0))  # shared with (i - 1, m + 1): seq[:i - 1]
             for j in range(i + 1, m + 2):
-                insert_pair(cand, seq, m, i, j, pk, dk)
-                tot, f, dur = eval_seq(cand, m + 2, stops, pu, road, start, adj, legs, n)
-                if tot < best:
-                    best = tot
-                    best_f = f
-                    best_dur = dur
-                    bi = i
-                    bj = j
+                if j > i + 1:  # from (i, j - 1): swap the drop-off and seq[j - 2]
+                    cand[j - 1] = seq[j - 2]
+                    cand[j] = dk
+                    valid = min(valid, j - 1)
+                q = valid
+                t = st_t[q]
+                row = st_row[q]
+                load = st_load[q]
+                cost = st_cost[q]
+                lf = st_lf[q]
+                ok = True
+                while q < m + 2:
+                    c = cand[q]
+                    a = t + legs[row + c]
+                    if a > s_dead[c]:
+                        ok = False
+                        break
+                    if s_pick[c]:
+                        load += s_pax[c]
+                        if load > cap:
+                            ok = False
+                            break
+                        dep = max(s_treq[c], a)
+                        cost += w_s * (dep - s_treq[c])
+                        pu[c] = dep
+                    else:
+                        p = s_partner[c]
+                        pt = pu[p] if p >= 0 else s_pu0[c]
+                        load -= s_pax[c]
+                        dep = a
+                        cost += v_s * (a - pt - s_dir[c])
+                    if load >= cap:
+                        lf = q
+                    t = dep
+                    row = (c + 1) * n
+                    q += 1
+                    st_t[q] = t
+                    st_row[q] = row
+                    st_load[q] = load
+                    st_cost[q] = cost
+                    st_lf[q] = lf
+                valid = q
+                if ok:
+                    f = cost + o_s * (t - now)
+                    tot = f + (route_adjust(cand, m + 2, lf, stops, road, adj, ln, idle)
+                               if adj.mode != 0 else 0.0)
+                    if tot < best:
+                        best = tot
+                        best_f = f
+                        best_dur = t - now
+                        bi = i
+                        bj = j
+                elif q < j:  # the stop at q comes before the drop-off in every later j
+                    dead = q < i
+                    break
         if bi < 0:
             return inf, inf, inf, 0
         insert_pair(cand, seq, m, bi, bj, pk, dk)

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 from rtv_helpers import best_route_bf, context, grid, simulate
 
-from sumo_ridepool.dispatch.rtv import NodeAdjustment, RTVDispatcher
+from sumo_ridepool.dispatch.rtv import NodeAdjustment, RTVDispatcher, kernels
 from sumo_ridepool.dispatch.rtv._jit import HAVE_NUMBA
+from sumo_ridepool.dispatch.rtv.arrays import Tasks
 from sumo_ridepool.dispatch.rtv.epoch import build_epoch
 from sumo_ridepool.dispatch.rtv.kernels import enumerate_batch, search_batch
 from sumo_ridepool.dispatch.rtv.routing import Router
@@ -235,3 +236,68 @@ def test_branch_and_bound_is_the_first_cheapest_enumerated_order(seed):
         nst = bb.ord_ptr[1:] - bb.ord_ptr[:-1]
         n_big += int(((nst >= 7) & np.isfinite(bb.tot)).sum())
     assert n_big > 10
+
+
+def _insert_one_by_one(ep, adj, v, trip):
+    """The insertion heuristic's reference: every candidate of every request (in trip order)
+    evaluated from the start with :func:`eval_seq`, the first cheapest kept; returns
+    ``(tot, F, duration, order or None)``."""
+    arrays = ep.arrays
+    nb = int(arrays.base.ptr[v + 1] - arrays.base.ptr[v])
+    n = nb + 2 * len(trip)
+    tasks = Tasks(vehicle=np.array([v]), req_ptr=np.array([0, len(trip)]),
+                  req=np.array(trip, dtype=np.int64), stop_ptr=np.array([0, n]))
+    stops = kernels.scratch_stops(tasks.stop_ptr)
+    kernels.assemble(arrays.base, arrays.pool, tasks, 0, stops)
+    start = kernels.vehicle_start(arrays, v)
+    legs = np.empty((n + 1) * n)
+    kernels.leg_table(n, stops, arrays.road, start, legs)
+    pu = np.zeros(n)
+    seq = list(range(nb))
+    best = kernels.eval_seq(np.array(seq, dtype=np.int64), nb, stops, pu, arrays.road, start,
+                            adj, legs, n)
+    for r in range(len(trip)):
+        pk, dk = nb + 2 * r, nb + 2 * r + 1
+        best, arg = (np.inf, np.inf, np.inf), None
+        for i in range(len(seq) + 1):
+            for j in range(i + 1, len(seq) + 2):
+                cand = np.array([*seq[:i], pk, *seq[i:j - 1], dk, *seq[j - 1:]], dtype=np.int64)
+                res = kernels.eval_seq(cand, len(cand), stops, pu, arrays.road, start, adj, legs,
+                                       n)
+                if res[0] < best[0]:
+                    best, arg = res, cand.tolist()
+        if arg is None:
+            return np.inf, np.inf, np.inf, None
+        seq = arg
+    return (*best, seq)
+
+
+@pytest.mark.parametrize("seed", [7, 8])
+def test_insertion_is_the_first_cheapest_candidate_evaluated_one_by_one(seed):
+    """The insertion heuristic (which walks each candidate from the state it shares with the
+    one before, and skips the candidates a broken prefix makes infeasible) returns, bit for
+    bit, what evaluating every candidate from the start returns: the same cost, F, duration
+    and order, with and without a node adjustment at LN / IN (loaded vehicles of capacity 6,
+    trips of up to 3 requests)."""
+    net = grid(4, seed=seed)
+    d = RTVDispatcher(context(net))
+    snaps = [s for s, _ in simulate(net, d, n_veh=3, n_new=5, n_epochs=5, seed=seed, cap=6)]
+    ctx = context(net)
+    n_feasible = n_infeasible = n_big = 0
+    for snap in snaps[2:]:
+        ep = build_epoch(snap, net, ctx.costs)
+        veh, ptr, req = _tasks(ep, 3)
+        for router in _adjusted_routers(ep, 0, True)[:3]:
+            got = router.route(veh, ptr, req)
+            for k in range(len(veh)):
+                tot, f, dur, order = _insert_one_by_one(ep, router._adj, int(veh[k]),
+                                                        list(got.trip(k)))
+                assert (got.tot[k], got.f[k], got.dur[k]) == (tot, f, dur) or (
+                    order is None and not np.isfinite(got.tot[k])), k
+                if order is None:
+                    n_infeasible += 1
+                else:
+                    assert got.stops(k).tolist() == order
+                    n_feasible += 1
+                    n_big += len(order) >= 7
+    assert n_feasible > 50 and n_infeasible > 50 and n_big > 10
