@@ -121,13 +121,14 @@ def scratch_stops(stop_ptr):
 
 
 @njit
-def vehicle_start(arrays, v):
-    """The :class:`~.arrays.Start` of vehicle ``v``."""
-    fleet = arrays.fleet
+def vehicle_start(fleet, v, now_s, wait_cost, detour_cost, operator_cost):
+    """The :class:`~.arrays.Start` of vehicle ``v`` (``fleet``: :class:`~.arrays.FleetArrays`;
+    the scalars of :class:`~.arrays.EpochArrays`). Not the whole ``EpochArrays``: a call per
+    task that takes it costs ~0.2 us (the reference counts of its arrays)."""
     return Start(fleet.start_s[v], fleet.empty_end_s[v], fleet.start_node[v],
                  fleet.start_edge[v], fleet.stop_here_ok[v], fleet.load[v], fleet.capacity[v],
-                 fleet.prefix_cost[v], fleet.last_node[v], fleet.idle_node[v], arrays.now_s,
-                 arrays.wait_cost, arrays.detour_cost, arrays.operator_cost)
+                 fleet.prefix_cost[v], fleet.last_node[v], fleet.idle_node[v], now_s,
+                 wait_cost, detour_cost, operator_cost)
 
 
 @njit
@@ -581,17 +582,18 @@ def search_batch(tasks, arrays, adj, max_exh, out):
     dummy_i = np.empty(0, dtype=np.int64)
     dummy_f = np.empty(0)
     best_mode = np.int64(0)
-    base = arrays.base
+    base, pool, road, fleet = arrays.base, arrays.pool, arrays.road, arrays.fleet
+    now, w_s, v_s, o_s = arrays.now_s, arrays.wait_cost, arrays.detour_cost, arrays.operator_cost
     for k in range(len(tasks.vehicle)):
         v = tasks.vehicle[k]
-        n = assemble(base, arrays.pool, tasks, k, stops)
-        start = vehicle_start(arrays, v)
+        n = assemble(base, pool, tasks, k, stops)
+        start = vehicle_start(fleet, v, now, w_s, v_s, o_s)
         if n <= max_exh:
-            tot, f, dur, ok = dfs(n, stops, arrays.road, start, adj, best_mode, order, dummy_i,
+            tot, f, dur, ok = dfs(n, stops, road, start, adj, best_mode, order, dummy_i,
                                   dummy_f, dummy_f)
         else:
-            tot, f, dur, ok = insertion(n, base.ptr[v + 1] - base.ptr[v], stops, arrays.road,
-                                        start, adj, order)
+            tot, f, dur, ok = insertion(n, base.ptr[v + 1] - base.ptr[v], stops, road, start,
+                                        adj, order)
         out.tot[k] = tot
         out.cost[k] = f
         out.duration[k] = dur
@@ -614,11 +616,12 @@ def enumerate_batch(tasks, arrays, max_exh, fill, out):
     stops = scratch_stops(tasks.stop_ptr)
     order = np.empty(len(stops.edge), dtype=np.int64)
     no_adj = Adjustment(np.zeros(1), np.int64(0), np.float64(0.0))
-    base = arrays.base
+    base, pool, road, fleet = arrays.base, arrays.pool, arrays.road, arrays.fleet
+    now, w_s, v_s, o_s = arrays.now_s, arrays.wait_cost, arrays.detour_cost, arrays.operator_cost
     for k in range(len(tasks.vehicle)):
         v = tasks.vehicle[k]
-        n = assemble(base, arrays.pool, tasks, k, stops)
-        start = vehicle_start(arrays, v)
+        n = assemble(base, pool, tasks, k, stops)
+        start = vehicle_start(fleet, v, now, w_s, v_s, o_s)
         if fill:
             vo = out.orders[out.block_ptr[k]:]
             vf = out.cost[out.route_ptr[k]:]
@@ -631,9 +634,9 @@ def enumerate_batch(tasks, arrays, max_exh, fill, out):
         if fill:
             mode = 2
         if n <= max_exh:
-            _tot, f, dur, cnt = dfs(n, stops, arrays.road, start, no_adj, mode, order, vo, vf, vd)
+            _tot, f, dur, cnt = dfs(n, stops, road, start, no_adj, mode, order, vo, vf, vd)
         else:
-            _tot, f, dur, cnt = insertion(n, base.ptr[v + 1] - base.ptr[v], stops, arrays.road,
+            _tot, f, dur, cnt = insertion(n, base.ptr[v + 1] - base.ptr[v], stops, road,
                                          start, no_adj, order)
             if fill and cnt > 0:
                 for i in range(n):

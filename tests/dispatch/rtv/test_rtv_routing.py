@@ -249,7 +249,8 @@ def _insert_one_by_one(ep, adj, v, trip):
                   req=np.array(trip, dtype=np.int64), stop_ptr=np.array([0, n]))
     stops = kernels.scratch_stops(tasks.stop_ptr)
     kernels.assemble(arrays.base, arrays.pool, tasks, 0, stops)
-    start = kernels.vehicle_start(arrays, v)
+    start = kernels.vehicle_start(arrays.fleet, v, arrays.now_s, arrays.wait_cost,
+                                  arrays.detour_cost, arrays.operator_cost)
     legs = np.empty((n + 1) * n)
     kernels.leg_table(n, stops, arrays.road, start, legs)
     pu = np.zeros(n)
