@@ -179,6 +179,25 @@ def merged_meso_args(meso_options: Sequence[str], extra_args: Sequence[str]) -> 
             for tok in toks]
 
 
+def option_value(args: Sequence[str], name: str) -> str | None:
+    """The value the SUMO options ``args`` give option ``name`` (without ``--``; the last
+    one wins, as in SUMO): ``"--x v"`` or ``"--x=v"``; ``"true"`` for a flag given alone;
+    ``None`` when ``args`` do not set it."""
+    value = None
+    for opt, toks in _option_groups(list(args)):
+        if opt != name:
+            continue
+        head = toks[0]
+        value = head.partition("=")[2] if "=" in head else (toks[1] if len(toks) > 1 else "true")
+    return value
+
+
+def option_true(args: Sequence[str], name: str) -> bool:
+    """Whether the SUMO options ``args`` switch the boolean option ``name`` on."""
+    value = option_value(args, name)
+    return value is not None and value.lower() in {"true", "on", "yes", "1", "x"}
+
+
 def _bare_name(value: str) -> bool:
     v = value.strip()
     return bool(v) and v not in (".", "..") and not re.search(r"[/\\:~$%\x00]", v)

@@ -22,6 +22,20 @@ edge would drive that edge a second time, ≈ 22 s per leg on Manhattan (measure
 least 1 s longer than in the micro model. The odometer adds up the driven routes (a vehicle that
 arrives is gone from SUMO with its own odometer).
 
+Positions are never SUMO's interpolated ones: SUMO 1.28 computes those lazily, per edge, and
+keeps each from falling behind the edge's *previous* computation through a map keyed by the
+vehicle object's address; so the answer depends on when that edge was last read (a vehicle
+back on an edge read while it was there before is put where it was then) and, since every leg
+here is a new SUMO vehicle, on whether the memory of a vehicle that left is reused by another:
+two runs of the same command at the same time read different positions (issue 21, sixth session
+in docs/results.md). With ``--meso-interpolate-pos`` the mover interpolates itself from the
+vehicle's own meso state, which drives the simulation and so is a function of it: its segment
+(``getSegmentIndex``; segments as SUMO cuts them, ``--meso-edgelength``), the time it is due
+to leave it (``getLastActionTime``, meso's event time) and its speed on it (segment length over
+its time there): the segment's end minus ``(exit - now) * speed``, clipped to the segment. The
+odometer adds up route lengths and these positions (SUMO's ``getDistance`` includes its
+interpolated positions).
+
 SUMO's meso options come from ``sumo.meso_options`` (added by ``compose``; default
 ``--meso-junction-control true --meso-interpolate-pos true``). Without the interpolation meso
 reports a vehicle's position per segment (about 100 m), so the dispatcher planned from
@@ -36,16 +50,27 @@ violations 28-43 % above micro's (docs/results.md, issue 21, fourth session).
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from ..sumo_options import option_true, option_value
 from .base import COLORS, StopEvent, VehicleColor
 from .sumo_mover import VTYPE, SumoMover
 
 log = logging.getLogger(__name__)
+
+#: SUMO's default ``--meso-edgelength`` (m): the length meso aims at for its edge segments.
+MESO_EDGELENGTH_M = 98.0
+
+
+def meso_segments(length: float, target: float = MESO_EDGELENGTH_M) -> int:
+    """How many segments SUMO cuts an edge of ``length`` m into (``MELoop::numSegmentsFor``:
+    the nearest whole number of ``target``-m segments, at least one; all of equal length)."""
+    return max(1, math.floor(length / target + 0.5))
 
 
 class MesoSumoMover(SumoMover):
@@ -62,9 +87,12 @@ class MesoSumoMover(SumoMover):
         self._out = [True] * n
         self._color = [COLORS[VehicleColor.IDLE]] * n
         self._dist = np.zeros(n)
-        self._odo0 = np.zeros(n)  # instance odometer when its current route was given
+        self._odo0 = np.zeros(n)  # metres this SUMO vehicle drove before its current route
         self._rest = np.zeros(n)  # length from there to the end of that route
         self._n_insert = 0
+        self._interpolate = option_true(self.extra_args, "meso-interpolate-pos")
+        self._seg_target = float(option_value(self.extra_args, "meso-edgelength")
+                                 or MESO_EDGELENGTH_M)
         self.sumo_seconds += time.perf_counter() - t0
 
     # ------------------------------------------------------------------ state
@@ -88,10 +116,41 @@ class MesoSumoMover(SumoMover):
         return e, float(net.edge_time[e]) * remaining / length, remaining >= brake
 
     def _pos(self, vid: str, length: float) -> float:
-        """Position on the current edge, within ``[0, length]`` (SUMO answers an invalid
-        value for a vehicle inserted but not departed yet)."""
-        pos = float(self.tc.vehicle.getLanePosition(vid))
-        return min(max(pos, 0.0), length)
+        """Position on the current edge (``length`` m), within ``[0, length]``.
+
+        With ``--meso-interpolate-pos``: interpolated from the vehicle's segment, the time it
+        is due to leave it and its speed there (module docstring), never SUMO's own
+        interpolation (which depends on earlier reads and on memory addresses); without it,
+        the start of its segment, as SUMO reports it. A vehicle inserted but not departed yet
+        (no segment; SUMO answers an invalid position) is at 0.
+        """
+        veh = self.tc.vehicle
+        if not self._interpolate:
+            return min(max(float(veh.getLanePosition(vid)), 0.0), length)
+        k = int(veh.getSegmentIndex(vid))
+        if k < 0:
+            return 0.0
+        n = meso_segments(length, self._seg_target)
+        seg = length / n
+        end = min(k + 1, n) * seg
+        left = max(float(veh.getLastActionTime(vid)) - self.time, 0.0) * \
+            max(float(veh.getSpeed(vid)), 0.0)
+        return min(max(end - left, end - seg, 0.0), length)
+
+    def _driven(self, i: int) -> float:
+        """Metres vehicle ``i`` (in the network) has driven of the route it was last given:
+        that route's length from where it was given (``_rest``) less what is left of it."""
+        tc, net, vid = self.tc, self.net, self._ids[i]
+        route = tc.vehicle.getRoute(vid)
+        k = tc.vehicle.getRouteIndex(vid)
+        if k < 0 or not route:  # not departed yet
+            return 0.0
+        e = net.edge_index(route[k])
+        length = float(net.edge_length[e])
+        on_it = tc.vehicle.getRoadID(vid) == route[k]
+        left = (length - self._pos(vid, length)) if on_it else 0.0
+        left += self._route_length([net.edge_index(x) for x in route[k + 1:]])
+        return max(float(self._rest[i]) - left, 0.0)
 
     def _route_length(self, edges: Sequence[int]) -> float:
         return float(sum(self.net.edge_length[e] for e in edges))
@@ -155,9 +214,9 @@ class MesoSumoMover(SumoMover):
 
     def _reroute(self, i: int, cur: int, target: int, *, loop: bool, last: bool) -> None:
         """New route from the current edge of a driving vehicle."""
-        tc, net, vid = self.tc, self.net, self._ids[i]
+        net, vid = self.net, self._ids[i]
         edges = [cur, *self._leg(cur, target, loop)]
-        odo = max(float(tc.vehicle.getDistance(vid)), 0.0)
+        odo = self._odo0[i] + self._driven(i)
         length = float(net.edge_length[cur])
         here = length - self._pos(vid, length)
         self._call("vehicle", "setRoute", vid, [net.edge_ids[e] for e in edges])
@@ -203,10 +262,11 @@ class MesoSumoMover(SumoMover):
             self._call("vehicle", "setColor", self._ids[vehicle], COLORS[state])
 
     def distance_m(self) -> np.ndarray:
-        """Odometer of every vehicle (m): finished routes plus the current one so far."""
+        """Odometer of every vehicle (m): finished routes plus the current one so far (route
+        lengths and the mover's own positions, not SUMO's ``getDistance``)."""
         out = self._dist.copy()
         known = set(self.tc.vehicle.getIDList())
         for i, vid in enumerate(self._ids):
             if not self._out[i] and vid in known:
-                out[i] += max(float(self.tc.vehicle.getDistance(vid)), 0.0)
+                out[i] += self._odo0[i] + self._driven(i)
         return out

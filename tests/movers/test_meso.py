@@ -100,3 +100,81 @@ def test_meso_run_uses_the_calibration_and_extra_args_override_it(tiny, tmp_path
         assert cmd.count("--meso-interpolate-pos") == 1
         jc = cmd[cmd.index("--meso-junction-control") + 1]
         assert jc == ("false" if extra else "true")
+
+
+def _loop_run(tmp_path, *, read_every_step):
+    """A meso vehicle driving A0A1 A1A2, turning round onto A2A1 and back onto A1A2; the
+    mover's position of it 2 s after it is back on A1A2, its position read every step before
+    or not at all."""
+    import sys
+    from pathlib import Path
+
+    from sumo_ridepool.movers.meso import MesoSumoMover
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_sumo_mover import _net
+
+    tmp_path.mkdir()
+    net, cfg = _net(tmp_path, internal=False)
+    m = MesoSumoMover(net, cfg, tmp_path, log_commands=False,
+                      extra_args=["--meso-junction-control", "true",
+                                  "--meso-interpolate-pos", "true"])
+    m.start([net.edge_index("A0A1")])
+    # the fleet vehicle is given a route that comes back onto an edge (in a run: another
+    # leg, or another vehicle in reused memory, on an edge read while it was there before)
+    m.tc.route.add("loop", ["A0A1", "A1A2", "A2A1", "A1A2", "A2A3"])
+    m.tc.vehicle.add(m._ids[0], "loop", "rp_taxi", "now", "best", "0", "0")
+    m._out[0] = False
+    seen, back = [], None
+    while back is None or m.time < back + 2:
+        m.advance(m.time + 1)
+        road = m.tc.vehicle.getRoadID(m._ids[0])
+        seen.append(road)
+        if back is None and road == "A1A2" and "A2A1" in seen:
+            back = m.time
+        if read_every_step:
+            m.positions()
+    edge, off, ok = (x[0] for x in m.positions())
+    sumo_pos = m.tc.vehicle.getLanePosition(m._ids[0])
+    m.close()
+    return net, (net.edge_ids[edge], float(off), bool(ok)), sumo_pos
+
+
+def test_meso_position_does_not_depend_on_earlier_reads(tmp_path):
+    """SUMO 1.28 keeps its interpolated meso positions from falling behind the edge's
+    previous computation (a map keyed by the vehicle's address): a vehicle back on an edge
+    whose positions were last computed while it was at its end is put at the end again, so
+    the answer depended on when positions had been read (and, in a run, on memory reuse:
+    issue 21, sixth session). The mover interpolates from the vehicle's meso state itself."""
+    net, every, _ = _loop_run(tmp_path / "every", read_every_step=True)
+    _, once, sumo_once = _loop_run(tmp_path / "once", read_every_step=False)
+    assert every == once
+    edge, off, ok = once
+    e = net.edge_index(edge)
+    length, full = float(net.edge_length[e]), float(net.edge_time[e])
+    assert edge == "A1A2" and ok
+    # about 2-3 s onto the edge, not at its end
+    assert 0.5 * full < off < full
+    # a lone vehicle in free flow, read once: SUMO's own interpolation has nothing stale
+    # and says the same
+    assert abs((length - off / full * length) - sumo_once) < 0.5
+
+
+def test_meso_segments_as_sumo_cuts_them():
+    from sumo_ridepool.movers.meso import meso_segments
+
+    # nearest whole number of 98 m segments, at least one (the 150 m grid edges: 2)
+    assert [meso_segments(x) for x in (40.0, 146.0, 148.0, 150.0, 300.0)] == [1, 1, 2, 2, 3]
+    assert meso_segments(150.0, 50.0) == 3
+
+
+def test_sumo_option_values():
+    from sumo_ridepool.sumo_options import option_true, option_value
+
+    args = ["--meso-junction-control", "true", "--meso-interpolate-pos=false",
+            "--meso-edgelength", "50", "--no-warnings"]
+    assert option_value(args, "meso-edgelength") == "50"
+    assert not option_true(args, "meso-interpolate-pos")
+    assert option_true(args, "meso-junction-control") and option_true(args, "no-warnings")
+    assert option_value(args, "meso-tauff") is None
+    assert option_true([*args, "--meso-interpolate-pos", "on"], "meso-interpolate-pos")
