@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 
 import numpy as np
 import pandas as pd
@@ -21,6 +22,17 @@ from .conftest import need_geo
 from .test_build import _copy_scenario, _sidecar
 
 SAMPLE = "nyc-taxi-2013-01-samples/trip_data_1_sample_1in1000_rhadoop.csv"
+
+
+def _weekday_scenario(tmp_path, data, manhattan_net):
+    """A copy of the weekday scenario whose generated folder already holds the session's
+    converted net with its build report (the recipe finds it up to date instead of running
+    netconvert again: the conversion itself is tested in test_build/test_manhattan)."""
+    cfg = _copy_scenario(tmp_path, "manhattan-weekday13", data_root=str(data))
+    gen = tmp_path / "networks" / "generated"
+    for f in manhattan_net.parent.glob(manhattan_net.name.removesuffix(".net.xml") + ".*"):
+        shutil.copy2(f, gen / f.name)
+    return cfg
 
 
 def test_fit_selects_the_true_kernel_width_and_draws_are_seeded():
@@ -67,9 +79,9 @@ def test_real_weekday_trips_of_hour_13(data):
     assert len(trips) == counts["fitted"] > 400
 
 
-def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, caplog):
+def test_recipe_builds_the_paper_volume_and_is_cached(data, manhattan_net, tmp_path, caplog):
     need_geo()
-    cfg = _copy_scenario(tmp_path, "manhattan-weekday13", data_root=str(data))
+    cfg = _weekday_scenario(tmp_path, data, manhattan_net)
     side = _sidecar(cfg)
     side["build"]["n_requests"] = 800  # the shipped 7,748 takes the same path, 10x longer
     ensure_built(side, cfg.parent, sumocfg=cfg, progress=False)
@@ -111,7 +123,7 @@ def test_recipe_builds_the_paper_volume_and_is_cached(data, tmp_path, caplog):
     assert set(table.refused["reason"]) <= {"too_many_passengers", "unreachable"}
 
 
-def test_sweep_day_axis_builds_each_days_table(data, tmp_path):
+def test_sweep_day_axis_builds_each_days_table(data, manhattan_net, tmp_path):
     """The day axis names a per-day requests.file for the recipe to build; the check that a
     ``--set requests.file`` given by a user must exist does not apply to it."""
     need_geo()
@@ -119,7 +131,7 @@ def test_sweep_day_axis_builds_each_days_table(data, tmp_path):
     from sumo_ridepool.batch.sweep import prepare_builds
     from sumo_ridepool.config import load_scenario
 
-    cfg = _copy_scenario(tmp_path, "manhattan-weekday13", data_root=str(data))
+    cfg = _weekday_scenario(tmp_path, data, manhattan_net)
     side = cfg.with_suffix(".toml")
     side.write_text(side.read_text().replace("n_requests = 7748", "n_requests = 300"))
     grid = Grid(base=["scenario.mover=python"])
