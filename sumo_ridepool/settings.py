@@ -575,12 +575,18 @@ class AnticipationSettings:
         False, "Idle repositioning: the rebalancing to the origins rejected in this epoch "
         "(dispatcher.rebalance) and the anticipatory moves become one assignment of the idle "
         "vehicles (scipy's linear_sum_assignment) over both kinds of targets, in $: a rejected "
-        "origin is worth Θ·rebalance_worth (at most one vehicle each, any distance), a "
-        "repositioning target its value (within reposition_max_s), each net of p_O·t. false "
+        "origin is worth Θ·rebalance_worth (at most one vehicle each, within "
+        "rebalance_max_s), a repositioning target its value (within reposition_max_s), each "
+        "net of p_O·t. false "
         "(default): the rebalancer first, then the anticipatory moves of the vehicles left.")
     rebalance_worth: float = setting(1.0, "With joint_rebalance: a rejected origin's worth in "
                                      "requests (times Θ gives $).", check=_nonneg,
                                      rule=">= 0")
+    rebalance_max_s: float = setting(
+        0.0, "With joint_rebalance (issue 24): largest travel time (s) of a move to a rejected "
+        "origin; a rejected origin farther than this from an idle vehicle is not a target for "
+        "it. 0 (default): any distance.", check=lambda x: 0 <= x <= MAX_TIME_S,
+        rule="in [0, 1e7] s")
 
     def check(self, where: Callable[[str], str]) -> None:
         """Rules tying two keys of the section."""
@@ -589,6 +595,11 @@ class AnticipationSettings:
                    "combined with value = \"deficit\", commit_moves, move_budget_per_h, "
                    "reposition_min_idle_s or joint_rebalance (they use the assignment of "
                    "idle_objective = \"node\")")
+            raise ConfigError(msg)
+        if self.rebalance_max_s > 0 and not self.joint_rebalance:
+            msg = (f"{where('rebalance_max_s')}: rebalance_max_s = {self.rebalance_max_s:g} "
+                   "needs joint_rebalance = true (it limits the moves to rejected origins of "
+                   "the joint assignment; the plain rebalancer keeps any distance)")
             raise ConfigError(msg)
         if self.artificial and not self.rate.lower().startswith("gen"):
             msg = (f"{where('rate')}: anticipation.rate = {self.rate!r}: artificial requests "

@@ -181,8 +181,10 @@ class Repositioner:
         return cols, worth, own_reg[:, None]
 
     def _origin_columns(self, origins: Sequence[int], theta: float) -> Columns:
-        """The rebalancer's targets (distinct rejected origins), worth Θ·rebalance_worth."""
+        """The rebalancer's targets (distinct rejected origins), worth Θ·rebalance_worth,
+        within ``rebalance_max_s`` of a vehicle (0: any distance)."""
         edges = np.array(sorted({int(o) for o in origins}), dtype=np.int64)
         n = len(edges)
-        return Columns(edges, np.full(n, theta * self.s.rebalance_worth), np.full(n, np.inf),
+        reach = self.s.rebalance_max_s if self.s.rebalance_max_s > 0 else np.inf
+        return Columns(edges, np.full(n, theta * self.s.rebalance_worth), np.full(n, reach),
                        np.full(n, KINDS.index("rebalance")), -2 - np.arange(n))

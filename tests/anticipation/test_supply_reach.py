@@ -139,3 +139,27 @@ def test_a_minimum_idle_time_holds_back_the_fresh_vehicles(tiny, tmp_path):
     assert free["reposition_moves"] > 0 and held["reposition_moves"] == 0
     with pytest.raises(ConfigError, match="reposition_min_idle_s"):
         AnticipationSettings.from_mapping({"reposition_min_idle_s": -5})
+
+
+def test_a_reach_for_the_rejected_origins_limits_the_rebalancing_moves(tiny, tmp_path):
+    """``rebalance_max_s`` (docs/fidelity.md §19.6): with the joint assignment a rejected
+    origin farther than the reach from an idle vehicle is not its target; 0 keeps any
+    distance."""
+    args = [*BASE, "anticipation.joint_rebalance=true", "anticipation.rebalance_worth=5"]
+    far = run_scenario(tiny(*args), tmp_path / "far", progress=False)
+    near = run_scenario(tiny(*args, "anticipation.rebalance_max_s=60"), tmp_path / "near",
+                        progress=False)
+    for s in (far, near):
+        assert s["requests"] == s["served"] + s["rejected"] + s["open"]
+    assert far["reposition_moves_rebalance"] > 0
+    assert (near["reposition_moves_rebalance"], near["reposition_vh_h_rebalance"]) != (
+        far["reposition_moves_rebalance"], far["reposition_vh_h_rebalance"])
+    # the far origins are left out: the moves to origins are shorter on average
+    per_move = [s["reposition_vh_h_rebalance"] / max(s["reposition_moves_rebalance"], 1)
+                for s in (far, near)]
+    assert per_move[1] < per_move[0]
+    assert AnticipationSettings.from_mapping({}).rebalance_max_s == 0.0
+    with pytest.raises(ConfigError, match="rebalance_max_s"):
+        AnticipationSettings.from_mapping({"rebalance_max_s": -1, "joint_rebalance": True})
+    with pytest.raises(ConfigError, match="needs joint_rebalance"):
+        AnticipationSettings.from_mapping({"rebalance_max_s": 300})
