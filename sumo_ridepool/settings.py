@@ -60,6 +60,7 @@ NODES = ("ln", "in")
 REWARD_FORMS = ("absolute", "relative", "smoothed")
 IDLE_OBJECTIVES = ("node", "coverage")
 VALUES = ("rate", "deficit")
+MIN_IDLE_SCOPES = ("all", "anticipatory")
 SOLVERS = ("highs", "pulp-highs", "cbc")
 
 
@@ -571,6 +572,13 @@ class AnticipationSettings:
         "(without stops) for this many seconds; before, it stays (or keeps its move) and "
         "counts as supply. 0 (default): any idle vehicle.", check=lambda x: 0 <= x <= MAX_TIME_S,
         rule="in [0, 1e7] s")
+    reposition_min_idle_scope: str = setting(
+        "all", "Which orders reposition_min_idle_s holds back (issue 24, docs/fidelity.md "
+        "§19.7). \"all\" (default): every order (moves, re-targets, rejected origins). "
+        "\"anticipatory\": only the anticipatory targets; with joint_rebalance a vehicle idle "
+        "for less than reposition_min_idle_s may still be sent to a rejected origin, as the "
+        "plain rebalancer sends any idle vehicle.",
+        check=_one_of(*MIN_IDLE_SCOPES), rule="one of " + ", ".join(MIN_IDLE_SCOPES))
     joint_rebalance: bool = setting(
         False, "Idle repositioning: the rebalancing to the origins rejected in this epoch "
         "(dispatcher.rebalance) and the anticipatory moves become one assignment of the idle "
@@ -600,6 +608,12 @@ class AnticipationSettings:
             msg = (f"{where('rebalance_max_s')}: rebalance_max_s = {self.rebalance_max_s:g} "
                    "needs joint_rebalance = true (it limits the moves to rejected origins of "
                    "the joint assignment; the plain rebalancer keeps any distance)")
+            raise ConfigError(msg)
+        if self.reposition_min_idle_scope != "all" and not self.joint_rebalance:
+            msg = (f"{where('reposition_min_idle_scope')}: reposition_min_idle_scope = "
+                   f"{self.reposition_min_idle_scope!r} needs joint_rebalance = true (without "
+                   "it the plain rebalancer already sends any idle vehicle to the rejected "
+                   "origins, and the scope would change nothing)")
             raise ConfigError(msg)
         if self.artificial and not self.rate.lower().startswith("gen"):
             msg = (f"{where('rate')}: anticipation.rate = {self.rate!r}: artificial requests "

@@ -123,11 +123,9 @@ class Repositioner:
         if self.s.move_budget_per_h > 0:
             movable = np.array([self.book.orders_in_hour(v, snap.time) < self.s.move_budget_per_h
                                 for v in veh.tolist()])
-        if self.s.reposition_min_idle_s > 0:
-            movable &= np.array([self.book.idle_for(v, snap.time) >= self.s.reposition_min_idle_s
-                                 for v in veh.tolist()], dtype=bool)
+        allowed, blocked = self._idle_gate(veh, snap.time, cols, movable)
         t = travel_times(ep, veh, cols.edge)
-        pick = assign_idle(t, cols, base=base, own=own, movable=movable, o_s=self.ctx.costs.o_s)
+        pick = assign_idle(t, cols, base=base, own=own, movable=allowed, o_s=self.ctx.costs.o_s)
         moves: dict[int, int] = {}
         kinds: dict[int, str] = {}
         for i in np.flatnonzero(pick >= 0).tolist():
@@ -140,10 +138,27 @@ class Repositioner:
         self.stats.update({
             "s_idle": len(veh), "s_moving": int(moving.sum()),
             "s_kept": int((moving & (pick < 0)).sum()) if self.s.commit_moves else 0,
-            "s_budget_blocked": int((~movable).sum()),
+            "s_budget_blocked": int(blocked.sum()),
             "s_moves_rebalance": sum(1 for k in kinds.values() if k == "rebalance"),
             "s_moves_anticipatory": sum(1 for k in kinds.values() if k == "anticipatory")})
         return moves, kinds
+
+    def _idle_gate(self, veh: np.ndarray, time: float, cols: Columns,
+                   movable: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(allowed, blocked)``: ``(n_vehicles, n_columns)`` which columns each vehicle may
+        take, and ``(n_vehicles,)`` the vehicles held back from every order. ``movable`` (the
+        move budget) gates every column; ``reposition_min_idle_s`` gates every column
+        (``reposition_min_idle_scope = "all"``) or the anticipatory ones only."""
+        allowed = np.repeat(movable[:, None], len(cols.edge), axis=1)
+        blocked = ~movable
+        if self.s.reposition_min_idle_s <= 0:
+            return allowed, blocked
+        old = np.array([self.book.idle_for(v, time) >= self.s.reposition_min_idle_s
+                        for v in veh.tolist()], dtype=bool)
+        if self.s.reposition_min_idle_scope == "all":
+            return allowed & old[:, None], blocked | ~old
+        gated = cols.kind == KINDS.index("anticipatory")
+        return allowed & (old[:, None] | ~gated[None, :]), blocked
 
     def _rate_columns(self, ep: Any, where: np.ndarray, here: np.ndarray, theta: float,
                       rate_values: np.ndarray) -> tuple[Columns, np.ndarray, np.ndarray]:

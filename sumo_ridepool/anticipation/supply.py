@@ -311,7 +311,9 @@ def assign_idle(t: np.ndarray, cols: Columns, *, base: np.ndarray, own: np.ndarr
     own
         ``(n_vehicles, g)`` groups each vehicle may not take (``-1`` pads).
     movable
-        ``(n_vehicles,)`` whether the vehicle may be given an order (its move budget).
+        ``(n_vehicles,)`` whether the vehicle may be given an order (its move budget), or
+        ``(n_vehicles, n_columns)`` whether it may take each column (a minimum idle time that
+        holds back the anticipatory columns only).
     o_s
         $ per second of driving.
     """
@@ -320,7 +322,8 @@ def assign_idle(t: np.ndarray, cols: Columns, *, base: np.ndarray, own: np.ndarr
     if nv == 0 or nc == 0:
         return out
     gain = cols.value[None, :] - o_s * t
-    ok = np.isfinite(t) & (t <= cols.max_s[None, :]) & movable[:, None]
+    ok = np.isfinite(t) & (t <= cols.max_s[None, :])
+    ok &= movable[:, None] if movable.ndim == 1 else movable
     ok &= gain > base[:, None] + 1e-12
     for g in range(own.shape[1]):
         ok &= cols.group[None, :] != own[:, g][:, None]

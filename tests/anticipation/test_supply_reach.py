@@ -163,3 +163,25 @@ def test_a_reach_for_the_rejected_origins_limits_the_rebalancing_moves(tiny, tmp
         AnticipationSettings.from_mapping({"rebalance_max_s": -1, "joint_rebalance": True})
     with pytest.raises(ConfigError, match="needs joint_rebalance"):
         AnticipationSettings.from_mapping({"rebalance_max_s": 300})
+
+
+def test_a_minimum_idle_time_on_the_anticipatory_targets_only(tiny, tmp_path):
+    """``reposition_min_idle_scope = "anticipatory"`` (docs/fidelity.md §19.7): a minimum idle
+    time longer than the run holds back every order by default, but with the scope only the
+    anticipatory targets: the fresh vehicles still take the rejected origins."""
+    args = [*BASE, "anticipation.joint_rebalance=true", "anticipation.rebalance_worth=5",
+            "anticipation.reposition_min_idle_s=2000"]
+    held = run_scenario(tiny(*args), tmp_path / "held", progress=False)
+    scoped = run_scenario(tiny(*args, "anticipation.reposition_min_idle_scope=anticipatory"),
+                          tmp_path / "scoped", progress=False)
+    for s in (held, scoped):
+        assert s["requests"] == s["served"] + s["rejected"] + s["open"]
+    assert held["reposition_moves"] == 0
+    assert scoped["reposition_moves_rebalance"] > 0
+    assert scoped["reposition_moves_anticipatory"] == 0
+    assert AnticipationSettings.from_mapping({}).reposition_min_idle_scope == "all"
+    with pytest.raises(ConfigError, match="reposition_min_idle_scope"):
+        AnticipationSettings.from_mapping({"reposition_min_idle_scope": "rebalance",
+                                           "joint_rebalance": True})
+    with pytest.raises(ConfigError, match="needs joint_rebalance"):
+        AnticipationSettings.from_mapping({"reposition_min_idle_scope": "anticipatory"})
