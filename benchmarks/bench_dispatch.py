@@ -30,6 +30,7 @@ import resource
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -85,7 +86,7 @@ class Demand:
         self.next_id = 0
 
     def draw(self, t: float, n: int, delta: float) -> dict:
-        out = {}
+        out: dict[int, Any] = {}
         net = self.net
         while len(out) < n:
             o = int(self.rng.choice(self.edges, p=self.p))
@@ -119,7 +120,7 @@ class TaxiDemand(Demand):
         tree = cKDTree(np.column_stack([g.lon, g.lat]) * scale)
         do, io = tree.query(raw[:, [0, 1]] * scale)
         dd, idd = tree.query(raw[:, [2, 3]] * scale)
-        in_edge = {}
+        in_edge: dict[int, int] = {}
         scc = set(self.edges.tolist())
         for e in range(net.n_edges):
             if e in scc:
@@ -186,10 +187,10 @@ def main(argv: list[str] | None = None) -> int:
     vehicles = [vehicle(i, int(e), cap=args.capacity, net=net) for i, e in enumerate(starts)]
     new = demand.draw(now, args.requests, 60.0)
     snap = Snapshot(now, vehicles, dict(new), sorted(new))
-    rows = []
+    rows: list[dict[str, Any]] = []
     for ep in range(args.epochs):
         res = disp.dispatch(snap)
-        st = dict(res.stats)
+        st: dict[str, Any] = dict(res.stats)
         st["epoch"] = ep
         st["n_onboard"] = sum(len(v.onboard) for v in snap.vehicles)
         st["n_busy"] = sum(not v.idle for v in snap.vehicles)

@@ -71,6 +71,7 @@ import sys
 import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -187,9 +188,9 @@ def parse_persons(tripinfo: Path, requests: pd.DataFrame, direct: dict[str, floa
             msg = f"{tripinfo}: not well-formed ({exc})"
             raise ValueError(msg) from exc
         for p in root.iter("personinfo"):
-            ride = p.find("ride")
-            rides[p.get("id", "")] = {} if ride is None else dict(ride.attrib)
-    rows = []
+            ride_el = p.find("ride")
+            rides[p.get("id", "")] = {} if ride_el is None else dict(ride_el.attrib)
+    rows: list[dict[str, Any]] = []
     for rid, t in zip(requests["id"].astype(str), requests["time_s"].astype(float),
                       strict=True):
         ride = rides.get(rid)

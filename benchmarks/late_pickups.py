@@ -51,7 +51,7 @@ def planned_arrivals(net, veh, now: float) -> list[tuple[int, int, float]]:
     return out
 
 
-def instrument(sim) -> tuple[list[dict], dict[int, float]]:
+def instrument(sim) -> tuple[list[dict], dict[int, float], dict[int, float]]:
     """Wrap the run's dispatcher and mover to record legs and promised pickups."""
     net, mover, disp = sim.net, sim.mover, sim.dispatcher
     legs: list[dict] = []

@@ -1,7 +1,8 @@
 """CI enforces the lint rules and the types the code keeps (issue 19).
 
 ``ruff check`` runs with the rule set of ``[tool.ruff.lint]`` in pyproject.toml on the package,
-``tests/``, ``benchmarks/`` and ``tools/``, and ``mypy`` with ``[tool.mypy]`` on the package;
+``tests/``, ``benchmarks/`` and ``tools/``, and ``mypy`` with ``[tool.mypy]`` on the package,
+``benchmarks/`` and ``tools/``;
 both must report nothing. They are part of the ``[test]`` extra, so the README's test command
 (what ``.ci/run`` runs) covers them.
 """

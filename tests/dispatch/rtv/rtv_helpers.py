@@ -206,8 +206,9 @@ def brute_force_assignment(net, snap: Snapshot, costs, max_size: int = 3):
     for v, (pre, free) in zip(snap.vehicles, parts, strict=True):
         ev = evaluate_route(net, v, pre + free, snap.time, snap.requests, snap.pickup_time, costs,
                             check_windows=False)
+        assert ev is not None  # without the window check every route evaluates
         base.append(ev.cost)
-    memo = {}
+    memo: dict[tuple, float | None] = {}
 
     def vcost(i, subset):
         key = (i, subset)
@@ -266,6 +267,7 @@ def result_objective(net, snap: Snapshot, result, costs):
         plan = result.routes.get(v.id, v.stops)
         ev = evaluate_route(net, v, plan, snap.time, snap.requests, snap.pickup_time, costs,
                             check_windows=False)
+        assert ev is not None and b is not None  # no window check: every route evaluates
         total += ev.cost - b.cost
     total += sum(snap.requests[r].penalty for r in result.rejected)
     return total
