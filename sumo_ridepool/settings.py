@@ -60,6 +60,7 @@ NODES = ("ln", "in")
 REWARD_FORMS = ("absolute", "relative", "smoothed")
 IDLE_OBJECTIVES = ("node", "coverage")
 VALUES = ("rate", "deficit")
+MIN_IDLE_SCOPES = ("all", "anticipatory")
 SOLVERS = ("highs", "pulp-highs", "cbc")
 
 
@@ -571,16 +572,29 @@ class AnticipationSettings:
         "(without stops) for this many seconds; before, it stays (or keeps its move) and "
         "counts as supply. 0 (default): any idle vehicle.", check=lambda x: 0 <= x <= MAX_TIME_S,
         rule="in [0, 1e7] s")
+    reposition_min_idle_scope: str = setting(
+        "all", "Which orders reposition_min_idle_s holds back (issue 24, docs/fidelity.md "
+        "§19.7). \"all\" (default): every order (moves, re-targets, rejected origins). "
+        "\"anticipatory\": only the anticipatory targets; with joint_rebalance a vehicle idle "
+        "for less than reposition_min_idle_s may still be sent to a rejected origin, as the "
+        "plain rebalancer sends any idle vehicle.",
+        check=_one_of(*MIN_IDLE_SCOPES), rule="one of " + ", ".join(MIN_IDLE_SCOPES))
     joint_rebalance: bool = setting(
         False, "Idle repositioning: the rebalancing to the origins rejected in this epoch "
         "(dispatcher.rebalance) and the anticipatory moves become one assignment of the idle "
         "vehicles (scipy's linear_sum_assignment) over both kinds of targets, in $: a rejected "
-        "origin is worth Θ·rebalance_worth (at most one vehicle each, any distance), a "
-        "repositioning target its value (within reposition_max_s), each net of p_O·t. false "
+        "origin is worth Θ·rebalance_worth (at most one vehicle each, within "
+        "rebalance_max_s), a repositioning target its value (within reposition_max_s), each "
+        "net of p_O·t. false "
         "(default): the rebalancer first, then the anticipatory moves of the vehicles left.")
     rebalance_worth: float = setting(1.0, "With joint_rebalance: a rejected origin's worth in "
                                      "requests (times Θ gives $).", check=_nonneg,
                                      rule=">= 0")
+    rebalance_max_s: float = setting(
+        0.0, "With joint_rebalance (issue 24): largest travel time (s) of a move to a rejected "
+        "origin; a rejected origin farther than this from an idle vehicle is not a target for "
+        "it. 0 (default): any distance.", check=lambda x: 0 <= x <= MAX_TIME_S,
+        rule="in [0, 1e7] s")
 
     def check(self, where: Callable[[str], str]) -> None:
         """Rules tying two keys of the section."""
@@ -589,6 +603,17 @@ class AnticipationSettings:
                    "combined with value = \"deficit\", commit_moves, move_budget_per_h, "
                    "reposition_min_idle_s or joint_rebalance (they use the assignment of "
                    "idle_objective = \"node\")")
+            raise ConfigError(msg)
+        if self.rebalance_max_s > 0 and not self.joint_rebalance:
+            msg = (f"{where('rebalance_max_s')}: rebalance_max_s = {self.rebalance_max_s:g} "
+                   "needs joint_rebalance = true (it limits the moves to rejected origins of "
+                   "the joint assignment; the plain rebalancer keeps any distance)")
+            raise ConfigError(msg)
+        if self.reposition_min_idle_scope != "all" and not self.joint_rebalance:
+            msg = (f"{where('reposition_min_idle_scope')}: reposition_min_idle_scope = "
+                   f"{self.reposition_min_idle_scope!r} needs joint_rebalance = true (without "
+                   "it the plain rebalancer already sends any idle vehicle to the rejected "
+                   "origins, and the scope would change nothing)")
             raise ConfigError(msg)
         if self.artificial and not self.rate.lower().startswith("gen"):
             msg = (f"{where('rate')}: anticipation.rate = {self.rate!r}: artificial requests "
