@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -81,15 +82,19 @@ def test_geo_referenced(data, manhattan_road):
         assert abs(x - jx) < 1.0 and abs(y - jy) < 1.0
 
 
-def test_cache_skips_and_rebuilds(data, tmp_path):
+def test_cache_skips_and_rebuilds(data, manhattan_net, tmp_path):
+    """A copy of the session's converted net (with its build report) is up to date for the same
+    inputs and is rebuilt when a parameter changes (one netconvert, not two)."""
     folder = data / "manhattan-network-wallar"
-    net = build_manhattan_net(folder, tmp_path, "sun", 3, progress=False)
+    for f in manhattan_net.parent.glob(net_name() + ".*"):
+        shutil.copy2(f, tmp_path / f.name)
+    net = tmp_path / manhattan_net.name
     mtime = os.stat(net).st_mtime_ns
-    assert build_manhattan_net(folder, tmp_path, "sun", 3, progress=False) == net
+    assert build_manhattan_net(folder, tmp_path, "week", 13, progress=False) == net
     assert os.stat(net).st_mtime_ns == mtime
-    build_manhattan_net(folder, tmp_path, "sun", 3, max_speed_ms=20.0, progress=False)
+    build_manhattan_net(folder, tmp_path, "week", 13, max_speed_ms=20.0, progress=False)
     assert os.stat(net).st_mtime_ns != mtime
-    assert net.name == "manhattan-sun-h03.net.xml"
+    assert net_name("sun", 3) == "manhattan-sun-h03"
 
 
 def test_bad_parameters(data, tmp_path):
