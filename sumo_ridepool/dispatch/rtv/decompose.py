@@ -51,7 +51,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .ilp import Columns, Solution, objective, solve, take
+from .ilp import Columns, Solution, objective, solve, take, total_cost
 
 
 @dataclass(frozen=True)
@@ -244,7 +244,7 @@ def solve_components(
         idx = comp.columns(c)
         wa, wb = x_a[idx], x_b[idx]
         cost = cols.cost[idx]
-        w = wa if float(np.dot(cost, wa)) < float(np.dot(cost, wb)) else wb
+        w = wa if total_cost(cost, wa) < total_cost(cost, wb) else wb
         x_warm[idx] = w
         if _trivial(cols, idx):
             best = idx[np.lexsort((idx, cost))[0]]

@@ -24,6 +24,7 @@ removes columns that can never be needed (exact).
 from __future__ import annotations
 
 import logging
+import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -85,8 +86,18 @@ def cbc_binary() -> str:
     raise ToolError(msg)
 
 def objective(cols: Columns, x: np.ndarray) -> float:
-    """Reduced objective of a 0/1 vector."""
-    return float(np.dot(cols.cost, x))
+    """Reduced objective of a 0/1 vector (:func:`total_cost` of the columns' costs)."""
+    return total_cost(cols.cost, x)
+
+
+def total_cost(cost: np.ndarray, x: np.ndarray) -> float:
+    """The exactly rounded sum of ``cost`` where the 0/1 vector ``x`` is 1.
+
+    Not ``np.dot``: OpenBLAS splits a long dot product over as many threads as it sees cores,
+    so its last bit depended on the machine's core count (the same solution's objective
+    differed by 1 ulp under ``taskset -c 0``), and these objectives choose warm starts at near
+    ties. ``math.fsum`` is correctly rounded: the same on every machine, in any order."""
+    return math.fsum(cost[np.asarray(x, dtype=bool)].tolist())
 
 
 @njit

@@ -10,7 +10,7 @@ from rtv_helpers import context, grid, simulate
 
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.dispatch.rtv.decompose import components, solve_components
-from sumo_ridepool.dispatch.rtv.ilp import Columns, greedy, objective, solve
+from sumo_ridepool.dispatch.rtv.ilp import Columns, greedy, objective, solve, total_cost
 
 RECORDED = Path(__file__).with_name("data") / "ilp_epochs.npz"
 EXACT_ILP = {"mip_rel_gap": 0.0, "max_nodes": 0}
@@ -37,6 +37,25 @@ def random_columns(seed: int, *, blocks: int = 4, n_veh: int = 6, n_req: int = 8
                           -float(rng.uniform(0.5, 4.0)) * size))
     order = rng.permutation(len(trips))  # interleave the blocks
     return _cols([trips[k] for k in order]), blocks * n_veh, blocks * n_req
+
+
+def test_objectives_are_exact_sums_in_any_order():
+    """The objectives that choose warm starts are correctly rounded sums (math.fsum), not BLAS
+    dot products whose last bit depends on how many threads the machine gives OpenBLAS."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(3)
+    cost = rng.normal(0.0, 50.0, 20_000) * 10.0 ** rng.integers(-6, 7, 20_000)
+    x = rng.random(20_000) < 0.4
+    exact = float(sum(Fraction(c) for c in cost[x]))
+    assert total_cost(cost, x) == exact
+    perm = rng.permutation(len(cost))
+    assert total_cost(cost[perm], x[perm]) == exact
+    cols = Columns(np.zeros(len(cost), dtype=np.int64), np.arange(len(cost) + 1), np.arange(
+        len(cost)), cost)
+    assert objective(cols, x) == exact and objective(cols, x.astype(np.float64)) == exact
+    # where a plain float sum loses the small terms, the exact one keeps them
+    assert total_cost(np.array([1e16, 1.0, -1e16, 1.0]), np.ones(4, dtype=bool)) == 2.0
 
 
 def test_components_group_columns_largest_first():
