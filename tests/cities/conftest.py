@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -46,6 +47,14 @@ def manhattan_net(data, tmp_path_factory) -> Path:
 
     out = tmp_path_factory.mktemp("manhattan")
     return build_manhattan_net(data / "manhattan-network-wallar", out, "week", 13, progress=False)
+
+
+def copy_converted_net(net: Path, dest: Path) -> Path:
+    """Copy the converted net ``net`` with its build report (and the netconvert inputs beside
+    it) into ``dest``, where the recipe finds it up to date; returns the copy's net file."""
+    for f in net.parent.glob(net.name.removesuffix(".net.xml") + ".*"):
+        shutil.copy2(f, dest / f.name)
+    return dest / net.name
 
 
 @pytest.fixture(scope="session")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 
@@ -20,7 +19,7 @@ from sumo_ridepool.cities.manhattan import (
 )
 from sumo_ridepool.cities.scc import sumo_edge_scc
 
-from .conftest import REPO, need_geo
+from .conftest import REPO, copy_converted_net, need_geo
 
 #: |length/speed - tt| allowed: netconvert writes lengths and speeds with 4 decimals
 #: (``--precision 4``), a relative error below 2e-4 for the slowest edge (0.34 m/s).
@@ -86,9 +85,7 @@ def test_cache_skips_and_rebuilds(data, manhattan_net, tmp_path):
     """A copy of the session's converted net (with its build report) is up to date for the same
     inputs and is rebuilt when a parameter changes (one netconvert, not two)."""
     folder = data / "manhattan-network-wallar"
-    for f in manhattan_net.parent.glob(net_name() + ".*"):
-        shutil.copy2(f, tmp_path / f.name)
-    net = tmp_path / manhattan_net.name
+    net = copy_converted_net(manhattan_net, tmp_path)
     mtime = os.stat(net).st_mtime_ns
     assert build_manhattan_net(folder, tmp_path, "week", 13, progress=False) == net
     assert os.stat(net).st_mtime_ns == mtime

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import logging
-import shutil
 
 import numpy as np
 import pandas as pd
@@ -18,7 +17,7 @@ from sumo_ridepool.cities.weekday import (
     read_weekday_trips,
 )
 
-from .conftest import need_geo
+from .conftest import copy_converted_net, need_geo
 from .test_build import _copy_scenario, _sidecar
 
 SAMPLE = "nyc-taxi-2013-01-samples/trip_data_1_sample_1in1000_rhadoop.csv"
@@ -29,9 +28,7 @@ def _weekday_scenario(tmp_path, data, manhattan_net):
     converted net with its build report (the recipe finds it up to date instead of running
     netconvert again: the conversion itself is tested in test_build/test_manhattan)."""
     cfg = _copy_scenario(tmp_path, "manhattan-weekday13", data_root=str(data))
-    gen = tmp_path / "networks" / "generated"
-    for f in manhattan_net.parent.glob(manhattan_net.name.removesuffix(".net.xml") + ".*"):
-        shutil.copy2(f, gen / f.name)
+    copy_converted_net(manhattan_net, tmp_path / "networks" / "generated")
     return cfg
 
 
