@@ -85,7 +85,8 @@ SECTIONS = frozenset((
     "driver_state_device", "bluelight_device", "fcd_device", "elechybrid_device", "taxi_device",
     "glosa_device", "tripinfo_device", "vehroutes_device", "friction_device",
     "fcd_replay_device", "traci_server", "mesoscopic", "random_number", "gui_only"))
-_BOOL_WORDS = {"true", "false", "on", "off", "yes", "no", "1", "0", "x", "-"}
+_TRUE_WORDS = {"true", "on", "yes", "1", "x"}
+_BOOL_WORDS = _TRUE_WORDS | {"false", "off", "no", "0", "-"}
 #: Attributes of SUMO input elements that name a file SUMO writes (detectors, edgeData, ...).
 OUTPUT_ATTRIBUTES = ("file", "output", "dest")
 _OUTPUT_PARAM = re.compile(r"(file|output)", re.IGNORECASE)
@@ -195,7 +196,7 @@ def option_value(args: Sequence[str], name: str) -> str | None:
 def option_true(args: Sequence[str], name: str) -> bool:
     """Whether the SUMO options ``args`` switch the boolean option ``name`` on."""
     value = option_value(args, name)
-    return value is not None and value.lower() in {"true", "on", "yes", "1", "x"}
+    return value is not None and value.lower() in _TRUE_WORDS
 
 
 def _bare_name(value: str) -> bool:
