@@ -37,14 +37,23 @@ odometer adds up route lengths and these positions (SUMO's ``getDistance`` inclu
 interpolated positions).
 
 SUMO's meso options come from ``sumo.meso_options`` (added by ``compose``; default
-``--meso-junction-control true --meso-interpolate-pos true``). Without the interpolation meso
+``--meso-junction-control true --meso-junction-control.limited true --meso-minor-penalty 0.5
+--meso-interpolate-pos true``). Plain junction control (without ``.limited``) locks double
+junctions: meso registers a vehicle at its next link whether or not its next edge has room,
+so at two priority junctions joined by a short connector (Manhattan's nodes 2559/2568, 23 m)
+the connectors' vehicles yield to cross-street vehicles that wait for room in the other
+connector, and only SUMO's impatience (180 s) lets one through; the hour of 8x then jammed
+whenever that lock formed (docs/results.md, issue 21, seventh session). ``.limited`` keeps
+junction control only into jammed segments, the minor-link penalty gives back the junction
+losses it drops. Without the interpolation meso
 reports a vehicle's position per segment (about 100 m), so the dispatcher planned from
 positions behind the real ones and the fleet arrived early: against micro on 5 paired seeds of
-the Manhattan half hour, wait violations 6.4 against 56.8 and +0.7 pp rejections; with both
-options +0.0 pp, +0.9 s mean wait, 50.8 violations (docs/results.md, issue 21). At 4,000 x 6 under
-8x demand micro loses as much time on its legs (1.023-1.027 x the matrix; calibrated meso
-1.025-1.032, SUMO's meso defaults 1.003): the calibration holds in kind there, with wait
-violations 28-43 % above micro's (docs/results.md, issue 21, fourth session).
+the Manhattan half hour, wait violations 6.4 against 56.8 and +0.7 pp rejections; with
+junction control and the interpolation +0.0 pp, +0.9 s mean wait, 50.8 violations, with the
+default above +0.1 pp, +0.9 s, 52.8 (docs/results.md, issue 21). At 4,000 x 6 under
+8x demand micro loses as much time on its legs (1.023-1.027 x the matrix; meso with
+unlimited junction control 1.025-1.032, SUMO's meso defaults 1.003): that calibration held in
+kind there, wait violations 28-43 % above micro's (docs/results.md, issue 21, fourth session).
 """
 
 from __future__ import annotations
@@ -156,6 +165,16 @@ class MesoSumoMover(SumoMover):
         return float(sum(self.net.edge_length[e] for e in edges))
 
     # ------------------------------------------------------------------ stepping
+    def _step(self) -> list[str]:
+        """One SUMO step (:meth:`SumoMover._step`); the teleports from SUMO's own total.
+
+        In meso SUMO 1.28 never reports a teleport to ``getStartingTeleportNumber`` (0 while
+        its log shows them), so the count is SUMO's statistic ``stats.teleports.total``.
+        """
+        arrived = super()._step()
+        self.teleports = int(float(self.tc.simulation.getParameter("", "stats.teleports.total")))
+        return arrived
+
     def advance(self, until: float) -> list[StopEvent]:
         """Step SUMO (1 s steps) up to ``until``; arrivals at route ends are the stops."""
         events: list[StopEvent] = []

@@ -178,3 +178,109 @@ def test_sumo_option_values():
     assert option_true(args, "meso-junction-control") and option_true(args, "no-warnings")
     assert option_value(args, "meso-tauff") is None
     assert option_true([*args, "--meso-interpolate-pos", "on"], "meso-interpolate-pos")
+
+
+def _double_junction(tmp_path):
+    """Two priority junctions 23.2 m apart on a two-way avenue (one lane each way), each
+    crossed by a one-way street that has the right of way, as Manhattan's nodes 2559 and 2568
+    (edges 5531 / 5511): the avenue's connector holds 3 vehicles. Flows through the avenue
+    both ways and from each cross street into the connector."""
+    import subprocess
+
+    import sumolib
+
+    nodes = {"W": (-150, 0), "A": (0, 0), "B": (23.2, 0), "E": (173.2, 0), "NA": (0, 150),
+             "SA": (0, -150), "SB": (23.2, -150), "NB": (23.2, 150)}
+    edges = {"WA": 1, "AW": 1, "AB": 1, "BA": 1, "BE": 1, "EB": 1,
+             "NAA": 2, "ASA": 2, "SBB": 2, "BNB": 2}  # edge: priority (cross streets 2)
+    ends = {"WA": "WA", "AW": "AW", "AB": "AB", "BA": "BA", "BE": "BE", "EB": "EB",
+            "NAA": ("NA", "A"), "ASA": ("A", "SA"), "SBB": ("SB", "B"), "BNB": ("B", "NB")}
+    (tmp_path / "dj.nod.xml").write_text("<nodes>" + "".join(
+        f'<node id="{k}" x="{x}" y="{y}" type="priority"/>' for k, (x, y) in nodes.items())
+        + "</nodes>")
+    rows = []
+    for e, prio in edges.items():
+        a, b = ends[e] if isinstance(ends[e], tuple) else (e[0], e[1])
+        rows.append(f'<edge id="{e}" from="{a}" to="{b}" priority="{prio}" numLanes="1" '
+                    'speed="8"/>')
+    (tmp_path / "dj.edg.xml").write_text("<edges>" + "".join(rows) + "</edges>")
+    net = tmp_path / "dj.net.xml"
+    subprocess.run([sumolib.checkBinary("netconvert"), "-n", str(tmp_path / "dj.nod.xml"),
+                    "-e", str(tmp_path / "dj.edg.xml"), "--no-internal-links", "true",
+                    "--no-turnarounds", "true", "-o", str(net)], check=True,
+                   capture_output=True)
+    flows = {"WA AB BE": 0.16, "EB BA AW": 0.16, "NAA AB BE": 0.10, "SBB BA AW": 0.10}
+    rou = tmp_path / "dj.rou.xml"
+    rou.write_text("<routes>" + "".join(
+        f'<flow id="f{k}" route="r{k}" begin="0" end="1200" probability="{p}"/>'
+        .replace("<flow", f'<route id="r{k}" edges="{r}"/><flow', 1)
+        for k, (r, p) in enumerate(flows.items())) + "</routes>")
+    return net, rou
+
+
+def _through_double_junction(net, rou, options):
+    """(arrived, loaded, longest wait in s) of the double junction's flows in meso (loaded:
+    the vehicles the flows emitted, whether or not there was room to insert them)."""
+    import sumolib
+
+    from sumo_ridepool.movers.sumo_mover import sumo_module
+
+    tc = sumo_module(gui=False)
+    tc.start([sumolib.checkBinary("sumo"), "-n", str(net), "-r", str(rou), "--mesosim",
+              "true", "--step-length", "1", "--seed", "1", "--no-step-log", "true",
+              "--no-warnings", "true", *options])
+    arrived = loaded = 0
+    longest = 0.0
+    try:
+        while tc.simulation.getTime() < 1500:
+            tc.simulationStep()
+            arrived += tc.simulation.getArrivedNumber()
+            loaded += tc.simulation.getLoadedNumber()
+            for v in tc.vehicle.getIDList():
+                longest = max(longest, tc.vehicle.getWaitingTime(v))
+    finally:
+        tc.close()
+    return arrived, loaded, longest
+
+
+def test_meso_options_do_not_lock_a_double_junction(tmp_path):
+    """With plain junction control a vehicle that cannot enter its next edge keeps its right
+    of way in meso (it is registered approaching its link whether or not there is room), so
+    two priority junctions joined by a short connector lock each other: the connector's
+    vehicles yield to the cross streets' heads, which wait for room in the other connector
+    (issue 21, seventh session: Manhattan's nodes 2559/2568 at 8x). Until impatience (SUMO's
+    --time-to-impatience, 180 s) lets one through, nothing moves. The default
+    sumo.meso_options keep junction control only into jammed segments
+    (--meso-junction-control.limited) and stay calibrated (docs/results.md)."""
+    from sumo_ridepool.settings import SumoSettings
+
+    net, rou = _double_junction(tmp_path)
+    before = ["--meso-junction-control", "true", "--meso-interpolate-pos", "true"]
+    arrived, loaded, longest = _through_double_junction(net, rou, before)
+    assert longest >= 150 and arrived < 0.3 * loaded, (arrived, loaded, longest)
+    arrived, loaded, longest = _through_double_junction(net, rou, SumoSettings().meso_options)
+    assert longest < 60 and arrived > 0.9 * loaded, (arrived, loaded, longest)
+
+
+def test_meso_counts_teleports(tmp_path):
+    """The meso mover counts SUMO's teleports (meso reports none to
+    getStartingTeleportNumber: the locked double junction's vehicles teleported and the
+    mover counted 0)."""
+    import re
+
+    from sumo_ridepool.movers.meso import MesoSumoMover
+    from sumo_ridepool.network import load_network
+
+    net_file, rou = _double_junction(tmp_path)
+    cfg = tmp_path / "dj.sumocfg"
+    cfg.write_text(f'<configuration><input><net-file value="{net_file.name}"/>'
+                   f'<route-files value="{rou.name}"/></input></configuration>')
+    net = load_network(net_file, use_cache=False)
+    m = MesoSumoMover(net, cfg, tmp_path, log_commands=False,
+                      extra_args=["--meso-junction-control", "true"])
+    m.start([net.edge_index("WA")])
+    m.advance(1000)
+    m.close()
+    logged = len(re.findall("Teleporting vehicle", (tmp_path / "sumo.log").read_text()))
+    assert logged > 0
+    assert m.stats().teleports == logged
