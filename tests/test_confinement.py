@@ -317,6 +317,7 @@ def test_cli_default_run_dir_stays_under_runs(tiny_dir, tmp_path, monkeypatch, c
 
 # ------------------------------------------------------------- 3 report and symlinks
 def test_report_never_writes_through_a_symlinked_report_folder(tmp_path, tiny):
+    from sumo_ridepool.report import ReportOptions
     from sumo_ridepool.report.cli import make_report
 
     run = tmp_path / "run"
@@ -332,7 +333,7 @@ def test_report_never_writes_through_a_symlinked_report_folder(tmp_path, tiny):
     victim.write_text("keep")
     (run / "report" / "dashboard.html").unlink()
     (run / "report" / "dashboard.html").symlink_to(victim)
-    make_report(run)
+    make_report(run, options=ReportOptions(vector=()))  # the page is the point: no PDF/SVG
     assert victim.read_text() == "keep"
 
 

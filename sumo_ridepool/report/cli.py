@@ -17,7 +17,7 @@ from .dashboard import Dashboard, write_dashboard
 from .data import ReportData, ReportOptions
 from .figures import FIGURES, FigureResult, build_figure
 from .page import write_index
-from .paper import source_lines, write_caption
+from .paper import VECTOR_FORMATS, parse_formats, source_lines, write_caption
 
 log = logging.getLogger(__name__)
 
@@ -180,16 +180,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="baseline runs of paired.md (default technique none or Θ = 0), e.g. variant=base",
     )
     p.add_argument("--dpi", type=int, default=110, help="resolution of the PNGs (110)")
+    p.add_argument("--vector", type=_vector_formats, default=VECTOR_FORMATS, metavar="FORMATS",
+                   help="formats of the paper-ready copies beside every PNG: pdf,svg (default), "
+                   "pdf, svg, or none (PNGs only: a quicker report)")
     p.add_argument("--allow-mixed-code", action="store_true",
                    help="report a sweep whose runs come from different code (version, commit, "
                    "dirty flag in summary.json), marked as such, instead of refusing it")
     p.add_argument("--quiet", action="store_true", help="no line per figure")
 
 
+def _vector_formats(text: str) -> tuple[str, ...]:
+    """``--vector``'s value (argparse reports a bad one as a usage error, exit 2)."""
+    try:
+        return parse_formats(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``report``."""
     opts = ReportOptions(
-        strict=args.strict, t_max=args.t_max, mismatch_window_s=args.mismatch_window, dpi=args.dpi
+        strict=args.strict, t_max=args.t_max, mismatch_window_s=args.mismatch_window, dpi=args.dpi,
+        vector=getattr(args, "vector", VECTOR_FORMATS),
     )
     if not args.quiet:
         print(f"report of {args.dir}:", flush=True)

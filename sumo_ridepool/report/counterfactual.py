@@ -67,5 +67,5 @@ def fig_counterfactual(data: ReportData, out: Path) -> FigureResult:
     axes[2].legend(fontsize=7)
     res.notes.append(f"{n_cf} of {len(groups)} groups with counterfactual diagnostics; mean over "
                      "seeds")
-    res.file = _save(fig, out, LABEL, data.options.dpi)
+    res.file = _save(fig, out, LABEL, data.options)
     return res

@@ -379,7 +379,8 @@ def write_dashboard(data: Any, run_dir: str, out: Path) -> Dashboard:
         fn(ax)
         p.file = out / f"{key}.png"
         fig.savefig(p.file, dpi=dpi)
-        save_vector(fig, p.file)  # + PDF/SVG and a caption file (report/paper.py)
+        # + PDF/SVG (options.vector) and a caption file (report/paper.py)
+        save_vector(fig, p.file, formats=data.options.vector)
         write_caption(p.file, title=title, notes=[note], source=source,
                       command=f"python -m sumo_ridepool report {data.root}")
         panels.append(p)

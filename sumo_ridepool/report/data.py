@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 
 from ..parquet import read_frame
+from .paper import VECTOR_FORMATS, check_formats
 
 log = logging.getLogger(__name__)
 
@@ -122,6 +123,9 @@ class ReportOptions:
         (default 10 epochs, 10·δ).
     dpi
         Resolution of the PNGs.
+    vector
+        Formats of the paper-ready copies written beside every PNG (:mod:`.paper`): ``pdf``,
+        ``svg`` (both by default); empty for PNGs only (a quicker report).
     """
 
     strict: bool = False
@@ -129,6 +133,10 @@ class ReportOptions:
     zones_time_limit: float = 3600.0
     mismatch_window_s: float | None = None
     dpi: int = 110
+    vector: tuple[str, ...] = VECTOR_FORMATS
+
+    def __post_init__(self) -> None:
+        self.vector = check_formats(self.vector)
 
 
 def label_value(col: str, value: Any) -> str:

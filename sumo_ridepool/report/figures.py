@@ -44,6 +44,7 @@ from .data import (
     MIN_ZONES,
     ROLE_COLUMNS,
     ReportData,
+    ReportOptions,
     aggregate,
     axis_label,
     label_value,
@@ -111,13 +112,14 @@ def _figure(n: int, width: float = 4.3, height: float = 3.6):
     return fig, list(axes)
 
 
-def _save(fig: Any, out: Path, label: str, dpi: int) -> Path:
-    """The PNG (with its heading), and the paper-ready PDF/SVG without it (:mod:`.paper`)."""
+def _save(fig: Any, out: Path, label: str, options: ReportOptions) -> Path:
+    """The PNG (with its heading), and the paper-ready PDF/SVG without it (:mod:`.paper`) in
+    the formats of ``options.vector``."""
     from .paper import save_vector
 
     path = out / file_name(label)
-    fig.savefig(path, dpi=dpi)
-    save_vector(fig, path)
+    fig.savefig(path, dpi=options.dpi)
+    save_vector(fig, path, formats=options.vector)
     return path
 
 
@@ -289,7 +291,7 @@ def _kpi_lines(
                    fontsize=7, title="shaded: ± 1 std over seeds" if (df.groupby([x, *hue],
                    dropna=False).size() > 1).any() else None, title_fontsize=7)
     _heading(fig, f"{label}: {suptitle}" if suptitle else label, list(caption or []))
-    return _save(fig, out, label, data.options.dpi)
+    return _save(fig, out, label, data.options)
 
 
 @dataclass(frozen=True)
@@ -575,7 +577,7 @@ def fig_rej_in_time(data: ReportData, out: Path) -> FigureResult:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes))
-    res.file = _save(fig, out, res.label, data.options.dpi)
+    res.file = _save(fig, out, res.label, data.options)
     return res
 
 
@@ -637,7 +639,7 @@ def zone_difference(spec: ZoneDifference, data: ReportData, out: Path) -> Figure
     fig.colorbar(sc, ax=axes, shrink=0.8, label=spec.colorbar)
     res.notes.append(spec.note(data, zones, first, top))
     _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes, zones))
-    res.file = _save(fig, out, res.label, data.options.dpi)
+    res.file = _save(fig, out, res.label, data.options)
     return res
 
 
@@ -727,7 +729,7 @@ def img_mismatch(data: ReportData, out: Path) -> FigureResult:
         ax.set_facecolor("0.15")
     fig.colorbar(sc, ax=axes, shrink=0.8, label="M_z / max M_z")
     _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes, zones))
-    res.file = _save(fig, out, res.label, data.options.dpi)
+    res.file = _save(fig, out, res.label, data.options)
     tab = pd.DataFrame(table)
     csv = out / "tab_Mismatch.csv"
     tab.to_csv(csv, index=False)
@@ -786,7 +788,7 @@ def img_paper_walking(data: ReportData, out: Path) -> FigureResult:
         ax.set_title(lab, fontsize=9)
     res.notes.append(f"{len(nm)} departure nodes, {len(req)} requests")
     _heading(fig, f"{res.label}: {res.title}", _stand_ins(res.notes))
-    res.file = _save(fig, out, res.label, data.options.dpi)
+    res.file = _save(fig, out, res.label, data.options)
     return res
 
 

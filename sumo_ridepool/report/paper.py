@@ -4,6 +4,7 @@ Next to each PNG ``X.png`` of the dashboard or the sweep report the report write
 ``X.svg`` (the same figure without its heading: no internal label such as ``Img:…``, no
 ``NOTE:`` lines, no file paths; those go to the caption) and ``X.caption.txt``: what the figure
 shows, its notes, the run or sweep it was drawn from and the command that drew it.
+``report --vector pdf`` writes only the PDFs, ``--vector none`` no vector copy (quicker).
 """
 
 from __future__ import annotations
@@ -12,12 +13,43 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-#: The vector formats written beside every PNG.
+#: The vector formats written beside every PNG (by default; ``report --vector`` chooses).
 VECTOR_FORMATS = ("pdf", "svg")
 
 
-def save_vector(fig: Any, png: Path) -> list[Path]:
-    """Save ``fig`` as PDF and SVG beside ``png``, without its heading (suptitle)."""
+def check_formats(formats: Sequence[str]) -> tuple[str, ...]:
+    """``formats`` as a tuple, each of :data:`VECTOR_FORMATS`.
+
+    Raises
+    ------
+    ValueError
+        On another format.
+    """
+    bad = [f for f in formats if f not in VECTOR_FORMATS]
+    if bad:
+        msg = (f"unknown vector format(s) {', '.join(map(repr, bad))}; known: "
+               f"{', '.join(VECTOR_FORMATS)} (or none)")
+        raise ValueError(msg)
+    return tuple(formats)
+
+
+def parse_formats(text: str) -> tuple[str, ...]:
+    """The formats of ``report --vector``: a comma list (``pdf,svg``), or ``none``."""
+    if text.strip().lower() == "none":
+        return ()
+    formats = [f.strip().lower() for f in text.split(",") if f.strip()]
+    if not formats:
+        msg = f"no vector format in {text!r}; give {', '.join(VECTOR_FORMATS)} or none"
+        raise ValueError(msg)
+    return check_formats(formats)
+
+
+def save_vector(fig: Any, png: Path, *, formats: Sequence[str] = VECTOR_FORMATS) -> list[Path]:
+    """Save ``fig`` in each of ``formats`` (of :data:`VECTOR_FORMATS`) beside ``png``, without
+    its heading (suptitle)."""
+    formats = check_formats(formats)
+    if not formats:
+        return []
     sup = getattr(fig, "_suptitle", None)
     text = sup.get_text() if sup is not None else ""
     if sup is not None:
@@ -27,7 +59,7 @@ def save_vector(fig: Any, png: Path) -> list[Path]:
     out = []
     try:  # text stays text (editable, searchable); PDF fonts embedded as TrueType
         with mpl.rc_context({"svg.fonttype": "none", "pdf.fonttype": 42}):
-            for fmt in VECTOR_FORMATS:
+            for fmt in formats:
                 path = png.with_suffix(f".{fmt}")
                 fig.savefig(path, format=fmt)
                 out.append(path)

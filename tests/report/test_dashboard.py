@@ -90,11 +90,15 @@ RUN = [
 ]
 
 
+# the page and its PNGs are checked here; the PDF/SVG copies in test_paper_figures.py
+PNG_ONLY = ["--vector", "none"]
+
+
 def test_report_of_a_run_writes_the_dashboard(tiny, tmp_path, capsys):
     run = tmp_path / "run"
     summary = run_scenario(tiny(*RUN), run, progress=False)
     assert summary["rejected"] > 0
-    assert cli_main(["report", str(run), "--t-max", "30", "--quiet", "--dpi", "60"]) == 0
+    assert cli_main(["report", str(run), "--t-max", "30", "--quiet", "--dpi", "60", *PNG_ONLY]) == 0
     out = capsys.readouterr().out
     page = run / "report" / "dashboard.html"
     assert f"dashboard: {page}" in out
@@ -110,7 +114,8 @@ def test_report_of_a_run_writes_the_dashboard(tiny, tmp_path, capsys):
         img = mpimg.imread(run / "report" / name)
         assert img.shape[0] > 100 and img.std() > 0.01, name
     assert f"<td>rejected</td><td>{summary['rejected']}</td>" in text
+    assert not list((run / "report").glob("*.pdf"))  # --vector none
     # the dashboard names what is missing instead of failing
     (run / "positions.parquet").unlink()
-    assert cli_main(["report", str(run), "--t-max", "30", "--quiet", "--dpi", "60"]) == 0
+    assert cli_main(["report", str(run), "--t-max", "30", "--quiet", "--dpi", "60", *PNG_ONLY]) == 0
     assert "not drawn: no positions" in page.read_text()

@@ -51,7 +51,7 @@ def test_report_writes_paired_differences(tiny_dir, tmp_path, capsys):
 
 
 def test_counterfactual_figure_is_drawn_or_skipped_with_the_reason(tiny_dir, tmp_path):
-    from sumo_ridepool.report import make_report
+    from sumo_ridepool.report import ReportOptions, make_report
 
     runs = []
     for k, extra in enumerate((["anticipation.technique=rewards", "anticipation.theta=6.0",
@@ -65,5 +65,8 @@ def test_counterfactual_figure_is_drawn_or_skipped_with_the_reason(tiny_dir, tmp
     rep = make_report(runs[0][0], tmp_path / "rep", only=["fig:Counterfactual"])
     fig = rep.figures[0]
     assert fig.file is not None and fig.file.stat().st_size > 2000
-    rep = make_report(runs[1][0], tmp_path / "rep2", only=["fig:Counterfactual"])
+    assert fig.file.with_suffix(".pdf").stat().st_size > 2000  # its paper-ready copy
+    # the skipped figure writes no file: its report needs no vector copy of the dashboard
+    rep = make_report(runs[1][0], tmp_path / "rep2", ReportOptions(vector=()),
+                      only=["fig:Counterfactual"])
     assert rep.figures[0].file is None and "counterfactual = true" in rep.figures[0].skipped

@@ -17,6 +17,9 @@ from sumo_ridepool.report import cli as report_cli
 from sumo_ridepool.report.figures import file_name
 
 OPTS = ReportOptions(t_max=30.0)  # several zones on the 5 x 5 grid (150 s would give one)
+# the tests of what the figures show need no PDF/SVG copy (test_generic_sweep_writes_every_figure
+# checks them for every figure): PNGs only, about a third of the time
+QUICK = ReportOptions(t_max=30.0, vector=())
 LABELS = [lab for lab, _ in FIGURES]
 
 
@@ -50,6 +53,9 @@ def test_generic_sweep_writes_every_figure(sweep_dir, tmp_path):
         assert r.file is not None, f"{r.label}: {r.skipped}"
         assert r.file.name == file_name(r.label)
         _png_ok(r.file)
+        for suffix in (".pdf", ".svg"):  # the paper-ready copies
+            assert r.file.with_suffix(suffix).stat().st_size > 1000, (r.label, suffix)
+        assert r.file.with_suffix(".caption.txt").read_text().startswith("Figure: ")
     by = {r.label: r for r in rep.figures}
     assert any("drawn against fleet.size" in n for n in by["Img:IdleVSFinal"].notes)
     assert any("seeds" in n for n in by["Img:RejVHT10Days"].notes)
@@ -66,7 +72,7 @@ def test_strict_skips_substituted_axes(sweep_dir, tmp_path):
     rep = make_report(
         sweep_dir,
         tmp_path / "rep",
-        ReportOptions(t_max=30.0, strict=True),
+        ReportOptions(t_max=30.0, strict=True, vector=()),
         only=["Img:IdleVSFinal", "Img:RejVHT10Days", "Img:Mismatch"],
     )
     by = {r.label: r for r in rep.figures}
@@ -87,12 +93,17 @@ def test_single_run_report(sweep_dir, tmp_path, capsys):
         t_max=30.0,
         mismatch_window=None,
         dpi=80,
+        vector=(),
         quiet=True,
     )
     assert report_cli.run(args) == 0
     assert "2 figures written, 10 skipped" in capsys.readouterr().out
     _png_ok(tmp_path / "rep" / "Img_Mismatch.png")
     _png_ok(tmp_path / "rep" / "Img_PaperWalking.png")
+    # no vector copy was asked for: PNGs and their captions only
+    assert (tmp_path / "rep" / "Img_Mismatch.caption.txt").is_file()
+    assert (tmp_path / "rep" / "dash_fleet.caption.txt").is_file()
+    assert not [*(tmp_path / "rep").glob("*.pdf"), *(tmp_path / "rep").glob("*.svg")]
     index = (tmp_path / "rep" / "index.md").read_text()
     assert "single run" in index
 
@@ -138,7 +149,7 @@ def test_rewards_sweep_uses_theta_rate_node(runs, tmp_path):
         for node in ("ln", "in")
     ]
     d = _constructed(tmp_path / "rewards", runs, rows)
-    rep = make_report(d, None, OPTS)
+    rep = make_report(d, None, QUICK)
     by = {r.label: r for r in rep.figures}
     idle = " ".join(by["Img:IdleVSFinal"].notes)
     assert "x = anticipation.theta" in idle and "series = anticipation.node" in idle
@@ -181,7 +192,7 @@ def test_artificial_sweep_uses_gamma_and_baseline(runs, tmp_path):
         for s in (1, 2)
     ]
     d = _constructed(tmp_path / "artificial", runs, rows)
-    rep = make_report(d, tmp_path / "rep", OPTS)
+    rep = make_report(d, tmp_path / "rep", QUICK)
     by = {r.label: r for r in rep.figures}
     for lab in ("Img:ResultsArtificial1", "Img:ResultsArtificial2"):
         notes = " ".join(by[lab].notes)
@@ -204,7 +215,7 @@ def test_days_and_variants(runs, tmp_path):
         for day in ("2013-01-15", "2013-01-16", "2013-01-17")
     ]
     d = _constructed(tmp_path / "days", runs, rows)
-    rep = make_report(d, tmp_path / "rep", OPTS)
+    rep = make_report(d, tmp_path / "rep", QUICK)
     by = {r.label: r for r in rep.figures}
     for lab in ("Img:RejVHT10Days", "Img:TWDet10Days"):
         notes = " ".join(by[lab].notes)
@@ -243,13 +254,13 @@ def test_artificial_baseline_missing_or_from_theta_zero(runs, tmp_path, monkeypa
         for g in (0.0125, 0.025)
     ]
     d = _constructed(tmp_path / "nobase", runs, art)
-    rep = make_report(d, None, OPTS, only=["Img:ResultsArtificial1"])
+    rep = make_report(d, None, QUICK, only=["Img:ResultsArtificial1"])
     (res,) = rep.figures
     assert res.file is not None and any("NO BASELINE" in n for n in res.notes)
     assert any("NO BASELINE" in n for n in drawn["Img:ResultsArtificial1"])  # on the figure
     rewards0 = [{"anticipation.technique": "rewards", "anticipation.theta": 0.0}]
     d = _constructed(tmp_path / "base0", runs, art + rewards0)
-    (res,) = make_report(d, None, OPTS, only=["Img:ResultsArtificial1"]).figures
+    (res,) = make_report(d, None, QUICK, only=["Img:ResultsArtificial1"]).figures
     assert any("rewards runs at Θ = 0" in n for n in res.notes)
     assert not any("NO BASELINE" in n for n in drawn["Img:ResultsArtificial1"])
 
@@ -259,7 +270,7 @@ def test_substitute_axis_is_written_on_the_figure(sweep_dir, tmp_path, monkeypat
 
     drawn = []
     monkeypatch.setattr(figures, "_heading", lambda fig, title, notes: drawn.append((title, notes)))
-    make_report(sweep_dir, tmp_path / "rep", OPTS, only=["Img:IdleVSFinal", "Img:RejVHT10Days"])
+    make_report(sweep_dir, tmp_path / "rep", QUICK, only=["Img:IdleVSFinal", "Img:RejVHT10Days"])
     (idle_title, idle), (_days_title, days) = drawn
     assert idle_title.startswith("Img:IdleVSFinal: ") and "Θ" in idle_title
     assert any("drawn against fleet.size" in n for n in idle)
@@ -268,10 +279,25 @@ def test_substitute_axis_is_written_on_the_figure(sweep_dir, tmp_path, monkeypat
 
 def test_few_zones_are_warned(sweep_dir, tmp_path, caplog):
     # t_M = 150 s covers the whole 5 x 5 grid from one centre: one zone
-    rep = make_report(sweep_dir, tmp_path / "rep", ReportOptions(t_max=150.0),
+    rep = make_report(sweep_dir, tmp_path / "rep", ReportOptions(t_max=150.0, vector=()),
                       only=["Img:WhereRej", "Img:Mismatch"])
     for r in rep.figures:
         assert r.file is not None
         assert any(n.startswith("WARNING: only 1 zone") for n in r.notes), r.notes
     assert "a zone map says little" in caplog.text
     assert "WARNING: only 1 zone" in (tmp_path / "rep" / "index.md").read_text()
+
+
+def test_vector_option():
+    p = report_cli.argparse.ArgumentParser()
+    report_cli.add_arguments(p)
+    assert p.parse_args(["DIR"]).vector == ("pdf", "svg")
+    assert p.parse_args(["DIR", "--vector", "PDF"]).vector == ("pdf",)
+    assert p.parse_args(["DIR", "--vector", "svg,pdf"]).vector == ("svg", "pdf")
+    assert p.parse_args(["DIR", "--vector", "none"]).vector == ()
+    for bad in ("png", ",", "pdf,eps"):
+        with pytest.raises(SystemExit) as exc:
+            p.parse_args(["DIR", "--vector", bad])
+        assert exc.value.code == 2
+    with pytest.raises(ValueError, match="unknown vector format"):
+        ReportOptions(vector=("png",))
