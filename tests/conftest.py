@@ -49,6 +49,31 @@ def tiny_dir(tmp_path_factory) -> Path:
     return folder
 
 
+def _listing(root: Path) -> dict[str, tuple[int, int]]:
+    """Every path under ``root`` with its size and mtime."""
+    return {str(f): (f.stat().st_size, f.stat().st_mtime_ns) for f in root.rglob("*")}
+
+
+@pytest.fixture(scope="session")
+def tiny_sweep(tiny_dir, tmp_path_factory) -> Path:
+    """A real tiny sweep, read by several test files (the report's figures, the stored doc
+    tables): fleet.size 1, 2 x seeds 1, 2 of the tiny scenario (Python mover), one worker
+    process. Read-only: the session fails at its teardown if a test changed a file in it."""
+    from sumo_ridepool.batch.grid import Grid
+    from sumo_ridepool.batch.sweep import SweepConfig, run_sweep
+
+    out = tmp_path_factory.mktemp("tiny_sweep")
+    g = Grid(base=[*TINY, "scenario.mover=python"])
+    g.add_grid_text("fleet=1,2")
+    g.add_seeds(2, 1)
+    res = run_sweep(SweepConfig(tiny_dir / "default.sumocfg", out, g, workers=1,
+                                isolate="worker", progress=False))
+    assert not res.failed
+    before = _listing(out)
+    yield out
+    assert _listing(out) == before, "a test changed the shared tiny_sweep"
+
+
 @pytest.fixture
 def tiny(tiny_dir):
     """Factory: ``tiny(*overrides)`` loads the tiny scenario with extra ``--set`` overrides."""

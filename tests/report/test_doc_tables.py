@@ -7,11 +7,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import TINY  # the top-level tests/conftest.py
 
-from sumo_ridepool.batch.grid import Grid
 from sumo_ridepool.batch.paired import paired_stat
-from sumo_ridepool.batch.sweep import SweepConfig, run_sweep
 from sumo_ridepool.cli import main
 from sumo_ridepool.report import doc_tables
 
@@ -27,17 +24,12 @@ def _doc(folder: Path, marker: str, body: str = "old table") -> Path:
 
 
 @pytest.fixture(scope="module")
-def tiny_docs(tmp_path_factory, tiny_dir):
-    """A docs folder with a stored real tiny sweep (fleet 1 vs 2, seeds 1-2, matrix mover)."""
+def tiny_docs(tmp_path_factory, tiny_sweep):
+    """A docs folder with a stored real tiny sweep (fleet 1 vs 2, seeds 1-2, matrix mover:
+    ``tiny_sweep`` of tests/conftest.py, shared with test_report.py)."""
     tmp = tmp_path_factory.mktemp("doc_tables")
-    g = Grid(base=[*TINY, "scenario.mover=python"])
-    for axis in ("fleet=1,2", "seed=1,2"):
-        g.add_grid_text(axis)
-    res = run_sweep(SweepConfig(tiny_dir / "default.sumocfg", tmp / "sw", g, workers=1,
-                                isolate="worker", progress=False))
-    assert not res.failed
     docs = tmp / "docs"
-    assert main(["doc-tables", "--store", str(tmp / "sw"), str(docs / "sweeps" / "tiny")]) == 0
+    assert main(["doc-tables", "--store", str(tiny_sweep), str(docs / "sweeps" / "tiny")]) == 0
     return docs
 
 

@@ -8,10 +8,8 @@ from pathlib import Path
 import matplotlib.image as mpimg
 import pandas as pd
 import pytest
-from conftest import TINY  # the top-level tests/conftest.py
 
-from sumo_ridepool.batch.grid import Grid
-from sumo_ridepool.batch.sweep import SweepConfig, flatten_settings, kpis, run_sweep
+from sumo_ridepool.batch.sweep import flatten_settings, kpis
 from sumo_ridepool.report import FIGURES, ReportOptions, make_report
 from sumo_ridepool.report import cli as report_cli
 from sumo_ridepool.report.figures import file_name
@@ -24,19 +22,11 @@ LABELS = [lab for lab, _ in FIGURES]
 
 
 @pytest.fixture(scope="module")
-def sweep_dir(tiny_dir, tmp_path_factory) -> Path:
-    """A real tiny sweep: fleet.size 1, 2 x seeds 1, 2 (Python mover) on a LocalCluster."""
-    out = tmp_path_factory.mktemp("sweep")
-    g = Grid(base=[*TINY, "scenario.mover=python"])
-    g.add_grid_text("fleet=1,2")
-    g.add_seeds(2, 1)
-    res = run_sweep(
-        SweepConfig(
-            tiny_dir / "default.sumocfg", out, g, workers=2, progress=False, isolate="worker"
-        )
-    )
-    assert not res.failed
-    return out
+def sweep_dir(tiny_sweep) -> Path:
+    """A real tiny sweep: fleet.size 1, 2 x seeds 1, 2 (Python mover), shared with
+    test_doc_tables.py (``tiny_sweep`` of tests/conftest.py: read-only, reports go to
+    ``tmp_path``)."""
+    return tiny_sweep
 
 
 def _png_ok(path: Path) -> None:
@@ -231,9 +221,9 @@ def test_not_a_report_dir(tmp_path):
         make_report(tmp_path)
 
 
-def test_unknown_figure(sweep_dir):
+def test_unknown_figure(sweep_dir, tmp_path):
     with pytest.raises(ValueError, match="unknown figure"):
-        make_report(sweep_dir, only=["Img:Nope"])
+        make_report(sweep_dir, tmp_path / "rep", only=["Img:Nope"])
 
 
 # ---------------------------------------------------------------------- honest figures
