@@ -66,7 +66,7 @@ def test_failing_runs_are_reported_and_others_finish(tiny_dir, tmp_path):
         tiny_dir,
         tmp_path / "sw",
         ["fleet=2,0", "dispatcher=greedy,bogus"],
-        workers=2,
+        workers=1,  # one run is submitted: a second worker process would only start and stop
         isolate="worker",
     )
     res = run_sweep(cfg)
