@@ -350,7 +350,7 @@ def test_a_folder_named_key_value_is_a_folder_not_a_parquet_column(built, py_run
     assert "variant-theta" not in res.requests.columns and len(res.requests) == s["requests"]
     copy = tmp_path / "a=1" / "run"  # report reads its tables as files too
     shutil.copytree(py_run, copy)
-    code, _ = _cli(["report", str(copy), "--quiet"], capsys)
+    code, _ = _cli(["report", str(copy), "--quiet", "--vector", "none"], capsys)  # reads it all
     assert code == 0
     # a request table in a hive-style folder is that file's columns only
     from sumo_ridepool.requests import read_table
