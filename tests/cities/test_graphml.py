@@ -161,26 +161,44 @@ def test_bad_inputs(tmp_path):
         read_graphml(bad)
 
 
-@pytest.mark.data
-def test_shenzhen_recipe(tmp_path):
-    """The shipped scenario builds from the real GraphML (skips without the data)."""
+def _add_scenario(scn_dir, name: str, root):
+    """``scenarios/NAME.sumocfg`` and its sidecar pointed at the shared data."""
     import shutil
 
-    from sumo_ridepool.cities.build import ensure_built
     from sumo_ridepool.config import load_scenario
-    from sumo_ridepool.network import load_network
-    from sumo_ridepool.requests import load_requests
+
+    shutil.copy(REPO / "scenarios" / f"{name}.sumocfg", scn_dir)
+    text = (REPO / "scenarios" / f"{name}.toml").read_text()
+    (scn_dir / f"{name}.toml").write_text(text.replace('data_root = ""', f'data_root = "{root}"'))
+    return load_scenario(scn_dir / f"{name}.sumocfg")
+
+
+@pytest.fixture(scope="module")
+def shenzhen_built(tmp_path_factory):
+    """A folder (``scenarios/``, ``networks/generated/``) with the shipped Shenzhen scenario
+    built from the real GraphML, once for both tests below (skips without the data). Read
+    only: the paper test builds in a copy."""
+    from sumo_ridepool.cities.build import ensure_built
 
     root = data_root()
     if not (root / "shenzhen-futian-osmnx" / "G.graphml").is_file():
         pytest.skip(f"shenzhen-futian-osmnx/G.graphml not found under {root}")
-    scn_dir = tmp_path / "scenarios"
+    base = tmp_path_factory.mktemp("shenzhen")
+    scn_dir = base / "scenarios"
     scn_dir.mkdir()
-    shutil.copy(REPO / "scenarios" / "shenzhen.sumocfg", scn_dir)
-    text = (REPO / "scenarios" / "shenzhen.toml").read_text()
-    (scn_dir / "shenzhen.toml").write_text(text.replace('data_root = ""', f'data_root = "{root}"'))
-    scn = load_scenario(scn_dir / "shenzhen.sumocfg")
+    scn = _add_scenario(scn_dir, "shenzhen", root)
     ensure_built(scn.settings, scn_dir, sumocfg=scn.sumocfg, progress=False)
+    return base
+
+
+@pytest.mark.data
+def test_shenzhen_recipe(shenzhen_built):
+    """The shipped scenario builds from the real GraphML (skips without the data)."""
+    from sumo_ridepool.config import load_scenario
+    from sumo_ridepool.network import load_network
+    from sumo_ridepool.requests import load_requests
+
+    scn = load_scenario(shenzhen_built / "scenarios" / "shenzhen.sumocfg")
     rep = json.loads(scn.net_file.with_name("shenzhen-futian.build.json").read_text())
     assert (rep["nodes_kept"], rep["edges_kept"]) == (1095, 2130)  # SOURCE.md's SCC
     net = load_network(scn.net_file, use_cache=False)
@@ -193,7 +211,7 @@ def test_shenzhen_recipe(tmp_path):
 
 
 @pytest.mark.data
-def test_shenzhen_paper_scenario_builds_and_runs(tmp_path):
+def test_shenzhen_paper_scenario_builds_and_runs(shenzhen_built, tmp_path):
     """scenarios/shenzhen-paper: shenzhen's net with slower roads and the same 311 requests;
     it runs (the first 30 minutes, SUMO mover: seconds)."""
     import shutil
@@ -206,17 +224,12 @@ def test_shenzhen_paper_scenario_builds_and_runs(tmp_path):
     from sumo_ridepool.network import load_network
 
     root = data_root()
-    if not (root / "shenzhen-futian-osmnx" / "G.graphml").is_file():
-        pytest.skip(f"shenzhen-futian-osmnx/G.graphml not found under {root}")
-    scn_dir = tmp_path / "scenarios"
-    scn_dir.mkdir()
+    base = tmp_path / "shenzhen"
+    shutil.copytree(shenzhen_built, base)  # shenzhen built (up to date: not built again)
+    scn_dir = base / "scenarios"
     built = {}
     for name in ("shenzhen", "shenzhen-paper"):
-        shutil.copy(REPO / "scenarios" / f"{name}.sumocfg", scn_dir)
-        text = (REPO / "scenarios" / f"{name}.toml").read_text()
-        (scn_dir / f"{name}.toml").write_text(
-            text.replace('data_root = ""', f'data_root = "{root}"'))
-        scn = load_scenario(scn_dir / f"{name}.sumocfg")
+        scn = _add_scenario(scn_dir, name, root)
         ensure_built(scn.settings, scn_dir, sumocfg=scn.sumocfg, progress=False)
         built[name] = (scn, pd.read_csv(scn.path(scn.settings["requests"]["file"]),
                                         dtype={"origin_edge": str, "destination_edge": str}))
