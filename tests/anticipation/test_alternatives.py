@@ -116,8 +116,11 @@ def test_counters_and_keys_of_an_epoch_and_of_the_run():
 
 def test_a_run_writes_alternatives_and_keeps_its_decisions(tiny, tmp_path):
     """Θ = 0 rewards with the diagnostics: same KPIs as without, alternatives.parquet written."""
+    # half the tiny scenario (30 requests over 450 s, the same density): the diagnostics
+    # search every alternative in pure Python, 240,000 candidates on the whole one
     base = ["dispatcher.name=rtv", "scenario.mover=python", "anticipation.technique=rewards",
-            "anticipation.theta=0.0"]
+            "anticipation.theta=0.0", "build.n_requests=30", "build.window_s=450",
+            "scenario.horizon_s=450"]
     off = run_scenario(tiny(*base), tmp_path / "off", progress=False)
     on = run_scenario(tiny(*base, "anticipation.alternatives=true"), tmp_path / "on",
                       progress=False)
