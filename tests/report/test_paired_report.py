@@ -62,10 +62,15 @@ def test_counterfactual_figure_is_drawn_or_skipped_with_the_reason(tiny_dir, tmp
         )
         runs.append((tmp_path / f"r{k}", extra))
         run_scenario(scn, runs[-1][0], progress=False)
-    rep = make_report(runs[0][0], tmp_path / "rep", only=["fig:Counterfactual"])
+    # its paper-ready copy as SVG only (the PDFs of every figure: test_report.py and
+    # test_paper_figures.py; a PDF of each of the 14 figures cost most of this test)
+    rep = make_report(runs[0][0], tmp_path / "rep", ReportOptions(vector=("svg",)),
+                      only=["fig:Counterfactual"])
     fig = rep.figures[0]
     assert fig.file is not None and fig.file.stat().st_size > 2000
-    assert fig.file.with_suffix(".pdf").stat().st_size > 2000  # its paper-ready copy
+    svg = fig.file.with_suffix(".svg").read_text()
+    assert "plans differing" in svg and "fig:Counterfactual" not in svg  # heading left out
+    assert not fig.file.with_suffix(".pdf").exists()
     # the skipped figure writes no file: its report needs no vector copy of the dashboard
     rep = make_report(runs[1][0], tmp_path / "rep2", ReportOptions(vector=()),
                       only=["fig:Counterfactual"])
