@@ -325,8 +325,11 @@ def test_report_never_writes_through_a_symlinked_report_folder(tmp_path, tiny):
     target = tmp_path / "victim"
     target.mkdir()
     (run / "report").symlink_to(target)
-    rep = make_report(run)
+    # every kind of file the report writes (PNG, SVG copy, caption, pages); the PDF copies
+    # go beside the PNGs the same way and cost most of the report (font subsetting)
+    rep = make_report(run, options=ReportOptions(vector=("svg",)))
     assert list(target.iterdir()) == []
+    assert list((run / "report").glob("*.svg")) and list((run / "report").glob("*.caption.txt"))
     assert not (run / "report").is_symlink() and rep.dashboard.html.parent == run / "report"
     # a link in place of one of the report's own files is removed, not written through
     victim = tmp_path / "victim.html"
