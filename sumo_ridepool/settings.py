@@ -357,6 +357,13 @@ class RTVParams:
         "that start is within mip_rel_gap of the LP bound (sumo_ridepool.dispatch.rtv."
         "decompose: the same guarantee, possibly another solution within the gap; "
         "ilp_lp_closed counts them).")
+    ilp_tie_break: bool = setting(
+        False, "Perturb each ILP column's cost by less than 1e-4 USD over any assignment, "
+        "by a key of its vehicle and requests (sumo_ridepool.dispatch.rtv.ilp.tie_break), so "
+        "that exact ties (integer-second travel times) have one optimum, the same for the "
+        "single ILP and its components; off by default, since it changes the decisions at "
+        "ties. The two agree where HiGHS proves optimality: mip_rel_gap = 0 and no node or "
+        "time limit reached.")
     worker_threads: int = setting(
         1, "Threads of the route search (0: one per core): the tasks are split into fixed "
         "chunks routed at the same time (the compiled kernels release the GIL), so the answer "

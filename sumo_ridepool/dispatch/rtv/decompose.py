@@ -118,13 +118,14 @@ class _Task:
 
 def _lp(cols: Columns, n_veh: int) -> tuple[np.ndarray, float, int] | None:
     """The LP relaxation's solution, optimum and rows (``None`` unless solved to
-    optimality)."""
+    optimality); HiGHS is given the costs times ``cols.scale`` (the optimum is unscaled)."""
     import highspy
 
     from ...highs import silence_banner
     from .ilp import _matrix
 
     n = len(cols)
+    scale = float(cols.scale)
     start, index, nrows = _matrix(cols, n_veh)
     silence_banner()
     h = highspy.Highs()
@@ -133,7 +134,7 @@ def _lp(cols: Columns, n_veh: int) -> tuple[np.ndarray, float, int] | None:
     h.setOptionValue("presolve", "off")
     lp = highspy.HighsLp()
     lp.num_col_, lp.num_row_ = n, nrows
-    lp.col_cost_ = np.ascontiguousarray(cols.cost, dtype=np.float64)
+    lp.col_cost_ = np.ascontiguousarray(cols.cost, dtype=np.float64) * scale
     lp.col_lower_, lp.col_upper_ = np.zeros(n), np.ones(n)
     lp.row_lower_, lp.row_upper_ = np.full(nrows, -highspy.kHighsInf), np.ones(nrows)
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
@@ -144,8 +145,8 @@ def _lp(cols: Columns, n_veh: int) -> tuple[np.ndarray, float, int] | None:
     h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
-    return (np.asarray(h.getSolution().col_value), float(h.getInfo().objective_function_value),
-            nrows)
+    return (np.asarray(h.getSolution().col_value),
+            float(h.getInfo().objective_function_value) / scale, nrows)
 
 
 def lp_fix_start(cols: Columns, n_veh: int, n_req: int, solve_kw: dict[str, Any]
@@ -189,7 +190,9 @@ def _solve_one(sub: Columns, n_veh: int, n_req: int, warm: np.ndarray, *, lp_sta
         warm = start[0]
     obj = objective(sub, warm)
     gap = float(solve_kw.get("mip_rel_gap", 1e-4))
-    if start is not None and obj - start[1] <= max(gap * abs(obj), 1e-9):
+    # the absolute slack shrinks with the tie-break's scale (its steps are far smaller)
+    slack = 1e-9 / float(sub.scale)
+    if start is not None and obj - start[1] <= max(gap * abs(obj), slack):
         return Solution(warm.copy(), obj, {
             "ilp_status": "Optimal", "ilp_vars": len(sub), "ilp_bound": start[1],
             "ilp_rows": start[2],

@@ -34,6 +34,7 @@ from .ilp import (
     prune_dominated,
     solve,
     take,
+    tie_break,
 )
 from .params import RTVParams
 from .reasons import SolveOutcome, explain
@@ -278,14 +279,24 @@ class RTVDispatcher:
         kw: dict[str, Any] = {"solver": p.solver, "time_limit_s": p.time_limit_s,
                               "mip_rel_gap": p.mip_rel_gap, "seed": ctx.seed,
                               "presolve": p.ilp_presolve, "max_nodes": int(p.ilp_max_nodes or 0)}
+        # the tie-break perturbs the whole model, before any decomposition (ilp.tie_break)
+        model = sub
+        if p.ilp_tie_break:
+            model = tie_break(sub)
         if not p.ilp_decompose:
-            return in_ilp, sub, solve(sub, nv, nq, x0[in_ilp], **kw)
-        kept = x_keep[in_ilp]
-        # a warm start with a column cut by the budget is replaced by x0 (always kept)
-        warm_keep = kept if kept.sum() == x_keep.sum() else x0[in_ilp]
-        warm_greedy = x_greedy[in_ilp] if x_greedy[in_ilp].sum() == x_greedy.sum() else x0[in_ilp]
-        return in_ilp, sub, solve_components(sub, nv, nq, (warm_keep, warm_greedy),
-                                             lp_start=p.ilp_lp_start, **kw)
+            sol = solve(model, nv, nq, x0[in_ilp], **kw)
+        else:
+            kept = x_keep[in_ilp]
+            # a warm start with a column cut by the budget is replaced by x0 (always kept)
+            warm_keep = kept if kept.sum() == x_keep.sum() else x0[in_ilp]
+            warm_greedy = (x_greedy[in_ilp] if x_greedy[in_ilp].sum() == x_greedy.sum()
+                           else x0[in_ilp])
+            sol = solve_components(model, nv, nq, (warm_keep, warm_greedy),
+                                   lp_start=p.ilp_lp_start, **kw)
+        if model is not sub:  # report the objective of the true costs
+            sol.objective = objective(sub, sol.chosen)
+            sol.stats["ilp_objective"] = sol.objective
+        return in_ilp, sub, sol
 
     # ------------------------------------------------------------------ ILP columns
     def _columns(self, ep: Epoch, router: Router, levels: list[Routed]

@@ -45,6 +45,9 @@ class Columns:
     ptr: np.ndarray
     req: np.ndarray
     cost: np.ndarray  # reduced cost: trip cost - penalties of its requests
+    #: the solver is given ``cost * scale`` (a power of two, exact; :func:`tie_break`);
+    #: objectives and bounds are reported in ``cost``
+    scale: float = 1.0
 
     def __len__(self) -> int:
         return len(self.veh)
@@ -222,13 +225,91 @@ def column_budget(cols: Columns, x0: np.ndarray, k: int) -> np.ndarray:
     return np.flatnonzero(keep)
 
 
+def _splitmix64(x: np.ndarray) -> np.ndarray:
+    """SplitMix64's finaliser, elementwise on ``uint64`` (wraps modulo 2**64)."""
+    z = x + np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+def column_keys(cols: Columns) -> np.ndarray:
+    """A pseudo-random number in ``[0, 1)`` per column, a function of its vehicle and its
+    set of requests only (not of the column's position or its requests' order); a column
+    that repeats an earlier one (same vehicle and requests) also mixes in how many came
+    before it in column order (an order the components keep)."""
+    n = len(cols)
+    if n == 0:
+        return np.zeros(0)
+    sizes = (cols.ptr[1:] - cols.ptr[:-1]).astype(np.int64)
+    w = max(int(sizes.max()), 1)
+    pad = np.zeros((n, w), dtype=np.uint64)  # 0: no request (requests are stored + 1)
+    pos = np.arange(len(cols.req)) - np.repeat(cols.ptr[:-1], sizes)
+    pad[np.repeat(np.arange(n), sizes), pos] = cols.req.astype(np.uint64) + np.uint64(1)
+    pad = np.sort(pad, axis=1)
+    h = _splitmix64(cols.veh.astype(np.uint64))
+    for i in range(w):  # only the requests (not the padding: the widest trip is the model's)
+        h = np.where(pad[:, i] > 0, _splitmix64(h ^ pad[:, i]), h)
+    # duplicates (the same vehicle and requests twice): the k-th in column order mixes in k
+    _, inv, count = np.unique(h, return_inverse=True, return_counts=True)
+    if count.max() > 1:
+        order = np.lexsort((np.arange(n), inv))
+        first = np.concatenate(([0], np.cumsum(count)[:-1]))
+        rank = np.empty(n, dtype=np.int64)
+        rank[order] = np.arange(n) - np.repeat(first, count)
+        dup = rank > 0
+        h[dup] = _splitmix64(h[dup] ^ rank[dup].astype(np.uint64))
+    return (h >> np.uint64(11)).astype(np.float64) * 2.0**-53
+
+
+def tie_break(cols: Columns, *, resolution: float = 1e-4, step: float = 1e-2) -> Columns:
+    """The columns with a canonical perturbation of their costs, and the objective scale
+    to give the solver, so that exact ties (an integer-second matrix) have one optimum.
+
+    Column ``j`` costs ``c_j + eps * u_j`` with ``u_j`` in ``[0, 1)`` from
+    :func:`column_keys` (its vehicle and requests, the same whatever the enumeration order
+    or the component it is solved in) and ``eps = resolution / K``, ``K`` the most
+    columns a packing can hold (the fewer of the model's vehicles and requests). A
+    packing's perturbation is below ``resolution``, so two packings whose costs differ by
+    more than ``resolution`` keep their order; exact ties are decided by the ``u``. HiGHS
+    ignores objective differences below its absolute tolerances (with a non-integral
+    objective its cutoff is the incumbent minus ``mip_feasibility_tolerance``, 1e-6, and
+    it stops at ``mip_abs_gap``, 1e-6), which ``eps`` would fall under: the costs are
+    therefore given to the solver multiplied by ``scale`` (:attr:`Columns.scale`, kept by
+    :func:`take`), the power of two (exact in floating point) with ``eps * scale >=
+    step``. The perturbation must be applied to the whole model before it is decomposed
+    (``K`` and hence ``eps`` are the whole model's).
+
+    What it promises: the two paths see one perturbed model whose optimum is unique unless
+    two packings' ``u`` sums agree to within HiGHS's tolerances (a chance of the order of
+    ``1e-6 / step`` per tie), so they return the same assignment wherever HiGHS proves
+    optimality, i.e. with ``mip_rel_gap = 0`` and no node or time limit reached. With a
+    gap ``g > 0`` HiGHS may stop at any packing within ``g |objective|`` of the bound
+    (far more than ``resolution``), and the single ILP and the components (each stopped
+    within ``g`` of its own bound) can stop at different ones.
+
+    Returns
+    -------
+    Columns
+        The perturbed columns (same vehicles and requests), with their ``scale``.
+    """
+    n = len(cols)
+    if n == 0:
+        return cols
+    k = max(1, min(len(np.unique(cols.veh)), len(np.unique(cols.req))))
+    eps = float(resolution) / k
+    cost = np.asarray(cols.cost, dtype=np.float64) + eps * column_keys(cols)
+    scale = 2.0 ** max(0, math.ceil(math.log2(step / eps)))
+    return Columns(cols.veh, cols.ptr, cols.req, cost, scale)
+
+
 def take(cols: Columns, idx: np.ndarray) -> Columns:
     """The columns ``idx`` (in that order)."""
     from .routing import _gather
 
     sizes = cols.ptr[idx + 1] - cols.ptr[idx]
     return Columns(cols.veh[idx], np.concatenate(([0], np.cumsum(sizes))).astype(np.int64),
-                   _gather(cols.req, cols.ptr[idx], sizes), cols.cost[idx])
+                   _gather(cols.req, cols.ptr[idx], sizes), cols.cost[idx], cols.scale)
 
 
 def _matrix(cols: Columns, n_veh: int) -> tuple[np.ndarray, np.ndarray, int]:
@@ -259,7 +340,9 @@ def solve(
     presolve: bool = False,
     max_nodes: int = 0,
 ) -> Solution:
-    """Solve the ILP; ``x0`` (feasible) is the warm start and the fallback.
+    """Solve the ILP; ``x0`` (feasible) is the warm start and the fallback. The solver is
+    given the costs times ``cols.scale`` (:func:`tie_break`); objectives and bounds are
+    reported unscaled.
 
     Returns
     -------
@@ -320,6 +403,7 @@ def _valid(cols: Columns, x: np.ndarray, n_veh: int, n_req: int) -> bool:
 def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, max_nodes, stats):
     import highspy
 
+    scale = float(cols.scale)
     t0 = time.perf_counter()
     start, index, nrows = _matrix(cols, n_veh)
     n = len(cols)
@@ -336,7 +420,7 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, max_nodes, 
     lp = highspy.HighsLp()
     lp.num_col_ = n
     lp.num_row_ = nrows
-    lp.col_cost_ = np.ascontiguousarray(cols.cost, dtype=np.float64)
+    lp.col_cost_ = np.ascontiguousarray(cols.cost, dtype=np.float64) * scale
     lp.col_lower_ = np.zeros(n)
     lp.col_upper_ = np.ones(n)
     lp.row_lower_ = np.full(nrows, -highspy.kHighsInf)
@@ -360,7 +444,7 @@ def _solve_highs(cols, n_veh, x0, time_limit_s, gap, seed, presolve, max_nodes, 
     status = h.modelStatusToString(h.getModelStatus())
     info = h.getInfo()
     stats.update(ilp_rows=nrows, ilp_nnz=len(index), ilp_status=status,
-                 ilp_gap=float(info.mip_gap), ilp_bound=float(info.mip_dual_bound),
+                 ilp_gap=float(info.mip_gap), ilp_bound=float(info.mip_dual_bound) / scale,
                  t_ilp_build_s=t1 - t0, t_ilp_solve_s=t2 - t1,
                  ilp_nodes=int(info.mip_node_count),
                  ilp_node_limit_hits=int(max_nodes > 0 and info.mip_node_count >= max_nodes))
@@ -380,7 +464,7 @@ def _solve_pulp(cols, x0, solver, time_limit_s, gap, stats):
         xs = [prob.add_variable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
     else:  # pragma: no cover
         xs = [pulp.LpVariable(f"x{j}", 0, 1, cat=pulp.LpBinary) for j in range(n)]
-    prob += pulp.LpAffineExpression(zip(xs, cols.cost.tolist(), strict=False))
+    prob += pulp.LpAffineExpression(zip(xs, (cols.cost * float(cols.scale)).tolist(), strict=False))
     by_v: dict[int, list] = {}
     by_r: dict[int, list] = {}
     ptr, req = cols.ptr.tolist(), cols.req.tolist()

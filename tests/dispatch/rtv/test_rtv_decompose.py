@@ -10,7 +10,16 @@ from rtv_helpers import context, grid, simulate
 
 from sumo_ridepool.dispatch.rtv import RTVDispatcher
 from sumo_ridepool.dispatch.rtv.decompose import components, solve_components
-from sumo_ridepool.dispatch.rtv.ilp import Columns, greedy, objective, solve, total_cost
+from sumo_ridepool.dispatch.rtv.ilp import (
+    Columns,
+    column_keys,
+    greedy,
+    objective,
+    solve,
+    take,
+    tie_break,
+    total_cost,
+)
 
 RECORDED = Path(__file__).with_name("data") / "ilp_epochs.npz"
 EXACT_ILP = {"mip_rel_gap": 0.0, "max_nodes": 0}
@@ -156,3 +165,126 @@ def test_dispatcher_same_plans_with_and_without_decomposition(seed):
         n_comp = max(n_comp, b.stats["ilp_components"])
         n_solved += b.stats["ilp_components_solved"]
     assert n_comp > 1 and n_solved > 0
+
+
+# ---------------------------------------------------------------- exact ties and the tie-break
+def tied_columns(seed: int, *, blocks: int = 4, n_veh: int = 6, n_req: int = 8,
+                 per_block: int = 30) -> tuple[Columns, int, int]:
+    """As :func:`random_columns`, but every cost a small integer number of 100 s of detour
+    (2.32 USD/h) per request: many packings of exactly the same cost."""
+    rng = np.random.default_rng(seed)
+    trips = []
+    for b in range(blocks):
+        for _ in range(per_block):
+            size = int(rng.integers(1, 4))
+            reqs = tuple(sorted(int(x) + b * n_req for x in rng.choice(n_req, size, replace=False)))
+            trips.append((int(rng.integers(n_veh)) + b * n_veh, reqs,
+                          -float(rng.integers(1, 4)) * size * 100 * 2.32 / 3600))
+    order = rng.permutation(len(trips))
+    return _cols([trips[k] for k in order]), blocks * n_veh, blocks * n_req
+
+
+def _single_and_split(cols, nv, nq, **kw):
+    x0 = greedy(cols, nv, nq)
+    z = np.zeros(len(cols), bool)
+    return (solve(cols, nv, nq, x0, **EXACT_ILP, **kw),
+            solve_components(cols, nv, nq, (z, x0), **EXACT_ILP, **kw),
+            solve_components(cols, nv, nq, (z, x0), lp_start=True, **EXACT_ILP, **kw))
+
+
+def test_exact_ties_give_other_optima_without_the_tie_break():
+    """The defect the tie-break removes: at exact ties the single ILP and the components
+    return different optimal assignments (same objective)."""
+    differ = 0
+    for seed in range(12):
+        cols, nv, nq = tied_columns(seed)
+        single, split, _ = _single_and_split(cols, nv, nq)
+        assert split.objective == pytest.approx(single.objective, abs=1e-9)
+        differ += not np.array_equal(single.chosen, split.chosen)
+    assert differ >= 3  # 6 of these 12 with HiGHS 1.16
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_tie_break_same_assignment_single_and_split(seed):
+    cols, nv, nq = tied_columns(seed)
+    plain, _, _ = _single_and_split(cols, nv, nq)
+    tb = tie_break(cols)
+    single, split, lp = _single_and_split(tb, nv, nq)
+    assert single.stats["ilp_status"] == split.stats["ilp_status"] == "Optimal"
+    assert np.array_equal(single.chosen, split.chosen)
+    assert np.array_equal(single.chosen, lp.chosen)
+    # an optimum of the true costs (the perturbation is below the resolution, 1e-4 USD)
+    assert objective(cols, single.chosen) == pytest.approx(plain.objective, abs=1e-4)
+
+
+def test_tie_break_is_canonical_and_bounded():
+    cols, _, _ = tied_columns(3)
+    tb = tie_break(cols)
+    scale = tb.scale
+    pert = tb.cost - cols.cost
+    k = min(len(np.unique(cols.veh)), len(np.unique(cols.req)))
+    eps = 1e-4 / k
+    # in [0, eps): no packing (at most k columns) moves by 1e-4 or more
+    assert pert.min() >= 0 and pert.max() < eps
+    assert np.sort(pert)[-k:].sum() < 1e-4
+    # a power of two (exact), lifting eps above HiGHS's absolute tolerances (1e-6)
+    assert scale == 2.0 ** round(np.log2(scale)) and eps * scale >= 1e-2
+    # the key is the vehicle and the set of requests: not the column's position, not the
+    # requests' order, not the component (another model with these columns among others)
+    # (on distinct columns: a repeated one is told apart by its rank in column order)
+    seen: dict[tuple, int] = {}
+    for j in range(len(cols)):
+        seen.setdefault((int(cols.veh[j]), *cols.req[cols.ptr[j]:cols.ptr[j + 1]].tolist()), j)
+    cols = take(cols, np.array(sorted(seen.values())))
+    perm = np.random.default_rng(0).permutation(len(cols))
+    shuffled = take(cols, perm)
+    rev = Columns(shuffled.veh, shuffled.ptr, np.concatenate(
+        [shuffled.req[a:b][::-1] for a, b in zip(shuffled.ptr[:-1], shuffled.ptr[1:],
+                                                  strict=True)]), shuffled.cost)
+    assert np.array_equal(column_keys(rev), column_keys(cols)[perm])
+    sub = take(cols, np.flatnonzero(cols.veh < 6))
+    assert np.array_equal(column_keys(sub), column_keys(cols)[cols.veh < 6])
+    # a repeated column (same vehicle and requests) gets a key of its own
+    twice = take(cols, np.array([0, 0]))
+    keys = column_keys(twice)
+    assert keys[0] == column_keys(cols)[0] and keys[1] != keys[0]
+
+
+@pytest.mark.skipif(not RECORDED.is_file(), reason="recorded epochs missing")
+def test_tie_break_recorded_epochs_with_ties():
+    """The recorded ILPs with their costs rounded to 0.1 USD (exact ties everywhere):
+    with the tie-break, single and components choose the same columns."""
+    data = np.load(RECORDED)
+    differ = 0
+    for k in range(int(data["n_epochs"])):
+        cost = np.round(data[f"cost{k}"] / 0.1) * 0.1
+        keep = cost < 0
+        cols = take(Columns(data[f"veh{k}"], data[f"ptr{k}"], data[f"req{k}"], cost),
+                    np.flatnonzero(keep))
+        nv, nq = (int(x) for x in data[f"shape{k}"])
+        plain, plain_split, plain_lp = _single_and_split(cols, nv, nq)
+        differ += not np.array_equal(plain.chosen, plain_split.chosen)
+        differ += not np.array_equal(plain.chosen, plain_lp.chosen)
+        tb = tie_break(cols)
+        single, split, lp = _single_and_split(tb, nv, nq)
+        assert np.array_equal(single.chosen, split.chosen), k
+        assert np.array_equal(single.chosen, lp.chosen), k
+        assert objective(cols, single.chosen) == pytest.approx(plain.objective, abs=1e-4), k
+    assert differ >= 1  # the rounding made ties the paths break differently (4 of 14)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_dispatcher_tie_break_same_plans_on_a_tied_grid(seed):
+    """A grid whose edges all take 60 s (many equal routes and trips): with
+    ``ilp_tie_break`` the single ILP and the components give the same plans."""
+    params = {"max_vehicles_per_request": 0, "max_candidates_per_vehicle": 0,
+              "ilp_max_nodes": 0, "mip_rel_gap": 0.0, "ilp_tie_break": True}
+    net = grid(8, seed=seed, lo=60.0, hi=60.0)
+    runs = {}
+    for dec in (False, True):
+        d = RTVDispatcher(context(net, **params, ilp_decompose=dec))
+        runs[dec] = list(simulate(net, d, n_veh=10, n_new=10, n_epochs=4, seed=seed))
+    for (_, a), (_, b) in zip(runs[False], runs[True], strict=True):
+        assert a.stats["ilp_objective"] == pytest.approx(b.stats["ilp_objective"], abs=1e-9)
+        assert sorted(a.rejected) == sorted(b.rejected)
+        assert a.routes == b.routes
