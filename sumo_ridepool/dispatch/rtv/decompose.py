@@ -35,10 +35,18 @@ time limit reached the objective equals the single ILP's exactly
 (``tests/dispatch/rtv/test_rtv_decompose.py``); where the optimum is unique so does the
 assignment.
 
-The components are solved one after the other. On Manhattan the largest component holds
-95-99 % of the columns (``ilp_largest_component``), so solving the others at the same time
-could save at most the small rest; and :func:`.ilp.solve` resets HiGHS's process-wide task
-scheduler before every solve, which concurrent solves must not do.
+Exact ties (the integer-second matrix makes many) have several optima, and the single ILP
+and the components may return different ones; ``ilp_tie_break`` (:func:`.ilp.tie_break`,
+applied by the dispatcher to the whole model before it is split) makes the optimum unique,
+so both return the same assignment wherever HiGHS proves optimality (gap 0, no limit hit).
+
+The components are solved one after the other, measured (docs/results.md, issue 21,
+seventh session): highspy 1.16 releases the GIL in ``Highs.run`` and HiGHS's task
+scheduler is per calling thread (``HighsTaskExecutor`` keeps a thread-local handle, so the
+``resetGlobalScheduler`` of :func:`.ilp.solve` only resets the calling thread's), so two
+threads could solve two components at the same time with the same result; but on the
+recorded cold 8x epochs the largest component holds 96-99 % of the columns and 99.9 % of
+the solve time, and 2 threads took 26.1 s against 25.1 s serially for 16 epochs.
 """
 
 from __future__ import annotations

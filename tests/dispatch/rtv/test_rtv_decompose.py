@@ -201,7 +201,7 @@ def test_exact_ties_give_other_optima_without_the_tie_break():
         single, split, _ = _single_and_split(cols, nv, nq)
         assert split.objective == pytest.approx(single.objective, abs=1e-9)
         differ += not np.array_equal(single.chosen, split.chosen)
-    assert differ >= 3  # 6 of these 12 with HiGHS 1.16
+    assert differ >= 3  # 8 of these 12 with HiGHS 1.16.1
 
 
 @pytest.mark.parametrize("seed", range(12))
