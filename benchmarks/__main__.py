@@ -381,18 +381,27 @@ def figures(result: dict) -> dict[str, tuple[float, str]]:
 def compare(old: dict, new: dict, *, slower: float = 1.2) -> str:
     """Markdown table of every figure in both results: old, new and new / old seconds
     (``cpu`` figures first: they do not depend on the machine's load); ratios above
-    ``slower`` are marked."""
+    ``slower`` are marked, and results of different sizes (``--quick``, ``--tiny``, full)
+    get a warning first."""
     a, b = figures(old), figures(new)
     both = sorted(set(a) & set(b), key=lambda k: (a[k][1] != "cpu", k))
+
+    def size(r: dict) -> str:
+        return "tiny" if r.get("tiny") else "quick" if r.get("quick") else "full"
 
     def load(r: dict) -> str:
         la = r.get("environment", {}).get("load_average", [float("nan")])
         return f"{la[0]:.1f}" if la else "?"
 
     lines = [f"Old: commit {old.get('environment', {}).get('git_commit', '?')[:7]}, load "
-             f"{load(old)}; new: commit {new.get('environment', {}).get('git_commit', '?')[:7]}"
-             f", load {load(new)}.", "",
-             "| figure | kind | old (s) | new (s) | new / old |", "|---|---|---|---|---|"]
+             f"{load(old)}, {size(old)}; new: commit "
+             f"{new.get('environment', {}).get('git_commit', '?')[:7]}, load {load(new)}, "
+             f"{size(new)}.", ""]
+    if size(old) != size(new):
+        lines += [f"**Warning: a {size(old)} run against a {size(new)} run**: the cases of the "
+                  "two sizes run different epochs and horizons, so a ratio compares different "
+                  "work, not a slow-down.", ""]
+    lines += ["| figure | kind | old (s) | new (s) | new / old |", "|---|---|---|---|---|"]
     for k in both:
         (va, kind), (vb, _) = a[k], b[k]
         ratio = vb / va if va > 0 else float("nan")

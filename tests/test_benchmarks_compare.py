@@ -43,6 +43,17 @@ def test_compare_prints_ratios_and_marks_slowdowns(tmp_path):
     # CPU figures come first
     names = list(rows)
     assert all(rows[n].split("|")[2].strip() == "cpu" for n in names[:4])
+    assert "Warning" not in p.stdout  # both full runs
+
+
+def test_compare_warns_when_a_quick_run_meets_a_full_one(tmp_path):
+    old, new = tmp_path / "old.json", tmp_path / "new.json"
+    old.write_text(json.dumps({**_result("aaaaaaa1", 0.10, 20.0, 1.0), "quick": True}))
+    new.write_text(json.dumps({**_result("bbbbbbb2", 0.10, 20.0, 1.0), "quick": False}))
+    p = _run("--report", str(new), "--compare", str(old))
+    assert p.returncode == 0, p.stderr
+    assert "**Warning: a quick run against a full run**" in p.stdout
+    assert "load 1.0, quick; new" in p.stdout
 
 
 def test_compare_refuses_a_file_that_is_not_a_result(tmp_path):
