@@ -123,6 +123,20 @@ def _nonneg(x: float) -> bool:
     return x >= 0
 
 
+def _at_least_one(n: float) -> bool:
+    return n >= 1
+
+
+def _time_s(x: float) -> bool:
+    """A duration in (0, MAX_TIME_S] seconds."""
+    return 0 < x <= MAX_TIME_S
+
+
+def _time_s_or_zero(x: float) -> bool:
+    """A duration in [0, MAX_TIME_S] seconds (0: off)."""
+    return 0 <= x <= MAX_TIME_S
+
+
 def _one_of(*choices: str) -> Callable[[Any], bool]:
     return lambda s: s in choices
 
@@ -305,7 +319,7 @@ class RTVParams:
         "single-request trip (its current vehicle is always kept). 0: exact.",
         check=_optional_nonneg, rule=">= 0")
     max_trip_size: int = setting(3, "Largest trip; trips are also limited by each vehicle's "
-                                 "capacity.", check=lambda n: n >= 1, rule=">= 1")
+                                 "capacity.", check=_at_least_one, rule=">= 1")
     exhaustive_max_stops: int = setting(
         10, "Tasks with at most this many free stops (base drop-offs + 2 per trip request) "
         "are routed by exhaustive search, larger ones by cheapest insertion.", check=_nonneg,
@@ -452,7 +466,7 @@ class AnticipationSettings:
         "setting.", check=_nonneg, rule=">= 0")
     dest_window_epochs: int = setting(
         10, "Artificial destinations match the mean direct time of the real requests of this "
-        "many recent epochs.", check=lambda n: n >= 1, rule=">= 1")
+        "many recent epochs.", check=_at_least_one, rule=">= 1")
     dest_tolerance: float = setting(0.1, "Relative tolerance of that match when drawing a "
                                     "destination.", check=_pos, rule="> 0")
     reward_form: str = setting(
@@ -473,7 +487,7 @@ class AnticipationSettings:
         "adapt_max]. The multiplier is about 1 on average over a run, so the weight moves to "
         "the periods with more rejections. No per-scenario target.")
     adapt_window_epochs: int = setting(10, "Epochs of the recent rejection rate.",
-                                       check=lambda n: n >= 1, rule=">= 1")
+                                       check=_at_least_one, rule=">= 1")
     adapt_max: float = setting(4.0, "Largest multiplier of Θ / Γ.", check=lambda x: x >= 1,
                                rule=">= 1")
     counterfactual: bool = setting(
@@ -497,7 +511,7 @@ class AnticipationSettings:
         "reposition_max_s), instead of waiting where they are. The paper rewards only "
         "vehicles that take a trip, so an idle vehicle is never steered.")
     reposition_max_s: float = setting(600.0, "Largest travel time (s) of such a move.",
-                                      check=lambda x: 0 < x <= MAX_TIME_S,
+                                      check=_time_s,
                                       rule="in (0, 1e7] s")
     route_rewards: bool = setting(
         True, "Whether the rewards enter the routes and the ILP (the paper's technique; "
@@ -512,7 +526,7 @@ class AnticipationSettings:
         "dense cluster once leaves its demand to one vehicle.",
         check=_one_of(*IDLE_OBJECTIVES), rule="one of " + ", ".join(IDLE_OBJECTIVES))
     cover_s: float = setting(300.0, "Reach (s) of a waiting vehicle for idle_objective = "
-                             "\"coverage\".", check=lambda x: 0 < x <= MAX_TIME_S,
+                             "\"coverage\".", check=_time_s,
                              rule="in (0, 1e7] s")
     value: str = setting(
         "rate", "What a node is worth to the rewards (routes at LN/IN and idle repositioning). "
@@ -532,13 +546,13 @@ class AnticipationSettings:
         check=_one_of(*VALUES), rule="one of " + ", ".join(VALUES))
     deficit_horizon_s: float = setting(600.0, "value = \"deficit\": horizon (s) of the "
                                        "expected demand and supply.",
-                                       check=lambda x: 0 < x <= MAX_TIME_S, rule="in (0, 1e7] s")
+                                       check=_time_s, rule="in (0, 1e7] s")
     deficit_zone_s: float = setting(150.0, "value = \"deficit\": t_M (s) of the regions "
                                     "(every node within it of its centre).",
-                                    check=lambda x: 0 < x <= MAX_TIME_S, rule="in (0, 1e7] s")
+                                    check=_time_s, rule="in (0, 1e7] s")
     deficit_per_vehicle: int = setting(1, "value = \"deficit\": κ, the requests one vehicle "
                                        "is expected to take over the horizon.",
-                                       check=lambda n: n >= 1, rule=">= 1")
+                                       check=_at_least_one, rule=">= 1")
     deficit_reach_s: float = setting(
         0.0, "value = \"deficit\" (issue 24): reach (s) of a vehicle's coverage. 0 "
         "(default): a vehicle counts only in its own region. > 0: a vehicle in region a "
@@ -546,7 +560,7 @@ class AnticipationSettings:
         "centre, pairs with w > 0), a region's supply is the weighted vehicles covering it, "
         "and a vehicle at a is worth Σ_b w(a, b) times b's marginal, so a move into a "
         "region that nearby vehicles already cover gains little.",
-        check=lambda x: 0 <= x <= MAX_TIME_S, rule="in [0, 1e7] s")
+        check=_time_s_or_zero, rule="in [0, 1e7] s")
     deficit_min_worth: float = setting(
         0.01, "value = \"deficit\" (issue 24): region slots worth fewer requests than this "
         "are not offered to the idle vehicles (0.01, the default, was the fixed cut before).",
@@ -554,7 +568,7 @@ class AnticipationSettings:
     deficit_ema_epochs: int = setting(10, "value = \"deficit\": memory (epochs) of the "
                                       "exponential average of the rate per second "
                                       "(weight 1/n to the newest epoch).",
-                                      check=lambda n: n >= 1, rule=">= 1")
+                                      check=_at_least_one, rule=">= 1")
     commit_moves: bool = setting(
         False, "Idle repositioning: a vehicle still driving a move is valued at its target "
         "(its worth there minus p_O times the time left to reach it) and keeps it unless a "
@@ -570,7 +584,7 @@ class AnticipationSettings:
         0.0, "Idle repositioning with the supply-aware assignment (issue 24): a vehicle is "
         "given an order (a move, a re-target, a rejected origin) only once it has been idle "
         "(without stops) for this many seconds; before, it stays (or keeps its move) and "
-        "counts as supply. 0 (default): any idle vehicle.", check=lambda x: 0 <= x <= MAX_TIME_S,
+        "counts as supply. 0 (default): any idle vehicle.", check=_time_s_or_zero,
         rule="in [0, 1e7] s")
     reposition_min_idle_scope: str = setting(
         "all", "Which orders reposition_min_idle_s holds back (issue 24, docs/fidelity.md "
@@ -593,7 +607,7 @@ class AnticipationSettings:
     rebalance_max_s: float = setting(
         0.0, "With joint_rebalance (issue 24): largest travel time (s) of a move to a rejected "
         "origin; a rejected origin farther than this from an idle vehicle is not a target for "
-        "it. 0 (default): any distance.", check=lambda x: 0 <= x <= MAX_TIME_S,
+        "it. 0 (default): any distance.", check=_time_s_or_zero,
         rule="in [0, 1e7] s")
 
     def check(self, where: Callable[[str], str]) -> None:
@@ -667,7 +681,7 @@ class RatesSettings:
                                  "seconds, 60 = minutes)", rates=_SMOOTH, check=_pos,
                                  rule="> 0")
     eta: int = setting(100, "particle filter: particles per zone η", rates=_PF,
-                       check=lambda n: n >= 1, rule=">= 1")
+                       check=_at_least_one, rule=">= 1")
     sigma2: float = setting(0.05, "particle filter: perturbation variance σ²", rates=_PF,
                             check=_pos, rule="> 0")
     floor: float = setting(1e-6, "particle filter: lower bound ε > 0 of the particles",
@@ -689,7 +703,7 @@ class RatesSettings:
         "node_id, zone[, center_node_id]), relative to the sidecar; '' = computed once per "
         "network and t_max and cached", rates=_ZONED)
     days: int = setting(9, "historical rate: |D|, the number of most recent past days "
-                        "averaged", rates=("gen_h",), check=lambda n: n >= 1, rule=">= 1")
+                        "averaged", rates=("gen_h",), check=_at_least_one, rule=">= 1")
     start_time: float | None = setting(None, "historical rate: start of the first window (s); "
                                        "unset = first epoch's rate is 0", rates=("gen_h",))
     history_files: tuple[str, ...] = setting(
