@@ -753,7 +753,8 @@ def run_sweep(cfg: SweepConfig) -> SweepResult:
     from .paired import write_paired  # method - baseline over paired seeds, with 95 % t intervals
 
     try:
-        meta["paired"] = str(write_paired(result.table, axes, out) or "")
+        paired = write_paired(result.table, axes, out)
+        meta["paired"] = paired.name if paired is not None else ""  # in the sweep's folder
     except Exception as exc:  # noqa: BLE001 - the table is written; the comparison is extra
         log.warning("paired differences not written: %s", exc)
     result.wall_s = time.perf_counter() - t0

@@ -257,8 +257,8 @@ def store_sweep(src: Path, dest: Path) -> Path:
     """Copy a finished sweep's small outputs into ``dest`` (e.g. ``docs/sweeps/NAME``).
 
     Writes ``sweep.csv`` (without :data:`DROP_COLUMNS`: machine paths and tracebacks),
-    ``sweep.json`` (its ``scenario`` reduced to the file name) and ``paired.md`` when the
-    sweep has one; the run directories are never copied. ``command.sh`` (the command that
+    ``sweep.json`` (its ``scenario`` and ``paired`` reduced to file names) and ``paired.md``
+    when the sweep has one; the run directories are never copied. ``command.sh`` (the command that
     made the sweep) is the caller's to write.
 
     Raises
@@ -281,8 +281,9 @@ def store_sweep(src: Path, dest: Path) -> Path:
     meta_file = src / "sweep.json"
     if meta_file.is_file():
         meta = json.loads(meta_file.read_text(encoding="utf-8"))
-        if isinstance(meta, dict) and meta.get("scenario"):
-            meta["scenario"] = Path(str(meta["scenario"])).name
+        for key in ("scenario", "paired"):  # file names, not this machine's paths
+            if isinstance(meta, dict) and meta.get(key):
+                meta[key] = Path(str(meta[key])).name
         (dest / "sweep.json").write_text(json.dumps(meta, indent=2, default=str) + "\n",
                                          encoding="utf-8")
     if (src / "paired.md").is_file():

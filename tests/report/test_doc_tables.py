@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -48,6 +49,19 @@ def test_store_keeps_the_table_without_machine_paths(tiny_docs):
     assert len(df) == 4 and (df["status"] == "done").all()
     assert "run_dir" not in df.columns and "error" not in df.columns
     assert "/" not in (stored / "sweep.json").read_text().split('"scenario": ')[1].split(",")[0]
+
+
+def test_store_reduces_an_absolute_paired_path_to_its_name(tiny_docs, tmp_path):
+    """A sweep made before sweep.json named paired.md by name held this machine's path."""
+    src = tmp_path / "old"
+    shutil.copytree(tiny_docs / "sweeps" / "tiny", src)
+    meta = json.loads((src / "sweep.json").read_text())
+    (src / "sweep.json").write_text(json.dumps({**meta, "paired": "/home/me/sw/paired.md"}))
+    (src / "paired.md").write_text("| a |\n")
+    dest = tmp_path / "stored"
+    assert main(["doc-tables", "--store", str(src), str(dest)]) == 0
+    assert json.loads((dest / "sweep.json").read_text())["paired"] == "paired.md"
+    assert (dest / "paired.md").read_text() == "| a |\n"
 
 
 def test_regenerate_writes_the_paired_table_and_check_detects_a_changed_number(tiny_docs):
