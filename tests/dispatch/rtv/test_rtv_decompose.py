@@ -34,16 +34,20 @@ def _cols(trips: list[tuple[int, tuple[int, ...], float]]) -> Columns:
 
 
 def random_columns(seed: int, *, blocks: int = 4, n_veh: int = 6, n_req: int = 8,
-                   per_block: int = 30) -> tuple[Columns, int, int]:
-    """Set-packing columns in ``blocks`` disjoint groups of vehicles and requests."""
+                   per_block: int = 30, tied: bool = False) -> tuple[Columns, int, int]:
+    """Set-packing columns in ``blocks`` disjoint groups of vehicles and requests; with
+    ``tied`` every cost is a small integer number of 100 s of detour (2.32 USD/h) per
+    request: many packings of exactly the same cost."""
     rng = np.random.default_rng(seed)
     trips = []
     for b in range(blocks):
         for _ in range(per_block):
             size = int(rng.integers(1, 4))
             reqs = tuple(sorted(int(x) + b * n_req for x in rng.choice(n_req, size, replace=False)))
-            trips.append((int(rng.integers(n_veh)) + b * n_veh, reqs,
-                          -float(rng.uniform(0.5, 4.0)) * size))
+            veh = int(rng.integers(n_veh)) + b * n_veh
+            unit = (float(rng.integers(1, 4)) * 100 * 2.32 / 3600 if tied
+                    else float(rng.uniform(0.5, 4.0)))
+            trips.append((veh, reqs, -unit * size))
     order = rng.permutation(len(trips))  # interleave the blocks
     return _cols([trips[k] for k in order]), blocks * n_veh, blocks * n_req
 
@@ -168,20 +172,9 @@ def test_dispatcher_same_plans_with_and_without_decomposition(seed):
 
 
 # ---------------------------------------------------------------- exact ties and the tie-break
-def tied_columns(seed: int, *, blocks: int = 4, n_veh: int = 6, n_req: int = 8,
-                 per_block: int = 30) -> tuple[Columns, int, int]:
-    """As :func:`random_columns`, but every cost a small integer number of 100 s of detour
-    (2.32 USD/h) per request: many packings of exactly the same cost."""
-    rng = np.random.default_rng(seed)
-    trips = []
-    for b in range(blocks):
-        for _ in range(per_block):
-            size = int(rng.integers(1, 4))
-            reqs = tuple(sorted(int(x) + b * n_req for x in rng.choice(n_req, size, replace=False)))
-            trips.append((int(rng.integers(n_veh)) + b * n_veh, reqs,
-                          -float(rng.integers(1, 4)) * size * 100 * 2.32 / 3600))
-    order = rng.permutation(len(trips))
-    return _cols([trips[k] for k in order]), blocks * n_veh, blocks * n_req
+def tied_columns(seed: int, **kw) -> tuple[Columns, int, int]:
+    """:func:`random_columns` with exact ties."""
+    return random_columns(seed, tied=True, **kw)
 
 
 def _single_and_split(cols, nv, nq, **kw):
