@@ -317,6 +317,7 @@ def test_cli_default_run_dir_stays_under_runs(tiny_dir, tmp_path, monkeypatch, c
 
 # ------------------------------------------------------------- 3 report and symlinks
 def test_report_never_writes_through_a_symlinked_report_folder(tmp_path, tiny):
+    from sumo_ridepool.report import ReportOptions
     from sumo_ridepool.report.cli import make_report
 
     run = tmp_path / "run"
@@ -324,15 +325,18 @@ def test_report_never_writes_through_a_symlinked_report_folder(tmp_path, tiny):
     target = tmp_path / "victim"
     target.mkdir()
     (run / "report").symlink_to(target)
-    rep = make_report(run)
+    # every kind of file the report writes (PNG, SVG copy, caption, pages); the PDF copies
+    # go beside the PNGs the same way and cost most of the report (font subsetting)
+    rep = make_report(run, options=ReportOptions(vector=("svg",)))
     assert list(target.iterdir()) == []
+    assert list((run / "report").glob("*.svg")) and list((run / "report").glob("*.caption.txt"))
     assert not (run / "report").is_symlink() and rep.dashboard.html.parent == run / "report"
     # a link in place of one of the report's own files is removed, not written through
     victim = tmp_path / "victim.html"
     victim.write_text("keep")
     (run / "report" / "dashboard.html").unlink()
     (run / "report" / "dashboard.html").symlink_to(victim)
-    make_report(run)
+    make_report(run, options=ReportOptions(vector=()))  # the page is the point: no PDF/SVG
     assert victim.read_text() == "keep"
 
 

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import TINY  # the top-level tests/conftest.py
 
-from sumo_ridepool.batch.grid import Grid
 from sumo_ridepool.batch.paired import paired_stat
-from sumo_ridepool.batch.sweep import SweepConfig, run_sweep
 from sumo_ridepool.cli import main
 from sumo_ridepool.report import doc_tables
 
@@ -27,17 +25,12 @@ def _doc(folder: Path, marker: str, body: str = "old table") -> Path:
 
 
 @pytest.fixture(scope="module")
-def tiny_docs(tmp_path_factory, tiny_dir):
-    """A docs folder with a stored real tiny sweep (fleet 1 vs 2, seeds 1-2, matrix mover)."""
+def tiny_docs(tmp_path_factory, tiny_sweep):
+    """A docs folder with a stored real tiny sweep (fleet 1 vs 2, seeds 1-2, matrix mover:
+    ``tiny_sweep`` of tests/conftest.py, shared with test_report.py)."""
     tmp = tmp_path_factory.mktemp("doc_tables")
-    g = Grid(base=[*TINY, "scenario.mover=python"])
-    for axis in ("fleet=1,2", "seed=1,2"):
-        g.add_grid_text(axis)
-    res = run_sweep(SweepConfig(tiny_dir / "default.sumocfg", tmp / "sw", g, workers=1,
-                                isolate="worker", progress=False))
-    assert not res.failed
     docs = tmp / "docs"
-    assert main(["doc-tables", "--store", str(tmp / "sw"), str(docs / "sweeps" / "tiny")]) == 0
+    assert main(["doc-tables", "--store", str(tiny_sweep), str(docs / "sweeps" / "tiny")]) == 0
     return docs
 
 
@@ -48,6 +41,19 @@ def test_store_keeps_the_table_without_machine_paths(tiny_docs):
     assert len(df) == 4 and (df["status"] == "done").all()
     assert "run_dir" not in df.columns and "error" not in df.columns
     assert "/" not in (stored / "sweep.json").read_text().split('"scenario": ')[1].split(",")[0]
+
+
+def test_store_reduces_an_absolute_paired_path_to_its_name(tiny_docs, tmp_path):
+    """A sweep made before sweep.json named paired.md by name held this machine's path."""
+    src = tmp_path / "old"
+    shutil.copytree(tiny_docs / "sweeps" / "tiny", src)
+    meta = json.loads((src / "sweep.json").read_text())
+    (src / "sweep.json").write_text(json.dumps({**meta, "paired": "/home/me/sw/paired.md"}))
+    (src / "paired.md").write_text("| a |\n")
+    dest = tmp_path / "stored"
+    assert main(["doc-tables", "--store", str(src), str(dest)]) == 0
+    assert json.loads((dest / "sweep.json").read_text())["paired"] == "paired.md"
+    assert (dest / "paired.md").read_text() == "| a |\n"
 
 
 def test_regenerate_writes_the_paired_table_and_check_detects_a_changed_number(tiny_docs):

@@ -51,7 +51,7 @@ def test_report_writes_paired_differences(tiny_dir, tmp_path, capsys):
 
 
 def test_counterfactual_figure_is_drawn_or_skipped_with_the_reason(tiny_dir, tmp_path):
-    from sumo_ridepool.report import make_report
+    from sumo_ridepool.report import ReportOptions, make_report
 
     runs = []
     for k, extra in enumerate((["anticipation.technique=rewards", "anticipation.theta=6.0",
@@ -62,8 +62,16 @@ def test_counterfactual_figure_is_drawn_or_skipped_with_the_reason(tiny_dir, tmp
         )
         runs.append((tmp_path / f"r{k}", extra))
         run_scenario(scn, runs[-1][0], progress=False)
-    rep = make_report(runs[0][0], tmp_path / "rep", only=["fig:Counterfactual"])
+    # its paper-ready copy as SVG only (the PDFs of every figure: test_report.py and
+    # test_paper_figures.py; a PDF of each of the 14 figures cost most of this test)
+    rep = make_report(runs[0][0], tmp_path / "rep", ReportOptions(vector=("svg",)),
+                      only=["fig:Counterfactual"])
     fig = rep.figures[0]
     assert fig.file is not None and fig.file.stat().st_size > 2000
-    rep = make_report(runs[1][0], tmp_path / "rep2", only=["fig:Counterfactual"])
+    svg = fig.file.with_suffix(".svg").read_text()
+    assert "plans differing" in svg and "fig:Counterfactual" not in svg  # heading left out
+    assert not fig.file.with_suffix(".pdf").exists()
+    # the skipped figure writes no file: its report needs no vector copy of the dashboard
+    rep = make_report(runs[1][0], tmp_path / "rep2", ReportOptions(vector=()),
+                      only=["fig:Counterfactual"])
     assert rep.figures[0].file is None and "counterfactual = true" in rep.figures[0].skipped
