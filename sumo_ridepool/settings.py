@@ -380,9 +380,14 @@ class RTVParams:
         "ties. The two agree where HiGHS proves optimality: mip_rel_gap = 0 and no node or "
         "time limit reached.")
     worker_threads: int = setting(
-        1, "Threads of the route search (0: one per core): the tasks are split into fixed "
-        "chunks routed at the same time (the compiled kernels release the GIL), so the answer "
-        "is the same for any value.", check=_nonneg, rule="an integer >= 0")
+        1, "Threads of the RV graph, the route search and, with ilp_decompose and the HiGHS "
+        "solver, the ILP components (0: one per core). The route tasks are split into fixed "
+        "chunks routed at the same time (the compiled kernels release the GIL); the "
+        "components are solved at the same time, each exactly as serially (its own warm "
+        "start, one HiGHS thread, the fixed seed), and merged in their order "
+        "(sumo_ridepool.dispatch.rtv.decompose). The answer is the same for any value; the "
+        "wall-clock time_limit_s is not divided, each solve gets what is left of it.",
+        check=_nonneg, rule="an integer >= 0")
     rebalance: bool = setting(True, "Send vehicles idle before and after the assignment to "
                               "the rejected origins.")
     use_numba: bool = setting(True, "Use the compiled route-search kernels when numba is "

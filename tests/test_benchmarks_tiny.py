@@ -52,6 +52,15 @@ def builtin(tmp_path_factory) -> Path:
     return folder
 
 
+def test_bench_ilp_components_tiny(tmp_path):
+    """The components on 1 and 2 threads: identical answers (the figures measure nothing)."""
+    _ok(_bench("bench_ilp_components.py", "--tiny", "--json", str(tmp_path / "c.json")))
+    res = json.loads((tmp_path / "c.json").read_text())
+    assert [r["threads"] for r in res["runs"]] == [1, 2] and res["components"] == 3
+    assert all(r["identical"] and r["status"] == "Optimal" for r in res["runs"])
+    assert res["runs"][0]["components_solved"] == 3
+
+
 def test_bench_compile_tiny(tmp_path):
     _ok(_bench("bench_compile.py", "--tiny", "--json", str(tmp_path / "c.json")))
     res = json.loads((tmp_path / "c.json").read_text())

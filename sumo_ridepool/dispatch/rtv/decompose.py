@@ -29,9 +29,9 @@ rounds and sub-MIP heuristics) to find an incumbent within the 0.2 % gap.
 
 The deterministic budgets apply per component (``ilp_max_nodes`` nodes each, the same
 relative gap each, hence at most that gap overall); the wall-clock ``time_limit_s`` is the
-safety net of the whole epoch: each solve gets what is left of it, and a component left with
-no time keeps its warm start (counted as a time-limit hit). With a gap of 0 and no node or
-time limit reached the objective equals the single ILP's exactly
+safety net of the whole epoch: each solve gets what is left of it when it starts, and a
+component left with no time keeps its warm start (counted as a time-limit hit). With a gap
+of 0 and no node or time limit reached the objective equals the single ILP's exactly
 (``tests/dispatch/rtv/test_rtv_decompose.py``); where the optimum is unique so does the
 assignment.
 
@@ -40,18 +40,36 @@ and the components may return different ones; ``ilp_tie_break`` (:func:`.ilp.tie
 applied by the dispatcher to the whole model before it is split) makes the optimum unique,
 so both return the same assignment wherever HiGHS proves optimality (gap 0, no limit hit).
 
-The components are solved one after the other, measured (docs/results.md, issue 21,
-seventh session): highspy 1.16 releases the GIL in ``Highs.run`` and HiGHS's task
-scheduler is per calling thread (``HighsTaskExecutor`` keeps a thread-local handle, so the
-``resetGlobalScheduler`` of :func:`.ilp.solve` only resets the calling thread's), so two
-threads could solve two components at the same time with the same result; but on the
-recorded cold 8x epochs the largest component holds 96-99 % of the columns and 99.9 % of
-the solve time, and 2 threads took 26.1 s against 25.1 s serially for 16 epochs.
+**Threads** (``threads``, the dispatcher's ``worker_threads``; 1, the default, is serial):
+the components that need a solver call are solved on a thread pool of that many threads,
+submitted largest first. Each is solved exactly as serially, from its own warm start, with
+one HiGHS thread and the fixed seed, and the results are merged in the components' order,
+so the assignment, the objective and every ``ilp_*`` counter are the same for any thread
+count (the ``t_ilp_*`` timings are the sums of the components' and may differ). Why it is
+safe: highspy (1.16) releases the GIL in ``Highs.run``; HiGHS's task scheduler is per
+calling thread (``HighsTaskExecutor::initialize``/``shutdown`` act on the thread-local
+``threadLocalExecutorHandle()``), so the ``resetGlobalScheduler`` before every solve
+(:func:`.ilp.solve`, :func:`_lp`) resets only the calling thread's and never a solve running
+on another; with ``threads = 1`` each solve runs on the thread that calls it. The banner
+guard (:func:`sumo_ridepool.highs.silence_banner`, a process-wide ``dup2`` of stdout) is run
+once in the calling thread before the pool starts. Time budget with threads: the wall clock
+is not divided; every solve, whenever it starts, gets what is left of the one epoch
+deadline, so the epoch still ends by about ``time_limit_s`` while the CPU spent may reach
+``threads`` times that. Results depend on the wall clock only when the limit is hit
+(``ilp_time_limit_hits``), serially or not. Other solvers (``solver = "cbc"`` or PuLP's
+HiGHS) stay serial: their thread safety (temporary files, PuLP's global state) is not
+checked.
+
+Where it pays (docs/results.md, issue 21, seventh session): on balanced components, e.g.
+several equal blocks (``benchmarks/bench_ilp_components.py``); on the recorded cold 8x
+epochs the largest component holds 96-99 % of the columns and 99.9 % of the solve time, so
+a second thread has next to nothing to overlap there.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -219,6 +237,7 @@ def solve_components(
     *,
     lp_start: bool = False,
     time_limit_s: float = 60.0,
+    threads: int = 1,
     **solve_kw: Any,
 ) -> Solution:
     """Solve the ILP component by component.
@@ -233,7 +252,11 @@ def solve_components(
     lp_start
         Also start every component from its LP relaxation (module docstring).
     time_limit_s
-        Safety net of the whole call.
+        Safety net of the whole call (wall clock; with threads, every solve gets what is
+        left of it when it starts: module docstring).
+    threads
+        Solve the components that need the solver on this many threads (HiGHS only; 1:
+        one after the other). The answer and the ``ilp_*`` stats do not depend on it.
     **solve_kw
         Passed on to :func:`.ilp.solve` (``solver``, ``mip_rel_gap``, ``seed``, ...).
 
@@ -274,12 +297,35 @@ def solve_components(
         return _solve_one(sub, n_veh, n_req, task.warm, lp_start=lp_start, time_limit_s=left,
                           solve_kw=solve_kw)
 
-    sols = [run(t) for t in tasks]
+    sols = _run_all(run, tasks, threads=_pool_size(threads, len(tasks), solve_kw))
     for task, sol in zip(tasks, sols, strict=True):
         chosen[task.cols[sol.chosen]] = True
     stats = _merge_stats(cols, comp, chosen, sols, t_split, solve_kw)
     stats["ilp_warm_objective"] = objective(cols, x_warm)
     return Solution(chosen, objective(cols, chosen), stats)
+
+
+def _pool_size(threads: int, n_tasks: int, solve_kw: dict[str, Any]) -> int:
+    """Threads for ``n_tasks`` solves: 1 unless HiGHS (the only solver checked to be
+    thread-safe here) has two or more components to solve."""
+    if str(solve_kw.get("solver", "highs")) != "highs":
+        return 1
+    return max(1, min(int(threads), n_tasks))
+
+
+def _run_all(run: Callable[[_Task], Solution], tasks: list[_Task], *, threads: int
+             ) -> list[Solution]:
+    """``run`` over ``tasks``, in order (serially with one thread); the results in the
+    tasks' order whatever the thread count."""
+    if threads <= 1:
+        return [run(t) for t in tasks]
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ...highs import silence_banner
+
+    silence_banner()  # the process-wide stdout dup2, once, before any worker builds a model
+    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="ilp") as pool:
+        return list(pool.map(run, tasks))
 
 
 def _merge_stats(cols: Columns, comp: Components, chosen: np.ndarray, sols: list[Solution],

@@ -292,7 +292,7 @@ class RTVDispatcher:
             warm_greedy = (x_greedy[in_ilp] if x_greedy[in_ilp].sum() == x_greedy.sum()
                            else x0[in_ilp])
             sol = solve_components(model, nv, nq, (warm_keep, warm_greedy),
-                                   lp_start=p.ilp_lp_start, **kw)
+                                   lp_start=p.ilp_lp_start, threads=p.threads, **kw)
         if model is not sub:  # report the objective of the true costs
             sol.objective = objective(sub, sol.chosen)
             sol.stats["ilp_objective"] = sol.objective

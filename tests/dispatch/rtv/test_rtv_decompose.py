@@ -281,3 +281,102 @@ def test_dispatcher_tie_break_same_plans_on_a_tied_grid(seed):
         assert a.stats["ilp_objective"] == pytest.approx(b.stats["ilp_objective"], abs=1e-9)
         assert sorted(a.rejected) == sorted(b.rejected)
         assert a.routes == b.routes
+
+
+# ---------------------------------------------------------------- components on threads
+def _stats(sol) -> dict:
+    """The recorded ``ilp_*`` counters (the ``t_*`` timings excluded)."""
+    return {k: v for k, v in sol.stats.items() if not k.startswith("t_")}
+
+
+def _threads_seen(monkeypatch) -> list[str]:
+    """Record the thread that solves each component."""
+    import threading
+
+    from sumo_ridepool.dispatch.rtv import decompose
+
+    names: list[str] = []
+    orig = decompose._solve_one
+
+    def spy(*args, **kw):
+        names.append(threading.current_thread().name)
+        return orig(*args, **kw)
+
+    monkeypatch.setattr(decompose, "_solve_one", spy)
+    return names
+
+
+@pytest.mark.parametrize(("seed", "lp_start", "tied"),
+                         [(0, False, False), (1, True, False), (2, False, True), (3, True, True)])
+def test_threads_give_the_serial_answer(seed, lp_start, tied, monkeypatch):
+    """Components solved on 2 and 3 threads: the same assignment, objective and ilp_* stats
+    as serially, with and without the LP start, at exact ties under the tie-break and at a
+    gap that binds (HiGHS may stop at any packing within it: the same one on any thread)."""
+    names = _threads_seen(monkeypatch)
+    cols, nv, nq = random_columns(seed, blocks=5, per_block=60, tied=tied)
+    if tied:
+        cols = tie_break(cols)
+    x0 = greedy(cols, nv, nq)
+    z = np.zeros(len(cols), bool)
+    for kw in (EXACT_ILP, {"mip_rel_gap": 0.05, "max_nodes": 0}):
+        runs = {t: solve_components(cols, nv, nq, (z, x0), lp_start=lp_start, threads=t,
+                                    seed=7, **kw) for t in (1, 2, 3)}
+        ref = runs[1]
+        assert ref.stats["ilp_components_solved"] >= 3
+        for t in (2, 3):
+            assert np.array_equal(runs[t].chosen, ref.chosen), t
+            assert runs[t].objective == ref.objective, t
+            assert _stats(runs[t]) == _stats(ref), t
+    # the serial solves ran on the calling thread, the others on the pool's
+    main = [n for n in names if not n.startswith("ilp")]
+    pooled = {n for n in names if n.startswith("ilp")}
+    assert len(main) == len(names) // 3 and len(pooled) >= 2
+
+
+def test_threads_keep_the_optimum_of_the_single_ilp():
+    """At gap 0 the threaded components still reach the single ILP's optimum."""
+    cols, nv, nq = random_columns(4, blocks=6)
+    x0 = greedy(cols, nv, nq)
+    single = solve(cols, nv, nq, x0, **EXACT_ILP)
+    par = solve_components(cols, nv, nq, (np.zeros(len(cols), bool), x0), threads=2,
+                           **EXACT_ILP)
+    assert par.objective == pytest.approx(single.objective, abs=1e-9)
+    assert np.array_equal(par.chosen, single.chosen)
+
+
+def test_threads_only_for_highs(monkeypatch):
+    """Another solver stays serial (its thread safety is not checked), as does one task."""
+    from sumo_ridepool.dispatch.rtv.decompose import _pool_size
+
+    assert _pool_size(4, 3, {"solver": "highs"}) == 3
+    assert _pool_size(4, 1, {}) == 1
+    assert _pool_size(4, 5, {"solver": "cbc"}) == 1
+    assert _pool_size(4, 5, {"solver": "pulp_highs"}) == 1
+    names = _threads_seen(monkeypatch)
+    cols, nv, nq = random_columns(0, blocks=3)
+    x0 = greedy(cols, nv, nq)
+    solve_components(cols, nv, nq, (x0, x0), threads=2, solver="cbc", **EXACT_ILP)
+    assert names and not any(n.startswith("ilp") for n in names)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_dispatcher_same_plans_on_one_and_two_threads(seed, monkeypatch):
+    """``worker_threads`` 1 vs 2 through the dispatcher (route search, RV graph and ILP
+    components threaded): the same plans, rejections and ilp_* stats every epoch."""
+    names = _threads_seen(monkeypatch)
+    params = {"max_vehicles_per_request": 0, "max_candidates_per_vehicle": 0,
+              "ilp_max_nodes": 0, "mip_rel_gap": 0.0, "ilp_lp_start": seed == 1}
+    net = grid(8, seed=seed, lo=40.0, hi=100.0)  # sparse enough to split
+    runs = {}
+    for threads in (1, 2):
+        d = RTVDispatcher(context(net, **params, worker_threads=threads))
+        runs[threads] = list(simulate(net, d, n_veh=10, n_new=10, n_epochs=4, seed=seed))
+    multi = 0
+    for (_, a), (_, b) in zip(runs[1], runs[2], strict=True):
+        assert sorted(a.rejected) == sorted(b.rejected)
+        assert a.routes == b.routes
+        assert {k: v for k, v in a.stats.items() if k.startswith("ilp_")} == {
+            k: v for k, v in b.stats.items() if k.startswith("ilp_")}
+        multi += a.stats["ilp_components_solved"] > 1
+    # epochs with several components for the solver: these went to the pool
+    assert multi > 0 and any(n.startswith("ilp") for n in names)
