@@ -43,18 +43,32 @@ def blocks(n_blocks: int, *, n_veh: int, n_req: int, n_cols: int, seed: int) -> 
     return take(cols, np.random.default_rng(seed).permutation(len(cols)))
 
 
+def _per_block(cols: Columns, warm: tuple[np.ndarray, np.ndarray], nb: int, per_veh: int,
+               nv: int, nq: int, kw: dict) -> list[float]:
+    """Wall seconds of each block solved alone."""
+    out = []
+    for b in range(nb):
+        idx = np.flatnonzero(cols.veh // per_veh == b)
+        t0 = time.perf_counter()
+        solve_components(take(cols, idx), nv, nq, (warm[0][idx], warm[1][idx]), **kw)
+        out.append(round(time.perf_counter() - t0, 3))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; return 0."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--components", type=int, default=4, help="disjoint blocks")
-    p.add_argument("--vehicles", type=int, default=60, help="vehicles per block")
-    p.add_argument("--requests", type=int, default=100, help="requests per block")
-    p.add_argument("--columns", type=int, default=700, help="columns per block")
+    p.add_argument("--vehicles", type=int, default=40, help="vehicles per block")
+    p.add_argument("--requests", type=int, default=70, help="requests per block")
+    p.add_argument("--columns", type=int, default=300, help="columns per block")
     p.add_argument("--threads", default="1,2", help="comma list of thread counts")
     p.add_argument("--gap", type=float, default=0.0, help="mip_rel_gap")
     p.add_argument("--max-nodes", type=int, default=0, help="ilp_max_nodes (0: none)")
     p.add_argument("--lp-start", action="store_true", help="ilp_lp_start")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--per-block", action="store_true",
+                   help="also solve each block alone (serially): the balance of the work")
     p.add_argument("--json", type=Path, help="write the figures here")
     p.add_argument("--tiny", action="store_true", help="a few seconds' version")
     args = p.parse_args(argv)
@@ -92,6 +106,10 @@ def main(argv: list[str] | None = None) -> int:
               f"components solved, {rows[-1]['nodes']} nodes, {sol.stats['ilp_status']}")
     out = {"columns": len(cols), "components": nb, "vehicles": nv, "requests": nq,
            "cores": os.cpu_count(), "loadavg": os.getloadavg(), "runs": rows}
+    if args.per_block:
+        out["block_wall_s"] = _per_block(cols, warm, nb, args.vehicles, nv, nq, kw)
+        print("each block alone: " + ", ".join(f"{w:.2f}" for w in out["block_wall_s"])
+              + " s wall")
     print(f"{len(cols)} columns in {nb} blocks; load average {os.getloadavg()[0]:.2f}")
     if args.json:
         args.json.write_text(json.dumps(out, indent=1))

@@ -54,11 +54,12 @@ def builtin(tmp_path_factory) -> Path:
 
 def test_bench_ilp_components_tiny(tmp_path):
     """The components on 1 and 2 threads: identical answers (the figures measure nothing)."""
-    _ok(_bench("bench_ilp_components.py", "--tiny", "--json", str(tmp_path / "c.json")))
+    _ok(_bench("bench_ilp_components.py", "--tiny", "--per-block", "--json",
+               str(tmp_path / "c.json")))
     res = json.loads((tmp_path / "c.json").read_text())
     assert [r["threads"] for r in res["runs"]] == [1, 2] and res["components"] == 3
     assert all(r["identical"] and r["status"] == "Optimal" for r in res["runs"])
-    assert res["runs"][0]["components_solved"] == 3
+    assert res["runs"][0]["components_solved"] == 3 and len(res["block_wall_s"]) == 3
 
 
 def test_bench_compile_tiny(tmp_path):
