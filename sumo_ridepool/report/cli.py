@@ -201,15 +201,15 @@ def run(args: argparse.Namespace) -> int:
     """Run ``report``."""
     opts = ReportOptions(
         strict=args.strict, t_max=args.t_max, mismatch_window_s=args.mismatch_window, dpi=args.dpi,
-        vector=getattr(args, "vector", VECTOR_FORMATS),
+        vector=args.vector,
     )
     if not args.quiet:
         print(f"report of {args.dir}:", flush=True)
     from ..batch.paired import parse_filters
 
     rep = make_report(args.dir, args.out, opts, only=args.only, progress=not args.quiet,
-                      baseline=parse_filters(getattr(args, "baseline", None) or []) or None,
-                      allow_mixed_code=getattr(args, "allow_mixed_code", False))
+                      baseline=parse_filters(args.baseline or []) or None,
+                      allow_mixed_code=args.allow_mixed_code)
     n = sum(r.file is not None for r in rep.figures)
     print(
         f"{n} figures written, {len(rep.figures) - n} skipped, in {rep.seconds:.1f} s: {rep.index}"

@@ -84,6 +84,8 @@ def test_single_run_report(sweep_dir, tmp_path, capsys):
         mismatch_window=None,
         dpi=80,
         vector=(),
+        baseline=None,
+        allow_mixed_code=False,
         quiet=True,
     )
     assert report_cli.run(args) == 0
