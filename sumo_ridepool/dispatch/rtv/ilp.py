@@ -88,6 +88,7 @@ def cbc_binary() -> str:
     msg = "dispatcher solver 'cbc' needs the CBC binary: pip install 'pulp[cbc]' (or use highs)"
     raise ToolError(msg)
 
+
 def objective(cols: Columns, x: np.ndarray) -> float:
     """Reduced objective of a 0/1 vector (:func:`total_cost` of the columns' costs)."""
     return total_cost(cols.cost, x)
