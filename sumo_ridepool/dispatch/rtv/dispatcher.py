@@ -165,8 +165,9 @@ class RTVDispatcher:
             chosen[in_ilp[sol.chosen]] = True
             sol.chosen = chosen
         sol.stats["ilp_columns_cut"] = len(cols) - len(in_ilp)
-        sol.stats["ilp_column_budget_hits"] = len(np.unique(
-            cols.veh[np.setdiff1d(np.arange(len(cols)), in_ilp)]))
+        cut = np.ones(len(cols), dtype=bool)  # a mask, not np.setdiff1d: numpy 2.4's hash
+        cut[in_ilp] = False  # unique of arange(n) takes ~0.1 s per epoch at 8x
+        sol.stats["ilp_column_budget_hits"] = len(np.unique(cols.veh[cut]))
         cpu.lap("ilp")
 
         t0 = time.perf_counter()

@@ -182,9 +182,24 @@ def test_column_budget_keeps_cheapest_per_vehicle_and_the_warm_start():
     assert column_budget(cols, x0, 0).tolist() == list(range(len(cols)))
 
 
-def test_column_budget_in_dispatch_is_counted():
+def test_column_budget_in_dispatch_is_counted(monkeypatch):
+    from sumo_ridepool.dispatch.rtv import dispatcher as dispatcher_mod
+    from sumo_ridepool.dispatch.rtv.ilp import column_budget
+
+    seen = []
+
+    def budget(cols, x0, k):
+        keep = column_budget(cols, x0, k)
+        seen.append((cols.veh.copy(), keep))
+        return keep
+
     net, snap = _dense()
+    monkeypatch.setattr(dispatcher_mod, "column_budget", budget)
     res = RTVDispatcher(context(net, ilp_max_columns_per_vehicle=2)).dispatch(snap)
+    (veh, keep), = seen  # the budget hits: vehicles with a column left out of the ILP
+    kept = set(keep.tolist())
+    left_out = {int(veh[j]) for j in range(len(veh)) if j not in kept}
+    assert res.stats["ilp_column_budget_hits"] == len(left_out) > 0
     full = RTVDispatcher(context(net)).dispatch(snap)
     assert res.stats["ilp_columns_cut"] > 0 and res.stats["ilp_column_budget_hits"] > 0
     assert full.stats["ilp_columns_cut"] == 0
