@@ -354,6 +354,13 @@ class _FleetBuilder:
         if v.id != i:
             msg = f"snapshot.vehicles[{i}] has id {v.id}: vehicles must be indexed by id"
             raise ValueError(msg)
+        if not v.stops and not v.onboard:
+            self._add_empty(i, v)
+        else:
+            self._add_walk(i, v)
+
+    def _add_walk(self, i: int, v: VehicleState) -> None:
+        """:meth:`add` of any vehicle: its prefix walked stop by stop."""
         requests = self.requests
         stops = v.stops
         k = next((j for j, s in enumerate(stops) if s.kind == StopKind.PICKUP), -1)
@@ -387,6 +394,28 @@ class _FleetBuilder:
                               else _pickup_time(self.snapshot, r))
             self.vb_dir.append(r.direct_s)
             self.vb_ld.append(r.latest_dropoff - self.pickup_slack_s)
+        self.vb_ptr.append(len(self.vb_edge))
+
+    def _add_empty(self, i: int, v: VehicleState) -> None:
+        """:meth:`add` of a vehicle with no plan and no one on board (most of an idle fleet):
+        the same records without the walk (no prefix, no free stop, cost 0)."""
+        now = float(self.snapshot.time)
+        self.v_t0[i] = now + float(v.offset_s)
+        self.v_tempty[i] = now
+        self.v_sn[i] = v.next_node
+        self.v_se[i] = v.edge
+        self.v_sok[i] = bool(v.stop_here_ok)
+        self.v_ln[i] = v.next_node
+        self.v_in[i] = -1
+        self.v_load[i] = int(v.load)
+        self.v_cap[i] = v.capacity
+        self.v_cost0[i] = 0.0
+        self.prefixes.append(())
+        self.base_free.append(())
+        self.pu_prefix.append({})
+        self.prefix_deps.append(())
+        self.cur_free.append(())
+        self.cur_trip.append(())
         self.vb_ptr.append(len(self.vb_edge))
 
     def _start(self, i: int, v: VehicleState, prefix: Sequence[Stop], w: _PrefixWalk) -> None:
@@ -441,6 +470,9 @@ def _base_and_current_costs(ep: Epoch) -> None:
         for j, dep in enumerate(fb[2]):
             if dep > base.deadline_s[lo + j]:
                 base.deadline_s[lo + j] = dep + RELAX_EPS_S
+        if not ep.cur_free[i] and not ep.base_free[i]:  # the same (empty) plan
+            ep.current_cost[i] = fb[0]
+            continue
         fc = ep.eval_free(i, ep.cur_free[i])
         ep.current_cost[i] = fc[0] if fc is not None else math.inf
 

@@ -121,6 +121,37 @@ def test_subset_property_of_trips():
             assert truth == feas[1]
 
 
+def _epoch_records(ep):
+    """Everything build_epoch records, as comparable Python values."""
+    a = ep.arrays
+    arrays = [getattr(part, k).tolist() for part in (a.fleet, a.base, a.pool)
+              for k in part._fields]
+    return (arrays, ep.base_cost.tolist(), ep.current_cost.tolist(), ep.pool, ep.prefix,
+            ep.base_free, ep.cur_free, ep.cur_trip, ep.fixed, ep.pu_prefix, ep.prefix_deps)
+
+
+def test_empty_vehicles_shortcut_equals_the_walk(monkeypatch):
+    """A vehicle with no plan and no one on board skips the prefix walk (``_add_empty``)
+    and the second evaluation of its (empty) plan: the epoch is the walked one exactly."""
+    from sumo_ridepool.dispatch.rtv import epoch as epoch_mod
+
+    net, runs = _runs(3, EXACT, n_veh=6, n_new=4, n_epochs=4)
+    ctx = context(net)
+    snaps = [snap for snap, _ in runs]
+    n_empty = sum(not v.stops and not v.onboard for s in snaps for v in s.vehicles)
+    n_busy = sum(bool(v.stops or v.onboard) for s in snaps for v in s.vehicles)
+    assert n_empty > 0 and n_busy > 0
+    eps = [build_epoch(s, net, ctx.costs, pickup_slack_s=5.0) for s in snaps]
+    for ep in eps:  # the current plan's cost of an empty plan, evaluated as any other
+        for i, v in enumerate(ep.snapshot.vehicles):
+            if not v.stops and not v.onboard:
+                assert ep.current_cost[i] == ep.eval_free(i, ep.cur_free[i])[0]
+    fast = [_epoch_records(ep) for ep in eps]
+    monkeypatch.setattr(epoch_mod._FleetBuilder, "_add_empty", epoch_mod._FleetBuilder._add_walk)
+    walked = [_epoch_records(build_epoch(s, net, ctx.costs, pickup_slack_s=5.0)) for s in snaps]
+    assert fast == walked
+
+
 def test_forced_timeout_falls_back_and_stays_valid(monkeypatch):
     _, runs = _runs(6, {"time_limit_s": 0.0}, n_veh=4, n_new=5, n_epochs=3)
     for snap, res in runs:
