@@ -33,6 +33,7 @@ import numpy as np
 
 from ...highs import silence_banner
 from ._jit import njit, pure
+from .sorting import lexsort
 
 log = logging.getLogger(__name__)
 
@@ -196,7 +197,7 @@ def prune_dominated(cols: Columns, *, compiled: bool = True) -> np.ndarray:
     col_idx = np.repeat(np.arange(n), sizes)
     pos = np.arange(len(cols.req)) - np.repeat(cols.ptr[:-1], sizes)
     pad[col_idx, pos] = cols.req
-    order = np.lexsort((*tuple(pad[:, i] for i in range(w - 1, -1, -1)), sizes, cols.veh))
+    order = lexsort((*tuple(pad[:, i] for i in range(w - 1, -1, -1)), sizes, cols.veh))
     # group (vehicle, size) ranges in `order`, looked up for every (column, subset size)
     key = cols.veh[order] * (w + 1) + sizes[order]
     want = cols.veh[:, None] * (w + 1) + np.arange(w + 1)[None, :]
@@ -216,7 +217,7 @@ def column_budget(cols: Columns, x0: np.ndarray, k: int) -> np.ndarray:
     n = len(cols)
     if k <= 0 or n == 0:
         return np.arange(n)
-    order = np.lexsort((np.arange(n), cols.cost, cols.veh))
+    order = lexsort((cols.cost, cols.veh))
     g = cols.veh[order]
     starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
     rank = np.arange(n) - np.repeat(starts, np.diff(np.r_[starts, n]))

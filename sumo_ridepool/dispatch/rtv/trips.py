@@ -32,6 +32,7 @@ import numpy as np
 from ._jit import njit, pure
 from .epoch import Epoch
 from .routing import Routed, Router
+from .sorting import lexsort
 
 
 @njit
@@ -155,8 +156,9 @@ def candidates(
 
 
 def _rank_in_group(group: np.ndarray, *keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Order by ``(group, *keys)`` and the rank of every element within its group."""
-    order = np.lexsort((*tuple(reversed(keys)), group))
+    """Order by ``(group, *keys)`` (ties by position) and the rank of every element within
+    its group."""
+    order = lexsort((*tuple(reversed(keys)), group))
     g = group[order]
     starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]]) if len(g) else np.zeros(0, int)
     rank = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))
@@ -168,7 +170,7 @@ def _keep_cheapest(level: Routed, router: Router, have: np.ndarray, cap: int) ->
     if cap <= 0 or len(level) == 0:
         return level
     cost = level.tot - router.base_tot[level.veh]
-    order, rank = _rank_in_group(level.veh, cost, np.arange(len(level)))
+    order, rank = _rank_in_group(level.veh, cost)
     keep = order[rank + have[level.veh[order]] < cap]
     keep.sort()
     return level.take(keep)
@@ -234,7 +236,7 @@ def build_trips(
         if trip_budget and nc:
             pcost = prev.tot - router.base_tot[prev.veh]
             score = pcost[c_a] + pcost[c_b]
-            order, rank = _rank_in_group(c_veh, score, np.arange(nc))
+            order, rank = _rank_in_group(c_veh, score)
             over = rank >= trip_budget
             if over.any():
                 stats["trip_budget_hits"] += len(np.unique(c_veh[order[over]]))

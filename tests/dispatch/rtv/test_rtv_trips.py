@@ -263,3 +263,28 @@ def test_compiled_prefilter_equals_numpy_form_where_every_constraint_binds(compi
     waited = pool.request_s[:, None] > fleet.start_s[None, :] + leg  # reach = the request time
     assert (waited & seat & pick & drop).any()
     assert 0 < len(v1) < nv * nq
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_lexsort_by_stable_sorts_is_numpys(seed):
+    """The dispatcher's lexsort (one stable sort per key, 16-bit integer keys by radix) gives
+    np.lexsort's permutation: small and large integers, negatives (-1 padding), floats with
+    ties, -0.0 and NaN, bools, one key and none of length."""
+    from sumo_ridepool.dispatch.rtv.sorting import lexsort
+
+    rng = np.random.default_rng(seed)
+    n = 5000
+    small = rng.integers(-1, 40, n)  # fits int16: radix
+    big = rng.integers(0, 100_000, n)  # does not: merge sort on int64
+    veh = rng.integers(0, 300, n).astype(np.int32)
+    flt = rng.integers(0, 50, n) * 0.5
+    flt[rng.random(n) < 0.05] = np.nan
+    flt[rng.random(n) < 0.05] = -0.0
+    flag = rng.random(n) < 0.5
+    for keys in [(flt, veh), (small, big, veh), (big,), (flag, small), (flt,),
+                 (np.arange(n), flt, veh), (small, np.full(n, 70_000))]:
+        assert lexsort(keys).tolist() == np.lexsort(keys).tolist()
+    empty = np.zeros(0, dtype=np.int64)
+    assert lexsort((empty, empty)).tolist() == []
+    with pytest.raises(ValueError, match="differ in length"):
+        lexsort((small, big[:10]))
