@@ -299,7 +299,8 @@ class SumoSettings:
         "(sumo_ridepool.sumo_options.ALLOWED)", check=_sumo_args)
     meso_options: tuple[str, ...] = setting(
         ("--meso-junction-control", "true", "--meso-junction-control.limited", "true",
-         "--meso-minor-penalty", "0.5", "--meso-interpolate-pos", "true"),
+         "--meso-minor-penalty", "0.5", "--meso-interpolate-pos", "true",
+         "--meso-jam-threshold", "-3"),
         "SUMO options of the mesoscopic model, used with mesosim (an option also in "
         "extra_args is taken from there): the calibration against the microscopic model on "
         "Manhattan (docs/results.md, issue 21); [] = SUMO's meso defaults", check=_sumo_args)

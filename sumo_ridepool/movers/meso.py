@@ -38,22 +38,29 @@ interpolated positions).
 
 SUMO's meso options come from ``sumo.meso_options`` (added by ``compose``; default
 ``--meso-junction-control true --meso-junction-control.limited true --meso-minor-penalty 0.5
---meso-interpolate-pos true``). Plain junction control (without ``.limited``) locks double
-junctions: meso registers a vehicle at its next link whether or not its next edge has room,
-so at two priority junctions joined by a short connector (Manhattan's nodes 2559/2568, 23 m)
-the connectors' vehicles yield to cross-street vehicles that wait for room in the other
-connector, and only SUMO's impatience (180 s) lets one through; the hour of 8x then jammed
-whenever that lock formed (docs/results.md, issue 21, seventh session). ``.limited`` keeps
-junction control only into jammed segments, the minor-link penalty gives back the junction
-losses it drops. Without the interpolation meso
-reports a vehicle's position per segment (about 100 m), so the dispatcher planned from
-positions behind the real ones and the fleet arrived early: against micro on 5 paired seeds of
-the Manhattan half hour, wait violations 6.4 against 56.8 and +0.7 pp rejections; with
-junction control and the interpolation +0.0 pp, +0.9 s mean wait, 50.8 violations, with the
-default above +0.1 pp, +0.9 s, 52.8 (docs/results.md, issue 21). At 4,000 x 6 under
-8x demand micro loses as much time on its legs (1.023-1.027 x the matrix; meso with
-unlimited junction control 1.025-1.032, SUMO's meso defaults 1.003): that calibration held in
-kind there, wait violations 28-43 % above micro's (docs/results.md, issue 21, fourth session).
+--meso-interpolate-pos true --meso-jam-threshold -3``). Plain junction control (without
+``.limited``) locks double junctions: meso registers a vehicle at its next link whether or not
+its next edge has room, so at two priority junctions joined by a short connector (Manhattan's
+nodes 2559/2568, 23 m) the connectors' vehicles yield to cross-street vehicles that wait for
+room in the other connector, and only SUMO's impatience (180 s) lets one through; the hour of
+8x then jammed whenever that lock formed (docs/results.md, issue 21, seventh session).
+``.limited`` keeps junction control only into jammed segments, the minor-link penalty gives
+back the junction losses it drops in free traffic. A segment counts as jammed above SUMO's jam
+threshold (by default the vehicles that can enter it before the first leaves at its speed);
+``-3`` divides that by 3, so ``.limited`` switches junction control back on when the target
+segment holds 1-2 vehicles instead of 3-4: at 4,000 x 6 under 8x demand the junction losses of
+dense traffic come back (wait violations -27 % -> -2 % against micro, delay violations -57 % ->
+-10 %, 4 paired seeds of the 900 s window) while the half hour at 1x hardly changes
+(docs/results.md, issue 21, eighth session). Without the interpolation meso reports a vehicle's
+position per segment (about 100 m), so the dispatcher planned from positions behind the real
+ones and the fleet arrived early: against micro on 5 paired seeds of the Manhattan half hour,
+wait violations 6.4 against 56.8 and +0.7 pp rejections; with junction control and the
+interpolation +0.0 pp, +0.9 s mean wait, 50.8 violations, with ``.limited`` and the minor
+penalty +0.1 pp, +0.9 s, 52.8, with the default above +0.2 pp, +1.2 s, 54.2 (docs/results.md,
+issue 21). At 4,000 x 6 under 8x demand micro loses as much time on its legs (1.023-1.027 x the
+matrix; meso with unlimited junction control 1.025-1.032, SUMO's meso defaults 1.003): that
+calibration held in kind there, wait violations 28-43 % above micro's (docs/results.md, issue
+21, fourth session).
 """
 
 from __future__ import annotations
