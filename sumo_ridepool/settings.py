@@ -373,12 +373,16 @@ class RTVParams:
         "decompose: the same guarantee, possibly another solution within the gap; "
         "ilp_lp_closed counts them).")
     ilp_tie_break: bool = setting(
-        False, "Perturb each ILP column's cost by less than 1e-4 USD over any assignment, "
+        True, "Perturb each ILP column's cost by less than 1e-4 USD over any assignment, "
         "by a key of its vehicle and requests (sumo_ridepool.dispatch.rtv.ilp.tie_break), so "
         "that exact ties (integer-second travel times) have one optimum, the same for the "
-        "single ILP and its components; off by default, since it changes the decisions at "
-        "ties. The two agree where HiGHS proves optimality: mip_rel_gap = 0 and no node or "
-        "time limit reached.")
+        "single ILP and its components. On by default (issue 21, eighth session): the "
+        "decisions must not depend on which of several tied optima HiGHS returns; on 5 paired "
+        "Manhattan seeds it moved no KPI outside the seed noise (docs/results.md). The two "
+        "agree where HiGHS proves optimality: mip_rel_gap = 0 or a gap that does not bind, "
+        "and no node or time limit reached. false restores the model without it: the figures "
+        "stored before this default (docs/results.md, docs/fidelity.md, docs/sweeps/) were "
+        "made with it off, and --set dispatcher.ilp_tie_break=false reproduces them.")
     worker_threads: int = setting(
         1, "Threads of the RV graph, the route search and, with ilp_decompose and the HiGHS "
         "solver, the ILP components (0: one per core). The route tasks are split into fixed "

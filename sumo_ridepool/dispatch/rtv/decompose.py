@@ -302,7 +302,7 @@ def solve_components(
         chosen[task.cols[sol.chosen]] = True
     stats = _merge_stats(cols, comp, chosen, sols, t_split, solve_kw)
     stats["ilp_warm_objective"] = objective(cols, x_warm)
-    return Solution(chosen, objective(cols, chosen), stats)
+    return Solution(chosen, objective(cols, chosen), stats, warm=x_warm)
 
 
 def _pool_size(threads: int, n_tasks: int, solve_kw: dict[str, Any]) -> int:

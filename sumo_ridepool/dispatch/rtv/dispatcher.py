@@ -293,9 +293,11 @@ class RTVDispatcher:
                            else x0[in_ilp])
             sol = solve_components(model, nv, nq, (warm_keep, warm_greedy),
                                    lp_start=p.ilp_lp_start, threads=p.threads, **kw)
-        if model is not sub:  # report the objective of the true costs
+        if model is not sub:  # report the objectives of the true costs
             sol.objective = objective(sub, sol.chosen)
             sol.stats["ilp_objective"] = sol.objective
+            if sol.warm is not None:
+                sol.stats["ilp_warm_objective"] = objective(sub, sol.warm)
         return in_ilp, sub, sol
 
     # ------------------------------------------------------------------ ILP columns

@@ -60,6 +60,9 @@ class Solution:
     chosen: np.ndarray
     objective: float
     stats: dict[str, float | int | str] = field(default_factory=dict)
+    #: the warm start the solve began from (``ilp_warm_objective`` is its objective), so a
+    #: caller that solved perturbed costs (:func:`tie_break`) can report it in true costs
+    warm: np.ndarray | None = None
 
 
 
@@ -362,7 +365,7 @@ def solve(
         "ilp_time_limit_hits": 0, "ilp_node_limit_hits": 0, "ilp_fallbacks": 0,
     }
     if n == 0:
-        return Solution(x0.astype(bool), obj0, stats)
+        return Solution(x0.astype(bool), obj0, stats, warm=x0)
     try:
         if solver == "highs":
             x, obj = _solve_highs(cols, n_veh, x0, time_limit_s, mip_rel_gap, seed, presolve,
@@ -378,7 +381,7 @@ def solve(
     if x is None:
         stats["ilp_fallback"] = stats["ilp_fallbacks"] = 1
         stats["ilp_objective"] = obj0
-        return Solution(x0.astype(bool), obj0, stats)
+        return Solution(x0.astype(bool), obj0, stats, warm=x0)
     # the solver's answer must be a valid packing no worse than the warm start
     if not _valid(cols, x, n_veh, n_req):
         log.warning("ILP solution is not a valid packing; using the fallback")
@@ -387,7 +390,7 @@ def solve(
     elif obj > obj0 + 1e-9:
         x, obj = x0.astype(bool), obj0
     stats["ilp_objective"] = obj
-    return Solution(x, obj, stats)
+    return Solution(x, obj, stats, warm=x0)
 
 
 def _valid(cols: Columns, x: np.ndarray, n_veh: int, n_req: int) -> bool:

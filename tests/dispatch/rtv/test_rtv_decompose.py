@@ -283,6 +283,31 @@ def test_dispatcher_tie_break_same_plans_on_a_tied_grid(seed):
         assert a.routes == b.routes
 
 
+
+def test_default_settings_same_plans_with_and_without_decomposition():
+    """Issue 21's acceptance with the *default* settings (``ilp_tie_break`` on since the
+    eighth session, the default ``mip_rel_gap``): on a grid whose edges all take 60 s the
+    single ILP and the components give the same plans; the same instance with the
+    tie-break off gives different plans in its first epochs (the defect it removes)."""
+    from sumo_ridepool.settings import RTVParams
+
+    assert RTVParams().ilp_tie_break is True
+    net = grid(8, seed=1, lo=60.0, hi=60.0)
+
+    def plans(**params):
+        d = RTVDispatcher(context(net, **params))
+        return [r for _, r in simulate(net, d, n_veh=8, n_new=12, n_epochs=4, seed=1)]
+
+    single, split = plans(ilp_decompose=False), plans(ilp_decompose=True)
+    assert max(r.stats["ilp_components"] for r in split) >= 3
+    for a, b in zip(single, split, strict=True):
+        assert a.stats["ilp_objective"] == pytest.approx(b.stats["ilp_objective"], abs=1e-9)
+        assert sorted(a.rejected) == sorted(b.rejected)
+        assert a.routes == b.routes
+    off = [plans(ilp_decompose=dec, ilp_tie_break=False) for dec in (False, True)]
+    assert any(a.routes != b.routes for a, b in zip(*off, strict=True))
+
+
 # ---------------------------------------------------------------- components on threads
 def _stats(sol) -> dict:
     """The recorded ``ilp_*`` counters (the ``t_*`` timings excluded)."""
