@@ -36,9 +36,10 @@ of 0 and no node or time limit reached the objective equals the single ILP's exa
 assignment.
 
 Exact ties (the integer-second matrix makes many) have several optima, and the single ILP
-and the components may return different ones; ``ilp_tie_break`` (:func:`.ilp.tie_break`,
-applied by the dispatcher to the whole model before it is split) makes the optimum unique,
-so both return the same assignment wherever HiGHS proves optimality (gap 0, no limit hit).
+and the components may return different ones; ``ilp_tie_break`` (on by default,
+:func:`.ilp.tie_break`, applied by the dispatcher to the whole model before it is split)
+makes the optimum unique, so both return the same assignment wherever HiGHS proves
+optimality (gap 0, no limit hit).
 
 **Threads** (``threads``, the dispatcher's ``worker_threads``; 1, the default, is serial):
 the components that need a solver call are solved on a thread pool of that many threads,
