@@ -71,7 +71,6 @@ def export_scenario(scn: Any, out: Path, *, progress: bool = False) -> dict[str,
     import os
 
     import numpy as np
-    import sumolib
 
     from .compose import place_vehicles, prepare
     from .network import load_network
@@ -90,7 +89,7 @@ def export_scenario(scn: Any, out: Path, *, progress: bool = False) -> dict[str,
                          "passengers": acc["passengers"]})
     folder = out.parent
     folder.mkdir(parents=True, exist_ok=True)
-    sumo_net = sumolib.net.readNet(str(scn.net_file))
+    sumo_net = net.sumo_net()  # parsed once, validated (network.read_sumo_net)
     taxis = [(f"taxi{i}", net.edge_ids[int(e)]) for i, e in enumerate(starts)]
     rou = write_drt_routes(out.with_suffix(".rou.xml"), reqs, taxis,
                            capacity=st.fleet.capacity, net=sumo_net)
