@@ -36,9 +36,10 @@ of 0 and no node or time limit reached the objective equals the single ILP's exa
 assignment.
 
 Exact ties (the integer-second matrix makes many) have several optima, and the single ILP
-and the components may return different ones; ``ilp_tie_break`` (:func:`.ilp.tie_break`,
-applied by the dispatcher to the whole model before it is split) makes the optimum unique,
-so both return the same assignment wherever HiGHS proves optimality (gap 0, no limit hit).
+and the components may return different ones; ``ilp_tie_break`` (on by default,
+:func:`.ilp.tie_break`, applied by the dispatcher to the whole model before it is split)
+makes the optimum unique, so both return the same assignment wherever HiGHS proves
+optimality (gap 0, no limit hit).
 
 **Threads** (``threads``, the dispatcher's ``worker_threads``; 1, the default, is serial):
 the components that need a solver call are solved on a thread pool of that many threads,
@@ -302,7 +303,7 @@ def solve_components(
         chosen[task.cols[sol.chosen]] = True
     stats = _merge_stats(cols, comp, chosen, sols, t_split, solve_kw)
     stats["ilp_warm_objective"] = objective(cols, x_warm)
-    return Solution(chosen, objective(cols, chosen), stats)
+    return Solution(chosen, objective(cols, chosen), stats, warm=x_warm)
 
 
 def _pool_size(threads: int, n_tasks: int, solve_kw: dict[str, Any]) -> int:
