@@ -267,6 +267,11 @@ def report(result: dict) -> str:
              f"{env['cores']} cores, load average {env['load_average'][0]:.1f} at the start and "
              f"{env.get('load_average_end', [float('nan')])[0]:.1f} at the end; "
              f"`{result['command']}`.", ""]
+    g = gauges(result)
+    if g:
+        lines += ["Host gauge (`benchmarks/host_gauge.py`, CPU seconds, mean of before and after "
+                  "each benchmark): " + ", ".join(f"{k} {v:.3f}" for k, v in g.items()) + ".",
+                  ""]
     b = result["benchmarks"]
     if "dispatch" in b and "cases" in b["dispatch"]:
         lines += ["| case | fleet × cap | requests/min | dispatch wall p50 / p95 (s) | CPU p50 / "
@@ -385,6 +390,7 @@ def compare(old: dict, new: dict, *, slower: float = 1.2) -> str:
     get a warning first."""
     a, b = figures(old), figures(new)
     both = sorted(set(a) & set(b), key=lambda k: (a[k][1] != "cpu", k))
+    ga, gb = gauges(old), gauges(new)
 
     def size(r: dict) -> str:
         return "tiny" if r.get("tiny") else "quick" if r.get("quick") else "full"
@@ -401,16 +407,56 @@ def compare(old: dict, new: dict, *, slower: float = 1.2) -> str:
         lines += [f"**Warning: a {size(old)} run against a {size(new)} run**: the cases of the "
                   "two sizes run different epochs and horizons, so a ratio compares different "
                   "work, not a slow-down.", ""]
-    lines += ["| figure | kind | old (s) | new (s) | new / old |", "|---|---|---|---|---|"]
+    lines += _gauge_note(ga, gb)
+    lines += ["| figure | kind | old (s) | new (s) | new / old | gauge new / old | "
+              "new / old per gauge |", "|---|---|---|---|---|---|---|"]
     for k in both:
         (va, kind), (vb, _) = a[k], b[k]
         ratio = vb / va if va > 0 else float("nan")
         mark = " **slower**" if ratio > slower else ""
-        lines.append(f"| {k} | {kind} | {va:.3f} | {vb:.3f} | {ratio:.2f}{mark} |")
+        bench = k.split(":", 1)[0]
+        g_old, g_new = ga.get(bench), gb.get(bench)
+        if kind == "cpu" and g_old and g_new:
+            gr = g_new / g_old
+            extra = f"{gr:.2f} | {ratio / gr:.2f}"
+        else:
+            extra = "- | -"
+        lines.append(f"| {k} | {kind} | {va:.3f} | {vb:.3f} | {ratio:.2f}{mark} | {extra} |")
     only = sorted(set(a) ^ set(b))
     if only:
         lines += ["", "In one result only: " + ", ".join(only)]
     return "\n".join(lines)
+
+
+def gauges(result: dict) -> dict[str, float]:
+    """``benchmark -> mean host-gauge CPU seconds`` (before and after it) of a result JSON;
+    a benchmark without its own gauge takes the result's ``host_gauge`` if any; empty for
+    results made before the gauge (``benchmarks/host_gauge.py``)."""
+    from benchmarks.host_gauge import gauge_mean
+
+    top = gauge_mean(result.get("host_gauge"))
+    out: dict[str, float] = {}
+    for bench, fig in result.get("benchmarks", {}).items():
+        g = gauge_mean(fig.get("host_gauge")) if isinstance(fig, dict) else None
+        if g is None:
+            g = top
+        if g is not None:
+            out[bench] = g
+    return out
+
+
+def _gauge_note(ga: dict[str, float], gb: dict[str, float]) -> list[str]:
+    """The line that explains the gauge columns of :func:`compare`."""
+    if ga and gb:
+        return ["Gauge: the host's speed when each benchmark ran (`benchmarks/host_gauge.py`, "
+                "CPU seconds of a fixed workload, mean of before and after); *gauge new / old* "
+                "above 1 means a slower host, and *new / old per gauge* is the CPU ratio divided "
+                "by it: the code's change if the host's drift hit the figure as it hit the "
+                "gauge (its own noise: benchmarks/README.md).", ""]
+    which = "neither result has a" if not ga and not gb else (
+        "the old result has no" if not ga else "the new result has no")
+    return [f"Gauge: {which} host gauge (made before it), so the ratios are not "
+            "corrected for the host's speed.", ""]
 
 
 def _read_result(path: Path) -> dict:
@@ -484,7 +530,11 @@ def main(argv: list[str] | None = None) -> int:
               "benchmarks": {}}
     with tempfile.TemporaryDirectory(prefix="sumo-ridepool-bench-") as tmp_s:
         tmp = Path(tmp_s)
+        from benchmarks.host_gauge import gauge_dict
+
+        repeats = 1 if args.tiny else 3
         for name in names:
+            gauge = {"before": gauge_dict(repeats=repeats)}
             t0 = time.perf_counter()
             try:
                 kw = {"threads": threads, "cases": cases} if name == "dispatch" else {}
@@ -498,11 +548,15 @@ def main(argv: list[str] | None = None) -> int:
                 fig = {"error": f"{type(exc).__name__}: {exc}"}
                 status = "failed"
             fig["bench_wall_s"] = time.perf_counter() - t0
+            gauge["after"] = gauge_dict(repeats=repeats)
+            fig["host_gauge"] = gauge
             fig["status"] = status
             result["benchmarks"][name] = fig
             result["environment"]["load_average_end"] = list(os.getloadavg())
             out_file.write_text(json.dumps(result, indent=1, default=str))  # after each one
-            print(f"[{name}] {status} in {fig['bench_wall_s']:.0f} s -> {out_file}", flush=True)
+            print(f"[{name}] {status} in {fig['bench_wall_s']:.0f} s -> {out_file}; host gauge "
+                  f"{gauge['before']['cpu_s']:.2f} s before / {gauge['after']['cpu_s']:.2f} s "
+                  "after (CPU)", flush=True)
     if old_result is not None:
         print(compare(old_result, result))
     return 0 if all(b["status"] == "ok" for b in result["benchmarks"].values()) else 1

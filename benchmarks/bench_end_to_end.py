@@ -256,6 +256,21 @@ def run_one(mover: str, requests: Path, out: Path, args: argparse.Namespace) -> 
     return res
 
 
+def run_gauged(movers: list[str], requests: Path, out: Path, args: argparse.Namespace
+               ) -> tuple[list[dict], dict]:
+    """:func:`run_one` per mover between two host gauges (``benchmarks/host_gauge.py``): the
+    runs and ``{"before": gauge, "after": gauge}``; each run gets ``cpu_per_gauge_s``."""
+    from benchmarks.host_gauge import gauge_dict, per_gauge
+
+    repeats = 1 if args.tiny else 3
+    gauge = {"before": gauge_dict(repeats=repeats)}  # the host's speed before and after
+    results = [run_one(m, requests, out, args) for m in movers]
+    gauge["after"] = gauge_dict(repeats=repeats)
+    for r in results:
+        r["cpu_per_gauge_s"] = per_gauge(r.get("cpu_s"), gauge)
+    return results, gauge
+
+
 def print_hour_figures(r: dict) -> None:
     """The figures of goal 1 for one run, with the goals."""
     def f(k: str, spec: str = ".2f") -> str:
@@ -327,13 +342,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"[e2e] {n_real} real trips -> {args.requests} resampled requests over "
           f"{args.horizon:.0f} s: {requests}", flush=True)
     movers = [m.strip() for m in args.movers.split(",") if m.strip()]
-    results = [run_one(m, requests, out, args) for m in movers]
+    results, gauge = run_gauged(movers, requests, out, args)
     failed = [r for r in results if r.get("error")]
     for r in failed:  # a failed run fails the benchmark: no figure (bench_end_to_end.json)
         print(f"mover={r['mover']} FAILED: {r['error']}", file=sys.stderr)
     if failed:
         (out / "bench_end_to_end.json").write_text(json.dumps(
-            {"requests": args.requests, "runs": results}, indent=2, default=str))
+            {"requests": args.requests, "runs": results, "host_gauge": gauge}, indent=2,
+            default=str))
         return 1
 
     print()
@@ -377,11 +393,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mover={r['mover']}: wall {'<=' if ok_w else '>'} {WALL_TARGET_S:.0f} s "
                   f"({'met' if ok_w else 'NOT met'}), memory {'<=' if ok_m else '>'} "
                   f"{MEM_TARGET_GIB:.0f} GiB ({'met' if ok_m else 'NOT met'})")
+    print(f"host gauge {gauge['before']['cpu_s']:.2f} s before / {gauge['after']['cpu_s']:.2f} s "
+          "after (CPU); the run's CPU per gauge second: " + ", ".join(
+              f"{r['mover']} {r['cpu_per_gauge_s']:.0f}" for r in results))
     res = {"requests": args.requests, "seed": args.seed, "horizon_s": args.horizon,
            "overrides": args.set, "hour8x": args.hour8x,
            "load_average_start": load0, "load_average_end": os.getloadavg(),
            "real_trips": n_real, "real_source": info, "request_file": str(requests),
-           "runs": results}
+           "host_gauge": gauge, "runs": results}
     (out / "bench_end_to_end.json").write_text(json.dumps(res, indent=2, default=str))
     print(f"results: {out / 'bench_end_to_end.json'}")
     return 0 if not any(r.get("error") for r in results) else 1

@@ -37,8 +37,8 @@ def test_compare_prints_ratios_and_marks_slowdowns(tmp_path):
     rows = {line.split("|")[1].strip(): line for line in p.stdout.splitlines()
             if line.startswith("| ") and "figure" not in line}
     assert "| 2.50 **slower** |" in rows["dispatch: CPU p95 [1000x3]"]
-    assert rows["dispatch: CPU p95 [4000x6]"].endswith("| 1.00 |")
-    assert rows["compile: compile"].endswith("| 0.50 |")
+    assert rows["dispatch: CPU p95 [4000x6]"].endswith("| 1.00 | - | - |")  # no gauges
+    assert rows["compile: compile"].endswith("| 0.50 | - | - |")
     assert "commit aaaaaaa, load 1.0" in p.stdout and "commit bbbbbbb, load 3.0" in p.stdout
     # CPU figures come first
     names = list(rows)
@@ -68,3 +68,40 @@ def test_compare_refuses_a_file_that_is_not_a_result(tmp_path):
     other.write_text(json.dumps({"x": 1}))
     p = _run("--report", str(good), "--compare", str(other))
     assert p.returncode == 2 and "no 'benchmarks' table" in p.stderr
+
+
+def _with_gauge(result: dict, gauge: dict, factor: float) -> dict:
+    """``result`` with the host gauge ``gauge`` (a real one) scaled by ``factor`` around each
+    benchmark, as the runner stores it."""
+    scaled = {**gauge, "cpu_s": gauge["cpu_s"] * factor}
+    for fig in result["benchmarks"].values():
+        fig["host_gauge"] = {"before": scaled, "after": scaled}
+    return result
+
+
+def test_compare_divides_the_cpu_ratios_by_the_gauge_ratio_and_reads_old_files(tmp_path):
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from benchmarks.host_gauge import gauge_dict
+
+    gauge = gauge_dict(repeats=1)
+    old, new, bare = tmp_path / "old.json", tmp_path / "new.json", tmp_path / "bare.json"
+    old.write_text(json.dumps(_with_gauge(_result("aaaaaaa1", 0.10, 20.0, 1.0), gauge, 1.0)))
+    # the new run: 2.5x the CPU on a host 2x slower by the gauge -> 1.25 per gauge
+    new.write_text(json.dumps(_with_gauge(_result("bbbbbbb2", 0.25, 10.0, 3.0), gauge, 2.0)))
+    bare.write_text(json.dumps(_result("ccccccc3", 0.10, 20.0, 1.0)))  # before the gauge
+    p = _run("--report", str(new), "--compare", str(old))
+    assert p.returncode == 0, p.stderr
+    rows = {line.split("|")[1].strip(): line for line in p.stdout.splitlines()
+            if line.startswith("| ") and "figure" not in line}
+    assert rows["dispatch: CPU p95 [1000x3]"].endswith("| 2.50 **slower** | 2.00 | 1.25 |")
+    assert rows["dispatch: CPU p95 [4000x6]"].endswith("| 1.00 | 2.00 | 0.50 |")
+    assert rows["compile: compile"].endswith("| 0.50 | - | - |")  # wall: not corrected
+    assert "*new / old per gauge* is the CPU ratio divided by it" in p.stdout
+    # an old result without a gauge still loads and compares, and says so
+    p = _run("--report", str(new), "--compare", str(bare))
+    assert p.returncode == 0, p.stderr
+    assert "Gauge: the old result has no host gauge" in p.stdout
+    assert "| 2.50 **slower** | - | - |" in p.stdout
+    p = _run("--report", str(bare), "--compare", str(bare))
+    assert "Gauge: neither result has a host gauge" in p.stdout

@@ -97,6 +97,14 @@ def test_bench_end_to_end_tiny_and_a_failed_run(tmp_path):
         assert "error" not in r and r["returncode"] == 0 and r["requests"] == 20
         assert r["served"] + r["rejected"] + r["open"] == 20 and r["epochs"] > 0
     assert "wall <= 600 s (met)" in p.stdout
+    # the host gauge just before and after the runs, and each run's CPU per gauge second
+    g = res["host_gauge"]
+    assert g["before"]["checksum"] == g["after"]["checksum"]
+    assert g["before"]["cpu_s"] > 0 and g["after"]["cpu_s"] > 0
+    mean = (g["before"]["cpu_s"] + g["after"]["cpu_s"]) / 2
+    assert all(r["cpu_per_gauge_s"] == pytest.approx(r["cpu_s"] / mean) for r in res["runs"])
+    assert re.search(r"host gauge [\d.]+ s before / [\d.]+ s after \(CPU\); the run's CPU per "
+                     r"gauge second: sumo \d+, python \d+", p.stdout)
     # the logs are beside the run directory, which holds only the run's outputs
     assert (tmp_path / "ok" / "run-sumo.stderr").is_file()
     names = {f.name for f in (tmp_path / "ok" / "run-sumo").iterdir()}
@@ -176,6 +184,17 @@ def test_the_runner_tiny_and_a_failed_benchmark(tmp_path):
     assert "[dispatch] ok" in p.stdout
     report = _ok(_bench("-m", "--report", str(out))).stdout
     assert "tiny (6 x 6 grid) | 6 × 3" in report
+    # the host gauge around each benchmark; --compare uses it, and reads results without it
+    g = res["benchmarks"]["dispatch"]["host_gauge"]
+    assert g["before"]["cpu_s"] > 0 and g["before"]["checksum"] == g["after"]["checksum"]
+    assert "Host gauge" in report
+    cmp = _ok(_bench("-m", "--report", str(out), "--compare", str(out))).stdout
+    assert "| 1.00 | 1.00 | 1.00 |" in cmp and "new / old per gauge" in cmp
+    bare = tmp_path / "bare.json"
+    del res["benchmarks"]["dispatch"]["host_gauge"]
+    bare.write_text(json.dumps(res))
+    cmp = _ok(_bench("-m", "--report", str(out), "--compare", str(bare))).stdout
+    assert "Gauge: the old result has no host gauge" in cmp and "| 1.00 | - | - |" in cmp
     # the full dispatch case reads the shared data: without it the benchmark fails
     env = {**__import__("os").environ, "SUMO_RIDEPOOL_DATA": str(tmp_path / "no-data")}
     p = _bench("-m", "--only", "dispatch", "--out", str(tmp_path / "fail.json"), env=env)
