@@ -54,6 +54,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import types
 from datetime import datetime
 from pathlib import Path
 
@@ -428,12 +429,20 @@ def compare(old: dict, new: dict, *, slower: float = 1.2) -> str:
     return "\n".join(lines)
 
 
+def _host_gauge() -> types.ModuleType:
+    """``benchmarks/host_gauge.py`` (imported as the scripts import each other)."""
+    if str(BENCH) not in sys.path:
+        sys.path.insert(0, str(BENCH))
+    import host_gauge
+
+    return host_gauge
+
+
 def gauges(result: dict) -> dict[str, float]:
     """``benchmark -> mean host-gauge CPU seconds`` (before and after it) of a result JSON;
     a benchmark without its own gauge takes the result's ``host_gauge`` if any; empty for
     results made before the gauge (``benchmarks/host_gauge.py``)."""
-    from benchmarks.host_gauge import gauge_mean
-
+    gauge_mean = _host_gauge().gauge_mean
     top = gauge_mean(result.get("host_gauge"))
     out: dict[str, float] = {}
     for bench, fig in result.get("benchmarks", {}).items():
@@ -530,8 +539,7 @@ def main(argv: list[str] | None = None) -> int:
               "benchmarks": {}}
     with tempfile.TemporaryDirectory(prefix="sumo-ridepool-bench-") as tmp_s:
         tmp = Path(tmp_s)
-        from benchmarks.host_gauge import gauge_dict
-
+        gauge_dict = _host_gauge().gauge_dict
         repeats = 1 if args.tiny else 3
         for name in names:
             gauge = {"before": gauge_dict(repeats=repeats)}

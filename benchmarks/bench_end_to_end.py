@@ -260,7 +260,7 @@ def run_gauged(movers: list[str], requests: Path, out: Path, args: argparse.Name
                ) -> tuple[list[dict], dict]:
     """:func:`run_one` per mover between two host gauges (``benchmarks/host_gauge.py``): the
     runs and ``{"before": gauge, "after": gauge}``; each run gets ``cpu_per_gauge_s``."""
-    from benchmarks.host_gauge import gauge_dict, per_gauge
+    from host_gauge import gauge_dict, per_gauge  # benchmarks/ (the script's folder)
 
     repeats = 1 if args.tiny else 3
     gauge = {"before": gauge_dict(repeats=repeats)}  # the host's speed before and after

@@ -226,19 +226,19 @@ def measure(*, repeats: int = 3, seed: int = 21) -> Gauge:
             for k, (name, make) in enumerate(makers)]
     for _name, run in runs:  # warm up: imports, first-call caches, untimed
         run()
-    best = {name: [math.inf, math.inf, ""] for name, _ in runs}
+    best: dict[str, tuple[float, float, str]] = {name: (math.inf, math.inf, "")
+                                                  for name, _ in runs}
     for _ in range(repeats):
         for name, run in runs:
             c0, w0 = time.process_time(), time.perf_counter()
             answer = run()
             cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-            b = best[name]
-            if b[2] and b[2] != answer:
-                msg = f"host gauge part {name}: answers differ ({b[2]} != {answer})"
+            b_cpu, b_wall, b_answer = best[name]
+            if b_answer and b_answer != answer:
+                msg = f"host gauge part {name}: answers differ ({b_answer} != {answer})"
                 raise RuntimeError(msg)
-            best[name] = [min(b[0], cpu), min(b[1], wall), answer]
-    parts = tuple(GaugePart(name, float(v[0]), float(v[1]), str(v[2]))
-                  for name, v in best.items())
+            best[name] = (min(b_cpu, cpu), min(b_wall, wall), answer)
+    parts = tuple(GaugePart(name, c, w, a) for name, (c, w, a) in best.items())
     digest = hashlib.sha256("|".join(p.checksum for p in parts).encode()).hexdigest()[:16]
     return Gauge(cpu_s=sum(p.cpu_s for p in parts), wall_s=sum(p.wall_s for p in parts),
                  parts=parts, repeats=repeats, checksum=digest, measured_at=t_start)

@@ -80,9 +80,9 @@ def _with_gauge(result: dict, gauge: dict, factor: float) -> dict:
 
 
 def test_compare_divides_the_cpu_ratios_by_the_gauge_ratio_and_reads_old_files(tmp_path):
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    from benchmarks.host_gauge import gauge_dict
+    if str(ROOT / "benchmarks") not in sys.path:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+    from host_gauge import gauge_dict
 
     gauge = gauge_dict(repeats=1)
     old, new, bare = tmp_path / "old.json", tmp_path / "new.json", tmp_path / "bare.json"

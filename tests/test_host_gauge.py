@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+if str(ROOT / "benchmarks") not in sys.path:  # the scripts import each other so
+    sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from benchmarks.host_gauge import gauge_mean, measure, per_gauge  # noqa: E402
+from host_gauge import gauge_mean, measure, per_gauge  # noqa: E402
 
 
 def test_the_gauge_times_the_same_work_at_every_call():
