@@ -399,14 +399,7 @@ class _FleetBuilder:
     def _add_empty(self, i: int, v: VehicleState) -> None:
         """:meth:`add` of a vehicle with no plan and no one on board (most of an idle fleet):
         the same records without the walk (no prefix, no free stop, cost 0)."""
-        now = float(self.snapshot.time)
-        self.v_t0[i] = now + float(v.offset_s)
-        self.v_tempty[i] = now
-        self.v_sn[i] = v.next_node
-        self.v_se[i] = v.edge
-        self.v_sok[i] = bool(v.stop_here_ok)
-        self.v_ln[i] = v.next_node
-        self.v_in[i] = -1
+        self._start_here(i, v)
         self.v_load[i] = int(v.load)
         self.v_cap[i] = v.capacity
         self.v_cost0[i] = 0.0
@@ -435,14 +428,18 @@ class _FleetBuilder:
             else:
                 self.v_in[i] = -1
         else:
-            now = float(self.snapshot.time)
-            self.v_t0[i] = now + float(v.offset_s)
-            self.v_tempty[i] = now
-            self.v_sn[i] = v.next_node
-            self.v_se[i] = v.edge
-            self.v_sok[i] = bool(v.stop_here_ok)
-            self.v_ln[i] = v.next_node
-            self.v_in[i] = -1
+            self._start_here(i, v)
+
+    def _start_here(self, i: int, v: VehicleState) -> None:
+        """:meth:`_start` of a vehicle without a prefix: its free part starts where it is."""
+        now = float(self.snapshot.time)
+        self.v_t0[i] = now + float(v.offset_s)
+        self.v_tempty[i] = now
+        self.v_sn[i] = v.next_node
+        self.v_se[i] = v.edge
+        self.v_sok[i] = bool(v.stop_here_ok)
+        self.v_ln[i] = v.next_node
+        self.v_in[i] = -1
 
     def fleet(self) -> FleetArrays:
         return FleetArrays(start_s=self.v_t0, empty_end_s=self.v_tempty, start_node=self.v_sn,
